@@ -1,0 +1,468 @@
+"""Numba kernels of the boundary-integral solver (flat functions on plain arrays).
+
+Every kernel here has a plain-NumPy reference in the module of its concept
+(``greens``, ``quadrature``, ``membrane``) and a test comparing the two.
+Kernels are compiled with ``cache=True``: each workflow job is a new process
+and recompiling in every one would cost more than many of the jobs.
+
+Green's-function kinds (``kind``), the single switch shared by all kernels:
+
+* ``FREE = 0``  free-space Stokeslet S_ij = δ_ij/r + r_i r_j/r³;
+* ``BLAKE = 1`` Stokeslet plus the Blake (1971) image system of a no-slip
+  plane wall y = ``wall``.
+"""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+#: the one decorator setting shared by every kernel
+jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
+jit_inline = numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+jit_parallel = numba.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+
+FREE = 0
+BLAKE = 1
+
+
+# ------------------------------------------------------------ Green's functions
+@jit_inline
+def stokeslet_dot(rx, ry, rz, fx, fy, fz):
+    """S(r)·f with r = x − x_s."""
+    r2 = rx * rx + ry * ry + rz * rz
+    ir = 1.0 / math.sqrt(r2)
+    ir3 = ir * ir * ir
+    rf = (rx * fx + ry * fy + rz * fz) * ir3
+    return fx * ir + rx * rf, fy * ir + ry * rf, fz * ir + rz * rf
+
+
+@jit_inline
+def blake_image_dot(x, y, z, sx, sy, sz, fx, fy, fz, wall):
+    """(G_Blake − S)·f: the image system of a source at (sx, sy, sz) above y = wall.
+
+    With h = sy − wall, R = x − x_s* (x_s* the mirror image), g = M f,
+    M = diag(1, −1, 1):
+    u = −S(R)f + 2h² [g/R³ − 3R(R·g)/R⁵]
+        − 2h [−e_y (R·g)/R³ + (g R_y + R g_y)/R³ − 3 R R_y (R·g)/R⁵].
+    """
+    h = sy - wall
+    rx = x - sx
+    ry = (y - wall) + h
+    rz = z - sz
+    gx, gy, gz = fx, -fy, fz
+    r2 = rx * rx + ry * ry + rz * rz
+    ir = 1.0 / math.sqrt(r2)
+    ir3 = ir * ir * ir
+    ir5 = ir3 * ir * ir
+    rf = rx * fx + ry * fy + rz * fz
+    rg = rx * gx + ry * gy + rz * gz
+    # −S(R) f
+    ux = -(fx * ir + rx * rf * ir3)
+    uy = -(fy * ir + ry * rf * ir3)
+    uz = -(fz * ir + rz * rf * ir3)
+    # 2h² P(R) g  (source dipole)
+    c2 = 2.0 * h * h
+    ux += c2 * (gx * ir3 - 3.0 * rx * rg * ir5)
+    uy += c2 * (gy * ir3 - 3.0 * ry * rg * ir5)
+    uz += c2 * (gz * ir3 - 3.0 * rz * rg * ir5)
+    # −2h g_k ∂_k S_iy(R)  (Stokeslet doublet)
+    c1 = -2.0 * h
+    t = 3.0 * ry * rg * ir5
+    ux += c1 * ((gx * ry + rx * gy) * ir3 - rx * t)
+    uy += c1 * (-rg * ir3 + (gy * ry + ry * gy) * ir3 - ry * t)
+    uz += c1 * ((gz * ry + rz * gy) * ir3 - rz * t)
+    return ux, uy, uz
+
+
+@jit_inline
+def green_dot(kind, wall, x, y, z, sx, sy, sz, fx, fy, fz):
+    """G(x, x_s)·f for the Green's function ``kind``."""
+    ux, uy, uz = stokeslet_dot(x - sx, y - sy, z - sz, fx, fy, fz)
+    if kind == BLAKE:
+        vx, vy, vz = blake_image_dot(x, y, z, sx, sy, sz, fx, fy, fz, wall)
+        ux += vx
+        uy += vy
+        uz += vz
+    return ux, uy, uz
+
+
+@jit
+def green_apply_pairs(kind, wall, x0, xs, f, out):
+    """out[p] = G(x0[p], xs[p])·f[p] for paired points (used by tests)."""
+    for p in range(x0.shape[0]):
+        ux, uy, uz = green_dot(kind, wall, x0[p, 0], x0[p, 1], x0[p, 2],
+                               xs[p, 0], xs[p, 1], xs[p, 2], f[p, 0], f[p, 1], f[p, 2])
+        out[p, 0] = ux
+        out[p, 1] = uy
+        out[p, 2] = uz
+
+
+@jit_parallel
+def point_forces_velocity(kind, wall, targets, xs, fw, out):
+    """out[t] = Σ_s G(targets[t], xs[s])·fw[s] (no quadrature: point forces)."""
+    for t in numba.prange(targets.shape[0]):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        x = targets[t, 0]
+        y = targets[t, 1]
+        z = targets[t, 2]
+        for s in range(xs.shape[0]):
+            ux, uy, uz = green_dot(kind, wall, x, y, z, xs[s, 0], xs[s, 1], xs[s, 2],
+                                   fw[s, 0], fw[s, 1], fw[s, 2])
+            ax += ux
+            ay += uy
+            az += uz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az
+
+
+# ------------------------------------------------------------------ quadrature
+@jit
+def element_rule(x, f, faces, bary, w, qx, qf, cen, rad, area):
+    """Fixed-rule quadrature points of every element.
+
+    qx[e*Q + q] = Σ_k bary[q, k] x[faces[e, k]],
+    qf[e*Q + q] = w[q] A_e Σ_k bary[q, k] f[faces[e, k]]  (weight·area·traction),
+    plus element centroid, circumradius about the centroid and area.
+    """
+    nq = bary.shape[0]
+    for e in range(faces.shape[0]):
+        i0 = faces[e, 0]
+        i1 = faces[e, 1]
+        i2 = faces[e, 2]
+        e1x = x[i1, 0] - x[i0, 0]
+        e1y = x[i1, 1] - x[i0, 1]
+        e1z = x[i1, 2] - x[i0, 2]
+        e2x = x[i2, 0] - x[i0, 0]
+        e2y = x[i2, 1] - x[i0, 1]
+        e2z = x[i2, 2] - x[i0, 2]
+        nx = e1y * e2z - e1z * e2y
+        ny = e1z * e2x - e1x * e2z
+        nz = e1x * e2y - e1y * e2x
+        a = 0.5 * math.sqrt(nx * nx + ny * ny + nz * nz)
+        area[e] = a
+        r2max = 0.0
+        for d in range(3):
+            cen[e, d] = (x[i0, d] + x[i1, d] + x[i2, d]) / 3.0
+        for k in range(3):
+            i = faces[e, k]
+            r2 = ((x[i, 0] - cen[e, 0]) ** 2 + (x[i, 1] - cen[e, 1]) ** 2
+                  + (x[i, 2] - cen[e, 2]) ** 2)
+            if r2 > r2max:
+                r2max = r2
+        rad[e] = math.sqrt(r2max)
+        for q in range(nq):
+            b0 = bary[q, 0]
+            b1 = bary[q, 1]
+            b2 = bary[q, 2]
+            wa = w[q] * a
+            for d in range(3):
+                qx[e * nq + q, d] = b0 * x[i0, d] + b1 * x[i1, d] + b2 * x[i2, d]
+                qf[e * nq + q, d] = wa * (b0 * f[i0, d] + b1 * f[i1, d] + b2 * f[i2, d])
+
+
+@jit_inline
+def _subtri_rule(which, wall, tx, ty, tz, pa, pb, pc, fa, fb, fc, area, bary, w):
+    """Fixed rule on a flat sub-triangle (vertices pa, pb, pc; tractions fa, fb, fc).
+
+    which = 0: Stokeslet part; which = 1: Blake image part.
+    """
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    for q in range(bary.shape[0]):
+        b0 = bary[q, 0]
+        b1 = bary[q, 1]
+        b2 = bary[q, 2]
+        sx = b0 * pa[0] + b1 * pb[0] + b2 * pc[0]
+        sy = b0 * pa[1] + b1 * pb[1] + b2 * pc[1]
+        sz = b0 * pa[2] + b1 * pb[2] + b2 * pc[2]
+        wa = w[q] * area
+        gx = wa * (b0 * fa[0] + b1 * fb[0] + b2 * fc[0])
+        gy = wa * (b0 * fa[1] + b1 * fb[1] + b2 * fc[1])
+        gz = wa * (b0 * fa[2] + b1 * fb[2] + b2 * fc[2])
+        if which == 0:
+            ux, uy, uz = stokeslet_dot(tx - sx, ty - sy, tz - sz, gx, gy, gz)
+        else:
+            ux, uy, uz = blake_image_dot(tx, ty, tz, sx, sy, sz, gx, gy, gz, wall)
+        ax += ux
+        ay += uy
+        az += uz
+    return ax, ay, az
+
+
+@jit_inline
+def _adaptive(which, wall, tx, ty, tz, sing_x, sing_y, sing_z, xa, xb, xc, fa, fb, fc,
+              area, bary, w, near, max_level, stack, pa, pb, pc, qa, qb, qc):
+    """Adaptive subdivision of one element for a nearly singular point.
+
+    The element (xa, xb, xc) is split into four, recursively, until each piece
+    is farther than ``near`` times its circumradius from the singular point
+    (sing_x, sing_y, sing_z) or ``max_level`` is reached; each piece then gets
+    the fixed rule.  Pieces are held as barycentric (λ_b, λ_c) corners on an
+    explicit stack (no recursion in numba).
+    """
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    # stack rows: level, (u, v) of three corners
+    top = 0
+    stack[0, 0] = 0.0
+    stack[0, 1] = 0.0
+    stack[0, 2] = 0.0
+    stack[0, 3] = 1.0
+    stack[0, 4] = 0.0
+    stack[0, 5] = 0.0
+    stack[0, 6] = 1.0
+    top = 1
+    while top > 0:
+        top -= 1
+        lev = stack[top, 0]
+        u0 = stack[top, 1]
+        v0 = stack[top, 2]
+        u1 = stack[top, 3]
+        v1 = stack[top, 4]
+        u2 = stack[top, 5]
+        v2 = stack[top, 6]
+        for d in range(3):
+            pa[d] = xa[d] + u0 * (xb[d] - xa[d]) + v0 * (xc[d] - xa[d])
+            pb[d] = xa[d] + u1 * (xb[d] - xa[d]) + v1 * (xc[d] - xa[d])
+            pc[d] = xa[d] + u2 * (xb[d] - xa[d]) + v2 * (xc[d] - xa[d])
+        cx = (pa[0] + pb[0] + pc[0]) / 3.0
+        cy = (pa[1] + pb[1] + pc[1]) / 3.0
+        cz = (pa[2] + pb[2] + pc[2]) / 3.0
+        r2 = max((pa[0] - cx) ** 2 + (pa[1] - cy) ** 2 + (pa[2] - cz) ** 2,
+                 (pb[0] - cx) ** 2 + (pb[1] - cy) ** 2 + (pb[2] - cz) ** 2,
+                 (pc[0] - cx) ** 2 + (pc[1] - cy) ** 2 + (pc[2] - cz) ** 2)
+        d2 = (sing_x - cx) ** 2 + (sing_y - cy) ** 2 + (sing_z - cz) ** 2
+        if d2 >= near * near * r2 or lev >= max_level:
+            sub_area = area * abs((u1 - u0) * (v2 - v0) - (u2 - u0) * (v1 - v0))
+            for d in range(3):
+                qa[d] = fa[d] + u0 * (fb[d] - fa[d]) + v0 * (fc[d] - fa[d])
+                qb[d] = fa[d] + u1 * (fb[d] - fa[d]) + v1 * (fc[d] - fa[d])
+                qc[d] = fa[d] + u2 * (fb[d] - fa[d]) + v2 * (fc[d] - fa[d])
+            ux, uy, uz = _subtri_rule(which, wall, tx, ty, tz, pa, pb, pc, qa, qb, qc,
+                                      sub_area, bary, w)
+            ax += ux
+            ay += uy
+            az += uz
+        else:
+            m01u = 0.5 * (u0 + u1)
+            m01v = 0.5 * (v0 + v1)
+            m12u = 0.5 * (u1 + u2)
+            m12v = 0.5 * (v1 + v2)
+            m20u = 0.5 * (u2 + u0)
+            m20v = 0.5 * (v2 + v0)
+            nl = lev + 1.0
+            kids = ((u0, v0, m01u, m01v, m20u, m20v), (m01u, m01v, u1, v1, m12u, m12v),
+                    (m20u, m20v, m12u, m12v, u2, v2), (m12u, m12v, m20u, m20v, m01u, m01v))
+            for k in kids:
+                stack[top, 0] = nl
+                stack[top, 1] = k[0]
+                stack[top, 2] = k[1]
+                stack[top, 3] = k[2]
+                stack[top, 4] = k[3]
+                stack[top, 5] = k[4]
+                stack[top, 6] = k[5]
+                top += 1
+    return ax, ay, az
+
+
+@jit_inline
+def _duffy(tx, ty, tz, xa, xb, xc, fa, fb, fc, area, gx, gw):
+    """Stokeslet integral over a triangle whose vertex xa is the target (Duffy 1982).
+
+    p(u, v) = xa + u (xb − xa) + u v (xc − xb), dS = 2A u du dv on [0, 1]²: the
+    Jacobian u cancels the 1/r singularity and tensor Gauss–Legendre converges.
+    """
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    n = gx.shape[0]
+    for i in range(n):
+        u = gx[i]
+        for j in range(n):
+            v = gx[j]
+            wt = gw[i] * gw[j] * 2.0 * area * u
+            lb = u * (1.0 - v)
+            lc = u * v
+            la = 1.0 - u
+            sx = la * xa[0] + lb * xb[0] + lc * xc[0]
+            sy = la * xa[1] + lb * xb[1] + lc * xc[1]
+            sz = la * xa[2] + lb * xb[2] + lc * xc[2]
+            fx = wt * (la * fa[0] + lb * fb[0] + lc * fc[0])
+            fy = wt * (la * fa[1] + lb * fb[1] + lc * fc[1])
+            fz = wt * (la * fa[2] + lb * fb[2] + lc * fc[2])
+            ux, uy, uz = stokeslet_dot(tx - sx, ty - sy, tz - sz, fx, fy, fz)
+            ax += ux
+            ay += uy
+            az += uz
+    return ax, ay, az
+
+
+@jit_parallel
+def single_layer(kind, wall, targets, tnode, x, f, faces, qx, qf, cen, rad, area,
+                 bary, w, gx, gw, near, max_level, out):
+    """out[t] = Σ_e ∫_e G(targets[t], x)·f(x) dS(x)  (no 1/8π factor).
+
+    Per element: Duffy when ``tnode[t]`` is one of its vertices, adaptive
+    subdivision when the target is within ``near`` circumradii of its
+    centroid, the precomputed fixed rule (qx, qf) otherwise.  For the Blake
+    kernel the image part is integrated the same way about the mirror image
+    of the target.
+    """
+    nq = bary.shape[0]
+    ne = faces.shape[0]
+    near2 = near * near
+    for t in numba.prange(targets.shape[0]):
+        stack = np.empty((3 * max_level + 2, 7))
+        xa = np.empty(3)
+        xb = np.empty(3)
+        xc = np.empty(3)
+        fa = np.empty(3)
+        fb = np.empty(3)
+        fc = np.empty(3)
+        pa = np.empty(3)
+        pb = np.empty(3)
+        pc = np.empty(3)
+        qa = np.empty(3)
+        qb = np.empty(3)
+        qc = np.empty(3)
+        tx = targets[t, 0]
+        ty = targets[t, 1]
+        tz = targets[t, 2]
+        my = tnode[t]
+        # mirror image of the target (singular point of the image system)
+        iy = 2.0 * wall - ty
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        for e in range(ne):
+            i0 = faces[e, 0]
+            i1 = faces[e, 1]
+            i2 = faces[e, 2]
+            d2 = (tx - cen[e, 0]) ** 2 + (ty - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
+            r2 = rad[e] * rad[e]
+            if my >= 0 and (i0 == my or i1 == my or i2 == my):
+                # rotate so that the singular vertex comes first (orientation kept)
+                if i1 == my:
+                    i0, i1, i2 = i1, i2, i0
+                elif i2 == my:
+                    i0, i1, i2 = i2, i0, i1
+                for d in range(3):
+                    xa[d] = x[i0, d]
+                    xb[d] = x[i1, d]
+                    xc[d] = x[i2, d]
+                    fa[d] = f[i0, d]
+                    fb[d] = f[i1, d]
+                    fc[d] = f[i2, d]
+                ux, uy, uz = _duffy(tx, ty, tz, xa, xb, xc, fa, fb, fc, area[e], gx, gw)
+            elif d2 < near2 * r2:
+                for d in range(3):
+                    xa[d] = x[i0, d]
+                    xb[d] = x[i1, d]
+                    xc[d] = x[i2, d]
+                    fa[d] = f[i0, d]
+                    fb[d] = f[i1, d]
+                    fc[d] = f[i2, d]
+                ux, uy, uz = _adaptive(0, wall, tx, ty, tz, tx, ty, tz, xa, xb, xc,
+                                       fa, fb, fc, area[e], bary, w, near, max_level,
+                                       stack, pa, pb, pc, qa, qb, qc)
+            else:
+                ux = 0.0
+                uy = 0.0
+                uz = 0.0
+                for q in range(e * nq, (e + 1) * nq):
+                    vx, vy, vz = stokeslet_dot(tx - qx[q, 0], ty - qx[q, 1], tz - qx[q, 2],
+                                               qf[q, 0], qf[q, 1], qf[q, 2])
+                    ux += vx
+                    uy += vy
+                    uz += vz
+            ax += ux
+            ay += uy
+            az += uz
+            if kind == BLAKE:
+                d2i = (tx - cen[e, 0]) ** 2 + (iy - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
+                if d2i < near2 * r2:
+                    for d in range(3):
+                        xa[d] = x[i0, d]
+                        xb[d] = x[i1, d]
+                        xc[d] = x[i2, d]
+                        fa[d] = f[i0, d]
+                        fb[d] = f[i1, d]
+                        fc[d] = f[i2, d]
+                    ux, uy, uz = _adaptive(1, wall, tx, ty, tz, tx, iy, tz, xa, xb, xc,
+                                           fa, fb, fc, area[e], bary, w, near, max_level,
+                                           stack, pa, pb, pc, qa, qb, qc)
+                else:
+                    ux = 0.0
+                    uy = 0.0
+                    uz = 0.0
+                    for q in range(e * nq, (e + 1) * nq):
+                        vx, vy, vz = blake_image_dot(tx, ty, tz, qx[q, 0], qx[q, 1],
+                                                     qx[q, 2], qf[q, 0], qf[q, 1],
+                                                     qf[q, 2], wall)
+                        ux += vx
+                        uy += vy
+                        uz += vz
+                ax += ux
+                ay += uy
+                az += uz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az
+
+
+# -------------------------------------------------------------------- membrane
+@jit
+def neo_hookean_forces(x, faces, dminv, a0, shear_modulus, forces):
+    """Nodal forces −∂E/∂x of the discrete neo-Hookean energy; returns E.
+
+    Per element, F = [x1 − x0, x2 − x0] Dm⁻¹ (3×2), C = FᵀF, J² = det C,
+    W = (G/2)(tr C + 1/det C − 3), P = ∂W/∂F = G (F − F C⁻¹/det C),
+    ∂E/∂[x1, x2] = A0 P Dm⁻ᵀ and ∂E/∂x0 = −(∂E/∂x1 + ∂E/∂x2).
+    ``forces`` is overwritten.
+    """
+    forces[:, :] = 0.0
+    energy = 0.0
+    g = shear_modulus
+    f0 = np.empty(3)
+    f1 = np.empty(3)
+    for e in range(faces.shape[0]):
+        i0 = faces[e, 0]
+        i1 = faces[e, 1]
+        i2 = faces[e, 2]
+        d00 = dminv[e, 0, 0]
+        d01 = dminv[e, 0, 1]
+        d10 = dminv[e, 1, 0]
+        d11 = dminv[e, 1, 1]
+        # F = Ds Dm^-1, Ds columns = edges
+        for d in range(3):
+            e1 = x[i1, d] - x[i0, d]
+            e2 = x[i2, d] - x[i0, d]
+            f0[d] = e1 * d00 + e2 * d10
+            f1[d] = e1 * d01 + e2 * d11
+        c00 = f0[0] * f0[0] + f0[1] * f0[1] + f0[2] * f0[2]
+        c11 = f1[0] * f1[0] + f1[1] * f1[1] + f1[2] * f1[2]
+        c01 = f0[0] * f1[0] + f0[1] * f1[1] + f0[2] * f1[2]
+        det = c00 * c11 - c01 * c01
+        energy += a0[e] * 0.5 * g * (c00 + c11 + 1.0 / det - 3.0)
+        # C^-1 / det C = adj(C) / det²
+        s = 1.0 / (det * det)
+        i00 = c11 * s
+        i11 = c00 * s
+        i01 = -c01 * s
+        for d in range(3):
+            p0 = g * (f0[d] - (f0[d] * i00 + f1[d] * i01))
+            p1 = g * (f1[d] - (f0[d] * i01 + f1[d] * i11))
+            # H = A0 P Dm^-T
+            h1 = a0[e] * (p0 * d00 + p1 * d01)
+            h2 = a0[e] * (p0 * d10 + p1 * d11)
+            forces[i1, d] -= h1
+            forces[i2, d] -= h2
+            forces[i0, d] += h1 + h2
+    return energy

@@ -1,0 +1,87 @@
+"""A capsule: a closed neo-Hookean membrane enclosing fluid of the same viscosity.
+
+The capsule holds its rest mesh, its membrane law (Ca → G = 1/Ca) and its
+current vertex positions; the diagnostics (volume, area, Taylor D, stresslet)
+are functions of the positions only.
+
+Stresslet of the membrane forces (force-free particle, λ = 1, no double layer):
+
+    S_ij = −Σ_n ½ (x_i F_j + x_j F_i)_n,  traceless part,
+
+with x from the volume centroid and F_n the nodal force on the fluid
+(Batchelor 1970).  A tank-treading capsule in shear has S_yy < 0.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import mesh as M
+from .membrane import NeoHookean
+
+
+class Capsule:
+    """A capsule of capillary number ``ca`` with the rest shape ``rest``."""
+
+    def __init__(self, rest: M.Mesh, ca: float, x: np.ndarray | None = None):
+        self.rest = rest
+        self.ca = float(ca)
+        self.membrane = NeoHookean.from_capillary_number(rest, ca)
+        self.faces = self.membrane.faces
+        self.x = np.array(rest.x if x is None else x, dtype=float)
+        self.volume0 = M.volume(rest.x, rest.faces)
+        self.area0 = M.area(rest.x, rest.faces)
+
+    @classmethod
+    def sphere(cls, nsub: int, ca: float, center=(0.0, 0.0, 0.0)) -> "Capsule":
+        rest = M.icosphere(nsub)
+        return cls(rest, ca, rest.x + np.asarray(center, dtype=float))
+
+    @classmethod
+    def from_shape(cls, path, ca: float, center=(0.0, 0.0, 0.0)) -> "Capsule":
+        """Load a steady shape written by the shear scene and centre it at ``center``."""
+        shape, rest = read_shape(path)
+        x = shape.x - M.centroid(shape.x, shape.faces) + np.asarray(center, dtype=float)
+        return cls(rest, ca, x)
+
+    # ---------------------------------------------------------- diagnostics
+    def centroid(self, x=None) -> np.ndarray:
+        return M.centroid(self.x if x is None else x, self.faces)
+
+    def volume(self, x=None) -> float:
+        return M.volume(self.x if x is None else x, self.faces)
+
+    def area(self, x=None) -> float:
+        return M.area(self.x if x is None else x, self.faces)
+
+    def taylor(self, x=None):
+        return M.taylor_deformation(self.x if x is None else x, self.faces)
+
+    def stresslet(self, x=None) -> np.ndarray:
+        x = self.x if x is None else x
+        fn, _ = self.membrane.forces(x)
+        r = x - M.centroid(x, self.faces)
+        s = -0.5 * (r.T @ fn + fn.T @ r)
+        return s - np.trace(s) / 3.0 * np.eye(3)
+
+    def mesh(self, x=None) -> M.Mesh:
+        return M.Mesh(self.x if x is None else x, self.faces)
+
+
+def write_shape(path, capsule: Capsule, extra=None) -> None:
+    """Write the current shape with its rest positions (point data ``rest``)."""
+    data = {"rest": capsule.rest.x}
+    data.update(extra or {})
+    M.write_vtu(path, capsule.mesh(), data)
+
+
+def read_shape(path):
+    """Read (shape, rest) meshes written by :func:`write_shape`."""
+    import meshio
+
+    m = meshio.read(path)
+    faces = np.ascontiguousarray(
+        np.concatenate([c.data for c in m.cells if c.type == "triangle"]), dtype=np.int64)
+    if "rest" not in m.point_data:
+        raise ValueError(f"{path}: no 'rest' point data; not a shape written by bie")
+    return (M.Mesh(np.asarray(m.points, dtype=float), faces),
+            M.Mesh(np.asarray(m.point_data["rest"], dtype=float), faces))

@@ -1,0 +1,258 @@
+"""Triangulated closed surfaces: icosphere generation, geometry, and I/O.
+
+A capsule surface is a closed, outward-oriented mesh of flat (linear) triangles
+with vertices ``x`` (N, 3) and connectivity ``faces`` (M, 3).  For a triangle
+with vertices a, b, c the outward area vector is ``½ (b − a) × (c − a)``.
+
+Geometric moments use the divergence theorem over the tetrahedra that each
+face spans with an origin o (Tonon 2004): a tetrahedron with vertices
+0, p1, p2, p3 has volume ``V = p1 · (p2 × p3) / 6`` and second moment
+``∫ x xᵀ dV = V/20 (Σ_k p_k p_kᵀ + (Σ_k p_k)(Σ_k p_k)ᵀ)``.  The Taylor
+deformation parameter is taken from the equivalent ellipsoid of the volume
+second moment, ``M = V/5 diag(l1², l2², l3²)`` (semi-axes l_k), not from node
+positions, so it is insensitive to the nodal distribution.
+
+Meshes come from ``pyvista.Icosphere`` (subdivided icosahedron) and are
+written with ``meshio`` (VTU per snapshot, XDMF time series).
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+NSUB_RANGE = (1, 5)
+
+
+@dataclasses.dataclass(frozen=True)
+class Mesh:
+    """A closed triangulated surface.
+
+    Attributes
+    ----------
+    x : (N, 3) float array
+        Vertex positions.
+    faces : (M, 3) int array
+        Vertex indices of each triangle, counter-clockwise seen from outside.
+    """
+
+    x: np.ndarray
+    faces: np.ndarray
+
+    @property
+    def n_nodes(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def n_faces(self) -> int:
+        return self.faces.shape[0]
+
+    def with_positions(self, x: np.ndarray) -> "Mesh":
+        """The same connectivity with new vertex positions."""
+        return Mesh(np.ascontiguousarray(x, dtype=float), self.faces)
+
+
+def icosphere(nsub: int, radius: float = 1.0, center=(0.0, 0.0, 0.0)) -> Mesh:
+    """Icosphere of ``nsub`` subdivisions, vertices projected onto the sphere.
+
+    nsub = 1..5 gives 42, 162, 642, 2562, 10242 nodes.
+    """
+    lo, hi = NSUB_RANGE
+    if not (isinstance(nsub, (int, np.integer)) and lo <= nsub <= hi):
+        raise ValueError(f"nsub must be an integer in {lo}..{hi}, got {nsub!r}")
+    import pyvista as pv
+
+    sphere = pv.Icosphere(nsub=int(nsub), radius=1.0)
+    x = np.asarray(sphere.points, dtype=float)
+    x /= np.linalg.norm(x, axis=1)[:, None]
+    faces = np.asarray(sphere.faces, dtype=np.int64).reshape(-1, 4)
+    if not np.all(faces[:, 0] == 3):
+        raise RuntimeError("pyvista icosphere is not purely triangular")
+    faces = np.ascontiguousarray(faces[:, 1:])
+    # Orient every triangle outward (normal · centroid > 0 on a sphere).
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), a + b + c) < 0
+    faces[inward] = faces[inward][:, ::-1]
+    return Mesh(radius * x + np.asarray(center, dtype=float), faces)
+
+
+def area_vectors(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Outward area vectors ½ (b − a) × (c − a), shape (M, 3)."""
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    return 0.5 * np.cross(b - a, c - a)
+
+
+def element_areas(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(area_vectors(x, faces), axis=1)
+
+
+def element_normals(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    av = area_vectors(x, faces)
+    return av / np.linalg.norm(av, axis=1)[:, None]
+
+
+def node_areas(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Barycentric node areas: one third of the area of each adjacent triangle."""
+    ar = element_areas(x, faces)
+    out = np.zeros(x.shape[0])
+    for k in range(3):
+        np.add.at(out, faces[:, k], ar / 3.0)
+    return out
+
+
+def node_normals(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals."""
+    av = area_vectors(x, faces)
+    out = np.zeros_like(x)
+    for k in range(3):
+        np.add.at(out, faces[:, k], av)
+    return out / np.linalg.norm(out, axis=1)[:, None]
+
+
+def volume_gradient(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """∂V/∂x_n of the enclosed volume, shape (N, 3).
+
+    For the face (a, b, c), V_face = a · (b × c)/6, so ∂V/∂a = (b × c)/6 etc.
+    A velocity u changes the discrete volume at rate Σ_n u_n · ∂V/∂x_n exactly.
+    """
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    g = np.zeros_like(x)
+    np.add.at(g, faces[:, 0], np.cross(b, c) / 6.0)
+    np.add.at(g, faces[:, 1], np.cross(c, a) / 6.0)
+    np.add.at(g, faces[:, 2], np.cross(a, b) / 6.0)
+    return g
+
+
+def volume(x: np.ndarray, faces: np.ndarray) -> float:
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    return float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
+
+
+def area(x: np.ndarray, faces: np.ndarray) -> float:
+    return float(element_areas(x, faces).sum())
+
+
+def centroid(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Volume centroid (first moment / volume)."""
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    vt = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    return (vt[:, None] * (a + b + c) / 4.0).sum(axis=0) / vt.sum()
+
+
+def second_moment(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Central volume second moment ∫_V (x − c)(x − c)ᵀ dV, shape (3, 3)."""
+    xc = x - centroid(x, faces)
+    p1, p2, p3 = xc[faces[:, 0]], xc[faces[:, 1]], xc[faces[:, 2]]
+    vt = np.einsum("ij,ij->i", p1, np.cross(p2, p3)) / 6.0
+    s = p1 + p2 + p3
+    m = (np.einsum("i,ij,ik->jk", vt, p1, p1) + np.einsum("i,ij,ik->jk", vt, p2, p2)
+         + np.einsum("i,ij,ik->jk", vt, p3, p3) + np.einsum("i,ij,ik->jk", vt, s, s))
+    return m / 20.0
+
+
+def ellipsoid_axes(x: np.ndarray, faces: np.ndarray):
+    """Semi-axes and axes of the ellipsoid with the same volume second moment.
+
+    Returns
+    -------
+    lengths : (3,) array, descending
+    axes : (3, 3) array, columns are the unit axes
+    """
+    m = second_moment(x, faces)
+    v = volume(x, faces)
+    w, vec = np.linalg.eigh(m)
+    order = np.argsort(w)[::-1]
+    return np.sqrt(5.0 * np.clip(w[order], 0.0, None) / v), vec[:, order]
+
+
+def taylor_deformation(x: np.ndarray, faces: np.ndarray):
+    """Taylor D = (L − B)/(L + B) and inclination θ (degrees) in the x–y plane.
+
+    L, B are the semi-axes of the equivalent ellipsoid in the flow–gradient
+    plane (the x–y block of the second moment, which holds a principal plane
+    in simple shear by symmetry); θ is the angle of the major axis from the
+    flow direction x, in (−90°, 90°].
+    """
+    m = second_moment(x, faces)[:2, :2]
+    v = volume(x, faces)
+    w, vec = np.linalg.eigh(m)
+    lmaj, lmin = np.sqrt(5.0 * np.clip(w[::-1], 0.0, None) / v)
+    ax = vec[:, 1]
+    theta = np.degrees(np.arctan2(ax[1], ax[0]))
+    if theta <= -90.0:
+        theta += 180.0
+    elif theta > 90.0:
+        theta -= 180.0
+    return float((lmaj - lmin) / (lmaj + lmin)), float(theta)
+
+
+def edge_lengths(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Lengths of the three edges of every triangle, shape (M, 3)."""
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    return np.stack([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
+                     np.linalg.norm(a - c, axis=1)], axis=1)
+
+
+def min_edge(x: np.ndarray, faces: np.ndarray) -> float:
+    return float(edge_lengths(x, faces).min())
+
+
+def element_quality(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Shape quality q = 4√3 A / Σ l² of each triangle (1 equilateral, → 0 degenerate)."""
+    ar = element_areas(x, faces)
+    l2 = (edge_lengths(x, faces) ** 2).sum(axis=1)
+    return 4.0 * np.sqrt(3.0) * ar / l2
+
+
+# ---------------------------------------------------------------- I/O
+def _meshio_mesh(mesh: Mesh, point_data=None):
+    import meshio
+
+    return meshio.Mesh(mesh.x, [("triangle", mesh.faces)], point_data=point_data or {})
+
+
+def write_vtu(path, mesh: Mesh, point_data=None) -> None:
+    """Write one snapshot as VTU (ParaView-ready), atomically."""
+    import meshio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    meshio.write(tmp, _meshio_mesh(mesh, point_data), file_format="vtu")
+    tmp.replace(path)
+
+
+def read_mesh(path) -> Mesh:
+    """Read a triangle mesh written by :func:`write_vtu` (or any meshio format)."""
+    import meshio
+
+    m = meshio.read(path)
+    tri = [c.data for c in m.cells if c.type == "triangle"]
+    if not tri:
+        raise ValueError(f"{path}: no triangle cells")
+    return Mesh(np.ascontiguousarray(m.points, dtype=float),
+                np.ascontiguousarray(np.concatenate(tri), dtype=np.int64))
+
+
+class SeriesWriter:
+    """XDMF time series of a mesh with moving vertices (one file + HDF5)."""
+
+    def __init__(self, path, mesh: Mesh):
+        import meshio
+
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._writer = meshio.xdmf.TimeSeriesWriter(str(self.path))
+        self._writer.__enter__()
+        self._writer.write_points_cells(mesh.x, [("triangle", mesh.faces)])
+        self._x0 = mesh.x.copy()
+
+    def write(self, t: float, x: np.ndarray, point_data=None) -> None:
+        # ParaView's "Warp By Vector" on `displacement` shows the moving surface.
+        data = {"displacement": np.asarray(x) - self._x0}
+        data.update(point_data or {})
+        self._writer.write_data(t, point_data=data)
+
+    def close(self) -> None:
+        self._writer.__exit__(None, None, None)

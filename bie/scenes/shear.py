@@ -1,0 +1,85 @@
+"""Scene ``shear``: one capsule in unbounded simple shear u∞ = y x̂ to its steady shape.
+
+Measures the Taylor deformation D = (L − B)/(L + B) and the inclination θ of
+the equivalent ellipsoid of the volume second moment (see :mod:`bie.mesh`),
+and the stresslet of the membrane forces.  For small Ca a neo-Hookean
+capsule with Ca = μγ̇a/G has D = (25/12) Ca and θ → 45°
+(Barthès-Biesel & Rallison 1981).  The steady shape is saved (VTU, with the
+rest positions) as the starting shape of the ``migrate`` and ``collide``
+scenes.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..capsule import Capsule, write_shape
+from ..flows import SimpleShear
+from ..greens import free_space
+from ..quadrature import QuadratureOptions
+from ..solver import DT_FACTOR, Solver
+from .base import Scene
+
+
+def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, dt: float | None = None,
+              dt_factor: float = DT_FACTOR, scheme: str = "rk2",
+              quadrature: QuadratureOptions | None = None, out=None, every: float = 0.1,
+              progress=None) -> dict:
+    """Run one capsule of capillary number ``ca`` to the strain ``strain``.
+
+    Returns a JSON-ready summary: ``D``, ``theta_deg``, ``stresslet`` (3 × 3),
+    ``D_drift`` (max − min of D over the last strain unit), ``volume_error``,
+    ``volume_removed``, ``steps``, ``dt`` (the last), ``wall_s``, and the
+    history of (strain, D, θ).  ``progress(message)`` receives progress lines.
+    """
+    if not (np.isfinite(ca) and ca > 0):
+        raise ValueError(f"Ca must be > 0, got {ca}")
+    if not (np.isfinite(strain) and strain >= 0):
+        raise ValueError(f"strain must be ≥ 0, got {strain}")
+    t_start = time.perf_counter()
+    cap = Capsule.sphere(nsub, ca)
+    scene = Scene([cap], SimpleShear(), free_space(), quadrature)
+    solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor)
+    hist = [(0.0, 0.0, 45.0)]
+    last_report = [time.perf_counter()]
+
+    def record(s: Solver):
+        x = s.positions()[0]
+        d, th = cap.taylor(x)
+        hist.append((s.t, d, th))
+        now = time.perf_counter()
+        if progress is not None and (now - last_report[0] > 2.0 or s.t >= strain - 1e-9):
+            el = now - t_start
+            eta = el * (strain - s.t) / max(s.t, 1e-12)
+            progress(f"shear Ca={ca:g} nsub={nsub}: strain {s.t:.2f}/{strain:g} D={d:.4f} "
+                     f"theta={th:.1f} deg elapsed {el:.1f}s remaining ~{eta:.0f}s")
+            last_report[0] = now
+
+    solver.run_until(strain, callback=record, every=every)
+    h = np.array(hist)
+    d, th = cap.taylor()
+    tail = h[h[:, 0] >= strain - 1.0 - 1e-9, 1] if strain >= 1.0 else h[:, 1]
+    summary = {
+        "scene": "shear",
+        "ca": ca,
+        "nsub": nsub,
+        "strain": solver.t,
+        "D": d,
+        "theta_deg": th,
+        "D_drift": float(tail.max() - tail.min()),
+        "stresslet": cap.stresslet().tolist(),
+        "volume_error": float(cap.volume() / cap.volume0 - 1.0),
+        "volume_removed": float(solver.volume_removed[0]),
+        "area_ratio": float(cap.area() / cap.area0),
+        "steps": solver.steps,
+        "dt": float(solver.fixed_dt or solver.auto_dt()),
+        "dt_factor": solver.dt_factor,
+        "scheme": scheme,
+        "wall_s": time.perf_counter() - t_start,
+        "history": {"strain": h[:, 0].tolist(), "D": h[:, 1].tolist(),
+                    "theta_deg": h[:, 2].tolist()},
+    }
+    if out is not None:
+        write_shape(out, cap)
+    return summary

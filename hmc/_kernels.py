@@ -1,0 +1,418 @@
+"""Numba kernels of the HMC sampler and of the master-equation operator.
+
+Flat ``@kernel`` functions on plain arrays; each has a plain-NumPy/Python
+reference (``*_ref``) that ``tests/hmc/test_kernels.py`` compares it with.
+
+Equations
+---------
+* Migration between events, dy/dt = v(y), with v piecewise linear through nodes
+  x_k.  On a segment v = v_0 + b (y - y_0) and the exact solution is
+  y(t) = y_0 + v_0 expm1(b t)/b; the time to reach the segment end y_e is
+  log(v(y_e)/v_0)/b.  Marching segment by segment is exact up to rounding (no step
+  size), and a zero of v inside a segment is approached, never crossed.
+* Exact Poisson process of pair collisions (Koura 1986; Bird 1994, ch. 11): the
+  pair (i, j) collides at rate |y_i - y_j|/L for |y_i - y_j| <= delta_cut.  The
+  majorant rate per pair is delta_cut/L, so candidates arrive at total rate
+  Lambda = N(N-1)/2 delta_cut/L with exponential waiting times, the pair is
+  uniform, and it is accepted with probability |delta|/delta_cut (null-collision
+  thinning).  Particles are advanced lazily (only when drawn, and all at
+  observation times), which is exact because v depends on y only.
+* Collision: y_i += sign(y_i - y_j) eta(y_i) Delta^{ab}(|delta|), likewise for j
+  with Delta^{ba}; eta = 1 - exp(-(d_w - 1)) (Kumar & Graham 2012).
+* Wall rule: a collision that would put a centre outside [1, H - 1] is mirrored
+  at the wall-contact plane (y -> 2 - y, or 2(H - 1) - y) and counted; migration
+  that reaches y = 1 or H - 1 stops there (zero flux) and is counted.
+* Master equation collision operator (finite volumes), see :mod:`hmc.master`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numba
+import numpy as np
+
+# One shared setting: cached (every workflow job is a fresh process) and GIL-free
+# so that independent replicas run on threads.
+kernel = functools.partial(numba.njit, cache=True, nogil=True)
+
+# counters returned by simulate()
+C_CANDIDATES, C_ACCEPTED, C_QUICK_REJECT, C_WALL_COLLISION, C_WALL_MIGRATION, C_OBS = range(6)
+
+
+@kernel
+def segment(x, n, q):
+    """Index k with x[k] <= q <= x[k+1], clamped to [0, n - 2] (binary search)."""
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if x[mid] <= q:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@kernel
+def interp(x, v, n, q):
+    """Piecewise-linear interpolation, held constant outside [x[0], x[n-1]]."""
+    if q <= x[0]:
+        return v[0]
+    if q >= x[n - 1]:
+        return v[n - 1]
+    k = segment(x, n, q)
+    return v[k] + (v[k + 1] - v[k]) * (q - x[k]) / (x[k + 1] - x[k])
+
+
+@kernel
+def flow(x, v, n, y, t):
+    """Exact solution of dy/dt = v(y) after time t; returns (y, hit_wall).
+
+    ``x[0]`` and ``x[n-1]`` are the wall-contact planes: a particle reaching one
+    stops there and ``hit_wall`` is 1 (0 if it was there already).
+    """
+    if t <= 0.0:
+        return y, 0
+    k = segment(x, n, y)
+    while True:
+        xl = x[k]
+        xr = x[k + 1]
+        b = (v[k + 1] - v[k]) / (xr - xl)
+        vy = v[k] + b * (y - xl)
+        if vy > 0.0:
+            target = xr
+            vt = v[k + 1]
+        elif vy < 0.0:
+            target = xl
+            vt = v[k]
+        else:
+            return y, 0
+        if vt * vy <= 0.0:
+            # a zero of v lies between y and the segment end (then b < 0): approached only
+            return y + vy * math.expm1(b * t) / b, 0
+        if b == 0.0:
+            tau = (target - y) / vy
+        else:
+            tau = math.log(vt / vy) / b
+        if tau > t:
+            if b == 0.0:
+                return y + vy * t, 0
+            return y + vy * math.expm1(b * t) / b, 0
+        t -= tau
+        moved = target != y
+        y = target
+        if vy > 0.0:
+            if k == n - 2:
+                return y, 1 if moved else 0
+            k += 1
+        else:
+            if k == 0:
+                return y, 1 if moved else 0
+            k -= 1
+
+
+@kernel
+def reflect(y, lo, hi):
+    """Mirror a centre that left [lo, hi] at the wall-contact plane; (y, count)."""
+    if y < lo:
+        y = 2.0 * lo - y
+        if y > hi:  # only for absurd displacements (> H - 2); keep it inside
+            y = hi
+        return y, 1
+    if y > hi:
+        y = 2.0 * hi - y
+        if y < lo:
+            y = lo
+        return y, 1
+    return y, 0
+
+
+@kernel
+def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+             seed, migrate, displace, record_cap):
+    """Run the exact HMC process from configuration ``y`` (modified in place).
+
+    Parameters
+    ----------
+    y, sp : float64[N], int64[N]
+        Positions (in [1, H-1]) and species index (0..ns-1).
+    vx, vv, vn : float64[ns, m], float64[ns, m], int64[ns]
+        Velocity nodes/values/lengths per species (nodes span [1, H-1]).
+    dx, dv, dn : float64[ns*ns, m], ..., int64[ns*ns]
+        Delta^{ab}(delta) nodes/values/lengths, pair index a*ns + b.
+    n_obs, obs_every : int, float
+        Observations at t = obs_every, 2 obs_every, ..., n_obs obs_every.
+    n_bins, block : int
+        Histogram bins over [1, H-1]; histograms summed over ``block`` observations.
+    seed : int
+        Seeds numba's Mersenne Twister (same stream as ``np.random.seed``).
+    migrate, displace : bool
+        Switch migration / collision displacements off (for tests).
+    record_cap : int
+        Store the times of the first ``record_cap`` accepted collisions.
+
+    Returns
+    -------
+    dsum : float64[n_obs, ns]      sum over the species of |y - H/2| at each observation
+    hist : int64[n_blocks, ns, n_bins]
+    counts : int64[6]              see the C_* constants
+    times : float64[record_cap]
+    """
+    np.random.seed(seed)
+    N = y.shape[0]
+    lo = 1.0
+    hi = H - 1.0
+    half = 0.5 * H
+    bw = (hi - lo) / n_bins
+    n_blocks = (n_obs + block - 1) // block
+    dsum = np.zeros((n_obs, ns))
+    hist = np.zeros((n_blocks, ns, n_bins), dtype=np.int64)
+    counts = np.zeros(6, dtype=np.int64)
+    times = np.zeros(record_cap)
+    tlast = np.zeros(N)
+    vmax = 0.0
+    for a in range(ns):
+        for k in range(vn[a]):
+            vmax = max(vmax, abs(vv[a, k]))
+    if not migrate:
+        vmax = 0.0
+    lam = 0.5 * N * (N - 1) * delta_cut / L
+    t = 0.0
+    iobs = 0
+    next_obs = obs_every
+    n_rec = 0
+    while iobs < n_obs:
+        t += -math.log(1.0 - np.random.random()) / lam
+        while t >= next_obs and iobs < n_obs:
+            # observation: bring everybody to next_obs
+            for p in range(N):
+                a = sp[p]
+                if migrate:
+                    y[p], h = flow(vx[a], vv[a], vn[a], y[p], next_obs - tlast[p])
+                    counts[C_WALL_MIGRATION] += h
+                tlast[p] = next_obs
+                dsum[iobs, a] += abs(y[p] - half)
+                b = int((y[p] - lo) / bw)
+                if b >= n_bins:
+                    b = n_bins - 1
+                if b < 0:
+                    b = 0
+                hist[iobs // block, a, b] += 1
+            iobs += 1
+            counts[C_OBS] += 1
+            next_obs = (iobs + 1) * obs_every
+        if iobs >= n_obs:
+            break
+        i = int(np.random.random() * N)
+        j = int(np.random.random() * (N - 1))
+        if j >= i:
+            j += 1
+        thresh = np.random.random() * delta_cut  # accept iff |delta| < thresh
+        counts[C_CANDIDATES] += 1
+        if migrate:
+            # rigorous lower bound of |delta| without moving anybody: most
+            # candidates are rejected here (a null collision changes nothing)
+            bound = vmax * ((t - tlast[i]) + (t - tlast[j])) * (1.0 + 1e-9) + 1e-12
+            if abs(y[i] - y[j]) - bound >= thresh:
+                counts[C_QUICK_REJECT] += 1
+                continue
+            ai = sp[i]
+            aj = sp[j]
+            y[i], h = flow(vx[ai], vv[ai], vn[ai], y[i], t - tlast[i])
+            counts[C_WALL_MIGRATION] += h
+            y[j], h = flow(vx[aj], vv[aj], vn[aj], y[j], t - tlast[j])
+            counts[C_WALL_MIGRATION] += h
+            tlast[i] = t
+            tlast[j] = t
+        d = abs(y[i] - y[j])
+        if d >= thresh:
+            continue
+        counts[C_ACCEPTED] += 1
+        if n_rec < record_cap:
+            times[n_rec] = t
+            n_rec += 1
+        if displace:
+            ai = sp[i]
+            aj = sp[j]
+            if y[i] > y[j]:
+                s = 1.0
+            elif y[i] < y[j]:
+                s = -1.0
+            else:
+                s = 1.0 if np.random.random() < 0.5 else -1.0
+            pij = ai * ns + aj
+            pji = aj * ns + ai
+            Di = interp(dx[pij], dv[pij], dn[pij], d)
+            Dj = interp(dx[pji], dv[pji], dn[pji], d)
+            ei = 1.0 - math.exp(-(min(y[i], H - y[i]) - 1.0))
+            ej = 1.0 - math.exp(-(min(y[j], H - y[j]) - 1.0))
+            yi = y[i] + s * ei * Di
+            yj = y[j] - s * ej * Dj
+            y[i], h = reflect(yi, lo, hi)
+            counts[C_WALL_COLLISION] += h
+            y[j], h = reflect(yj, lo, hi)
+            counts[C_WALL_COLLISION] += h
+    return dsum, hist, counts, times
+
+
+# --------------------------------------------------------------------------- master
+
+
+@kernel
+def collision_assemble(Na, Nb, scale, k_idx, l_idx, w, t0, f, F, J, oa, ob, with_jacobian):
+    """Add the (a, b) collision term to F and its Jacobian to J (dense).
+
+    Node q moves rate r = scale w_q Na[k_q] Nb[l_q] out of cell k_q of species a
+    and deposits it at cells t0_q (fraction 1 - f_q) and t0_q + 1 (fraction f_q).
+    Rows/columns of species a start at ``oa``, of species b at ``ob``.
+    """
+    for q in range(k_idx.shape[0]):
+        k = k_idx[q]
+        l = l_idx[q]
+        t = t0[q]
+        g = f[q]
+        wq = scale * w[q]
+        r_own = wq * Nb[l]  # d rate / d Na[k]
+        r_par = wq * Na[k]  # d rate / d Nb[l]
+        r = r_own * Na[k]
+        F[oa + k] -= r
+        F[oa + t] += r * (1.0 - g)
+        F[oa + t + 1] += r * g
+        if with_jacobian:
+            J[oa + k, oa + k] -= r_own
+            J[oa + t, oa + k] += r_own * (1.0 - g)
+            J[oa + t + 1, oa + k] += r_own * g
+            J[oa + k, ob + l] -= r_par
+            J[oa + t, ob + l] += r_par * (1.0 - g)
+            J[oa + t + 1, ob + l] += r_par * g
+
+
+# ----------------------------------------------------------------- NumPy references
+
+
+def flow_ref(x, v, y, t):
+    """Vectorised NumPy version of :func:`flow` (positions ``y`` after time ``t``)."""
+    x = np.asarray(x, float)
+    v = np.asarray(v, float)
+    y = np.array(y, dtype=float, ndmin=1)
+    t = np.broadcast_to(np.asarray(t, float), y.shape).copy()
+    hit = np.zeros(y.shape, dtype=np.int64)
+    n = x.size
+    k = np.clip(np.searchsorted(x, y, side="right") - 1, 0, n - 2)
+    active = t > 0
+    for _ in range(2 * n + 2):
+        if not active.any():
+            break
+        xl, xr = x[k], x[k + 1]
+        b = (v[k + 1] - v[k]) / (xr - xl)
+        vy = v[k] + b * (y - xl)
+        right = vy > 0
+        target = np.where(right, xr, xl)
+        vt = np.where(right, v[k + 1], v[k])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            stop = active & ((vy == 0) | (vt * vy <= 0))
+            safe_b = np.where(b == 0, 1.0, b)
+            tau = np.where(b == 0, (target - y) / np.where(vy == 0, 1.0, vy),
+                           np.log(np.where(stop, 1.0, vt / np.where(vy == 0, 1.0, vy))) / safe_b)
+            inside = active & ~stop & (tau > t)
+            arrive = active & ~stop & ~inside
+            move = stop | inside
+            dy = np.where(b == 0, vy * t, vy * np.expm1(b * t) / safe_b)
+        y = np.where(move & (vy != 0), y + dy, y)
+        active &= ~move
+        wall = arrive & ((right & (k == n - 2)) | (~right & (k == 0)))
+        hit += (wall & (target != y)).astype(np.int64)
+        t = np.where(arrive, t - tau, t)
+        y = np.where(arrive, target, y)
+        active &= ~wall
+        k = np.where(arrive & ~wall, np.where(right, k + 1, k - 1), k)
+    return y, hit
+
+
+def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+                 seed, migrate=True, displace=True):
+    """Eager Python reference of :func:`simulate` (same random stream).
+
+    Every particle is moved at every candidate (no lazy update, no quick
+    rejection), with :func:`flow_ref`; ``vcurves[a]`` and ``dcurves[a*ns+b]`` are
+    (x, v) node arrays.  Meant for short runs only.
+    """
+    np.random.seed(seed)
+    y = np.array(y, dtype=float)
+    N = y.size
+    lo, hi = 1.0, H - 1.0
+    bw = (hi - lo) / n_bins
+    dsum = np.zeros((n_obs, ns))
+    hist = np.zeros(((n_obs + block - 1) // block, ns, n_bins), dtype=np.int64)
+    counts = np.zeros(6, dtype=np.int64)
+    lam = 0.5 * N * (N - 1) * delta_cut / L
+    t_now, t, iobs = 0.0, 0.0, 0
+
+    def advance(to):
+        nonlocal y
+        if migrate:
+            for a in range(ns):
+                m = sp == a
+                y[m], h = flow_ref(vcurves[a][0], vcurves[a][1], y[m], to - t_now)
+                counts[C_WALL_MIGRATION] += h.sum()
+
+    while iobs < n_obs:
+        t += -np.log(1.0 - np.random.random()) / lam
+        while t >= (iobs + 1) * obs_every and iobs < n_obs:
+            to = (iobs + 1) * obs_every
+            advance(to)
+            t_now = to
+            for a in range(ns):
+                m = sp == a
+                dsum[iobs, a] = np.abs(y[m] - H / 2).sum()
+                b = np.clip(((y[m] - lo) / bw).astype(int), 0, n_bins - 1)
+                np.add.at(hist[iobs // block, a], b, 1)
+            iobs += 1
+            counts[C_OBS] += 1
+        if iobs >= n_obs:
+            break
+        i = int(np.random.random() * N)
+        j = int(np.random.random() * (N - 1))
+        j += j >= i
+        thresh = np.random.random() * delta_cut
+        counts[C_CANDIDATES] += 1
+        advance(t)
+        t_now = t
+        d = abs(y[i] - y[j])
+        if d >= thresh:
+            continue
+        counts[C_ACCEPTED] += 1
+        if displace:
+            s = np.sign(y[i] - y[j])
+            if s == 0:
+                s = 1.0 if np.random.random() < 0.5 else -1.0
+            ai, aj = sp[i], sp[j]
+            Di = np.interp(d, *dcurves[ai * ns + aj])
+            Dj = np.interp(d, *dcurves[aj * ns + ai])
+            eta = 1.0 - np.exp(-(np.minimum(y[[i, j]], H - y[[i, j]]) - 1.0))
+            new = np.array([y[i] + s * eta[0] * Di, y[j] - s * eta[1] * Dj])
+            for q, p in enumerate((i, j)):
+                yy = new[q]
+                if yy < lo or yy > hi:
+                    counts[C_WALL_COLLISION] += 1
+                    yy = np.clip(2 * lo - yy if yy < lo else 2 * hi - yy, lo, hi)
+                y[p] = yy
+    return dsum, hist, counts, y
+
+
+def collision_assemble_ref(Na, Nb, scale, k_idx, l_idx, w, t0, f, size, oa, ob):
+    """NumPy reference of :func:`collision_assemble` starting from zeros: (F, J)."""
+    F = np.zeros(size)
+    J = np.zeros((size, size))
+    r_own = scale * w * Nb[l_idx]
+    r_par = scale * w * Na[k_idx]
+    r = r_own * Na[k_idx]
+    np.add.at(F, oa + k_idx, -r)
+    np.add.at(F, oa + t0, r * (1 - f))
+    np.add.at(F, oa + t0 + 1, r * f)
+    for rows, vals in ((oa + k_idx, -1.0), (oa + t0, 1 - f), (oa + t0 + 1, f)):
+        np.add.at(J, (rows, oa + k_idx), r_own * vals)
+        np.add.at(J, (rows, ob + l_idx), r_par * vals)
+    return F, J

@@ -1,0 +1,118 @@
+"""Observables of the margination model and their statistical errors.
+
+Definitions (Kumar & Graham 2012, Fig. 2; DESIGN.md "hmc: the models"):
+
+* d-hat_alpha = 2 d-bar_alpha / H, d-bar_alpha = mean |y - H/2| over species alpha
+  (distance from the centreline, 0 at the centre, 1 - 2a/H at wall contact);
+* n-hat_alpha(y) = n_alpha(y) / n0^alpha, rescaled to mean 1 over the accessible
+  region a <= y <= H - a (where the centres live):
+  n-hat = p_alpha(y) (H - 2a), p_alpha the probability density of a centre;
+* Delta d-hat = d-hat(mixture) - d-hat(pure suspension), errors in quadrature.
+
+Statistics:
+
+* burn-in: MSER-5 (White 1997; White, Cobb & Spratt 2000), the truncation point
+  d* minimising the squared standard error of the mean of the remaining
+  5-observation batch means, searched over the first half of the series;
+* error of the mean of a stationary correlated series: non-overlapping batch means
+  (Flyvbjerg & Petersen 1989; Bird 1994 uses the same for DSMC sampling), with a
+  fixed number of batches;
+* independent replicas: mean weighted by stationary length, errors combined as
+  sqrt(sum w_r^2 err_r^2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+N_BATCHES = 20
+
+
+def _finite(name, x):
+    x = np.asarray(x, dtype=float)
+    if not np.all(np.isfinite(x)):
+        raise FloatingPointError(f"{name}: non-finite values")
+    return x
+
+
+def mser(series, batch: int = 5) -> int:
+    """MSER-``batch`` truncation point (in observations) of a 1-D or 2-D series.
+
+    For a 2-D array (observations x channels) each column is treated separately
+    and the largest truncation is returned, so that every channel is stationary.
+    """
+    x = _finite("mser", series)
+    if x.ndim == 2:
+        return max(mser(x[:, c], batch) for c in range(x.shape[1]))
+    nb = x.size // batch
+    if nb < 4:
+        return 0
+    z = x[: nb * batch].reshape(nb, batch).mean(axis=1)
+    # MSER statistic for truncation d (in batches): var(z[d:]) / (nb - d)
+    rev = z[::-1]
+    cnt = np.arange(1, nb + 1)
+    s1 = np.cumsum(rev)[::-1]
+    s2 = np.cumsum(rev**2)[::-1]
+    m = cnt[::-1]
+    var = s2 / m - (s1 / m) ** 2
+    stat = var / m
+    dmax = nb // 2
+    d = int(np.argmin(stat[: dmax + 1]))
+    return d * batch
+
+
+def batch_means(x, n_batches: int = N_BATCHES):
+    """Mean and batch-means standard error of a stationary series (axis 0).
+
+    Returns (mean, err); ``err`` is NaN-free and raises if fewer than 2 batches.
+    """
+    x = _finite("batch_means", x)
+    n = x.shape[0]
+    if n < 2 * n_batches:
+        n_batches = max(2, n // 2)
+    if n < 2:
+        raise ValueError("batch_means needs at least 2 observations")
+    b = n // n_batches
+    z = x[: b * n_batches].reshape((n_batches, b) + x.shape[1:]).mean(axis=1)
+    mean = x[: b * n_batches].mean(axis=0)
+    err = z.std(axis=0, ddof=1) / np.sqrt(n_batches)
+    return mean, err
+
+
+def combine(means, errs, weights=None):
+    """Combine independent estimates: weighted mean, sqrt(sum w^2 err^2)."""
+    means = _finite("combine", means)
+    errs = _finite("combine", errs)
+    w = np.ones(means.shape[0]) if weights is None else np.asarray(weights, float)
+    w = w / w.sum()
+    shape = (-1,) + (1,) * (means.ndim - 1)
+    w = w.reshape(shape)
+    return (w * means).sum(axis=0), np.sqrt((w**2 * errs**2).sum(axis=0))
+
+
+def dhat_from_dsum(dsum, counts, H):
+    """d-hat series (observations x species) from sums of |y - H/2|."""
+    return 2.0 * np.asarray(dsum) / (np.asarray(counts, float) * H)
+
+
+def nhat_from_counts(counts, H):
+    """n-hat per bin from bin counts over [1, H-1] (last axis = bins).
+
+    n-hat = (count fraction / bin width) (H - 2): mean 1 over the bins.
+    """
+    c = np.asarray(counts, dtype=float)
+    tot = c.sum(axis=-1, keepdims=True)
+    if np.any(tot <= 0):
+        raise ValueError("nhat_from_counts: empty histogram")
+    nb = c.shape[-1]
+    return c / tot * nb
+
+
+def bin_centres(H, n_bins):
+    e = np.linspace(1.0, H - 1.0, n_bins + 1)
+    return 0.5 * (e[1:] + e[:-1])
+
+
+def delta_dhat(d_mix, err_mix, d_pure, err_pure):
+    """Delta d-hat = d-hat(mixture) - d-hat(pure), errors in quadrature."""
+    return d_mix - d_pure, float(np.hypot(err_mix, err_pure))

@@ -1,0 +1,241 @@
+"""Hydrodynamic Monte Carlo (HMC) sampler of the margination master equation.
+
+Kumar & Graham (2012), "Formulation": N_p particle heights y_i in the slit, each
+standing for a row of particles with mean spacing L = N_p/(n0 H) in x.  The pair
+(i, j) with |delta| = |y_i - y_j| <= delta_cut collides at rate gamma-dot |delta|/L
+(the footnote's nu = 0.5 int int n(y) int n(y + delta) |delta| ddelta dy dx is the
+sum of these rates), which is sampled exactly with Koura's (1986) null-collision
+scheme (see Bird 1994, sec. 11.1): candidates at the majorant rate
+Lambda = N_p (N_p - 1)/2 * delta_cut/L with exponential waiting times, a uniform
+pair, acceptance |delta|/delta_cut.  Between events every particle migrates with
+dy/dt = v^{alpha,s}(y), integrated exactly (piecewise-linear v, see
+:mod:`hmc._kernels`); at an accepted collision
+
+    y_i += sign(y_i - y_j) eta(y_i) Delta^{alpha beta}(|delta|),
+    y_j += sign(y_j - y_i) eta(y_j) Delta^{beta alpha}(|delta|).
+
+Wall rule (documented, counted): a collision that would put a centre outside
+[a, H - a] is mirrored at the wall-contact plane; migration reaching it stops
+there.  The master equation (:mod:`hmc.master`) uses the same rule.
+
+Initial state: centres uniform on [1, H - 1], species assigned at random.
+Observation every ``obs_every`` strain units; burn-in by MSER-5 on the d-hat series,
+errors by batch means over the stationary window, independent replicas combined
+(:mod:`hmc.observables`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from . import _kernels as K
+from . import observables as obs
+from .tables import Model, present_species
+
+DEFAULT_OBS_EVERY = 2.0
+DEFAULT_BINS = 40
+
+
+def species_numbers(xf: float, n_particles: int, species) -> dict:
+    """Particles per present species: N_f = round(X_f N_p), at least 1 of each."""
+    if len(species) == 1:
+        return {species[0]: n_particles}
+    nf = int(round(xf * n_particles))
+    nf = min(max(nf, 1), n_particles - 1)
+    return {"s": n_particles - nf, "f": nf}
+
+
+def pack_model(model: Model):
+    """Flat arrays for the kernel: velocity and Delta curves padded to equal length."""
+    sp = model.species
+    ns = len(sp)
+    vc = [model.velocity[a] for a in sp]
+    dc = [model.displacement[a + b] for a in sp for b in sp]
+    m = max(max(c.x.size for c in vc), max(c.x.size for c in dc))
+
+    def pad(curves):
+        X = np.zeros((len(curves), m))
+        V = np.zeros((len(curves), m))
+        n = np.zeros(len(curves), dtype=np.int64)
+        for r, c in enumerate(curves):
+            X[r, : c.x.size], V[r, : c.x.size], n[r] = c.x, c.v, c.x.size
+            X[r, c.x.size:] = c.x[-1]
+            V[r, c.x.size:] = c.v[-1]
+        return X, V, n
+
+    return (ns,) + pad(vc) + pad(dc)
+
+
+def _check(model, n0, n_particles, strain, obs_every):
+    if not (n0 > 0 and math.isfinite(n0)):
+        raise ValueError(f"n0 must be > 0, got {n0}")
+    if int(n_particles) != n_particles or n_particles < 2:
+        raise ValueError(f"N_p must be an integer >= 2, got {n_particles}")
+    if not (strain > 0 and math.isfinite(strain)):
+        raise ValueError(f"strain must be > 0, got {strain}")
+    if not (obs_every > 0 and strain / obs_every >= 40):
+        raise ValueError(f"need strain/obs_every >= 40 observations, got {strain}/{obs_every}")
+    if len(model.species) == 2 and n_particles < 2:
+        raise ValueError("a mixture needs N_p >= 2")
+
+
+def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_every=DEFAULT_OBS_EVERY,
+            n_bins=DEFAULT_BINS, block=None, migrate=True, displace=True, record_cap=0, y0=None):
+    """One raw HMC trajectory (no statistics); returns a dict of arrays.
+
+    ``seed`` is an int or a ``np.random.SeedSequence``; it fixes both the initial
+    configuration and the kernel's random stream.
+    """
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(int(seed))
+    k_seed = int(ss.generate_state(1, dtype=np.uint32)[0])
+    rng = np.random.default_rng(ss)
+    H = model.H
+    nums = species_numbers(model.xf, n_particles, model.species)
+    sp = np.concatenate([np.full(nums[a], q, dtype=np.int64) for q, a in enumerate(model.species)])
+    rng.shuffle(sp)
+    y = rng.uniform(1.0, H - 1.0, n_particles) if y0 is None else np.array(y0, dtype=float)
+    if y.shape != (n_particles,) or np.any(y < 1.0) or np.any(y > H - 1.0):
+        raise ValueError("initial positions must be N_p values in [1, H-1]")
+    L = n_particles / (n0 * H)
+    n_obs = int(round(strain / obs_every))
+    block = block or max(1, n_obs // 400)
+    ns, vx, vv, vn, dx, dv, dn = pack_model(model)
+    dsum, hist, counts, times = K.simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, model.delta_cut, L, n_obs,
+                                           float(obs_every), int(n_bins), int(block), k_seed, bool(migrate),
+                                           bool(displace), int(record_cap))
+    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(dsum))):
+        raise FloatingPointError("HMC produced non-finite positions")
+    n_a = np.array([nums[a] for a in model.species], dtype=float)
+    return dict(y=y, sp=sp, dhat=obs.dhat_from_dsum(dsum, n_a, H), hist=hist, counts=counts,
+                times=times[: min(record_cap, int(counts[K.C_ACCEPTED]))], block=block, n_obs=n_obs,
+                obs_every=float(obs_every), L=L, numbers=nums)
+
+
+def _stationary(raw, burn_in=None):
+    """Burn-in (observations, rounded up to a histogram block) and statistics."""
+    block = raw["block"]
+    d = obs.mser(raw["dhat"]) if burn_in is None else int(round(burn_in / raw["obs_every"]))
+    b0 = -(-d // block)
+    n_full = raw["n_obs"] // block  # only complete blocks for histograms
+    if n_full - b0 < 4:
+        raise ValueError("stationary window too short: increase strain")
+    start = b0 * block
+    dh, dh_err = obs.batch_means(raw["dhat"][start: n_full * block])
+    nh_blocks = obs.nhat_from_counts(raw["hist"][b0:n_full], 1.0)
+    nh, nh_err = obs.batch_means(nh_blocks)
+    return dict(burn_obs=start, burn_strain=start * raw["obs_every"], n_stat=n_full * block - start,
+                dhat=dh, dhat_err=dh_err, nhat=nh, nhat_err=nh_err)
+
+
+def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, seed: int = 1, replicas: int = 1,
+        threads: int = 1, obs_every: float = DEFAULT_OBS_EVERY, n_bins: int = DEFAULT_BINS, burn_in=None,
+        migrate=True, displace=True) -> dict:
+    """Run ``replicas`` independent HMC replicas and combine them.
+
+    Parameters
+    ----------
+    model : hmc.tables.Model
+        From :func:`hmc.tables.suspension`.
+    n0 : float
+        Mean area number density (a^-2) of all particles.
+    n_particles : int
+        N_p per replica (>= 2).
+    strain : float
+        Simulated strain gamma-dot t per replica (including burn-in).
+    seed : int
+        Master seed; replica r uses child r of ``np.random.SeedSequence(seed)``.
+    replicas, threads : int
+        Replicas run on ``threads`` threads (GIL-free kernel).
+    obs_every : float
+        Strain between observations.
+    n_bins : int
+        Histogram bins over [1, H - 1].
+    burn_in : float or None
+        Strain to discard; None detects it (MSER-5) per replica.
+
+    Returns
+    -------
+    dict (JSON-ready): ``dhat``, ``dhat_err`` per species, ``nhat`` (bin centres
+    ``y`` and per species values/errors), ``collisions``, ``candidates``,
+    ``rejected``, ``wall_events``, ``burn_in``, ``wall_time_s`` and parameters.
+    """
+    _check(model, n0, n_particles, strain, obs_every)
+    if replicas < 1 or threads < 1:
+        raise ValueError("replicas and threads must be >= 1")
+    t0 = time.perf_counter()
+    seeds = np.random.SeedSequence(int(seed)).spawn(int(replicas))
+
+    def one(s):
+        raw = replica(model, n0, n_particles, strain, s, obs_every, n_bins, migrate=migrate, displace=displace)
+        return raw, _stationary(raw, burn_in)
+
+    if threads > 1 and replicas > 1:
+        with ThreadPoolExecutor(max_workers=int(threads)) as ex:
+            res = list(ex.map(one, seeds))
+    else:
+        res = [one(s) for s in seeds]
+    wall = time.perf_counter() - t0
+    w = np.array([st["n_stat"] for _, st in res], dtype=float)
+    dh, dh_err = obs.combine([st["dhat"] for _, st in res], [st["dhat_err"] for _, st in res], w)
+    nh, nh_err = obs.combine([st["nhat"] for _, st in res], [st["nhat_err"] for _, st in res], w)
+    counts = sum(raw["counts"] for raw, _ in res)
+    sp = model.species
+    raw0 = res[0][0]
+    out = {
+        "model": "hmc",
+        "species": list(sp),
+        "xf": model.xf,
+        "xf_actual": raw0["numbers"].get("f", 0) / n_particles,
+        "numbers": raw0["numbers"],
+        "xi": model.xi,
+        "case": model.case,
+        "n0": float(n0),
+        "H": model.H,
+        "L": raw0["L"],
+        "delta_cut": model.delta_cut,
+        "n_particles": int(n_particles),
+        "strain": float(strain),
+        "obs_every": float(obs_every),
+        "seed": int(seed),
+        "replicas": int(replicas),
+        "threads": int(threads),
+        "dhat": {a: float(dh[q]) for q, a in enumerate(sp)},
+        "dhat_err": {a: float(dh_err[q]) for q, a in enumerate(sp)},
+        "dhat_replicas": {a: [float(st["dhat"][q]) for _, st in res] for q, a in enumerate(sp)},
+        "nhat": {"y": obs.bin_centres(model.H, n_bins).tolist(),
+                 **{a: nh[q].tolist() for q, a in enumerate(sp)},
+                 **{a + "_err": nh_err[q].tolist() for q, a in enumerate(sp)}},
+        "candidates": int(counts[K.C_CANDIDATES]),
+        "collisions": int(counts[K.C_ACCEPTED]),
+        "rejected": int(counts[K.C_CANDIDATES] - counts[K.C_ACCEPTED]),
+        "wall_events": {"collision": int(counts[K.C_WALL_COLLISION]),
+                        "migration": int(counts[K.C_WALL_MIGRATION]),
+                        "total": int(counts[K.C_WALL_COLLISION] + counts[K.C_WALL_MIGRATION])},
+        "wall_rule": "collision beyond a or H-a mirrored at that plane; migration stops there",
+        "burn_in": {"strain": [float(st["burn_strain"]) for _, st in res],
+                    "max_fraction": float(max(st["burn_strain"] for _, st in res) / strain),
+                    "method": "MSER-5 on d-hat" if burn_in is None else "fixed"},
+        "stationary_strain": float(w.sum() * obs_every),
+        "wall_time_s": wall,
+    }
+    _check_finite(out)
+    return out
+
+
+def _check_finite(d, where="result"):
+    """No silent NaN: every number in the result must be finite."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            _check_finite(v, f"{where}.{k}")
+    elif isinstance(d, (list, tuple)):
+        for v in d:
+            _check_finite(v, where)
+    elif isinstance(d, float) and not math.isfinite(d):
+        raise FloatingPointError(f"non-finite value in {where}")
+
+
+__all__ = ["run", "replica", "species_numbers", "pack_model", "present_species"]

@@ -1,0 +1,393 @@
+"""Input tables of the margination model and the suspension model built from them.
+
+Implements (Kumar & Graham 2012, "Formulation" and "Pair collisions and wall
+induced migration"; DESIGN.md "Tables" and "hmc: the models"):
+
+* the six CSV tables ``migration_<s|f>.csv`` (columns ``y,vm``) and
+  ``collision_<ss|ff|sf|fs>.csv`` (columns ``delta,Delta``), validated row by row;
+* interpolation: piecewise linear through the table points (default) or monotone
+  cubic (PCHIP, Fritsch & Carlson 1980) resampled on a fine grid.  Both end up as a
+  piecewise-linear :class:`Curve`, the only representation the sampler and the
+  master equation see, so that both solve exactly the same model;
+* antisymmetrisation of v_m about the centreline:
+  v(y) <- [v(y) - v(H - y)] / 2 on a node set symmetric about H/2;
+  beyond the tabulated range v_m is extrapolated linearly to the wall-contact
+  planes y = a and y = H - a;
+* collision displacement Delta(delta) on 0 <= delta <= delta_cut: held constant
+  below the first and above the last tabulated offset, and Delta = 0 for
+  delta > delta_cut (the rate is zero there anyway);
+* case transformations (paper, Fig. 3/4):
+  A  unchanged;
+  B  v^s, v^f -> (v^s + v^f)/2 and Delta^ss, Delta^ff -> (Delta^ss + Delta^ff)/2;
+  C  all four Delta -> (Delta^ss + Delta^ff + Delta^sf + Delta^fs)/4;
+* suspension migration velocity (applied after the case):
+  v^{alpha,s} = xi v^alpha + (1 - xi) sum_beta X_beta v^beta;
+* wall damping factor of collision displacements
+  eta(y) = 1 - exp(-(d_w - a)/a),  d_w = min(y, H - y).
+
+Units: lengths in a (so a = 1), velocities in gamma-dot a.  Species ``s`` (stiff)
+and ``f`` (floppy); X_f is the floppy number fraction.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+SPECIES = ("s", "f")
+PAIRS = ("ss", "ff", "sf", "fs")
+CASES = ("A", "B", "C")
+DELTA_CUT = 2.5
+A_RADIUS = 1.0
+_TOL = 1e-9
+
+MIGRATION_RULE = "migration_table"
+COLLISION_RULE = "collision_table"
+
+
+class TableError(ValueError):
+    """A table is missing or invalid; the message names file, row and problem."""
+
+
+@dataclass(frozen=True)
+class Curve:
+    """Piecewise-linear function through nodes ``x`` (strictly increasing).
+
+    Outside ``[x[0], x[-1]]`` it is held constant (``np.interp``); callers build
+    curves whose nodes span the whole domain they are used on.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+
+    def __post_init__(self):
+        x = np.ascontiguousarray(self.x, dtype=float)
+        v = np.ascontiguousarray(self.v, dtype=float)
+        if x.ndim != 1 or x.shape != v.shape or x.size < 2:
+            raise ValueError("Curve needs two 1-D arrays of equal length >= 2")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v))):
+            raise ValueError("Curve nodes/values must be finite")
+        if np.any(np.diff(x) <= 0):
+            raise ValueError("Curve nodes must be strictly increasing")
+        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "v", v)
+
+    def __call__(self, q):
+        return np.interp(q, self.x, self.v)
+
+
+def combine(curves, weights) -> Curve:
+    """Exact linear combination sum_i w_i c_i of piecewise-linear curves.
+
+    The result lives on the union of the nodes, where every input is linear in
+    between, so the combination is exact (no resampling error).
+    """
+    x = np.unique(np.concatenate([c.x for c in curves]))
+    v = sum(w * c(x) for c, w in zip(curves, weights))
+    return Curve(x, v)
+
+
+@dataclass(frozen=True)
+class Tables:
+    """Validated, interpolated tables for a slit of width ``H``.
+
+    ``migration[sp]`` is the antisymmetrised isolated-particle v_m on
+    ``[1, H - 1]``; ``collision[pair]`` is Delta on ``[0, delta_cut]``.
+    Only the species passed to :func:`load_tables` are present.
+    """
+
+    H: float
+    delta_cut: float
+    species: tuple
+    migration: dict = field(default_factory=dict)
+    collision: dict = field(default_factory=dict)
+    interp: str = "linear"
+    folder: str = ""
+
+
+@dataclass(frozen=True)
+class Model:
+    """The suspension model actually simulated (after case and xi mixing).
+
+    ``species`` are the species present (``("s",)``, ``("f",)`` or ``("s", "f")``);
+    ``velocity[sp]`` is v^{sp,s}(y) and ``displacement[ab]`` is Delta^{ab}(delta)
+    for ordered pairs of present species.
+    """
+
+    H: float
+    delta_cut: float
+    species: tuple
+    xf: float
+    xi: float
+    case: str
+    velocity: dict
+    displacement: dict
+
+    @property
+    def fractions(self):
+        """Number fraction of each present species."""
+        return {"s": 1.0 - self.xf, "f": self.xf}
+
+
+def slit_width(confinement: float) -> float:
+    """H = 2a / (2a/H) in units of a."""
+    if not (confinement > 0 and confinement < 1):
+        raise ValueError(f"confinement 2a/H must be in (0, 1), got {confinement}")
+    return 2.0 / confinement
+
+
+def wall_factor(y, H):
+    """eta = 1 - exp(-(d_w - 1)), d_w = min(y, H - y) (lengths in a)."""
+    y = np.asarray(y, dtype=float)
+    dw = np.minimum(y, H - y)
+    return 1.0 - np.exp(-(dw - 1.0))
+
+
+def _read_table(path: Path, columns, rule):
+    """Read two named columns; errors name file, line and problem."""
+    where = f"{path} (produced by workflow rule `{rule}`)"
+    if not path.is_file():
+        raise TableError(f"missing table {where}")
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    if not rows:
+        raise TableError(f"{where}: line 1: empty file, expected header {','.join(columns)}")
+    header = [c.strip() for c in rows[0]]
+    idx = []
+    for c in columns:
+        if c not in header:
+            raise TableError(f"{where}: line 1: missing column '{c}' (header is {','.join(header)})")
+        idx.append(header.index(c))
+    data = []
+    for n, row in enumerate(rows[1:], start=2):
+        if not row or all(not c.strip() for c in row):
+            continue  # tolerate blank lines (e.g. a trailing newline)
+        vals = []
+        for c, i in zip(columns, idx):
+            try:
+                s = row[i].strip()
+                x = float(s)
+            except (IndexError, ValueError):
+                raise TableError(f"{where}: line {n}: column '{c}' is not a number: {row!r}") from None
+            if not math.isfinite(x):
+                raise TableError(f"{where}: line {n}: column '{c}' is {s} (NaN/inf not allowed)")
+            vals.append(x)
+        if data and not vals[0] > data[-1][1]:
+            raise TableError(
+                f"{where}: line {n}: {columns[0]}={vals[0]!r} not greater than previous "
+                f"{data[-1][1]!r} ({columns[0]} must be strictly increasing)"
+            )
+        data.append((n, *vals))
+    if len(data) < 2:
+        raise TableError(f"{where}: needs at least 2 data rows, found {len(data)}")
+    arr = np.array([d[1:] for d in data], dtype=float)
+    lines = [d[0] for d in data]
+    return arr[:, 0], arr[:, 1], lines, where
+
+
+def _interpolant(x, v, interp, lo, hi, n_resample):
+    """Curve on [lo, hi]: linear through the points (linear extrapolation) or PCHIP."""
+    if interp == "linear":
+        nodes = np.unique(np.concatenate([[lo], x[(x > lo) & (x < hi)], [hi]]))
+        val = np.interp(nodes, x, v)
+        # linear extrapolation with the end segments (np.interp would hold constant)
+        left, right = nodes < x[0], nodes > x[-1]
+        val[left] = v[0] + (nodes[left] - x[0]) * (v[1] - v[0]) / (x[1] - x[0])
+        val[right] = v[-1] + (nodes[right] - x[-1]) * (v[-1] - v[-2]) / (x[-1] - x[-2])
+        return nodes, val
+    if interp == "pchip":
+        from scipy.interpolate import PchipInterpolator
+
+        nodes = np.linspace(lo, hi, n_resample)
+        return nodes, PchipInterpolator(x, v, extrapolate=True)(nodes)
+    raise ValueError(f"interp must be 'linear' or 'pchip', got {interp!r}")
+
+
+def migration_curve(y, vm, H, interp="linear", n_resample=2049) -> Curve:
+    """Antisymmetrised v_m on [1, H - 1] from table points (y, vm)."""
+    lo, hi = A_RADIUS, H - A_RADIUS
+    nodes, val = _interpolant(y, vm, interp, lo, hi, n_resample)
+    f = Curve(nodes, val)
+    # symmetric node set so that the antisymmetric part is exactly piecewise linear
+    sym = np.unique(np.concatenate([nodes, H - nodes]))
+    sym = sym[(sym >= lo - _TOL) & (sym <= hi + _TOL)]
+    sym[0], sym[-1] = lo, hi
+    sym = np.unique(sym)
+    anti = 0.5 * (f(sym) - f(H - sym))
+    return Curve(sym, anti)
+
+
+def collision_curve(delta, Delta, delta_cut, interp="linear", n_resample=513) -> Curve:
+    """Delta on [0, delta_cut]: constant extension beyond the tabulated offsets."""
+    nodes, val = _interpolant(delta, Delta, interp, delta[0], delta[-1], n_resample)
+    if nodes[0] > 0:
+        nodes, val = np.concatenate([[0.0], nodes]), np.concatenate([[val[0]], val])
+    if nodes[-1] < delta_cut:
+        nodes, val = np.concatenate([nodes, [delta_cut]]), np.concatenate([val, [val[-1]]])
+    return Curve(nodes, val)
+
+
+def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut=DELTA_CUT) -> Tables:
+    """Load and validate the tables of ``species`` from ``folder``.
+
+    Parameters
+    ----------
+    folder : path
+        Folder holding ``migration_<sp>.csv`` and ``collision_<ab>.csv``.
+    confinement : float
+        2a/H; H = 2/confinement.
+    species : tuple of {"s", "f"}
+        ``("s",)`` or ``("f",)`` loads only that species' two files (pure
+        suspension, case A); ``("s", "f")`` loads all six.
+    interp : {"linear", "pchip"}
+    delta_cut : float
+        Collision cut-off offset (2.5 a in the paper).
+
+    Raises
+    ------
+    TableError
+        Missing file, missing column, non-number/NaN/inf, non-increasing
+        abscissa, y outside [a, H - a] or delta outside (0, delta_cut].
+    """
+    folder = Path(folder)
+    H = slit_width(confinement)
+    species = tuple(species)
+    if not species or any(s not in SPECIES for s in species) or len(set(species)) != len(species):
+        raise ValueError(f"species must be a subset of {SPECIES}, got {species}")
+    species = tuple(s for s in SPECIES if s in species)
+    mig, col = {}, {}
+    for sp in species:
+        y, vm, lines, where = _read_table(folder / f"migration_{sp}.csv", ("y", "vm"), MIGRATION_RULE)
+        for yy, n in zip(y, lines):
+            if not (0.0 < yy < H):
+                raise TableError(f"{where}: line {n}: y={yy!r} outside the slit 0<y<H={H:.6g}")
+            if not (A_RADIUS - _TOL <= yy <= H - A_RADIUS + _TOL):
+                raise TableError(
+                    f"{where}: line {n}: y={yy!r} outside the accessible region a<=y<=H-a=[1, {H - 1:.6g}]"
+                )
+        mig[sp] = migration_curve(y, vm, H, interp)
+    pairs = [a + b for a in species for b in species]
+    for p in pairs:
+        d, D, lines, where = _read_table(folder / f"collision_{p}.csv", ("delta", "Delta"), COLLISION_RULE)
+        for dd, n in zip(d, lines):
+            if not (0.0 < dd <= delta_cut + _TOL):
+                raise TableError(f"{where}: line {n}: delta={dd!r} outside 0<delta<=delta_cut={delta_cut}")
+        col[p] = collision_curve(d, D, delta_cut, interp)
+    return Tables(H=H, delta_cut=float(delta_cut), species=species, migration=mig, collision=col,
+                  interp=interp, folder=str(folder))
+
+
+def present_species(xf: float) -> tuple:
+    """Species present at floppy fraction xf."""
+    if xf == 0.0:
+        return ("s",)
+    if xf == 1.0:
+        return ("f",)
+    return ("s", "f")
+
+
+def required_species(xf: float, case: str) -> tuple:
+    """Species whose tables a (xf, case) point needs (B and C mix both species)."""
+    return present_species(xf) if case == "A" else SPECIES
+
+
+def _need(d, key, kind, case):
+    if key not in d:
+        fname = f"migration_{key}.csv" if kind == "migration" else f"collision_{key}.csv"
+        raise TableError(f"case {case} needs {fname}, which was not loaded (load species=('s', 'f'))")
+    return d[key]
+
+
+def case_transform(migration: dict, collision: dict, case: str, species=SPECIES):
+    """Apply case A, B or C; returns new (migration, collision) dicts.
+
+    Only the curves of ``species`` (the species present) are returned; the
+    inputs they depend on must be present.
+    """
+    if case not in CASES:
+        raise ValueError(f"case must be one of {CASES}, got {case!r}")
+    pairs = [a + b for a in species for b in species]
+    if case == "A":
+        mig = {s: _need(migration, s, "migration", case) for s in species}
+        col = {p: _need(collision, p, "collision", case) for p in pairs}
+    elif case == "B":
+        vbar = combine([_need(migration, s, "migration", case) for s in SPECIES], [0.5, 0.5])
+        dhom = combine([_need(collision, p, "collision", case) for p in ("ss", "ff")], [0.5, 0.5])
+        mig = {s: vbar for s in species}
+        col = {p: (dhom if p in ("ss", "ff") else _need(collision, p, "collision", case)) for p in pairs}
+    else:
+        dall = combine([_need(collision, p, "collision", case) for p in PAIRS], [0.25] * 4)
+        mig = {s: _need(migration, s, "migration", case) for s in species}
+        col = {p: dall for p in pairs}
+    return mig, col
+
+
+def mix_migration(migration: dict, xf: float, xi: float) -> dict:
+    """v^{alpha,s} = xi v^alpha + (1 - xi) sum_beta X_beta v^beta (present species)."""
+    species = tuple(migration)
+    frac = {"s": 1.0 - xf, "f": xf}
+    if len(species) == 1:
+        return dict(migration)  # sum_beta X_beta v^beta = v^alpha for a pure suspension
+    mean = combine([migration[s] for s in species], [frac[s] for s in species])
+    return {s: combine([migration[s], mean], [xi, 1.0 - xi]) for s in species}
+
+
+def check_fraction(xf, xi):
+    if not (isinstance(xf, (int, float)) and 0.0 <= xf <= 1.0):
+        raise ValueError(f"X_f must be in [0, 1], got {xf}")
+    if not (isinstance(xi, (int, float)) and 0.0 <= xi <= 1.0):
+        raise ValueError(f"xi must be in [0, 1], got {xi}")
+
+
+def suspension(tables: Tables, xf: float, xi: float, case: str = "A") -> Model:
+    """Build the suspension :class:`Model` at floppy fraction ``xf``.
+
+    Parameters
+    ----------
+    tables : Tables
+    xf : float in [0, 1]
+        Floppy number fraction; 0 or 1 is a pure suspension.
+    xi : float in [0, 1]
+        Migration mixing parameter (1: isolated-particle velocities).
+    case : {"A", "B", "C"}
+    """
+    check_fraction(xf, xi)
+    species = present_species(float(xf))
+    mig, col = case_transform(tables.migration, tables.collision, case, species)
+    vel = mix_migration(mig, float(xf), float(xi))
+    return Model(H=tables.H, delta_cut=tables.delta_cut, species=species, xf=float(xf), xi=float(xi),
+                 case=case, velocity=vel, displacement=col)
+
+
+def write_table(path, columns, x, v):
+    """Write a two-column table (used for synthetic tables in tests/benchmarks)."""
+    path = Path(path)
+    with open(path, "w") as fh:
+        fh.write(",".join(columns) + "\n")
+        for a, b in zip(x, v):
+            fh.write(f"{a:.17g},{b:.17g}\n")
+
+
+def synthetic_tables(folder, confinement=0.197, amp=(0.02, 0.05), coef=None, n_y=81, n_delta=26,
+                     delta_cut=DELTA_CUT):
+    """Write synthetic tables: v_m = A (1/y^2 - 1/(H - y)^2) and a smooth Delta.
+
+    Delta^{ab}(delta) = c_ab (1 - (delta/delta_cut)^2)^2, with default
+    c = {ss: 0.3, ff: 0.25, sf: 0.4, fs: 0.15} (the paper's ordering
+    Delta^fs < Delta^ff, Delta^ss < Delta^sf).  Returns the folder.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    H = slit_width(confinement)
+    coef = coef or {"ss": 0.3, "ff": 0.25, "sf": 0.4, "fs": 0.15}
+    y = np.linspace(1.0, H - 1.0, n_y)
+    for sp, A in zip(SPECIES, amp):
+        write_table(folder / f"migration_{sp}.csv", ("y", "vm"), y, A * (1 / y**2 - 1 / (H - y) ** 2))
+    d = np.linspace(delta_cut / n_delta, delta_cut, n_delta)
+    for p in PAIRS:
+        write_table(folder / f"collision_{p}.csv", ("delta", "Delta"), d, coef[p] * (1 - (d / delta_cut) ** 2) ** 2)
+    return folder
