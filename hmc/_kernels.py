@@ -41,6 +41,52 @@ kernel = functools.partial(numba.njit, cache=True, nogil=True)
 C_CANDIDATES, C_ACCEPTED, C_QUICK_REJECT, C_WALL_COLLISION, C_WALL_MIGRATION, C_OBS = range(6)
 
 
+# SplitMix64 (Steele, Lea & Flood 2014): passes BigCrush, one 64-bit word of state,
+# a few ns per draw (numba's np.random costs ~12 ns, which dominated the loop).
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_S32 = np.uint64(32)
+_LOW32 = np.uint64(0xFFFFFFFF)
+_TWO53 = 1.0 / 9007199254740992.0
+
+
+@kernel
+def splitmix(state):
+    """Next (state, 64-bit output) of SplitMix64."""
+    state = state + _GOLDEN
+    z = state
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return state, z ^ (z >> _S31)
+
+
+@kernel
+def uniform(state):
+    """(state, u) with u uniform on [0, 1) (53 random bits)."""
+    state, z = splitmix(state)
+    return state, float(z >> _S11) * _TWO53
+
+
+@kernel
+def pair(state, n):
+    """(state, i, j): a uniform ordered pair i != j of 0..n-1 from one draw.
+
+    Multiply-shift on the two 32-bit halves (Lemire 2019); the bias is below
+    n / 2**32 (< 1e-7 for n < 400), far under any statistical resolution here.
+    """
+    state, z = splitmix(state)
+    i = np.int64(((z >> _S32) * np.uint64(n)) >> _S32)
+    j = np.int64(((z & _LOW32) * np.uint64(n - 1)) >> _S32)
+    if j >= i:
+        j += 1
+    return state, i, j
+
+
 @kernel
 def segment(x, n, q):
     """Index k with x[k] <= q <= x[k+1], clamped to [0, n - 2] (binary search)."""
@@ -67,50 +113,75 @@ def interp(x, v, n, q):
 
 
 @kernel
-def flow(x, v, n, y, t):
-    """Exact solution of dy/dt = v(y) after time t; returns (y, hit_wall).
+def locate(x, n, q, k):
+    """Segment index of q, walking from a previous index k (cheap for small moves)."""
+    if k < 0 or k > n - 2:
+        return segment(x, n, q)
+    while k > 0 and q < x[k]:
+        k -= 1
+    while k < n - 2 and q > x[k + 1]:
+        k += 1
+    return k
+
+
+@kernel
+def flow_k(x, v, n, y, t, k):
+    """Exact solution of dy/dt = v(y) after time t from segment k; (y, k, hit_wall).
 
     ``x[0]`` and ``x[n-1]`` are the wall-contact planes: a particle reaching one
     stops there and ``hit_wall`` is 1 (0 if it was there already).
     """
     if t <= 0.0:
-        return y, 0
-    k = segment(x, n, y)
+        return y, k, 0
     while True:
         xl = x[k]
         xr = x[k + 1]
         b = (v[k + 1] - v[k]) / (xr - xl)
         vy = v[k] + b * (y - xl)
+        if vy == 0.0:
+            return y, k, 0
+        if b == 0.0:
+            ynew = y + vy * t
+        else:
+            ynew = y + vy * math.expm1(b * t) / b
+        # the exact trajectory is monotone: if its end point is in the segment it
+        # never left it (common case, no log needed)
+        if xl <= ynew <= xr:
+            return ynew, k, 0
         if vy > 0.0:
             target = xr
             vt = v[k + 1]
-        elif vy < 0.0:
+        else:
             target = xl
             vt = v[k]
-        else:
-            return y, 0
         if vt * vy <= 0.0:
-            # a zero of v lies between y and the segment end (then b < 0): approached only
-            return y + vy * math.expm1(b * t) / b, 0
+            # a zero of v lies between y and the segment end (then b < 0): approached
+            # only; clamp the rounding so that the segment is not left
+            return min(max(ynew, xl), xr), k, 0
         if b == 0.0:
             tau = (target - y) / vy
         else:
             tau = math.log(vt / vy) / b
-        if tau > t:
-            if b == 0.0:
-                return y + vy * t, 0
-            return y + vy * math.expm1(b * t) / b, 0
         t -= tau
         moved = target != y
         y = target
         if vy > 0.0:
             if k == n - 2:
-                return y, 1 if moved else 0
+                return y, k, 1 if moved else 0
             k += 1
         else:
             if k == 0:
-                return y, 1 if moved else 0
+                return y, k, 1 if moved else 0
             k -= 1
+        if t <= 0.0:
+            return y, k, 0
+
+
+@kernel
+def flow(x, v, n, y, t):
+    """Exact solution of dy/dt = v(y) after time t; returns (y, hit_wall)."""
+    y, k, h = flow_k(x, v, n, y, t, segment(x, n, y))
+    return y, h
 
 
 @kernel
@@ -147,7 +218,7 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     n_bins, block : int
         Histogram bins over [1, H-1]; histograms summed over ``block`` observations.
     seed : int
-        Seeds numba's Mersenne Twister (same stream as ``np.random.seed``).
+        Initial SplitMix64 state (uint64).
     migrate, displace : bool
         Switch migration / collision displacements off (for tests).
     record_cap : int
@@ -160,7 +231,7 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     counts : int64[6]              see the C_* constants
     times : float64[record_cap]
     """
-    np.random.seed(seed)
+    state = np.uint64(seed)
     N = y.shape[0]
     lo = 1.0
     hi = H - 1.0
@@ -172,6 +243,9 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     counts = np.zeros(6, dtype=np.int64)
     times = np.zeros(record_cap)
     tlast = np.zeros(N)
+    kseg = np.empty(N, dtype=np.int64)
+    for p in range(N):
+        kseg[p] = segment(vx[sp[p]], vn[sp[p]], y[p])
     vmax = 0.0
     for a in range(ns):
         for k in range(vn[a]):
@@ -184,13 +258,14 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     next_obs = obs_every
     n_rec = 0
     while iobs < n_obs:
-        t += -math.log(1.0 - np.random.random()) / lam
+        state, u = uniform(state)
+        t += -math.log(1.0 - u) / lam
         while t >= next_obs and iobs < n_obs:
             # observation: bring everybody to next_obs
             for p in range(N):
                 a = sp[p]
                 if migrate:
-                    y[p], h = flow(vx[a], vv[a], vn[a], y[p], next_obs - tlast[p])
+                    y[p], kseg[p], h = flow_k(vx[a], vv[a], vn[a], y[p], next_obs - tlast[p], kseg[p])
                     counts[C_WALL_MIGRATION] += h
                 tlast[p] = next_obs
                 dsum[iobs, a] += abs(y[p] - half)
@@ -205,11 +280,9 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             next_obs = (iobs + 1) * obs_every
         if iobs >= n_obs:
             break
-        i = int(np.random.random() * N)
-        j = int(np.random.random() * (N - 1))
-        if j >= i:
-            j += 1
-        thresh = np.random.random() * delta_cut  # accept iff |delta| < thresh
+        state, i, j = pair(state, N)
+        state, u = uniform(state)
+        thresh = u * delta_cut  # accept iff |delta| < thresh
         counts[C_CANDIDATES] += 1
         if migrate:
             # rigorous lower bound of |delta| without moving anybody: most
@@ -220,9 +293,9 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
                 continue
             ai = sp[i]
             aj = sp[j]
-            y[i], h = flow(vx[ai], vv[ai], vn[ai], y[i], t - tlast[i])
+            y[i], kseg[i], h = flow_k(vx[ai], vv[ai], vn[ai], y[i], t - tlast[i], kseg[i])
             counts[C_WALL_MIGRATION] += h
-            y[j], h = flow(vx[aj], vv[aj], vn[aj], y[j], t - tlast[j])
+            y[j], kseg[j], h = flow_k(vx[aj], vv[aj], vn[aj], y[j], t - tlast[j], kseg[j])
             counts[C_WALL_MIGRATION] += h
             tlast[i] = t
             tlast[j] = t
@@ -241,7 +314,8 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             elif y[i] < y[j]:
                 s = -1.0
             else:
-                s = 1.0 if np.random.random() < 0.5 else -1.0
+                state, u = uniform(state)
+                s = 1.0 if u < 0.5 else -1.0
             pij = ai * ns + aj
             pji = aj * ns + ai
             Di = interp(dx[pij], dv[pij], dn[pij], d)
@@ -254,6 +328,8 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             counts[C_WALL_COLLISION] += h
             y[j], h = reflect(yj, lo, hi)
             counts[C_WALL_COLLISION] += h
+            kseg[i] = locate(vx[ai], vn[ai], y[i], kseg[i])
+            kseg[j] = locate(vx[aj], vn[aj], y[j], kseg[j])
     return dsum, hist, counts, times
 
 
@@ -331,6 +407,31 @@ def flow_ref(x, v, y, t):
     return y, hit
 
 
+class SplitMixRef:
+    """Pure-Python SplitMix64 with the kernel's uniform() and pair()."""
+
+    MASK = (1 << 64) - 1
+
+    def __init__(self, seed):
+        self.state = int(seed) & self.MASK
+
+    def next(self):
+        self.state = (self.state + 0x9E3779B97F4A7C15) & self.MASK
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & self.MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & self.MASK
+        return z ^ (z >> 31)
+
+    def random(self):
+        return (self.next() >> 11) * 2.0**-53
+
+    def pair(self, n):
+        z = self.next()
+        i = ((z >> 32) * n) >> 32
+        j = ((z & 0xFFFFFFFF) * (n - 1)) >> 32
+        return i, j + (j >= i)
+
+
 def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every, n_bins, block,
                  seed, migrate=True, displace=True):
     """Eager Python reference of :func:`simulate` (same random stream).
@@ -339,7 +440,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
     rejection), with :func:`flow_ref`; ``vcurves[a]`` and ``dcurves[a*ns+b]`` are
     (x, v) node arrays.  Meant for short runs only.
     """
-    np.random.seed(seed)
+    rng = SplitMixRef(seed)
     y = np.array(y, dtype=float)
     N = y.size
     lo, hi = 1.0, H - 1.0
@@ -359,7 +460,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
                 counts[C_WALL_MIGRATION] += h.sum()
 
     while iobs < n_obs:
-        t += -np.log(1.0 - np.random.random()) / lam
+        t += -np.log(1.0 - rng.random()) / lam
         while t >= (iobs + 1) * obs_every and iobs < n_obs:
             to = (iobs + 1) * obs_every
             advance(to)
@@ -373,10 +474,8 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
             counts[C_OBS] += 1
         if iobs >= n_obs:
             break
-        i = int(np.random.random() * N)
-        j = int(np.random.random() * (N - 1))
-        j += j >= i
-        thresh = np.random.random() * delta_cut
+        i, j = rng.pair(N)
+        thresh = rng.random() * delta_cut
         counts[C_CANDIDATES] += 1
         advance(t)
         t_now = t
@@ -387,7 +486,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
         if displace:
             s = np.sign(y[i] - y[j])
             if s == 0:
-                s = 1.0 if np.random.random() < 0.5 else -1.0
+                s = 1.0 if rng.random() < 0.5 else -1.0
             ai, aj = sp[i], sp[j]
             Di = np.interp(d, *dcurves[ai * ns + aj])
             Dj = np.interp(d, *dcurves[aj * ns + ai])

@@ -91,7 +91,7 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
     configuration and the kernel's random stream.
     """
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(int(seed))
-    k_seed = int(ss.generate_state(1, dtype=np.uint32)[0])
+    k_seed = np.uint64(ss.generate_state(1, dtype=np.uint64)[0])
     rng = np.random.default_rng(ss)
     H = model.H
     nums = species_numbers(model.xf, n_particles, model.species)
