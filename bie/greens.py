@@ -97,22 +97,28 @@ def _dstokeslet(r) -> np.ndarray:
 
 
 def blake_tensor(x0, xs, wall: float = 0.0) -> np.ndarray:
-    """Blake (1971) tensor G_ij(x0, xs) for the wall y = ``wall``, shape (..., 3, 3).
+    """Blake (1971) tensor G_ij(x0, xs) for the wall y = ``wall``, shape (..., 3, 3)."""
+    return stokeslet_tensor(np.asarray(x0, float) - np.asarray(xs, float)) + \
+        blake_image_tensor(x0, xs, wall)
+
+
+def blake_image_tensor(x0, xs, wall: float = 0.0) -> np.ndarray:
+    """The image system G − S of the Blake tensor, shape (..., 3, 3).
 
     Written term by term from the formula in the module docstring (the numba
-    kernel uses a contracted form; the tests compare the two).
+    kernel uses a contracted form; the tests compare the two).  It is regular
+    at x0 = xs.
     """
     x0 = np.asarray(x0, dtype=float)
     xs = np.asarray(xs, dtype=float)
     h = (xs[..., 1] - wall)[..., None, None]
-    r = x0 - xs
     img = xs * np.array([1.0, -1.0, 1.0]) + np.array([0.0, 2.0 * wall, 0.0])
     rr = x0 - img
     m = np.diag([1.0, -1.0, 1.0])
     rn = np.linalg.norm(rr, axis=-1)[..., None, None]
     p = np.eye(3) / rn**3 - 3.0 * rr[..., :, None] * rr[..., None, :] / rn**5
     ds = _dstokeslet(rr)[..., :, 1, :]          # ∂S_iy/∂R_k, (i, k)
-    return (stokeslet_tensor(r) - stokeslet_tensor(rr) + 2.0 * h**2 * p @ m
+    return (-stokeslet_tensor(rr) + 2.0 * h**2 * p @ m
             - 2.0 * h * np.einsum("jk,...ik->...ij", m, ds))
 
 
@@ -123,6 +129,4 @@ def stokeslet_dot_np(r, f) -> np.ndarray:
 
 def blake_image_np(x0, xs, f, wall: float = 0.0) -> np.ndarray:
     """(G_Blake − S)(x0, xs)·f, shape (..., 3) (NumPy reference)."""
-    x0, xs = np.broadcast_arrays(np.asarray(x0, float), np.asarray(xs, float))
-    g = blake_tensor(x0, xs, wall) - stokeslet_tensor(x0 - xs)
-    return np.einsum("...ij,...j->...i", g, f)
+    return np.einsum("...ij,...j->...i", blake_image_tensor(x0, xs, wall), f)

@@ -13,7 +13,7 @@ second moment, ``M = V/5 diag(l1², l2², l3²)`` (semi-axes l_k), not from node
 positions, so it is insensitive to the nodal distribution.
 
 Meshes come from ``pyvista.Icosphere`` (subdivided icosahedron) and are
-written with ``meshio`` (VTU per snapshot, XDMF time series).
+written with ``meshio`` (VTU per snapshot; a ParaView ``.pvd`` index for a time series).
 """
 from __future__ import annotations
 
@@ -236,23 +236,35 @@ def read_mesh(path) -> Mesh:
 
 
 class SeriesWriter:
-    """XDMF time series of a mesh with moving vertices (one file + HDF5)."""
+    """A time series of snapshots: one VTU per time plus a ParaView ``.pvd`` index.
+
+    The ``.pvd`` collection opens in ParaView as one animated data set; no
+    HDF5 dependency is needed (unlike XDMF).
+    """
 
     def __init__(self, path, mesh: Mesh):
-        import meshio
-
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._writer = meshio.xdmf.TimeSeriesWriter(str(self.path))
-        self._writer.__enter__()
-        self._writer.write_points_cells(mesh.x, [("triangle", mesh.faces)])
-        self._x0 = mesh.x.copy()
+        if self.path.suffix != ".pvd":
+            raise ValueError(f"series path must end in .pvd, got {self.path}")
+        self.folder = self.path.with_suffix("")
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.faces = mesh.faces
+        self.entries: list[tuple[float, str]] = []
 
     def write(self, t: float, x: np.ndarray, point_data=None) -> None:
-        # ParaView's "Warp By Vector" on `displacement` shows the moving surface.
-        data = {"displacement": np.asarray(x) - self._x0}
-        data.update(point_data or {})
-        self._writer.write_data(t, point_data=data)
+        name = f"{self.folder.name}/{len(self.entries):05d}.vtu"
+        write_vtu(self.path.parent / name, Mesh(np.asarray(x, float), self.faces), point_data)
+        self.entries.append((float(t), name))
+        self._write_index()
+
+    def _write_index(self) -> None:
+        rows = "\n".join(f'    <DataSet timestep="{t:.10g}" part="0" file="{f}"/>'
+                         for t, f in self.entries)
+        text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+                f"  <Collection>\n{rows}\n  </Collection>\n</VTKFile>\n")
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text(text)
+        tmp.replace(self.path)
 
     def close(self) -> None:
-        self._writer.__exit__(None, None, None)
+        self._write_index()

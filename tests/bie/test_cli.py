@@ -1,0 +1,55 @@
+"""The bie command line: one-line errors, outputs, no partial files on failure."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "bie", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+@pytest.mark.parametrize("args,word", [
+    (["shear", "--ca", "0"], "Ca"),
+    (["shear", "--ca", "-1"], "Ca"),
+    (["shear", "--ca", "abc"], "Ca"),
+    (["shear", "--ca", "0.2", "--nsub", "0"], "nsub"),
+    (["shear", "--ca", "0.2", "--nsub", "6"], "nsub"),
+    (["shear", "--ca", "0.2", "--strain", "-1"], "strain"),
+    (["shear", "--ca", "0.2", "--dt", "0"], "dt"),
+    (["shear", "--ca", "0.2", "--out", "x.txt"], ".vtu"),
+    (["nonsense"], "invalid choice"),
+])
+def test_bad_arguments_one_line(args, word, tmp_path):
+    r = _run(*args, cwd=tmp_path)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and word in lines[0], r.stderr
+    assert "Traceback" not in r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_shear_writes_shape_and_summary(tmp_path):
+    out = tmp_path / "shapes" / "Ca0.3.vtu"
+    r = _run("shear", "--ca", "0.3", "--nsub", "1", "--strain", "1", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    for key in ("D", "theta_deg", "stresslet", "volume_error", "steps", "dt", "wall_s"):
+        assert key in summary
+    assert out.exists() and out.with_suffix(".json").exists()
+    assert "strain 1.00/1" in r.stderr           # progress line
+    from bie.capsule import read_shape
+    shape, rest = read_shape(out)
+    assert shape.x.shape == rest.x.shape == (42, 3)
+
+
+def test_blow_up_is_clear_error_and_leaves_nothing(tmp_path):
+    out = tmp_path / "s.vtu"
+    r = _run("shear", "--ca", "0.2", "--nsub", "2", "--strain", "3", "--dt", "0.5",
+             "--out", str(out), "--quiet")
+    assert r.returncode == 1
+    line = r.stderr.strip().splitlines()
+    assert len(line) == 1 and "step" in line[0] and "time step" in line[0], r.stderr
+    assert not out.exists() and not out.with_suffix(".json").exists()

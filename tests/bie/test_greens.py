@@ -1,0 +1,117 @@
+"""Stokeslet and Blake tensor: exact properties, and numba kernel = NumPy reference."""
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bie import greens
+
+coord = st.floats(-3.0, 3.0)
+height = st.floats(0.2, 4.0)
+
+
+def _pt(x, h, z):
+    return np.array([x, h, z])
+
+
+def _rel(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+@settings(max_examples=50, deadline=None)
+@given(coord, coord, coord)
+def test_stokeslet_symmetric_and_even(x, y, z):
+    r = np.array([x, y, z])
+    if np.linalg.norm(r) < 1e-3:
+        return
+    s = greens.stokeslet_tensor(r)
+    assert np.allclose(s, s.T, rtol=0, atol=1e-14 * np.abs(s).max())
+    assert np.allclose(s, greens.stokeslet_tensor(-r), rtol=1e-15)
+
+
+@settings(max_examples=50, deadline=None)
+@given(coord, height, coord, coord, height, coord)
+def test_blake_reciprocity(x1, y1, z1, x2, y2, z2):
+    a, b = _pt(x1, y1, z1), _pt(x2, y2, z2)
+    if np.linalg.norm(a - b) < 1e-2:
+        return
+    gab = greens.blake_tensor(a, b)
+    gba = greens.blake_tensor(b, a)
+    assert np.abs(gab - gba.T).max() <= 1e-12 * np.abs(gab).max()
+
+
+@settings(max_examples=50, deadline=None)
+@given(coord, coord, coord, height, coord)
+def test_blake_no_slip_on_wall(x, z, xs, h, zs):
+    g = greens.blake_tensor(_pt(x, 0.0, z), _pt(xs, h, zs))
+    scale = np.abs(greens.stokeslet_tensor(_pt(x - xs, -h, z - zs))).max()
+    assert np.abs(g).max() <= 1e-12 * scale
+
+
+def test_blake_no_slip_shifted_wall():
+    g = greens.blake_tensor(np.array([0.3, 2.0, -0.1]), np.array([0.0, 3.1, 0.2]), wall=2.0)
+    assert np.abs(g).max() <= 1e-13
+
+
+def _divergence(fun, x0, eps=1e-5):
+    """∂G_ij/∂x0_i by central differences, shape (3,) over j."""
+    div = np.zeros(3)
+    for i in range(3):
+        d = np.zeros(3)
+        d[i] = eps
+        div += (fun(x0 + d)[i] - fun(x0 - d)[i]) / (2 * eps)
+    return div
+
+
+@pytest.mark.parametrize("kind", ["free", "blake"])
+def test_divergence_free(kind):
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        xs = np.array([rng.uniform(-1, 1), rng.uniform(0.5, 3), rng.uniform(-1, 1)])
+        x0 = np.array([rng.uniform(-2, 2), rng.uniform(0.3, 4), rng.uniform(-2, 2)])
+        if np.linalg.norm(x0 - xs) < 0.3:
+            continue
+        if kind == "free":
+            fun = lambda p: greens.stokeslet_tensor(p - xs)  # noqa: E731
+        else:
+            fun = lambda p: greens.blake_tensor(p, xs)  # noqa: E731
+        scale = np.abs(fun(x0)).max() / np.linalg.norm(x0 - xs)
+        assert np.abs(_divergence(fun, x0)).max() <= 1e-7 * scale
+
+
+@pytest.mark.parametrize("h", [0.7, 1.0, 2.5, 10.0])
+def test_self_image_lorentz(h):
+    """h·(G − S) at the source = diag(−3/4, −3/2, −3/4): Lorentz's wall mobilities."""
+    xs = np.array([0.2, h, -0.4])
+    img = greens.blake_image_tensor(xs, xs)
+    assert np.allclose(h * img, np.diag([-0.75, -1.5, -0.75]), rtol=0, atol=1e-13)
+    # mobility of a sphere of radius a: 1 − 9a/(16h) parallel, 1 − 9a/(8h) normal
+    a = 0.1
+    mob = 1.0 + 6.0 * np.pi * a * np.diag(img) / (8.0 * np.pi)
+    assert np.allclose(mob, [1 - 9 * a / (16 * h), 1 - 9 * a / (8 * h), 1 - 9 * a / (16 * h)],
+                       rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("green", [greens.free_space(), greens.blake(0.0), greens.blake(-0.7)],
+                         ids=["free", "blake0", "blake-0.7"])
+def test_numba_kernel_matches_reference(green):
+    rng = np.random.default_rng(7)
+    n = 400
+    xs = rng.uniform([-2, 0.1, -2], [2, 3, 2], (n, 3))
+    x0 = rng.uniform([-2, 0.0, -2], [2, 3, 2], (n, 3))
+    f = rng.normal(size=(n, 3))
+    got = green.dot(x0, xs, f)
+    ref = np.einsum("pij,pj->pi", green.tensor(x0, xs), f)
+    scale = np.linalg.norm(ref, axis=1).max()
+    assert np.abs(got - ref).max() <= 1e-12 * scale
+
+
+def test_point_forces_sum():
+    rng = np.random.default_rng(1)
+    src = rng.uniform([-1, 1, -1], [1, 2, 1], (30, 3))
+    tgt = rng.uniform([-1, 2.5, -1], [1, 4, 1], (10, 3))
+    f = rng.normal(size=(30, 3))
+    g = greens.blake(0.0)
+    got = g.point_forces(tgt, src, f)
+    ref = np.einsum("tsij,sj->ti", g.tensor(tgt[:, None], src[None]), f)
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
