@@ -282,13 +282,15 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             break
         state, i, j = pair(state, N)
         state, u = uniform(state)
-        thresh = u * delta_cut  # accept iff |delta| < thresh
+        # accept with probability |delta|/delta_cut: iff thresh < |delta| <= delta_cut
+        thresh = u * delta_cut
         counts[C_CANDIDATES] += 1
         if migrate:
-            # rigorous lower bound of |delta| without moving anybody: most
-            # candidates are rejected here (a null collision changes nothing)
+            # rigorous bounds of |delta| without moving anybody decide most
+            # candidates (a null collision changes nothing, so nobody need move)
             bound = vmax * ((t - tlast[i]) + (t - tlast[j])) * (1.0 + 1e-9) + 1e-12
-            if abs(y[i] - y[j]) - bound >= thresh:
+            stale = abs(y[i] - y[j])
+            if stale + bound <= thresh or stale - bound > delta_cut:
                 counts[C_QUICK_REJECT] += 1
                 continue
             ai = sp[i]
@@ -300,7 +302,7 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             tlast[i] = t
             tlast[j] = t
         d = abs(y[i] - y[j])
-        if d >= thresh:
+        if d <= thresh or d > delta_cut:
             continue
         counts[C_ACCEPTED] += 1
         if n_rec < record_cap:
@@ -480,7 +482,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
         advance(t)
         t_now = t
         d = abs(y[i] - y[j])
-        if d >= thresh:
+        if d <= thresh or d > delta_cut:
             continue
         counts[C_ACCEPTED] += 1
         if displace:
