@@ -82,6 +82,50 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", type=Path, default=None,
                    help="summary JSON (default: --out with suffix .json)")
     _add_common(s)
+
+    m = sub.add_parser("migrate", help="one capsule above a wall in shear: v_m at height y0")
+    m.add_argument("--ca", type=_positive("Ca"), required=True)
+    m.add_argument("--y0", type=_positive("y0"), required=True, help="centroid height above the wall")
+    m.add_argument("--shape", type=Path, default=None,
+                   help="steady unbounded shape (.vtu from `shear`); default: a sphere")
+    m.add_argument("--tol", type=_positive("tol"), default=0.01,
+                   help="stop when two windows agree within this relative change")
+    m.add_argument("--window", type=_positive("window"), default=2.0, help="window (strain)")
+    m.add_argument("--transient", type=_nonneg("transient"), default=2.0,
+                   help="strain discarded before the first window")
+    m.add_argument("--max-strain", type=_positive("max-strain"), default=30.0)
+    m.add_argument("--out", type=Path, required=True, help="summary JSON")
+    _add_common(m)
+
+    t = sub.add_parser("migration-table", help="slit table v_m(y) from migrate runs")
+    t.add_argument("runs", type=Path, nargs="+", help="migrate JSON summaries")
+    t.add_argument("--shape-summary", type=Path, required=True,
+                   help="shear JSON summary of the same Ca (for S_yy)")
+    t.add_argument("--confinement", type=_positive("confinement"), required=True,
+                   help="2a/H")
+    t.add_argument("--points", type=int, default=201, help="table rows")
+    t.add_argument("--out", type=Path, required=True, help="CSV table (y,vm)")
+
+    c = sub.add_parser("collide", help="pair collision in unbounded shear: Δ of each capsule")
+    c.add_argument("--ca", type=_positive("Ca"), nargs=2, required=True, metavar=("CA1", "CA2"))
+    c.add_argument("--offset", type=_positive("offset"), required=True, help="initial |δ|/a")
+    c.add_argument("--shapes", type=Path, nargs=2, default=None, metavar=("VTU1", "VTU2"),
+                   help="steady unbounded shapes; default: spheres")
+    c.add_argument("--x0", type=_positive("x0"), default=None, help="start half-separation")
+    c.add_argument("--x-end", type=_positive("x-end"), default=None, help="end half-separation")
+    c.add_argument("--far-gap", type=_positive("far-gap"), default=None,
+                   help="gap above which partners interact through point forces")
+    c.add_argument("--full", action="store_true",
+                   help="solve both capsules even for a homogeneous pair")
+    c.add_argument("--snapshots", type=Path, default=None, help="ParaView series (.pvd)")
+    c.add_argument("--out", type=Path, required=True, help="summary JSON")
+    _add_common(c)
+
+    ct = sub.add_parser("collision-table", help="table Δ(δ) of one pair from collide runs")
+    ct.add_argument("runs", type=Path, nargs="+", help="collide JSON summaries")
+    ct.add_argument("--pair", choices=["ss", "ff", "sf", "fs"], required=True,
+                    help="sf: first capsule's Δ (stiff); fs: second capsule's Δ (floppy)")
+    ct.add_argument("--out", type=Path, required=True, help="CSV table (delta,Delta)")
     return p
 
 
@@ -115,7 +159,102 @@ def _cmd_shear(args):
     print(json.dumps({k: v for k, v in summary.items() if k != "history"}, indent=1))
 
 
-COMMANDS = {"shear": _cmd_shear}
+def _load_runs(paths, scene):
+    runs = []
+    for p in paths:
+        try:
+            r = json.loads(Path(p).read_text())
+        except FileNotFoundError:
+            raise FileNotFoundError(f"{p}: no such run summary") from None
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{p}: not JSON ({e})") from None
+        if r.get("scene") != scene:
+            raise ValueError(f"{p}: not a `{scene}` summary")
+        runs.append(r)
+    return runs
+
+
+def _write_csv(path: Path, header, cols) -> None:
+    import numpy as np
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    np.savetxt(tmp, np.column_stack(cols), delimiter=",", header=",".join(header),
+               comments="", fmt="%.10g")
+    os.replace(tmp, path)
+
+
+def _quadrature(args):
+    from .quadrature import QuadratureOptions
+
+    return QuadratureOptions(order=args.order)
+
+
+def _cmd_migrate(args):
+    from .scenes.migrate import run_migrate
+
+    s = run_migrate(args.ca, args.y0, nsub=args.nsub, shape=args.shape, dt=args.dt,
+                    dt_factor=args.dt_factor, scheme=args.scheme, quadrature=_quadrature(args),
+                    transient=args.transient, window=args.window, tol=args.tol,
+                    max_strain=args.max_strain, progress=_progress(args))
+    write_json(args.out, s)
+    print(json.dumps({k: v for k, v in s.items() if k != "history"}, indent=1))
+
+
+def _cmd_migration_table(args):
+    from .scenes.migrate import migration_table
+
+    runs = _load_runs(args.runs, "migrate")
+    shear = _load_runs([args.shape_summary], "shear")[0]
+    cas = {r["ca"] for r in runs}
+    if len(cas) != 1 or shear["ca"] not in cas:
+        raise ValueError(f"runs and shape summary must share one Ca; got runs {sorted(cas)}, "
+                         f"shape {shear['ca']}")
+    bad = [str(p) for p, r in zip(args.runs, runs) if not r.get("converged", False)]
+    if bad:
+        print(f"python -m bie migration-table: warning: not converged: {', '.join(bad)}",
+              file=sys.stderr)
+    y, vm, coeffs = migration_table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
+                                    shear["stresslet"][1][1], args.confinement, args.points)
+    _write_csv(args.out, ["y", "vm"], [y, vm])
+    print(json.dumps({"rows": len(y), "fit": coeffs, "out": str(args.out)}))
+
+
+def _cmd_collide(args):
+    from .scenes import collide as C
+
+    kw = {}
+    for key in ("x0", "x_end", "far_gap"):
+        if getattr(args, key) is not None:
+            kw[key] = getattr(args, key)
+    if args.full:
+        kw["symmetric"] = False
+    shapes = tuple(args.shapes) if args.shapes else (None, None)
+    s = C.run_collide(args.ca[0], args.ca[1], args.offset, nsub=args.nsub, shapes=shapes,
+                      dt=args.dt, dt_factor=args.dt_factor, scheme=args.scheme,
+                      quadrature=_quadrature(args), snapshots=args.snapshots,
+                      progress=_progress(args), **kw)
+    write_json(args.out, s)
+    print(json.dumps({k: v for k, v in s.items() if k != "trajectory"}, indent=1))
+
+
+def _cmd_collision_table(args):
+    from .scenes.collide import collision_table
+
+    runs = _load_runs(args.runs, "collide")
+    pairs = {tuple(r["ca"]) for r in runs}
+    if len(pairs) != 1:
+        raise ValueError(f"runs mix capsule pairs {sorted(pairs)}")
+    which = 1 if args.pair == "fs" else 0
+    d, v = collision_table(runs, which)
+    _write_csv(args.out, ["delta", "Delta"], [d, v])
+    print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
+
+
+COMMANDS = {"shear": _cmd_shear, "migrate": _cmd_migrate,
+            "migration-table": _cmd_migration_table, "collide": _cmd_collide,
+            "collision-table": _cmd_collision_table}
 
 
 def main(argv=None) -> int:

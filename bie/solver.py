@@ -18,6 +18,9 @@ makes the discrete volume rate zero and pulls back any residual drift.  The
 removed rate is integrated and reported (``volume_removed``, relative to V0):
 it measures the discretisation error, not a physical effect.
 
+*Constraints.*  Optional callables ``constraint(positions)`` applied after
+every step, in place (e.g. the migrate scene holds the capsule's height).
+
 *Blow-up.*  After every step the state is checked: non-finite positions,
 volume error, a jump of the surface area, inverted (folded) elements and
 element quality.  A failed check raises :class:`bie.errors.BlowUp` naming the
@@ -60,7 +63,8 @@ class Solver:
     """
 
     def __init__(self, scene, scheme: str = "rk2", dt: float | None = None,
-                 dt_factor: float = DT_FACTOR, checks: Checks | None = None):
+                 dt_factor: float = DT_FACTOR, checks: Checks | None = None,
+                 constraints=()):
         self.scene = scene
         self.scheme_name = scheme
         self.scheme = schemes.get(scheme)
@@ -71,6 +75,7 @@ class Solver:
         self.fixed_dt = dt
         self.dt_factor = float(dt_factor)
         self.checks = checks or Checks()
+        self.constraints = list(constraints)
         self.capsules = scene.capsules
         self._sizes = [c.x.shape[0] * 3 for c in self.capsules]
         self.state = np.concatenate([c.x.ravel() for c in self.capsules])
@@ -121,6 +126,8 @@ class Solver:
         self._dt = dt
         self._first_stage = True
         new = self.scheme(self.rhs, self.state, dt)
+        for constraint in self.constraints:
+            constraint(self.positions(new))
         self.steps += 1
         self._check(new, dt)
         self.state = new

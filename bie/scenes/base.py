@@ -7,7 +7,16 @@ double layer; Pozrikidis 1992, eq. 5.3.9):
 
 where f_j is the traction (membrane force per deformed area) that capsule j
 exerts on the fluid and G is the scene's Green's function (free space or
-Blake wall).  A scene only says what is there; :class:`bie.solver.Solver`
+Blake wall).  A capsule's own surface always gets the full singular
+quadrature.  A partner farther than ``far_gap`` (gap between bounding
+spheres) acts through its nodal point forces, Σ_n G(x0, x_n)·F_n/8π, which
+differs from the quadrature by O(h²/d²) — the cheap far-field evaluation;
+nearer, the full nearly-singular quadrature is used.
+
+:class:`SymmetricPair` is the point-symmetric pair of identical capsules in
+a flow odd about the pair centre (simple shear, free space): capsule 2 is
+the reflection x₂ = 2c − x₁ with forces F₂ = −F₁, so only capsule 1 is
+solved.  A scene only says what is there; :class:`bie.solver.Solver`
 advances it.
 """
 from __future__ import annotations
@@ -16,34 +25,78 @@ import numpy as np
 
 from ..capsule import Capsule
 from ..greens import Green, free_space
+from ..mesh import centroid, node_areas
 from ..quadrature import QuadratureOptions, SingleLayer
+
+#: default gap (in a) beyond which partners interact through point forces
+FAR_GAP = 1.0
+
+
+def bounding_gap(xa, xb, faces_a, faces_b) -> float:
+    """Gap between the bounding spheres (about the centroids) of two surfaces."""
+    ca, cb = centroid(xa, faces_a), centroid(xb, faces_b)
+    ra = np.linalg.norm(xa - ca, axis=1).max()
+    rb = np.linalg.norm(xb - cb, axis=1).max()
+    return float(np.linalg.norm(ca - cb) - ra - rb)
 
 
 class Scene:
     """Capsules in the flow ``flow`` with the Green's function ``green``."""
 
     def __init__(self, capsules: list[Capsule], flow, green: Green | None = None,
-                 quadrature: QuadratureOptions | None = None):
+                 quadrature: QuadratureOptions | None = None, far_gap: float = FAR_GAP):
         if not capsules:
             raise ValueError("a scene needs at least one capsule")
         self.capsules = list(capsules)
         self.flow = flow
         self.green = green or free_space()
         self.single_layer = SingleLayer(self.green, quadrature)
+        self.far_gap = float(far_gap)
+        self.far_evaluations = 0
+        self.near_evaluations = 0
 
-    def tractions(self, xs):
-        return [c.membrane.traction(x) for c, x in zip(self.capsules, xs)]
+    def _interaction(self, xi, xj, faces_j, fn_j, tr_j) -> np.ndarray:
+        """Velocity at the nodes xi due to the surface (xj, faces_j)."""
+        if bounding_gap(xi, xj, faces_j, faces_j) > self.far_gap:
+            self.far_evaluations += 1
+            return self.green.point_forces(xi, xj, fn_j) / (8.0 * np.pi)
+        self.near_evaluations += 1
+        return self.single_layer.velocity(xj, faces_j, tr_j, targets=xi)
+
+    def _forces(self, capsule, x):
+        fn, _ = capsule.membrane.forces(x)
+        return fn, fn / node_areas(x, capsule.faces)[:, None]
 
     def velocities(self, xs: list[np.ndarray]) -> list[np.ndarray]:
         """Membrane velocity of every capsule at the positions ``xs``."""
-        fs = self.tractions(xs)
+        forces = [self._forces(c, x) for c, x in zip(self.capsules, xs)]
         out = []
-        for i, xi in enumerate(xs):
-            u = self.flow.velocity(xi)
+        for i, (ci, xi) in enumerate(zip(self.capsules, xs)):
+            u = self.flow.velocity(xi) + self.single_layer.velocity(xi, ci.faces, forces[i][1])
             for j, (cj, xj) in enumerate(zip(self.capsules, xs)):
-                if i == j:
-                    u += self.single_layer.velocity(xj, cj.faces, fs[j])
-                else:
-                    u += self.single_layer.velocity(xj, cj.faces, fs[j], targets=xi)
+                if j != i:
+                    u += self._interaction(xi, xj, cj.faces, *forces[j])
             out.append(u)
         return out
+
+
+class SymmetricPair(Scene):
+    """Two identical capsules, point-symmetric about ``center``; only capsule 1 is solved."""
+
+    def __init__(self, capsule: Capsule, flow, quadrature: QuadratureOptions | None = None,
+                 far_gap: float = FAR_GAP, center=(0.0, 0.0, 0.0)):
+        super().__init__([capsule], flow, free_space(), quadrature, far_gap)
+        self.center = np.asarray(center, dtype=float)
+
+    def partner(self, x: np.ndarray) -> np.ndarray:
+        return 2.0 * self.center - x
+
+    def velocities(self, xs):
+        (x,) = xs
+        c = self.capsules[0]
+        fn, tr = self._forces(c, x)
+        u = self.flow.velocity(x) + self.single_layer.velocity(x, c.faces, tr)
+        # the partner's surface is the reflection; reflection keeps the orientation
+        # of a closed surface's triangles outward only after reversing them
+        u += self._interaction(x, self.partner(x), c.faces[:, ::-1].copy(), -fn, -tr)
+        return [u]

@@ -1,0 +1,219 @@
+"""Scene ``collide``: a pair collision of two capsules in unbounded simple shear.
+
+Capsules of capillary numbers Ca₁, Ca₂ start from their steady unbounded
+shapes with centroids at (−x0, +δ/2, 0) and (+x0, −δ/2, 0) in u∞ = y x̂, so
+that the flow brings them together; the run ends when they have passed and
+their centroids are 2·x_end apart in x.  The net cross-stream displacement of
+each capsule, signed positive away from the partner, is
+
+    Δ₁ = y₁(end) − y₁(0),   Δ₂ = −(y₂(end) − y₂(0))
+
+(Kumar & Graham 2011, PRE 84, 066316).  Rigid spheres in Stokes flow give
+Δ = 0 by reversibility; deformable capsules give Δ > 0.
+
+A homogeneous pair (same Ca, same shape) is point-symmetric about the pair
+centre at every time, so only capsule 1 is solved (:class:`SymmetricPair`).
+While the bounding-sphere gap exceeds ``far_gap`` the capsules interact
+through nodal point forces; nearer, through the full nearly-singular
+quadrature.  The surfaces are checked at every output time: a node of one
+capsule inside the other (winding number, Van Oosterom & Strackee 1983) is a
+:class:`bie.errors.GeometryError`, never a silent result.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..capsule import Capsule
+from ..errors import GeometryError
+from ..flows import SimpleShear
+from ..mesh import Mesh, SeriesWriter
+from ..quadrature import QuadratureOptions
+from ..solver import DT_FACTOR, Solver
+from .base import FAR_GAP, Scene, SymmetricPair
+
+#: default start half-separation x0 and end half-separation x_end (units of a)
+X0 = 5.0
+X_END = 5.0
+
+
+def solid_angle_sum(points: np.ndarray, x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Σ over triangles of the solid angle subtended at each point (4π inside, 0 outside)."""
+    a = x[faces[:, 0]][None] - points[:, None]
+    b = x[faces[:, 1]][None] - points[:, None]
+    c = x[faces[:, 2]][None] - points[:, None]
+    la, lb, lc = (np.linalg.norm(v, axis=-1) for v in (a, b, c))
+    num = np.einsum("pmi,pmi->pm", a, np.cross(b, c))
+    den = (la * lb * lc + np.einsum("pmi,pmi->pm", a, b) * lc
+           + np.einsum("pmi,pmi->pm", a, c) * lb + np.einsum("pmi,pmi->pm", b, c) * la)
+    return 2.0 * np.arctan2(num, den).sum(axis=1)
+
+
+def min_gap(xa: np.ndarray, xb: np.ndarray) -> float:
+    """Smallest node-to-node distance between two surfaces."""
+    d2 = ((xa[:, None, :] - xb[None, :, :]) ** 2).sum(axis=-1)
+    return float(np.sqrt(d2.min()))
+
+
+def check_overlap(xa, fa, xb, fb, step: int, strain: float, gap: float) -> None:
+    """Raise GeometryError if a node of either surface lies inside the other."""
+    for (p, q, fq, name) in ((xa, xb, fb, "1 inside 2"), (xb, xa, fa, "2 inside 1")):
+        omega = solid_angle_sum(p, q, fq)
+        if np.any(np.abs(omega) > 2.0 * np.pi):
+            raise GeometryError(
+                f"step {step} (strain {strain:.4g}): capsule surfaces overlap (nodes of {name}, "
+                f"min node gap {gap:.3g}); refine the mesh (nsub) or the near-field quadrature")
+
+
+def _reflected(cap: Capsule, center) -> Capsule:
+    """The point reflection of a capsule (rest shape too), triangles reoriented."""
+    c2 = 2.0 * np.asarray(center, dtype=float)
+    faces = np.ascontiguousarray(cap.faces[:, ::-1])
+    rest = Mesh(-cap.rest.x, faces)
+    return Capsule(rest, cap.ca, c2 - cap.x)
+
+
+def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(None, None),
+                x0: float = X0, x_end: float = X_END, symmetric: bool | None = None,
+                far_gap: float = FAR_GAP, dt: float | None = None,
+                dt_factor: float = DT_FACTOR, scheme: str = "rk2",
+                quadrature: QuadratureOptions | None = None, every: float = 0.1,
+                max_strain: float | None = None, snapshots=None, progress=None) -> dict:
+    """Collide capsules of Ca ``ca1`` (upper, moving +x) and ``ca2`` at offset δ = ``offset``.
+
+    ``shapes``: steady unbounded shapes (VTU) of the two capsules, or None
+    for spheres.  ``symmetric``: solve one capsule of a homogeneous pair
+    (default: when Ca and shape are the same).  ``snapshots``: a ``.pvd``
+    path for a ParaView series of both surfaces.
+
+    Returns ``Delta`` [Δ₁, Δ₂], ``min_gap`` (smallest node gap), ``strain``,
+    ``steps``, ``wall_s``, ``symmetric``, the counts of far- and near-field
+    interaction evaluations and the trajectory (strain, centroids, D, gap).
+    """
+    for name, ca in (("Ca1", ca1), ("Ca2", ca2)):
+        if not (np.isfinite(ca) and ca > 0):
+            raise ValueError(f"{name} must be > 0, got {ca}")
+    if not (np.isfinite(offset) and offset > 0):
+        raise ValueError(f"offset must be > 0, got {offset}")
+    if x0 <= 1.5 or x_end <= 1.5:
+        raise ValueError(f"x0 and x_end must exceed 1.5 (capsules must start apart): "
+                         f"{x0}, {x_end}")
+    t_start = time.perf_counter()
+    c1 = (-x0, 0.5 * offset, 0.0)
+    c2 = (x0, -0.5 * offset, 0.0)
+    cap1 = (Capsule.from_shape(shapes[0], ca1, c1) if shapes[0] is not None
+            else Capsule.sphere(nsub, ca1, c1))
+    same = ca1 == ca2 and (shapes[0] == shapes[1])
+    if symmetric is None:
+        symmetric = same
+    if symmetric and not same:
+        raise ValueError("symmetric solution needs the same Ca and shape for both capsules")
+    flow = SimpleShear()
+    if symmetric:
+        scene = SymmetricPair(cap1, flow, quadrature, far_gap)
+        cap2 = _reflected(cap1, (0.0, 0.0, 0.0))
+    else:
+        if same:
+            cap2 = _reflected(cap1, (0.0, 0.0, 0.0))
+        else:
+            cap2 = (Capsule.from_shape(shapes[1], ca2, c2) if shapes[1] is not None
+                    else Capsule.sphere(nsub, ca2, c2))
+        scene = Scene([cap1, cap2], flow, quadrature=quadrature, far_gap=far_gap)
+    solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor)
+    if max_strain is None:
+        max_strain = 4.0 * (x0 + x_end) / offset + 20.0   # relative speed ≈ δ
+    y_start = np.array([cap1.centroid()[1], cap2.centroid()[1]])
+    writer = None
+    if snapshots is not None:
+        both = Mesh(np.concatenate([cap1.x, cap2.x]),
+                    np.concatenate([cap1.faces, cap2.faces + cap1.x.shape[0]]))
+        writer = SeriesWriter(snapshots, both)
+        writer.write(0.0, both.x)
+    traj = {"strain": [], "c1": [], "c2": [], "D1": [], "D2": [], "gap": []}
+    state = {"last": time.perf_counter(), "done": False}
+
+    def both_positions(s: Solver):
+        xs = s.positions()
+        x2 = scene.partner(xs[0]) if symmetric else xs[1]
+        return xs[0], x2
+
+    def record(s: Solver):
+        x1, x2 = both_positions(s)
+        p1, p2 = cap1.centroid(x1), cap2.centroid(x2)
+        gap = min_gap(x1, x2)
+        if gap < 0.5:
+            check_overlap(x1, cap1.faces, x2, cap2.faces, s.steps, s.t, gap)
+        traj["strain"].append(s.t)
+        traj["c1"].append(p1.tolist())
+        traj["c2"].append(p2.tolist())
+        traj["D1"].append(cap1.taylor(x1)[0])
+        traj["D2"].append(cap2.taylor(x2)[0])
+        traj["gap"].append(gap)
+        if writer is not None:
+            writer.write(s.t, np.concatenate([x1, x2]))
+        now = time.perf_counter()
+        sep = p1[0] - p2[0]
+        if progress is not None and now - state["last"] > 2.0:
+            el = now - t_start
+            frac = min(max((sep + 2 * x0) / (2 * x0 + 2 * x_end), 1e-3), 1.0)
+            progress(f"collide Ca=({ca1:g},{ca2:g}) delta={offset:g}: strain {s.t:.2f} "
+                     f"x-separation {sep:+.2f} (end {2 * x_end:g}) gap={gap:.3f} "
+                     f"Delta=({p1[1] - y_start[0]:+.4f},{-(p2[1] - y_start[1]):+.4f}) "
+                     f"elapsed {el:.0f}s remaining ~{el * (1 - frac) / frac:.0f}s")
+            state["last"] = now
+        if sep >= 2.0 * x_end:
+            state["done"] = True
+            return False
+
+    solver.run_until(max_strain, callback=record, every=every)
+    if writer is not None:
+        writer.close()
+    if not state["done"]:
+        raise GeometryError(f"the capsules had not separated to {2 * x_end:g} after strain "
+                            f"{solver.t:.1f}; raise max_strain")
+    x1, x2 = both_positions(solver)
+    delta = [float(cap1.centroid(x1)[1] - y_start[0]), float(-(cap2.centroid(x2)[1] - y_start[1]))]
+    summary = {
+        "scene": "collide",
+        "ca": [ca1, ca2],
+        "offset": offset,
+        "nsub": int(round(np.log((cap1.rest.n_nodes - 2) / 10) / np.log(4))),
+        "Delta": delta,
+        "min_gap": float(np.min(traj["gap"])),
+        "x0": x0,
+        "x_end": x_end,
+        "symmetric": bool(symmetric),
+        "far_gap": far_gap,
+        "far_evaluations": scene.far_evaluations,
+        "near_evaluations": scene.near_evaluations,
+        "strain": float(solver.t),
+        "steps": solver.steps,
+        "dt": float(solver.fixed_dt or solver.auto_dt()),
+        "volume_removed": solver.volume_removed.tolist(),
+        "wall_s": time.perf_counter() - t_start,
+        "trajectory": traj,
+    }
+    if progress is not None:
+        progress(f"collide Ca=({ca1:g},{ca2:g}) delta={offset:g}: done, "
+                 f"Delta=({delta[0]:.4f},{delta[1]:.4f}) min gap {summary['min_gap']:.3f} "
+                 f"strain {solver.t:.1f} wall {summary['wall_s']:.1f}s")
+    return summary
+
+
+def collision_table(runs: list[dict], which: int):
+    """(δ, Δ) of capsule ``which`` (0 or 1) from collide summaries, sorted by δ.
+
+    Offsets must be distinct and positive; Δ must be finite.
+    """
+    if not runs:
+        raise ValueError("no collision runs given")
+    d = np.array([r["offset"] for r in runs], dtype=float)
+    v = np.array([r["Delta"][which] for r in runs], dtype=float)
+    order = np.argsort(d)
+    d, v = d[order], v[order]
+    if np.any(np.diff(d) <= 0):
+        raise ValueError(f"repeated offsets in the collision runs: {d.tolist()}")
+    if not (np.all(np.isfinite(v)) and np.all(d > 0)):
+        raise ValueError("non-finite displacement or non-positive offset in the runs")
+    return d, v

@@ -1,0 +1,204 @@
+"""Scene ``migrate``: one capsule above a no-slip wall in shear → migration velocity v_w(y).
+
+The capsule starts from the steady unbounded shape of its Ca with centroid
+at height y0 above the wall y = 0 in u∞ = y x̂ (Blake 1971 kernel).  Since
+migration is slow (|v_w| ≪ γ̇a) compared with the shape relaxation, the
+velocity is measured quasi-statically at fixed height: after every step the
+capsule is translated back to y_c = y0 (a rigid shift, which leaves the
+membrane forces unchanged), so the shape settles to its steady form at that
+height.  The centroid velocity normal to the wall,
+
+    v_c = d y_c / dt = Σ_n (∂y_c/∂x_n)·u_n,
+
+is evaluated from the membrane velocity (central difference of the centroid
+along u, exact to O(ε²)) at every output time.  After a transient of
+``transient`` strain units, v_w is the mean of v_c over a sliding window of
+``window`` strain units; the run stops as soon as two consecutive windows
+agree within ``tol`` (relative), or at ``max_strain``.
+
+Far-field law (Smart & Leighton 1991; Ma & Graham 2005): a force-free
+particle with stresslet S at height y above one wall migrates with
+
+    v_w(y) = −(9/64π) S_yy / (μ y²),
+
+with S_yy from the unbounded shear scene (S_yy < 0, so v_w > 0: away from
+the wall).  The slit table combines BI points and this law: the measured
+v_w(y) are fitted as v_w = v_ff(y) (1 + Σ_k c_k / y^k), k = 1, 2 (only k = 2
+with fewer than three points), and the two walls are superposed,
+
+    v_m(y) = v_w(y) − v_w(H − y),   a < y < H − a.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..capsule import Capsule
+from ..errors import GeometryError
+from ..flows import SimpleShear
+from ..greens import blake
+from ..quadrature import QuadratureOptions
+from ..solver import DT_FACTOR, Solver
+from .base import Scene
+
+#: the capsule's lowest node may not come closer than this to the wall (units of a)
+MIN_WALL_GAP = 0.05
+#: a start height must leave at least this gap below the rest sphere
+START_MARGIN = 0.1
+
+
+def far_field_velocity(y, s_yy: float):
+    """v_w = −(9/64π) S_yy / y² (μ = 1)."""
+    return -9.0 / (64.0 * np.pi) * s_yy / np.asarray(y, dtype=float) ** 2
+
+
+def centroid_velocity(capsule: Capsule, x: np.ndarray, u: np.ndarray, eps: float = 1e-6):
+    """d(centroid)/dt for node velocities u (central difference along u)."""
+    return (capsule.centroid(x + eps * u) - capsule.centroid(x - eps * u)) / (2.0 * eps)
+
+
+def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | None = None,
+                dt_factor: float = DT_FACTOR, scheme: str = "rk2",
+                quadrature: QuadratureOptions | None = None, transient: float = 2.0,
+                window: float = 2.0, tol: float = 0.02, max_strain: float = 20.0,
+                every: float = 0.1, progress=None) -> dict:
+    """Migration velocity of a capsule of capillary number ``ca`` started at height ``y0``.
+
+    ``shape``: steady unbounded shape (VTU from the shear scene); default a
+    sphere (then ``transient`` should cover the shape relaxation too).
+    Returns ``y0``, ``y_mean`` (mean height in the window, = y0 to round-off), ``vm``,
+    ``vm_spread`` (std of v_c in the window), ``vm_change`` (relative change
+    between the last two windows), ``converged``, ``window`` (strain range),
+    ``strain``, ``steps``, ``dt``, ``wall_s``, ``min_wall_gap``, ``held_shift``
+    (the total migration removed by holding the height) and the history.
+    """
+    if not (np.isfinite(ca) and ca > 0):
+        raise ValueError(f"Ca must be > 0, got {ca}")
+    if not np.isfinite(y0) or y0 <= 1.0 + START_MARGIN:
+        raise ValueError(f"y0 = {y0} overlaps the wall: the capsule (radius 1) needs "
+                         f"y0 > {1.0 + START_MARGIN:g}")
+    if window <= 0 or transient < 0 or max_strain < transient + 2 * window:
+        raise ValueError("need window > 0, transient ≥ 0 and max_strain ≥ transient + 2·window")
+    t_start = time.perf_counter()
+    center = (0.0, y0, 0.0)
+    cap = (Capsule.from_shape(shape, ca, center) if shape is not None
+           else Capsule.sphere(nsub, ca, center))
+    if cap.x[:, 1].min() < MIN_WALL_GAP:
+        raise ValueError(f"y0 = {y0}: the starting shape reaches within {MIN_WALL_GAP} of "
+                         f"the wall; start higher")
+    scene = Scene([cap], SimpleShear(), blake(0.0), quadrature)
+    shift = [0.0]
+
+    def hold_height(xs):
+        (x,) = xs
+        dy = y0 - cap.centroid(x)[1]
+        x[:, 1] += dy
+        shift[0] -= dy
+
+    solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor,
+                    constraints=[hold_height])
+    hist = {"strain": [], "y": [], "v": [], "D": [], "min_gap": []}
+    state = {"vm": None, "prev": None, "change": np.inf, "last": time.perf_counter()}
+
+    def record(s: Solver):
+        (x,) = s.positions()
+        gap = float(x[:, 1].min())
+        if gap < MIN_WALL_GAP:
+            raise GeometryError(
+                f"step {s.steps} (strain {s.t:.3g}): capsule came within {gap:.3g} of the wall "
+                f"(limit {MIN_WALL_GAP}); start higher or use a finer mesh")
+        (u,) = scene.velocities([x])
+        v = centroid_velocity(cap, x, u)[1]
+        if not np.isfinite(v):
+            raise GeometryError(f"step {s.steps}: non-finite migration velocity")
+        hist["strain"].append(s.t)
+        hist["y"].append(float(cap.centroid(x)[1]))
+        hist["v"].append(float(v))
+        hist["D"].append(cap.taylor(x)[0])
+        hist["min_gap"].append(gap)
+        t = np.array(hist["strain"])
+        vv = np.array(hist["v"])
+        if s.t >= transient + 2 * window - 1e-9:
+            last = vv[t > s.t - window + 1e-9]
+            prev = vv[(t > s.t - 2 * window + 1e-9) & (t <= s.t - window + 1e-9)]
+            state["vm"], state["prev"] = last.mean(), prev.mean()
+            state["change"] = abs(state["vm"] - state["prev"]) / max(abs(state["vm"]), 1e-12)
+        now = time.perf_counter()
+        if progress is not None and now - state["last"] > 2.0:
+            el = now - t_start
+            progress(f"migrate Ca={ca:g} y0={y0:g}: strain {s.t:.2f} (max {max_strain:g}) "
+                     f"y={hist['y'][-1]:.4f} v={v:.3e} window change={state['change']:.2e} "
+                     f"elapsed {el:.1f}s")
+            state["last"] = now
+        if state["change"] <= tol:
+            return False          # steady: stop early
+
+    solver.run_until(max_strain, callback=record, every=every)
+    t = np.array(hist["strain"])
+    sel = t > solver.t - window + 1e-9
+    vv = np.array(hist["v"])[sel]
+    summary = {
+        "scene": "migrate",
+        "ca": ca,
+        "nsub": _nsub_of(cap),
+        "y0": y0,
+        "y_mean": float(np.mean(np.array(hist["y"])[sel])),
+        "vm": float(vv.mean()),
+        "vm_spread": float(vv.std()),
+        "vm_change": float(state["change"]),
+        "converged": bool(state["change"] <= tol),
+        "window": [float(solver.t - window), float(solver.t)],
+        "strain": float(solver.t),
+        "steps": solver.steps,
+        "dt": float(solver.fixed_dt or solver.auto_dt()),
+        "volume_removed": float(solver.volume_removed[0]),
+        "held_shift": float(shift[0]),
+        "min_wall_gap": float(np.min(hist["min_gap"])),
+        "wall_s": time.perf_counter() - t_start,
+        "history": hist,
+    }
+    if progress is not None:
+        progress(f"migrate Ca={ca:g} y0={y0:g}: done, v_m={summary['vm']:.4e} at "
+                 f"y={summary['y_mean']:.4f} (strain {solver.t:.2f}, "
+                 f"{'converged' if summary['converged'] else 'NOT converged'})")
+    return summary
+
+
+def _nsub_of(cap: Capsule) -> int:
+    return int(round(np.log((cap.rest.n_nodes - 2) / 10) / np.log(4)))
+
+
+def fit_wall_velocity(y, v, s_yy: float):
+    """Fit v_w(y) = v_ff(y)(1 + Σ_k c_k/y^k) to BI points; returns a callable and the c_k."""
+    y = np.asarray(y, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if y.size == 0:
+        raise ValueError("no migration points to fit")
+    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(v))):
+        raise ValueError("non-finite migration points")
+    if s_yy >= 0:
+        raise ValueError(f"S_yy = {s_yy} ≥ 0: a tank-treading capsule has S_yy < 0")
+    powers = [1, 2] if y.size >= 3 else [2]
+    ratio = v / far_field_velocity(y, s_yy) - 1.0
+    a = np.stack([y ** -k for k in powers], axis=1)
+    c, *_ = np.linalg.lstsq(a, ratio, rcond=None)
+
+    def vw(yy):
+        yy = np.asarray(yy, dtype=float)
+        return far_field_velocity(yy, s_yy) * (1.0 + sum(ck * yy ** -k for ck, k in zip(c, powers)))
+
+    return vw, dict(zip([f"c{k}" for k in powers], c.tolist()))
+
+
+def migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
+    """Slit table v_m(y) = v_w(y) − v_w(H − y) on n points strictly inside (a, H − a)."""
+    if not 0 < confinement < 1:
+        raise ValueError(f"confinement 2a/H must be in (0, 1), got {confinement}")
+    height = 2.0 / confinement
+    vw, coeffs = fit_wall_velocity(y, v, s_yy)
+    yy = np.linspace(1.0, height - 1.0, n + 2)[1:-1]
+    vm = vw(yy) - vw(height - yy)
+    if not np.all(np.isfinite(vm)):
+        raise ValueError("migration table has non-finite values")
+    return yy, vm, coeffs
