@@ -58,7 +58,7 @@ _TWO53 = 1.0 / 9007199254740992.0
 @kernel
 def splitmix(state):
     """Next (state, 64-bit output) of SplitMix64."""
-    state = state + _GOLDEN
+    state = np.uint64(state) + _GOLDEN  # cast: an int64 state would promote to float
     z = state
     z = (z ^ (z >> _S30)) * _M1
     z = (z ^ (z >> _S27)) * _M2

@@ -1,0 +1,111 @@
+"""Each numba kernel against its plain-NumPy reference and against scipy."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from hmc import _kernels as K
+from hmc import master, sampler
+from hmc import tables as tb
+
+H = 2 / 0.197
+
+
+def _curve_with_zero():
+    # a velocity with an interior stable zero and an unstable one, pointing at
+    # the upper wall near it: exercises approach to zeros and the wall stop
+    x = np.array([1.0, 2.0, 3.5, 5.0, 6.0, 7.5, H - 1])
+    v = np.array([0.08, 0.03, 0.0, -0.02, 0.0, 0.04, 0.09])
+    return x, v
+
+
+@pytest.mark.parametrize("which", ["synthetic", "zeros"])
+def test_flow_matches_ode_and_reference(syn_tables, which):
+    if which == "synthetic":
+        c = tb.suspension(syn_tables, 0.5, 0.23).velocity["f"]
+        x, v = c.x, c.v
+    else:
+        x, v = _curve_with_zero()
+    rng = np.random.default_rng(1)
+    y0 = rng.uniform(1.0, H - 1.0, 25)
+    for t in (0.3, 7.0, 150.0):
+        got = np.array([K.flow(x, v, x.size, y, t)[0] for y in y0])
+        ref, _ = K.flow_ref(x, v, y0, t)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+        for y, g in zip(y0, got):
+            # the interpolant has kinks: integrate with tight tolerances, no events
+            sol = solve_ivp(lambda _, z: np.interp(z, x, v), (0, t), [y], method="DOP853", rtol=1e-12,
+                            atol=1e-13, max_step=0.05)
+            yode = min(max(sol.y[0, -1], 1.0), H - 1)
+            assert abs(g - yode) < 1e-6
+
+
+def test_flow_wall_stop_counted():
+    x, v = _curve_with_zero()
+    y, hit = K.flow(x, v, x.size, 8.9, 1e4)
+    assert y == H - 1 and hit == 1
+    y2, hit2 = K.flow(x, v, x.size, y, 10.0)
+    assert y2 == H - 1 and hit2 == 0
+    yz, _ = K.flow(x, v, x.size, 4.0, 1e5)  # converges to the stable zero, never crosses
+    assert abs(yz - 3.5) < 1e-9
+
+
+def test_flow_composition_exact(syn_tables):
+    c = syn_tables.migration["f"]
+    y = 1.3
+    a, _ = K.flow(c.x, c.v, c.x.size, y, 40.0)
+    b = y
+    for _ in range(40):
+        b, _ = K.flow(c.x, c.v, c.x.size, b, 1.0)
+    assert abs(a - b) < 1e-12
+
+
+def test_splitmix_reference_stream():
+    r = K.SplitMixRef(123)
+    st = np.uint64(123)
+    for _ in range(50):
+        st, u = K.uniform(np.uint64(st))  # uint64 comes back as a Python int
+        assert u == r.random()
+    for n in (2, 7, 100, 401):
+        st, i, j = K.pair(np.uint64(st), n)
+        assert (i, j) == r.pair(n) and i != j and 0 <= i < n and 0 <= j < n
+
+
+@pytest.mark.parametrize("migrate", [True, False])
+def test_simulate_matches_eager_reference(syn_tables, migrate):
+    m = tb.suspension(syn_tables, 0.5, 0.23)
+    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(m)
+    rng = np.random.default_rng(0)
+    N = 16
+    y0 = rng.uniform(1, H - 1, N)
+    sp = rng.integers(0, 2, N).astype(np.int64)
+    L = N / (0.093 * H)
+    y = y0.copy()
+    ds, hist, c, _ = K.simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, 2.5, L, 60, 1.0, 10, 4, np.uint64(99),
+                                migrate, True, 0)
+    vc = [(vx[a, : vn[a]], vv[a, : vn[a]]) for a in range(ns)]
+    dc = [(dx[p, : dn[p]], dv[p, : dn[p]]) for p in range(ns * ns)]
+    ds2, hist2, c2, y2 = K.simulate_ref(y0, sp, ns, vc, dc, H, 2.5, L, 60, 1.0, 10, 4, 99, migrate=migrate)
+    assert c[K.C_ACCEPTED] > 50
+    for q in (K.C_CANDIDATES, K.C_ACCEPTED, K.C_WALL_COLLISION, K.C_WALL_MIGRATION, K.C_OBS):
+        assert c[q] == c2[q]
+    np.testing.assert_allclose(y, y2, atol=1e-11)
+    np.testing.assert_allclose(ds, ds2, atol=1e-10)
+    np.testing.assert_array_equal(hist, hist2)
+
+
+def test_collision_assemble_matches_reference(syn_tables):
+    m = tb.suspension(syn_tables, 0.4, 0.23)
+    op = master.build_operator(m, 24)
+    rng = np.random.default_rng(2)
+    M = op.M
+    N = rng.uniform(0.5, 1.5, 2 * M)
+    for qa, qb, kk, ll, w, t0, f in op.pairs:
+        F = np.zeros(2 * M)
+        J = np.zeros((2 * M, 2 * M))
+        K.collision_assemble(N[qa * M:(qa + 1) * M], N[qb * M:(qb + 1) * M], 0.9, kk, ll, w, t0, f, F, J, qa * M,
+                             qb * M, True)
+        F2, J2 = K.collision_assemble_ref(N[qa * M:(qa + 1) * M], N[qb * M:(qb + 1) * M], 0.9, kk, ll, w, t0, f,
+                                          2 * M, qa * M, qb * M)
+        np.testing.assert_allclose(F, F2, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(J, J2, rtol=1e-12, atol=1e-15)
