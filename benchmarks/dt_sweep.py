@@ -1,0 +1,66 @@
+"""Largest stable time step of the explicit membrane dynamics (shear scene).
+
+    python benchmarks/dt_sweep.py [--nsub 2 3] [--ca 0.05 0.2 0.5 1.0] [--strain 3]
+
+For each (nsub, Ca) the safety factor f of dt = f·Ca·h_min is bisected: a run
+is *stable* when it reaches the strain without a blow-up error and its final
+Taylor D agrees with the reference run (f = DT_FACTOR/4) within 2 %.  Prints
+and writes ``results/benchmarks/dt_sweep.csv`` with the largest stable f, the
+default DT_FACTOR and the margin f_max / DT_FACTOR.
+"""
+import argparse
+import csv
+from pathlib import Path
+
+from bie.errors import BlowUp
+from bie.scenes.shear import run_shear
+from bie.solver import DT_FACTOR
+
+
+def stable(ca, nsub, f, strain, d_ref):
+    try:
+        # one output at the end: the output interval must not cap dt
+        s = run_shear(ca, nsub, strain, dt_factor=f, every=strain)
+    except BlowUp:
+        return False
+    return abs(s["D"] / d_ref - 1) < 0.02
+
+
+def largest_stable(ca, nsub, strain, lo=DT_FACTOR, hi=16 * DT_FACTOR, iters=6):
+    d_ref = run_shear(ca, nsub, strain, dt_factor=DT_FACTOR / 4, every=strain)["D"]
+    if not stable(ca, nsub, lo, strain, d_ref):
+        return None
+    while stable(ca, nsub, hi, strain, d_ref):
+        lo, hi = hi, 2 * hi
+        if hi > 256 * DT_FACTOR:
+            return float("inf")
+    for _ in range(iters):
+        mid = (lo * hi) ** 0.5
+        lo, hi = (mid, hi) if stable(ca, nsub, mid, strain, d_ref) else (lo, mid)
+    return lo
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--nsub", type=int, nargs="+", default=[2, 3])
+    p.add_argument("--ca", type=float, nargs="+", default=[0.05, 0.2, 0.5, 1.0])
+    p.add_argument("--strain", type=float, default=3.0)
+    p.add_argument("--out", type=Path, default=Path("results/benchmarks/dt_sweep.csv"))
+    a = p.parse_args()
+    rows = []
+    for nsub in a.nsub:
+        for ca in a.ca:
+            fmax = largest_stable(ca, nsub, a.strain)
+            margin = None if fmax is None else fmax / DT_FACTOR
+            rows.append({"nsub": nsub, "ca": ca, "f_max_stable": fmax, "dt_factor": DT_FACTOR,
+                         "margin": margin})
+            print(rows[-1], flush=True)
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(a.out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+if __name__ == "__main__":
+    main()

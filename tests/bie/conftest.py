@@ -1,0 +1,16 @@
+import pytest
+
+from bie.capsule import write_shape
+from bie.scenes.shear import run_shear
+
+
+@pytest.fixture(scope="session")
+def shapes(tmp_path_factory):
+    """Steady unbounded shapes at nsub 2 for Ca 0.2 and 0.5 (short runs, cached per session)."""
+    folder = tmp_path_factory.mktemp("shapes")
+    out = {}
+    for ca in (0.2, 0.5):
+        path = folder / f"Ca{ca}.vtu"
+        summary = run_shear(ca, nsub=2, strain=6.0, out=path)
+        out[ca] = (path, summary)
+    return out

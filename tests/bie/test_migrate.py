@@ -1,0 +1,75 @@
+"""Scene migrate: wall-induced migration of a capsule, far-field law, slit table."""
+import numpy as np
+import pytest
+
+from bie.errors import GeometryError
+from bie.scenes import migrate as MG
+
+
+@pytest.fixture(scope="module")
+def vm_points(shapes):
+    out = {}
+    for ca in (0.2, 0.5):
+        path, summary = shapes[ca]
+        s_yy = summary["stresslet"][1][1]
+        runs = [MG.run_migrate(ca, y0, nsub=2, shape=path) for y0 in (2.0, 3.0, 5.0)]
+        out[ca] = (runs, s_yy)
+    return out
+
+
+def test_migration_away_from_wall_and_decaying(vm_points):
+    for ca, (runs, _) in vm_points.items():
+        vm = np.array([r["vm"] for r in runs])
+        assert np.all(vm > 0), (ca, vm)
+        assert np.all(np.diff(vm) < 0), (ca, vm)
+        assert all(r["converged"] for r in runs)
+        assert all(abs(r["y_mean"] - r["y0"]) < 1e-9 for r in runs)
+
+
+def test_floppy_migrates_faster(vm_points):
+    vs = np.array([r["vm"] for r in vm_points[0.2][0]])
+    vf = np.array([r["vm"] for r in vm_points[0.5][0]])
+    assert np.all(vf > vs)
+
+
+def test_far_field_ratio_tends_to_one(vm_points):
+    for ca, (runs, s_yy) in vm_points.items():
+        ratio = np.array([r["vm"] / MG.far_field_velocity(r["y0"], s_yy) for r in runs])
+        assert np.all(ratio < 1.0)                 # far field overestimates near the wall
+        assert np.all(np.diff(ratio) > 0)          # and the ratio rises towards 1
+        assert ratio[-1] > 0.85
+
+
+def test_slit_table_is_odd_and_fits_points(vm_points):
+    runs, s_yy = vm_points[0.2]
+    y, vm, _ = MG.migration_table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
+                                  s_yy, confinement=0.197)
+    H = 2 / 0.197
+    assert y[0] > 1.0 and y[-1] < H - 1.0 and np.all(np.diff(y) > 0)
+    assert np.allclose(vm, -vm[::-1], atol=1e-12)             # odd about H/2
+    assert vm[0] > 0 > vm[-1]
+    vw, _ = MG.fit_wall_velocity([r["y_mean"] for r in runs], [r["vm"] for r in runs], s_yy)
+    for r in runs:
+        assert abs(vw(r["y0"]) / r["vm"] - 1) < 0.02
+
+
+def test_start_overlapping_wall_is_error():
+    with pytest.raises(ValueError, match="overlaps the wall"):
+        MG.run_migrate(0.2, 1.05, nsub=1)
+
+
+def test_wall_approach_is_error(monkeypatch):
+    monkeypatch.setattr(MG, "MIN_WALL_GAP", 0.15)
+    with pytest.raises((GeometryError, ValueError), match="wall"):
+        MG.run_migrate(0.5, 1.12, nsub=1, transient=0.5, window=0.5, max_strain=3.0)
+
+
+@pytest.mark.slow
+def test_nsub2_nsub3_agree_at_y2(tmp_path):
+    from bie.scenes.shear import run_shear
+    vals = []
+    for nsub in (2, 3):
+        path = tmp_path / f"s{nsub}.vtu"
+        run_shear(0.2, nsub=nsub, strain=8.0, out=path)
+        vals.append(MG.run_migrate(0.2, 2.0, nsub=nsub, shape=path)["vm"])
+    assert abs(vals[0] / vals[1] - 1) <= 0.05
