@@ -1,0 +1,129 @@
+"""Figures of the migrate and collide scenes (the numbers quoted in the issue notes).
+
+    python benchmarks/bie_scenes.py migration   # v_m(y0), far-field ratio, nsub 2 vs 3
+    python benchmarks/bie_scenes.py collision   # Δ^{ss,ff,sf,fs} at δ = 0.25..1, nsub 2 vs 3
+    python benchmarks/bie_scenes.py timing      # one migration point, one homogeneous collision
+    python benchmarks/bie_scenes.py rigid       # Ca = 0.005 pair
+    python benchmarks/bie_scenes.py resolution  # table δ grid vs its refinement (linear interp.)
+
+Results are printed and written as CSV under results/benchmarks/.
+"""
+import argparse
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bie.scenes import collide as C
+from bie.scenes import migrate as MG
+from bie.scenes.shear import run_shear
+
+OUT = Path("results/benchmarks")
+CA = {"s": 0.2, "f": 0.5}
+
+
+def shape(ca, nsub, folder=OUT / "shapes"):
+    path = folder / f"Ca{ca}_n{nsub}.vtu"
+    if not path.exists():
+        s = run_shear(ca, nsub=nsub, strain=10.0, out=path)
+        (path.with_suffix(".syy")).write_text(repr(s["stresslet"][1][1]))
+    return path, float(path.with_suffix(".syy").read_text())
+
+
+def write(name, rows):
+    OUT.mkdir(parents=True, exist_ok=True)
+    with open(OUT / name, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {OUT / name}")
+
+
+def migration():
+    rows = []
+    for sp, ca in CA.items():
+        for nsub, heights in ((2, (1.5, 2.0, 3.0, 4.0, 5.0)), (3, (2.0,))):
+            path, syy = shape(ca, nsub)
+            for y0 in heights:
+                r = MG.run_migrate(ca, y0, nsub=nsub, shape=path)
+                row = {"species": sp, "ca": ca, "nsub": nsub, "y0": y0, "vm": r["vm"],
+                       "vm_spread": r["vm_spread"], "far_field": float(MG.far_field_velocity(y0, syy)),
+                       "ratio": r["vm"] / float(MG.far_field_velocity(y0, syy)),
+                       "strain": r["strain"], "converged": r["converged"], "wall_s": r["wall_s"]}
+                rows.append(row)
+                print(row, flush=True)
+    write("migration_points.csv", rows)
+
+
+def _pair(a, b, delta, nsub, **kw):
+    pa, _ = shape(CA[a], nsub)
+    pb, _ = shape(CA[b], nsub)
+    return C.run_collide(CA[a], CA[b], delta, nsub=nsub, shapes=(pa, pb), **kw)
+
+
+def collision():
+    rows = []
+    for nsub, offsets in ((2, (0.25, 0.5, 0.75, 1.0)), (3, (0.5,))):
+        for d in offsets:
+            ss = _pair("s", "s", d, nsub)
+            ff = _pair("f", "f", d, nsub)
+            sf = _pair("s", "f", d, nsub)
+            row = {"nsub": nsub, "delta": d, "ss": ss["Delta"][0], "ff": ff["Delta"][0],
+                   "sf": sf["Delta"][0], "fs": sf["Delta"][1],
+                   "order_fs<ff<ss<sf": sf["Delta"][1] < ff["Delta"][0] < ss["Delta"][0] < sf["Delta"][0],
+                   "min_gap_ss": ss["min_gap"], "min_gap_sf": sf["min_gap"],
+                   "wall_s": ss["wall_s"] + ff["wall_s"] + sf["wall_s"]}
+            rows.append(row)
+            print(row, flush=True)
+    write("collision_points.csv", rows)
+
+
+def timing():
+    rows = []
+    path, _ = shape(0.2, 2)
+    MG.run_migrate(0.2, 2.0, nsub=2, shape=path, max_strain=6.0)       # JIT warm-up
+    t = time.perf_counter()
+    r = MG.run_migrate(0.2, 2.0, nsub=2, shape=path)
+    rows.append({"case": "migrate Ca0.2 y0=2 nsub2", "wall_s": time.perf_counter() - t,
+                 "strain": r["strain"], "steps": r["steps"]})
+    for sym in (True, False):
+        t = time.perf_counter()
+        r = C.run_collide(0.2, 0.2, 0.5, nsub=2, shapes=(path, path), symmetric=sym)
+        rows.append({"case": f"collide ss delta=0.5 nsub2 {'symmetric' if sym else 'full'}",
+                     "wall_s": time.perf_counter() - t, "strain": r["strain"], "steps": r["steps"]})
+    for row in rows:
+        print(row)
+    print(f"symmetric speed-up: {rows[2]['wall_s'] / rows[1]['wall_s']:.2f}x")
+    write("scene_timing.csv", rows)
+
+
+def rigid():
+    r = C.run_collide(0.005, 0.005, 0.5, nsub=1, x0=3.0, x_end=3.0)
+    print({"ca": 0.005, "delta": 0.5, "Delta": r["Delta"], "wall_s": r["wall_s"]})
+
+
+def resolution(pairs=("ss", "ff", "sf"), step=0.25, nsub=2):
+    coarse = np.arange(step, 2.5 + 1e-9, step)
+    fine = coarse - step / 2
+    rows = []
+    for p in pairs:
+        vals = {d: _pair(p[0], p[1], d, nsub)["Delta"] for d in np.sort(np.r_[coarse, fine])}
+        for k, name in ((0, p), (1, p[::-1])):
+            if k == 1 and p[0] == p[1]:
+                continue
+            dc = coarse
+            vc = np.array([vals[d][k] for d in dc])
+            for d in fine:
+                interp = np.interp(d, np.r_[0.0, dc], np.r_[0.0, vc])
+                rows.append({"pair": name, "delta": d, "computed": vals[d][k], "interp": interp,
+                             "diff": abs(vals[d][k] - interp)})
+                print(rows[-1], flush=True)
+    write("collision_resolution.csv", rows)
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser()
+    p.add_argument("part", choices=["migration", "collision", "timing", "rigid", "resolution"])
+    a = p.parse_args()
+    globals()[a.part]()
