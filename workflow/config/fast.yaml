@@ -1,0 +1,45 @@
+# Fast preset (default): coarse meshes and short runs; `snakemake -c2 results/fig2.pdf`
+# in minutes on 2 cores. The paper's physics, at reduced resolution.
+preset: fast
+confinement: 0.197            # 2a/H  (H = 10.152 a)
+species:
+  s: {ca: 0.2, label: stiff}
+  f: {ca: 0.5, label: floppy}
+tables:
+  external: ""                # "" = compute the tables with bie under results/tables
+bie:                          # solver settings shared by all scenes
+  nsub: 2                     # icosphere level (162 vertices, 320 triangles)
+  dt_factor: 0.5
+  scheme: rk2
+  order: 2
+shape:
+  strain: 10
+migrate:                      # single-wall runs at centre heights y0 (units of a)
+  heights: [1.5, 2, 2.5, 3, 4, 5.076, 6.5, 8.652]
+  strain: 4
+  overrides: {}               # e.g. {"1.5": {strain: 8}}
+collide:
+  pairs: [ss, ff, sf]
+  offsets: [0.25, 0.5, 1, 1.5, 2, 2.5]
+  strain: 20
+  overrides: {}               # e.g. {sf: {"0.25": {strain: 40}}}
+hmc:
+  np: 100                     # N_p per replica (the paper's)
+  strain: 20000
+  replicas: 4
+  seed: 1
+  obs_every: 2
+  bins: 40
+  interp: linear
+master:
+  cells: 64
+  finite_np: false            # continuum master equation (N_p -> infinity)
+systems:                      # the paper's two suspensions (2a/H = 0.197)
+  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
+  phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
+xf: [0, 0.01, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 1]
+figures:
+  fig1: {render_offset: 0.5}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
+  fig3: {system: phi04, xf: [0.01, 0.99]}
+  fig4: {system: phi04}

@@ -1,0 +1,45 @@
+# Paper preset: converged resolution (hours on a workstation; see the README for SLURM).
+# Same physics and systems as the fast preset, paper-quality statistics.
+preset: paper
+confinement: 0.197            # 2a/H  (H = 10.152 a)
+species:
+  s: {ca: 0.2, label: stiff}
+  f: {ca: 0.5, label: floppy}
+tables:
+  external: ""                # "" = compute the tables with bie under results/tables
+bie:                          # solver settings shared by all scenes
+  nsub: 3                     # icosphere level (642 vertices, 1280 triangles)
+  dt_factor: 0.5
+  scheme: rk2
+  order: 2
+shape:
+  strain: 20
+migrate:                      # single-wall runs at centre heights y0 (units of a)
+  heights: [1.25, 1.5, 1.75, 2, 2.5, 3, 3.5, 4, 4.5, 5.076, 5.5, 6, 6.5, 7, 7.5, 8, 8.652, 8.9]
+  strain: 4
+  overrides: {}               # e.g. {"1.5": {strain: 8}}
+collide:
+  pairs: [ss, ff, sf]
+  offsets: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1, 1.25, 1.5, 1.75, 2, 2.25, 2.5]
+  strain: 20
+  overrides: {}               # e.g. {sf: {"0.25": {strain: 40}}}
+hmc:
+  np: 100                     # N_p per replica (the paper's)
+  strain: 200000              # the paper: long runs, N_p = 100
+  replicas: 8
+  seed: 1
+  obs_every: 2
+  bins: 40
+  interp: linear
+master:
+  cells: 256
+  finite_np: false            # continuum master equation (N_p -> infinity)
+systems:                      # the paper's two suspensions (2a/H = 0.197)
+  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
+  phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
+xf: [0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99, 1]
+figures:
+  fig1: {render_offset: 0.5}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
+  fig3: {system: phi04, xf: [0.01, 0.99]}
+  fig4: {system: phi04}

@@ -1,0 +1,45 @@
+# Smoke preset (CI): every rule runs once on a tiny problem, in about a minute of compute.
+# Numbers are NOT converged; only the plumbing is checked.
+preset: smoke
+confinement: 0.197
+species:
+  s: {ca: 0.2, label: stiff}
+  f: {ca: 0.5, label: floppy}
+tables:
+  external: ""
+bie:
+  nsub: 1
+  dt_factor: 0.5
+  scheme: rk2
+  order: 1
+shape:
+  strain: 2
+migrate:
+  heights: [2, 5.076, 8.152]
+  strain: 0.5
+  overrides: {}
+collide:
+  pairs: [ss, ff, sf]
+  offsets: [0.5, 1.5]
+  strain: 10
+  overrides: {}
+hmc:
+  np: 40
+  strain: 2000
+  replicas: 2
+  seed: 1
+  obs_every: 2
+  bins: 20
+  interp: linear
+master:
+  cells: 40
+  finite_np: false
+systems:
+  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
+  phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
+xf: [0, 0.01, 0.5, 0.99, 1]
+figures:
+  fig1: {render_offset: 0.5}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
+  fig3: {system: phi04, xf: [0.01, 0.99]}
+  fig4: {system: phi04}

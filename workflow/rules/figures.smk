@@ -1,0 +1,118 @@
+# Stage 5: figures (DESIGN.md "Figures"): vector PDF + long-format CSV of every plotted
+# number, declared as report() outputs (snakemake --report report.html).
+
+META = dict(
+    preset=config["preset"], confinement=config["confinement"], species=config["species"],
+    systems=config["systems"], **config["figures"],
+)
+
+
+def _records(system, cases, xfs):
+    return [
+        dict(system=system, case=c, xf=x, hmc=f"results/hmc/{system}/{c}/xf{x}.json",
+             master=f"results/master/{system}/{c}/xf{x}.json")
+        for c in cases for x in xfs
+    ]
+
+
+def _files(records):
+    return [r[k] for r in records for k in ("hmc", "master")]
+
+
+FIG2 = [r for s in config["figures"]["fig2"]["systems"] for r in _records(s, ["A"], XF)]
+if config["figures"]["fig2"]["nhat_system"] not in config["figures"]["fig2"]["systems"]:
+    FIG2 += _records(config["figures"]["fig2"]["nhat_system"], ["A"], [fmt(config["figures"]["fig2"]["nhat_xf"])])
+FIG3 = _records(config["figures"]["fig3"]["system"], ["A", "B", "C"], [fmt(x) for x in config["figures"]["fig3"]["xf"]])
+FIG4 = _records(config["figures"]["fig4"]["system"], ["A", "B", "C"], XF)
+RENDER = f"results/bie/collide/sf/d{fmt(config['figures']['fig1']['render_offset'])}"
+
+
+rule fig1:
+    """(c) v_m(y) of both species, (d) Δ^{ss,ff,sf,fs}(δ), (e) s-f collision at closest approach (pyvista)."""
+    input:
+        tables=all_tables(),
+        render=RENDER + ".json",
+        snapshots=RENDER + "_snapshots",
+    output:
+        pdf=report("results/fig1.pdf", caption="../report/fig1.rst", category="Figures"),
+        csv=report("results/fig1.csv", caption="../report/csv.rst", category="Figure data"),
+        png="results/fig1_collision.png",
+    params:
+        meta=META,
+        tables=TABLES,
+    log:
+        "logs/fig1.log",
+    benchmark:
+        "logs/benchmarks/fig1.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/fig1.py"
+
+
+rule fig2:
+    """(a, b) d̂ vs X_f per system, HMC ± error and master equation; (c, d) n̂ at one X_f."""
+    input:
+        _files(FIG2),
+    output:
+        pdf=report("results/fig2.pdf", caption="../report/fig2.rst", category="Figures"),
+        csv=report("results/fig2.csv", caption="../report/csv.rst", category="Figure data"),
+    params:
+        meta=META,
+        records=FIG2,
+    log:
+        "logs/fig2.log",
+    benchmark:
+        "logs/benchmarks/fig2.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/fig2.py"
+
+
+rule fig3:
+    """n̂ of stiff and floppy at X_f = 0.01, 0.99 (config), cases A, B, C."""
+    input:
+        _files(FIG3),
+    output:
+        pdf=report("results/fig3.pdf", caption="../report/fig3.rst", category="Figures"),
+        csv=report("results/fig3.csv", caption="../report/csv.rst", category="Figure data"),
+    params:
+        meta=META,
+        records=FIG3,
+    log:
+        "logs/fig3.log",
+    benchmark:
+        "logs/benchmarks/fig3.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/fig3.py"
+
+
+rule fig4:
+    """Δd̂ of stiff and floppy vs X_f, cases A, B, C."""
+    input:
+        _files(FIG4),
+    output:
+        pdf=report("results/fig4.pdf", caption="../report/fig4.rst", category="Figures"),
+        csv=report("results/fig4.csv", caption="../report/csv.rst", category="Figure data"),
+    params:
+        meta=META,
+        records=FIG4,
+    log:
+        "logs/fig4.log",
+    benchmark:
+        "logs/benchmarks/fig4.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/fig4.py"

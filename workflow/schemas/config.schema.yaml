@@ -1,0 +1,182 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: Margination workflow configuration (Kumar & Graham)
+description: >
+  Every key is checked; a misspelt or unknown key, a missing key or a value of
+  the wrong type or out of range stops Snakemake before any job, and the
+  message names the key (additionalProperties is false everywhere).
+type: object
+additionalProperties: false
+required: [preset, confinement, species, tables, bie, shape, migrate, collide, hmc, master, systems, xf, figures]
+
+$defs:
+  nsub: {type: integer, minimum: 1, maximum: 5, description: "icosphere level of the capsule mesh"}
+  dt_factor: {type: number, exclusiveMinimum: 0, maximum: 2, description: "safety factor of the automatic dt = f·Ca·h_min"}
+  strain: {type: number, exclusiveMinimum: 0, description: "strain γ̇t to run"}
+  threads: {type: integer, minimum: 1, maximum: 256}
+  case: {type: string, enum: [A, B, C]}
+  fraction: {type: number, minimum: 0, maximum: 1}
+  species_entry:
+    type: object
+    additionalProperties: false
+    required: [ca, label]
+    properties:
+      ca: {type: number, exclusiveMinimum: 0, maximum: 10, description: "capillary number μγ̇a/G"}
+      label: {type: string, minLength: 1}
+  override:
+    type: object
+    additionalProperties: false
+    description: "per-job settings that replace the stage defaults for one job"
+    properties:
+      nsub: {$ref: "#/$defs/nsub"}
+      dt_factor: {$ref: "#/$defs/dt_factor"}
+      strain: {$ref: "#/$defs/strain"}
+  system:
+    type: object
+    additionalProperties: false
+    required: [n0, xi, phi_v, cases]
+    properties:
+      n0: {type: number, exclusiveMinimum: 0, maximum: 0.32, description: "mean area number density (a^-2)"}
+      xi: {$ref: "#/$defs/fraction", description: "migration mixing parameter ξ"}
+      phi_v: {type: number, exclusiveMinimum: 0, maximum: 1, description: "volume fraction of the BI suspension it stands for (labels only)"}
+      cases: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/case"}}
+
+properties:
+  preset: {type: string, enum: [fast, paper, smoke], description: "name of the preset (labels, logs)"}
+  confinement: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5, description: "2a/H"}
+  species:
+    type: object
+    additionalProperties: false
+    required: [s, f]
+    description: "stiff (s) and floppy (f) capsules; hmc knows exactly these two"
+    properties:
+      s: {$ref: "#/$defs/species_entry"}
+      f: {$ref: "#/$defs/species_entry"}
+  tables:
+    type: object
+    additionalProperties: false
+    required: [external]
+    properties:
+      external:
+        type: string
+        description: >
+          folder with precomputed migration_/collision_ CSV tables (DESIGN.md
+          "Tables"); empty: compute them with bie under results/tables
+  bie:
+    type: object
+    additionalProperties: false
+    required: [nsub, dt_factor, scheme, order]
+    description: "solver settings shared by all bie scenes"
+    properties:
+      nsub: {$ref: "#/$defs/nsub"}
+      dt_factor: {$ref: "#/$defs/dt_factor"}
+      scheme: {type: string, enum: [euler, rk2, rk3]}
+      order: {type: integer, enum: [1, 2, 4, 5], description: "Dunavant degree of the regular rule"}
+  shape:
+    type: object
+    additionalProperties: false
+    required: [strain]
+    properties:
+      strain: {$ref: "#/$defs/strain"}
+  migrate:
+    type: object
+    additionalProperties: false
+    required: [heights, strain, overrides]
+    properties:
+      heights:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 1, description: "capsule centre height y0/a above the wall"}
+      strain: {$ref: "#/$defs/strain"}
+      overrides:
+        type: object
+        description: "per height (key: the height as written in heights, e.g. '2.5')"
+        additionalProperties: {$ref: "#/$defs/override"}
+  collide:
+    type: object
+    additionalProperties: false
+    required: [pairs, offsets, strain, overrides]
+    properties:
+      pairs:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [ss, ff, sf]}
+        description: "collisions to simulate; sf gives both the sf and the fs table"
+      offsets:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 2.5, description: "initial offset δ/a (≤ δ_cut)"}
+      strain: {$ref: "#/$defs/strain"}
+      overrides:
+        type: object
+        description: "per pair, then per offset (e.g. {sf: {'0.5': {strain: 40}}})"
+        additionalProperties: false
+        properties:
+          ss: {type: object, additionalProperties: {$ref: "#/$defs/override"}}
+          ff: {type: object, additionalProperties: {$ref: "#/$defs/override"}}
+          sf: {type: object, additionalProperties: {$ref: "#/$defs/override"}}
+  hmc:
+    type: object
+    additionalProperties: false
+    required: [np, strain, replicas, seed, obs_every, bins, interp]
+    properties:
+      np: {type: integer, minimum: 2, maximum: 100000, description: "N_p particles per replica"}
+      strain: {$ref: "#/$defs/strain"}
+      replicas: {type: integer, minimum: 1, maximum: 1000, description: "independent replicas (one job each)"}
+      seed: {type: integer, minimum: 0}
+      obs_every: {type: number, exclusiveMinimum: 0}
+      bins: {type: integer, minimum: 4, maximum: 1000}
+      interp: {type: string, enum: [linear, pchip]}
+  master:
+    type: object
+    additionalProperties: false
+    required: [cells, finite_np]
+    properties:
+      cells: {type: integer, minimum: 8, maximum: 4096}
+      finite_np: {type: boolean, description: "true: mirror the HMC N_p; false: continuum limit"}
+  systems:
+    type: object
+    minProperties: 1
+    description: "suspensions (n0, ξ) with the cases run for each"
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+    additionalProperties: {$ref: "#/$defs/system"}
+  xf:
+    type: array
+    minItems: 2
+    uniqueItems: true
+    items: {$ref: "#/$defs/fraction"}
+    description: "floppy number fractions X_f (include 0 and 1: the pure suspensions)"
+  figures:
+    type: object
+    additionalProperties: false
+    required: [fig1, fig2, fig3, fig4]
+    properties:
+      fig1:
+        type: object
+        additionalProperties: false
+        required: [render_offset]
+        properties:
+          render_offset: {type: number, exclusiveMinimum: 0, description: "offset of the s–f collision rendered (one of collide.offsets)"}
+      fig2:
+        type: object
+        additionalProperties: false
+        required: [systems, nhat_system, nhat_xf]
+        properties:
+          systems: {type: array, minItems: 1, items: {type: string}}
+          nhat_system: {type: string}
+          nhat_xf: {$ref: "#/$defs/fraction"}
+      fig3:
+        type: object
+        additionalProperties: false
+        required: [system, xf]
+        properties:
+          system: {type: string}
+          xf: {type: array, minItems: 1, items: {$ref: "#/$defs/fraction"}}
+      fig4:
+        type: object
+        additionalProperties: false
+        required: [system]
+        properties:
+          system: {type: string}

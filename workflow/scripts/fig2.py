@@ -1,0 +1,60 @@
+"""Fig. 2: d̂ of both species against X_f (HMC ± error, master equation) for each system;
+n̂ of stiff and floppy at one X_f.  Reads hmc_point / master JSON, draws, writes PDF + CSV."""
+from _wf import Log, atomic_savefig, write_rows
+
+sm = snakemake  # noqa: F821
+log = Log(sm.log[0], "fig2").redirect_stderr()
+
+import _figs as F  # noqa: E402
+from _figs import plt  # noqa: E402
+
+meta = sm.params.meta
+pts = F.points(sm.params.records)
+systems = meta["fig2"]["systems"]
+nsys, nsx = meta["fig2"]["nhat_system"], float(meta["fig2"]["nhat_xf"])
+rows = []
+fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 5.2), squeeze=False)
+for k, system in enumerate(systems):
+    ax = axes[0, k]
+    sysm = meta["systems"][system]
+    xfs = sorted({x for (s, c, x) in pts if s == system and c == "A"})
+    for sp in ("s", "f"):
+        ser = F.dhat_series(pts, system, "A", sp, xfs)
+        x, d, e, m = zip(*ser)
+        ax.errorbar(x, d, yerr=e, fmt="o", color=F.COLOR[sp], capsize=2, label=f"{F.species_label(meta, sp)}, HMC")
+        ax.plot(x, m, "-", color=F.COLOR[sp], alpha=0.8, label=f"{F.species_label(meta, sp)}, master eq.")
+        for xi, di, ei, mi in ser:
+            rows.append([f"{'abcd'[k]}", "dhat", "HMC", system, "A", sp, xi, "xf", xi, di, ei])
+            rows.append([f"{'abcd'[k]}", "dhat", "master", system, "A", sp, xi, "xf", xi, mi, 0.0])
+    ax.set_xlabel(r"floppy number fraction $X_f$")
+    ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
+    ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
+                 f"$\\xi$ = {sysm['xi']:g}, $2a/H$ = {meta['confinement']:g}")
+    ax.set_xlim(-0.03, 1.03)
+    ax.legend(loc="best")
+h, m = pts[(nsys, "A", nsx)]
+H = h["H"]
+for k, sp in enumerate(("s", "f")):
+    ax = axes[1, k]
+    yh = F.y_over_H(h["nhat"]["y"], H)
+    ax.errorbar(yh, h["nhat"][sp], yerr=h["nhat"][sp + "_err"], fmt="o", ms=2.5, color=F.COLOR[sp], capsize=1.5,
+                label=f"{F.species_label(meta, sp)}, HMC")
+    ym = F.y_over_H(m["nhat"]["y"], H)
+    ax.plot(ym, m["nhat"][sp], "-", color="k", lw=1.0, label="master eq.")
+    for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
+        rows.append(["cd"[k], "nhat", "HMC", nsys, "A", sp, nsx, "y/H", y, v, e])
+    for y, v in zip(ym, m["nhat"][sp]):
+        rows.append(["cd"[k], "nhat", "master", nsys, "A", sp, nsx, "y/H", y, v, 0.0])
+    ax.set_xlabel(r"wall-normal position $y/H$ (–)")
+    ax.set_ylabel(rf"$\hat n_{sp}(y) = n_{sp}/n_0^{sp}$ (–)")
+    ax.set_title(f"({'cd'[k]}) {meta['species'][sp]['label']}, $X_f$ = {nsx:g}, $\\phi_v$ = "
+                 f"{meta['systems'][nsys]['phi_v']:g}")
+    ax.set_xlim(0, 1)
+    ax.legend(loc="upper center")
+for ax in axes[1, 2:]:
+    ax.set_visible(False)
+fig.suptitle(f"Mean distance from the centreline and density profiles ({meta['preset']} preset)", fontsize=8)
+fig.tight_layout()
+atomic_savefig(fig, sm.output.pdf)
+write_rows(sm.output.csv, F.HEADER, rows)
+log(f"wrote {sm.output.pdf} and {len(rows)} rows")

@@ -1,0 +1,51 @@
+"""Fig. 3: n̂ of stiff (top) and floppy (bottom) at the X_f of figures.fig3.xf, cases A, B, C
+(HMC ± error, master equation).  Writes PDF + CSV."""
+from _wf import Log, atomic_savefig, write_rows
+
+sm = snakemake  # noqa: F821
+log = Log(sm.log[0], "fig3").redirect_stderr()
+
+import _figs as F  # noqa: E402
+from _figs import plt  # noqa: E402
+
+meta = sm.params.meta
+pts = F.points(sm.params.records)
+system = meta["fig3"]["system"]
+xfs = [float(x) for x in meta["fig3"]["xf"]]
+CASE_TEXT = {"A": "full model", "B": "only heterogeneous collisions differ",
+             "C": "only migration velocities differ"}
+shades = {x: a for x, a in zip(xfs, ["-", "--", ":", "-."])}
+marks = {x: mk for x, mk in zip(xfs, ["o", "s", "^", "v"])}
+rows = []
+fig, axes = plt.subplots(2, 3, figsize=(7.2, 4.6), sharex=True, sharey="row")
+for j, case in enumerate(("A", "B", "C")):
+    for i, sp in enumerate(("s", "f")):
+        ax = axes[i, j]
+        for x in xfs:
+            h, m = pts[(system, case, x)]
+            H = h["H"]
+            yh = F.y_over_H(h["nhat"]["y"], H)
+            ax.errorbar(yh, h["nhat"][sp], yerr=h["nhat"][sp + "_err"], fmt=marks[x], ms=2.2, capsize=1,
+                        color=F.COLOR[sp], alpha=0.35 + 0.65 * (x == xfs[0]) if len(xfs) > 1 else 1,
+                        label=f"HMC, $X_f$ = {x:g}")
+            ym = F.y_over_H(m["nhat"]["y"], H)
+            ax.plot(ym, m["nhat"][sp], shades[x], color="k", lw=0.9, label=f"master eq., $X_f$ = {x:g}")
+            for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
+                rows.append(["abcdef"[3 * i + j], "nhat", "HMC", system, case, sp, x, "y/H", y, v, e])
+            for y, v in zip(ym, m["nhat"][sp]):
+                rows.append(["abcdef"[3 * i + j], "nhat", "master", system, case, sp, x, "y/H", y, v, 0.0])
+        ax.set_title(f"({'abcdef'[3 * i + j]}) {meta['species'][sp]['label']}, case {case}: {CASE_TEXT[case]}",
+                     fontsize=6.5)
+        if i == 1:
+            ax.set_xlabel(r"wall-normal position $y/H$ (–)")
+        if j == 0:
+            ax.set_ylabel(rf"$\hat n_{sp}(y)$, {F.species_label(meta, sp)} (–)")
+        ax.set_xlim(0, 1)
+        ax.legend(loc="upper center", fontsize=5.5)
+sysm = meta["systems"][system]
+fig.suptitle(f"Number density of stiff (top) and floppy (bottom) capsules; $\\phi_v$ = {sysm['phi_v']:g} "
+             f"($n_0$ = {sysm['n0']:g} $a^{{-2}}$, $\\xi$ = {sysm['xi']:g}), {meta['preset']} preset", fontsize=8)
+fig.tight_layout()
+atomic_savefig(fig, sm.output.pdf)
+write_rows(sm.output.csv, F.HEADER, rows)
+log(f"wrote {sm.output.pdf} and {len(rows)} rows")

@@ -1,0 +1,47 @@
+"""Fig. 4: Δd̂ = d̂(mixture) − d̂(pure suspension of the same species, same case) against X_f,
+stiff (a) and floppy (b), cases A, B, C (HMC ± error via hmc.observables.delta_dhat; master eq.)."""
+from _wf import Log, atomic_savefig, write_rows
+
+sm = snakemake  # noqa: F821
+log = Log(sm.log[0], "fig4").redirect_stderr()
+
+import _figs as F  # noqa: E402
+from _figs import plt  # noqa: E402
+from hmc.observables import delta_dhat  # noqa: E402
+
+meta = sm.params.meta
+pts = F.points(sm.params.records)
+system = meta["fig4"]["system"]
+PURE = {"s": 0.0, "f": 1.0}
+rows = []
+fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
+for k, sp in enumerate(("s", "f")):
+    ax = axes[k]
+    for case in ("A", "B", "C"):
+        xfs = sorted({x for (s, c, x) in pts if s == system and c == case})
+        hp, mp = pts[(system, case, PURE[sp])]
+        ser = [r for r in F.dhat_series(pts, system, case, sp, xfs)]
+        xs, dd, ee, mm = [], [], [], []
+        for x, d, e, m in ser:
+            v, err = delta_dhat(d, e, hp["dhat"][sp], hp["dhat_err"][sp])
+            xs.append(x), dd.append(float(v)), ee.append(err), mm.append(m - mp["dhat"][sp])
+            rows.append(["ab"[k], "delta_dhat", "HMC", system, case, sp, x, "xf", x, float(v), err])
+            rows.append(["ab"[k], "delta_dhat", "master", system, case, sp, x, "xf", x, m - mp["dhat"][sp], 0.0])
+        st = F.CASE_STYLE[case]
+        ax.errorbar(xs, dd, yerr=ee, fmt=st["marker"], color=F.COLOR[sp], capsize=2, mfc="white" if case != "A" else None,
+                    label=f"case {case}, HMC")
+        ax.plot(xs, mm, st["ls"], color=F.COLOR[sp], lw=1.0, label=f"case {case}, master eq.")
+    ax.axhline(0, color="0.5", lw=0.6)
+    ax.set_xlabel(r"floppy number fraction $X_f$")
+    ax.set_ylabel(r"$\Delta\hat d$ = $\hat d$(mixture) $-$ $\hat d$(pure) (–)")
+    ax.set_title(f"({'ab'[k]}) {F.species_label(meta, sp)}")
+    ax.set_xlim(-0.03, 1.03)
+    ax.legend(loc="best", ncol=2)
+sysm = meta["systems"][system]
+fig.suptitle(f"Segregation relative to the pure suspensions; $\\phi_v$ = {sysm['phi_v']:g} ($n_0$ = {sysm['n0']:g} "
+             f"$a^{{-2}}$, $\\xi$ = {sysm['xi']:g}); cases A full, B heterogeneous collisions only, "
+             f"C migration only ({meta['preset']} preset)", fontsize=7)
+fig.tight_layout()
+atomic_savefig(fig, sm.output.pdf)
+write_rows(sm.output.csv, F.HEADER, rows)
+log(f"wrote {sm.output.pdf} and {len(rows)} rows")

@@ -1,0 +1,30 @@
+"""Combine the replicas of one HMC point (hmc.observables.combine, weights = stationary strain)."""
+from _wf import Log, limit_threads, read_json, write_json
+
+sm = snakemake  # noqa: F821
+limit_threads(sm.threads)
+log = Log(sm.log[0], f"hmc_point {sm.wildcards.system}/{sm.wildcards.case}/xf{sm.wildcards.xf}").redirect_stderr()
+
+import numpy as np  # noqa: E402
+from hmc import observables as obs  # noqa: E402
+
+runs = [read_json(f) for f in sm.input]
+sp = runs[0]["species"]
+w = [r["stationary_strain"] for r in runs]
+out = {k: runs[0][k] for k in ("model", "species", "xf", "xf_actual", "numbers", "xi", "case", "n0", "H", "L",
+                               "delta_cut", "n_particles", "strain", "obs_every")}
+out.update(system=sm.wildcards.system, replicas=len(runs), seeds=[r["seed"] for r in runs],
+           dhat={}, dhat_err={}, dhat_replicas={}, nhat={"y": runs[0]["nhat"]["y"]})
+for a in sp:
+    m, e = obs.combine([r["dhat"][a] for r in runs], [r["dhat_err"][a] for r in runs], w)
+    out["dhat"][a], out["dhat_err"][a] = float(m), float(e)
+    out["dhat_replicas"][a] = [r["dhat"][a] for r in runs]
+    nm, ne = obs.combine(np.array([r["nhat"][a] for r in runs]), np.array([r["nhat"][a + "_err"] for r in runs]), w)
+    out["nhat"][a], out["nhat"][a + "_err"] = nm.tolist(), ne.tolist()
+    log(f"dhat_{a} = {m:.4f} ± {e:.4f} from {len(runs)} replicas {out['dhat_replicas'][a]}")
+out["collisions"] = sum(r["collisions"] for r in runs)
+out["burn_in_strain"] = [s for r in runs for s in r["burn_in"]["strain"]]
+out["stationary_strain"] = float(sum(w))
+out["wall_time_s"] = float(sum(r["wall_time_s"] for r in runs))
+write_json(sm.output[0], out)
+log("done")
