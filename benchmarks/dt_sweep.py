@@ -2,7 +2,7 @@
 
     python benchmarks/dt_sweep.py [--nsub 2 3] [--ca 0.05 0.2 0.5 1.0] [--strain 3]
 
-For each (nsub, Ca) the safety factor f of dt = f·Ca·h_min is bisected: a run
+For each (nsub, Ca) the safety factor f of dt = f·min(Ca, 1)·h_min is bisected: a run
 is *stable* when it reaches the strain without a blow-up error and its final
 Taylor D agrees with the reference run (f = DT_FACTOR/4) within 2 %.  Prints
 and writes ``results/benchmarks/dt_sweep.csv`` with the largest stable f, the

@@ -64,7 +64,7 @@ def _add_common(p):
     p.add_argument("--dt", type=_positive("dt"), default=None,
                    help="fixed time step (default: automatic)")
     p.add_argument("--dt-factor", type=_positive("dt-factor"), default=DT_FACTOR,
-                   help=f"safety factor of the automatic dt = f·Ca·h_min (default {DT_FACTOR})")
+                   help=f"safety factor of the automatic dt = f·min(Ca,1)·h_min (default {DT_FACTOR})")
     p.add_argument("--scheme", choices=["euler", "rk2", "rk3"], default="rk2")
     p.add_argument("--order", type=int, choices=[1, 2, 4, 5], default=q.order,
                    help=f"Dunavant degree of the regular rule (default {q.order})")

@@ -5,9 +5,11 @@ are advanced by an explicit scheme of :mod:`bie.schemes`.
 
 *Time step.*  The membrane relaxes on the time μh/G, so the explicit stability
 limit scales as dt ∝ Ca·h_min (h_min the smallest edge, time in 1/γ̇).  The
-automatic step is ``dt = dt_factor · min_capsules(Ca · h_min)``, re-evaluated
-every step; ``DT_FACTOR`` lies below the measured stability limit of every
-tested Ca and mesh (see ``tests/bie/test_stability.py``).
+automatic step is ``dt = dt_factor · min_capsules(min(Ca, 1) · h_min)``,
+re-evaluated every step: for Ca > 1 the advective limit (nodes moving with
+|u| ~ γ̇a travel at most a fraction of an edge per step) takes over.
+``DT_FACTOR`` lies below the measured stability limit of every tested Ca and
+mesh (``benchmarks/dt_sweep.py``, ``tests/bie/test_stability.py``).
 
 *Volume.*  The single layer of a closed surface conserves volume exactly, but
 its discretisation does not.  At every stage the normal-velocity correction
@@ -102,7 +104,7 @@ class Solver:
             c.x = x.copy()
 
     def auto_dt(self) -> float:
-        return self.dt_factor * min(c.ca * M.min_edge(x, c.faces)
+        return self.dt_factor * min(min(c.ca, 1.0) * M.min_edge(x, c.faces)
                                     for c, x in zip(self.capsules, self.positions()))
 
     # ---------------------------------------------------------------- physics
@@ -177,7 +179,9 @@ class Solver:
             nn = M.node_normals(x, c.faces)
             nbar = nn[c.faces].sum(axis=1)
             if np.any(np.einsum("ij,ij->i", av, nbar) <= 0.0):
-                self._fail(f"capsule {i} has inverted (folded) elements", dt)
+                self._fail(f"capsule {i} has inverted (folded) elements (a time-step instability, "
+                       f"or membrane buckling under compression at high Ca that the mesh "
+                       f"cannot resolve)", dt)
             q = M.element_quality(x, c.faces).min()
             if q < ck.min_quality:
                 self._fail(f"capsule {i} element quality fell to {q:.3f} "

@@ -17,6 +17,7 @@ import numpy as np
 from ..capsule import Capsule, write_shape
 from ..flows import SimpleShear
 from ..greens import free_space
+from ..mesh import element_quality
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Solver
 from .base import Scene
@@ -72,6 +73,7 @@ def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, dt: float | None =
         "volume_error": float(cap.volume() / cap.volume0 - 1.0),
         "volume_removed": float(solver.volume_removed[0]),
         "area_ratio": float(cap.area() / cap.area0),
+        "min_quality": float(element_quality(cap.x, cap.faces).min()),
         "steps": solver.steps,
         "dt": float(solver.fixed_dt or solver.auto_dt()),
         "dt_factor": solver.dt_factor,

@@ -1,0 +1,76 @@
+"""Numerical-stability stress tests: time-step limits, long runs, hard scenes.
+
+Every hard scene either runs correctly or stops with a clear error naming the
+cause; none returns NaN or a silently wrong number.
+"""
+import numpy as np
+import pytest
+
+from bie.errors import BieError, BlowUp
+from bie.scenes.collide import run_collide
+from bie.scenes.migrate import run_migrate
+from bie.scenes.shear import run_shear
+from bie.solver import DT_FACTOR
+
+
+def _ok_or_clear_error(fn):
+    """Run; return the summary, or None if it stopped with a clear BieError."""
+    try:
+        return fn()
+    except BieError as e:
+        msg = str(e)
+        assert "step" in msg and len(msg.splitlines()) == 1, msg
+        return None
+
+
+def test_too_large_forced_dt_stops_with_named_cause():
+    with pytest.raises(BlowUp, match=r"step \d+ .*(volume|area|inverted|quality|non-finite)"):
+        run_shear(0.2, nsub=2, strain=5.0, dt=0.4)
+
+
+def test_very_stiff_capsule_runs():
+    s = run_shear(0.01, nsub=1, strain=0.5)
+    assert np.isfinite(s["D"]) and 0 < s["D"] < 0.05
+
+
+def test_very_floppy_capsule_runs_or_stops_clearly():
+    s = _ok_or_clear_error(lambda: run_shear(2.0, nsub=1, strain=6.0))
+    if s is not None:
+        assert np.isfinite(s["D"]) and 0 < s["D"] < 1 and abs(s["volume_error"]) <= 1e-3
+
+
+def test_near_contact_collision_runs_or_stops_clearly():
+    s = _ok_or_clear_error(lambda: run_collide(0.2, 0.2, 0.02, nsub=1, x0=2.5, x_end=2.5,
+                                               max_strain=80.0))
+    if s is not None:
+        assert np.all(np.isfinite(s["Delta"])) and s["min_gap"] > 0
+
+
+def test_capsule_near_wall_runs_or_stops_clearly():
+    s = _ok_or_clear_error(lambda: run_migrate(0.2, 1.2, nsub=1, transient=1.0, window=1.0,
+                                               max_strain=4.0))
+    if s is not None:
+        assert np.isfinite(s["vm"]) and s["vm"] > 0 and s["min_wall_gap"] > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("nsub", [2, 3])
+@pytest.mark.parametrize("ca", [0.05, 0.2, 0.5, 1.0])
+def test_automatic_dt_below_stability_limit(ca, nsub):
+    """The automatic dt runs stably and 2× it still runs: a margin of at least 2."""
+    for f in (DT_FACTOR, 2 * DT_FACTOR):
+        s = run_shear(ca, nsub=nsub, strain=3.0, dt_factor=f, every=3.0)
+        assert np.isfinite(s["D"]) and abs(s["volume_error"]) <= 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ca", [0.2, 0.5])
+def test_long_run_no_drift(ca):
+    s = run_shear(ca, nsub=2, strain=200.0, every=1.0)
+    d = np.array(s["history"]["D"])
+    t = np.array(s["history"]["strain"])
+    late = d[t >= 150]
+    assert late.max() - late.min() <= 1e-3
+    assert abs(s["volume_error"]) <= 1e-3
+    assert s["min_quality"] > 0.3          # elements stay far from degenerate
+    assert s["area_ratio"] < 1.5
