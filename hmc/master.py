@@ -233,7 +233,7 @@ class MasterResult:
 
 
 def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None, tol: float = 1e-11,
-          max_steps: int = 400, dt0: float = 1.0, N_init=None) -> MasterResult:
+          max_steps: int = 400, dt0: float = 20.0, N_init=None) -> MasterResult:
     """March the discrete master equation to its steady state.
 
     Parameters
@@ -318,4 +318,29 @@ def grid_convergence(model: Model, n0: float, cells=(64, 128, 256), n_particles=
         if len(d) >= 3:
             e1, e2 = abs(d[-3] - d[-2]), abs(d[-2] - d[-1])
             out["order"][a] = float(np.log2(e1 / e2)) if e2 > 0 else float("inf")
+    return out
+
+
+def extrapolated(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_bins: int = 40, n_particles=None):
+    """Richardson extrapolation of d-hat and binned n-hat from ``cells``/2 and ``cells``.
+
+    The scheme is second order (see :func:`grid_convergence`), so
+    f = (4 f_h - f_2h)/3; ``*_grid_err`` = |f - f_h| estimates the grid error
+    left in the single-grid result.  ``cells`` must be even.
+    """
+    if cells % 2:
+        raise ValueError("cells must be even")
+    fine = solve(model, n0, cells, n_particles)
+    coarse = solve(model, n0, cells // 2, n_particles)
+    bf, bc = fine.binned(n_bins), coarse.binned(n_bins)
+    out = {"cells": [cells // 2, cells], "dhat": {}, "dhat_grid_err": {}, "nhat": {}, "nhat_grid_err": {},
+           "y": obs.bin_centres(model.H, n_bins)}
+    for a in model.species:
+        d = (4 * fine.dhat[a] - coarse.dhat[a]) / 3
+        out["dhat"][a] = d
+        out["dhat_grid_err"][a] = abs(d - fine.dhat[a])
+        n = (4 * bf[a] - bc[a]) / 3
+        out["nhat"][a] = n
+        out["nhat_grid_err"][a] = np.abs(n - bf[a])
+    out["fine"] = fine
     return out

@@ -14,9 +14,13 @@ Statistics:
 * burn-in: MSER-5 (White 1997; White, Cobb & Spratt 2000), the truncation point
   d* minimising the squared standard error of the mean of the remaining
   5-observation batch means, searched over the first half of the series;
+* integrated autocorrelation time tau_int = 1 + 2 sum_t rho(t), with Sokal's
+  automatic window (smallest W with W >= 5 tau_int(W)) (Sokal 1997);
 * error of the mean of a stationary correlated series: non-overlapping batch means
-  (Flyvbjerg & Petersen 1989; Bird 1994 uses the same for DSMC sampling), with a
-  fixed number of batches;
+  (Flyvbjerg & Petersen 1989; Bird 1994 uses the same for DSMC sampling).  The
+  batches must be much longer than tau_int or the error is underestimated, so
+  the sampler uses n_b = clip(n / (10 tau_int), 4, 20) batches and flags runs
+  shorter than 40 tau_int as unreliable;
 * independent replicas: mean weighted by stationary length, errors combined as
   sqrt(sum w_r^2 err_r^2).
 """
@@ -61,6 +65,36 @@ def mser(series, batch: int = 5) -> int:
     return d * batch
 
 
+def tau_int(series, c: float = 5.0) -> float:
+    """Integrated autocorrelation time (in samples) with Sokal's window.
+
+    For a 2-D array (samples x channels) the largest over channels.
+    """
+    x = _finite("tau_int", series)
+    if x.ndim == 2:
+        return max(tau_int(x[:, k], c) for k in range(x.shape[1]))
+    n = x.size
+    if n < 8:
+        return 1.0
+    y = x - x.mean()
+    var = y @ y / n
+    if var == 0:
+        return 1.0
+    f = np.fft.rfft(y, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n] / (n * var)
+    tau = 1.0 + 2.0 * np.cumsum(acf[1:])
+    w = np.arange(1, n)
+    ok = np.nonzero(w >= c * tau)[0]
+    t = tau[ok[0]] if ok.size else tau[-1]
+    return float(max(t, 1.0))
+
+
+def n_batches_for(n: int, tau: float, per_tau: float = 10.0):
+    """Batches of at least ``per_tau`` tau_int each, between 4 and 20; (n_b, reliable)."""
+    nb = int(n // (per_tau * tau))
+    return int(min(max(nb, 4), N_BATCHES)), nb >= 4
+
+
 def batch_means(x, n_batches: int = N_BATCHES):
     """Mean and batch-means standard error of a stationary series (axis 0).
 
@@ -95,7 +129,7 @@ def dhat_from_dsum(dsum, counts, H):
     return 2.0 * np.asarray(dsum) / (np.asarray(counts, float) * H)
 
 
-def nhat_from_counts(counts, H):
+def nhat_from_counts(counts):
     """n-hat per bin from bin counts over [1, H-1] (last axis = bins).
 
     n-hat = (count fraction / bin width) (H - 2): mean 1 over the bins.

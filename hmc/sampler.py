@@ -20,8 +20,9 @@ there.  The master equation (:mod:`hmc.master`) uses the same rule.
 
 Initial state: centres uniform on [1, H - 1], species assigned at random.
 Observation every ``obs_every`` strain units; burn-in by MSER-5 on the d-hat series,
-errors by batch means over the stationary window, independent replicas combined
-(:mod:`hmc.observables`).
+errors by batch means over the stationary window with batches of >= 10 integrated
+autocorrelation times (``error_reliable`` is false when the window is shorter than
+40 tau_int), independent replicas combined (:mod:`hmc.observables`).
 """
 
 from __future__ import annotations
@@ -124,11 +125,19 @@ def _stationary(raw, burn_in=None):
     if n_full - b0 < 4:
         raise ValueError("stationary window too short: increase strain")
     start = b0 * block
-    dh, dh_err = obs.batch_means(raw["dhat"][start: n_full * block])
-    nh_blocks = obs.nhat_from_counts(raw["hist"][b0:n_full], 1.0)
-    nh, nh_err = obs.batch_means(nh_blocks)
-    return dict(burn_obs=start, burn_strain=start * raw["obs_every"], n_stat=n_full * block - start,
-                dhat=dh, dhat_err=dh_err, nhat=nh, nhat_err=nh_err)
+    series = raw["dhat"][start: n_full * block]
+    tau = obs.tau_int(series)
+    # batches of >= 10 tau_int (in whole histogram blocks so d-hat and n-hat share them)
+    nb, reliable = obs.n_batches_for(n_full - b0, max(tau / block, 1.0))
+    nb = min(nb, n_full - b0)
+    per = (n_full - b0) // nb
+    stop = start + nb * per * block
+    dh, dh_err = obs.batch_means(raw["dhat"][start:stop], nb)
+    nh_blocks = obs.nhat_from_counts(raw["hist"][b0:b0 + nb * per])
+    nh, nh_err = obs.batch_means(nh_blocks, nb)
+    return dict(burn_obs=start, burn_strain=start * raw["obs_every"], n_stat=stop - start,
+                dhat=dh, dhat_err=dh_err, nhat=nh, nhat_err=nh_err, tau=tau * raw["obs_every"], n_batches=nb,
+                reliable=bool(reliable))
 
 
 def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, seed: int = 1, replicas: int = 1,
@@ -220,6 +229,9 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
                     "max_fraction": float(max(st["burn_strain"] for _, st in res) / strain),
                     "method": "MSER-5 on d-hat" if burn_in is None else "fixed"},
         "stationary_strain": float(w.sum() * obs_every),
+        "tau_int_strain": [float(st["tau"]) for _, st in res],
+        "n_batches": [int(st["n_batches"]) for _, st in res],
+        "error_reliable": bool(all(st["reliable"] for _, st in res)),
         "wall_time_s": wall,
     }
     _check_finite(out)

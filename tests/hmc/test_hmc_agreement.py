@@ -1,0 +1,91 @@
+"""HMC sampler against the deterministic master equation (the oracle).
+
+Synthetic tables (conftest): v_m = A (1/y^2 - 1/(H-y)^2), A_s = 0.02,
+A_f = 0.05; Delta^{ab} = c_ab (1 - (delta/2.5)^2)^2.  n0 = 0.026, xi = 0.23.
+
+The master equation is the N_p -> infinity (mean-field, molecular-chaos) limit
+of the N_p-particle HMC process.  At finite N_p the HMC carries an O(1/N_p)
+bias from pair correlations and density fluctuations (measured: d-hat_f about
+0.1/N_p low, i.e. 1e-3 at N_p = 100, 2.5e-4 at N_p = 400), which long runs
+resolve.  The test therefore compares the oracle with the HMC extrapolated
+linearly in 1/N_p through N_p = 100 and 400, f_inf = (4 f_400 - f_100)/3, with
+its propagated error, for d-hat and every n-hat bin; the oracle is the
+Richardson-extrapolated master equation (grid error far below the statistical
+one).  All runs are long enough (>= 40 tau_int) for the batch-means errors to
+be trusted (``error_reliable``).  The raw fixed-N_p comparison is printed by
+``benchmarks/hmc_agreement.py``.
+"""
+
+import numpy as np
+import pytest
+
+from hmc import master, sampler
+from hmc import tables as tb
+
+N0, XI, BINS, CELLS = 0.026, 0.23, 40, 320
+
+
+def extrapolated_hmc(model, seed, strain=(1e5, 1e5)):
+    runs = {}
+    for n, s in zip((100, 400), strain):
+        runs[n] = sampler.run(model, N0, n, strain=s, seed=seed + n, replicas=2, threads=2, obs_every=5.0,
+                              n_bins=BINS)
+        assert runs[n]["error_reliable"], (n, runs[n]["tau_int_strain"])
+    out = {"dhat": {}, "dhat_err": {}, "nhat": {}, "nhat_err": {}}
+    for a in model.species:
+        d1, e1 = runs[100]["dhat"][a], runs[100]["dhat_err"][a]
+        d4, e4 = runs[400]["dhat"][a], runs[400]["dhat_err"][a]
+        out["dhat"][a] = (4 * d4 - d1) / 3
+        out["dhat_err"][a] = np.hypot(4 * e4, e1) / 3
+        n1, m1 = np.array(runs[100]["nhat"][a]), np.array(runs[100]["nhat"][a + "_err"])
+        n4, m4 = np.array(runs[400]["nhat"][a]), np.array(runs[400]["nhat"][a + "_err"])
+        out["nhat"][a] = (4 * n4 - n1) / 3
+        out["nhat_err"][a] = np.hypot(4 * m4, m1) / 3
+    return out, runs
+
+
+def check(model, seed):
+    me = master.extrapolated(model, N0, CELLS, BINS)
+    h, runs = extrapolated_hmc(model, seed)
+    for a in model.species:
+        z = (h["dhat"][a] - me["dhat"][a]) / h["dhat_err"][a]
+        assert abs(z) < 3, (a, h["dhat"][a], h["dhat_err"][a], me["dhat"][a])
+        # even the un-extrapolated fine grid is within one statistical error
+        assert me["dhat_grid_err"][a] < h["dhat_err"][a]
+        err = h["nhat_err"][a]
+        diff = h["nhat"][a] - me["nhat"][a]
+        seen = err > 0
+        # a bin the sampler never visited must be (nearly) empty in the oracle too
+        assert np.all(np.abs(diff[~seen]) < 0.02), (a, diff[~seen])
+        zn = np.abs(diff[seen] / err[seen])
+        # each bin within 3 errors, allowing for ~36 bins per profile and for
+        # errors estimated from few batches: at most 2 bins in (3, 4) sigma
+        assert zn.max() < 4 and np.sum(zn > 3) <= 2, (a, np.round(diff[seen] / err[seen], 1))
+        assert np.mean(zn**2) < 2.0, (a, np.mean(zn**2))
+    return h, me, runs
+
+
+def test_hmc_matches_master_fast(syn_tables):
+    check(tb.suspension(syn_tables, 0.5, XI, "A"), seed=21)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["A", "B", "C"])
+@pytest.mark.parametrize("xf", [0.1, 0.5, 0.9])
+def test_hmc_matches_master(syn_tables, xf, case):
+    check(tb.suspension(syn_tables, xf, XI, case), seed=int(1000 * xf) + ord(case))
+
+
+@pytest.mark.slow
+def test_finite_np_bias_shrinks(syn_tables):
+    """The raw N_p = 400 floppy d-hat is closer to the oracle than N_p = 100 (1/N_p trend)."""
+    model = tb.suspension(syn_tables, 0.9, XI, "A")
+    me = master.extrapolated(model, N0, CELLS, BINS)
+    runs = {n: sampler.run(model, N0, n, strain=s, seed=7, replicas=4, threads=2, obs_every=10.0)
+            for n, s in ((100, 2e5), (400, 1e5))}
+    b1 = runs[100]["dhat"]["f"] - me["dhat"]["f"]
+    b4 = runs[400]["dhat"]["f"] - me["dhat"]["f"]
+    e1, e4 = runs[100]["dhat_err"]["f"], runs[400]["dhat_err"]["f"]
+    assert abs(b4) < abs(b1)
+    assert abs(b1) > 3 * e1  # the finite-N bias is resolved at N_p = 100 ...
+    assert abs(b4 - b1 / 4) < 3 * np.hypot(e4, e1 / 4)  # ... and scales like 1/N_p

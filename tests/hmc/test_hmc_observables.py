@@ -1,0 +1,58 @@
+"""Burn-in detection, batch means, replica combination, normalisations."""
+
+import numpy as np
+import pytest
+
+from hmc import observables as obs
+
+
+def _ar1(n, phi, rng, sigma=1.0):
+    e = rng.normal(0, sigma, n)
+    x = np.empty(n)
+    x[0] = e[0] / np.sqrt(1 - phi**2)
+    for i in range(1, n):
+        x[i] = phi * x[i - 1] + e[i]
+    return x
+
+
+def test_mser_finds_transient():
+    rng = np.random.default_rng(0)
+    n = 20000
+    x = _ar1(n, 0.5, rng, 0.1) + 2.0 * np.exp(-np.arange(n) / 500.0)
+    d = obs.mser(x)
+    assert 1000 < d < 6000  # the transient (2 exp(-t/500)) is below the noise after ~ 3000
+    assert obs.mser(_ar1(n, 0.5, rng, 0.1)) < 2000
+
+
+def test_batch_means_error_matches_theory():
+    rng = np.random.default_rng(1)
+    phi, n = 0.9, 200000
+    errs, means = [], []
+    for _ in range(20):
+        x = _ar1(n, phi, rng)
+        m, e = obs.batch_means(x)
+        means.append(m)
+        errs.append(e)
+    # exact standard error of the mean of AR(1): sigma_x sqrt((1+phi)/(1-phi) / n)
+    exact = np.sqrt(1 / (1 - phi**2)) * np.sqrt((1 + phi) / (1 - phi) / n)
+    assert np.mean(errs) == pytest.approx(exact, rel=0.1)
+    assert np.std(means) == pytest.approx(exact, rel=0.4)
+
+
+def test_combine_replicas():
+    m, e = obs.combine(np.array([1.0, 2.0]), np.array([0.1, 0.1]))
+    assert m == 1.5 and e == pytest.approx(0.1 / np.sqrt(2))
+    m, e = obs.combine(np.array([1.0, 4.0]), np.array([0.1, 0.2]), weights=[3, 1])
+    assert m == pytest.approx(1.75) and e == pytest.approx(np.sqrt((0.75 * 0.1) ** 2 + (0.25 * 0.2) ** 2))
+    with pytest.raises(FloatingPointError):
+        obs.combine(np.array([1.0, np.nan]), np.array([0.1, 0.1]))
+
+
+def test_nhat_and_dhat_normalisation():
+    H = 10.0
+    c = np.array([[1, 2, 3, 4]])
+    nh = obs.nhat_from_counts(c)
+    assert nh.mean() == pytest.approx(1.0)
+    d = obs.dhat_from_dsum(np.array([[8.0]]), [4.0], H)  # mean |y - H/2| = 2
+    assert d[0, 0] == pytest.approx(0.4)
+    assert obs.delta_dhat(0.5, 0.003, 0.45, 0.004) == (pytest.approx(0.05), pytest.approx(0.005))
