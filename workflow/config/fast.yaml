@@ -14,15 +14,21 @@ bie:                          # solver settings shared by all scenes
   order: 2
 shape:
   strain: 10
-migrate:                      # single-wall runs at centre heights y0 (units of a)
-  heights: [1.5, 2, 2.5, 3, 4, 5.076, 6.5, 8.652]
-  strain: 4
-  overrides: {}               # e.g. {"1.5": {strain: 8}}
+migrate:                      # single-wall runs, capsule held at centre height y0 (units of a)
+  heights: [1.5, 2, 2.5, 3, 4, 5]
+  tol: 0.01                   # stop when two windows of v_m agree to 1 %
+  window: 2
+  transient: 2
+  max_strain: 30
+  table_points: 201
+  overrides: {}               # per height, e.g. {"1.5": {max_strain: 60}}
 collide:
-  pairs: [ss, ff, sf]
+  pairs: [ss, ff, sf]         # sf gives the sf and fs tables
   offsets: [0.25, 0.5, 1, 1.5, 2, 2.5]
-  strain: 20
-  overrides: {}               # e.g. {sf: {"0.25": {strain: 40}}}
+  x0: 5                       # start / end half-separation in x (units of a)
+  x_end: 5
+  far_gap: null               # null: the bie default
+  overrides: {}               # per pair and offset, e.g. {sf: {"0.25": {x0: 6}}}
 hmc:
   np: 100                     # N_p per replica (the paper's)
   strain: 20000

@@ -14,15 +14,21 @@ bie:                          # solver settings shared by all scenes
   order: 2
 shape:
   strain: 20
-migrate:                      # single-wall runs at centre heights y0 (units of a)
-  heights: [1.25, 1.5, 1.75, 2, 2.5, 3, 3.5, 4, 4.5, 5.076, 5.5, 6, 6.5, 7, 7.5, 8, 8.652, 8.9]
-  strain: 4
-  overrides: {}               # e.g. {"1.5": {strain: 8}}
+migrate:                      # single-wall runs, capsule held at centre height y0 (units of a)
+  heights: [1.25, 1.5, 1.75, 2, 2.5, 3, 3.5, 4, 5]
+  tol: 0.005
+  window: 2
+  transient: 4
+  max_strain: 60
+  table_points: 201
+  overrides: {}
 collide:
   pairs: [ss, ff, sf]
   offsets: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1, 1.25, 1.5, 1.75, 2, 2.25, 2.5]
-  strain: 20
-  overrides: {}               # e.g. {sf: {"0.25": {strain: 40}}}
+  x0: 6
+  x_end: 6
+  far_gap: null
+  overrides: {}
 hmc:
   np: 100                     # N_p per replica (the paper's)
   strain: 200000              # the paper: long runs, N_p = 100

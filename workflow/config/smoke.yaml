@@ -15,13 +15,19 @@ bie:
 shape:
   strain: 2
 migrate:
-  heights: [2, 5.076, 8.152]
-  strain: 0.5
+  heights: [1.75, 3]
+  tol: 0.05
+  window: 1
+  transient: 0.5
+  max_strain: 4
+  table_points: 41
   overrides: {}
 collide:
   pairs: [ss, ff, sf]
-  offsets: [0.5, 1.5]
-  strain: 10
+  offsets: [1, 2]
+  x0: 3
+  x_end: 3
+  far_gap: null
   overrides: {}
 hmc:
   np: 40
@@ -39,7 +45,7 @@ systems:
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
 xf: [0, 0.01, 0.5, 0.99, 1]
 figures:
-  fig1: {render_offset: 0.5}
+  fig1: {render_offset: 1}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}

@@ -4,6 +4,7 @@
 # a failed job leaves no partial output (Snakemake also deletes what is there).
 
 BIE = "python -m bie"
+BIE_TABLE = f"python {workflow.basedir}/workflow/scripts/bie_cli.py"  # = python -m bie (see the script)
 
 
 def _common(stage, *path):
@@ -37,15 +38,17 @@ rule shape:
 
 
 rule migrate:
-    """One capsule of one species at height y0 above one wall: migration velocity v_w(y0)."""
+    """One capsule of one species held at height y0 above one wall: migration velocity v_w(y0)."""
     input:
         shape=lambda w: shape_of(w.sp),
     output:
         "results/bie/migrate/{sp}/y{y}.json",
     params:
         ca=lambda w: CA[w.sp],
-        strain=lambda w: setting("migrate", "strain", w.y),
         opts=lambda w: _common("migrate", w.y),
+        run=lambda w: " ".join(
+            f"--{k.replace('_', '-')} {setting('migrate', k, w.y)}" for k in ("tol", "window", "transient", "max_strain")
+        ),
     log:
         "logs/migrate/{sp}/y{y}.log",
     benchmark:
@@ -55,20 +58,21 @@ rule migrate:
         mem_mb=1000,
         runtime=120,
     shell:
-        "{BIE} migrate --ca {params.ca} --y0 {wildcards.y} --strain {params.strain} {params.opts} "
+        "{BIE} migrate --ca {params.ca} --y0 {wildcards.y} {params.run} {params.opts} "
         "--threads {threads} --shape {input.shape} --out {output} > {log} 2>&1"
 
 
 rule migration_table:
-    """migration_<sp>.csv (columns y,vm) across the slit from the single-wall runs."""
+    """migration_<sp>.csv (columns y,vm) across the slit: far-field fit of the single-wall
+    runs, two walls superposed (bie migration-table)."""
     input:
         summary=lambda w: shape_of(w.sp).replace(".vtu", ".json"),
         runs=expand("results/bie/migrate/{{sp}}/y{y}.json", y=HEIGHTS),
     output:
         "results/tables/migration_{sp}.csv",
     params:
-        ca=lambda w: CA[w.sp],
         confinement=config["confinement"],
+        points=config["migrate"]["table_points"],
     log:
         "logs/migration_table/{sp}.log",
     benchmark:
@@ -78,8 +82,26 @@ rule migration_table:
         mem_mb=500,
         runtime=5,
     shell:
-        "{BIE} migration-table --ca {params.ca} --confinement {params.confinement} "
+        "{BIE_TABLE} migration-table --confinement {params.confinement} --points {params.points} "
         "--shape-summary {input.summary} {input.runs} --out {output} > {log} 2>&1"
+
+
+def _collide_params(w):
+    return dict(
+        ca=f"{CA[w.pair[0]]} {CA[w.pair[1]]}",
+        opts=_common("collide", w.pair, w.d),
+        run=" ".join(
+            f"--{k.replace('_', '-')} {setting('collide', k, w.pair, w.d)}"
+            for k in ("x0", "x_end", "far_gap")
+            if setting("collide", k, w.pair, w.d) is not None
+        ),
+    )
+
+
+COLLIDE_SHELL = (
+    "{BIE} collide --ca {params.ca} --offset {wildcards.d} {params.run} {params.opts} "
+    "--threads {threads} --shapes {input.shapes} --out {output.json} "
+)
 
 
 rule collide:
@@ -88,11 +110,10 @@ rule collide:
         shapes=lambda w: [shape_of(w.pair[0]), shape_of(w.pair[1])],
     output:
         json="results/bie/collide/{pair}/d{d}.json",
-        snapshots=directory("results/bie/collide/{pair}/d{d}_snapshots"),
     params:
-        ca=lambda w: f"{CA[w.pair[0]]} {CA[w.pair[1]]}",
-        strain=lambda w: setting("collide", "strain", w.pair, w.d),
-        opts=lambda w: _common("collide", w.pair, w.d),
+        ca=lambda w: _collide_params(w)["ca"],
+        opts=lambda w: _collide_params(w)["opts"],
+        run=lambda w: _collide_params(w)["run"],
     log:
         "logs/collide/{pair}/d{d}.log",
     benchmark:
@@ -102,8 +123,41 @@ rule collide:
         mem_mb=1500,
         runtime=240,
     shell:
-        "{BIE} collide --ca {params.ca} --offset {wildcards.d} --strain {params.strain} {params.opts} "
-        "--threads {threads} --shapes {input.shapes} --out {output.json} --snapshots {output.snapshots} > {log} 2>&1"
+        COLLIDE_SHELL + "> {log} 2>&1"
+
+
+# The s-f collision that fig1 renders is the same job with a ParaView series of both
+# surfaces (.pvd + one VTU per output time) written beside its JSON.
+RENDER_D = fmt(config["figures"]["fig1"]["render_offset"])
+
+
+rule collide_render:
+    """collide for pair sf at figures.fig1.render_offset, with the snapshot series for fig1."""
+    input:
+        shapes=[shape_of("s"), shape_of("f")],
+    output:
+        json="results/bie/collide/{pair}/d{d}.json",
+        snapshots=directory("results/bie/collide/{pair}/d{d}_snapshots"),
+    wildcard_constraints:
+        pair="sf",
+        d=RENDER_D.replace(".", r"\."),
+    params:
+        ca=lambda w: _collide_params(w)["ca"],
+        opts=lambda w: _collide_params(w)["opts"],
+        run=lambda w: _collide_params(w)["run"],
+    log:
+        "logs/collide/{pair}/d{d}.log",
+    benchmark:
+        "logs/benchmarks/collide/{pair}/d{d}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=240,
+    shell:
+        COLLIDE_SHELL + "--snapshots {output.snapshots}/series.pvd > {log} 2>&1"
+
+
+ruleorder: collide_render > collide
 
 
 rule collision_table:
@@ -129,6 +183,6 @@ rule collision_table:
         runtime=5,
     shell:
         "(set -e; p={params.pair}; r=${{p:1:1}}${{p:0:1}}; "
-        "{BIE} collision-table {input} --pair $p --out results/tables/collision_$p.csv; "
-        "if [ $r != $p ]; then {BIE} collision-table {input} --pair $r --out results/tables/collision_$r.csv; fi"
+        "{BIE_TABLE} collision-table {input} --pair $p --out results/tables/collision_$p.csv; "
+        "if [ $r != $p ]; then {BIE_TABLE} collision-table {input} --pair $r --out results/tables/collision_$r.csv; fi"
         ") > {log} 2>&1"

@@ -2,12 +2,27 @@
 # and the deterministic master equation, per system (n0, ξ) × case × X_f.
 
 
-def _point_params(w):
+def _point_argv(w):
+    """Options of `python -m hmc run|master` shared by both (hmc/cli.py)."""
     s = config["systems"][w.system]
-    return dict(
-        tables=TABLES, species=required_species(w.xf, w.case), xf=float(w.xf), case=w.case,
-        n0=s["n0"], xi=s["xi"], confinement=config["confinement"], interp=config["hmc"]["interp"],
-    )
+    return [
+        "--tables", TABLES, "--xf", float(w.xf), "--n0", s["n0"], "--xi", s["xi"],
+        "--confinement", config["confinement"], "--case", w.case, "--interp", config["hmc"]["interp"],
+        "--bins", config["hmc"]["bins"],
+    ]
+
+
+def _hmc_argv(w):
+    h = config["hmc"]
+    return _point_argv(w) + [
+        "--np", h["np"], "--strain", float(h["strain"]), "--seed", hmc_seed(w.system, w.case, w.xf, w.r),
+        "--replicas", 1, "--obs-every", h["obs_every"],
+    ]
+
+
+def _master_argv(w):
+    m = config["master"]
+    return _point_argv(w) + ["--cells", m["cells"]] + (["--np", config["hmc"]["np"]] if m["finite_np"] else [])
 
 
 rule hmc:
@@ -17,13 +32,7 @@ rule hmc:
     output:
         "results/hmc/{system}/{case}/xf{xf}/r{r}.json",
     params:
-        **{k: (lambda w, k=k: _point_params(w)[k]) for k in
-           ("tables", "species", "xf", "case", "n0", "xi", "confinement", "interp")},
-        np=config["hmc"]["np"],
-        strain=float(config["hmc"]["strain"]),
-        obs_every=config["hmc"]["obs_every"],
-        bins=config["hmc"]["bins"],
-        seed=lambda w: hmc_seed(w.system, w.case, w.xf, w.r),
+        argv=_hmc_argv,
     log:
         "logs/hmc/{system}/{case}/xf{xf}/r{r}.log",
     benchmark:
@@ -61,11 +70,7 @@ rule master:
     output:
         "results/master/{system}/{case}/xf{xf}.json",
     params:
-        **{k: (lambda w, k=k: _point_params(w)[k]) for k in
-           ("tables", "species", "xf", "case", "n0", "xi", "confinement", "interp")},
-        cells=config["master"]["cells"],
-        n_particles=config["hmc"]["np"] if config["master"]["finite_np"] else None,
-        bins=config["hmc"]["bins"],
+        argv=_master_argv,
     log:
         "logs/master/{system}/{case}/xf{xf}.log",
     benchmark:
@@ -75,4 +80,4 @@ rule master:
         mem_mb=2000,
         runtime=30,
     script:
-        "../scripts/master_run.py"
+        "../scripts/hmc_run.py"

@@ -22,14 +22,36 @@ $defs:
     properties:
       ca: {type: number, exclusiveMinimum: 0, maximum: 10, description: "capillary number μγ̇a/G"}
       label: {type: string, minLength: 1}
-  override:
+  migrate_run:
+    tol: {type: number, exclusiveMinimum: 0, description: "stop when two windows of v_m agree within this relative change"}
+    window: {type: number, exclusiveMinimum: 0, description: "averaging window (strain)"}
+    transient: {type: number, minimum: 0, description: "strain discarded before the first window"}
+    max_strain: {type: number, exclusiveMinimum: 0, description: "strain limit of one migrate run"}
+  migrate_override:
     type: object
     additionalProperties: false
-    description: "per-job settings that replace the stage defaults for one job"
+    description: "settings that replace the migrate defaults for one height"
     properties:
       nsub: {$ref: "#/$defs/nsub"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
-      strain: {$ref: "#/$defs/strain"}
+      tol: {$ref: "#/$defs/migrate_run/tol"}
+      window: {$ref: "#/$defs/migrate_run/window"}
+      transient: {$ref: "#/$defs/migrate_run/transient"}
+      max_strain: {$ref: "#/$defs/migrate_run/max_strain"}
+  collide_run:
+    x0: {type: number, exclusiveMinimum: 1.5, description: "start half-separation in x (units of a)"}
+    x_end: {type: number, exclusiveMinimum: 1.5, description: "end half-separation in x"}
+    far_gap: {type: [number, "null"], exclusiveMinimum: 0, description: "gap above which partners interact through point forces (null: bie default)"}
+  collide_override:
+    type: object
+    additionalProperties: false
+    description: "settings that replace the collide defaults for one pair and offset"
+    properties:
+      nsub: {$ref: "#/$defs/nsub"}
+      dt_factor: {$ref: "#/$defs/dt_factor"}
+      x0: {$ref: "#/$defs/collide_run/x0"}
+      x_end: {$ref: "#/$defs/collide_run/x_end"}
+      far_gap: {$ref: "#/$defs/collide_run/far_gap"}
   system:
     type: object
     additionalProperties: false
@@ -80,22 +102,26 @@ properties:
   migrate:
     type: object
     additionalProperties: false
-    required: [heights, strain, overrides]
+    required: [heights, tol, window, transient, max_strain, table_points, overrides]
     properties:
       heights:
         type: array
         minItems: 2
         uniqueItems: true
         items: {type: number, exclusiveMinimum: 1, description: "capsule centre height y0/a above the wall"}
-      strain: {$ref: "#/$defs/strain"}
+      tol: {$ref: "#/$defs/migrate_run/tol"}
+      window: {$ref: "#/$defs/migrate_run/window"}
+      transient: {$ref: "#/$defs/migrate_run/transient"}
+      max_strain: {$ref: "#/$defs/migrate_run/max_strain"}
+      table_points: {type: integer, minimum: 10, maximum: 10000, description: "rows of migration_<sp>.csv"}
       overrides:
         type: object
         description: "per height (key: the height as written in heights, e.g. '2.5')"
-        additionalProperties: {$ref: "#/$defs/override"}
+        additionalProperties: {$ref: "#/$defs/migrate_override"}
   collide:
     type: object
     additionalProperties: false
-    required: [pairs, offsets, strain, overrides]
+    required: [pairs, offsets, x0, x_end, far_gap, overrides]
     properties:
       pairs:
         type: array
@@ -108,15 +134,17 @@ properties:
         minItems: 2
         uniqueItems: true
         items: {type: number, exclusiveMinimum: 0, maximum: 2.5, description: "initial offset δ/a (≤ δ_cut)"}
-      strain: {$ref: "#/$defs/strain"}
+      x0: {$ref: "#/$defs/collide_run/x0"}
+      x_end: {$ref: "#/$defs/collide_run/x_end"}
+      far_gap: {$ref: "#/$defs/collide_run/far_gap"}
       overrides:
         type: object
-        description: "per pair, then per offset (e.g. {sf: {'0.5': {strain: 40}}})"
+        description: "per pair, then per offset (e.g. {sf: {'0.5': {x0: 6}}})"
         additionalProperties: false
         properties:
-          ss: {type: object, additionalProperties: {$ref: "#/$defs/override"}}
-          ff: {type: object, additionalProperties: {$ref: "#/$defs/override"}}
-          sf: {type: object, additionalProperties: {$ref: "#/$defs/override"}}
+          ss: {type: object, additionalProperties: {$ref: "#/$defs/collide_override"}}
+          ff: {type: object, additionalProperties: {$ref: "#/$defs/collide_override"}}
+          sf: {type: object, additionalProperties: {$ref: "#/$defs/collide_override"}}
   hmc:
     type: object
     additionalProperties: false

@@ -37,7 +37,9 @@ class Log:
         self.fh.write(f"[{time.strftime('%H:%M:%S')}] {self.name}: {msg} elapsed {el:.1f}s{eta}\n")
 
     def redirect_stderr(self):
-        """Warnings and tracebacks of the job go to the log, too."""
+        """Warnings and tracebacks of the job (Python's and C libraries' stderr) go to the log."""
+        sys.stderr.flush()
+        os.dup2(self.fh.fileno(), 2)
         sys.stderr = self.fh
         return self
 

@@ -1,7 +1,6 @@
 """Fig. 1: (c) isolated-capsule v_m(y) of both species, (d) Δ^{ss,ff,sf,fs}(δ) from the tables,
 (e) the stiff and floppy capsules at closest approach in an s–f collision (pyvista, off-screen)."""
 import csv
-import glob
 import os
 
 from _wf import Log, atomic_savefig, read_json, write_rows
@@ -25,47 +24,37 @@ def read_table(name, cols):
 
 
 def closest_frame(snapdir, summary):
-    """Snapshot (one VTU per frame holding both capsules, or a pair of VTUs) at the smallest gap."""
+    """The snapshot (both surfaces in one VTU) nearest in strain to the smallest gap of the run."""
+    import xml.etree.ElementTree as ET
+
     import pyvista as pv
 
-    key = summary.get("closest_snapshot")
-    files = sorted(glob.glob(os.path.join(snapdir, "**", "*.vtu"), recursive=True))
-    if not files:
-        raise FileNotFoundError(f"no VTU snapshots in {snapdir}")
-    if key:
-        files = [f for f in files if os.path.basename(f).startswith(str(key))] or files
-    best, best_gap = None, np.inf
-    for f in files:
-        m = pv.read(f)
-        parts = m.connectivity().split_bodies() if m.n_cells else []
-        if len(parts) != 2:
-            continue
-        a, b = (np.asarray(p.points) for p in parts)
-        gap = np.min(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1))
-        if gap < best_gap:
-            best, best_gap = (parts[0], parts[1], f), gap
-    if best is None:
-        raise ValueError(f"no snapshot in {snapdir} holds two capsules")
-    return best, best_gap
+    traj = summary["trajectory"]
+    k = int(np.argmin(traj["gap"]))
+    t_min, gap = traj["strain"][k], traj["gap"][k]
+    pvd = os.path.join(snapdir, "series.pvd")
+    sets = [(float(e.get("timestep")), e.get("file")) for e in ET.parse(pvd).iter("DataSet")]
+    t, f = min(sets, key=lambda e: abs(e[0] - t_min))
+    m = pv.read(os.path.join(snapdir, f))
+    n = m.n_cells // 2  # capsule 1's triangles first, then capsule 2's (same mesh level)
+    return m.extract_cells(range(n)), m.extract_cells(range(n, m.n_cells)), t, gap
 
 
 def render(snapdir, summary, png):
     import pyvista as pv
 
     pv.OFF_SCREEN = True
-    (a, b, f), gap = closest_frame(snapdir, summary)
-    # label the bodies: the stiff capsule is the less deformed one (capsule 1 of the pair run)
-    if np.ptp(np.asarray(a.points)[:, 0]) > np.ptp(np.asarray(b.points)[:, 0]):
-        a, b = b, a
+    a, b, t, gap = closest_frame(snapdir, summary)  # a: capsule 1 (stiff), b: capsule 2 (floppy)
     p = pv.Plotter(off_screen=True, window_size=(900, 600))
     p.set_background("white")
-    p.add_mesh(a, color=F.COLOR["s"], smooth_shading=True, show_edges=True, edge_color="0.3", line_width=0.3)
-    p.add_mesh(b, color=F.COLOR["f"], smooth_shading=True, show_edges=True, edge_color="0.3", line_width=0.3)
-    p.view_xy()
-    p.camera.zoom(1.3)
+    for m, sp in ((a, "s"), (b, "f")):
+        p.add_mesh(m.extract_surface(algorithm=None), color=F.COLOR[sp], smooth_shading=True, show_edges=True,
+                   edge_color="#333333", line_width=0.4)
+    p.view_xy()  # flow x to the right, gradient y up, looking along the vorticity axis
+    p.camera.zoom(1.4)
     p.screenshot(png)
     p.close()
-    return f, gap
+    return t, gap
 
 
 rows = []
@@ -93,15 +82,16 @@ ax.set_title("(d) pair-collision displacement")
 ax.legend()
 ax = axes[2]
 summary = read_json(sm.input.render)
-frame, gap = render(sm.input.snapshots, summary, sm.output.png)
+t_close, gap = render(sm.input.snapshots, summary, sm.output.png)
 img = plt.imread(sm.output.png)
 ax.imshow(img)
 ax.set_axis_off()
 ax.grid(False)
-ax.set_title(rf"(e) s–f collision, $\delta$ = {meta['fig1']['render_offset']:g}$a$, closest approach "
-             rf"(gap {gap:.2f}$a$); blue stiff, red floppy", fontsize=6.5)
+ax.set_title(rf"(e) s–f collision at $\delta$ = {meta['fig1']['render_offset']:g}$a$, closest approach" "\n"
+             rf"($\dot\gamma t$ = {t_close:.1f}, gap {gap:.2f}$a$): stiff blue, floppy red;" "\n"
+             r"view along the vorticity $z$; flow $x$ to the right, gradient $y$ up")
 rows.append(["e", "min_gap", "bie", "", "", "sf", "", "delta", float(meta["fig1"]["render_offset"]), float(gap), 0.0])
 fig.tight_layout()
 atomic_savefig(fig, sm.output.pdf, dpi=300)
 write_rows(sm.output.csv, F.HEADER, rows)
-log(f"wrote {sm.output.pdf} ({len(rows)} rows), rendering from {frame}")
+log(f"wrote {sm.output.pdf} ({len(rows)} rows), rendering at strain {t_close:.2f}, gap {gap:.3f}")
