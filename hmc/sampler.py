@@ -116,7 +116,7 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
                 obs_every=float(obs_every), L=L, numbers=nums)
 
 
-def _stationary(raw, burn_in=None):
+def _stationary(raw, burn_in=None, symmetrize=True):
     """Burn-in (observations, rounded up to a histogram block) and statistics."""
     block = raw["block"]
     d = obs.mser(raw["dhat"]) if burn_in is None else int(round(burn_in / raw["obs_every"]))
@@ -134,6 +134,12 @@ def _stationary(raw, burn_in=None):
     stop = start + nb * per * block
     dh, dh_err = obs.batch_means(raw["dhat"][start:stop], nb)
     nh_blocks = obs.nhat_from_counts(raw["hist"][b0:b0 + nb * per])
+    if symmetrize:
+        # the model is symmetric about H/2 (v_m antisymmetrised, eta and Delta
+        # symmetric) and the bins are too: averaging y and H - y removes the
+        # antisymmetric mode (particles hopping between the two walls), the
+        # slowest one and the one d-hat (hence tau_int) does not see
+        nh_blocks = 0.5 * (nh_blocks + nh_blocks[..., ::-1])
     nh, nh_err = obs.batch_means(nh_blocks, nb)
     return dict(burn_obs=start, burn_strain=start * raw["obs_every"], n_stat=stop - start,
                 dhat=dh, dhat_err=dh_err, nhat=nh, nhat_err=nh_err, tau=tau * raw["obs_every"], n_batches=nb,
@@ -142,7 +148,7 @@ def _stationary(raw, burn_in=None):
 
 def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, seed: int = 1, replicas: int = 1,
         threads: int = 1, obs_every: float = DEFAULT_OBS_EVERY, n_bins: int = DEFAULT_BINS, burn_in=None,
-        migrate=True, displace=True) -> dict:
+        migrate=True, displace=True, symmetrize=True) -> dict:
     """Run ``replicas`` independent HMC replicas and combine them.
 
     Parameters
@@ -165,6 +171,8 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         Histogram bins over [1, H - 1].
     burn_in : float or None
         Strain to discard; None detects it (MSER-5) per replica.
+    symmetrize : bool
+        Report n-hat averaged over y and H - y (the model is symmetric).
 
     Returns
     -------
@@ -180,7 +188,7 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
 
     def one(s):
         raw = replica(model, n0, n_particles, strain, s, obs_every, n_bins, migrate=migrate, displace=displace)
-        return raw, _stationary(raw, burn_in)
+        return raw, _stationary(raw, burn_in, symmetrize)
 
     if threads > 1 and replicas > 1:
         with ThreadPoolExecutor(max_workers=int(threads)) as ex:
@@ -215,6 +223,7 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         "dhat": {a: float(dh[q]) for q, a in enumerate(sp)},
         "dhat_err": {a: float(dh_err[q]) for q, a in enumerate(sp)},
         "dhat_replicas": {a: [float(st["dhat"][q]) for _, st in res] for q, a in enumerate(sp)},
+        "nhat_symmetrized": bool(symmetrize),
         "nhat": {"y": obs.bin_centres(model.H, n_bins).tolist(),
                  **{a: nh[q].tolist() for q, a in enumerate(sp)},
                  **{a + "_err": nh_err[q].tolist() for q, a in enumerate(sp)}},

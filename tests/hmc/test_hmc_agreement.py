@@ -44,9 +44,9 @@ def extrapolated_hmc(model, seed, strain=(1e5, 1e5)):
     return out, runs
 
 
-def check(model, seed):
+def check(model, seed, strain=(1e5, 1e5)):
     me = master.extrapolated(model, N0, CELLS, BINS)
-    h, runs = extrapolated_hmc(model, seed)
+    h, runs = extrapolated_hmc(model, seed, strain)
     for a in model.species:
         z = (h["dhat"][a] - me["dhat"][a]) / h["dhat_err"][a]
         assert abs(z) < 3, (a, h["dhat"][a], h["dhat_err"][a], me["dhat"][a])
@@ -54,8 +54,9 @@ def check(model, seed):
         assert me["dhat_grid_err"][a] < h["dhat_err"][a]
         err = h["nhat_err"][a]
         diff = h["nhat"][a] - me["nhat"][a]
-        seen = err > 0
-        # a bin the sampler never visited must be (nearly) empty in the oracle too
+        # batch-means errors need many counts per batch: in (nearly) empty bins
+        # next to the walls (n-hat < 0.02) only require the oracle to be as empty
+        seen = (err > 0) & (np.maximum(h["nhat"][a], me["nhat"][a]) >= 0.02)
         assert np.all(np.abs(diff[~seen]) < 0.02), (a, diff[~seen])
         zn = np.abs(diff[seen] / err[seen])
         # each bin within 3 errors, allowing for ~36 bins per profile and for
@@ -73,7 +74,7 @@ def test_hmc_matches_master_fast(syn_tables):
 @pytest.mark.parametrize("case", ["A", "B", "C"])
 @pytest.mark.parametrize("xf", [0.1, 0.5, 0.9])
 def test_hmc_matches_master(syn_tables, xf, case):
-    check(tb.suspension(syn_tables, xf, XI, case), seed=int(1000 * xf) + ord(case))
+    check(tb.suspension(syn_tables, xf, XI, case), seed=int(1000 * xf) + ord(case), strain=(2.5e5, 1.5e5))
 
 
 @pytest.mark.slow
