@@ -55,7 +55,7 @@ def parser():
     r.add_argument("--strain", type=float, default=2e5, help="strain per replica")
     r.add_argument("--seed", type=int, default=1)
     r.add_argument("--replicas", type=int, default=None, help="independent replicas (default: --threads)")
-    r.add_argument("--obs-every", type=float, default=2.0, help="strain between observations")
+    r.add_argument("--obs-every", type=float, default=5.0, help="strain between observations")
     r.add_argument("--burn-in", type=float, default=None, help="strain to discard (default: MSER-5)")
     m = sub.add_parser("master", help="deterministic master equation")
     _common(m)

@@ -37,7 +37,7 @@ from . import _kernels as K
 from . import observables as obs
 from .tables import Model, present_species
 
-DEFAULT_OBS_EVERY = 2.0
+DEFAULT_OBS_EVERY = 5.0  # tau_int is ~1e3 strain: denser observation only costs time
 DEFAULT_BINS = 40
 
 
