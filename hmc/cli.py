@@ -61,7 +61,7 @@ def parser():
     _common(m)
     m.add_argument("--cells", type=int, default=None, help="finite-volume cells (default hmc.master.DEFAULT_CELLS)")
     m.add_argument("--np", dest="np_", type=int, default=None,
-                   help="mirror an N_p-particle HMC run (same-species self-exclusion); default continuum")
+                   help="mean-field self-exclusion for N_p particles (studies only); default: continuum limit")
     m.add_argument("--tol", type=float, default=1e-11)
     return p
 

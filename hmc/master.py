@@ -23,8 +23,10 @@ Discretisation (conservative, second order):
   integrated by a centroid rule on each half of the hat (split at the cut-off);
   the displaced mass is deposited at the target by linear (cloud-in-cell)
   weights, which conserves number exactly;
-* finite N_p (optional): the sampler's particle never meets itself, so partners
-  of the same species are scaled by (N_a - 1)/N_a (mean-field with self-exclusion).
+* finite N_p (optional, for studies): partners of the same species scaled by
+  (N_a - 1)/N_a (mean-field self-exclusion).  The default is the continuum
+  equation, the N_p -> infinity limit of the HMC; the HMC differs from it by
+  O(1/N_p) (pair correlations), see tests/hmc/test_hmc_agreement.py.
 
 Steady state by pseudo-transient continuation (Kelley & Keyes 1998): linearly
 implicit Euler steps (I/dt - J) dN = F(N) with the exact Jacobian J, dt grown by
@@ -244,8 +246,11 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
     cells : int
         Finite-volume cells on [1, H - 1].
     n_particles : int or None
-        None: the continuum (N_p -> infinity) equation; an integer mirrors an HMC
-        run with that N_p (same-species partners scaled by (N_a - 1)/N_a).
+        None (default): the continuum (N_p -> infinity) equation, the limit the
+        HMC converges to.  An integer scales same-species partners by
+        (N_a - 1)/N_a (mean-field self-exclusion); this does NOT reproduce the
+        O(1/N_p) bias of a finite-N_p HMC run (which also comes from pair
+        correlations), so it is kept for studies only.
     tol : float
         Converged when |F|_1/|N|_1 < tol (per unit strain).
     max_steps : int
