@@ -304,6 +304,37 @@ def _duffy(tx, ty, tz, xa, xb, xc, fa, fb, fc, area, gx, gw):
     return ax, ay, az
 
 
+@jit_inline
+def _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc):
+    """Copy the vertices and tractions of one element into scratch arrays."""
+    for d in range(3):
+        xa[d] = x[i0, d]
+        xb[d] = x[i1, d]
+        xc[d] = x[i2, d]
+        fa[d] = f[i0, d]
+        fb[d] = f[i1, d]
+        fc[d] = f[i2, d]
+
+
+@jit_inline
+def _fixed_rule(which, wall, tx, ty, tz, qx, qf, q0, q1):
+    """Σ over precomputed rule points q0..q1 (which = 0 Stokeslet, 1 Blake image)."""
+    ux = 0.0
+    uy = 0.0
+    uz = 0.0
+    for q in range(q0, q1):
+        if which == 0:
+            vx, vy, vz = stokeslet_dot(tx - qx[q, 0], ty - qx[q, 1], tz - qx[q, 2],
+                                       qf[q, 0], qf[q, 1], qf[q, 2])
+        else:
+            vx, vy, vz = blake_image_dot(tx, ty, tz, qx[q, 0], qx[q, 1], qx[q, 2],
+                                         qf[q, 0], qf[q, 1], qf[q, 2], wall)
+        ux += vx
+        uy += vy
+        uz += vz
+    return ux, uy, uz
+
+
 @jit_parallel
 def single_layer(kind, wall, targets, tnode, x, f, faces, qx, qf, cen, rad, area,
                  bary, w, gx, gw, near, max_level, out):
@@ -353,62 +384,27 @@ def single_layer(kind, wall, targets, tnode, x, f, faces, qx, qf, cen, rad, area
                     i0, i1, i2 = i1, i2, i0
                 elif i2 == my:
                     i0, i1, i2 = i2, i0, i1
-                for d in range(3):
-                    xa[d] = x[i0, d]
-                    xb[d] = x[i1, d]
-                    xc[d] = x[i2, d]
-                    fa[d] = f[i0, d]
-                    fb[d] = f[i1, d]
-                    fc[d] = f[i2, d]
+                _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc)
                 ux, uy, uz = _duffy(tx, ty, tz, xa, xb, xc, fa, fb, fc, area[e], gx, gw)
             elif d2 < near2 * r2:
-                for d in range(3):
-                    xa[d] = x[i0, d]
-                    xb[d] = x[i1, d]
-                    xc[d] = x[i2, d]
-                    fa[d] = f[i0, d]
-                    fb[d] = f[i1, d]
-                    fc[d] = f[i2, d]
+                _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc)
                 ux, uy, uz = _adaptive(0, wall, tx, ty, tz, tx, ty, tz, xa, xb, xc,
                                        fa, fb, fc, area[e], bary, w, near, max_level,
                                        stack, pa, pb, pc, qa, qb, qc)
             else:
-                ux = 0.0
-                uy = 0.0
-                uz = 0.0
-                for q in range(e * nq, (e + 1) * nq):
-                    vx, vy, vz = stokeslet_dot(tx - qx[q, 0], ty - qx[q, 1], tz - qx[q, 2],
-                                               qf[q, 0], qf[q, 1], qf[q, 2])
-                    ux += vx
-                    uy += vy
-                    uz += vz
+                ux, uy, uz = _fixed_rule(0, wall, tx, ty, tz, qx, qf, e * nq, (e + 1) * nq)
             ax += ux
             ay += uy
             az += uz
             if kind == BLAKE:
                 d2i = (tx - cen[e, 0]) ** 2 + (iy - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
                 if d2i < near2 * r2:
-                    for d in range(3):
-                        xa[d] = x[i0, d]
-                        xb[d] = x[i1, d]
-                        xc[d] = x[i2, d]
-                        fa[d] = f[i0, d]
-                        fb[d] = f[i1, d]
-                        fc[d] = f[i2, d]
+                    _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc)
                     ux, uy, uz = _adaptive(1, wall, tx, ty, tz, tx, iy, tz, xa, xb, xc,
                                            fa, fb, fc, area[e], bary, w, near, max_level,
                                            stack, pa, pb, pc, qa, qb, qc)
                 else:
-                    ux = 0.0
-                    uy = 0.0
-                    uz = 0.0
-                    for q in range(e * nq, (e + 1) * nq):
-                        vx, vy, vz = blake_image_dot(tx, ty, tz, qx[q, 0], qx[q, 1],
-                                                     qx[q, 2], qf[q, 0], qf[q, 1],
-                                                     qf[q, 2], wall)
-                        ux += vx
-                        uy += vy
-                        uz += vz
+                    ux, uy, uz = _fixed_rule(1, wall, tx, ty, tz, qx, qf, e * nq, (e + 1) * nq)
                 ax += ux
                 ay += uy
                 az += uz

@@ -20,28 +20,25 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _positive(name):
+def _number(name, strict):
+    """argparse type: a finite float > 0 (strict) or ≥ 0."""
     def conv(s):
         try:
             v = float(s)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {s!r}") from None
-        if not (v > 0 and v < float("inf")):
-            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {s}")
+        if not (v < float("inf") and (v > 0 if strict else v >= 0)):
+            raise argparse.ArgumentTypeError(f"{name} must be {'>' if strict else '≥'} 0, got {s}")
         return v
     return conv
+
+
+def _positive(name):
+    return _number(name, strict=True)
 
 
 def _nonneg(name):
-    def conv(s):
-        try:
-            v = float(s)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {s!r}") from None
-        if not (v >= 0 and v < float("inf")):
-            raise argparse.ArgumentTypeError(f"{name} must be ≥ 0, got {s}")
-        return v
-    return conv
+    return _number(name, strict=False)
 
 
 def _nsub(s):

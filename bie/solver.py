@@ -103,6 +103,19 @@ class Solver:
         for c, x in zip(self.capsules, self.positions()):
             c.x = x.copy()
 
+    def stats(self) -> dict:
+        """Run statistics shared by every scene's summary (JSON-ready)."""
+        return {
+            "strain": float(self.t),
+            "steps": self.steps,
+            "dt": float(self.fixed_dt or self.auto_dt()),
+            "dt_factor": self.dt_factor,
+            "scheme": self.scheme_name,
+            "volume_removed": [float(v) for v in self.volume_removed],
+            "volume_error": [float(c.volume(x) / c.volume0 - 1.0)
+                             for c, x in zip(self.capsules, self.positions())],
+        }
+
     def auto_dt(self) -> float:
         return self.dt_factor * min(min(c.ca, 1.0) * M.min_edge(x, c.faces)
                                     for c, x in zip(self.capsules, self.positions()))

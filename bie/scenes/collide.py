@@ -187,10 +187,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         "far_gap": far_gap,
         "far_evaluations": scene.far_evaluations,
         "near_evaluations": scene.near_evaluations,
-        "strain": float(solver.t),
-        "steps": solver.steps,
-        "dt": float(solver.fixed_dt or solver.auto_dt()),
-        "volume_removed": solver.volume_removed.tolist(),
+        **solver.stats(),
         "wall_s": time.perf_counter() - t_start,
         "trajectory": traj,
     }

@@ -38,6 +38,7 @@ from ..capsule import Capsule
 from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..greens import blake
+from ..mesh import element_quality
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Solver
 from .base import Scene
@@ -149,12 +150,10 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         "vm_change": float(state["change"]),
         "converged": bool(state["change"] <= tol),
         "window": [float(solver.t - window), float(solver.t)],
-        "strain": float(solver.t),
-        "steps": solver.steps,
-        "dt": float(solver.fixed_dt or solver.auto_dt()),
-        "volume_removed": float(solver.volume_removed[0]),
+        **solver.stats(),
         "held_shift": float(shift[0]),
         "min_wall_gap": float(np.min(hist["min_gap"])),
+        "min_quality": float(element_quality(cap.x, cap.faces).min()),
         "wall_s": time.perf_counter() - t_start,
         "history": hist,
     }

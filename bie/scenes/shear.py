@@ -61,23 +61,20 @@ def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, dt: float | None =
     h = np.array(hist)
     d, th = cap.taylor()
     tail = h[h[:, 0] >= strain - 1.0 - 1e-9, 1] if strain >= 1.0 else h[:, 1]
+    stats = solver.stats()
     summary = {
         "scene": "shear",
         "ca": ca,
         "nsub": nsub,
-        "strain": solver.t,
         "D": d,
         "theta_deg": th,
         "D_drift": float(tail.max() - tail.min()),
         "stresslet": cap.stresslet().tolist(),
-        "volume_error": float(cap.volume() / cap.volume0 - 1.0),
-        "volume_removed": float(solver.volume_removed[0]),
+        **stats,
+        "volume_error": stats["volume_error"][0],
+        "volume_removed": stats["volume_removed"][0],
         "area_ratio": float(cap.area() / cap.area0),
         "min_quality": float(element_quality(cap.x, cap.faces).min()),
-        "steps": solver.steps,
-        "dt": float(solver.fixed_dt or solver.auto_dt()),
-        "dt_factor": solver.dt_factor,
-        "scheme": scheme,
         "wall_s": time.perf_counter() - t_start,
         "history": {"strain": h[:, 0].tolist(), "D": h[:, 1].tolist(),
                     "theta_deg": h[:, 2].tolist()},
