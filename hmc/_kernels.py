@@ -125,18 +125,28 @@ def locate(x, n, q, k):
 
 
 @kernel
-def flow_k(x, v, n, y, t, k):
+def slopes(x, v, n):
+    """Per-segment slopes (v[k+1] - v[k]) / (x[k+1] - x[k]) (precomputed: no division in the loop)."""
+    b = np.zeros(max(n - 1, 1))
+    for k in range(n - 1):
+        b[k] = (v[k + 1] - v[k]) / (x[k + 1] - x[k])
+    return b
+
+
+@kernel
+def flow_k(x, v, bs, n, y, t, k):
     """Exact solution of dy/dt = v(y) after time t from segment k; (y, k, hit_wall).
 
-    ``x[0]`` and ``x[n-1]`` are the wall-contact planes: a particle reaching one
-    stops there and ``hit_wall`` is 1 (0 if it was there already).
+    ``bs`` are the segment slopes (:func:`slopes`).  ``x[0]`` and ``x[n-1]`` are
+    the wall-contact planes: a particle reaching one stops there and
+    ``hit_wall`` is 1 (0 if it was there already).
     """
     if t <= 0.0:
         return y, k, 0
     while True:
         xl = x[k]
         xr = x[k + 1]
-        b = (v[k + 1] - v[k]) / (xr - xl)
+        b = bs[k]
         vy = v[k] + b * (y - xl)
         if vy == 0.0:
             return y, k, 0
@@ -180,8 +190,19 @@ def flow_k(x, v, n, y, t, k):
 @kernel
 def flow(x, v, n, y, t):
     """Exact solution of dy/dt = v(y) after time t; returns (y, hit_wall)."""
-    y, k, h = flow_k(x, v, n, y, t, segment(x, n, y))
+    y, k, h = flow_k(x, v, slopes(x, v, n), n, y, t, segment(x, n, y))
     return y, h
+
+
+@kernel
+def interp_fast(x, v, bs, n, q, inv_dx):
+    """:func:`interp` with a guessed start index (O(1) on near-uniform nodes)."""
+    if q <= x[0]:
+        return v[0]
+    if q >= x[n - 1]:
+        return v[n - 1]
+    k = locate(x, n, q, int((q - x[0]) * inv_dx))
+    return v[k] + bs[k] * (q - x[k])
 
 
 @kernel
@@ -243,6 +264,14 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     counts = np.zeros(6, dtype=np.int64)
     times = np.zeros(record_cap)
     tlast = np.zeros(N)
+    vb = np.zeros(vx.shape)
+    for a in range(ns):
+        vb[a, : max(vn[a] - 1, 1)] = slopes(vx[a], vv[a], vn[a])
+    db = np.zeros(dx.shape)
+    dinv = np.zeros(dx.shape[0])
+    for p in range(dx.shape[0]):
+        db[p, : max(dn[p] - 1, 1)] = slopes(dx[p], dv[p], dn[p])
+        dinv[p] = (dn[p] - 1) / (dx[p, dn[p] - 1] - dx[p, 0])
     kseg = np.empty(N, dtype=np.int64)
     for p in range(N):
         kseg[p] = segment(vx[sp[p]], vn[sp[p]], y[p])
@@ -265,7 +294,7 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             for p in range(N):
                 a = sp[p]
                 if migrate:
-                    y[p], kseg[p], h = flow_k(vx[a], vv[a], vn[a], y[p], next_obs - tlast[p], kseg[p])
+                    y[p], kseg[p], h = flow_k(vx[a], vv[a], vb[a], vn[a], y[p], next_obs - tlast[p], kseg[p])
                     counts[C_WALL_MIGRATION] += h
                 tlast[p] = next_obs
                 dsum[iobs, a] += abs(y[p] - half)
@@ -295,9 +324,9 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
                 continue
             ai = sp[i]
             aj = sp[j]
-            y[i], kseg[i], h = flow_k(vx[ai], vv[ai], vn[ai], y[i], t - tlast[i], kseg[i])
+            y[i], kseg[i], h = flow_k(vx[ai], vv[ai], vb[ai], vn[ai], y[i], t - tlast[i], kseg[i])
             counts[C_WALL_MIGRATION] += h
-            y[j], kseg[j], h = flow_k(vx[aj], vv[aj], vn[aj], y[j], t - tlast[j], kseg[j])
+            y[j], kseg[j], h = flow_k(vx[aj], vv[aj], vb[aj], vn[aj], y[j], t - tlast[j], kseg[j])
             counts[C_WALL_MIGRATION] += h
             tlast[i] = t
             tlast[j] = t
@@ -320,8 +349,8 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
                 s = 1.0 if u < 0.5 else -1.0
             pij = ai * ns + aj
             pji = aj * ns + ai
-            Di = interp(dx[pij], dv[pij], dn[pij], d)
-            Dj = interp(dx[pji], dv[pji], dn[pji], d)
+            Di = interp_fast(dx[pij], dv[pij], db[pij], dn[pij], d, dinv[pij])
+            Dj = interp_fast(dx[pji], dv[pji], db[pji], dn[pji], d, dinv[pji])
             ei = 1.0 - math.exp(-(min(y[i], H - y[i]) - 1.0))
             ej = 1.0 - math.exp(-(min(y[j], H - y[j]) - 1.0))
             yi = y[i] + s * ei * Di
