@@ -6,12 +6,13 @@ migration is slow (|v_w| ≪ γ̇a) compared with the shape relaxation, the
 velocity is measured quasi-statically at fixed height: after every step the
 capsule is translated back to y_c = y0 (a rigid shift, which leaves the
 membrane forces unchanged), so the shape settles to its steady form at that
-height.  The centroid velocity normal to the wall,
+height.  The centroid velocity normal to the wall is the shift removed per
+unit time,
 
-    v_c = d y_c / dt = Σ_n (∂y_c/∂x_n)·u_n,
+    v_c = Σ_steps (y_c after the step − y0) / Δt_output,
 
-is evaluated from the membrane velocity (central difference of the centroid
-along u, exact to O(ε²)) at every output time.  After a transient of
+i.e. the displacement the time integrator actually produced, averaged over
+each output interval (no extra velocity evaluation).  After a transient of
 ``transient`` strain units, v_w is the mean of v_c over a sliding window of
 ``window`` strain units; the run stops as soon as two consecutive windows
 agree within ``tol`` (relative), or at ``max_strain``.
@@ -54,15 +55,10 @@ def far_field_velocity(y, s_yy: float):
     return -9.0 / (64.0 * np.pi) * s_yy / np.asarray(y, dtype=float) ** 2
 
 
-def centroid_velocity(capsule: Capsule, x: np.ndarray, u: np.ndarray, eps: float = 1e-6):
-    """d(centroid)/dt for node velocities u (central difference along u)."""
-    return (capsule.centroid(x + eps * u) - capsule.centroid(x - eps * u)) / (2.0 * eps)
-
-
 def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | None = None,
                 dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                 quadrature: QuadratureOptions | None = None, transient: float = 2.0,
-                window: float = 2.0, tol: float = 0.02, max_strain: float = 20.0,
+                window: float = 2.0, tol: float = 0.01, max_strain: float = 30.0,
                 every: float = 0.1, progress=None) -> dict:
     """Migration velocity of a capsule of capillary number ``ca`` started at height ``y0``.
 
@@ -100,7 +96,8 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
     solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor,
                     constraints=[hold_height])
     hist = {"strain": [], "y": [], "v": [], "D": [], "min_gap": []}
-    state = {"vm": None, "prev": None, "change": np.inf, "last": time.perf_counter()}
+    state = {"vm": None, "prev": None, "change": np.inf, "last": time.perf_counter(),
+             "t_out": 0.0, "shift_out": 0.0}
 
     def record(s: Solver):
         (x,) = s.positions()
@@ -109,8 +106,8 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
             raise GeometryError(
                 f"step {s.steps} (strain {s.t:.3g}): capsule came within {gap:.3g} of the wall "
                 f"(limit {MIN_WALL_GAP}); start higher or use a finer mesh")
-        (u,) = scene.velocities([x])
-        v = centroid_velocity(cap, x, u)[1]
+        v = (shift[0] - state["shift_out"]) / (s.t - state["t_out"])
+        state["t_out"], state["shift_out"] = s.t, shift[0]
         if not np.isfinite(v):
             raise GeometryError(f"step {s.steps}: non-finite migration velocity")
         hist["strain"].append(s.t)
