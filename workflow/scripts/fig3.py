@@ -34,7 +34,7 @@ for j, case in enumerate(("A", "B", "C")):
                 rows.append(["abcdef"[3 * i + j], "nhat", "HMC", system, case, sp, x, "y/H", y, v, e])
             for y, v in zip(ym, m["nhat"][sp]):
                 rows.append(["abcdef"[3 * i + j], "nhat", "master", system, case, sp, x, "y/H", y, v, 0.0])
-        ax.set_title(f"({'abcdef'[3 * i + j]}) {meta['species'][sp]['label']}, case {case}: {CASE_TEXT[case]}",
+        ax.set_title(f"({'abcdef'[3 * i + j]}) case {case}" + (f": {CASE_TEXT[case]}" if i == 0 else ""),
                      fontsize=6.5)
         if i == 1:
             ax.set_xlabel(r"wall-normal position $y/H$ (–)")

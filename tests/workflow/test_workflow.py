@@ -1,0 +1,138 @@
+"""The Snakemake workflow: rule graph of each preset, config validation, what a change reruns."""
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from .conftest import PRESETS, load_preset
+
+STAGES = ["shape", "migrate", "migration_table", "collide", "collide_render", "collision_table", "hmc",
+          "hmc_point", "master", "fig1", "fig2", "fig3", "fig4", "all"]
+
+
+def expected_counts(cfg):
+    """Jobs of `all` from the config alone (one job per unit of work)."""
+    xf = len(cfg["xf"])
+    points = sum(len(s["cases"]) for s in cfg["systems"].values()) * xf
+    ncol = len(cfg["collide"]["pairs"]) * len(cfg["collide"]["offsets"])
+    return {
+        "shape": 2,
+        "migrate": 2 * len(cfg["migrate"]["heights"]),
+        "migration_table": 2,
+        "collide": ncol - 1,  # the rendered s-f offset is collide_render
+        "collide_render": 1,
+        "collision_table": len(cfg["collide"]["pairs"]),  # sf writes both collision_sf and collision_fs
+        "hmc": points * cfg["hmc"]["replicas"],
+        "hmc_point": points,
+        "master": points,
+        "fig1": 1, "fig2": 1, "fig3": 1, "fig4": 1, "all": 1,
+    }
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_dry_run_of_each_preset_resolves(project, preset):
+    counts = project.job_counts("all", "--configfile", f"workflow/config/{preset}.yaml")
+    assert counts == expected_counts(load_preset(preset))
+
+
+def test_default_preset_is_fast_and_fig2_needs_no_fig1_inputs(project):
+    counts = project.job_counts("results/fig2.pdf")
+    cfg = load_preset("fast")
+    exp = expected_counts(cfg)
+    assert counts["shape"] == 2 and counts["collision_table"] == exp["collision_table"]
+    assert "fig1" not in counts and "fig3" not in counts and "fig4" not in counts
+    n_a = len(cfg["xf"]) * len(cfg["figures"]["fig2"]["systems"])
+    assert counts["hmc_point"] == n_a and counts["master"] == n_a
+
+
+def test_presets_share_every_key():
+    """A preset is complete: same key tree as the default one (no key silently inherited)."""
+    def keys(d, prefix=""):
+        out = set()
+        for k, v in d.items():
+            if k in ("overrides", "systems"):
+                out.add(prefix + k)
+            elif isinstance(v, dict):
+                out |= keys(v, prefix + k + ".")
+            else:
+                out.add(prefix + k)
+        return out
+    ref = keys(load_preset("fast"))
+    for p in PRESETS:
+        assert keys(load_preset(p)) == ref, p
+
+
+@pytest.mark.parametrize("edit, named", [
+    (lambda c: c["hmc"].__setitem__("strian", 1000), "strian"),              # misspelt key
+    (lambda c: c["collide"]["overrides"].__setitem__("sf", {"0.5": {"nusb": 3}}), "nusb"),
+    (lambda c: c["systems"]["phi04"].__setitem__("xi", 1.5), "xi"),          # out of range
+    (lambda c: c.__setitem__("xf", [0, 0.5, 1.2]), "xf"),
+    (lambda c: c["bie"].__setitem__("nsub", 9), "nsub"),
+    (lambda c: c["species"]["s"].pop("ca"), "ca"),                           # missing key
+    (lambda c: c["systems"]["phi04"].__setitem__("n0", -0.1), "n0"),
+    (lambda c: c["figures"]["fig1"].__setitem__("render_offset", 0.7), "figures.fig1.render_offset"),
+    (lambda c: c.__setitem__("xf", [0.01, 0.5, 0.99, 1]), "xf"),             # no pure stiff suspension
+    (lambda c: c["migrate"]["overrides"].__setitem__("2.25", {"tol": 0.1}), "migrate.overrides.2.25"),
+])
+def test_invalid_config_is_rejected_naming_the_key(project, edit, named):
+    cfg = copy.deepcopy(load_preset("smoke"))
+    edit(cfg)
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0
+    assert named in out, out[-3000:]
+    assert "Job stats" not in out and not (project.path / "results").exists()
+
+
+def test_changing_one_collision_offset_reruns_only_that_branch(completed):
+    project = completed
+    cfg = load_preset("smoke")
+    changed = copy.deepcopy(cfg)
+    d = f"{cfg['collide']['offsets'][-1]:g}"
+    changed["collide"]["overrides"] = {"ss": {d: {"x0": cfg["collide"]["x0"] + 1}}}
+    name = project.write_config("changed.yaml", changed)
+    counts = project.job_counts("all", "--configfile", name, "--rerun-triggers", "params")
+    # the one collide job, the ss table, and only what reads collision_ss.csv
+    assert counts.get("collide") == 1 and counts.get("collision_table") == 1
+    for rule in ("shape", "migrate", "migration_table", "collide_render"):
+        assert rule not in counts, counts
+    r = project.snakemake("-n", "all", "--configfile", name, "--rerun-triggers", "params")
+    assert f"results/bie/collide/ss/d{d}.json" in r.stdout
+    # points that do not read Δ^ss (pure floppy, case A) are not rerun
+    npoints = sum(len(s["cases"]) for s in cfg["systems"].values()) * len(cfg["xf"])
+    pure_f_a = sum(1 for s in cfg["systems"].values() if "A" in s["cases"])
+    assert counts["hmc_point"] == npoints - pure_f_a
+    assert counts["master"] == npoints - pure_f_a
+
+
+def test_changing_hmc_run_length_reruns_no_bie_job(completed):
+    project = completed
+    cfg = load_preset("smoke")
+    changed = copy.deepcopy(cfg)
+    changed["hmc"]["strain"] = cfg["hmc"]["strain"] * 2
+    counts = project.job_counts("all", "--configfile", project.write_config("c.yaml", changed))
+    assert set(counts) == {"hmc", "hmc_point", "fig2", "fig3", "fig4", "all"}, counts
+    assert counts["hmc"] == expected_counts(cfg)["hmc"]
+
+
+def test_forcerun_one_table_and_one_hmc_point(completed):
+    project, base = completed, "base.yaml"
+    counts = project.job_counts("results/tables/collision_sf.csv", "--configfile", base, "--forcerun",
+                                "collision_table")
+    assert counts == {"collision_table": 1}
+    counts = project.job_counts("results/hmc/phi04/A/xf0.5.json", "--configfile", base, "--forcerun",
+                                "results/hmc/phi04/A/xf0.5/r0.json")
+    assert counts == {"hmc": 1, "hmc_point": 1}
+
+
+def test_changing_one_migration_height_reruns_only_that_species(completed):
+    cfg = load_preset("smoke")
+    changed = copy.deepcopy(cfg)
+    y = f"{cfg['migrate']['heights'][0]:g}"
+    changed["migrate"]["overrides"] = {y: {"tol": cfg["migrate"]["tol"] / 2}}
+    counts = completed.job_counts("all", "--configfile", completed.write_config("m.yaml", changed))
+    assert counts["migrate"] == 2 and counts["migration_table"] == 2  # the height, for both species
+    for rule in ("shape", "collide", "collide_render", "collision_table"):
+        assert rule not in counts, counts

@@ -1,0 +1,41 @@
+"""Workflow runs (slow): the downstream half on synthetic tables, and the whole smoke preset."""
+from __future__ import annotations
+
+import copy
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import ROOT, load_preset
+
+pytestmark = pytest.mark.slow
+
+
+def test_downstream_on_synthetic_tables(project):
+    """hmc, master and fig2-4 from tables a fixture writes (DESIGN.md "Tables" format):
+    v_m ∝ 1/y² − 1/(H − y)², smooth Δ with Δsf > Δss, Δff > Δfs (hmc.tables.synthetic_tables)."""
+    from hmc.tables import synthetic_tables
+
+    synthetic_tables(project.path / "synth")
+    cfg = copy.deepcopy(load_preset("smoke"))
+    cfg["tables"]["external"] = "synth"
+    cfg["hmc"].update(replicas=1, strain=1000)
+    name = project.write_config("synth.yaml", cfg)
+    counts = project.job_counts("results/fig2.pdf", "results/fig3.pdf", "results/fig4.pdf", "--configfile", name)
+    assert not {"shape", "migrate", "collide", "collision_table", "migration_table"} & set(counts)
+    project.snakemake("-c2", "results/fig2.pdf", "results/fig3.pdf", "results/fig4.pdf", "--configfile", name)
+    assert project.job_counts("results/fig2.pdf", "results/fig3.pdf", "results/fig4.pdf", "--configfile", name) == {}
+    fig2 = (project.path / "results" / "fig2.csv").read_text()
+    assert "HMC" in fig2 and "master" in fig2
+
+
+def test_smoke_preset_end_to_end(project):
+    cfg = "workflow/config/smoke.yaml"
+    project.snakemake("-c2", "all", "--configfile", cfg, timeout=1200)
+    r = subprocess.run([sys.executable, str(ROOT / "workflow/scripts/check_outputs.py"), "--configfile",
+                        str(ROOT / cfg)], cwd=project.path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert project.job_counts("all", "--configfile", cfg) == {}
+    for log in ("logs/fig2.log", "logs/collide/sf/d1.log", "logs/hmc/phi04/A/xf0.5/r0.log"):
+        assert (project.path / log).stat().st_size > 0

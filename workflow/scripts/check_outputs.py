@@ -1,0 +1,109 @@
+"""Check that a finished workflow run left non-trivial figures and figure data.
+
+    python workflow/scripts/check_outputs.py [--results results] [--configfile workflow/config/smoke.yaml]
+
+For fig1..fig4: the PDF exists and is a PDF of some size; the CSV has the long-format
+header, only finite numbers, and the rows the figure must draw: v_m of both species and
+Δ of the four pairs (fig1); d̂ of both species by HMC and master equation for every
+system of figures.fig2, and n̂ of both species (fig2); n̂ of both species for cases A, B, C
+at every X_f of figures.fig3 (fig3); Δd̂ of both species for cases A, B, C (fig4).
+Exit 0 when all hold, 1 with one line per failure otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+
+import yaml
+
+HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err"]
+
+
+def fmt(x):
+    return f"{float(x):g}"
+
+
+def check(results: Path, cfg: dict) -> list[str]:
+    bad = []
+    rows = {}
+    for n in (1, 2, 3, 4):
+        pdf, csvf = results / f"fig{n}.pdf", results / f"fig{n}.csv"
+        if not pdf.is_file():
+            bad.append(f"{pdf}: missing")
+        elif pdf.read_bytes()[:5] != b"%PDF-" or pdf.stat().st_size < 5000:
+            bad.append(f"{pdf}: not a PDF or nearly empty ({pdf.stat().st_size} bytes)")
+        if not csvf.is_file():
+            bad.append(f"{csvf}: missing")
+            rows[n] = []
+            continue
+        with open(csvf, newline="") as fh:
+            r = list(csv.reader(fh))
+        if not r or r[0] != HEADER:
+            bad.append(f"{csvf}: header {r[0] if r else None} is not {HEADER}")
+            rows[n] = []
+            continue
+        rows[n] = [dict(zip(HEADER, x)) for x in r[1:]]
+        if len(rows[n]) < 10:
+            bad.append(f"{csvf}: only {len(rows[n])} rows")
+        for i, x in enumerate(rows[n], start=2):
+            for k in ("x", "value", "err"):
+                try:
+                    v = float(x[k])
+                except ValueError:
+                    v = float("nan")
+                if not math.isfinite(v):
+                    bad.append(f"{csvf}: line {i}: {k} = {x[k]!r} is not a finite number")
+                    break
+
+    def need(n, what, **sel):
+        got = [x for x in rows.get(n, []) if all(x[k] == v for k, v in sel.items())]
+        if not got:
+            bad.append(f"results/fig{n}.csv: no rows for {what} ({', '.join(f'{k}={v}' for k, v in sel.items())})")
+        elif len({x["value"] for x in got}) < 2 and len(got) > 2:
+            bad.append(f"results/fig{n}.csv: {what} is constant ({got[0]['value']})")
+
+    for sp in ("s", "f"):
+        need(1, f"v_m of {sp}", quantity="vm", species=sp)
+    for p in ("ss", "ff", "sf", "fs"):
+        need(1, f"Delta^{p}", quantity="Delta", species=p)
+    if not (results / "fig1_collision.png").is_file() or (results / "fig1_collision.png").stat().st_size < 2000:
+        bad.append(f"{results / 'fig1_collision.png'}: missing or empty rendering")
+    f = cfg["figures"]
+    for system in f["fig2"]["systems"]:
+        for sp in ("s", "f"):
+            for m in ("HMC", "master"):
+                need(2, f"dhat of {sp} by {m}", quantity="dhat", method=m, system=system, case="A", species=sp)
+    for sp in ("s", "f"):
+        for m in ("HMC", "master"):
+            need(2, f"nhat of {sp} by {m}", quantity="nhat", method=m, species=sp, xf=fmt(f["fig2"]["nhat_xf"]))
+    for case in ("A", "B", "C"):
+        for sp in ("s", "f"):
+            for x in f["fig3"]["xf"]:
+                for m in ("HMC", "master"):
+                    need(3, f"nhat of {sp}, case {case}, X_f={x}, {m}", quantity="nhat", case=case, species=sp,
+                         xf=fmt(x), method=m)
+            for m in ("HMC", "master"):
+                need(4, f"delta_dhat of {sp}, case {case}, {m}", quantity="delta_dhat", case=case, species=sp,
+                     method=m)
+    return bad
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--results", type=Path, default=Path("results"))
+    ap.add_argument("--configfile", type=Path, default=Path("workflow/config/fast.yaml"))
+    a = ap.parse_args(argv)
+    cfg = yaml.safe_load(a.configfile.read_text())
+    bad = check(a.results, cfg)
+    for b in bad:
+        print(f"check_outputs: {b}")
+    n = sum(1 for k in (1, 2, 3, 4) if (a.results / f"fig{k}.csv").is_file())
+    print(f"check_outputs: {a.results}: {n}/4 figure CSVs, {len(bad)} problem(s)")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
