@@ -36,6 +36,9 @@ import numpy as np
 # One shared setting: cached (every workflow job is a fresh process) and GIL-free
 # so that independent replicas run on threads.
 kernel = functools.partial(numba.njit, cache=True, nogil=True)
+# the small helpers of the inner loop are also inlined at the Numba-IR level
+# (measured ~20 % faster candidate loop)
+kernel_inline = functools.partial(numba.njit, cache=True, nogil=True, inline="always")
 
 # counters returned by simulate()
 C_CANDIDATES, C_ACCEPTED, C_QUICK_REJECT, C_WALL_COLLISION, C_WALL_MIGRATION, C_OBS = range(6)
@@ -55,7 +58,7 @@ _LOW32 = np.uint64(0xFFFFFFFF)
 _TWO53 = 1.0 / 9007199254740992.0
 
 
-@kernel
+@kernel_inline
 def splitmix(state):
     """Next (state, 64-bit output) of SplitMix64."""
     state = np.uint64(state) + _GOLDEN  # cast: an int64 state would promote to float
@@ -65,14 +68,14 @@ def splitmix(state):
     return state, z ^ (z >> _S31)
 
 
-@kernel
+@kernel_inline
 def uniform(state):
     """(state, u) with u uniform on [0, 1) (53 random bits)."""
     state, z = splitmix(state)
     return state, float(z >> _S11) * _TWO53
 
 
-@kernel
+@kernel_inline
 def pair(state, n):
     """(state, i, j): a uniform ordered pair i != j of 0..n-1 from one draw.
 
@@ -87,7 +90,7 @@ def pair(state, n):
     return state, i, j
 
 
-@kernel
+@kernel_inline
 def segment(x, n, q):
     """Index k with x[k] <= q <= x[k+1], clamped to [0, n - 2] (binary search)."""
     lo = 0
@@ -112,7 +115,7 @@ def interp(x, v, n, q):
     return v[k] + (v[k + 1] - v[k]) * (q - x[k]) / (x[k + 1] - x[k])
 
 
-@kernel
+@kernel_inline
 def locate(x, n, q, k):
     """Segment index of q, walking from a previous index k (cheap for small moves)."""
     if k < 0 or k > n - 2:
@@ -133,7 +136,7 @@ def slopes(x, v, n):
     return b
 
 
-@kernel
+@kernel_inline
 def flow_k(x, v, bs, n, y, t, k):
     """Exact solution of dy/dt = v(y) after time t from segment k; (y, k, hit_wall).
 
@@ -194,7 +197,7 @@ def flow(x, v, n, y, t):
     return y, h
 
 
-@kernel
+@kernel_inline
 def interp_fast(x, v, bs, n, q, inv_dx):
     """:func:`interp` with a guessed start index (O(1) on near-uniform nodes)."""
     if q <= x[0]:
@@ -205,7 +208,7 @@ def interp_fast(x, v, bs, n, q, inv_dx):
     return v[k] + bs[k] * (q - x[k])
 
 
-@kernel
+@kernel_inline
 def reflect(y, lo, hi):
     """Mirror a centre that left [lo, hi] at the wall-contact plane; (y, count)."""
     if y < lo:
