@@ -52,6 +52,63 @@ from .tables import Model, wall_factor
 DEFAULT_CELLS = 256
 
 
+class _BlasThreads:
+    """Limit OpenBLAS threads during the dense solves (best effort, like threadpoolctl).
+
+    On a busy machine (parallel workflow jobs) multithreaded OpenBLAS spins and a
+    256-cell solve went from 0.04 s to 2 s; the solve is small enough for one
+    thread.  Finds the loaded OpenBLAS libraries in /proc/self/maps and calls
+    their ``*openblas_set_num_threads*``; does nothing where that is impossible.
+    """
+
+    _NAMES = ("openblas_set_num_threads", "scipy_openblas_set_num_threads", "scipy_openblas_set_num_threads64_",
+              "openblas_set_num_threads64_")
+
+    def __init__(self, n=1):
+        self.n = int(n)
+        self.calls = []
+
+    _cache = None
+
+    def _libs(self):
+        if _BlasThreads._cache is None:
+            _BlasThreads._cache = self._find()
+        return _BlasThreads._cache
+
+    def _find(self):
+        import ctypes
+
+        try:
+            paths = {ln.split()[-1] for ln in open("/proc/self/maps") if "openblas" in ln.lower() and "/" in ln}
+        except OSError:
+            return []
+        out = []
+        for p in sorted(paths):
+            try:
+                lib = ctypes.CDLL(p)
+            except OSError:
+                continue
+            for name in self._NAMES:
+                if hasattr(lib, name):
+                    get = getattr(lib, name.replace("set_", "get_"), None)
+                    out.append((getattr(lib, name), get))
+                    break
+        return out
+
+    def __enter__(self):
+        for setf, getf in self._libs():
+            old = int(getf()) if getf is not None else None
+            setf(self.n)
+            self.calls.append((setf, old))
+        return self
+
+    def __exit__(self, *exc):
+        for setf, old in self.calls:
+            if old is not None:
+                setf(old)
+        return False
+
+
 def offset_nodes(h, delta_cut):
     """Quadrature nodes (m, s, w) of the cell-pair offset integral.
 
@@ -235,7 +292,7 @@ class MasterResult:
 
 
 def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None, tol: float = 1e-11,
-          max_steps: int = 400, dt0: float = 20.0, N_init=None) -> MasterResult:
+          max_steps: int = 400, dt0: float = 20.0, N_init=None, blas_threads: int = 1) -> MasterResult:
     """March the discrete master equation to its steady state.
 
     Parameters
@@ -256,6 +313,8 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
     max_steps : int
     dt0 : float
         First pseudo-time step (strain).
+    blas_threads : int
+        OpenBLAS threads for the dense solves (1: fastest on a shared machine).
 
     Raises
     ------
@@ -282,7 +341,8 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
     while res >= tol:
         if steps >= max_steps:
             raise RuntimeError(f"master equation not converged after {steps} steps (residual {res:.3g})")
-        dN = sla.solve(eye / dt - J, F, check_finite=True)
+        with _BlasThreads(blas_threads):
+            dN = sla.solve(eye / dt - J, F, check_finite=True)
         N = N + dN
         t_pseudo += dt
         steps += 1
