@@ -96,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("migration-table", help="slit table v_m(y) from migrate runs")
     t.add_argument("runs", type=Path, nargs="+", help="migrate JSON summaries")
+    t.add_argument("--ca", type=_positive("Ca"), default=None,
+                   help="capillary number the runs must have (checked)")
     t.add_argument("--shape-summary", type=Path, required=True,
                    help="shear JSON summary of the same Ca (for S_yy)")
     t.add_argument("--confinement", type=_positive("confinement"), required=True,
@@ -205,6 +207,8 @@ def _cmd_migration_table(args):
     runs = _load_runs(args.runs, "migrate")
     shear = _load_runs([args.shape_summary], "shear")[0]
     cas = {r["ca"] for r in runs}
+    if args.ca is not None and cas != {args.ca}:
+        raise ValueError(f"--ca {args.ca:g} but the runs have Ca {sorted(cas)}")
     if len(cas) != 1 or shear["ca"] not in cas:
         raise ValueError(f"runs and shape summary must share one Ca; got runs {sorted(cas)}, "
                          f"shape {shear['ca']}")
@@ -258,7 +262,7 @@ def main(argv=None) -> int:
     from .errors import BieError
 
     args = build_parser().parse_args(argv)
-    if args.threads is not None:
+    if getattr(args, "threads", None) is not None:
         import numba
 
         if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:

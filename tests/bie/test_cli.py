@@ -53,3 +53,44 @@ def test_blow_up_is_clear_error_and_leaves_nothing(tmp_path):
     line = r.stderr.strip().splitlines()
     assert len(line) == 1 and "step" in line[0] and "time step" in line[0], r.stderr
     assert not out.exists() and not out.with_suffix(".json").exists()
+
+
+def _fake_runs(folder, scene, rows):
+    paths = []
+    for i, r in enumerate(rows):
+        p = folder / f"{scene}{i}.json"
+        p.write_text(json.dumps({"scene": scene, **r}))
+        paths.append(str(p))
+    return paths
+
+
+def test_table_commands(tmp_path):
+    mig = _fake_runs(tmp_path, "migrate", [
+        {"ca": 0.2, "y0": y, "y_mean": y, "vm": 0.16 / y ** 2 * (1 - 0.6 / y ** 2), "converged": True}
+        for y in (1.5, 2.0, 3.0, 5.0)])
+    shear = tmp_path / "shape.json"
+    shear.write_text(json.dumps({"scene": "shear", "ca": 0.2,
+                                 "stresslet": [[0, 0, 0], [0, -3.5, 0], [0, 0, 0]]}))
+    out = tmp_path / "tables" / "migration_s.csv"
+    r = _run("migration-table", "--ca", "0.2", "--confinement", "0.197", "--shape-summary",
+             str(shear), *mig, "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    import numpy as np
+    tab = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert out.read_text().startswith("y,vm") and tab.shape == (201, 2)
+    assert tab[0, 1] > 0 > tab[-1, 1]
+    r = _run("migration-table", "--ca", "0.5", "--confinement", "0.197", "--shape-summary",
+             str(shear), *mig, "--out", str(tmp_path / "x.csv"))
+    assert r.returncode == 2 and "Ca" in r.stderr and not (tmp_path / "x.csv").exists()
+
+    col = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.5], "offset": d, "Delta": [0.3 / d, 0.2 / d]}
+                                           for d in (1.0, 0.5, 2.0)])
+    for pair, first in (("sf", 0.6), ("fs", 0.4)):
+        out = tmp_path / f"collision_{pair}.csv"
+        r = _run("collision-table", *col, "--pair", pair, "--out", str(out))
+        assert r.returncode == 0, r.stderr
+        tab = np.loadtxt(out, delimiter=",", skiprows=1)
+        assert out.read_text().startswith("delta,Delta")
+        assert np.allclose(tab[:, 0], [0.5, 1.0, 2.0]) and abs(tab[0, 1] - first) < 1e-12
+    r = _run("collision-table", *mig, "--pair", "sf", "--out", str(tmp_path / "y.csv"))
+    assert r.returncode == 2 and "collide" in r.stderr
