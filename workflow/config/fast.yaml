@@ -38,7 +38,7 @@ hmc:
   bins: 40
   interp: linear
 master:
-  cells: 64
+  cells: 128                  # d̂ within ~0.002 of the 256-cell solution
   finite_np: false            # continuum master equation (N_p -> infinity)
 systems:                      # the paper's two suspensions (2a/H = 0.197)
   phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
