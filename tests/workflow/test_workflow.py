@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import re
 
 import pytest
 
@@ -34,6 +35,41 @@ def expected_counts(cfg):
 def test_dry_run_of_each_preset_resolves(project, preset):
     counts = project.job_counts("all", "--configfile", f"workflow/config/{preset}.yaml")
     assert counts == expected_counts(load_preset(preset))
+
+
+def test_every_job_has_a_log_a_benchmark_and_threads(project):
+    r = project.snakemake("-n", "-p", "all", "--configfile", "workflow/config/smoke.yaml")
+    blocks = re.split(r"\n(?=\[[^\]]+\]\n(?:local)?rule )", r.stdout + r.stderr)
+    seen = set()
+    for b in blocks:
+        m = re.search(r"(?:local)?rule (\w+):", b)
+        if not m or m.group(1) == "all":
+            continue
+        seen.add(m.group(1))
+        assert re.search(r"\n\s+log: logs/", b), b
+        assert re.search(r"\n\s+benchmark: logs/benchmarks/", b), b
+        if "python -m bie" in b and "-table" not in b:
+            assert "--threads 1" in b, b  # -c1 dry run: threads capped at 1
+    assert seen == set(STAGES) - {"all"}
+
+
+def test_failed_job_leaves_no_output(project):
+    """A job that fails (here: a table with NaN) leaves no output file, and its log names the problem."""
+    from hmc.tables import synthetic_tables
+
+    synthetic_tables(project.path / "synth")
+    t = project.path / "synth" / "migration_s.csv"
+    lines = t.read_text().splitlines()
+    t.write_text("\n".join(lines[:3] + ["nan,nan"] + lines[3:]) + "\n")
+    cfg = copy.deepcopy(load_preset("smoke"))
+    cfg["tables"]["external"] = "synth"
+    name = project.write_config("synth.yaml", cfg)
+    out = "results/hmc/phi04/A/xf0/r0.json"
+    r = project.snakemake("-c1", out, "--configfile", name, check=False)
+    assert r.returncode != 0
+    assert not (project.path / out).exists()
+    log = (project.path / "logs/hmc/phi04/A/xf0/r0.log").read_text()
+    assert "migration_s.csv" in log and "NaN" in log, log
 
 
 def test_default_preset_is_fast_and_fig2_needs_no_fig1_inputs(project):

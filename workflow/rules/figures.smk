@@ -31,6 +31,7 @@ rule fig1:
     """(c) v_m(y) of both species, (d) Δ^{ss,ff,sf,fs}(δ), (e) s-f collision at closest approach (pyvista)."""
     input:
         tables=all_tables(),
+        migrate=[] if EXTERNAL else expand("results/bie/migrate/{sp}/y{y}.json", sp=SPECIES, y=HEIGHTS),
         render=RENDER + ".json",
         snapshots=RENDER + "_snapshots",
     output:

@@ -62,8 +62,15 @@ fig, axes = plt.subplots(1, 3, figsize=(9.0, 2.8), gridspec_kw=dict(width_ratios
 ax = axes[0]
 for sp in ("s", "f"):
     y, v = read_table(f"migration_{sp}.csv", ("y", "vm"))
-    ax.plot(np.array(y) / H, v, "o-", ms=2.5, color=F.COLOR[sp], label=F.species_label(meta, sp))
+    ax.plot(np.array(y) / H, v, "-", color=F.COLOR[sp], label=f"{F.species_label(meta, sp)}: slit table")
     rows += [["c", "vm", "bie", "", "", sp, "", "y/H", yy / H, vv, 0.0] for yy, vv in zip(y, v)]
+    runs = [read_json(f) for f in sm.input.migrate if f"/migrate/{sp}/" in f]
+    if runs:
+        y0 = np.array([r["y_mean"] for r in runs])
+        vw = np.array([r["vm"] for r in runs])
+        ax.plot(y0 / H, vw, "o", mfc="white", color=F.COLOR[sp], ms=3.5,
+                label=f"{meta['species'][sp]['label']}: BI runs, one wall $v_w(y_0)$")
+        rows += [["c", "vw_one_wall", "bie", "", "", sp, "", "y/H", a / H, b, 0.0] for a, b in zip(y0, vw)]
 ax.axhline(0, color="0.5", lw=0.6)
 ax.set_xlabel(r"wall-normal position $y/H$ (–)")
 ax.set_ylabel(r"isolated migration velocity $v_m/(\dot\gamma a)$ (–)")
