@@ -4,7 +4,6 @@
 # a failed job leaves no partial output (Snakemake also deletes what is there).
 
 BIE = "python -m bie"
-BIE_TABLE = f"python {workflow.basedir}/workflow/scripts/bie_cli.py"  # = python -m bie (see the script)
 
 
 def _common(stage, *path):
@@ -71,6 +70,7 @@ rule migration_table:
     output:
         "results/tables/migration_{sp}.csv",
     params:
+        ca=lambda w: CA[w.sp],
         confinement=config["confinement"],
         points=config["migrate"]["table_points"],
     log:
@@ -82,7 +82,7 @@ rule migration_table:
         mem_mb=500,
         runtime=5,
     shell:
-        "{BIE_TABLE} migration-table --confinement {params.confinement} --points {params.points} "
+        "{BIE} migration-table --ca {params.ca} --confinement {params.confinement} --points {params.points} "
         "--shape-summary {input.summary} {input.runs} --out {output} > {log} 2>&1"
 
 
@@ -183,6 +183,6 @@ rule collision_table:
         runtime=5,
     shell:
         "(set -e; p={params.pair}; r=${{p:1:1}}${{p:0:1}}; "
-        "{BIE_TABLE} collision-table {input} --pair $p --out results/tables/collision_$p.csv; "
-        "if [ $r != $p ]; then {BIE_TABLE} collision-table {input} --pair $r --out results/tables/collision_$r.csv; fi"
+        "{BIE} collision-table {input} --pair $p --out results/tables/collision_$p.csv; "
+        "if [ $r != $p ]; then {BIE} collision-table {input} --pair $r --out results/tables/collision_$r.csv; fi"
         ") > {log} 2>&1"
