@@ -103,19 +103,21 @@ def rigid():
     print({"ca": 0.005, "delta": 0.5, "Delta": r["Delta"], "wall_s": r["wall_s"]})
 
 
-def resolution(pairs=("ss", "ff", "sf"), step=0.25, nsub=2):
-    coarse = np.arange(step, 2.5 + 1e-9, step)
-    fine = coarse - step / 2
+def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
+               probes=(0.125, 0.375, 0.75, 1.25), nsub=2):
+    """Linear interpolation of the coarse δ grid (the fast preset's) against runs at probe δ.
+
+    Below the first offset the table is held constant (as hmc.tables does).
+    """
     rows = []
     for p in pairs:
-        vals = {d: _pair(p[0], p[1], d, nsub)["Delta"] for d in np.sort(np.r_[coarse, fine])}
+        vals = {d: _pair(p[0], p[1], d, nsub)["Delta"] for d in sorted(set(coarse) | set(probes))}
         for k, name in ((0, p), (1, p[::-1])):
             if k == 1 and p[0] == p[1]:
                 continue
-            dc = coarse
-            vc = np.array([vals[d][k] for d in dc])
-            for d in fine:
-                interp = np.interp(d, np.r_[0.0, dc], np.r_[0.0, vc])
+            vc = np.array([vals[d][k] for d in coarse])
+            for d in probes:
+                interp = float(np.interp(d, coarse, vc))
                 rows.append({"pair": name, "delta": d, "computed": vals[d][k], "interp": interp,
                              "diff": abs(vals[d][k] - interp)})
                 print(rows[-1], flush=True)
