@@ -104,14 +104,22 @@ def rigid():
 
 
 def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
-               probes=(0.125, 0.375, 0.75, 1.25), nsub=2):
+               probes=(0.125, 0.375, 0.75, 1.25), nsub=2, coarse_runs=None):
     """Linear interpolation of the coarse δ grid (the fast preset's) against runs at probe δ.
 
     Below the first offset the table is held constant (as hmc.tables does).
+    ``coarse_runs``: a workflow's results/bie/collide folder to take the coarse
+    runs from (pair/d<δ>.json) instead of recomputing them.
     """
+    import json
+
     rows = []
     for p in pairs:
-        vals = {d: _pair(p[0], p[1], d, nsub)["Delta"] for d in sorted(set(coarse) | set(probes))}
+        vals = {}
+        for d in sorted(set(coarse) | set(probes)):
+            f = Path(coarse_runs or "/nonexistent") / p / f"d{d:g}.json"
+            vals[d] = (json.loads(f.read_text())["Delta"] if f.exists()
+                       else _pair(p[0], p[1], d, nsub)["Delta"])
         for k, name in ((0, p), (1, p[::-1])):
             if k == 1 and p[0] == p[1]:
                 continue
@@ -127,5 +135,9 @@ def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
     p.add_argument("part", choices=["migration", "collision", "timing", "rigid", "resolution"])
+    p.add_argument("--coarse-runs", default=None, help="resolution: reuse a workflow's collide runs")
     a = p.parse_args()
-    globals()[a.part]()
+    if a.part == "resolution":
+        resolution(coarse_runs=a.coarse_runs)
+    else:
+        globals()[a.part]()
