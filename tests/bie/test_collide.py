@@ -76,5 +76,5 @@ def test_start_and_end_distance_independence(shapes):
 
 @pytest.mark.slow
 def test_nearly_rigid_pair_has_no_net_displacement():
-    s = C.run_collide(0.005, 0.005, 0.5, nsub=1, x0=3.0, x_end=3.0)
+    s = C.run_collide(0.005, 0.005, 1.0, nsub=2, x0=3.0, x_end=3.0)
     assert abs(s["Delta"][0]) <= 0.02
