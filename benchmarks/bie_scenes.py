@@ -101,9 +101,10 @@ def timing():
 def rigid():
     # δ = 1: a nearly rigid pair at δ = 0.5 passes within ~0.05a, closer than nsub 1–2
     # polyhedra resolve (the overlap check stops such a run)
-    r = C.run_collide(0.005, 0.005, 1.0, nsub=2, x0=3.0, x_end=3.0)
-    print({"ca": 0.005, "delta": 1.0, "nsub": 2, "Delta": r["Delta"], "min_gap": r["min_gap"],
-           "wall_s": r["wall_s"]})
+    for delta in (1.0, 2.0):
+        r = C.run_collide(0.005, 0.005, delta, nsub=2, x0=3.0, x_end=3.0)
+        print({"ca": 0.005, "delta": delta, "nsub": 2, "Delta": r["Delta"],
+               "min_gap": r["min_gap"], "wall_s": r["wall_s"]}, flush=True)
 
 
 def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
