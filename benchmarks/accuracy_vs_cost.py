@@ -20,11 +20,10 @@ the CSV next to the PDF; the fast and paper presets are marked on the plot.
 from __future__ import annotations
 
 import argparse
-import csv
 import time
 from pathlib import Path
 
-import numpy as np
+from _common import richardson, write_csv
 
 from bie.quadrature import QuadratureOptions
 from bie.scenes.collide import run_collide
@@ -57,16 +56,6 @@ def evaluate(quantity, nsub, dt_factor, order, folder):
         v = run_collide(CA, CA, 0.5, nsub=nsub, shapes=(shape, shape), dt_factor=dt_factor,
                         quadrature=q)["Delta"][0]
     return v, time.perf_counter() - t
-
-
-def richardson(values):
-    a, b, c = values[-3:]
-    r = (a - b) / (b - c) if b != c else np.inf
-    if not np.isfinite(r) or r <= 1.0:
-        return c, float("nan"), abs(c - b)        # not in the asymptotic range
-    p = np.log2(r)
-    ext = c + (c - b) / (2.0 ** p - 1.0)
-    return ext, p, abs(ext - c)
 
 
 def sweep(quantity, max_nsub, folder):
@@ -144,10 +133,7 @@ def main():
     rows = []
     for q, mx in zip(a.quantities, a.max_nsub):
         rows += sweep(q, mx, folder)
-        with open(a.out.with_suffix(".csv"), "w", newline="") as fh:    # keep partial results
-            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
+        write_csv(a.out.with_suffix(".csv"), rows)                      # keep partial results
     plot(rows, a.out)
     print(f"wrote {a.out} and {a.out.with_suffix('.csv')}")
 

@@ -9,11 +9,11 @@
 Results are printed and written as CSV under results/benchmarks/.
 """
 import argparse
-import csv
 import time
 from pathlib import Path
 
 import numpy as np
+from _common import write_csv
 
 from bie.scenes import collide as C
 from bie.scenes import migrate as MG
@@ -32,12 +32,7 @@ def shape(ca, nsub, folder=OUT / "shapes"):
 
 
 def write(name, rows):
-    OUT.mkdir(parents=True, exist_ok=True)
-    with open(OUT / name, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {OUT / name}")
+    write_csv(OUT / name, rows)
 
 
 def migration():

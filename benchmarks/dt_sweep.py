@@ -9,8 +9,9 @@ and writes ``results/benchmarks/dt_sweep.csv`` with the largest stable f, the
 default DT_FACTOR and the margin f_max / DT_FACTOR.
 """
 import argparse
-import csv
 from pathlib import Path
+
+from _common import write_csv
 
 from bie.errors import BlowUp
 from bie.scenes.shear import run_shear
@@ -55,11 +56,7 @@ def main():
             rows.append({"nsub": nsub, "ca": ca, "f_max_stable": fmax, "dt_factor": DT_FACTOR,
                          "margin": margin})
             print(rows[-1], flush=True)
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    with open(a.out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(a.out, rows)
 
 
 if __name__ == "__main__":

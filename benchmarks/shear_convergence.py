@@ -7,22 +7,11 @@ a row ``nsub = inf`` with the Richardson extrapolation from the three finest
 levels, h ∝ 2^-nsub, and its observed order p).
 """
 import argparse
-import csv
 from pathlib import Path
 
-import numpy as np
+from _common import richardson, write_csv
 
 from bie.scenes.shear import run_shear
-
-
-def richardson(v):
-    """Extrapolate the last three values of a sequence with h halving; (value, order, error)."""
-    a, b, c = v[-3:]
-    if (b - c) == 0 or (a - b) / (b - c) <= 0:
-        return c, float("nan"), abs(c - b)
-    p = np.log2((a - b) / (b - c))
-    ext = c + (c - b) / (2 ** p - 1)
-    return ext, p, abs(ext - c)
 
 
 def main():
@@ -54,12 +43,7 @@ def main():
                    "wall_s": "", "order_p": ext["p_D"], "extrap_error": ext["err_D"]}
             rows.append(row)
             print(row, flush=True)
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    with open(a.out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {a.out}")
+    write_csv(a.out, rows)
 
 
 if __name__ == "__main__":
