@@ -23,9 +23,10 @@ particle with stresslet S at height y above one wall migrates with
     v_w(y) = −(9/64π) S_yy / (μ y²),
 
 with S_yy from the unbounded shear scene (S_yy < 0, so v_w > 0: away from
-the wall).  The slit table combines BI points and this law: the measured
-v_w(y) are fitted as v_w = v_ff(y) (1 + Σ_k c_k / y^k), k = 1, 2 (only k = 2
-with fewer than three points), and the two walls are superposed,
+the wall).  The slit table combines BI points and this law: the ratio
+r = v_w/v_ff of the measured points is interpolated (PCHIP) between them,
+continued above the highest by the neglected O(a²/y²) term of the far field and
+below the lowest linearly, and the two walls are superposed,
 
     v_m(y) = v_w(y) − v_w(H − y),   a < y < H − a.
 """
@@ -166,7 +167,15 @@ def _nsub_of(cap: Capsule) -> int:
 
 
 def fit_wall_velocity(y, v, s_yy: float):
-    """Fit v_w(y) = v_ff(y)(1 + Σ_k c_k/y^k) to BI points; returns a callable and the c_k."""
+    """v_w(y) = v_ff(y) r(y) through the BI points; returns a callable and a description.
+
+    r = v/v_ff is interpolated through the points (PCHIP, Fritsch & Carlson 1980), continued
+    above the highest point by the far-field correction r = 1 + (r_N − 1)(y_N/y)² (the
+    neglected O(a²/y²) terms) and below the lowest point linearly from the two lowest points.
+    A single point gets only the far-field correction.
+    """
+    from scipy.interpolate import PchipInterpolator
+
     y = np.asarray(y, dtype=float)
     v = np.asarray(v, dtype=float)
     if y.size == 0:
@@ -175,16 +184,28 @@ def fit_wall_velocity(y, v, s_yy: float):
         raise ValueError("non-finite migration points")
     if s_yy >= 0:
         raise ValueError(f"S_yy = {s_yy} ≥ 0: a tank-treading capsule has S_yy < 0")
-    powers = [1, 2] if y.size >= 3 else [2]
-    ratio = v / far_field_velocity(y, s_yy) - 1.0
-    a = np.stack([y ** -k for k in powers], axis=1)
-    c, *_ = np.linalg.lstsq(a, ratio, rcond=None)
+    order = np.argsort(y)
+    y, v = y[order], v[order]
+    if np.any(np.diff(y) <= 0):
+        raise ValueError(f"repeated migration heights: {y.tolist()}")
+    r = v / far_field_velocity(y, s_yy)
+    inner = PchipInterpolator(y, r, extrapolate=False) if y.size > 1 else None
+    slope = (r[1] - r[0]) / (y[1] - y[0]) if y.size > 1 else 0.0
+
+    def ratio(yy):
+        yy = np.asarray(yy, dtype=float)
+        out = 1.0 + (r[-1] - 1.0) * (y[-1] / yy) ** 2
+        if inner is not None:
+            mid = (yy >= y[0]) & (yy <= y[-1])
+            out = np.where(mid, inner(np.clip(yy, y[0], y[-1])), out)
+            out = np.where(yy < y[0], r[0] + slope * (yy - y[0]), out)
+        return out
 
     def vw(yy):
-        yy = np.asarray(yy, dtype=float)
-        return far_field_velocity(yy, s_yy) * (1.0 + sum(ck * yy ** -k for ck, k in zip(c, powers)))
+        return far_field_velocity(yy, s_yy) * ratio(yy)
 
-    return vw, dict(zip([f"c{k}" for k in powers], c.tolist()))
+    return vw, {"model": "v_ff(y) * r(y), r: PCHIP through the BI points, far-field tail",
+                "heights": y.tolist(), "ratio": r.tolist()}
 
 
 def migration_table(y, v, s_yy: float, confinement: float, n: int = 201):

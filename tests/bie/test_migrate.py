@@ -50,7 +50,10 @@ def test_slit_table_is_odd_and_fits_points(vm_points):
     assert vm[0] > 0 > vm[-1]
     vw, _ = MG.fit_wall_velocity([r["y_mean"] for r in runs], [r["vm"] for r in runs], s_yy)
     for r in runs:
-        assert abs(vw(r["y0"]) / r["vm"] - 1) < 0.02
+        assert abs(vw(r["y0"]) / r["vm"] - 1) < 1e-12          # passes through the BI points
+    # above the highest point the far-field law takes over as O(a²/y²) fades
+    ff = MG.far_field_velocity(40.0, s_yy)
+    assert abs(vw(40.0) / ff - 1) < 0.01
 
 
 def test_start_overlapping_wall_is_error():
