@@ -20,6 +20,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/bie.smk"
 include: "workflow/rules/hmc.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/benchmarks.smk"
 
 
 rule all:
