@@ -1,6 +1,5 @@
 import pytest
 
-from bie.capsule import write_shape
 from bie.scenes.shear import run_shear
 
 
