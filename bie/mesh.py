@@ -77,6 +77,11 @@ def icosphere(nsub: int, radius: float = 1.0, center=(0.0, 0.0, 0.0)) -> Mesh:
     return Mesh(radius * x + np.asarray(center, dtype=float), faces)
 
 
+def icosphere_level(n_nodes: int) -> int:
+    """The nsub of an icosphere with ``n_nodes`` vertices (n = 10·4^nsub + 2)."""
+    return int(round(np.log((n_nodes - 2) / 10) / np.log(4)))
+
+
 def area_vectors(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Outward area vectors ½ (b − a) × (c − a), shape (M, 3)."""
     a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]

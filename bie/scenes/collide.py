@@ -28,7 +28,7 @@ import numpy as np
 from ..capsule import Capsule
 from ..errors import GeometryError
 from ..flows import SimpleShear
-from ..mesh import Mesh, SeriesWriter
+from ..mesh import Mesh, SeriesWriter, icosphere_level
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Solver
 from .base import FAR_GAP, Scene, SymmetricPair
@@ -178,7 +178,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         "scene": "collide",
         "ca": [ca1, ca2],
         "offset": offset,
-        "nsub": int(round(np.log((cap1.rest.n_nodes - 2) / 10) / np.log(4))),
+        "nsub": icosphere_level(cap1.rest.n_nodes),
         "Delta": delta,
         "min_gap": float(np.min(traj["gap"])),
         "x0": x0,

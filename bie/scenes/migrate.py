@@ -40,7 +40,7 @@ from ..capsule import Capsule
 from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..greens import blake
-from ..mesh import element_quality
+from ..mesh import element_quality, icosphere_level
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Solver
 from .base import Scene
@@ -140,7 +140,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
     summary = {
         "scene": "migrate",
         "ca": ca,
-        "nsub": _nsub_of(cap),
+        "nsub": icosphere_level(cap.rest.n_nodes),
         "y0": y0,
         "y_mean": float(np.mean(np.array(hist["y"])[sel])),
         "vm": float(vv.mean()),
@@ -160,10 +160,6 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
                  f"y={summary['y_mean']:.4f} (strain {solver.t:.2f}, "
                  f"{'converged' if summary['converged'] else 'NOT converged'})")
     return summary
-
-
-def _nsub_of(cap: Capsule) -> int:
-    return int(round(np.log((cap.rest.n_nodes - 2) / 10) / np.log(4)))
 
 
 def fit_wall_velocity(y, v, s_yy: float):
