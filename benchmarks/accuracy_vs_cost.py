@@ -16,12 +16,18 @@ Richardson extrapolation in h ∝ 2^-nsub of the three finest mesh levels at
 default dt and order; its own error estimate (|extrapolated − finest|) is
 written beside it.  Every point (settings, value, |error|, wall time) goes to
 the CSV next to the PDF; the fast and paper presets are marked on the plot.
+Points already in that CSV (an interrupted or coarser run) are reused, so a
+run can be extended (e.g. ``--max-nsub 4 4 3`` after ``4 3 3``) without
+recomputing; ``--fresh`` ignores them.  Wall times are for the numba thread
+count of the run (column ``threads``; set NUMBA_NUM_THREADS).
 """
 from __future__ import annotations
 
 import argparse
 import time
 from pathlib import Path
+
+import numba
 
 from _common import richardson, write_csv
 
@@ -58,9 +64,21 @@ def evaluate(quantity, nsub, dt_factor, order, folder):
     return v, time.perf_counter() - t
 
 
-def sweep(quantity, max_nsub, folder):
+def load_points(csv_path: Path) -> dict:
+    """Points of an earlier (possibly interrupted) run: (quantity, nsub, f, order) → (value, wall)."""
+    import csv
+
+    if not csv_path.exists():
+        return {}
+    with open(csv_path) as fh:
+        return {(r["quantity"], int(r["nsub"]), float(r["dt_factor"]), int(r["order"])):
+                (float(r["value"]), float(r["wall_s"])) for r in csv.DictReader(fh)}
+
+
+def sweep(quantity, max_nsub, folder, done=None):
+    """One-at-a-time sweeps of one quantity; ``done`` holds points measured before."""
     rows = []
-    seen = {}
+    seen = {k[1:]: v for k, v in (done or {}).items() if k[0] == quantity}
 
     def point(sweep_name, nsub, f, order):
         key = (nsub, f, order)
@@ -69,7 +87,7 @@ def sweep(quantity, max_nsub, folder):
             print(quantity, sweep_name, key, seen[key], flush=True)
         v, w = seen[key]
         rows.append({"quantity": quantity, "sweep": sweep_name, "nsub": nsub, "dt_factor": f,
-                     "order": order, "value": v, "wall_s": w})
+                     "order": order, "value": v, "wall_s": w, "threads": numba.get_num_threads()})
 
     for n in range(1, max_nsub + 1):
         point("nsub", n, DT_FACTOR, 2)
@@ -110,7 +128,7 @@ def plot(rows, out: Path):
                           label=f"{name} preset")
         ax.axhline(sub[0]["reference_error"], color="grey", lw=0.8,
                    label="reference error estimate")
-        ax.set_xlabel("wall time [s] (2 cores)")
+        ax.set_xlabel(f"wall time [s] ({sub[0].get('threads', '?')} thread(s))")
         ax.set_ylabel("|error| against Richardson reference")
         ax.set_title(labels.get(q, q), fontsize=9)
         ax.legend(fontsize=6)
@@ -127,12 +145,15 @@ def main():
     ap.add_argument("--max-nsub", type=int, nargs="+", default=[4, 4, 3],
                     help="finest mesh level per quantity")
     ap.add_argument("--out", type=Path, default=Path("results/benchmarks/accuracy_vs_cost.pdf"))
+    ap.add_argument("--fresh", action="store_true",
+                    help="ignore the points of an earlier run in the CSV beside --out")
     a = ap.parse_args()
+    done = {} if a.fresh else load_points(a.out.with_suffix(".csv"))
     folder = a.out.parent / "accuracy_shapes"
     folder.mkdir(parents=True, exist_ok=True)
     rows = []
     for q, mx in zip(a.quantities, a.max_nsub):
-        rows += sweep(q, mx, folder)
+        rows += sweep(q, mx, folder, done)
         write_csv(a.out.with_suffix(".csv"), rows)                      # keep partial results
     plot(rows, a.out)
     print(f"wrote {a.out} and {a.out.with_suffix('.csv')}")

@@ -93,13 +93,17 @@ def timing():
     write("scene_timing.csv", rows)
 
 
-def rigid():
+def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005):
     # δ = 1: a nearly rigid pair at δ = 0.5 passes within ~0.05a, closer than nsub 1–2
     # polyhedra resolve (the overlap check stops such a run)
-    for delta in (1.0, 2.0):
-        r = C.run_collide(0.005, 0.005, delta, nsub=2, x0=3.0, x_end=3.0)
-        print({"ca": 0.005, "delta": delta, "nsub": 2, "Delta": r["Delta"],
-               "min_gap": r["min_gap"], "wall_s": r["wall_s"]}, flush=True)
+    rows = []
+    for delta in deltas:
+        r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0,
+                          progress=lambda m: print(m, flush=True))
+        rows.append({"ca": ca, "delta": delta, "nsub": nsub, "Delta": r["Delta"][0],
+                     "min_gap": r["min_gap"], "steps": r["steps"], "wall_s": r["wall_s"]})
+        print(rows[-1], flush=True)
+    write(f"rigid_pair_n{nsub}.csv", rows)
 
 
 def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
@@ -135,8 +139,13 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser()
     p.add_argument("part", choices=["migration", "collision", "timing", "rigid", "resolution"])
     p.add_argument("--coarse-runs", default=None, help="resolution: reuse a workflow's collide runs")
+    p.add_argument("--nsub", type=int, default=2, help="rigid: mesh level")
+    p.add_argument("--deltas", type=float, nargs="+", default=[1.0, 2.0], help="rigid: offsets")
+    p.add_argument("--ca", type=float, default=0.005, help="rigid: capillary number")
     a = p.parse_args()
     if a.part == "resolution":
         resolution(coarse_runs=a.coarse_runs)
+    elif a.part == "rigid":
+        rigid(a.nsub, a.deltas, a.ca)
     else:
         globals()[a.part]()

@@ -80,13 +80,36 @@ class Curve:
         return np.interp(q, self.x, self.v)
 
 
+def merge_nodes(*arrays, tol=_TOL) -> np.ndarray:
+    """Sorted union of node arrays, nodes closer than ``tol`` to the previous kept one merged.
+
+    Unions like x ∪ (H - x) produce pairs 1e-15 apart; the sampler would treat
+    each as a segment of its own (a slope from a difference of rounding errors
+    and an extra crossing, with a log, for every particle passing it).
+    """
+    x = np.unique(np.concatenate([np.ravel(a) for a in arrays]))
+    if x.size < 2:
+        return x
+    keep = np.ones(x.size, dtype=bool)
+    last = x[0]
+    for k in range(1, x.size):
+        if x[k] - last < tol:
+            keep[k] = False
+        else:
+            last = x[k]
+    if not keep[-1]:            # keep the end node itself (the wall-contact plane)
+        keep[np.flatnonzero(keep)[-1]] = False
+        keep[-1] = True
+    return x[keep]
+
+
 def combine(curves, weights) -> Curve:
     """Exact linear combination sum_i w_i c_i of piecewise-linear curves.
 
     The result lives on the union of the nodes, where every input is linear in
     between, so the combination is exact (no resampling error).
     """
-    x = np.unique(np.concatenate([c.x for c in curves]))
+    x = merge_nodes(*[c.x for c in curves])
     v = sum(w * c(x) for c, w in zip(curves, weights))
     return Curve(x, v)
 
@@ -213,10 +236,9 @@ def migration_curve(y, vm, H, interp="linear", n_resample=2049) -> Curve:
     nodes, val = _interpolant(y, vm, interp, lo, hi, n_resample)
     f = Curve(nodes, val)
     # symmetric node set so that the antisymmetric part is exactly piecewise linear
-    sym = np.unique(np.concatenate([nodes, H - nodes]))
+    sym = merge_nodes(nodes, H - nodes)
     sym = sym[(sym >= lo - _TOL) & (sym <= hi + _TOL)]
     sym[0], sym[-1] = lo, hi
-    sym = np.unique(sym)
     anti = 0.5 * (f(sym) - f(H - sym))
     return Curve(sym, anti)
 

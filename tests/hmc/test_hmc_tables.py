@@ -68,6 +68,23 @@ def test_antisymmetrised_and_linear_exact(syn_tables):
     assert v.x[0] == 1.0 and v.x[-1] == H - 1.0
 
 
+def test_no_rounding_sized_segments(syn_tables):
+    # x ∪ (H - x) of a symmetric table gives pairs 1e-15 apart; the sampler would
+    # cross each as a segment of its own (slope from rounding noise)
+    for case in ("A", "B", "C"):
+        m = tb.suspension(syn_tables, 0.5, 0.23, case)
+        for c in m.velocity.values():
+            assert np.diff(c.x).min() > 1e-6
+            assert c.x[0] == 1.0 and c.x[-1] == H - 1.0
+
+
+def test_merge_nodes():
+    x = tb.merge_nodes([0.0, 1.0, 2.0], [1.0 + 1e-14, 2.0 - 1e-13, 0.5])
+    np.testing.assert_array_equal(x, [0.0, 0.5, 1.0, 2.0])
+    # the end node survives a merge (it is the wall-contact plane)
+    assert tb.merge_nodes([0.0, 1.0], [1.0 - 1e-12])[-1] == 1.0
+
+
 def test_antisymmetrisation_of_asymmetric_table():
     y = np.array([1.2, 2.0, 5.0, 8.0, 9.0])
     vm = np.array([0.05, 0.02, 0.001, -0.03, -0.06])
