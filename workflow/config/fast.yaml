@@ -38,7 +38,7 @@ hmc:
   bins: 40
   interp: linear
 master:
-  cells: 128                  # d̂ within ~0.002 of the 256-cell solution
+  cells: 512                  # d̂ grid error ≤ 4e-4 (128 cells: up to 7e-3 for a dilute species), ~1 s a solve
   finite_np: false            # continuum master equation (N_p -> infinity)
 systems:                      # the paper's two suspensions (2a/H = 0.197)
   phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}

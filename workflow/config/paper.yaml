@@ -38,7 +38,7 @@ hmc:
   bins: 40
   interp: linear
 master:
-  cells: 256
+  cells: 1024                 # d̂ grid error ~1e-4 (against Richardson 512/1024), ~4 s a solve
   finite_np: false            # continuum master equation (N_p -> infinity)
 systems:                      # the paper's two suspensions (2a/H = 0.197)
   phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
