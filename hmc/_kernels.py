@@ -285,13 +285,14 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     if not migrate:
         vmax = 0.0
     lam = 0.5 * N * (N - 1) * delta_cut / L
+    inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
     t = 0.0
     iobs = 0
     next_obs = obs_every
     n_rec = 0
     while iobs < n_obs:
         state, u = uniform(state)
-        t += -math.log(1.0 - u) / lam
+        t -= math.log(1.0 - u) * inv_lam
         while t >= next_obs and iobs < n_obs:
             # observation: bring everybody to next_obs
             for p in range(N):
@@ -483,6 +484,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
     hist = np.zeros(((n_obs + block - 1) // block, ns, n_bins), dtype=np.int64)
     counts = np.zeros(6, dtype=np.int64)
     lam = 0.5 * N * (N - 1) * delta_cut / L
+    inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
     t_now, t, iobs = 0.0, 0.0, 0
 
     def advance(to):
