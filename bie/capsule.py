@@ -76,9 +76,22 @@ def write_shape(path, capsule: Capsule, extra=None) -> None:
 
 def read_shape(path):
     """Read (shape, rest) meshes written by :func:`write_shape`."""
+    import contextlib
+    import io
+    from pathlib import Path
+
     import meshio
 
-    m = meshio.read(path)
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"shape file {path} not found (write it with `python -m bie shear --out`)")
+    said = io.StringIO()
+    try:
+        # meshio prints its complaint and may even call sys.exit on a corrupt file
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            m = meshio.read(path)
+    except (Exception, SystemExit) as e:
+        why = said.getvalue().strip().splitlines()[:1] or [str(e)]
+        raise ValueError(f"{path}: not a readable VTU shape ({why[0]})") from None
     faces = np.ascontiguousarray(
         np.concatenate([c.data for c in m.cells if c.type == "triangle"]), dtype=np.int64)
     if "rest" not in m.point_data:

@@ -78,7 +78,9 @@ def _check(model, n0, n_particles, strain, obs_every):
         raise ValueError(f"N_p must be an integer >= 2, got {n_particles}")
     if not (strain > 0 and math.isfinite(strain)):
         raise ValueError(f"strain must be > 0, got {strain}")
-    if not (obs_every > 0 and strain / obs_every >= 40):
+    if not (obs_every > 0 and math.isfinite(obs_every)):
+        raise ValueError(f"obs_every must be > 0, got {obs_every}")
+    if strain / obs_every < 40:
         raise ValueError(f"need strain/obs_every >= 40 observations, got {strain}/{obs_every}")
     if len(model.species) == 2 and n_particles < 2:
         raise ValueError("a mixture needs N_p >= 2")

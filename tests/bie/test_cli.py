@@ -21,14 +21,26 @@ def _run(*args, cwd=None):
     (["shear", "--ca", "0.2", "--dt", "0"], "dt"),
     (["shear", "--ca", "0.2", "--out", "x.txt"], ".vtu"),
     (["nonsense"], "invalid choice"),
+    (["migrate", "--ca", "0.2", "--y0", "1.0", "--out", "o.json"], "overlaps the wall"),
+    (["migrate", "--ca", "0.2", "--y0", "2", "--tol", "0", "--out", "o.json"], "tol"),
+    (["migrate", "--ca", "0.2", "--y0", "2", "--shape", "missing.vtu", "--out", "o.json"], "not found"),
+    (["migrate", "--ca", "0.2", "--y0", "2", "--shape", "bad.vtu", "--out", "o.json"], "not a readable"),
+    (["collide", "--ca", "0.2", "--offset", "0.5", "--out", "o.json"], "2 arguments"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "nan", "--out", "o.json"], "offset"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--x0", "1", "--out", "o.json"], "x0"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--shapes", "bad.vtu", "bad.vtu",
+      "--out", "o.json"], "not a readable"),
+    (["collision-table", "--pair", "xy", "--out", "o.csv", "r.json"], "invalid choice"),
+    (["collision-table", "--pair", "sf", "--out", "o.csv", "missing.json"], "missing.json"),
 ])
 def test_bad_arguments_one_line(args, word, tmp_path):
+    (tmp_path / "bad.vtu").write_text("not a mesh")
     r = _run(*args, cwd=tmp_path)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0], r.stderr
     assert "Traceback" not in r.stderr
-    assert list(tmp_path.iterdir()) == []
+    assert [p.name for p in tmp_path.iterdir()] == ["bad.vtu"]       # nothing written
 
 
 def test_shear_writes_shape_and_summary(tmp_path):

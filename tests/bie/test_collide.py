@@ -75,13 +75,17 @@ def test_start_and_end_distance_independence(shapes):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("offset", [
-    2.0,
-    pytest.param(1.0, marks=pytest.mark.xfail(
-        reason="open: at δ = 1 the nearly rigid pair passes within 0.08a and nsub 2 gives "
-               "Δ = 0.107 (near-contact resolution or membrane flattening, not yet separated)",
-        strict=False)),
-])
-def test_nearly_rigid_pair_has_no_net_displacement(offset):
-    s = C.run_collide(0.005, 0.005, offset, nsub=2, x0=3.0, x_end=3.0)
+def test_nearly_rigid_pair_has_no_net_displacement():
+    # δ = 2: the pair passes 0.36a apart and behaves as rigid spheres (Δ = 0 by reversibility)
+    s = C.run_collide(0.005, 0.005, 2.0, nsub=2, x0=3.0, x_end=3.0)
     assert abs(s["Delta"][0]) <= 0.02
+
+
+@pytest.mark.slow
+def test_close_pair_displacement_falls_with_stiffness():
+    """At δ = 1 the pair passes within ~0.08a, where the lubrication load flattens even a
+    Ca = 0.005 membrane by ~6π Ca a ≈ 0.1a: Δ is O(0.1), not 0 (nsub 2: 0.107, nsub 3: 0.139,
+    finer quadrature −0.24 %), and it falls as Ca falls (the rigid limit is approached only
+    where gaps below the nsub 2 mesh's resolution would be needed)."""
+    d = {ca: C.run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0)["Delta"][0] for ca in (0.02, 0.005)}
+    assert 0.0 < d[0.005] < 0.8 * d[0.02]

@@ -46,6 +46,8 @@ def test_pure_suspension_needs_own_files_only(syn_dir, tmp_path):
 @pytest.mark.parametrize("bad,needle", [
     (["--xf", "1.5"], "--xf"), (["--xf", "-0.1"], "--xf"), (["--n0", "0"], "--n0"), (["--xi", "2"], "--xi"),
     (["--np", "1"], "--np"), (["--tables", "/nonexistent/x"], "no such folder"),
+    (["--strain", "-5"], "--strain"), (["--strain", "10"], "observations"), (["--obs-every", "0"], "obs_every"),
+    (["--case", "D"], "--case"), (["--threads", "0"], "--threads"),
 ])
 def test_bad_input_one_line_exit_2(syn_dir, tmp_path, bad, needle):
     args = {"--tables": str(syn_dir), "--xf": "0.5", "--n0": "0.026", "--xi": "0.23", "--np": "50",
