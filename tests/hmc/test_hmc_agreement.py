@@ -105,3 +105,22 @@ def test_large_np_converges_to_master(syn_tables):
     h = sampler.run(model, N0, 1600, strain=1e5, seed=1234, replicas=2, threads=2, obs_every=5.0)
     assert h["error_reliable"] and h["dhat_err"]["s"] < 5e-5
     assert abs(h["dhat"]["s"] - me["dhat"]["s"]) < 3 * h["dhat_err"]["s"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("xf,tracer", [(0.01, "f"), (0.99, "s")])
+def test_single_particle_species_matches_master(syn_tables, xf, tracer):
+    """The dilute points of fig3: at N_p = 100 the minority species is one particle.
+
+    Its d-hat is a time average of that particle, with tau_int ~ 600-800 strain, so
+    only long runs give trustworthy batch-means errors (with the fast preset's BI tables
+    at phi_v = 0.12 and 4 x 2e4 strain, 12 seeds scattered with rms z = 2.3 about the
+    master equation; 4 x 1e6 strain: z = -1.8).  The majority species carries the usual -0.1/N_p bias and
+    is checked by the extrapolated tests above.
+    """
+    model = tb.suspension(syn_tables, xf, XI, "A")
+    me = master.extrapolated(model, N0, CELLS, BINS)
+    h = sampler.run(model, N0, 100, strain=5e5, seed=int(100 * xf) + 5, replicas=2, threads=2, obs_every=10.0)
+    assert h["numbers"][tracer] == 1 and h["error_reliable"]
+    z = (h["dhat"][tracer] - me["dhat"][tracer]) / h["dhat_err"][tracer]
+    assert abs(z) < 3, (h["dhat"][tracer], h["dhat_err"][tracer], me["dhat"][tracer])
