@@ -139,12 +139,15 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser()
     p.add_argument("part", choices=["migration", "collision", "timing", "rigid", "resolution"])
     p.add_argument("--coarse-runs", default=None, help="resolution: reuse a workflow's collide runs")
+    p.add_argument("--coarse", type=float, nargs="+", default=None, help="resolution: the table's offsets")
+    p.add_argument("--probes", type=float, nargs="+", default=None, help="resolution: offsets to check")
     p.add_argument("--nsub", type=int, default=2, help="rigid: mesh level")
     p.add_argument("--deltas", type=float, nargs="+", default=[1.0, 2.0], help="rigid: offsets")
     p.add_argument("--ca", type=float, default=0.005, help="rigid: capillary number")
     a = p.parse_args()
     if a.part == "resolution":
-        resolution(coarse_runs=a.coarse_runs)
+        kw = {k: tuple(v) for k, v in (("coarse", a.coarse), ("probes", a.probes)) if v}
+        resolution(coarse_runs=a.coarse_runs, **kw)
     elif a.part == "rigid":
         rigid(a.nsub, a.deltas, a.ca)
     else:

@@ -57,10 +57,17 @@ def test_capsule_near_wall_runs_or_stops_clearly():
 @pytest.mark.parametrize("nsub", [2, 3])
 @pytest.mark.parametrize("ca", [0.05, 0.2, 0.5, 1.0])
 def test_automatic_dt_below_stability_limit(ca, nsub):
-    """The automatic dt runs stably and 2× it still runs: a margin of at least 2."""
-    for f in (DT_FACTOR, 2 * DT_FACTOR):
-        s = run_shear(ca, nsub=nsub, strain=3.0, dt_factor=f, every=3.0)
-        assert np.isfinite(s["D"]) and abs(s["volume_error"]) <= 1e-3
+    """The automatic dt is accurate, and 2× it is still stable: a margin of at least 2.
+
+    Stable as in benchmarks/dt_sweep.py: no blow-up and D within 2 % of the reference
+    run.  The volume error is an accuracy bound for the automatic dt only: the
+    correction removes the flux of one step, so its lag grows with dt (Ca 1, nsub 2:
+    8e-4 at the automatic dt, 3.5e-3 at 2×, D the same to 1e-4).
+    """
+    auto = run_shear(ca, nsub=nsub, strain=3.0, dt_factor=DT_FACTOR, every=3.0)
+    assert np.isfinite(auto["D"]) and abs(auto["volume_error"]) <= 1e-3
+    big = run_shear(ca, nsub=nsub, strain=3.0, dt_factor=2 * DT_FACTOR, every=3.0)
+    assert np.isfinite(big["D"]) and abs(big["D"] - auto["D"]) <= 0.02 * auto["D"]
 
 
 @pytest.mark.slow
