@@ -18,6 +18,7 @@ from _common import write_csv
 from bie.scenes import collide as C
 from bie.scenes import migrate as MG
 from bie.scenes.shear import run_shear
+from hmc.tables import collision_curve
 
 OUT = Path("results/benchmarks")
 CA = {"s": 0.2, "f": 0.5}
@@ -110,7 +111,8 @@ def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
                probes=(0.125, 0.375, 0.75, 1.25), nsub=2, coarse_runs=None):
     """Linear interpolation of the coarse δ grid (the fast preset's) against runs at probe δ.
 
-    Below the first offset the table is held constant (as hmc.tables does).
+    The interpolant is hmc's (:func:`hmc.tables.collision_curve`: linear below the
+    first offset down to δ = 0), so the check is of the model the sampler sees.
     ``coarse_runs``: a workflow's results/bie/collide folder to take the coarse
     runs from (pair/d<δ>.json) instead of recomputing them.
     """
@@ -128,7 +130,7 @@ def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
                 continue
             vc = np.array([vals[d][k] for d in coarse])
             for d in probes:
-                interp = float(np.interp(d, coarse, vc))
+                interp = float(collision_curve(np.array(coarse, float), vc, 2.5)(d))
                 rows.append({"pair": name, "delta": d, "computed": vals[d][k], "interp": interp,
                              "diff": abs(vals[d][k] - interp)})
                 print(rows[-1], flush=True)

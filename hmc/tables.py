@@ -13,9 +13,11 @@ induced migration"; DESIGN.md "Tables" and "hmc: the models"):
   v(y) <- [v(y) - v(H - y)] / 2 on a node set symmetric about H/2;
   beyond the tabulated range v_m is extrapolated linearly to the wall-contact
   planes y = a and y = H - a;
-* collision displacement Delta(delta) on 0 <= delta <= delta_cut: held constant
-  below the first and above the last tabulated offset, and Delta = 0 for
-  delta > delta_cut (the rate is zero there anyway);
+* collision displacement Delta(delta) on 0 <= delta <= delta_cut: extrapolated
+  linearly from the first two offsets down to delta = 0 (as v_m is to the walls;
+  the BI runs show Delta linear in delta as delta -> 0: Delta^ss at nsub 2 rises by
+  0.027 from 0.125 to 0.0625 and by 0.013 from 0.0625 to 0.03125), held constant
+  above the last one, and Delta = 0 for delta > delta_cut (the rate is zero there);
 * case transformations (paper, Fig. 3/4):
   A  unchanged;
   B  v^s, v^f -> (v^s + v^f)/2 and Delta^ss, Delta^ff -> (Delta^ss + Delta^ff)/2;
@@ -244,10 +246,11 @@ def migration_curve(y, vm, H, interp="linear", n_resample=2049) -> Curve:
 
 
 def collision_curve(delta, Delta, delta_cut, interp="linear", n_resample=513) -> Curve:
-    """Delta on [0, delta_cut]: constant extension beyond the tabulated offsets."""
+    """Delta on [0, delta_cut]: linear to delta = 0 below the first offset, constant above the last."""
     nodes, val = _interpolant(delta, Delta, interp, delta[0], delta[-1], n_resample)
     if nodes[0] > 0:
-        nodes, val = np.concatenate([[0.0], nodes]), np.concatenate([[val[0]], val])
+        d0 = val[0] - nodes[0] * (val[1] - val[0]) / (nodes[1] - nodes[0])
+        nodes, val = np.concatenate([[0.0], nodes]), np.concatenate([[d0], val])
     if nodes[-1] < delta_cut:
         nodes, val = np.concatenate([nodes, [delta_cut]]), np.concatenate([val, [val[-1]]])
     return Curve(nodes, val)

@@ -45,8 +45,8 @@ def extrapolated_hmc(model, seed, strain=(1e5, 1e5)):
     return out, runs
 
 
-def check(model, seed, strain=(1e5, 1e5)):
-    me = master.extrapolated(model, N0, CELLS, BINS)
+def check(model, seed, strain=(1e5, 1e5), cells=CELLS):
+    me = master.extrapolated(model, N0, cells, BINS)
     h, runs = extrapolated_hmc(model, seed, strain)
     for a in model.species:
         z = (h["dhat"][a] - me["dhat"][a]) / h["dhat_err"][a]
@@ -70,7 +70,10 @@ def check(model, seed, strain=(1e5, 1e5)):
 
 
 def test_hmc_matches_master_fast(syn_tables):
-    check(tb.suspension(syn_tables, 0.5, XI, "A"), seed=21)
+    # 2e5 strain: the estimated tau_int of 1e5-strain replicas ranges over 650-3600
+    # strain (16 replicas), so 1e5 would leave < 40 tau_int in some of them; the
+    # smaller statistical error then needs the finer master grid
+    check(tb.suspension(syn_tables, 0.5, XI, "A"), seed=21, strain=(2e5, 2e5), cells=640)
 
 
 @pytest.mark.slow

@@ -101,8 +101,16 @@ def test_antisymmetrisation_of_asymmetric_table():
 def test_delta_zero_beyond_cut_and_constant_below_first(syn_tables):
     d = syn_tables.collision["sf"]
     assert d.x[0] == 0.0 and d.x[-1] == pytest.approx(2.5)
-    assert d(0.0) == d(2.5 / 26)
     assert abs(d(2.5)) < 1e-15  # synthetic Delta vanishes at the cut
+
+
+def test_delta_linear_below_first_offset_constant_above_last():
+    c = tb.collision_curve(np.array([0.125, 0.25, 1.0, 2.0]), np.array([0.385, 0.346, 0.18, 0.06]), 2.5)
+    slope = (0.346 - 0.385) / 0.125
+    for q in (0.0, 0.03125, 0.0625, 0.1):
+        assert c(q) == pytest.approx(0.385 + slope * (q - 0.125), abs=1e-14)
+    assert c(2.2) == c(2.5) == pytest.approx(0.06)
+    assert c.x[0] == 0.0 and c.x[-1] == 2.5
 
 
 def test_case_transformations_exact(syn_tables):

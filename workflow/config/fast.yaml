@@ -24,7 +24,7 @@ migrate:                      # single-wall runs, capsule held at centre height 
   overrides: {}               # per height, e.g. {"1.5": {max_strain: 60}}
 collide:
   pairs: [ss, ff, sf]         # sf gives the sf and fs tables
-  offsets: [0.125, 0.25, 0.5, 1, 1.5, 2, 2.5]   # 0.125: Δ still rises 0.03–0.04 below 0.25
+  offsets: [0.0625, 0.125, 0.25, 0.5, 1, 1.5, 2, 2.5]   # Δ rises ~0.44·(0.125 − δ) below 0.125; hmc extrapolates linearly to 0
   x0: 5                       # start / end half-separation in x (units of a)
   x_end: 5
   far_gap: null               # null: the bie default

@@ -24,7 +24,7 @@ migrate:                      # single-wall runs, capsule held at centre height 
   overrides: {}
 collide:
   pairs: [ss, ff, sf]
-  offsets: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1, 1.25, 1.5, 1.75, 2, 2.25, 2.5]
+  offsets: [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1, 1.25, 1.5, 1.75, 2, 2.25, 2.5]
   x0: 6
   x_end: 6
   far_gap: null
