@@ -113,15 +113,34 @@ def batch_means(x, n_batches: int = N_BATCHES):
     return mean, err
 
 
+MIN_REPLICAS_FOR_SCATTER = 4
+
+
 def combine(means, errs, weights=None):
-    """Combine independent estimates: weighted mean, sqrt(sum w^2 err^2)."""
+    """Combine independent estimates (replicas): weighted mean and its standard error.
+
+    The error is sqrt(sum w_i^2 err_i^2) from the replicas' own (batch-means)
+    errors; with at least ``MIN_REPLICAS_FOR_SCATTER`` replicas it is at least the
+    error seen in their scatter, sqrt(R/(R-1) sum w_i^2 (m_i - m)^2).  The
+    batch-means error relies on an estimated tau_int, which a single-particle
+    series underestimates (a species of one particle at N_p = 100: replica
+    scatter 1.65x the reported errors over 8 replicas of 5e5 strain); the
+    replicas are independent by construction, so their scatter cannot be
+    fooled that way.
+    """
     means = _finite("combine", means)
     errs = _finite("combine", errs)
     w = np.ones(means.shape[0]) if weights is None else np.asarray(weights, float)
     w = w / w.sum()
     shape = (-1,) + (1,) * (means.ndim - 1)
     w = w.reshape(shape)
-    return (w * means).sum(axis=0), np.sqrt((w**2 * errs**2).sum(axis=0))
+    mean = (w * means).sum(axis=0)
+    err = np.sqrt((w**2 * errs**2).sum(axis=0))
+    r = means.shape[0]
+    if r >= MIN_REPLICAS_FOR_SCATTER:
+        scatter = np.sqrt(r / (r - 1.0) * (w**2 * (means - mean) ** 2).sum(axis=0))
+        err = np.maximum(err, scatter)
+    return mean, err
 
 
 def dhat_from_dsum(dsum, counts, H):

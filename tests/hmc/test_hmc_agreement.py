@@ -115,15 +115,22 @@ def test_large_np_converges_to_master(syn_tables):
 def test_single_particle_species_matches_master(syn_tables, xf, tracer):
     """The dilute points of fig3: at N_p = 100 the minority species is one particle.
 
-    Its d-hat is a time average of that particle, with tau_int ~ 600-800 strain, so
-    only long runs give trustworthy batch-means errors (with the fast preset's BI tables
-    at phi_v = 0.12 and 4 x 2e4 strain, 12 seeds scattered with rms z = 2.3 about the
-    master equation; 4 x 1e6 strain: z = -1.8).  The majority species carries the usual -0.1/N_p bias and
-    is checked by the extrapolated tests above.
+    Its d-hat is a time average of that one particle, whose tau_int the batch-means
+    estimate misses (8 replicas of 5e5 strain at X_f = 0.99 scattered 1.65x more than
+    their errors; with the fast preset's BI tables at phi_v = 0.12 and 4 x 2e4 strain,
+    12 seeds gave rms z = 2.3), so the combined error is floored by the replica scatter
+    (hmc.observables.combine) and the test uses 8 replicas.  Like every species it
+    carries the O(1/N_p) bias (one N_p = 100 run: -0.0053, 3.4 errors, at X_f = 0.01), so it is
+    compared after the same 1/N_p extrapolation, through N_p = 100 (one tracer) and
+    400 (four).
     """
     model = tb.suspension(syn_tables, xf, XI, "A")
     me = master.extrapolated(model, N0, CELLS, BINS)
-    h = sampler.run(model, N0, 100, strain=5e5, seed=int(100 * xf) + 5, replicas=2, threads=2, obs_every=10.0)
-    assert h["numbers"][tracer] == 1 and h["error_reliable"]
-    z = (h["dhat"][tracer] - me["dhat"][tracer]) / h["dhat_err"][tracer]
-    assert abs(z) < 3, (h["dhat"][tracer], h["dhat_err"][tracer], me["dhat"][tracer])
+    d, e = {}, {}
+    for n, strain in ((100, 2.5e5), (400, 1e5)):
+        h = sampler.run(model, N0, n, strain=strain, seed=int(100 * xf) + n, replicas=8, threads=2,
+                        obs_every=10.0)
+        assert h["numbers"][tracer] == n // 100 and h["error_reliable"]
+        d[n], e[n] = h["dhat"][tracer], h["dhat_err"][tracer]
+    ext, err = (4 * d[400] - d[100]) / 3, np.hypot(4 * e[400], e[100]) / 3
+    assert abs(ext - me["dhat"][tracer]) < 3 * err, (d, e, me["dhat"][tracer])

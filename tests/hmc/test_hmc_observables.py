@@ -56,3 +56,21 @@ def test_nhat_and_dhat_normalisation():
     d = obs.dhat_from_dsum(np.array([[8.0]]), [4.0], H)  # mean |y - H/2| = 2
     assert d[0, 0] == pytest.approx(0.4)
     assert obs.delta_dhat(0.5, 0.003, 0.45, 0.004) == (pytest.approx(0.05), pytest.approx(0.005))
+
+
+def test_combine_error_never_below_replica_scatter():
+    rng = np.random.default_rng(3)
+    # replicas scattered with sd 1 but claiming errors of 0.3: the scatter wins
+    means = rng.normal(0.0, 1.0, 8)
+    m, e = obs.combine(means, np.full(8, 0.3))
+    assert e == pytest.approx(np.sqrt(8 / 7 * np.sum((means - means.mean()) ** 2) / 64))
+    assert e > np.sqrt(8) * 0.3 / 8
+    # honest errors larger than the scatter are kept
+    m, e = obs.combine(np.array([1.0, 1.01, 0.99, 1.0]), np.full(4, 0.2))
+    assert e == pytest.approx(0.1)
+    # fewer than 4 replicas: the propagated errors only
+    m, e = obs.combine(np.array([0.0, 10.0, 5.0]), np.full(3, 0.3))
+    assert e == pytest.approx(np.sqrt(3) * 0.3 / 3)
+    # arrays of bins combine element-wise
+    m, e = obs.combine(np.array([[0.0, 1.0]] * 2 + [[2.0, 1.0]] * 2), np.full((4, 2), 0.01))
+    assert e[0] > 0.5 and e[1] == pytest.approx(0.005)
