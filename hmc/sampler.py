@@ -22,7 +22,8 @@ Initial state: centres uniform on [1, H - 1], species assigned at random.
 Observation every ``obs_every`` strain units; burn-in by MSER-5 on the d-hat series,
 errors by batch means over the stationary window with batches of >= 10 integrated
 autocorrelation times (``error_reliable`` is false when the window is shorter than
-40 tau_int), independent replicas combined (:mod:`hmc.observables`).
+40 tau_int), independent replicas combined (:mod:`hmc.observables`; with >= 4
+replicas the error is at least their scatter, which a one-particle species needs).
 """
 
 from __future__ import annotations
