@@ -13,7 +13,8 @@ Equations
 * Exact Poisson process of pair collisions (Koura 1986; Bird 1994, ch. 11): the
   pair (i, j) collides at rate |y_i - y_j|/L for |y_i - y_j| <= delta_cut.  The
   majorant rate per pair is delta_cut/L, so candidates arrive at total rate
-  Lambda = N(N-1)/2 delta_cut/L with exponential waiting times, the pair is
+  Lambda = N(N-1)/2 delta_cut/L with exponential waiting times (ziggurat,
+  Marsaglia & Tsang 2000; resolution 2**-32 of a layer width), the pair is
   uniform, and it is accepted with probability |delta|/delta_cut (null-collision
   thinning).  Particles are advanced lazily (only when drawn, and all at
   observation times), which is exact because v depends on y only.
@@ -88,6 +89,61 @@ def pair(state, n):
     if j >= i:
         j += 1
     return state, i, j
+
+
+# Ziggurat for unit exponentials (Marsaglia & Tsang 2000, "The ziggurat method for
+# generating random variables", J. Stat. Softw. 5(8)): 256 layers; ~99 % of draws
+# cost one 64-bit word, a table look-up and a compare, instead of a log.
+ZIG_R = 7.69711747013104972  # start of the tail
+ZIG_V = 3.949659822581572e-3  # area of each layer
+
+
+@kernel
+def zig_tables():
+    """(ke, we, fe): layer thresholds (in units of 2**-32), widths and densities."""
+    m2 = 4294967296.0
+    ke = np.zeros(256, dtype=np.uint64)
+    we = np.zeros(256)
+    fe = np.zeros(256)
+    de = ZIG_R
+    te = de
+    q = ZIG_V / math.exp(-de)
+    ke[0] = np.uint64((de / q) * m2)
+    ke[1] = np.uint64(0)
+    we[0] = q / m2
+    we[255] = de / m2
+    fe[0] = 1.0
+    fe[255] = math.exp(-de)
+    for i in range(254, 0, -1):
+        de = -math.log(ZIG_V / de + math.exp(-de))
+        ke[i + 1] = np.uint64((de / te) * m2)
+        te = de
+        fe[i] = math.exp(-de)
+        we[i] = de / m2
+    return ke, we, fe
+
+
+@kernel_inline
+def exponential(state, ke, we, fe):
+    """(state, e) with e a unit exponential (ziggurat; low byte = layer, high word = position)."""
+    state, z = splitmix(state)
+    iz = np.int64(z & np.uint64(255))
+    jz = z >> _S32
+    if jz < ke[iz]:
+        return state, float(jz) * we[iz]
+    while True:
+        if iz == 0:  # the tail beyond ZIG_R is again exponential
+            state, u = uniform(state)
+            return state, ZIG_R - math.log(1.0 - u)
+        x = float(jz) * we[iz]
+        state, u = uniform(state)
+        if fe[iz] + u * (fe[iz - 1] - fe[iz]) < math.exp(-x):
+            return state, x
+        state, z = splitmix(state)
+        iz = np.int64(z & np.uint64(255))
+        jz = z >> _S32
+        if jz < ke[iz]:
+            return state, float(jz) * we[iz]
 
 
 @kernel_inline
@@ -286,13 +342,14 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
         vmax = 0.0
     lam = 0.5 * N * (N - 1) * delta_cut / L
     inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
+    ke, we, fe = zig_tables()
     t = 0.0
     iobs = 0
     next_obs = obs_every
     n_rec = 0
     while iobs < n_obs:
-        state, u = uniform(state)
-        t -= math.log(1.0 - u) * inv_lam
+        state, e = exponential(state, ke, we, fe)
+        t += e * inv_lam
         while t >= next_obs and iobs < n_obs:
             # observation: bring everybody to next_obs
             for p in range(N):
@@ -449,6 +506,7 @@ class SplitMixRef:
 
     def __init__(self, seed):
         self.state = int(seed) & self.MASK
+        self._zig = None
 
     def next(self):
         self.state = (self.state + 0x9E3779B97F4A7C15) & self.MASK
@@ -459,6 +517,26 @@ class SplitMixRef:
 
     def random(self):
         return (self.next() >> 11) * 2.0**-53
+
+    def exponential(self):
+        """The kernel's ziggurat unit exponential, same stream."""
+        if self._zig is None:
+            self._zig = tuple(np.asarray(a) for a in zig_tables())
+        ke, we, fe = self._zig
+        z = self.next()
+        iz, jz = z & 255, z >> 32
+        if jz < int(ke[iz]):
+            return jz * float(we[iz])
+        while True:
+            if iz == 0:
+                return ZIG_R - np.log(1.0 - self.random())
+            x = jz * float(we[iz])
+            if fe[iz] + self.random() * (fe[iz - 1] - fe[iz]) < np.exp(-x):
+                return x
+            z = self.next()
+            iz, jz = z & 255, z >> 32
+            if jz < int(ke[iz]):
+                return jz * float(we[iz])
 
     def pair(self, n):
         z = self.next()
@@ -485,6 +563,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
     counts = np.zeros(6, dtype=np.int64)
     lam = 0.5 * N * (N - 1) * delta_cut / L
     inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
+    ke, we, fe = zig_tables()
     t_now, t, iobs = 0.0, 0.0, 0
 
     def advance(to):
@@ -496,7 +575,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
                 counts[C_WALL_MIGRATION] += h.sum()
 
     while iobs < n_obs:
-        t += -np.log(1.0 - rng.random()) / lam
+        t += rng.exponential() * (1.0 / lam)
         while t >= (iobs + 1) * obs_every and iobs < n_obs:
             to = (iobs + 1) * obs_every
             advance(to)

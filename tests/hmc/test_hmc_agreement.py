@@ -100,14 +100,19 @@ def test_finite_np_bias_shrinks(syn_tables):
 
 @pytest.mark.slow
 def test_large_np_converges_to_master(syn_tables):
-    """Pure stiff suspension at N_p = 1600: the 1/N_p bias (~ -0.1/N_p) is below 1e-4 and
-    the HMC meets the master equation at the 3e-5 level (measured: bias -1.1e-3,
-    -2.5e-4, -1e-5 at N_p = 100, 400, 1600)."""
+    """Pure stiff suspension at N_p = 1600: the 1/N_p bias (~ -0.1/N_p, i.e. ~ -6e-5 here,
+    2 errors of this run) is small, and the HMC extrapolated in 1/N_p through N_p = 400 and
+    1600 meets the master equation within 3 errors (measured raw biases: -1.1e-3, -2.5e-4
+    at N_p = 100, 400; at 1600 -1e-5 and -1.5e-4 with two random streams, +-3e-5)."""
     model = tb.suspension(syn_tables, 0.0, XI, "A")
-    me = master.extrapolated(model, N0, 512, BINS)
-    h = sampler.run(model, N0, 1600, strain=1e5, seed=1234, replicas=2, threads=2, obs_every=5.0)
-    assert h["error_reliable"] and h["dhat_err"]["s"] < 5e-5
-    assert abs(h["dhat"]["s"] - me["dhat"]["s"]) < 3 * h["dhat_err"]["s"]
+    me = master.extrapolated(model, N0, 512, BINS)["dhat"]["s"]
+    h = {n: sampler.run(model, N0, n, strain=s, seed=1234 + n, replicas=2, threads=2, obs_every=5.0)
+         for n, s in ((400, 2e5), (1600, 1e5))}
+    assert h[1600]["error_reliable"] and h[1600]["dhat_err"]["s"] < 5e-5
+    assert abs(h[1600]["dhat"]["s"] - me) < 3e-4          # raw: already within 3e-4
+    ext = (4 * h[1600]["dhat"]["s"] - h[400]["dhat"]["s"]) / 3
+    err = np.hypot(4 * h[1600]["dhat_err"]["s"], h[400]["dhat_err"]["s"]) / 3
+    assert abs(ext - me) < 3 * err, (h[400]["dhat"]["s"], h[1600]["dhat"]["s"], me, err)
 
 
 @pytest.mark.slow

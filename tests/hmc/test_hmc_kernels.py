@@ -71,6 +71,24 @@ def test_splitmix_reference_stream():
         assert (i, j) == r.pair(n) and i != j and 0 <= i < n and 0 <= j < n
 
 
+def test_ziggurat_exponential_stream_and_distribution():
+    from scipy import stats
+
+    r = K.SplitMixRef(7)
+    ke, we, fe = K.zig_tables()
+    st = np.uint64(7)
+    draws = np.empty(200_000)
+    for k in range(draws.size):
+        st, draws[k] = K.exponential(np.uint64(st), ke, we, fe)
+        if k < 3000:  # covers the slow paths (~1 % of draws) many times
+            assert draws[k] == r.exponential()
+    assert stats.kstest(draws, "expon").pvalue > 1e-3
+    assert abs(draws.mean() - 1.0) < 5 * 1.0 / np.sqrt(draws.size)
+    # the tail beyond the last layer (p = exp(-7.7) = 4.5e-4) is reached and is exponential too
+    tail = draws[draws > K.ZIG_R] - K.ZIG_R
+    assert tail.size > 30 and stats.kstest(tail, "expon").pvalue > 1e-3
+
+
 @pytest.mark.parametrize("migrate", [True, False])
 def test_simulate_matches_eager_reference(syn_tables, migrate):
     m = tb.suspension(syn_tables, 0.5, 0.23)
