@@ -1,4 +1,4 @@
-"""Helpers shared by the benchmark scripts: Richardson extrapolation and CSV output."""
+"""Helpers shared by the benchmark scripts: Richardson extrapolation, CSV output, hmc tables."""
 from __future__ import annotations
 
 import csv
@@ -32,3 +32,21 @@ def write_csv(path, rows) -> None:
         w.writeheader()
         w.writerows(rows)
     print(f"wrote {path}")
+
+
+def add_hmc_arguments(parser, threads: int = 2) -> None:
+    """The options every hmc benchmark takes: tables folder, n0, xi, threads."""
+    parser.add_argument("--tables", default=None, help="tables folder (default: synthetic tables)")
+    parser.add_argument("--n0", type=float, default=0.026)
+    parser.add_argument("--xi", type=float, default=0.23)
+    parser.add_argument("--threads", type=int, default=threads)
+
+
+def hmc_tables(args, confinement: float = 0.197):
+    """(folder, hmc.tables.Tables) from ``--tables``, or the tests' synthetic tables."""
+    import tempfile
+
+    from hmc import tables as tb
+
+    folder = args.tables or tb.synthetic_tables(tempfile.mkdtemp(prefix="hmc_bench_"))
+    return folder, tb.load_tables(folder, confinement)

@@ -14,11 +14,10 @@ of every point beside it.
 from __future__ import annotations
 
 import argparse
-import tempfile
 import time
 from pathlib import Path
 
-from _common import write_csv
+from _common import add_hmc_arguments, hmc_tables, write_csv
 
 from hmc import master, sampler
 from hmc import tables as tb
@@ -26,15 +25,12 @@ from hmc import tables as tb
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--tables", default=None)
+    add_hmc_arguments(ap)
     ap.add_argument("--xf", type=float, default=0.5)
-    ap.add_argument("--n0", type=float, default=0.026)
-    ap.add_argument("--xi", type=float, default=0.23)
-    ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("results/benchmarks/hmc_accuracy_vs_cost.pdf"))
     a = ap.parse_args()
-    folder = a.tables or tb.synthetic_tables(tempfile.mkdtemp(prefix="hmc_avc_"))
-    model = tb.suspension(tb.load_tables(folder, 0.197), a.xf, a.xi, "A")
+    _, T = hmc_tables(a)
+    model = tb.suspension(T, a.xf, a.xi, "A")
     rows = []
     sampler.run(model, a.n0, 100, strain=2e3, seed=1, replicas=1, threads=1)   # JIT / cache load
     for strain in (1e4, 2e4, 4e4, 8e4, 1.6e5, 3.2e5):

@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import tempfile
 import time
+
+from _common import add_hmc_arguments, hmc_tables
 
 from hmc import _kernels as K
 from hmc import master, sampler
@@ -50,14 +51,10 @@ def point(model, n0, threads, target, strain=4e4, max_iter=6):
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--tables", default=None)
-    p.add_argument("--threads", type=int, default=2)
+    add_hmc_arguments(p)
     p.add_argument("--target", type=float, default=0.005)
-    p.add_argument("--n0", type=float, default=0.026)
-    p.add_argument("--xi", type=float, default=0.23)
     a = p.parse_args()
-    folder = a.tables or tb.synthetic_tables(tempfile.mkdtemp(prefix="hmc_bench_"))
-    T = tb.load_tables(folder, 0.197)
+    folder, T = hmc_tables(a)
     print(f"tables: {folder}  n0={a.n0} xi={a.xi}")
 
     m = tb.suspension(T, 0.5, a.xi, "A")

@@ -561,9 +561,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
     dsum = np.zeros((n_obs, ns))
     hist = np.zeros(((n_obs + block - 1) // block, ns, n_bins), dtype=np.int64)
     counts = np.zeros(6, dtype=np.int64)
-    lam = 0.5 * N * (N - 1) * delta_cut / L
-    inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
-    ke, we, fe = zig_tables()
+    inv_lam = 1.0 / (0.5 * N * (N - 1) * delta_cut / L)  # the kernel's arithmetic, bit for bit
     t_now, t, iobs = 0.0, 0.0, 0
 
     def advance(to):
@@ -575,7 +573,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
                 counts[C_WALL_MIGRATION] += h.sum()
 
     while iobs < n_obs:
-        t += rng.exponential() * (1.0 / lam)
+        t += rng.exponential() * inv_lam
         while t >= (iobs + 1) * obs_every and iobs < n_obs:
             to = (iobs + 1) * obs_every
             advance(to)
