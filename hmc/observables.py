@@ -4,9 +4,11 @@ Definitions (Kumar & Graham 2012, Fig. 2; DESIGN.md "hmc: the models"):
 
 * d-hat_alpha = 2 d-bar_alpha / H, d-bar_alpha = mean |y - H/2| over species alpha
   (distance from the centreline, 0 at the centre, 1 - 2a/H at wall contact);
-* n-hat_alpha(y) = n_alpha(y) / n0^alpha, rescaled to mean 1 over the accessible
-  region a <= y <= H - a (where the centres live):
-  n-hat = p_alpha(y) (H - 2a), p_alpha the probability density of a centre;
+* n-hat_alpha(y) = n_alpha(y) / n0^alpha with n0^alpha = X_alpha n0 the species'
+  mean areal density over the WHOLE slit 0 < y < H (the paper's definition):
+  n-hat = p_alpha(y) H, p_alpha the probability density of a centre.  It averages
+  to 1 over [0, H] and, since every centre lies in the accessible region
+  a <= y <= H - a, to H/(H - 2a) over that region (1.245 at 2a/H = 0.197);
 * Delta d-hat = d-hat(mixture) - d-hat(pure suspension), errors in quadrature.
 
 Statistics:
@@ -148,20 +150,54 @@ def dhat_from_dsum(dsum, counts, H):
     return 2.0 * np.asarray(dsum) / (np.asarray(counts, float) * H)
 
 
-def nhat_from_counts(counts):
-    """n-hat per bin from bin counts over [1, H-1] (last axis = bins).
+def nhat_mean_accessible(H):
+    """Mean of n-hat over the accessible region a <= y <= H - a: H / (H - 2a) (a = 1).
 
-    n-hat = (count fraction / bin width) (H - 2): mean 1 over the bins.
+    Parameters
+    ----------
+    H : float
+        Slit width in units of the capsule radius a.
+
+    Returns
+    -------
+    float
+        H / (H - 2), e.g. 1.2453 at 2a/H = 0.197; the value n-hat takes in every
+        bin of a distribution that is uniform over the accessible region.
+    """
+    H = float(H)
+    if not H > 2.0:
+        raise ValueError(f"slit width H must exceed 2a = 2, got {H}")
+    return H / (H - 2.0)
+
+
+def nhat_from_counts(counts, H):
+    """n-hat = n_alpha / n0^alpha per bin from bin counts over [a, H - a].
+
+    Parameters
+    ----------
+    counts : array_like
+        Histogram counts, last axis = equal bins of [1, H - 1] (the centres'
+        accessible region); any leading axes (blocks, species) are kept.
+    H : float
+        Slit width (units of a).  n0^alpha is the species' mean density over
+        the whole slit [0, H], so n-hat = (count fraction / bin width) H.
+
+    Returns
+    -------
+    numpy.ndarray
+        n-hat per bin: mean H/(H - 2) over the bins (:func:`nhat_mean_accessible`),
+        i.e. mean 1 over [0, H] with n-hat = 0 in the excluded layers y < a, y > H - a.
     """
     c = np.asarray(counts, dtype=float)
     tot = c.sum(axis=-1, keepdims=True)
     if np.any(tot <= 0):
         raise ValueError("nhat_from_counts: empty histogram")
     nb = c.shape[-1]
-    return c / tot * nb
+    return c / tot * nb * nhat_mean_accessible(H)
 
 
 def bin_centres(H, n_bins):
+    """Centres of ``n_bins`` equal bins of the accessible region [1, H - 1]."""
     e = np.linspace(1.0, H - 1.0, n_bins + 1)
     return 0.5 * (e[1:] + e[:-1])
 

@@ -19,7 +19,9 @@ Wall rule (documented, counted): a collision that would put a centre outside
 there.  The master equation (:mod:`hmc.master`) uses the same rule.
 
 Initial state: centres uniform on [1, H - 1], species assigned at random.
-Observation every ``obs_every`` strain units; burn-in by MSER-5 on the d-hat series,
+Observation every ``obs_every`` strain units; n-hat = n_alpha/n0^alpha with n0^alpha
+the species' mean density over the whole slit (mean H/(H - 2a) over a <= y <= H - a);
+burn-in by MSER-5 on the d-hat series,
 errors by batch means over the stationary window with batches of >= 10 integrated
 autocorrelation times (``error_reliable`` is false when the window is shorter than
 40 tau_int), independent replicas combined (:mod:`hmc.observables`; with >= 4
@@ -116,7 +118,7 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
     n_a = np.array([nums[a] for a in model.species], dtype=float)
     return dict(y=y, sp=sp, dhat=obs.dhat_from_dsum(dsum, n_a, H), hist=hist, counts=counts,
                 times=times[: min(record_cap, int(counts[K.C_ACCEPTED]))], block=block, n_obs=n_obs,
-                obs_every=float(obs_every), L=L, numbers=nums)
+                obs_every=float(obs_every), L=L, H=H, numbers=nums)
 
 
 def _stationary(raw, burn_in=None, symmetrize=True):
@@ -136,7 +138,8 @@ def _stationary(raw, burn_in=None, symmetrize=True):
     per = (n_full - b0) // nb
     stop = start + nb * per * block
     dh, dh_err = obs.batch_means(raw["dhat"][start:stop], nb)
-    nh_blocks = obs.nhat_from_counts(raw["hist"][b0:b0 + nb * per])
+    # n-hat = n / n0^alpha, n0^alpha the mean over the whole slit [0, H] (mean H/(H-2) over the bins)
+    nh_blocks = obs.nhat_from_counts(raw["hist"][b0:b0 + nb * per], raw["H"])
     if symmetrize:
         # the model is symmetric about H/2 (v_m antisymmetrised, eta and Delta
         # symmetric) and the bins are too: averaging y and H - y removes the

@@ -51,11 +51,35 @@ def test_combine_replicas():
 def test_nhat_and_dhat_normalisation():
     H = 10.0
     c = np.array([[1, 2, 3, 4]])
-    nh = obs.nhat_from_counts(c)
-    assert nh.mean() == pytest.approx(1.0)
+    nh = obs.nhat_from_counts(c, H)
+    # n-hat = n / n0 with n0 the mean over the whole slit [0, H]: mean 1 over [0, H]
+    # (zero in the excluded layers of width a = 1), H/(H - 2) over the accessible bins
+    w = (H - 2.0) / c.shape[-1]
+    assert (nh * w).sum() / H == pytest.approx(1.0)
+    assert nh.mean() == pytest.approx(H / (H - 2.0))
+    np.testing.assert_allclose(nh[0] / nh[0, 0], [1, 2, 3, 4])
     d = obs.dhat_from_dsum(np.array([[8.0]]), [4.0], H)  # mean |y - H/2| = 2
     assert d[0, 0] == pytest.approx(0.4)
     assert obs.delta_dhat(0.5, 0.003, 0.45, 0.004) == (pytest.approx(0.05), pytest.approx(0.005))
+
+
+@pytest.mark.parametrize("confinement", [0.197, 0.5])
+def test_nhat_of_uniform_accessible_distribution_is_H_over_H_minus_2a(confinement):
+    """Issue 10.1: a distribution uniform over a <= y <= H - a has n-hat = H/(H - 2a) in every bin
+    (1.2453 at the paper's 2a/H = 0.197), not 1."""
+    H = 2.0 / confinement
+    rng = np.random.default_rng(4)
+    counts = np.full((3, 2, 40), 250)  # (blocks, species, bins) of equal counts
+    nh = obs.nhat_from_counts(counts, H)
+    np.testing.assert_allclose(nh, H / (H - 2.0), rtol=1e-12)
+    assert obs.nhat_mean_accessible(H) == pytest.approx(1.0 / (1.0 - confinement))
+    # a large uniform sample: every bin within its Poisson error of H/(H - 2)
+    y = rng.uniform(1.0, H - 1.0, 400000)
+    c, _ = np.histogram(y, bins=np.linspace(1.0, H - 1.0, 41))
+    nh = obs.nhat_from_counts(c, H)
+    assert np.all(np.abs(nh / (H / (H - 2.0)) - 1.0) < 5.0 / np.sqrt(c))
+    with pytest.raises(ValueError):
+        obs.nhat_mean_accessible(2.0)
 
 
 def test_combine_error_never_below_replica_scatter():

@@ -6,6 +6,7 @@ from scipy import stats
 from scipy.integrate import solve_ivp
 
 from hmc import _kernels as K
+from hmc import observables as obs
 from hmc import sampler
 from hmc import tables as tb
 
@@ -92,8 +93,29 @@ def test_result_fields_and_counts(syn_tables):
     assert r["rejected"] + r["collisions"] == r["candidates"]
     assert set(r["wall_events"]) == {"collision", "migration", "total"}
     assert len(r["nhat"]["y"]) == 40 and len(r["nhat"]["s"]) == 40
-    assert np.mean(r["nhat"]["s"]) == pytest.approx(1.0)
+    # n-hat = n / n0^s (n0^s over the whole slit): mean H/(H - 2) over the accessible bins, 1 over [0, H]
+    assert np.mean(r["nhat"]["s"]) == pytest.approx(H / (H - 2.0))
+    assert np.sum(r["nhat"]["s"]) * (H - 2.0) / 40 / H == pytest.approx(1.0)
     assert 0 <= r["burn_in"]["max_fraction"] <= 0.5
+
+
+@pytest.mark.parametrize("xf", [0.0, 0.5])
+def test_nhat_of_uniform_frozen_configuration(syn_tables, xf):
+    """Issue 10.1 through the sampler: centres frozen (no migration, no displacement) on a uniform
+    grid over [a, H - a], 4 per bin, give n-hat = H/(H - 2a) = 1.2453 in every bin (pure
+    suspension), and X_s n-hat_s + X_f n-hat_f does in a mixture; each species' n-hat integrates
+    to 1 over the whole slit [0, H]."""
+    m = tb.suspension(syn_tables, xf, 0.23)
+    bins = 20
+    y0 = np.repeat(obs.bin_centres(H, bins), 4)
+    raw = sampler.replica(m, 0.026, y0.size, 400.0, 5, obs_every=2.0, n_bins=bins, migrate=False,
+                          displace=False, y0=y0)
+    np.testing.assert_array_equal(raw["y"], y0)
+    st = sampler._stationary(raw, symmetrize=False)
+    x = np.array([raw["numbers"][a] / y0.size for a in m.species])
+    np.testing.assert_allclose(x @ st["nhat"], H / (H - 2.0), rtol=1e-12)
+    for q in range(len(m.species)):
+        assert st["nhat"][q].sum() * (H - 2.0) / bins / H == pytest.approx(1.0)
 
 
 def test_wall_rule_mirrors_and_counts(tmp_path):
