@@ -3,7 +3,8 @@
 ``run``    HMC sampler (:func:`hmc.sampler.run`) -> JSON with d-hat, errors, n-hat, counters.
 ``master`` deterministic master equation (:func:`hmc.master.solve`) -> JSON.
 
-Bad input gives one line on stderr and exit code 2; the JSON is written
+Bad input (including ``--threads`` outside 1..NUMBA_NUM_THREADS, the rule of
+``python -m bie``) gives one line on stderr and exit code 2; the JSON is written
 atomically (temporary file, then rename), so a failed run leaves no output.
 """
 
@@ -41,7 +42,7 @@ def _common(p):
     p.add_argument("--interp", choices=("linear", "pchip"), default="linear")
     p.add_argument("--delta-cut", type=float, default=tb.DELTA_CUT)
     p.add_argument("--bins", type=int, default=40, help="n-hat bins over [a, H-a]")
-    p.add_argument("--threads", type=int, default=1, help="numba/worker threads (default 1)")
+    p.add_argument("--threads", type=int, default=1, help="numba/worker threads, 1..NUMBA_NUM_THREADS (default 1)")
     p.add_argument("--out", required=True, help="output JSON")
     p.add_argument("--nhat-csv", default=None, help="also write the n-hat profile as CSV")
 
@@ -77,8 +78,9 @@ def _validate(a):
         raise InputError(f"--confinement must be in (0, 1), got {a.confinement}")
     if a.np_ is not None and a.np_ < 2:
         raise InputError(f"--np must be >= 2, got {a.np_}")
-    if a.threads < 1:
-        raise InputError(f"--threads must be >= 1, got {a.threads}")
+    lim = thread_limit()
+    if not 1 <= a.threads <= lim:
+        raise InputError(f"--threads must be in 1..{lim}, got {a.threads}")
     if a.bins < 2:
         raise InputError(f"--bins must be >= 2, got {a.bins}")
     if not Path(a.tables).is_dir():
@@ -116,10 +118,23 @@ def _nhat_csv(nh, species):
     return "\n".join(lines) + "\n"
 
 
+def thread_limit() -> int:
+    """Most threads a run may ask for: numba's NUMBA_NUM_THREADS (the cores, or the job's cap).
+
+    The same rule as ``python -m bie`` (bie/cli.py): ``--threads`` outside
+    1..NUMBA_NUM_THREADS is refused with one line and exit 2, never clamped.  The
+    two packages share no module (hmc does not import bie), so this range check is
+    duplicated there on purpose.
+    """
+    import numba
+
+    return int(numba.config.NUMBA_NUM_THREADS)
+
+
 def _set_threads(n):
     import numba
 
-    numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    numba.set_num_threads(int(n))  # in range: checked by _validate
 
 
 def execute(a) -> dict:

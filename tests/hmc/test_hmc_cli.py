@@ -1,6 +1,7 @@
 """``python -m hmc run|master``: output fields, one-line errors, exit code 2, no partial output."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -71,3 +72,22 @@ def test_missing_table_one_line(syn_dir, tmp_path):
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert "migration_f.csv" in r.stderr and "migration_table" in r.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize("cmd", ["run", "master"])
+@pytest.mark.parametrize("threads", ["0", "3", "64"])
+def test_threads_out_of_range_rejected_like_bie(syn_dir, tmp_path, cmd, threads):
+    """Issue 10.5: --threads outside 1..NUMBA_NUM_THREADS is refused (one line, exit 2, no output),
+    never clamped, exactly as ``python -m bie`` refuses it."""
+    env = dict(os.environ, NUMBA_NUM_THREADS="2")
+    out = tmp_path / "o.json"
+    r = subprocess.run([sys.executable, "-m", "hmc", cmd, "--tables", str(syn_dir), "--xf", "0", "--n0", "0.026",
+                        "--xi", "0.23", "--np", "20", *(["--strain", "400"] if cmd == "run" else []),
+                        "--threads", threads, "--out", str(out)], capture_output=True, text=True, env=env)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert "--threads must be in 1..2" in r.stderr
+    assert not out.exists()
+    b = subprocess.run([sys.executable, "-m", "bie", "shear", "--ca", "0.2", "--threads", threads, "--out",
+                        str(tmp_path / "s.vtu")], capture_output=True, text=True, env=env)
+    assert b.returncode == 2 and "--threads must be in 1..2" in b.stderr  # one rule for both packages
