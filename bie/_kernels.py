@@ -462,3 +462,83 @@ def neo_hookean_forces(x, faces, dminv, a0, shear_modulus, forces):
             forces[i2, d] -= h2
             forces[i0, d] += h1 + h2
     return energy
+
+
+@jit
+def dihedral_bending_forces(x, hinges, theta0, kb, forces):
+    """Nodal forces −∂E/∂x of the dihedral bending energy, added to ``forces``; returns E.
+
+    Hinge h = (a, b, c, d): edge a→b as it runs in triangle (a, b, c), wing d
+    of the neighbour (b, a, d).  With E = b − a, N1 = (c − a)×(c − b),
+    N2 = (d − b)×(d − a) (outward normals of the two triangles) and the
+    signed angle θ = atan2((n1×n2)·Ê, n1·n2), the energy of the hinge is
+    kb (1 − cos(θ − θ0)) and ∂θ/∂x (Bridson, Marino & Fedkiw 2003) is
+    u_c = −|E| N1/|N1|², u_d = −|E| N2/|N2|²,
+    u_a = −[(c − b)·Ê N1/|N1|² + (d − b)·Ê N2/|N2|²],
+    u_b = +[(c − a)·Ê N1/|N1|² + (d − a)·Ê N2/|N2|²].
+    """
+    energy = 0.0
+    for h in range(hinges.shape[0]):
+        ia = hinges[h, 0]
+        ib = hinges[h, 1]
+        ic = hinges[h, 2]
+        idd = hinges[h, 3]
+        ex = x[ib, 0] - x[ia, 0]
+        ey = x[ib, 1] - x[ia, 1]
+        ez = x[ib, 2] - x[ia, 2]
+        el = math.sqrt(ex * ex + ey * ey + ez * ez)
+        tx = ex / el
+        ty = ey / el
+        tz = ez / el
+        # N1 = (c − a) × (c − b)
+        pax = x[ic, 0] - x[ia, 0]
+        pay = x[ic, 1] - x[ia, 1]
+        paz = x[ic, 2] - x[ia, 2]
+        pbx = x[ic, 0] - x[ib, 0]
+        pby = x[ic, 1] - x[ib, 1]
+        pbz = x[ic, 2] - x[ib, 2]
+        n1x = pay * pbz - paz * pby
+        n1y = paz * pbx - pax * pbz
+        n1z = pax * pby - pay * pbx
+        # N2 = (d − b) × (d − a)
+        qbx = x[idd, 0] - x[ib, 0]
+        qby = x[idd, 1] - x[ib, 1]
+        qbz = x[idd, 2] - x[ib, 2]
+        qax = x[idd, 0] - x[ia, 0]
+        qay = x[idd, 1] - x[ia, 1]
+        qaz = x[idd, 2] - x[ia, 2]
+        n2x = qby * qaz - qbz * qay
+        n2y = qbz * qax - qbx * qaz
+        n2z = qbx * qay - qby * qax
+        s1 = n1x * n1x + n1y * n1y + n1z * n1z
+        s2 = n2x * n2x + n2y * n2y + n2z * n2z
+        l1 = math.sqrt(s1)
+        l2 = math.sqrt(s2)
+        cos_t = (n1x * n2x + n1y * n2y + n1z * n2z) / (l1 * l2)
+        cx = n1y * n2z - n1z * n2y
+        cy = n1z * n2x - n1x * n2z
+        cz = n1x * n2y - n1y * n2x
+        sin_t = (cx * tx + cy * ty + cz * tz) / (l1 * l2)
+        th = math.atan2(sin_t, cos_t) - theta0[h]
+        energy += kb * (1.0 - math.cos(th))
+        # F = −kb sin(θ − θ0) ∂θ/∂x
+        g = -kb * math.sin(th)
+        w1 = 1.0 / s1
+        w2 = 1.0 / s2
+        ca_ = -(pbx * tx + pby * ty + pbz * tz)      # −(c − b)·Ê
+        da_ = -(qbx * tx + qby * ty + qbz * tz)      # −(d − b)·Ê
+        cb_ = pax * tx + pay * ty + paz * tz         # (c − a)·Ê
+        db_ = qax * tx + qay * ty + qaz * tz         # (d − a)·Ê
+        forces[ic, 0] += g * (-el * w1 * n1x)
+        forces[ic, 1] += g * (-el * w1 * n1y)
+        forces[ic, 2] += g * (-el * w1 * n1z)
+        forces[idd, 0] += g * (-el * w2 * n2x)
+        forces[idd, 1] += g * (-el * w2 * n2y)
+        forces[idd, 2] += g * (-el * w2 * n2z)
+        forces[ia, 0] += g * (ca_ * w1 * n1x + da_ * w2 * n2x)
+        forces[ia, 1] += g * (ca_ * w1 * n1y + da_ * w2 * n2y)
+        forces[ia, 2] += g * (ca_ * w1 * n1z + da_ * w2 * n2z)
+        forces[ib, 0] += g * (cb_ * w1 * n1x + db_ * w2 * n2x)
+        forces[ib, 1] += g * (cb_ * w1 * n1y + db_ * w2 * n2y)
+        forces[ib, 2] += g * (cb_ * w1 * n1z + db_ * w2 * n2z)
+    return energy

@@ -1,6 +1,7 @@
 """A capsule: a closed neo-Hookean membrane enclosing fluid of the same viscosity.
 
-The capsule holds its rest mesh, its membrane law (Ca → G = 1/Ca) and its
+The capsule holds its rest mesh, its membrane law (Ca → G = 1/Ca, and an
+optional reduced bending modulus E_b = κ_B/(G a²)) and its
 current vertex positions; the diagnostics (volume, area, Taylor D, stresslet)
 are functions of the positions only.
 
@@ -16,32 +17,46 @@ from __future__ import annotations
 import numpy as np
 
 from . import mesh as M
-from .membrane import NeoHookean
+from .membrane import Membrane
+
+#: bending part of the stability time, Ca·h·min(1, BEND_DT·h²/E_b) (benchmarks/dt_sweep.py)
+BEND_DT = 1.0
 
 
 class Capsule:
-    """A capsule of capillary number ``ca`` with the rest shape ``rest``."""
+    """A capsule of capillary number ``ca`` (and bending E_b) with the rest shape ``rest``."""
 
-    def __init__(self, rest: M.Mesh, ca: float, x: np.ndarray | None = None):
+    def __init__(self, rest: M.Mesh, ca: float, x: np.ndarray | None = None,
+                 bending: float = 0.0):
         self.rest = rest
         self.ca = float(ca)
-        self.membrane = NeoHookean.from_capillary_number(rest, ca)
+        self.bending = float(bending)
+        self.membrane = Membrane(rest, ca, bending)
         self.faces = self.membrane.faces
         self.x = np.array(rest.x if x is None else x, dtype=float)
         self.volume0 = M.volume(rest.x, rest.faces)
         self.area0 = M.area(rest.x, rest.faces)
 
     @classmethod
-    def sphere(cls, nsub: int, ca: float, center=(0.0, 0.0, 0.0)) -> "Capsule":
+    def sphere(cls, nsub: int, ca: float, center=(0.0, 0.0, 0.0),
+               bending: float = 0.0) -> "Capsule":
         rest = M.icosphere(nsub)
-        return cls(rest, ca, rest.x + np.asarray(center, dtype=float))
+        return cls(rest, ca, rest.x + np.asarray(center, dtype=float), bending)
 
     @classmethod
-    def from_shape(cls, path, ca: float, center=(0.0, 0.0, 0.0)) -> "Capsule":
-        """Load a steady shape written by the shear scene and centre it at ``center``."""
+    def from_shape(cls, path, ca: float, center=(0.0, 0.0, 0.0),
+                   bending: float = 0.0, nsub: int | None = None) -> "Capsule":
+        """Load a steady shape written by the shear scene and centre it at ``center``.
+
+        ``nsub``: the mesh level the scene runs at; a shape of another level is refused.
+        """
         shape, rest = read_shape(path)
+        level = M.icosphere_level(rest.n_nodes)
+        if nsub is not None and level != nsub:
+            raise ValueError(f"shape {path} is a level-{level} mesh but the run asks for "
+                             f"nsub {nsub}: make the shape at the same nsub")
         x = shape.x - M.centroid(shape.x, shape.faces) + np.asarray(center, dtype=float)
-        return cls(rest, ca, x)
+        return cls(rest, ca, x, bending)
 
     # ---------------------------------------------------------- diagnostics
     def centroid(self, x=None) -> np.ndarray:
@@ -55,6 +70,19 @@ class Capsule:
 
     def taylor(self, x=None):
         return M.taylor_deformation(self.x if x is None else x, self.faces)
+
+    def stable_time(self, x=None) -> float:
+        """Time scale of the explicit stability limit of this membrane at ``x``.
+
+        Shear/area elasticity relaxes a mode of wavelength h on μh/G = Ca·h
+        (capped at the advective h/γ̇ for Ca > 1); bending relaxes it on
+        μh³/κ_B = Ca·h³/E_b, which is shorter when E_b > h²/BEND_DT.
+        """
+        h = M.min_edge(self.x if x is None else x, self.faces)
+        t = min(self.ca, 1.0) * h
+        if self.bending > 0:
+            t *= min(1.0, BEND_DT * h * h / self.bending)
+        return t
 
     def stresslet(self, x=None) -> np.ndarray:
         x = self.x if x is None else x

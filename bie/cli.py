@@ -65,6 +65,8 @@ def _add_common(p):
     p.add_argument("--scheme", choices=["euler", "rk2", "rk3"], default="rk2")
     p.add_argument("--order", type=int, choices=[1, 2, 4, 5], default=q.order,
                    help=f"Dunavant degree of the regular rule (default {q.order})")
+    p.add_argument("--bending", type=_nonneg("bending"), default=0.0,
+                   help="reduced bending modulus E_b = κ_B/(G a²) of the membrane (default 0)")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
@@ -151,7 +153,7 @@ def _cmd_shear(args):
         raise ValueError(f"--out must end in .vtu, got {args.out}")
     summary = run_shear(args.ca, args.nsub, args.strain, dt=args.dt, dt_factor=args.dt_factor,
                         scheme=args.scheme, quadrature=QuadratureOptions(order=args.order),
-                        out=args.out, progress=_progress(args))
+                        out=args.out, progress=_progress(args), bending=args.bending)
     js = args.json or (args.out.with_suffix(".json") if args.out else None)
     if js is not None:
         write_json(js, summary)
@@ -196,7 +198,7 @@ def _cmd_migrate(args):
     s = run_migrate(args.ca, args.y0, nsub=args.nsub, shape=args.shape, dt=args.dt,
                     dt_factor=args.dt_factor, scheme=args.scheme, quadrature=_quadrature(args),
                     transient=args.transient, window=args.window, tol=args.tol,
-                    max_strain=args.max_strain, progress=_progress(args))
+                    max_strain=args.max_strain, progress=_progress(args), bending=args.bending)
     write_json(args.out, s)
     print(json.dumps({k: v for k, v in s.items() if k != "history"}, indent=1))
 
@@ -235,7 +237,7 @@ def _cmd_collide(args):
     s = C.run_collide(args.ca[0], args.ca[1], args.offset, nsub=args.nsub, shapes=shapes,
                       dt=args.dt, dt_factor=args.dt_factor, scheme=args.scheme,
                       quadrature=_quadrature(args), snapshots=args.snapshots,
-                      progress=_progress(args), **kw)
+                      progress=_progress(args), bending=args.bending, **kw)
     write_json(args.out, s)
     print(json.dumps({k: v for k, v in s.items() if k != "trajectory"}, indent=1))
 

@@ -21,12 +21,17 @@ isotropic stretch λ gives τ = G (1 − λ⁻⁶) in the plane.
 
 The membrane force on the fluid is f = −∂E/∂x per node; divided by the node
 area it is the traction used by the single layer.
+
+:class:`Membrane` is the membrane of a capsule: the neo-Hookean shear/area
+energy plus, optionally, the hinge bending energy of :mod:`bie.bending`
+(reduced modulus E_b = κ_B/(G a²)); its forces are the exact gradient of the sum.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from . import _kernels as K
+from .bending import DihedralBending
 from .mesh import Mesh, node_areas
 
 
@@ -111,3 +116,41 @@ class NeoHookean:
         det = np.linalg.det(C)
         P = self.G * (F - F @ np.linalg.inv(C) / det[:, None, None])
         return P @ np.swapaxes(F, 1, 2) / np.sqrt(det)[:, None, None]
+
+
+class Membrane:
+    """A capsule membrane: neo-Hookean (G = 1/Ca) plus hinge bending κ_B = E_b G a².
+
+    Parameters
+    ----------
+    rest : rest mesh (the sphere; its curvature is the spontaneous curvature)
+    ca : capillary number μγ̇a/G
+    bending : reduced bending modulus E_b = κ_B/(G a²) ≥ 0 (0: no bending energy)
+    """
+
+    def __init__(self, rest: Mesh, ca: float, bending: float = 0.0):
+        if not (np.isfinite(bending) and bending >= 0):
+            raise ValueError(f"bending modulus E_b must be ≥ 0, got {bending}")
+        self.shear = NeoHookean.from_capillary_number(rest, ca)
+        self.faces = self.shear.faces
+        self.G = self.shear.G
+        self.bending = float(bending)
+        self.bend = DihedralBending(rest, self.bending * self.G) if self.bending > 0 else None
+
+    def forces(self, x: np.ndarray, out: np.ndarray | None = None):
+        """Nodal forces −∂E/∂x on the fluid (N, 3) and the energy E."""
+        out, energy = self.shear.forces(x, out)
+        if self.bend is not None:
+            energy += self.bend.add_forces(x, out)
+        return out, energy
+
+    def energy(self, x: np.ndarray) -> float:
+        return self.forces(x)[1]
+
+    def forces_reference(self, x: np.ndarray):
+        """Plain-NumPy reference of :meth:`forces`."""
+        f, e = self.shear.forces_reference(x)
+        if self.bend is not None:
+            fb, eb = self.bend.forces_reference(x)
+            f, e = f + fb, e + eb
+        return f, e

@@ -7,7 +7,10 @@ are advanced by an explicit scheme of :mod:`bie.schemes`.
 limit scales as dt ∝ Ca·h_min (h_min the smallest edge, time in 1/γ̇).  The
 automatic step is ``dt = dt_factor · min_capsules(min(Ca, 1) · h_min)``,
 re-evaluated every step: for Ca > 1 the advective limit (nodes moving with
-|u| ~ γ̇a travel at most a fraction of an edge per step) takes over.
+|u| ~ γ̇a travel at most a fraction of an edge per step) takes over.  With a
+bending modulus E_b the membrane's stiffest modes relax on Ca·h³/E_b, and the
+step is further multiplied by min(1, BEND_DT·h²/E_b)
+(:meth:`bie.capsule.Capsule.stable_time`).
 ``DT_FACTOR`` lies below the measured stability limit of every tested Ca and
 mesh (``benchmarks/dt_sweep.py``, ``tests/bie/test_stability.py``).
 
@@ -117,7 +120,7 @@ class Solver:
         }
 
     def auto_dt(self) -> float:
-        return self.dt_factor * min(min(c.ca, 1.0) * M.min_edge(x, c.faces)
+        return self.dt_factor * min(c.stable_time(x)
                                     for c, x in zip(self.capsules, self.positions()))
 
     # ---------------------------------------------------------------- physics

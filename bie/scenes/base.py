@@ -55,9 +55,9 @@ class Scene:
         self.far_evaluations = 0
         self.near_evaluations = 0
 
-    def _interaction(self, xi, xj, faces_j, fn_j, tr_j) -> np.ndarray:
-        """Velocity at the nodes xi due to the surface (xj, faces_j)."""
-        if bounding_gap(xi, xj, faces_j, faces_j) > self.far_gap:
+    def _interaction(self, xi, faces_i, xj, faces_j, fn_j, tr_j) -> np.ndarray:
+        """Velocity at the nodes xi (of the surface faces_i) due to the surface (xj, faces_j)."""
+        if bounding_gap(xi, xj, faces_i, faces_j) > self.far_gap:
             self.far_evaluations += 1
             return self.green.point_forces(xi, xj, fn_j) / (8.0 * np.pi)
         self.near_evaluations += 1
@@ -75,7 +75,7 @@ class Scene:
             u = self.flow.velocity(xi) + self.single_layer.velocity(xi, ci.faces, forces[i][1])
             for j, (cj, xj) in enumerate(zip(self.capsules, xs)):
                 if j != i:
-                    u += self._interaction(xi, xj, cj.faces, *forces[j])
+                    u += self._interaction(xi, ci.faces, xj, cj.faces, *forces[j])
             out.append(u)
         return out
 
@@ -98,5 +98,5 @@ class SymmetricPair(Scene):
         u = self.flow.velocity(x) + self.single_layer.velocity(x, c.faces, tr)
         # the partner's surface is the reflection; reflection keeps the orientation
         # of a closed surface's triangles outward only after reversing them
-        u += self._interaction(x, self.partner(x), c.faces[:, ::-1].copy(), -fn, -tr)
+        u += self._interaction(x, c.faces, self.partner(x), c.faces[:, ::-1].copy(), -fn, -tr)
         return [u]

@@ -71,7 +71,7 @@ def _reflected(cap: Capsule, center) -> Capsule:
     c2 = 2.0 * np.asarray(center, dtype=float)
     faces = np.ascontiguousarray(cap.faces[:, ::-1])
     rest = Mesh(-cap.rest.x, faces)
-    return Capsule(rest, cap.ca, c2 - cap.x)
+    return Capsule(rest, cap.ca, c2 - cap.x, cap.bending)
 
 
 def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(None, None),
@@ -79,7 +79,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                 far_gap: float = FAR_GAP, dt: float | None = None,
                 dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                 quadrature: QuadratureOptions | None = None, every: float = 0.1,
-                max_strain: float | None = None, snapshots=None, progress=None) -> dict:
+                max_strain: float | None = None, snapshots=None, progress=None,
+                bending: float = 0.0) -> dict:
     """Collide capsules of Ca ``ca1`` (upper, moving +x) and ``ca2`` at offset δ = ``offset``.
 
     ``shapes``: steady unbounded shapes (VTU) of the two capsules, or None
@@ -102,8 +103,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
     t_start = time.perf_counter()
     c1 = (-x0, 0.5 * offset, 0.0)
     c2 = (x0, -0.5 * offset, 0.0)
-    cap1 = (Capsule.from_shape(shapes[0], ca1, c1) if shapes[0] is not None
-            else Capsule.sphere(nsub, ca1, c1))
+    cap1 = (Capsule.from_shape(shapes[0], ca1, c1, bending, nsub) if shapes[0] is not None
+            else Capsule.sphere(nsub, ca1, c1, bending))
     same = ca1 == ca2 and (shapes[0] == shapes[1])
     if symmetric is None:
         symmetric = same
@@ -117,8 +118,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         if same:
             cap2 = _reflected(cap1, (0.0, 0.0, 0.0))
         else:
-            cap2 = (Capsule.from_shape(shapes[1], ca2, c2) if shapes[1] is not None
-                    else Capsule.sphere(nsub, ca2, c2))
+            cap2 = (Capsule.from_shape(shapes[1], ca2, c2, bending, nsub) if shapes[1] is not None
+                    else Capsule.sphere(nsub, ca2, c2, bending))
         scene = Scene([cap1, cap2], flow, quadrature=quadrature, far_gap=far_gap)
     solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor)
     if max_strain is None:
@@ -179,6 +180,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         "ca": [ca1, ca2],
         "offset": offset,
         "nsub": icosphere_level(cap1.rest.n_nodes),
+        "bending": bending,
         "Delta": delta,
         "min_gap": float(np.min(traj["gap"])),
         "x0": x0,

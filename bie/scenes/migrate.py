@@ -60,7 +60,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
                 dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                 quadrature: QuadratureOptions | None = None, transient: float = 2.0,
                 window: float = 2.0, tol: float = 0.01, max_strain: float = 30.0,
-                every: float = 0.1, progress=None) -> dict:
+                every: float = 0.1, progress=None, bending: float = 0.0) -> dict:
     """Migration velocity of a capsule of capillary number ``ca`` started at height ``y0``.
 
     ``shape``: steady unbounded shape (VTU from the shear scene); default a
@@ -80,8 +80,8 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         raise ValueError("need window > 0, transient ≥ 0 and max_strain ≥ transient + 2·window")
     t_start = time.perf_counter()
     center = (0.0, y0, 0.0)
-    cap = (Capsule.from_shape(shape, ca, center) if shape is not None
-           else Capsule.sphere(nsub, ca, center))
+    cap = (Capsule.from_shape(shape, ca, center, bending, nsub) if shape is not None
+           else Capsule.sphere(nsub, ca, center, bending))
     if cap.x[:, 1].min() < MIN_WALL_GAP:
         raise ValueError(f"y0 = {y0}: the starting shape reaches within {MIN_WALL_GAP} of "
                          f"the wall; start higher")
@@ -141,6 +141,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         "scene": "migrate",
         "ca": ca,
         "nsub": icosphere_level(cap.rest.n_nodes),
+        "bending": bending,
         "y0": y0,
         "y_mean": float(np.mean(np.array(hist["y"])[sel])),
         "vm": float(vv.mean()),

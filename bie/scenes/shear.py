@@ -26,20 +26,21 @@ from .base import Scene
 def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, dt: float | None = None,
               dt_factor: float = DT_FACTOR, scheme: str = "rk2",
               quadrature: QuadratureOptions | None = None, out=None, every: float = 0.1,
-              progress=None) -> dict:
+              progress=None, bending: float = 0.0) -> dict:
     """Run one capsule of capillary number ``ca`` to the strain ``strain``.
 
     Returns a JSON-ready summary: ``D``, ``theta_deg``, ``stresslet`` (3 × 3),
     ``D_drift`` (max − min of D over the last strain unit), ``volume_error``,
     ``volume_removed``, ``steps``, ``dt`` (the last), ``wall_s``, and the
     history of (strain, D, θ).  ``progress(message)`` receives progress lines.
+    ``bending``: reduced bending modulus E_b = κ_B/(G a²) (:mod:`bie.bending`).
     """
     if not (np.isfinite(ca) and ca > 0):
         raise ValueError(f"Ca must be > 0, got {ca}")
     if not (np.isfinite(strain) and strain >= 0):
         raise ValueError(f"strain must be ≥ 0, got {strain}")
     t_start = time.perf_counter()
-    cap = Capsule.sphere(nsub, ca)
+    cap = Capsule.sphere(nsub, ca, bending=bending)
     scene = Scene([cap], SimpleShear(), free_space(), quadrature)
     solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor)
     hist = [(0.0, 0.0, 45.0)]
@@ -66,6 +67,7 @@ def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, dt: float | None =
         "scene": "shear",
         "ca": ca,
         "nsub": nsub,
+        "bending": bending,
         "D": d,
         "theta_deg": th,
         "D_drift": float(tail.max() - tail.min()),

@@ -89,3 +89,32 @@ def test_close_pair_displacement_falls_with_stiffness():
     where gaps below the nsub 2 mesh's resolution would be needed)."""
     d = {ca: C.run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0)["Delta"][0] for ca in (0.02, 0.005)}
     assert 0.0 < d[0.005] < 0.8 * d[0.02]
+
+
+def test_partners_of_different_mesh_levels():
+    """A scene of an nsub-1 and an nsub-2 capsule: each partner's own faces set its gap.
+
+    (The bounding gap used the partner's faces for both surfaces: an IndexError.)
+    The far-field point forces and the full quadrature agree at a moderate gap.
+    """
+    from bie.capsule import Capsule
+    from bie.flows import SimpleShear
+    from bie.scenes.base import Scene
+
+    caps = [Capsule.sphere(1, 0.2, (-1.6, 0.3, 0.0)), Capsule.sphere(2, 0.5, (1.6, -0.3, 0.0))]
+    x = [c.x * [1.1, 0.9, 1.0] for c in caps]       # deformed: membrane forces ≠ 0
+    x = [xi - xi.mean(axis=0) + c.x.mean(axis=0) for xi, c in zip(x, caps)]
+    near = Scene(caps, SimpleShear(), far_gap=np.inf).velocities(x)
+    far = Scene(caps, SimpleShear(), far_gap=0.5).velocities(x)
+    for a, b in zip(near, far):
+        assert a.shape == b.shape and np.all(np.isfinite(a))
+        assert np.abs(a - b).max() <= 0.05 * np.abs(a).max()
+
+
+def test_shape_of_another_mesh_level_is_refused(tmp_path):
+    from bie.capsule import Capsule, write_shape
+
+    path = tmp_path / "n1.vtu"
+    write_shape(path, Capsule.sphere(1, 0.2))
+    with pytest.raises(ValueError, match="level-1 mesh but the run asks for nsub 2"):
+        C.run_collide(0.2, 0.5, 0.5, nsub=2, shapes=(path, None))
