@@ -85,11 +85,30 @@ def test_self_image_lorentz(h):
     xs = np.array([0.2, h, -0.4])
     img = greens.blake_image_tensor(xs, xs)
     assert np.allclose(h * img, np.diag([-0.75, -1.5, -0.75]), rtol=0, atol=1e-13)
-    # mobility of a sphere of radius a: 1 − 9a/(16h) parallel, 1 − 9a/(8h) normal
-    a = 0.1
-    mob = 1.0 + 6.0 * np.pi * a * np.diag(img) / (8.0 * np.pi)
-    assert np.allclose(mob, [1 - 9 * a / (16 * h), 1 - 9 * a / (8 * h), 1 - 9 * a / (16 * h)],
-                       rtol=0, atol=1e-14)
+
+
+def test_sphere_mobility_near_a_wall():
+    """A sphere (a = 0.5, h = 1.5) under uniform traction, through the kernel and quadrature.
+
+    The area-mean velocity with the Blake kernel over the one in free space (same
+    mesh, so the discretisation error cancels) against the wall series to O(λ³),
+    λ = a/h: parallel 1 − 9λ/16 + λ³/8 (Faxén), normal 1 − 9λ/8 + λ³/2 (Lorentz,
+    Brenner).  Measured at nsub 3: 2e-5 and 7e-5 off; nsub 2 is 7e-4 and 1.2e-3 off.
+    """
+    from bie import mesh
+    from bie.quadrature import SingleLayer
+
+    a, h = 0.5, 1.5
+    lam = a / h
+    m = mesh.icosphere(3, radius=a, center=(0.0, h, 0.0))
+    w = mesh.node_areas(m.x, m.faces)
+    series = {0: 1 - 9 * lam / 16 + lam**3 / 8, 1: 1 - 9 * lam / 8 + lam**3 / 2}
+    for d, exact in series.items():
+        f = np.zeros_like(m.x)
+        f[:, d] = 1.0
+        uw = SingleLayer(greens.blake(0.0)).velocity(m.x, m.faces, f)[:, d]
+        uf = SingleLayer(greens.free_space()).velocity(m.x, m.faces, f)[:, d]
+        assert abs((w * uw).sum() / (w * uf).sum() - exact) <= 3e-4
 
 
 @pytest.mark.parametrize("green", [greens.free_space(), greens.blake(0.0), greens.blake(-0.7)],

@@ -41,16 +41,22 @@ def test_uniform_traction_stokes_law():
     assert np.all(rates > 1.8), rates
 
 
-@pytest.mark.parametrize("nsub", [2, 3])
 @pytest.mark.parametrize("green", [greens.free_space(), greens.blake(-1.5), greens.blake(-3.0)],
                          ids=["free", "blake_h1.5", "blake_h3"])
-def test_uniform_normal_traction_gives_no_flow(nsub, green):
-    """Sphere centred at height h above the wall (wall at y = −h, centre at 0)."""
-    m = mesh.icosphere(nsub)
-    sl = Q.SingleLayer(green)
-    n = mesh.node_normals(m.x, m.faces)
-    u = sl.velocity(m.x, m.faces, n)
-    assert np.abs(u).max() <= 1e-3
+def test_uniform_normal_traction_gives_no_flow(green):
+    """Sphere centred at height h above the wall (wall at y = −h, centre at 0).
+
+    The exact velocity is zero; the discretisation error converges at second order
+    (measured 5.2e-3, 7.9e-4, 1.6e-4 at nsub 1, 2, 3: rates 2.7, 2.3).
+    """
+    err = []
+    for nsub in (1, 2, 3):
+        m = mesh.icosphere(nsub)
+        n = mesh.node_normals(m.x, m.faces)
+        err.append(np.abs(Q.SingleLayer(green).velocity(m.x, m.faces, n)).max())
+    assert err[2] <= 2e-4
+    rates = np.log2(np.array(err[:-1]) / np.array(err[1:]))
+    assert np.all(rates > 1.8), rates
 
 
 def _surface_case(green, nsub=1):

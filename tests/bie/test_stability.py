@@ -1,7 +1,8 @@
 """Numerical-stability stress tests: time-step limits, long runs, hard scenes.
 
-Every hard scene either runs correctly or stops with a clear error naming the
-cause; none returns NaN or a silently wrong number.
+Every hard scene below runs to its end today, and each asserts that it does (a
+regression to a blow-up fails it); the blow-up error's format is tested on a
+forced case.
 """
 import numpy as np
 import pytest
@@ -13,19 +14,18 @@ from bie.scenes.shear import run_shear
 from bie.solver import DT_FACTOR
 
 
-def _ok_or_clear_error(fn):
-    """Run; return the summary, or None if it stopped with a clear BieError."""
-    try:
-        return fn()
-    except BieError as e:
-        msg = str(e)
-        assert "step" in msg and len(msg.splitlines()) == 1, msg
-        return None
-
-
 def test_too_large_forced_dt_stops_with_named_cause():
     with pytest.raises(BlowUp, match=r"step \d+ .*(volume|area|inverted|quality|non-finite)"):
         run_shear(0.2, nsub=2, strain=5.0, dt=0.4)
+
+
+def test_blow_up_message_is_one_line_with_the_remedy():
+    with pytest.raises(BieError) as info:
+        run_shear(0.2, nsub=2, strain=5.0, dt=0.4)
+    msg = str(info.value)
+    assert len(msg.splitlines()) == 1
+    assert msg.startswith("step ") and "t = " in msg and "dt = " in msg and "volume error" in msg
+    assert "reduce the time step" in msg and "refine the mesh" in msg
 
 
 def test_very_stiff_capsule_runs():
@@ -33,24 +33,22 @@ def test_very_stiff_capsule_runs():
     assert np.isfinite(s["D"]) and 0 < s["D"] < 0.05
 
 
-def test_very_floppy_capsule_runs_or_stops_clearly():
-    s = _ok_or_clear_error(lambda: run_shear(2.0, nsub=1, strain=6.0))
-    if s is not None:
-        assert np.isfinite(s["D"]) and 0 < s["D"] < 1 and abs(s["volume_error"]) <= 1e-3
+# The hard scenes below run to the end today; a regression to a blow-up fails them.
+def test_very_floppy_capsule_runs():
+    s = run_shear(2.0, nsub=1, strain=6.0)
+    assert np.isfinite(s["D"]) and 0.5 < s["D"] < 1 and abs(s["volume_error"]) <= 1e-3
 
 
-def test_near_contact_collision_runs_or_stops_clearly():
-    s = _ok_or_clear_error(lambda: run_collide(0.2, 0.2, 0.02, nsub=1, x0=2.5, x_end=2.5,
-                                               max_strain=80.0))
-    if s is not None:
-        assert np.all(np.isfinite(s["Delta"])) and s["min_gap"] > 0
+def test_near_contact_collision_runs():
+    s = run_collide(0.2, 0.2, 0.02, nsub=1, x0=2.5, x_end=2.5, max_strain=80.0)
+    assert np.all(np.isfinite(s["Delta"])) and s["min_gap"] > 0.05
+    assert 0 < s["Delta"][0] < 1 and abs(s["volume_error"][0]) <= 1e-3
 
 
-def test_capsule_near_wall_runs_or_stops_clearly():
-    s = _ok_or_clear_error(lambda: run_migrate(0.2, 1.2, nsub=1, transient=1.0, window=1.0,
-                                               max_strain=4.0))
-    if s is not None:
-        assert np.isfinite(s["vm"]) and s["vm"] > 0 and s["min_wall_gap"] > 0
+def test_capsule_near_wall_runs():
+    s = run_migrate(0.2, 1.2, nsub=1, transient=1.0, window=1.0, max_strain=4.0)
+    assert np.isfinite(s["vm"]) and s["vm"] > 0 and s["min_wall_gap"] > 0.1
+    assert abs(s["volume_error"][0]) <= 1e-3
 
 
 @pytest.mark.slow
