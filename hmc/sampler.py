@@ -42,6 +42,7 @@ from .tables import Model, present_species
 
 DEFAULT_OBS_EVERY = 5.0  # tau_int is ~1e3 strain: denser observation only costs time
 DEFAULT_BINS = 40
+NHAT_NORMALISATION = "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a"
 
 
 def species_numbers(xf: float, n_particles: int, species) -> dict:
@@ -230,6 +231,7 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         "dhat_err": {a: float(dh_err[q]) for q, a in enumerate(sp)},
         "dhat_replicas": {a: [float(st["dhat"][q]) for _, st in res] for q, a in enumerate(sp)},
         "nhat_symmetrized": bool(symmetrize),
+        "nhat_normalisation": NHAT_NORMALISATION,
         "nhat": {"y": obs.bin_centres(model.H, n_bins).tolist(),
                  **{a: nh[q].tolist() for q, a in enumerate(sp)},
                  **{a + "_err": nh_err[q].tolist() for q, a in enumerate(sp)}},

@@ -110,6 +110,8 @@ def test_presets_share_every_key():
     (lambda c: c["figures"]["fig1"].__setitem__("render_offset", 0.7), "figures.fig1.render_offset"),
     (lambda c: c.__setitem__("xf", [0.01, 0.5, 0.99, 1]), "xf"),             # no pure stiff suspension
     (lambda c: c["migrate"]["overrides"].__setitem__("2.25", {"tol": 0.1}), "migrate.overrides.2.25"),
+    (lambda c: c["checks"].__setitem__("allow_unreliable", "yes"), "allow_unreliable"),  # not a boolean
+    (lambda c: c.pop("checks"), "checks"),                                    # the switch must be explicit
 ])
 def test_invalid_config_is_rejected_naming_the_key(project, edit, named):
     cfg = copy.deepcopy(load_preset("smoke"))

@@ -49,3 +49,5 @@ figures:
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
+checks:
+  allow_unreliable: false     # an HMC point flagged error_reliable: false fails check_outputs.py

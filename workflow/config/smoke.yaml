@@ -49,3 +49,7 @@ figures:
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
+checks:
+  # the smoke runs (2000 strain, N_p = 40) are shorter than 40 τ_int by design: check_outputs.py
+  # lists their HMC points flagged error_reliable: false as notes instead of failing
+  allow_unreliable: true

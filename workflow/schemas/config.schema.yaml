@@ -6,7 +6,7 @@ description: >
   message names the key (additionalProperties is false everywhere).
 type: object
 additionalProperties: false
-required: [preset, confinement, species, tables, bie, shape, migrate, collide, hmc, master, systems, xf, figures]
+required: [preset, confinement, species, tables, bie, shape, migrate, collide, hmc, master, systems, xf, figures, checks]
 
 $defs:
   nsub: {type: integer, minimum: 1, maximum: 5, description: "icosphere level of the capsule mesh"}
@@ -208,3 +208,15 @@ properties:
         required: [system]
         properties:
           system: {type: string}
+  checks:
+    type: object
+    additionalProperties: false
+    required: [allow_unreliable]
+    description: "what workflow/scripts/check_outputs.py accepts in a finished run"
+    properties:
+      allow_unreliable:
+        type: boolean
+        description: >
+          true: HMC points flagged error_reliable false (stationary window < 40 τ_int) are
+          listed as notes instead of failing the check; only for presets whose runs are
+          too short by design (smoke)

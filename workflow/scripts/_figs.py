@@ -17,7 +17,10 @@ plt.rcParams.update({
 COLOR = {"s": "#1f5fa8", "f": "#d2562c"}
 CASE_STYLE = {"A": dict(marker="o", ls="-"), "B": dict(marker="s", ls="--"), "C": dict(marker="^", ls=":")}
 PAIR_COLOR = {"ss": "#1f5fa8", "ff": "#d2562c", "sf": "#2a8f3c", "fs": "#8e44ad"}
-HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err"]
+HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err", "reliable",
+          "burn_in_fraction"]
+NO_FLAGS = ["", ""]  # reliable, burn_in_fraction of a row that is not an HMC estimate
+OPEN = dict(mfc="white")  # an HMC point whose error bar is not reliable is drawn open
 
 
 def species_label(meta, sp):
@@ -25,22 +28,131 @@ def species_label(meta, sp):
     return f"{s['label']} (Ca = {s['ca']:g})"
 
 
+def check_nhat(d, path):
+    """Refuse an n̂ that is not the paper's n/n0 (mean H/(H − 2a) over the accessible region).
+
+    Both the HMC bins and the master-equation cells are equal intervals of a ≤ y ≤ H − a, so
+    their plain mean must be H/(H − 2a); the figures draw n̂ as the JSONs carry it and never
+    renormalise, so a JSON of another normalisation (e.g. mean 1 there) stops the figure.
+
+    Parameters
+    ----------
+    d : dict
+        HMC point or master JSON (``H``, ``species``, ``nhat``).
+    path : str
+        Named in the error.
+    """
+    H = float(d["H"])
+    want = H / (H - 2.0)
+    for sp in d["species"]:
+        v = d["nhat"][sp]
+        got = sum(v) / len(v)
+        if abs(got - want) > 1e-6 * want:
+            raise ValueError(f"{path}: n-hat of {sp} has mean {got:.6g} over a <= y <= H - a, not H/(H - 2a) = "
+                             f"{want:.6g} (n/n0 with n0 the mean over the whole slit); regenerate it")
+
+
 def points(records):
-    """Load the HMC and master JSON of each record {system, case, xf, hmc, master}."""
+    """Load the HMC and master JSON of each record {system, case, xf, hmc, master} (n̂ checked)."""
     out = {}
     for r in records:
-        out[(r["system"], r["case"], float(r["xf"]))] = (read_json(r["hmc"]), read_json(r["master"]))
+        pair = (read_json(r["hmc"]), read_json(r["master"]))
+        for d, path in zip(pair, (r["hmc"], r["master"])):
+            check_nhat(d, path)
+        out[(r["system"], r["case"], float(r["xf"]))] = pair
     return out
 
 
+def hmc_flags(h):
+    """CSV columns ``reliable``, ``burn_in_fraction`` of an HMC point (hmc_point JSON).
+
+    Parameters
+    ----------
+    h : dict
+        The combined point: ``error_reliable`` (every replica's window >= 40 tau_int)
+        and ``burn_in_fraction`` (largest burn-in of its replicas / strain).
+
+    Returns
+    -------
+    list
+        ``["true" | "false", fraction]``.
+    """
+    return ["true" if h["error_reliable"] else "false", float(h["burn_in_fraction"])]
+
+
+def master_grid_err(m, sp):
+    """Grid error of the master equation's d̂ of ``sp`` (``dhat_grid_err``), or "" if the JSON has none."""
+    e = m.get("dhat_grid_err") or {}
+    return float(e[sp]) if sp in e else ""
+
+
 def dhat_series(pts, system, case, sp, xfs):
-    """(xf, hmc d̂, hmc err, master d̂) of species sp over the X_f where it is present."""
+    """(xf, hmc d̂, hmc err, master d̂, hmc point) of species sp over the X_f where it is present."""
     rows = []
     for x in sorted(xfs):
         h, m = pts[(system, case, x)]
         if sp in h["dhat"]:
-            rows.append((x, h["dhat"][sp], h["dhat_err"][sp], m["dhat"][sp]))
+            rows.append((x, h["dhat"][sp], h["dhat_err"][sp], m["dhat"][sp], h))
     return rows
+
+
+def errorbar_flagged(ax, x, y, yerr, reliable, label, **kw):
+    """Error bars with reliable points filled and unreliable ones open (one legend entry each kind).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    x, y, yerr : sequence of float
+    reliable : sequence of bool
+        Per point (a scalar is broadcast): False draws the marker unfilled.
+    label : str
+        Legend label; the open points get ``label + ", error unreliable"``.
+    **kw
+        Passed to :meth:`~matplotlib.axes.Axes.errorbar` (``fmt``, ``color``, ...).
+    """
+    n = len(x)
+    rel = [bool(reliable)] * n if isinstance(reliable, bool) else [bool(r) for r in reliable]
+    for want, extra, lab in ((True, {}, label), (False, OPEN, f"{label}, error unreliable")):
+        idx = [i for i in range(n) if rel[i] == want]
+        if idx:
+            ax.errorbar([x[i] for i in idx], [y[i] for i in idx], yerr=[yerr[i] for i in idx], label=lab,
+                        **{**kw, **extra})
+
+
+def unreliable_note(points):
+    """Caption note naming the HMC points flagged ``error_reliable: false``, or "" if none.
+
+    Parameters
+    ----------
+    points : iterable of (system, case, xf, hmc point JSON)
+
+    Returns
+    -------
+    str
+        E.g. "Open markers: HMC error not reliable (window < 40 tau_int): phi04 case A
+        X_f = 0.5 (burn-in 50 %); ..." grouped by system and case.
+    """
+    bad = {}
+    for system, case, x, h in points:
+        if not h["error_reliable"]:
+            bad.setdefault((system, case), {})[float(x)] = float(h["burn_in_fraction"])
+    if not bad:
+        return ""
+    parts = []
+    for (system, case), xs in sorted(bad.items()):
+        items = ", ".join(f"{x:g} ({100 * b:.0f} %)" for x, b in sorted(xs.items()))
+        parts.append(f"{system} case {case}: $X_f$ = {items}")
+    return ("Open markers: HMC error bars not reliable (stationary window < 40 $\\tau_{int}$; "
+            "burn-in fraction in brackets) at " + "; ".join(parts) + ".")
+
+
+def add_note(fig, text, width=150):
+    """Write ``text`` (wrapped) under the figure; no-op for an empty note."""
+    if text:
+        import textwrap
+
+        fig.text(0.01, -0.01, "\n".join(textwrap.wrap(text, width)), ha="left", va="top", fontsize=6,
+                 color="0.25")
 
 
 def y_over_H(y, H):

@@ -62,12 +62,14 @@ def read_json(path):
 
 
 def write_rows(path, header, rows) -> None:
-    """Long-format CSV, written atomically; refuses non-finite numbers."""
+    """Long-format CSV, written atomically; refuses non-finite numbers and rows of the wrong length."""
     path, tmp = _tmp(path)
     with open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         for r in rows:
+            if len(r) != len(header):
+                raise ValueError(f"{path}: row {r} has {len(r)} fields, header {len(header)}")
             for v in r:
                 if isinstance(v, float) and not math.isfinite(v):
                     raise ValueError(f"{path}: non-finite value in row {r}")

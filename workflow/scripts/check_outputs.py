@@ -7,26 +7,71 @@ header, only finite numbers, and the rows the figure must draw: v_m of both spec
 Δ of the four pairs (fig1); d̂ of both species by HMC and master equation for every
 system of figures.fig2, and n̂ of both species (fig2); n̂ of both species for cases A, B, C
 at every X_f of figures.fig3 (fig3); Δd̂ of both species for cases A, B, C (fig4).
+Every HMC row carries its point's ``reliable`` flag (true/false) and burn-in fraction.  An HMC
+point of the preset whose error bar is not reliable (``error_reliable: false`` in
+results/hmc/<system>/<case>/xf<X_f>.json: a stationary window shorter than 40 τ_int) fails the
+check, naming the point, unless the preset sets ``checks.allow_unreliable: true`` (the smoke
+preset, whose runs are tiny by design), in which case each such point is still listed as a note.
 Exit 0 when all hold, 1 with one line per failure otherwise.
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 from pathlib import Path
 
 import yaml
 
-HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err"]
+HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err", "reliable",
+          "burn_in_fraction"]
 
 
 def fmt(x):
     return f"{float(x):g}"
 
 
-def check(results: Path, cfg: dict) -> list[str]:
+def _number(v):
+    try:
+        return float(v)
+    except ValueError:
+        return float("nan")
+
+
+def hmc_points(results: Path, cfg: dict):
+    """(system, case, X_f, path) of every HMC point of the preset (systems x cases x xf)."""
+    return [(system, case, fmt(x), results / "hmc" / system / case / f"xf{fmt(x)}.json")
+            for system, sysm in cfg["systems"].items() for case in sysm["cases"] for x in cfg["xf"]]
+
+
+def unreliable_points(results: Path, cfg: dict):
+    """The preset's HMC points flagged ``error_reliable: false``, and problems reading them.
+
+    Returns
+    -------
+    (list of str, list of str)
+        One line per unreliable point (naming system, case, X_f, file, unreliable
+        replicas and burn-in fraction), and one per missing or unreadable point.
+    """
+    flagged, bad = [], []
+    for system, case, xf, path in hmc_points(results, cfg):
+        try:
+            h = json.loads(path.read_text())
+            ok, burn = h["error_reliable"], float(h["burn_in_fraction"])
+        except (OSError, ValueError, KeyError) as e:
+            bad.append(f"{path}: HMC point missing or without error_reliable/burn_in_fraction ({e})")
+            continue
+        if not ok:
+            flagged.append(f"HMC point {system} case {case} X_f = {xf} ({path}) has error_reliable false "
+                           f"(stationary window < 40 tau_int in replicas {h.get('unreliable_replicas')}; "
+                           f"burn-in {100 * burn:.0f} % of the run)")
+    return flagged, bad
+
+
+def check(results: Path, cfg: dict, notes: list | None = None) -> list[str]:
+    """Problems of a finished run (one line each); notes (allowed unreliable points) go to ``notes``."""
     bad = []
     rows = {}
     for n in (1, 2, 3, 4):
@@ -49,14 +94,16 @@ def check(results: Path, cfg: dict) -> list[str]:
         if len(rows[n]) < 10:
             bad.append(f"{csvf}: only {len(rows[n])} rows")
         for i, x in enumerate(rows[n], start=2):
-            for k in ("x", "value", "err"):
-                try:
-                    v = float(x[k])
-                except ValueError:
-                    v = float("nan")
-                if not math.isfinite(v):
+            hmc = x["method"] == "HMC"
+            # err: HMC statistical error (always), master grid error or nothing (empty) otherwise
+            for k in ("x", "value", "err") + (("burn_in_fraction",) if hmc else ()):
+                if k == "err" and not hmc and x[k] == "":
+                    continue
+                if not math.isfinite(_number(x[k])):
                     bad.append(f"{csvf}: line {i}: {k} = {x[k]!r} is not a finite number")
                     break
+            if hmc and x["reliable"] not in ("true", "false"):
+                bad.append(f"{csvf}: line {i}: HMC row with reliable = {x['reliable']!r} (want true or false)")
 
     def need(n, what, **sel):
         got = [x for x in rows.get(n, []) if all(x[k] == v for k, v in sel.items())]
@@ -88,6 +135,15 @@ def check(results: Path, cfg: dict) -> list[str]:
             for m in ("HMC", "master"):
                 need(4, f"delta_dhat of {sp}, case {case}, {m}", quantity="delta_dhat", case=case, species=sp,
                      method=m)
+    allow = bool(cfg.get("checks", {}).get("allow_unreliable", False))
+    flagged, unread = unreliable_points(results, cfg)
+    bad += unread
+    for line in flagged:
+        if allow:
+            if notes is not None:
+                notes.append(line + "; allowed by checks.allow_unreliable")
+        else:
+            bad.append(line + ": run longer (hmc.strain) or more replicas")
     return bad
 
 
@@ -97,7 +153,10 @@ def main(argv=None) -> int:
     ap.add_argument("--configfile", type=Path, default=Path("workflow/config/fast.yaml"))
     a = ap.parse_args(argv)
     cfg = yaml.safe_load(a.configfile.read_text())
-    bad = check(a.results, cfg)
+    notes = []
+    bad = check(a.results, cfg, notes)
+    for b in notes:
+        print(f"check_outputs: note: {b}")
     for b in bad:
         print(f"check_outputs: {b}")
     n = sum(1 for k in (1, 2, 3, 4) if (a.results / f"fig{k}.csv").is_file())

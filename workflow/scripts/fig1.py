@@ -100,5 +100,5 @@ ax.set_title(rf"(e) s–f collision at $\delta$ = {meta['fig1']['render_offset']
 rows.append(["e", "min_gap", "bie", "", "", "sf", "", "delta", float(meta["fig1"]["render_offset"]), float(gap), 0.0])
 fig.tight_layout()
 atomic_savefig(fig, sm.output.pdf, dpi=300)
-write_rows(sm.output.csv, F.HEADER, rows)
+write_rows(sm.output.csv, F.HEADER, [r + F.NO_FLAGS for r in rows])  # bie rows: no HMC flags
 log(f"wrote {sm.output.pdf} ({len(rows)} rows), rendering at strain {t_close:.2f}, gap {gap:.3f}")

@@ -1,5 +1,9 @@
 """Fig. 2: d̂ of both species against X_f (HMC ± error, master equation) for each system;
-n̂ of stiff and floppy at one X_f.  Reads hmc_point / master JSON, draws, writes PDF + CSV."""
+n̂ = n/n0 of stiff and floppy at one X_f (n0 the species' mean density over the whole slit, as
+the JSONs carry it: mean H/(H − 2a) over the accessible region).  Reads hmc_point / master JSON,
+draws, writes PDF + CSV.  HMC points flagged ``error_reliable: false`` are drawn open and named
+in the note under the figure; the CSV carries the flag, the burn-in fraction and, where the
+master JSON has it, the master equation's grid error (``dhat_grid_err``) as its ``err``."""
 from _wf import Log, atomic_savefig, write_rows
 
 sm = snakemake  # noqa: F821
@@ -12,7 +16,7 @@ meta = sm.params.meta
 pts = F.points(sm.params.records)
 systems = meta["fig2"]["systems"]
 nsys, nsx = meta["fig2"]["nhat_system"], float(meta["fig2"]["nhat_xf"])
-rows = []
+rows, drawn = [], {}
 fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 5.2), squeeze=False)
 for k, system in enumerate(systems):
     ax = axes[0, k]
@@ -20,12 +24,16 @@ for k, system in enumerate(systems):
     xfs = sorted({x for (s, c, x) in pts if s == system and c == "A"})
     for sp in ("s", "f"):
         ser = F.dhat_series(pts, system, "A", sp, xfs)
-        x, d, e, m = zip(*ser)
-        ax.errorbar(x, d, yerr=e, fmt="o", color=F.COLOR[sp], capsize=2, label=f"{F.species_label(meta, sp)}, HMC")
+        x, d, e, m, h = zip(*ser)
+        F.errorbar_flagged(ax, x, d, e, [p["error_reliable"] for p in h], f"{F.species_label(meta, sp)}, HMC",
+                           fmt="o", color=F.COLOR[sp], capsize=2)
         ax.plot(x, m, "-", color=F.COLOR[sp], alpha=0.8, label=f"{F.species_label(meta, sp)}, master eq.")
-        for xi, di, ei, mi in ser:
-            rows.append([f"{'abcd'[k]}", "dhat", "HMC", system, "A", sp, xi, "xf", xi, di, ei])
-            rows.append([f"{'abcd'[k]}", "dhat", "master", system, "A", sp, xi, "xf", xi, mi, 0.0])
+        for xi, di, ei, mi, hi in ser:
+            drawn[(system, "A", xi)] = hi
+            mp = pts[(system, "A", xi)][1]
+            rows.append([f"{'abcd'[k]}", "dhat", "HMC", system, "A", sp, xi, "xf", xi, di, ei] + F.hmc_flags(hi))
+            rows.append([f"{'abcd'[k]}", "dhat", "master", system, "A", sp, xi, "xf", xi, mi,
+                         F.master_grid_err(mp, sp)] + F.NO_FLAGS)
     ax.set_xlabel(r"floppy number fraction $X_f$")
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
@@ -33,18 +41,20 @@ for k, system in enumerate(systems):
     ax.set_xlim(-0.03, 1.03)
     ax.legend(loc="best")
 h, m = pts[(nsys, "A", nsx)]
+drawn[(nsys, "A", nsx)] = h
 H = h["H"]
 for k, sp in enumerate(("s", "f")):
     ax = axes[1, k]
     yh = F.y_over_H(h["nhat"]["y"], H)
-    ax.errorbar(yh, h["nhat"][sp], yerr=h["nhat"][sp + "_err"], fmt="o", ms=2.5, color=F.COLOR[sp], capsize=1.5,
-                label=f"{F.species_label(meta, sp)}, HMC")
+    F.errorbar_flagged(ax, yh, h["nhat"][sp], h["nhat"][sp + "_err"], bool(h["error_reliable"]),
+                       f"{F.species_label(meta, sp)}, HMC", fmt="o", ms=2.5, color=F.COLOR[sp], capsize=1.5)
     ym = F.y_over_H(m["nhat"]["y"], H)
     ax.plot(ym, m["nhat"][sp], "-", color="k", lw=1.0, label="master eq.")
+    ax.axhline(H / (H - 2.0), color="0.5", lw=0.6, ls=":", label=r"uniform over $a \leq y \leq H - a$")
     for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
-        rows.append(["cd"[k], "nhat", "HMC", nsys, "A", sp, nsx, "y/H", y, v, e])
+        rows.append(["cd"[k], "nhat", "HMC", nsys, "A", sp, nsx, "y/H", y, v, e] + F.hmc_flags(h))
     for y, v in zip(ym, m["nhat"][sp]):
-        rows.append(["cd"[k], "nhat", "master", nsys, "A", sp, nsx, "y/H", y, v, 0.0])
+        rows.append(["cd"[k], "nhat", "master", nsys, "A", sp, nsx, "y/H", y, v, ""] + F.NO_FLAGS)
     ax.set_xlabel(r"wall-normal position $y/H$ (–)")
     ax.set_ylabel(rf"$\hat n_{sp}(y) = n_{sp}/n_0^{sp}$ (–)")
     ax.set_title(f"({'cd'[k]}) {meta['species'][sp]['label']}, $X_f$ = {nsx:g}, $\\phi_v$ = "
@@ -55,6 +65,8 @@ for ax in axes[1, 2:]:
     ax.set_visible(False)
 fig.suptitle(f"Mean distance from the centreline and density profiles ({meta['preset']} preset)", fontsize=8)
 fig.tight_layout()
+note = F.unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
+F.add_note(fig, note)
 atomic_savefig(fig, sm.output.pdf)
 write_rows(sm.output.csv, F.HEADER, rows)
-log(f"wrote {sm.output.pdf} and {len(rows)} rows")
+log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))

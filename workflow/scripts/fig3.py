@@ -1,5 +1,7 @@
-"""Fig. 3: n̂ of stiff (top) and floppy (bottom) at the X_f of figures.fig3.xf, cases A, B, C
-(HMC ± error, master equation).  Writes PDF + CSV."""
+"""Fig. 3: n̂ = n/n0 of stiff (top) and floppy (bottom) at the X_f of figures.fig3.xf, cases A, B, C
+(HMC ± error, master equation), as the JSONs carry it (n0 the species' mean density over the whole
+slit).  HMC points flagged ``error_reliable: false`` are drawn open and named in the note under
+the figure.  Writes PDF + CSV (with the flag and burn-in fraction of every HMC row)."""
 from _wf import Log, atomic_savefig, write_rows
 
 sm = snakemake  # noqa: F821
@@ -16,36 +18,43 @@ CASE_TEXT = {"A": "full model", "B": "only heterogeneous collisions differ",
              "C": "only migration velocities differ"}
 shades = {x: a for x, a in zip(xfs, ["-", "--", ":", "-."])}
 marks = {x: mk for x, mk in zip(xfs, ["o", "s", "^", "v"])}
-rows = []
+rows, drawn = [], {}
 fig, axes = plt.subplots(2, 3, figsize=(7.2, 4.6), sharex=True, sharey="row")
 for j, case in enumerate(("A", "B", "C")):
     for i, sp in enumerate(("s", "f")):
         ax = axes[i, j]
         for x in xfs:
             h, m = pts[(system, case, x)]
+            drawn[(system, case, x)] = h
             H = h["H"]
             yh = F.y_over_H(h["nhat"]["y"], H)
-            ax.errorbar(yh, h["nhat"][sp], yerr=h["nhat"][sp + "_err"], fmt=marks[x], ms=2.2, capsize=1,
-                        color=F.COLOR[sp], alpha=0.35 + 0.65 * (x == xfs[0]) if len(xfs) > 1 else 1,
-                        label=f"HMC, $X_f$ = {x:g}")
+            F.errorbar_flagged(ax, yh, h["nhat"][sp], h["nhat"][sp + "_err"], bool(h["error_reliable"]),
+                               f"HMC, $X_f$ = {x:g}", fmt=marks[x], ms=2.2, capsize=1, color=F.COLOR[sp],
+                               alpha=0.35 + 0.65 * (x == xfs[0]) if len(xfs) > 1 else 1)
             ym = F.y_over_H(m["nhat"]["y"], H)
             ax.plot(ym, m["nhat"][sp], shades[x], color="k", lw=0.9, label=f"master eq., $X_f$ = {x:g}")
             for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
-                rows.append(["abcdef"[3 * i + j], "nhat", "HMC", system, case, sp, x, "y/H", y, v, e])
+                rows.append(["abcdef"[3 * i + j], "nhat", "HMC", system, case, sp, x, "y/H", y, v, e]
+                            + F.hmc_flags(h))
             for y, v in zip(ym, m["nhat"][sp]):
-                rows.append(["abcdef"[3 * i + j], "nhat", "master", system, case, sp, x, "y/H", y, v, 0.0])
+                rows.append(["abcdef"[3 * i + j], "nhat", "master", system, case, sp, x, "y/H", y, v, ""]
+                            + F.NO_FLAGS)
+        ax.axhline(H / (H - 2.0), color="0.5", lw=0.6, ls=":")
         ax.set_title(f"({'abcdef'[3 * i + j]}) case {case}" + (f": {CASE_TEXT[case]}" if i == 0 else ""),
                      fontsize=6.5)
         if i == 1:
             ax.set_xlabel(r"wall-normal position $y/H$ (–)")
         if j == 0:
-            ax.set_ylabel(rf"$\hat n_{sp}(y)$, {F.species_label(meta, sp)} (–)")
+            ax.set_ylabel(rf"$\hat n_{sp} = n_{sp}/n_0^{sp}$, {F.species_label(meta, sp)} (–)")
         ax.set_xlim(0, 1)
         ax.legend(loc="upper center", fontsize=5.5)
 sysm = meta["systems"][system]
 fig.suptitle(f"Number density of stiff (top) and floppy (bottom) capsules; $\\phi_v$ = {sysm['phi_v']:g} "
-             f"($n_0$ = {sysm['n0']:g} $a^{{-2}}$, $\\xi$ = {sysm['xi']:g}), {meta['preset']} preset", fontsize=8)
+             f"($n_0$ = {sysm['n0']:g} $a^{{-2}}$, $\\xi$ = {sysm['xi']:g}), {meta['preset']} preset; dotted: "
+             f"uniform over $a \\leq y \\leq H - a$, $H/(H - 2a)$", fontsize=7)
 fig.tight_layout()
+note = F.unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
+F.add_note(fig, note)
 atomic_savefig(fig, sm.output.pdf)
 write_rows(sm.output.csv, F.HEADER, rows)
-log(f"wrote {sm.output.pdf} and {len(rows)} rows")
+log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))

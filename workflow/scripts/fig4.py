@@ -1,5 +1,11 @@
 """Fig. 4: Δd̂ = d̂(mixture) − d̂(pure suspension of the same species, same case) against X_f,
-stiff (a) and floppy (b), cases A, B, C (HMC ± error via hmc.observables.delta_dhat; master eq.)."""
+stiff (a) and floppy (b), cases A, B, C (HMC ± error via hmc.observables.delta_dhat; master eq.).
+A Δd̂ is reliable when both its HMC points are (``error_reliable``); an unreliable one is drawn open
+and named in the note under the figure; cases differ by marker and line style.  The CSV carries
+the flag, the larger burn-in fraction of the two points and, where both master JSONs have
+``dhat_grid_err``, the master Δd̂'s grid error (in quadrature)."""
+import math
+
 from _wf import Log, atomic_savefig, write_rows
 
 sm = snakemake  # noqa: F821
@@ -13,7 +19,7 @@ meta = sm.params.meta
 pts = F.points(sm.params.records)
 system = meta["fig4"]["system"]
 PURE = {"s": 0.0, "f": 1.0}
-rows = []
+rows, drawn = [], {}
 fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
 for k, sp in enumerate(("s", "f")):
     ax = axes[k]
@@ -21,15 +27,23 @@ for k, sp in enumerate(("s", "f")):
         xfs = sorted({x for (s, c, x) in pts if s == system and c == case})
         hp, mp = pts[(system, case, PURE[sp])]
         ser = [r for r in F.dhat_series(pts, system, case, sp, xfs)]
-        xs, dd, ee, mm = [], [], [], []
-        for x, d, e, m in ser:
+        xs, dd, ee, mm, rel = [], [], [], [], []
+        for x, d, e, m, h in ser:
             v, err = delta_dhat(d, e, hp["dhat"][sp], hp["dhat_err"][sp])
-            xs.append(x), dd.append(float(v)), ee.append(err), mm.append(m - mp["dhat"][sp])
-            rows.append(["ab"[k], "delta_dhat", "HMC", system, case, sp, x, "xf", x, float(v), err])
-            rows.append(["ab"[k], "delta_dhat", "master", system, case, sp, x, "xf", x, m - mp["dhat"][sp], 0.0])
+            ok = bool(h["error_reliable"] and hp["error_reliable"])
+            burn = max(float(h["burn_in_fraction"]), float(hp["burn_in_fraction"]))
+            drawn[(system, case, x)] = h
+            drawn[(system, case, PURE[sp])] = hp
+            ge_mix, ge_pure = F.master_grid_err(pts[(system, case, x)][1], sp), F.master_grid_err(mp, sp)
+            gerr = float(math.hypot(ge_mix, ge_pure)) if "" not in (ge_mix, ge_pure) else ""
+            xs.append(x), dd.append(float(v)), ee.append(err), mm.append(m - mp["dhat"][sp]), rel.append(ok)
+            flags = ["true" if ok else "false", burn]
+            rows.append(["ab"[k], "delta_dhat", "HMC", system, case, sp, x, "xf", x, float(v), err] + flags)
+            rows.append(["ab"[k], "delta_dhat", "master", system, case, sp, x, "xf", x, m - mp["dhat"][sp], gerr]
+                        + F.NO_FLAGS)
         st = F.CASE_STYLE[case]
-        ax.errorbar(xs, dd, yerr=ee, fmt=st["marker"], color=F.COLOR[sp], capsize=2, mfc="white" if case != "A" else None,
-                    label=f"case {case}, HMC")
+        F.errorbar_flagged(ax, xs, dd, ee, rel, f"case {case}, HMC", fmt=st["marker"], color=F.COLOR[sp],
+                           capsize=2)
         ax.plot(xs, mm, st["ls"], color=F.COLOR[sp], lw=1.0, label=f"case {case}, master eq.")
     ax.axhline(0, color="0.5", lw=0.6)
     ax.set_xlabel(r"floppy number fraction $X_f$")
@@ -42,6 +56,8 @@ fig.suptitle(f"Segregation relative to the pure suspensions; $\\phi_v$ = {sysm['
              f"$a^{{-2}}$, $\\xi$ = {sysm['xi']:g}); cases A full, B heterogeneous collisions only, "
              f"C migration only ({meta['preset']} preset)", fontsize=7)
 fig.tight_layout()
+note = F.unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
+F.add_note(fig, note)
 atomic_savefig(fig, sm.output.pdf)
 write_rows(sm.output.csv, F.HEADER, rows)
-log(f"wrote {sm.output.pdf} and {len(rows)} rows")
+log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))

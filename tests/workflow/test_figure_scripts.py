@@ -1,0 +1,313 @@
+"""The workflow's glue scripts run in-process on hand-made JSONs (no Snakemake): the HMC point
+keeps its replicas' quality flags, the figures draw an unreliable point open and write the flags
+and the master equation's grid error to their CSV, n̂ is drawn as the JSONs carry it (the paper's
+n/n0), and check_outputs.py refuses a run with an unreliable point unless the preset allows it."""
+from __future__ import annotations
+
+import copy
+import csv
+import importlib.util
+import json
+import runpy
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import yaml
+
+from .conftest import ROOT, load_preset
+
+SCRIPTS = ROOT / "workflow" / "scripts"
+H = 2 / 0.197
+HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err", "reliable",
+          "burn_in_fraction"]
+
+
+@pytest.fixture
+def scripts(monkeypatch):
+    """workflow/scripts importable; the jobs' stderr redirection and thread caps kept out of pytest."""
+    monkeypatch.syspath_prepend(str(SCRIPTS))
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        monkeypatch.setenv(var, "1")
+    import _wf
+
+    monkeypatch.setattr(_wf.Log, "redirect_stderr", lambda self: self)
+    return SCRIPTS
+
+
+class _Output(list):
+    def __init__(self, items=(), **named):
+        super().__init__(items or named.values())
+        self.__dict__.update(named)
+
+
+def _run(name, **sm):
+    return runpy.run_path(str(SCRIPTS / name), init_globals={"snakemake": SimpleNamespace(**sm)})
+
+
+def _uniform(n):
+    return [H / (H - 2.0)] * n
+
+
+def _hmc_point(species, reliable=True, burn=0.1, dhat=0.5, bins=10):
+    y = list(np.linspace(1, H - 1, 2 * bins + 1)[1::2])
+    return {"model": "hmc", "species": species, "H": H, "dhat": {a: dhat + 0.1 * q for q, a in enumerate(species)},
+            "dhat_err": {a: 0.01 for a in species},
+            "nhat": {"y": y, **{a: _uniform(bins) for a in species}, **{a + "_err": [0.02] * bins for a in species}},
+            "error_reliable": reliable, "burn_in_fraction": burn}
+
+
+def _master(species, grid_err=None, cells=16):
+    d = {"model": "master", "species": species, "H": H, "dhat": {a: 0.48 + 0.1 * q for q, a in enumerate(species)},
+         "nhat": {"y": list(np.linspace(1, H - 1, 2 * cells + 1)[1::2]), **{a: _uniform(cells) for a in species}}}
+    if grid_err is not None:
+        d["dhat_grid_err"] = {a: grid_err for a in species}
+    return d
+
+
+def _species(xf):
+    return ["s"] if xf == 0 else ["f"] if xf == 1 else ["s", "f"]
+
+
+def test_hmc_point_keeps_the_replicas_flags_and_nhat(scripts, tmp_path, syn_tables_dir):
+    """Issue 10.6: the combined point carries error_reliable (false if any replica is), the
+    unreliable replicas and the largest burn-in fraction; n̂ is combined without renormalising."""
+    from hmc import sampler
+    from hmc import tables as tb
+
+    m = tb.suspension(tb.load_tables(syn_tables_dir, 0.197), 0.5, 0.23)
+    reps = []
+    for r, (ok, burn) in enumerate(((True, 0.1), (False, 0.3))):
+        d = sampler.run(m, 0.026, 20, strain=400, seed=r + 1, obs_every=2.0, n_bins=10)
+        d["error_reliable"], d["burn_in"]["max_fraction"], d["replica"] = ok, burn, r
+        p = tmp_path / f"r{r}.json"
+        p.write_text(json.dumps(d))
+        reps.append(str(p))
+    w = SimpleNamespace(system="phi04", case="A", xf="0.5")
+    for inputs, reliable, bad, burn in ((reps, False, [1], 0.3), (reps[:1], True, [], 0.1)):
+        out = tmp_path / "point.json"
+        _run("hmc_point.py", input=inputs, output=[str(out)], log=[str(tmp_path / "p.log")], threads=1, wildcards=w)
+        p = json.loads(out.read_text())
+        assert p["error_reliable"] is reliable and p["unreliable_replicas"] == bad
+        assert p["burn_in_fraction"] == pytest.approx(burn)
+        for a in ("s", "f"):
+            assert np.mean(p["nhat"][a]) == pytest.approx(H / (H - 2.0))  # n/n0, as the replicas carry it
+        assert ("not reliable" in (tmp_path / "p.log").read_text()) is not reliable
+
+
+@pytest.fixture
+def syn_tables_dir(tmp_path_factory):
+    from hmc import tables as tb
+
+    return tb.synthetic_tables(tmp_path_factory.mktemp("syn"))
+
+
+def _fig2_inputs(tmp_path, unreliable=("phi04", 0.5), grid_err={"phi04": 2e-4}):
+    meta = dict(preset="smoke", confinement=0.197, species={"s": {"ca": 0.2, "label": "stiff"},
+                                                             "f": {"ca": 0.5, "label": "floppy"}},
+                systems={"phi04": {"n0": 0.026, "xi": 0.23, "phi_v": 0.04}, "phi12": {"n0": 0.093, "xi": 0.63,
+                                                                                    "phi_v": 0.12}},
+                fig2={"systems": ["phi04", "phi12"], "nhat_system": "phi04", "nhat_xf": 0.5})
+    records = []
+    for system in ("phi04", "phi12"):
+        for x in (0.0, 0.5, 1.0):
+            bad = (system, x) == unreliable
+            h = _hmc_point(_species(x), reliable=not bad, burn=0.4 if bad else 0.05)
+            mm = _master(_species(x), grid_err.get(system))
+            rec = dict(system=system, case="A", xf=x, hmc=str(tmp_path / f"h_{system}_{x}.json"),
+                       master=str(tmp_path / f"m_{system}_{x}.json"))
+            Path(rec["hmc"]).write_text(json.dumps(h))
+            Path(rec["master"]).write_text(json.dumps(mm))
+            records.append(rec)
+    return meta, records
+
+
+def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_path):
+    """Issue 10.6: the point flagged error_reliable false is drawn open (unfilled marker) and named
+    in the note; the CSV has its flag and burn-in fraction, and the master grid error where known."""
+    meta, records = _fig2_inputs(tmp_path)
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    g = _run("fig2.py", params=SimpleNamespace(meta=meta, records=records), output=out,
+             log=[str(tmp_path / "fig2.log")])
+    with open(out.csv, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == HEADER
+    hmc = [r for r in rows if r["method"] == "HMC" and r["quantity"] == "dhat"]
+    assert {(r["system"], r["xf"]) for r in hmc if r["reliable"] == "false"} == {("phi04", "0.5")}
+    assert all(r["reliable"] == "true" for r in hmc if (r["system"], r["xf"]) != ("phi04", "0.5"))
+    assert {float(r["burn_in_fraction"]) for r in hmc if r["reliable"] == "false"} == {0.4}
+    nh = [r for r in rows if r["method"] == "HMC" and r["quantity"] == "nhat"]
+    assert nh and all(r["reliable"] == "false" for r in nh)  # the n̂ panels show the same point
+    master = [r for r in rows if r["method"] == "master" and r["quantity"] == "dhat"]
+    assert {float(r["err"]) for r in master if r["system"] == "phi04"} == {2e-4}
+    assert {r["err"] for r in master if r["system"] == "phi12"} == {""}  # no grid error in that JSON
+    # drawn open: the unreliable point is its own errorbar set with an unfilled marker
+    ax = g["axes"][0, 0]
+    open_, filled = [], []
+    for c in ax.containers:
+        line = c.lines[0]
+        (open_ if line.get_markerfacecolor() in ("white", (1.0, 1.0, 1.0, 1.0)) else filled).append(line)
+    assert [list(line.get_xdata()) for line in open_] == [[0.5], [0.5]]  # stiff and floppy at X_f = 0.5
+    assert all(0.5 not in list(line.get_xdata()) for line in filled)
+    assert all(c.lines[0].get_markerfacecolor() != "white" for c in g["axes"][0, 1].containers)  # phi12
+    note = " ".join(t.get_text() for t in g["fig"].texts)
+    assert "phi04 case A: $X_f$ = 0.5 (40 %)" in note and "phi12" not in note
+
+
+def test_fig2_with_reliable_points_has_no_open_marker_and_no_note(scripts, tmp_path):
+    meta, records = _fig2_inputs(tmp_path, unreliable=None)
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    g = _run("fig2.py", params=SimpleNamespace(meta=meta, records=records), output=out,
+             log=[str(tmp_path / "fig2.log")])
+    for ax in g["axes"].flat:
+        assert all(c.lines[0].get_markerfacecolor() != "white" for c in ax.containers)
+    assert not [t for t in g["fig"].texts if "Open markers" in t.get_text()]
+
+
+def test_figures_refuse_an_nhat_that_is_not_n_over_n0(scripts, tmp_path):
+    """Issue 10.1: the figures draw n̂ as the JSONs carry it; one renormalised to mean 1 over the
+    accessible region (the old convention) stops the figure, naming the file."""
+    import _figs
+
+    good = _master(["s", "f"])
+    _figs.check_nhat(good, "m.json")
+    old = copy.deepcopy(good)
+    old["nhat"]["f"] = [1.0] * len(old["nhat"]["f"])
+    with pytest.raises(ValueError, match=r"m\.json: n-hat of f has mean 1 "):
+        _figs.check_nhat(old, "m.json")
+
+
+# ---- check_outputs.py ----
+
+def _check_outputs():
+    spec = importlib.util.spec_from_file_location("check_outputs", SCRIPTS / "check_outputs.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _fake_results(res: Path, cfg: dict, unreliable=()):
+    """Figures, figure CSVs and HMC point JSONs that pass every other check of check_outputs.py."""
+    fmt = _check_outputs().fmt
+    res.mkdir(parents=True, exist_ok=True)
+    rows = {n: [] for n in (1, 2, 3, 4)}
+
+    def add(n, quantity, method, system, case, species, xf, flags):
+        for k in range(3):
+            rows[n].append(["a", quantity, method, system, case, species, xf, "x", str(k), str(0.1 * k + 0.3),
+                            "0.01" if method == "HMC" else ""] + flags)
+
+    hmc_flags = ["true", "0.1"]
+    for sp in ("s", "f"):
+        add(1, "vm", "bie", "", "", sp, "", ["", ""])
+    for p in ("ss", "ff", "sf", "fs"):
+        add(1, "Delta", "bie", "", "", p, "", ["", ""])
+    f = cfg["figures"]
+    for sp in ("s", "f"):
+        for m in ("HMC", "master"):
+            fl = hmc_flags if m == "HMC" else ["", ""]
+            for system in f["fig2"]["systems"]:
+                add(2, "dhat", m, system, "A", sp, "0.5", fl)
+            add(2, "nhat", m, f["fig2"]["nhat_system"], "A", sp, fmt(f["fig2"]["nhat_xf"]), fl)
+            for case in ("A", "B", "C"):
+                for x in f["fig3"]["xf"]:
+                    add(3, "nhat", m, f["fig3"]["system"], case, sp, fmt(x), fl)
+                add(4, "delta_dhat", m, f["fig4"]["system"], case, sp, "0.5", fl)
+    for n, rr in rows.items():
+        (res / f"fig{n}.pdf").write_bytes(b"%PDF-" + b"x" * 6000)
+        with open(res / f"fig{n}.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(HEADER)
+            w.writerows(rr)
+    (res / "fig1_collision.png").write_bytes(b"p" * 3000)
+    for system, s in cfg["systems"].items():
+        for case in s["cases"]:
+            for x in cfg["xf"]:
+                bad = (system, case, float(x)) in unreliable
+                p = res / "hmc" / system / case / f"xf{fmt(x)}.json"
+                p.parent.mkdir(parents=True, exist_ok=True)
+                p.write_text(json.dumps({"error_reliable": not bad, "burn_in_fraction": 0.5 if bad else 0.02,
+                                         "unreliable_replicas": [1] if bad else []}))
+
+
+@pytest.mark.parametrize("allow", [False, True])
+def test_check_outputs_names_an_unreliable_point_and_fails_unless_allowed(tmp_path, allow):
+    """Issue 10.6: one HMC point flagged error_reliable false fails the check with one line naming it
+    (system, case, X_f, file, burn-in); checks.allow_unreliable (smoke) turns it into a note."""
+    co = _check_outputs()
+    cfg = load_preset("smoke")
+    res = tmp_path / "results"
+    _fake_results(res, cfg)
+    assert co.check(res, cfg) == []  # all reliable: nothing to report
+    _fake_results(res, cfg, unreliable={("phi04", "B", 0.99)})
+    cfg["checks"]["allow_unreliable"] = allow
+    notes = []
+    bad = co.check(res, cfg, notes)
+    lines = notes if allow else bad
+    assert (bad == []) is allow and len(lines) == 1
+    assert "HMC point phi04 case B X_f = 0.99" in lines[0] and "xf0.99.json" in lines[0]
+    assert "burn-in 50 %" in lines[0]
+    cfgfile = tmp_path / "c.yaml"
+    cfgfile.write_text(yaml.safe_dump(cfg))
+    assert co.main(["--results", str(res), "--configfile", str(cfgfile)]) == (0 if allow else 1)
+
+
+def test_check_outputs_refuses_old_csv_and_missing_flags(tmp_path):
+    co = _check_outputs()
+    cfg = load_preset("smoke")
+    res = tmp_path / "results"
+    _fake_results(res, cfg)
+    # an HMC row without a reliable flag, and a point JSON without error_reliable
+    t = (res / "fig3.csv").read_text().splitlines()
+    i = next(k for k, line in enumerate(t) if ",HMC," in line)
+    t[i] = t[i].replace(",true,", ",,")
+    (res / "fig3.csv").write_text("\n".join(t) + "\n")
+    (res / "hmc/phi12/A/xf0.5.json").write_text("{}")
+    bad = co.check(res, cfg)
+    assert any("fig3.csv: line" in b and "reliable" in b for b in bad), bad
+    assert any("phi12/A/xf0.5.json" in b and "error_reliable" in b for b in bad), bad
+
+
+def test_smoke_is_the_only_preset_allowing_unreliable_points():
+    assert load_preset("smoke")["checks"]["allow_unreliable"] is True
+    for p in ("fast", "paper"):
+        assert load_preset(p)["checks"]["allow_unreliable"] is False
+
+
+def test_fig3_fig4_flag_what_they_draw(scripts, tmp_path):
+    """Issue 10.6: Δd̂ (fig4) is unreliable when its mixture or its pure-suspension point is; fig3
+    flags only the points it draws, and its master rows carry no error."""
+    meta = dict(preset="smoke", confinement=0.197, species={"s": {"ca": 0.2, "label": "stiff"},
+                                                             "f": {"ca": 0.5, "label": "floppy"}},
+                systems={"phi04": {"n0": 0.026, "xi": 0.23, "phi_v": 0.04}},
+                fig3={"system": "phi04", "xf": [0.01, 0.99]}, fig4={"system": "phi04"})
+    records = []
+    for case in ("A", "B", "C"):
+        for x in (0.0, 0.01, 0.99, 1.0):
+            bad = (case, x) == ("B", 0.0)  # the pure stiff suspension of case B
+            rec = dict(system="phi04", case=case, xf=x, hmc=str(tmp_path / f"h{case}{x}.json"),
+                       master=str(tmp_path / f"m{case}{x}.json"))
+            Path(rec["hmc"]).write_text(json.dumps(_hmc_point(_species(x), reliable=not bad, burn=0.3 if bad else 0.0,
+                                                              dhat=0.4 + 0.1 * x)))
+            Path(rec["master"]).write_text(json.dumps(_master(_species(x), 1e-4)))
+            records.append(rec)
+    rows = {}
+    for n in (3, 4):
+        out = _Output(pdf=str(tmp_path / f"fig{n}.pdf"), csv=str(tmp_path / f"fig{n}.csv"))
+        g = _run(f"fig{n}.py", params=SimpleNamespace(meta=meta, records=records), output=out,
+                 log=[str(tmp_path / f"fig{n}.log")])
+        with open(out.csv, newline="") as fh:
+            rows[n] = list(csv.DictReader(fh))
+        assert list(rows[n][0]) == HEADER
+    hmc4 = [r for r in rows[4] if r["method"] == "HMC"]
+    flagged = {(r["case"], r["species"]) for r in hmc4 if r["reliable"] == "false"}
+    assert flagged == {("B", "s")}
+    assert {float(r["burn_in_fraction"]) for r in hmc4 if r["reliable"] == "false"} == {0.3}
+    m4 = [r for r in rows[4] if r["method"] == "master"]
+    assert m4 and all(float(r["err"]) == pytest.approx(np.hypot(1e-4, 1e-4)) for r in m4)
+    ax = g["axes"][0]  # fig4 (a): stiff; the case-B points are open, cases A and C filled
+    open_labels = {c.get_label() for c in ax.containers if c.lines[0].get_markerfacecolor() == "white"}
+    assert open_labels == {"case B, HMC, error unreliable"}
+    assert all(r["reliable"] == "true" for r in rows[3] if r["method"] == "HMC")
+    assert {r["err"] for r in rows[3] if r["method"] == "master"} == {""}
