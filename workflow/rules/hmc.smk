@@ -46,7 +46,8 @@ rule hmc:
 
 
 rule hmc_point:
-    """The replicas of one point combined (mean, batch-means error)."""
+    """The replicas of one point combined (mean, batch-means error), with their quality flags
+    (error_reliable, unreliable_replicas, burn_in_fraction) for the figures and check_outputs.py."""
     input:
         expand("results/hmc/{{system}}/{{case}}/xf{{xf}}/r{r}.json", r=REPLICAS),
     output:

@@ -49,7 +49,8 @@ def check_nhat(d, path):
         got = sum(v) / len(v)
         if abs(got - want) > 1e-6 * want:
             raise ValueError(f"{path}: n-hat of {sp} has mean {got:.6g} over a <= y <= H - a, not H/(H - 2a) = "
-                             f"{want:.6g} (n/n0 with n0 the mean over the whole slit); regenerate it")
+                             f"{want:.6g} (n/n0 with n0 the mean over the whole slit); made by an older hmc? regenerate "
+                             f"it: snakemake ... --forcerun hmc master")
 
 
 def points(records):

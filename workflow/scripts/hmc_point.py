@@ -22,7 +22,7 @@ out = {k: runs[0][k] for k in ("model", "species", "xf", "xf_actual", "numbers",
                                "delta_cut", "n_particles", "strain", "obs_every")}
 out.update(system=sm.wildcards.system, replicas=len(runs), seeds=[r["seed"] for r in runs],
            dhat={}, dhat_err={}, dhat_replicas={}, nhat={"y": runs[0]["nhat"]["y"]},
-           nhat_normalisation=runs[0]["nhat_normalisation"])
+           nhat_normalisation=runs[0].get("nhat_normalisation"))
 for a in sp:
     m, e = obs.combine([r["dhat"][a] for r in runs], [r["dhat_err"][a] for r in runs], w)
     out["dhat"][a], out["dhat_err"][a] = float(m), float(e)
