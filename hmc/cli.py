@@ -4,8 +4,10 @@
 ``master`` deterministic master equation (:func:`hmc.master.solve`) -> JSON.
 
 Bad input (including ``--threads`` outside 1..NUMBA_NUM_THREADS, the rule of
-``python -m bie``) gives one line on stderr and exit code 2; the JSON is written
-atomically (temporary file, then rename), so a failed run leaves no output.
+``python -m bie``) gives one line on stderr and exit code 2; a run that fails
+(a master equation that does not converge) one line and exit code 1, as
+``python -m bie`` does; the JSON is written atomically (temporary file, then
+rename), so a failed run leaves no output.
 """
 
 from __future__ import annotations
@@ -63,7 +65,16 @@ def parser():
     m.add_argument("--cells", type=int, default=None, help="finite-volume cells (default hmc.master.DEFAULT_CELLS)")
     m.add_argument("--np", dest="np_", type=int, default=None,
                    help="mean-field self-exclusion for N_p particles (studies only); default: continuum limit")
-    m.add_argument("--tol", type=float, default=1e-11)
+    m.add_argument("--tol", type=float, default=1e-11, help="residual |F|_1/|N|_1 per strain (default 1e-11)")
+    m.add_argument("--max-steps", type=int, default=400, help="pseudo-time steps per march (default 400)")
+    m.add_argument("--flux", choices=("positive", "central"), default="positive",
+                   help="migration face flux: positive (upwind, keeps n >= 0; default) or central (former)")
+    m.add_argument("--no-stability", dest="stability", action="store_false",
+                   help="skip the eigen-analysis of the steady state (and the march to the stable state)")
+    m.add_argument("--no-follow", dest="follow", action="store_false",
+                   help="report an unstable symmetric state instead of marching to the stable one")
+    m.add_argument("--no-grid-error", dest="grid_error", action="store_false",
+                   help="skip the grid-error estimate (the same solve on cells/2, Richardson)")
     return p
 
 
@@ -85,6 +96,15 @@ def _validate(a):
         raise InputError(f"--bins must be >= 2, got {a.bins}")
     if not Path(a.tables).is_dir():
         raise InputError(f"--tables: no such folder {a.tables}")
+    if a.cmd == "master":
+        if a.cells is not None and a.cells < 8:
+            raise InputError(f"--cells must be >= 8, got {a.cells}")
+        if a.grid_error and a.cells is not None and (a.cells % 2 or a.cells < 16):
+            raise InputError(f"--cells must be even and >= 16 for the grid error (or --no-grid-error), got {a.cells}")
+        if not (a.tol > 0 and math.isfinite(a.tol)):
+            raise InputError(f"--tol must be > 0, got {a.tol}")
+        if a.max_steps < 1:
+            raise InputError(f"--max-steps must be >= 1, got {a.max_steps}")
     if a.cmd == "run":
         if not (a.strain > 0 and math.isfinite(a.strain)):
             raise InputError(f"--strain must be > 0, got {a.strain}")
@@ -154,7 +174,10 @@ def execute(a) -> dict:
     else:
         from . import master
 
-        res = master.solve(model, a.n0, cells=a.cells or master.DEFAULT_CELLS, n_particles=a.np_, tol=a.tol)
+        res = master.solve(model, a.n0, cells=a.cells or master.DEFAULT_CELLS, n_particles=a.np_, tol=a.tol,
+                           max_steps=a.max_steps, flux=a.flux, stability_check=a.stability, follow_unstable=a.follow)
+        if a.grid_error:
+            master.grid_error(res, tol=a.tol, max_steps=a.max_steps)
         out = res.to_dict(n_bins=a.bins)
     out["tables"] = str(a.tables)
     out["interp"] = a.interp
@@ -175,7 +198,8 @@ def main(argv=None) -> int:
     except (tb.TableError, InputError, ValueError, RuntimeError, FloatingPointError, OSError) as e:
         msg = " ".join(str(e).split())
         sys.stderr.write(f"python -m hmc {a.cmd}: error: {msg}\n")
-        return 2
+        # a run that failed (e.g. hmc.master.NotConverged, exit_code 1) is not bad input (2)
+        return int(getattr(e, "exit_code", 2))
     _write_atomic(a.out, text + "\n")
     return 0
 

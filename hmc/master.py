@@ -11,18 +11,34 @@ species a at y meets partners b at y - s at rate |s| n^b(y - s) and jumps to
 y + sign(s) eta(y) Delta^{ab}(|s|); the same wall rule (mirror at the
 wall-contact planes y = a, H - a; zero migration flux through them).
 
-Discretisation (conservative, second order):
+Discretisation (conservative):
 
 * M cells on [1, H - 1], width h, N_k^a = number per unit x-length in cell k
   (sum_k N_k^a = X_a n0 H);
-* migration: central face flux F_{k+1/2} = v(y_{k+1/2}) (N_k + N_{k+1})/(2h),
-  zero at the two boundary faces;
+* migration flux through the interior face k+1/2, G = v(y_{k+1/2}) N_face / h,
+  zero at the two boundary faces.  ``flux="positive"`` (default): upwind
+  reconstruction, N_face = N_k + s_k/2 for v > 0 and N_{k+1} - s_{k+1}/2 for
+  v < 0, from Fromm's (1968) centred slope c_k = (N_{k+1} - N_{k-1})/2
+  (one-sided in the two end cells) smoothly clipped to |s| <= 2 N_k:
+  s_k = 2 c_k N_k / sqrt(4 N_k^2 + c_k^2) (:func:`positive_slope`).  Both face
+  values of a cell lie in [0, 2 N_k], so the outflow of an empty cell is zero
+  and the semi-discrete equation keeps n >= 0 (the collision loss is
+  proportional to N_k and the gains are >= 0).  Where the density is resolved
+  (|c| << N) s = c (1 - c^2/(8 N^2) + ...): second order.  The clip is smooth
+  (not a TVD limiter, which clips smooth extrema to first order and whose
+  kinks make the Jacobian one-sided at symmetric states; a C^1 van Albada
+  variant tried moved the unstable eigenvalue of the dense case below to
+  1.7e-6 at 1024 cells, against 3.1e-7 with this flux and 3.2e-7 central).
+  ``flux="central"``: the former central flux N_face = (N_k + N_{k+1})/2,
+  second order but oscillating where the cell Peclet number is large (min n =
+  -1.05e-2 of the peak on the dense synthetic tables at 256 cells, -1e-4 at
+  512);
 * collisions between cells k and l = k - m: with piecewise-constant densities the
   offset s = y - y' is distributed as a hat of half-width h around m h, so the
   pair rate is N_k N_l int |s| 1[|s| <= delta_cut] (1 - |xi|) dxi, s = (m + xi) h,
   integrated by a centroid rule on each half of the hat (split at the cut-off);
   the displaced mass is deposited at the target by linear (cloud-in-cell)
-  weights, which conserves number exactly;
+  weights, which conserves number exactly and keeps it non-negative;
 * finite N_p (optional, for studies): partners of the same species scaled by
   (N_a - 1)/N_a (mean-field self-exclusion).  The default is the continuum
   equation, the N_p -> infinity limit of the HMC; the HMC differs from it by
@@ -34,79 +50,84 @@ switched evolution relaxation (dt_{n+1} = dt_n |F_{n-1}|/|F_n|, at least doubled
 while the residual falls, halved when it rises), until the
 relative residual |F|_1/|N|_1 (per unit strain) is below ``tol``.  Every step
 conserves the number of each species exactly (columns of J sum to zero).
+
+Stability of the steady state (linear, about the discrete root N*): the
+eigenvalues of J = dF/dN.  The number of each species is conserved
+(1_a^T J = 0), so J has one zero eigenvalue per species (the directions that
+change a species' total) and maps into the zero-sum subspace S.  The analysis
+uses J restricted to S, in the basis e_k - e_{last(a)} of S:
+R_ij = J_ij - J_{i, last(a_j)} with the last cell of each species removed
+(rows and columns), whose eigenvalues are those of J without the mass zeros.
+The eigenvalues of R nearest 0 come from ARPACK in shift-invert mode about
+sigma = 0 (``scipy.sparse.linalg.eigs``; Lehoucq, Sorensen & Yang 1998), one LU
+of R, not a dense eigensolve.  Re lambda > 0: the state is unstable (its
+e-folding strain is 1/lambda); the slowest stable mode sets the relaxation
+strain tau = 1/|Re lambda| of the deterministic equation.  For a linearised
+Markov process the fluctuations about the mean regress with the same
+eigenvalues (linear-noise approximation, van Kampen 2007, ch. X), so an HMC
+series has tau_int <= 2 tau (an exponential with rate 1/tau integrates to 2 tau),
+and a run needs >= 5 tau of burn-in plus 40 tau_int of window (the sampler's
+``error_reliable`` rule): ``advised_strain`` = 85 tau per replica.
+
+Symmetry breaking: the solve starts from the uniform (symmetric) state and the
+model is symmetric about H/2, so it can only reach a symmetric root.  When that
+root is unstable, the solver perturbs it along the unstable eigenvector (real
+part, amplitude 1e-3 of the largest N; sign: the suspension's centroid moves
+to +y, the mirror image is the equally stable twin) and marches in pseudo time
+with dt <= 0.5/lambda_max (implicit Euler amplifies the unstable mode by 2 per
+step, instead of jumping back to the root as Newton would) until the residual
+has fallen 1e3 below its peak, then lets dt grow; the state it reaches is
+analysed again and returned, with the symmetric one reported beside it.
+
+Grid error (:func:`grid_error`): the same solve on M/2 cells, started from the
+fine solution summed over pairs of cells (so it lands on the same branch),
+Richardson for a second-order scheme: err = |d_M - d_{M/2}| / 3.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+from threadpoolctl import threadpool_limits
 
 from . import _kernels as K
 from . import observables as obs
 from .tables import Model, wall_factor
 
 DEFAULT_CELLS = 256
+FLUXES = ("positive", "central")
+DEFAULT_FLUX = "positive"
+#: eigenvalues with Re below this (per strain) count as zero (e-folding strain > 1e10)
+ZERO_EIG = 1e-10
+#: advised HMC strain per replica in units of the slowest relaxation strain (see module docstring)
+STRAIN_PER_TAU = 85.0
+#: a state with asymmetry() above this is symmetry-broken (a symmetric solve stays at rounding level)
+ASYMMETRIC = 1e-6
 
 
-class _BlasThreads:
-    """Limit OpenBLAS threads during the dense solves (best effort, like threadpoolctl).
+class NotConverged(RuntimeError):
+    """The pseudo-time march did not reach the residual tolerance (a failed run, not bad input).
 
-    On a busy machine (parallel workflow jobs) multithreaded OpenBLAS spins and a
-    256-cell solve went from 0.04 s to 2 s; the solve is small enough for one
-    thread.  Finds the loaded OpenBLAS libraries in /proc/self/maps and calls
-    their ``*openblas_set_num_threads*``; does nothing where that is impossible.
+    ``exit_code`` = 1 is what ``python -m hmc master`` returns for it (2 is bad input).
     """
 
-    _NAMES = ("openblas_set_num_threads", "scipy_openblas_set_num_threads", "scipy_openblas_set_num_threads64_",
-              "openblas_set_num_threads64_")
+    exit_code = 1
 
-    def __init__(self, n=1):
-        self.n = int(n)
-        self.calls = []
 
-    _cache = None
+def slit_factor(H):
+    """H / (H - 2a): n-hat's mean over the accessible region [a, H - a].
 
-    def _libs(self):
-        if _BlasThreads._cache is None:
-            _BlasThreads._cache = self._find()
-        return _BlasThreads._cache
-
-    def _find(self):
-        import ctypes
-
-        try:
-            paths = {ln.split()[-1] for ln in open("/proc/self/maps") if "openblas" in ln.lower() and "/" in ln}
-        except OSError:
-            return []
-        out = []
-        for p in sorted(paths):
-            try:
-                lib = ctypes.CDLL(p)
-            except OSError:
-                continue
-            for name in self._NAMES:
-                if hasattr(lib, name):
-                    get = getattr(lib, name.replace("set_", "get_"), None)
-                    out.append((getattr(lib, name), get))
-                    break
-        return out
-
-    def __enter__(self):
-        for setf, getf in self._libs():
-            old = int(getf()) if getf is not None else None
-            setf(self.n)
-            self.calls.append((setf, old))
-        return self
-
-    def __exit__(self, *exc):
-        for setf, old in self.calls:
-            if old is not None:
-                setf(old)
-        return False
+    The paper normalises n-hat_a = n_a / n0^a with n0^a = X_a n0 the species'
+    mean density over the whole slit 0 < y < H, while all centres lie in
+    [a, H - a].  Defined here (not taken from :mod:`hmc.observables`) so the
+    master equation does not depend on that module's normalisation.
+    """
+    return H / (H - 2.0)
 
 
 def offset_nodes(h, delta_cut):
@@ -148,12 +169,16 @@ class Operator:
     h: float
     centres: np.ndarray
     faces: np.ndarray
-    A: np.ndarray  # migration matrix (ns M x ns M)
+    A: np.ndarray  # central migration matrix (ns M x ns M); used by flux="central"
     pairs: list  # (a, b, k_idx, l_idx, w, t0, f)
+    vf: list = field(default_factory=list)  # per species: v at the interior faces
+    flux: str = DEFAULT_FLUX
 
 
-def build_operator(model: Model, cells: int = DEFAULT_CELLS) -> Operator:
-    """Migration matrix and collision redistribution arrays on ``cells`` cells."""
+def build_operator(model: Model, cells: int = DEFAULT_CELLS, flux: str = DEFAULT_FLUX) -> Operator:
+    """Migration face velocities and collision redistribution arrays on ``cells`` cells."""
+    if flux not in FLUXES:
+        raise ValueError(f"flux must be one of {FLUXES}, got {flux!r}")
     H = model.H
     M = int(cells)
     if M < 8:
@@ -164,9 +189,13 @@ def build_operator(model: Model, cells: int = DEFAULT_CELLS) -> Operator:
     c = 0.5 * (faces[1:] + faces[:-1])
     sp = model.species
     ns = len(sp)
-    A = np.zeros((ns * M, ns * M))
+    A = np.zeros((ns * M, ns * M)) if flux == "central" else np.zeros((0, 0))
+    vfs = []
     for q, a in enumerate(sp):
         vf = model.velocity[a](faces[1:-1])  # interior faces k+1/2, k = 0..M-2
+        vfs.append(vf)
+        if flux != "central":
+            continue
         o = q * M
         k = np.arange(M - 1)
         # dN_k/dt -= F_{k+1/2}; dN_{k+1}/dt += F_{k+1/2}; F = vf (N_k + N_{k+1}) / (2h)
@@ -195,7 +224,77 @@ def build_operator(model: Model, cells: int = DEFAULT_CELLS) -> Operator:
             f = np.clip(u - t0, 0.0, 1.0)
             pairs.append((qa, qb, kk[ok].copy(), ll[ok].copy(), np.tile(w, M)[ok].copy(), t0[ok].copy(),
                           f[ok].copy()))
-    return Operator(M=M, h=h, centres=c, faces=faces, A=A, pairs=pairs)
+    return Operator(M=M, h=h, centres=c, faces=faces, A=A, pairs=pairs, vf=vfs, flux=flux)
+
+
+def positive_slope(N):
+    """Cell slopes s_k = 2 c N_k / sqrt(4 N_k^2 + c^2) of the "positive" flux and ds_k/dN_{k-1, k, k+1}.
+
+    c = (N_{k+1} - N_{k-1})/2 (Fromm 1968), one-sided in the end cells; s is a
+    smooth clip of c to |s| <= 2 N_k (s = c (1 - c^2/(8 N_k^2) + ...) where the
+    density is resolved), so both face values N_k +- s/2 are >= 0.
+    """
+    M = N.size
+    c = np.empty(M)
+    dc = np.zeros((M, 3))
+    c[1:-1] = 0.5 * (N[2:] - N[:-2])
+    dc[1:-1, 0], dc[1:-1, 2] = -0.5, 0.5
+    c[0], c[-1] = N[1] - N[0], N[-1] - N[-2]
+    dc[0, 1], dc[0, 2], dc[-1, 0], dc[-1, 1] = -1.0, 1.0, -1.0, 1.0
+    R = np.hypot(2.0 * N, c)  # no underflow for tiny densities
+    on = R > 0
+    Rs = np.where(on, R, 1.0)
+    s = np.where(on, 2.0 * c * N / Rs, 0.0)
+    ds_dc = np.where(on, 8.0 * (N / Rs) ** 3, 0.0)
+    ds_dN = np.where(on, 2.0 * (c / Rs) ** 3, 0.0)
+    ds = ds_dc[:, None] * dc
+    ds[:, 1] += ds_dN
+    return s, ds
+
+
+def _upwind_migration(vf, h, N, F, J, o, with_jacobian):
+    """Add the upwind-reconstructed migration term of one species (cells o..o+M-1) to F and J."""
+    M = N.size
+    s, ds = positive_slope(N)
+    k = np.arange(M - 1)  # face k+1/2 between cells k and k+1
+    up = vf > 0
+    # face value and the cells it depends on
+    phi = np.where(up, N[k] + 0.5 * s[k], N[k + 1] - 0.5 * s[k + 1])
+    G = vf * phi / h
+    F[o + k] -= G
+    F[o + k + 1] += G
+    if not with_jacobian:
+        return
+    # dphi/dN over the stencil: upwind cell j = k (v > 0) or k + 1 (v < 0), cells j-1..j+1
+    j = np.where(up, k, k + 1)
+    sign = np.where(up, 0.5, -0.5)
+    for off in (-1, 0, 1):
+        col = j + off
+        val = sign * ds[j, off + 1] + (off == 0)
+        ok = (col >= 0) & (col < M) & (val != 0)
+        g = vf[ok] * val[ok] / h
+        np.add.at(J, (o + k[ok], o + col[ok]), -g)
+        np.add.at(J, (o + k[ok] + 1, o + col[ok]), g)
+
+
+def residual(op: Operator, model: Model, N, scale, with_jacobian=True):
+    """F(N) = migration(N) + C(N) and its Jacobian (dense)."""
+    ns = len(model.species)
+    M = op.M
+    if op.flux == "central":
+        F = op.A @ N
+        J = op.A.copy() if with_jacobian else np.zeros((1, 1))
+    else:
+        F = np.zeros(ns * M)
+        J = np.zeros((ns * M, ns * M)) if with_jacobian else np.zeros((1, 1))
+        for q in range(ns):
+            _upwind_migration(op.vf[q], op.h, N[q * M:(q + 1) * M], F, J, q * M, with_jacobian)
+    for qa, qb, kk, ll, w, t0, f in op.pairs:
+        a, b = model.species[qa], model.species[qb]
+        K.collision_assemble(N[qa * M:(qa + 1) * M], N[qb * M:(qb + 1) * M], scale[a + b], kk, ll, w, t0, f,
+                             F, J, qa * M, qb * M, with_jacobian)
+    assert F.size == ns * M
+    return F, J
 
 
 def _scales(model, n_particles, n0):
@@ -216,25 +315,106 @@ def _scales(model, n_particles, n0):
     return tot, scale
 
 
-def residual(op: Operator, model: Model, N, scale, with_jacobian=True):
-    """F(N) = A N + C(N) and its Jacobian (dense)."""
-    ns = len(model.species)
-    M = op.M
-    F = op.A @ N
-    J = op.A.copy() if with_jacobian else np.zeros((1, 1))
-    for qa, qb, kk, ll, w, t0, f in op.pairs:
-        a, b = model.species[qa], model.species[qb]
-        K.collision_assemble(N[qa * M:(qa + 1) * M], N[qb * M:(qb + 1) * M], scale[a + b], kk, ll, w, t0, f,
-                             F, J, qa * M, qb * M, with_jacobian)
-    assert F.size == ns * M
-    return F, J
+# ------------------------------------------------------------------ stability
+
+
+def reduced_jacobian(J, M, ns):
+    """J restricted to the zero-sum subspace of each species (see module docstring).
+
+    Returns R (ns (M - 1) square) in the basis e_k - e_{last(a)}, k < M - 1 per species.
+    """
+    keep = np.concatenate([np.arange(q * M, (q + 1) * M - 1) for q in range(ns)])
+    R = J[np.ix_(keep, keep)].copy()
+    for q in range(ns):
+        last = (q + 1) * M - 1
+        cols = slice(q * (M - 1), (q + 1) * (M - 1))
+        R[:, cols] -= J[keep, last][:, None]
+    return R
+
+
+def lift(x, M, ns):
+    """Zero-sum full vector from reduced coordinates (inverse of the basis map of :func:`reduced_jacobian`)."""
+    x = np.asarray(x)
+    out = np.zeros(ns * M, dtype=x.dtype)
+    for q in range(ns):
+        xq = x[q * (M - 1):(q + 1) * (M - 1)]
+        out[q * M:(q + 1) * M - 1] = xq
+        out[(q + 1) * M - 1] = -xq.sum()
+    return out
+
+
+def stability(J, M, ns, k=6):
+    """Eigenvalues of the mass-constrained Jacobian nearest 0 (ARPACK shift-invert about 0).
+
+    Parameters
+    ----------
+    J : (ns M, ns M) array
+        Jacobian at a steady state.
+    M, ns : int
+        Cells and species.
+    k : int
+        Eigenvalues requested (those nearest 0; the largest real part is among
+        them unless an eigenvalue with Re > 0 lies farther from 0 than the k-th
+        nearest, which the tests check against a dense eigensolve).
+
+    Returns
+    -------
+    dict with ``eigenvalues`` (complex, by decreasing real part), ``max_eig``
+    (largest real part), ``stable`` (max_eig <= ZERO_EIG), ``slowest_stable_eig``
+    and ``relaxation_strain`` (1/|Re| of the slowest stable mode),
+    ``unstable_mode`` (full zero-sum real vector of the largest-Re eigenvalue
+    when it is positive, else None) and ``wall_time_s``.
+    """
+    from scipy.sparse.linalg import eigs
+
+    t0 = time.perf_counter()
+    R = reduced_jacobian(J, M, ns)
+    n = R.shape[0]
+    k = int(min(k, n - 2))
+    method = "arpack shift-invert, sigma = 0"
+    with threadpool_limits(1, "blas"), warnings.catch_warnings():
+        warnings.simplefilter("error", sla.LinAlgWarning)  # a singular R: the LU is useless
+        try:
+            lam, vec = eigs(R, k=k, sigma=0.0, which="LM", tol=1e-12, maxiter=50 * n)
+            if not np.all(np.isfinite(lam)):
+                raise ValueError("non-finite eigenvalues")
+        except (RuntimeError, ValueError, sla.LinAlgWarning):
+            # R singular at sigma = 0 (e.g. no migration and no collisions) or ARPACK
+            # failed: the dense eigensolve, O(n^3)
+            lam, vec = sla.eig(R)
+            method = "dense (shift-invert failed)"
+    order = np.argsort(-lam.real)
+    lam, vec = lam[order], vec[:, order]
+    max_eig = float(lam[0].real)
+    stable_re = lam.real[lam.real < -ZERO_EIG]
+    slow = float(stable_re.max()) if stable_re.size else float("nan")
+    mode = None
+    if max_eig > ZERO_EIG:
+        mode = lift(vec[:, 0].real, M, ns)
+    return {
+        "eigenvalues": lam,
+        "max_eig": max_eig,
+        "stable": bool(max_eig <= ZERO_EIG),
+        "slowest_stable_eig": slow,
+        "relaxation_strain": float(1.0 / abs(slow)) if np.isfinite(slow) else float("inf"),
+        "unstable_mode": mode,
+        "method": method,
+        "wall_time_s": time.perf_counter() - t0,
+    }
+
+
+# ------------------------------------------------------------------ solver
 
 
 @dataclass
 class MasterResult:
     """Steady state of the master equation.
 
-    ``nhat[sp]`` on cell centres ``y`` (mean 1 over [1, H-1]); ``dhat[sp]``.
+    ``nhat[sp]`` on cell centres ``y``: n_a / (X_a n0), the paper's normalisation
+    (mean 1 over the whole slit, H/(H - 2a) over [1, H - 1]); ``dhat[sp]``.
+    ``stability`` (or None): :func:`stability` of the returned state;
+    ``symmetric``: when the symmetric root was unstable, its d-hat and
+    stability (the returned state is then the stable, symmetry-broken one).
     """
 
     y: np.ndarray
@@ -251,6 +431,14 @@ class MasterResult:
     model: Model
     n0: float
     n_particles: object
+    flux: str = DEFAULT_FLUX
+    stability: dict = None
+    symmetric: dict = None
+    grid: dict = None
+
+    @property
+    def symmetry_broken(self):
+        return self.symmetric is not None
 
     def binned(self, n_bins):
         """n-hat averaged over ``n_bins`` equal bins of [1, H-1] (as the sampler's)."""
@@ -275,25 +463,130 @@ class MasterResult:
             "delta_cut": self.model.delta_cut,
             "n_particles": self.n_particles,
             "cells": self.cells,
+            "flux": self.flux,
             "dhat": {a: float(self.dhat[a]) for a in sp},
             "dhat_err": {a: 0.0 for a in sp},
             "nhat": {"y": self.y.tolist(), **{a: self.nhat[a].tolist() for a in sp}},
+            "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
+            "nhat_symmetrized": False,
             "converged": bool(self.converged),
             "residual": float(self.residual),
             "steps": int(self.steps),
             "pseudo_time": float(self.pseudo_time),
             "min_density": float(self.min_density),
             "wall_time_s": float(self.wall_time_s),
+            "symmetry_broken": bool(self.symmetry_broken),
         }
+        if self.grid is not None:
+            d["dhat_grid_err"] = {a: float(self.grid["dhat_grid_err"][a]) for a in sp}
+            d["grid_error"] = {k: self.grid[k] for k in ("cells", "dhat", "method", "same_branch", "asymmetry",
+                                                          "wall_time_s")}
+        if self.stability is not None:
+            d["stability"] = _stability_json(self.stability)
+            d["advised_strain"] = d["stability"]["advised_strain"]
+        if self.symmetric is not None:
+            d["symmetric"] = {"dhat": {a: float(v) for a, v in self.symmetric["dhat"].items()},
+                              **_stability_json(self.symmetric["stability"])}
+            d["stable"] = {"dhat": d["dhat"], **d["stability"]}
         if n_bins:
             b = self.binned(n_bins)
             d["nhat_binned"] = {"y": obs.bin_centres(self.model.H, n_bins).tolist(), **{a: b[a].tolist() for a in sp}}
         return d
 
 
+def _finite_or_none(x):
+    return float(x) if math.isfinite(x) else None
+
+
+def _stability_json(st):
+    """JSON of :func:`stability` (strict JSON: no NaN/inf, None instead)."""
+    lam = st["eigenvalues"][:12]
+    tau = st["relaxation_strain"]
+    return {
+        "max_eig": float(st["max_eig"]),
+        "stable": bool(st["stable"]),
+        "eigenvalues_re": [float(x) for x in lam.real],
+        "eigenvalues_im": [float(x) for x in lam.imag],
+        "slowest_stable_eig": _finite_or_none(st["slowest_stable_eig"]),
+        "relaxation_strain": _finite_or_none(tau),
+        "escape_strain": float(1.0 / st["max_eig"]) if st["max_eig"] > ZERO_EIG else None,
+        "advised_strain": float(STRAIN_PER_TAU * tau) if math.isfinite(tau) else None,
+        "method": st["method"],
+        "wall_time_s": float(st["wall_time_s"]),
+    }
+
+
+def _march(op, model, N, scale, tol, max_steps, dt0, dt_cap=None, cap_until=1e-3):
+    """Pseudo-transient continuation from N; returns (N, F, J, res, steps, pseudo_time).
+
+    ``dt_cap``: upper bound on dt until the residual has fallen ``cap_until``
+    times below its largest value in the march (used to follow an unstable mode).
+    """
+    norm = N.sum()
+    F, J = residual(op, model, N, scale)
+    res = np.abs(F).sum() / norm
+    peak = res
+    dt, t_pseudo, steps = dt0 if dt_cap is None else min(dt0, dt_cap), 0.0, 0
+    M, ns = op.M, len(model.species)
+    keep = np.concatenate([np.arange(q * M, (q + 1) * M - 1) for q in range(ns)])
+    eye = np.eye(keep.size)
+    while res >= tol:
+        if steps >= max_steps:
+            raise NotConverged(f"master equation not converged after {steps} steps (residual {res:.3g})")
+        # the step in the zero-sum subspace (reduced_jacobian): each species' number is
+        # conserved to rounding whatever dt, and the matrix stays regular as dt -> inf
+        with threadpool_limits(1, "blas"):
+            x = sla.solve(eye / dt - reduced_jacobian(J, M, ns), F[keep], check_finite=True)
+        N = N + lift(x, M, ns)
+        t_pseudo += dt
+        steps += 1
+        F, J = residual(op, model, N, scale)
+        if not np.all(np.isfinite(F)):
+            raise FloatingPointError("master equation produced non-finite values")
+        new = np.abs(F).sum() / norm
+        # SER with a floor on the growth: grow dt at least x2 while the residual
+        # falls, cut it when it rises (plain SER creeps when the residual falls slowly)
+        ratio = res / max(new, 1e-300)
+        dt = min(dt * (min(max(ratio, 2.0), 10.0) if ratio > 1.0 else 0.5), 1e12)
+        res = new
+        peak = max(peak, res)
+        if dt_cap is not None:
+            if res > cap_until * peak:
+                dt = min(dt, dt_cap)
+            else:
+                dt_cap = None
+    return N, F, J, res, steps, t_pseudo
+
+
+def _observables(op, model, N):
+    """n-hat (paper's normalisation) and d-hat of each species from cell numbers N."""
+    M = op.M
+    # cell average of |y - H/2| for piecewise-constant density (exact also for the
+    # cell that straddles the centreline when M is odd)
+    fa, fb, mid = op.faces[:-1] - model.H / 2, op.faces[1:] - model.H / 2, op.centres - model.H / 2
+    dist = np.where(fa * fb < 0, (fa**2 + fb**2) / (2 * op.h), np.abs(mid))
+    nhat, dhat = {}, {}
+    for q, a in enumerate(model.species):
+        Na = N[q * M:(q + 1) * M]
+        # n_k / n0^a with n_k = N_k / h and n0^a = sum(N) / H (mean over the whole slit)
+        nhat[a] = Na / Na.sum() * M * slit_factor(model.H)
+        dhat[a] = float(2.0 * (Na * dist).sum() / (Na.sum() * model.H))
+    return nhat, dhat
+
+
+def _orient(mode, op, model):
+    """Sign of an unstable mode: the suspension's centroid moves to +y (else its largest entry > 0)."""
+    M, ns = op.M, len(model.species)
+    shift = sum(((op.centres - model.H / 2) * mode[q * M:(q + 1) * M]).sum() for q in range(ns))
+    if abs(shift) > 1e-12 * np.abs(mode).sum() * model.H:
+        return mode if shift > 0 else -mode
+    return mode if mode[np.argmax(np.abs(mode))] > 0 else -mode
+
+
 def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None, tol: float = 1e-11,
-          max_steps: int = 400, dt0: float = 20.0, N_init=None, blas_threads: int = 1) -> MasterResult:
-    """March the discrete master equation to its steady state.
+          max_steps: int = 400, dt0: float = 20.0, N_init=None, flux: str = DEFAULT_FLUX,
+          stability_check: bool = True, follow_unstable: bool = True, n_eigs: int = 6) -> MasterResult:
+    """March the discrete master equation to its steady state; check and ensure its stability.
 
     Parameters
     ----------
@@ -311,71 +604,112 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
     tol : float
         Converged when |F|_1/|N|_1 < tol (per unit strain).
     max_steps : int
+        Per march (the symmetric solve and, if needed, the march from it).
     dt0 : float
         First pseudo-time step (strain).
-    blas_threads : int
-        OpenBLAS threads for the dense solves (1: fastest on a shared machine).
+    N_init : array or None
+        Start (default: uniform, symmetric).
+    flux : {"positive", "central"}
+        Migration face flux (module docstring).
+    stability_check : bool
+        Eigen-analysis of the steady state (:func:`stability`).
+    follow_unstable : bool
+        When the state is unstable, march along the unstable mode to the stable
+        state and return that (``symmetric`` keeps the unstable root's d-hat).
+    n_eigs : int
+        Eigenvalues computed.
 
     Raises
     ------
-    RuntimeError if not converged in ``max_steps``; FloatingPointError on NaN.
+    NotConverged if not converged in ``max_steps`` (also when the march from an
+    unstable state ends on another unstable one); FloatingPointError on NaN;
+    ValueError on bad input.
     """
     if not (n0 > 0 and math.isfinite(n0)):
         raise ValueError(f"n0 must be > 0, got {n0}")
     if n_particles is not None and (int(n_particles) != n_particles or n_particles < 2):
         raise ValueError(f"N_p must be an integer >= 2, got {n_particles}")
     t_start = time.perf_counter()
-    op = build_operator(model, cells)
+    op = build_operator(model, cells, flux)
     tot, scale = _scales(model, n_particles, n0)
     sp = model.species
-    M = op.M
+    M, ns = op.M, len(sp)
     if N_init is None:
         N = np.concatenate([np.full(M, tot[a] / M) for a in sp])
     else:
         N = np.asarray(N_init, float).copy()
-    norm = N.sum()
-    F, J = residual(op, model, N, scale)
-    res = np.abs(F).sum() / norm
-    dt, t_pseudo, steps = dt0, 0.0, 0
-    eye = np.eye(N.size)
-    while res >= tol:
-        if steps >= max_steps:
-            raise RuntimeError(f"master equation not converged after {steps} steps (residual {res:.3g})")
-        with _BlasThreads(blas_threads):
-            dN = sla.solve(eye / dt - J, F, check_finite=True)
-        N = N + dN
-        t_pseudo += dt
-        steps += 1
-        F, J = residual(op, model, N, scale)
-        if not np.all(np.isfinite(F)):
-            raise FloatingPointError("master equation produced non-finite values")
-        new = np.abs(F).sum() / norm
-        # SER with a floor on the growth: grow dt at least x2 while the residual
-        # falls, cut it when it rises (plain SER creeps when the residual falls slowly)
-        ratio = res / max(new, 1e-300)
-        dt = min(dt * (min(max(ratio, 2.0), 10.0) if ratio > 1.0 else 0.5), 1e12)
-        res = new
-    # cell average of |y - H/2| for piecewise-constant density (exact also for the
-    # cell that straddles the centreline when M is odd)
-    fa, fb, mid = op.faces[:-1] - model.H / 2, op.faces[1:] - model.H / 2, op.centres - model.H / 2
-    dist = np.where(fa * fb < 0, (fa**2 + fb**2) / (2 * op.h), np.abs(mid))
-    nhat, dhat = {}, {}
-    for q, a in enumerate(sp):
-        Na = N[q * M:(q + 1) * M]
-        nhat[a] = Na / Na.sum() * M  # mean 1 over [1, H-1]
-        dhat[a] = float(2.0 * (Na * dist).sum() / (Na.sum() * model.H))
+        if N.shape != (ns * M,):
+            raise ValueError(f"N_init must have {ns * M} entries, got {N.shape}")
+    N, F, J, res, steps, t_pseudo = _march(op, model, N, scale, tol, max_steps, dt0)
+    st, sym = None, None
+    if stability_check:
+        st = stability(J, M, ns, n_eigs)
+        if not st["stable"] and follow_unstable:
+            _, dsym = _observables(op, model, N)
+            sym = {"dhat": dsym, "stability": st, "N": N}
+            mode = _orient(st["unstable_mode"], op, model)
+            N1 = N + 1e-3 * np.abs(N).max() / np.abs(mode).max() * mode
+            N, F, J, res, s2, t2 = _march(op, model, N1, scale, tol, max_steps, dt0=0.5 / st["max_eig"],
+                                          dt_cap=0.5 / st["max_eig"])
+            steps, t_pseudo = steps + s2, t_pseudo + t2
+            st = stability(J, M, ns, n_eigs)
+            if not st["stable"]:
+                raise NotConverged(f"master equation: the march from the unstable symmetric state ended on "
+                                   f"another unstable state (max Re lambda {st['max_eig']:.3g} per strain)")
+    nhat, dhat = _observables(op, model, N)
     return MasterResult(y=op.centres, nhat=nhat, dhat=dhat, N=N, converged=True, residual=float(res), steps=steps,
                         pseudo_time=t_pseudo, wall_time_s=time.perf_counter() - t_start, cells=M,
-                        min_density=float(N.min() / N.max()), model=model, n0=float(n0), n_particles=n_particles)
+                        min_density=float(N.min() / N.max()), model=model, n0=float(n0), n_particles=n_particles,
+                        flux=flux, stability=st, symmetric=sym)
 
 
-def grid_convergence(model: Model, n0: float, cells=(64, 128, 256), n_particles=None):
+def restrict(N, M, ns):
+    """Cell numbers on M/2 cells: the fine cells summed in pairs (conserves each species)."""
+    return np.concatenate([N[q * M:(q + 1) * M].reshape(M // 2, 2).sum(axis=1) for q in range(ns)])
+
+
+def grid_error(res: MasterResult, tol: float = 1e-11, max_steps: int = 400) -> dict:
+    """Grid error of ``res.dhat``: the same solve on ``cells``/2, Richardson (order 2).
+
+    The coarse solve starts from ``res.N`` summed over pairs of cells, so it
+    lands on the same branch (the symmetry-broken one too).  Sets and returns
+    ``res.grid`` = {cells, dhat (coarse, fine), dhat_grid_err, method, wall_time_s}.
+    """
+    M = res.cells
+    if M % 2 or M < 16:
+        raise ValueError(f"grid error needs an even number of cells >= 16, got {M}")
+    t0 = time.perf_counter()
+    ns = len(res.model.species)
+    coarse = solve(res.model, res.n0, M // 2, res.n_particles, tol=tol, max_steps=max_steps,
+                   N_init=restrict(res.N, M, ns), flux=res.flux, stability_check=False)
+    sp = res.model.species
+    af, ac = asymmetry(res.N, M, ns), asymmetry(coarse.N, M // 2, ns)
+    res.grid = {
+        "cells": [M // 2, M],
+        "dhat": {a: [float(coarse.dhat[a]), float(res.dhat[a])] for a in sp},
+        "dhat_grid_err": {a: abs(res.dhat[a] - coarse.dhat[a]) / 3.0 for a in sp},
+        "method": "Richardson, order 2: |d(M) - d(M/2)|/3",
+        # both symmetric or both symmetry-broken; if not, the estimate compares two branches
+        "same_branch": bool((af > ASYMMETRIC) == (ac > ASYMMETRIC)),
+        "asymmetry": [ac, af],
+        "wall_time_s": time.perf_counter() - t0,
+    }
+    return res.grid
+
+
+def asymmetry(N, M, ns):
+    """|N - mirror(N)|_1 / |N|_1 over all species (0 for a state symmetric about H/2)."""
+    d = sum(np.abs(N[q * M:(q + 1) * M] - N[q * M:(q + 1) * M][::-1]).sum() for q in range(ns))
+    return float(d / np.abs(N).sum())
+
+
+def grid_convergence(model: Model, n0: float, cells=(64, 128, 256), n_particles=None, flux: str = DEFAULT_FLUX):
     """d-hat on successively refined grids and the observed order of convergence.
 
     Returns dict with ``cells``, ``dhat`` (per species lists) and ``order``
     (per species, from the last three grids: log2(|d1 - d2| / |d2 - d3|)).
     """
-    res = [solve(model, n0, c, n_particles) for c in cells]
+    res = [solve(model, n0, c, n_particles, flux=flux) for c in cells]
     out = {"cells": list(cells), "dhat": {}, "order": {}}
     for a in model.species:
         d = [r.dhat[a] for r in res]
@@ -386,7 +720,8 @@ def grid_convergence(model: Model, n0: float, cells=(64, 128, 256), n_particles=
     return out
 
 
-def extrapolated(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_bins: int = 40, n_particles=None):
+def extrapolated(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_bins: int = 40, n_particles=None,
+                 flux: str = DEFAULT_FLUX):
     """Richardson extrapolation of d-hat and binned n-hat from ``cells``/2 and ``cells``.
 
     The scheme is second order (see :func:`grid_convergence`), so
@@ -395,8 +730,9 @@ def extrapolated(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_bins: in
     """
     if cells % 2:
         raise ValueError("cells must be even")
-    fine = solve(model, n0, cells, n_particles)
-    coarse = solve(model, n0, cells // 2, n_particles)
+    fine = solve(model, n0, cells, n_particles, flux=flux)
+    coarse = solve(model, n0, cells // 2, n_particles, flux=flux, N_init=restrict(fine.N, cells, len(model.species)),
+                   stability_check=False)
     bf, bc = fine.binned(n_bins), coarse.binned(n_bins)
     out = {"cells": [cells // 2, cells], "dhat": {}, "dhat_grid_err": {}, "nhat": {}, "nhat_grid_err": {},
            "y": obs.bin_centres(model.H, n_bins)}

@@ -1,4 +1,8 @@
-"""Master-equation solver: conservation, Jacobian, steady state, grid convergence."""
+"""Master-equation solver: conservation, Jacobian, steady state, grid convergence.
+
+Stability and symmetry breaking: test_hmc_master_stability.py; positivity and the
+migration flux: test_hmc_master_positivity.py; the CLI: test_hmc_master_cli.py.
+"""
 
 import numpy as np
 import pytest
@@ -14,8 +18,9 @@ def model(syn_tables):
     return tb.suspension(syn_tables, 0.5, 0.23, "A")
 
 
-def test_conservative_and_exact_jacobian(model):
-    op = master.build_operator(model, 40)
+@pytest.mark.parametrize("flux", master.FLUXES)
+def test_conservative_and_exact_jacobian(model, flux):
+    op = master.build_operator(model, 40, flux)
     tot, scale = master._scales(model, None, 0.026)
     rng = np.random.default_rng(0)
     N = rng.uniform(0.5, 1.5, 80) * 0.01
@@ -46,13 +51,33 @@ def test_steady_state_properties(model):
     r = master.solve(model, 0.026, 128)
     assert r.converged and r.residual < 1e-11
     for s in model.species:
-        assert r.nhat[s].mean() == pytest.approx(1.0)
+        # n0^a is the mean over the whole slit: mean H/(H - 2a) over the cells of [a, H - a]
+        assert r.nhat[s].mean() == pytest.approx(H / (H - 2))
         np.testing.assert_allclose(r.nhat[s], r.nhat[s][::-1], atol=1e-8)  # symmetric model
         assert 0 < r.dhat[s] < 1
     assert r.dhat["s"] > r.dhat["f"]  # floppy migrates more: nearer the centre
-    assert r.min_density > -1e-3
+    assert r.min_density > -1e-10  # n >= 0 up to the solve tolerance
+    assert r.stability["stable"] and not r.symmetry_broken
     b = r.binned(32)
-    assert b["s"].mean() == pytest.approx(1.0)
+    assert b["s"].mean() == pytest.approx(H / (H - 2))
+
+
+@pytest.mark.parametrize("cells,bins", [(64, 16), (60, 16)])  # bins dividing the cells and not
+def test_uniform_accessible_density_gives_slit_factor(tmp_path, cells, bins):
+    # no migration and no collisions: the uniform start is the steady state; a uniform
+    # density over [a, H - a] is n = N/(H - 2a) = n0 H/(H - 2a) (issue 10 item 1)
+    d = tb.synthetic_tables(tmp_path, amp=(0.0, 0.0), coef={p: 0.0 for p in tb.PAIRS})
+    m = tb.suspension(tb.load_tables(d, 0.197), 0.5, 0.23, "A")
+    r = master.solve(m, 0.026, cells)
+    assert r.steps == 0 and r.residual < 1e-14  # Delta = 0: only rounding in the cloud-in-cell deposit
+    want = H / (H - 2)
+    assert want == pytest.approx(1.2453, abs=1e-4)
+    js = r.to_dict(n_bins=bins)
+    for s in m.species:
+        np.testing.assert_allclose(r.nhat[s], want, rtol=1e-13)
+        np.testing.assert_allclose(r.binned(bins)[s], want, rtol=1e-13)
+        np.testing.assert_allclose(js["nhat_binned"][s], want, rtol=1e-13)
+    assert js["nhat_normalisation"].startswith("n/(X_a n0)")
 
 
 def test_grid_convergence_second_order(model):
