@@ -2,6 +2,9 @@
 from __future__ import annotations
 
 import copy
+import csv
+import io
+import json
 import subprocess
 import sys
 
@@ -28,6 +31,15 @@ def test_downstream_on_synthetic_tables(project):
     assert project.job_counts("results/fig2.pdf", "results/fig3.pdf", "results/fig4.pdf", "--configfile", name) == {}
     fig2 = (project.path / "results" / "fig2.csv").read_text()
     assert "HMC" in fig2 and "master" in fig2
+    rows = list(csv.DictReader(io.StringIO(fig2)))
+    assert list(rows[0])[-3:] == ["err", "reliable", "burn_in_fraction"]
+    # the point keeps its replica's flag (1000 strain at N_p = 40: shorter than 40 tau_int unless
+    # tau_int < 25 strain) and burn-in, and the figure's rows show them
+    p = json.loads((project.path / "results/hmc/phi04/A/xf0.5.json").read_text())
+    assert p["error_reliable"] is False and 0 <= p["burn_in_fraction"] <= 0.5
+    drawn = [r for r in rows if (r["method"], r["system"], r["quantity"], r["xf"]) == ("HMC", "phi04", "dhat", "0.5")]
+    assert drawn and all(r["reliable"] == "false" for r in drawn)
+    assert all(float(r["burn_in_fraction"]) == pytest.approx(p["burn_in_fraction"]) for r in drawn)
 
 
 def test_smoke_preset_end_to_end(project):
