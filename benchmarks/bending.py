@@ -1,6 +1,12 @@
 """Low-Ca capsules in shear with and without bending rigidity: is the steady shape steady?
 
     python benchmarks/bending.py --ca 0.02 --nsub 3 --bending 0 1e-3 --strain 20 [--threads 1]
+    python benchmarks/bending.py --effect --bending 1e-4 1e-3 [--nsub 2]
+
+``--effect``: what E_b does at the paper's Ca (0.2 stiff, 0.5 floppy): D (shear, strain
+10), v_m (migrate at y0 = 2 from that shape) and Δ (collide δ = 0.5, ss and sf, from
+the shapes), each against E_b = 0 on the same mesh; rows in
+``results/benchmarks/bending_effect.csv``.
 
 A neo-Hookean membrane without bending rigidity buckles under the compressive
 tensions of low-Ca shear (Lac et al. 2004); a fine mesh resolves the wrinkles and
@@ -68,6 +74,41 @@ def one(ca, nsub, eb, strain, settle, threads):
     return row
 
 
+def effect(bendings, nsub, out):
+    """Relative change of D, v_m and Δ at Ca 0.2 / 0.5 caused by each E_b (vs E_b = 0)."""
+    import tempfile
+
+    from bie.scenes.collide import run_collide
+    from bie.scenes.migrate import run_migrate
+
+    tmp = Path(tempfile.mkdtemp(prefix="bending_effect_"))
+    rows = []
+    base = {}
+    for eb in [0.0] + [b for b in bendings if b != 0.0]:
+        t0 = time.perf_counter()
+        val = {}
+        shapes = {}
+        for sp, ca in (("s", 0.2), ("f", 0.5)):
+            shapes[sp] = tmp / f"{sp}_{eb:g}.vtu"
+            val[f"D_{sp}"] = run_shear(ca, nsub, 10.0, bending=eb, out=shapes[sp])["D"]
+            val[f"vm_{sp}"] = run_migrate(ca, 2.0, nsub=nsub, shape=shapes[sp], bending=eb)["vm"]
+        val["Delta_ss"] = run_collide(0.2, 0.2, 0.5, nsub=nsub, shapes=(shapes["s"], shapes["s"]),
+                                      bending=eb)["Delta"][0]
+        sf = run_collide(0.2, 0.5, 0.5, nsub=nsub, shapes=(shapes["s"], shapes["f"]), bending=eb)
+        val["Delta_sf"], val["Delta_fs"] = sf["Delta"]
+        if eb == 0.0:
+            base = val
+        row = {"bending": eb, "nsub": nsub, "wall_s": round(time.perf_counter() - t0, 1)}
+        for k, v in val.items():
+            row[k] = v
+            row[f"{k}_rel"] = v / base[k] - 1.0
+        rows.append(row)
+        print(row, flush=True)
+    from _common import write_csv
+
+    write_csv(out, rows)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ca", type=float, nargs="+", default=[0.02])
@@ -76,11 +117,17 @@ def main():
     p.add_argument("--strain", type=float, default=20.0)
     p.add_argument("--settle", type=float, default=2.0, help="strain after which D must be steady")
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--out", type=Path, default=OUT)
+    p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--effect", action="store_true", help="effect of E_b at Ca 0.2 / 0.5 (nsub 2)")
     a = p.parse_args()
     import numba
 
     numba.set_num_threads(a.threads)
+    if a.effect:
+        effect(a.bending, a.nsub[0] if a.nsub != [3] else 2,
+               a.out or OUT.with_name("bending_effect.csv"))
+        return
+    a.out = a.out or OUT
     have = done(a.out)
     for ca in a.ca:
         for nsub in a.nsub:

@@ -3,7 +3,7 @@
     python benchmarks/bie_scenes.py migration   # v_m(y0), far-field ratio, nsub 2 vs 3
     python benchmarks/bie_scenes.py collision   # Δ^{ss,ff,sf,fs} at δ = 0.25..1, nsub 2 vs 3
     python benchmarks/bie_scenes.py timing      # one migration point, one homogeneous collision
-    python benchmarks/bie_scenes.py rigid       # Ca = 0.005 pair
+    python benchmarks/bie_scenes.py rigid       # nearly rigid pair: --ca 0.005 0.01 --nsub 3 --bending E_b
     python benchmarks/bie_scenes.py resolution  # table δ grid vs its refinement (linear interp.)
 
 Results are printed and written as CSV under results/benchmarks/.
@@ -94,17 +94,49 @@ def timing():
     write("scene_timing.csv", rows)
 
 
-def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005):
-    # δ = 1: a nearly rigid pair at δ = 0.5 passes within ~0.05a, closer than nsub 1–2
-    # polyhedra resolve (the overlap check stops such a run)
-    rows = []
+def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out=None):
+    """A nearly rigid symmetric pair (x0 = x_end = 3): Δ, closest approach, contact deformation.
+
+    Rows are appended to ``out`` (default rigid_pair_n<nsub>.csv) as each run ends, and
+    a rerun skips the (Ca, δ, nsub, E_b, quadrature) rows already there.  Recorded:
+    Δ, the smallest node gap (film thickness, an upper bound on the surface gap) and the
+    strain at which it occurs, Taylor D before contact (strain 1) and its maximum during
+    the collision (the flattening), steps, wall time.
+    """
+    import csv
+
+    from bie.quadrature import QuadratureOptions
+
+    q = quadrature or QuadratureOptions()
+    path = OUT / (out or f"rigid_pair_n{nsub}.csv")
+    key = lambda r: (float(r["ca"]), float(r["delta"]), int(r["nsub"]), float(r["bending"]),  # noqa: E731
+                     int(r["order"]), float(r["near"]), int(r["max_level"]))
+    have = set()
+    if path.is_file():
+        with open(path) as fh:
+            have = {key(r) for r in csv.DictReader(fh)}
     for delta in deltas:
-        r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0,
-                          progress=lambda m: print(m, flush=True))
-        rows.append({"ca": ca, "delta": delta, "nsub": nsub, "Delta": r["Delta"][0],
-                     "min_gap": r["min_gap"], "steps": r["steps"], "wall_s": r["wall_s"]})
-        print(rows[-1], flush=True)
-    write(f"rigid_pair_n{nsub}.csv", rows)
+        row = {"ca": ca, "delta": delta, "nsub": nsub, "bending": bending, "order": q.order,
+               "near": q.near, "max_level": q.max_level}
+        if key(row) in have:
+            print(f"skip {row}: in {path}")
+            continue
+        r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0, quadrature=q,
+                          bending=bending, progress=lambda m: print(m, flush=True))
+        tr = r["trajectory"]
+        t, gap, d1 = (np.asarray(tr[k]) for k in ("strain", "gap", "D1"))
+        k = int(np.argmin(gap))
+        row.update(Delta=r["Delta"][0], min_gap=r["min_gap"], strain_at_min_gap=float(t[k]),
+                   D_before=float(d1[np.searchsorted(t, 1.0)]), D_max=float(d1.max()),
+                   D_at_min_gap=float(d1[k]), steps=r["steps"], wall_s=round(r["wall_s"], 1))
+        print(row, flush=True)
+        new = not path.is_file()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "a", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(row))
+            if new:
+                w.writeheader()
+            w.writerow(row)
 
 
 def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
@@ -145,12 +177,21 @@ if __name__ == "__main__":
     p.add_argument("--probes", type=float, nargs="+", default=None, help="resolution: offsets to check")
     p.add_argument("--nsub", type=int, default=2, help="rigid: mesh level")
     p.add_argument("--deltas", type=float, nargs="+", default=[1.0, 2.0], help="rigid: offsets")
-    p.add_argument("--ca", type=float, default=0.005, help="rigid: capillary number")
+    p.add_argument("--ca", type=float, nargs="+", default=[0.005], help="rigid: capillary numbers")
+    p.add_argument("--bending", type=float, default=0.0, help="rigid: E_b")
+    p.add_argument("--order", type=int, default=2, help="rigid: Dunavant degree")
+    p.add_argument("--near", type=float, default=2.0, help="rigid: nearly-singular threshold")
+    p.add_argument("--max-level", type=int, default=4, help="rigid: subdivision levels")
+    p.add_argument("--out", default=None, help="rigid: CSV name under results/benchmarks")
     a = p.parse_args()
     if a.part == "resolution":
         kw = {k: tuple(v) for k, v in (("coarse", a.coarse), ("probes", a.probes)) if v}
         resolution(coarse_runs=a.coarse_runs, **kw)
     elif a.part == "rigid":
-        rigid(a.nsub, a.deltas, a.ca)
+        from bie.quadrature import QuadratureOptions
+
+        q = QuadratureOptions(order=a.order, near=a.near, max_level=a.max_level)
+        for ca in a.ca:
+            rigid(a.nsub, a.deltas, ca, a.bending, q, a.out)
     else:
         globals()[a.part]()

@@ -204,7 +204,7 @@ def _cmd_migrate(args):
 
 
 def _cmd_migration_table(args):
-    from .scenes.migrate import migration_table
+    from .tables import migration_table
 
     runs = _load_runs(args.runs, "migrate")
     shear = _load_runs([args.shape_summary], "shear")[0]
@@ -243,7 +243,7 @@ def _cmd_collide(args):
 
 
 def _cmd_collision_table(args):
-    from .scenes.collide import collision_table
+    from .tables import collision_table
 
     runs = _load_runs(args.runs, "collide")
     pairs = {tuple(r["ca"]) for r in runs}

@@ -26,6 +26,13 @@ it measures the discretisation error, not a physical effect.
 *Constraints.*  Optional callables ``constraint(positions)`` applied after
 every step, in place (e.g. the migrate scene holds the capsule's height).
 
+*Scenes describe, the solver runs* (the Dedalus pattern): a scene registers
+analysis tasks at a cadence of strain (:meth:`Solver.add_task`) and stop
+conditions (:meth:`Solver.add_stop`), and :meth:`Solver.evolve` steps, lands on
+the task times, runs the tasks and stops.  The time step comes from a policy
+object (:class:`FixedDt`, :class:`AutoDt`); a scheme sees only ``rhs(x)``, a
+closure of the step (no solver state changes inside it).
+
 *Blow-up.*  After every step the state is checked: non-finite positions,
 volume error, a jump of the surface area, inverted (folded) elements and
 element quality.  A failed check raises :class:`bie.errors.BlowUp` naming the
@@ -56,29 +63,72 @@ class Checks:
     min_quality: float = 0.02       # element shape quality 4√3A/Σl²
 
 
+# ------------------------------------------------------------------ dt policies
+class FixedDt:
+    """A fixed time step (shortened only to land on analysis and end times)."""
+
+    name = "fixed"
+
+    def __init__(self, dt: float):
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be > 0, got {dt}")
+        self.dt = float(dt)
+
+    def __call__(self, solver: "Solver") -> float:
+        return self.dt
+
+
+class AutoDt:
+    """dt = factor · min over capsules of their stability time (Capsule.stable_time)."""
+
+    name = "auto"
+
+    def __init__(self, factor: float = DT_FACTOR):
+        if not (np.isfinite(factor) and factor > 0):
+            raise ValueError(f"dt_factor must be > 0, got {factor}")
+        self.factor = float(factor)
+
+    def __call__(self, solver: "Solver") -> float:
+        return self.factor * min(c.stable_time(x)
+                                 for c, x in zip(solver.capsules, solver.positions()))
+
+
+def dt_policy(dt: float | None = None, dt_factor: float = DT_FACTOR):
+    """The policy of the CLI options: a fixed ``dt``, or the automatic one with ``dt_factor``."""
+    return FixedDt(dt) if dt is not None else AutoDt(dt_factor)
+
+
+@dataclasses.dataclass
+class Task:
+    """An analysis task: ``fn(solver)`` every ``every`` strain units (as Dedalus' handlers).
+
+    Steps are shortened to land on the task times.  A task may raise (a
+    geometry check) to stop the run with an error.
+    """
+
+    fn: object
+    every: float
+    next: float = 0.0
+
+
 class Solver:
-    """State of a scene advanced in time.
+    """State of a scene advanced in time (Dedalus-like: tasks at a cadence, stop conditions).
 
     Parameters
     ----------
     scene : bie.scenes.base.Scene
     scheme : name in :data:`bie.schemes.SCHEMES`
-    dt : fixed time step, or None for the automatic one
-    dt_factor : safety factor of the automatic step
+    dt_policy : :class:`FixedDt` or :class:`AutoDt` (default: automatic, ``DT_FACTOR``)
+    checks : blow-up tolerances
+    constraints : callables applied to the positions after every step, in place
     """
 
-    def __init__(self, scene, scheme: str = "rk2", dt: float | None = None,
-                 dt_factor: float = DT_FACTOR, checks: Checks | None = None,
-                 constraints=()):
+    def __init__(self, scene, scheme: str = "rk2", dt_policy=None,
+                 checks: Checks | None = None, constraints=()):
         self.scene = scene
         self.scheme_name = scheme
         self.scheme = schemes.get(scheme)
-        if dt is not None and not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be > 0, got {dt}")
-        if not (np.isfinite(dt_factor) and dt_factor > 0):
-            raise ValueError(f"dt_factor must be > 0, got {dt_factor}")
-        self.fixed_dt = dt
-        self.dt_factor = float(dt_factor)
+        self.dt_policy = dt_policy or AutoDt()
         self.checks = checks or Checks()
         self.constraints = list(constraints)
         self.capsules = scene.capsules
@@ -86,10 +136,12 @@ class Solver:
         self.state = np.concatenate([c.x.ravel() for c in self.capsules])
         self.t = 0.0
         self.steps = 0
+        self.last_dt = None
         self.volume_removed = np.zeros(len(self.capsules))
         self.wall_s = 0.0
-        self._dt = None
-        self._first_stage = True
+        self.tasks: list[Task] = []
+        self.stops = []
+        self.stop_reason = None
         self._area = np.array([c.area() for c in self.capsules])
 
     # ----------------------------------------------------------- state access
@@ -107,73 +159,117 @@ class Solver:
             c.x = x.copy()
 
     def stats(self) -> dict:
-        """Run statistics shared by every scene's summary (JSON-ready)."""
-        return {
+        """Run statistics shared by every scene's summary (JSON-ready).
+
+        ``dt`` is the last step taken (a fixed dt is shortened to land on the
+        analysis times: ``dt_requested`` says what was asked).
+        """
+        out = {
             "strain": float(self.t),
             "steps": self.steps,
-            "dt": float(self.fixed_dt or self.auto_dt()),
-            "dt_factor": self.dt_factor,
+            "dt": float(self.last_dt if self.last_dt is not None else self.dt_policy(self)),
+            "dt_policy": self.dt_policy.name,
+            "dt_factor": getattr(self.dt_policy, "factor", None),
             "scheme": self.scheme_name,
             "volume_removed": [float(v) for v in self.volume_removed],
             "volume_error": [float(c.volume(x) / c.volume0 - 1.0)
                              for c, x in zip(self.capsules, self.positions())],
         }
-
-    def auto_dt(self) -> float:
-        return self.dt_factor * min(c.stable_time(x)
-                                    for c, x in zip(self.capsules, self.positions()))
+        if isinstance(self.dt_policy, FixedDt):
+            out["dt_requested"] = self.dt_policy.dt
+        return out
 
     # ---------------------------------------------------------------- physics
-    def rhs(self, state: np.ndarray) -> np.ndarray:
+    def velocity(self, state: np.ndarray, dt: float, removed=None) -> np.ndarray:
+        """dx/dt of every node, with the volume correction over a step ``dt``.
+
+        ``removed``: an array to which the volume rate removed from each capsule
+        (× dt / V0) is added — the first stage of a step records it.
+        """
         xs = self.positions(state)
         us = self.scene.velocities(xs)
         for i, (c, x, u) in enumerate(zip(self.capsules, xs, us)):
             g = M.volume_gradient(x, c.faces)
             rate = float(np.einsum("ij,ij->", u, g))
-            drift = (c.volume0 - M.volume(x, c.faces)) / self._dt
+            drift = (c.volume0 - M.volume(x, c.faces)) / dt
             u += ((drift - rate) / float(np.einsum("ij,ij->", g, g))) * g
-            if self._first_stage:
-                self.volume_removed[i] += abs(rate) * self._dt / c.volume0
-        self._first_stage = False
+            if removed is not None:
+                removed[i] += abs(rate) * dt / c.volume0
         return np.concatenate([u.ravel() for u in us])
 
     def step(self, dt: float | None = None) -> float:
-        """Advance by one step (``dt``, the fixed one, or the automatic one)."""
+        """Advance by one step (``dt``, or the policy's)."""
         t0 = time.perf_counter()
-        dt = dt if dt is not None else (self.fixed_dt or self.auto_dt())
-        self._dt = dt
-        self._first_stage = True
-        new = self.scheme(self.rhs, self.state, dt)
+        dt = dt if dt is not None else self.dt_policy(self)
+        stages = []
+
+        def rhs(state):
+            # the first stage records the removed volume rate; the step owns this counter
+            stages.append(None)
+            return self.velocity(state, dt, self.volume_removed if len(stages) == 1 else None)
+
+        new = self.scheme(rhs, self.state, dt)
         for constraint in self.constraints:
             constraint(self.positions(new))
         self.steps += 1
         self._check(new, dt)
         self.state = new
         self.t += dt
+        self.last_dt = dt
         self.wall_s += time.perf_counter() - t0
         return dt
 
-    def run_until(self, t_end: float, callback=None, every: float | None = None):
-        """Step until ``t_end`` (last step shortened); ``callback(self)`` every ``every``."""
-        next_out = self.t + every if every else None
-        while self.t < t_end - 1e-12:
-            dt = self.fixed_dt or self.auto_dt()
-            if next_out is not None:
-                dt = min(dt, next_out - self.t)
-            dt = min(dt, t_end - self.t)
+    # --------------------------------------------------------------- evolving
+    def add_task(self, fn, every: float) -> None:
+        """Run ``fn(solver)`` every ``every`` strain units from now."""
+        if not (np.isfinite(every) and every > 0):
+            raise ValueError(f"task cadence must be > 0, got {every}")
+        self.tasks.append(Task(fn, float(every), self.t + float(every)))
+
+    def add_stop(self, condition) -> None:
+        """Stop when ``condition(solver)`` returns a reason (checked after the tasks ran)."""
+        self.stops.append(condition)
+
+    def evolve(self, until: float):
+        """Step to the strain ``until`` (last step shortened) or the first stop condition.
+
+        Returns the stop reason (``None``: ``until`` reached).
+        """
+        self.stop_reason = None
+        while self.t < until - 1e-12:
+            dt = self.dt_policy(self)
+            for task in self.tasks:
+                dt = min(dt, task.next - self.t)
+            dt = min(dt, until - self.t)
             self.step(dt)
-            if next_out is not None and self.t >= next_out - 1e-12:
-                next_out += every
-                if callback is not None and callback(self) is False:
+            ran = False
+            for task in self.tasks:
+                if self.t >= task.next - 1e-12:
+                    task.next += task.every
+                    task.fn(self)
+                    ran = True
+            if ran:
+                for cond in self.stops:
+                    why = cond(self)
+                    if why:
+                        self.stop_reason = why
+                        break
+                if self.stop_reason:
                     break
         self.sync()
+        return self.stop_reason
 
     # ---------------------------------------------------------------- checks
     def _fail(self, cause: str, dt: float) -> None:
         raise BlowUp(
             f"step {self.steps} (t = {self.t + dt:.4g}, dt = {dt:.3g}): {cause}; "
-            f"reduce the time step (dt_factor is {self.dt_factor:g}, or pass a smaller dt) "
+            f"reduce the time step ({self._dt_advice()}) "
             f"or refine the mesh")
+
+    def _dt_advice(self) -> str:
+        if isinstance(self.dt_policy, AutoDt):
+            return f"dt_factor is {self.dt_policy.factor:g}, or pass a smaller dt"
+        return f"the fixed dt is {self.dt_policy.dt:g}; pass a smaller one or use the automatic dt"
 
     def _check(self, new: np.ndarray, dt: float) -> None:
         if not np.all(np.isfinite(new)):
@@ -202,3 +298,31 @@ class Solver:
             if q < ck.min_quality:
                 self._fail(f"capsule {i} element quality fell to {q:.3f} "
                            f"(< {ck.min_quality:g})", dt)
+
+
+class Progress:
+    """Analysis task printing a progress line at most every ``interval`` s of wall time.
+
+    ``label: strain t/until <fields(solver)> elapsed …s remaining ~…s``, and always at
+    the end time.  ``fraction(solver)``: the share of the run done, for scenes whose end
+    is not a strain (default t/until).
+    """
+
+    def __init__(self, emit, label: str, until: float, fields=None, fraction=None,
+                 interval: float = 2.0):
+        self.emit, self.label, self.until = emit, label, float(until)
+        self.fields = fields or (lambda s: "")
+        self.fraction = fraction or (lambda s: s.t / self.until if self.until > 0 else 1.0)
+        self.interval = interval
+        self.t0 = self.last = time.perf_counter()
+
+    def __call__(self, solver: Solver) -> None:
+        now = time.perf_counter()
+        if now - self.last <= self.interval and solver.t < self.until - 1e-9:
+            return
+        el = now - self.t0
+        frac = min(max(self.fraction(solver), 1e-3), 1.0)
+        extra = self.fields(solver)
+        self.emit(f"{self.label}: strain {solver.t:.2f}/{self.until:g}{' ' + extra if extra else ''} "
+                  f"elapsed {el:.1f}s remaining ~{el * (1 - frac) / frac:.0f}s")
+        self.last = now

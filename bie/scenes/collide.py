@@ -30,7 +30,7 @@ from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..mesh import Mesh, SeriesWriter, icosphere_level
 from ..quadrature import QuadratureOptions
-from ..solver import DT_FACTOR, Solver
+from ..solver import DT_FACTOR, Progress, Solver, dt_policy
 from .base import FAR_GAP, Scene, SymmetricPair
 
 #: default start half-separation x0 and end half-separation x_end (units of a)
@@ -121,7 +121,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
             cap2 = (Capsule.from_shape(shapes[1], ca2, c2, bending, nsub) if shapes[1] is not None
                     else Capsule.sphere(nsub, ca2, c2, bending))
         scene = Scene([cap1, cap2], flow, quadrature=quadrature, far_gap=far_gap)
-    solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor)
+    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
     if max_strain is None:
         max_strain = 4.0 * (x0 + x_end) / offset + 20.0   # relative speed ≈ δ
     y_start = np.array([cap1.centroid()[1], cap2.centroid()[1]])
@@ -132,7 +132,6 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         writer = SeriesWriter(snapshots, both)
         writer.write(0.0, both.x)
     traj = {"strain": [], "c1": [], "c2": [], "D1": [], "D2": [], "gap": []}
-    state = {"last": time.perf_counter(), "done": False}
 
     def both_positions(s: Solver):
         xs = s.positions()
@@ -153,24 +152,25 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         traj["gap"].append(gap)
         if writer is not None:
             writer.write(s.t, np.concatenate([x1, x2]))
-        now = time.perf_counter()
-        sep = p1[0] - p2[0]
-        if progress is not None and now - state["last"] > 2.0:
-            el = now - t_start
-            frac = min(max((sep + 2 * x0) / (2 * x0 + 2 * x_end), 1e-3), 1.0)
-            progress(f"collide Ca=({ca1:g},{ca2:g}) delta={offset:g}: strain {s.t:.2f} "
-                     f"x-separation {sep:+.2f} (end {2 * x_end:g}) gap={gap:.3f} "
-                     f"Delta=({p1[1] - y_start[0]:+.4f},{-(p2[1] - y_start[1]):+.4f}) "
-                     f"elapsed {el:.0f}s remaining ~{el * (1 - frac) / frac:.0f}s")
-            state["last"] = now
-        if sep >= 2.0 * x_end:
-            state["done"] = True
-            return False
 
-    solver.run_until(max_strain, callback=record, every=every)
+    def separation():
+        return traj["c1"][-1][0] - traj["c2"][-1][0]
+
+    def fields(s):
+        return (f"x-separation {separation():+.2f} (end {2 * x_end:g}) gap={traj['gap'][-1]:.3f} "
+                f"Delta=({traj['c1'][-1][1] - y_start[0]:+.4f},"
+                f"{-(traj['c2'][-1][1] - y_start[1]):+.4f})")
+
+    solver.add_task(record, every)
+    if progress is not None:
+        solver.add_task(Progress(progress, f"collide Ca=({ca1:g},{ca2:g}) delta={offset:g}",
+                                 max_strain, fields,
+                                 lambda s: (separation() + 2 * x0) / (2 * x0 + 2 * x_end)), every)
+    solver.add_stop(lambda s: "separated" if separation() >= 2.0 * x_end else None)
+    solver.evolve(max_strain)
     if writer is not None:
         writer.close()
-    if not state["done"]:
+    if solver.stop_reason != "separated":
         raise GeometryError(f"the capsules had not separated to {2 * x_end:g} after strain "
                             f"{solver.t:.1f}; raise max_strain")
     x1, x2 = both_positions(solver)
@@ -198,21 +198,3 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                  f"Delta=({delta[0]:.4f},{delta[1]:.4f}) min gap {summary['min_gap']:.3f} "
                  f"strain {solver.t:.1f} wall {summary['wall_s']:.1f}s")
     return summary
-
-
-def collision_table(runs: list[dict], which: int):
-    """(δ, Δ) of capsule ``which`` (0 or 1) from collide summaries, sorted by δ.
-
-    Offsets must be distinct and positive; Δ must be finite.
-    """
-    if not runs:
-        raise ValueError("no collision runs given")
-    d = np.array([r["offset"] for r in runs], dtype=float)
-    v = np.array([r["Delta"][which] for r in runs], dtype=float)
-    order = np.argsort(d)
-    d, v = d[order], v[order]
-    if np.any(np.diff(d) <= 0):
-        raise ValueError(f"repeated offsets in the collision runs: {d.tolist()}")
-    if not (np.all(np.isfinite(v)) and np.all(d > 0)):
-        raise ValueError("non-finite displacement or non-positive offset in the runs")
-    return d, v

@@ -17,18 +17,7 @@ each output interval (no extra velocity evaluation).  After a transient of
 ``window`` strain units; the run stops as soon as two consecutive windows
 agree within ``tol`` (relative), or at ``max_strain``.
 
-Far-field law (Smart & Leighton 1991; Ma & Graham 2005): a force-free
-particle with stresslet S at height y above one wall migrates with
-
-    v_w(y) = −(9/64π) S_yy / (μ y²),
-
-with S_yy from the unbounded shear scene (S_yy < 0, so v_w > 0: away from
-the wall).  The slit table combines BI points and this law: the ratio
-r = v_w/v_ff of the measured points is interpolated (PCHIP) between them,
-continued above the highest by the neglected O(a²/y²) term of the far field and
-below the lowest linearly, and the two walls are superposed,
-
-    v_m(y) = v_w(y) − v_w(H − y),   a < y < H − a.
+The slit table v_m(y) built from these runs is :func:`bie.tables.migration_table`.
 """
 from __future__ import annotations
 
@@ -42,7 +31,7 @@ from ..flows import SimpleShear
 from ..greens import blake
 from ..mesh import element_quality, icosphere_level
 from ..quadrature import QuadratureOptions
-from ..solver import DT_FACTOR, Solver
+from ..solver import DT_FACTOR, Progress, Solver, dt_policy
 from .base import Scene
 
 #: the capsule's lowest node may not come closer than this to the wall (units of a)
@@ -51,9 +40,13 @@ MIN_WALL_GAP = 0.05
 START_MARGIN = 0.1
 
 
-def far_field_velocity(y, s_yy: float):
-    """v_w = −(9/64π) S_yy / y² (μ = 1)."""
-    return -9.0 / (64.0 * np.pi) * s_yy / np.asarray(y, dtype=float) ** 2
+def _windows(hist, t_now, window):
+    """Mean v_c over the last window and the one before it."""
+    t = np.array(hist["strain"])
+    v = np.array(hist["v"])
+    last = v[t > t_now - window + 1e-9]
+    prev = v[(t > t_now - 2 * window + 1e-9) & (t <= t_now - window + 1e-9)]
+    return last.mean(), prev.mean()
 
 
 def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | None = None,
@@ -94,11 +87,10 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         x[:, 1] += dy
         shift[0] -= dy
 
-    solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor,
+    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor),
                     constraints=[hold_height])
     hist = {"strain": [], "y": [], "v": [], "D": [], "min_gap": []}
-    state = {"vm": None, "prev": None, "change": np.inf, "last": time.perf_counter(),
-             "t_out": 0.0, "shift_out": 0.0}
+    state = {"vm": None, "prev": None, "change": np.inf, "t_out": 0.0, "shift_out": 0.0}
 
     def record(s: Solver):
         (x,) = s.positions()
@@ -116,24 +108,17 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         hist["v"].append(float(v))
         hist["D"].append(cap.taylor(x)[0])
         hist["min_gap"].append(gap)
-        t = np.array(hist["strain"])
-        vv = np.array(hist["v"])
         if s.t >= transient + 2 * window - 1e-9:
-            last = vv[t > s.t - window + 1e-9]
-            prev = vv[(t > s.t - 2 * window + 1e-9) & (t <= s.t - window + 1e-9)]
-            state["vm"], state["prev"] = last.mean(), prev.mean()
+            state["vm"], state["prev"] = _windows(hist, s.t, window)
             state["change"] = abs(state["vm"] - state["prev"]) / max(abs(state["vm"]), 1e-12)
-        now = time.perf_counter()
-        if progress is not None and now - state["last"] > 2.0:
-            el = now - t_start
-            progress(f"migrate Ca={ca:g} y0={y0:g}: strain {s.t:.2f} (max {max_strain:g}) "
-                     f"y={hist['y'][-1]:.4f} v={v:.3e} window change={state['change']:.2e} "
-                     f"elapsed {el:.1f}s")
-            state["last"] = now
-        if state["change"] <= tol:
-            return False          # steady: stop early
 
-    solver.run_until(max_strain, callback=record, every=every)
+    solver.add_task(record, every)
+    if progress is not None:
+        solver.add_task(Progress(progress, f"migrate Ca={ca:g} y0={y0:g}", max_strain,
+                                 lambda s: f"y={hist['y'][-1]:.4f} v={hist['v'][-1]:.3e} "
+                                           f"window change={state['change']:.2e}"), every)
+    solver.add_stop(lambda s: "steady" if state["change"] <= tol else None)
+    solver.evolve(max_strain)
     t = np.array(hist["strain"])
     sel = t > solver.t - window + 1e-9
     vv = np.array(hist["v"])[sel]
@@ -161,58 +146,3 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
                  f"y={summary['y_mean']:.4f} (strain {solver.t:.2f}, "
                  f"{'converged' if summary['converged'] else 'NOT converged'})")
     return summary
-
-
-def fit_wall_velocity(y, v, s_yy: float):
-    """v_w(y) = v_ff(y) r(y) through the BI points; returns a callable and a description.
-
-    r = v/v_ff is interpolated through the points (PCHIP, Fritsch & Carlson 1980), continued
-    above the highest point by the far-field correction r = 1 + (r_N − 1)(y_N/y)² (the
-    neglected O(a²/y²) terms) and below the lowest point linearly from the two lowest points.
-    A single point gets only the far-field correction.
-    """
-    from scipy.interpolate import PchipInterpolator
-
-    y = np.asarray(y, dtype=float)
-    v = np.asarray(v, dtype=float)
-    if y.size == 0:
-        raise ValueError("no migration points to fit")
-    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(v))):
-        raise ValueError("non-finite migration points")
-    if s_yy >= 0:
-        raise ValueError(f"S_yy = {s_yy} ≥ 0: a tank-treading capsule has S_yy < 0")
-    order = np.argsort(y)
-    y, v = y[order], v[order]
-    if np.any(np.diff(y) <= 0):
-        raise ValueError(f"repeated migration heights: {y.tolist()}")
-    r = v / far_field_velocity(y, s_yy)
-    inner = PchipInterpolator(y, r, extrapolate=False) if y.size > 1 else None
-    slope = (r[1] - r[0]) / (y[1] - y[0]) if y.size > 1 else 0.0
-
-    def ratio(yy):
-        yy = np.asarray(yy, dtype=float)
-        out = 1.0 + (r[-1] - 1.0) * (y[-1] / yy) ** 2
-        if inner is not None:
-            mid = (yy >= y[0]) & (yy <= y[-1])
-            out = np.where(mid, inner(np.clip(yy, y[0], y[-1])), out)
-            out = np.where(yy < y[0], r[0] + slope * (yy - y[0]), out)
-        return out
-
-    def vw(yy):
-        return far_field_velocity(yy, s_yy) * ratio(yy)
-
-    return vw, {"model": "v_ff(y) * r(y), r: PCHIP through the BI points, far-field tail",
-                "heights": y.tolist(), "ratio": r.tolist()}
-
-
-def migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
-    """Slit table v_m(y) = v_w(y) − v_w(H − y) on n points strictly inside (a, H − a)."""
-    if not 0 < confinement < 1:
-        raise ValueError(f"confinement 2a/H must be in (0, 1), got {confinement}")
-    height = 2.0 / confinement
-    vw, coeffs = fit_wall_velocity(y, v, s_yy)
-    yy = np.linspace(1.0, height - 1.0, n + 2)[1:-1]
-    vm = vw(yy) - vw(height - yy)
-    if not np.all(np.isfinite(vm)):
-        raise ValueError("migration table has non-finite values")
-    return yy, vm, coeffs

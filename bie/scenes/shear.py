@@ -19,7 +19,7 @@ from ..flows import SimpleShear
 from ..greens import free_space
 from ..mesh import element_quality
 from ..quadrature import QuadratureOptions
-from ..solver import DT_FACTOR, Solver
+from ..solver import DT_FACTOR, Progress, Solver, dt_policy
 from .base import Scene
 
 
@@ -42,23 +42,18 @@ def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, dt: float | None =
     t_start = time.perf_counter()
     cap = Capsule.sphere(nsub, ca, bending=bending)
     scene = Scene([cap], SimpleShear(), free_space(), quadrature)
-    solver = Solver(scene, scheme=scheme, dt=dt, dt_factor=dt_factor)
+    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
     hist = [(0.0, 0.0, 45.0)]
-    last_report = [time.perf_counter()]
 
-    def record(s: Solver):
-        x = s.positions()[0]
-        d, th = cap.taylor(x)
-        hist.append((s.t, d, th))
-        now = time.perf_counter()
-        if progress is not None and (now - last_report[0] > 2.0 or s.t >= strain - 1e-9):
-            el = now - t_start
-            eta = el * (strain - s.t) / max(s.t, 1e-12)
-            progress(f"shear Ca={ca:g} nsub={nsub}: strain {s.t:.2f}/{strain:g} D={d:.4f} "
-                     f"theta={th:.1f} deg elapsed {el:.1f}s remaining ~{eta:.0f}s")
-            last_report[0] = now
+    def shape(s: Solver):
+        hist.append((s.t, *cap.taylor(s.positions()[0])))
 
-    solver.run_until(strain, callback=record, every=every)
+    solver.add_task(shape, every)
+    if progress is not None:
+        solver.add_task(Progress(progress, f"shear Ca={ca:g} nsub={nsub}", strain,
+                                 lambda s: f"D={hist[-1][1]:.4f} theta={hist[-1][2]:.1f} deg"),
+                        every)
+    solver.evolve(strain)
     h = np.array(hist)
     d, th = cap.taylor()
     tail = h[h[:, 0] >= strain - 1.0 - 1e-9, 1] if strain >= 1.0 else h[:, 1]

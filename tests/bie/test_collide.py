@@ -4,6 +4,7 @@ import pytest
 
 from bie import mesh
 from bie.errors import GeometryError
+from bie import tables as T
 from bie.scenes import collide as C
 
 FAST = dict(nsub=1, x0=3.0, x_end=3.0)
@@ -52,10 +53,10 @@ def test_solid_angle_inside_outside():
 
 def test_table_from_runs():
     runs = [{"offset": 1.0, "Delta": [0.2, 0.1]}, {"offset": 0.5, "Delta": [0.3, 0.15]}]
-    d, v = C.collision_table(runs, 1)
+    d, v = T.collision_table(runs, 1)
     assert np.allclose(d, [0.5, 1.0]) and np.allclose(v, [0.15, 0.1])
     with pytest.raises(ValueError, match="repeated"):
-        C.collision_table(runs + [runs[0]], 0)
+        T.collision_table(runs + [runs[0]], 0)
 
 
 def test_bad_input():

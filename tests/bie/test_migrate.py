@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from bie import tables as T
 from bie.errors import GeometryError
 from bie.scenes import migrate as MG
 
@@ -34,7 +35,7 @@ def test_floppy_migrates_faster(vm_points):
 
 def test_far_field_ratio_tends_to_one(vm_points):
     for ca, (runs, s_yy) in vm_points.items():
-        ratio = np.array([r["vm"] / MG.far_field_velocity(r["y0"], s_yy) for r in runs])
+        ratio = np.array([r["vm"] / T.far_field_velocity(r["y0"], s_yy) for r in runs])
         assert np.all(ratio < 1.0)                 # far field overestimates near the wall
         assert np.all(np.diff(ratio) > 0)          # and the ratio rises towards 1
         assert ratio[-1] > 0.85
@@ -42,17 +43,17 @@ def test_far_field_ratio_tends_to_one(vm_points):
 
 def test_slit_table_is_odd_and_fits_points(vm_points):
     runs, s_yy = vm_points[0.2]
-    y, vm, _ = MG.migration_table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
+    y, vm, _ = T.migration_table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
                                   s_yy, confinement=0.197)
     H = 2 / 0.197
     assert y[0] > 1.0 and y[-1] < H - 1.0 and np.all(np.diff(y) > 0)
     assert np.allclose(vm, -vm[::-1], atol=1e-12)             # odd about H/2
     assert vm[0] > 0 > vm[-1]
-    vw, _ = MG.fit_wall_velocity([r["y_mean"] for r in runs], [r["vm"] for r in runs], s_yy)
+    vw, _ = T.fit_wall_velocity([r["y_mean"] for r in runs], [r["vm"] for r in runs], s_yy)
     for r in runs:
         assert abs(vw(r["y0"]) / r["vm"] - 1) < 1e-12          # passes through the BI points
     # above the highest point the far-field law takes over as O(a²/y²) fades
-    ff = MG.far_field_velocity(40.0, s_yy)
+    ff = T.far_field_velocity(40.0, s_yy)
     assert abs(vw(40.0) / ff - 1) < 0.01
 
 

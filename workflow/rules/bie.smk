@@ -10,7 +10,8 @@ def _common(stage, *path):
     """Solver options of one job: bie defaults, then the stage's per-job overrides."""
     return (
         f"--nsub {setting(stage, 'nsub', *path)} --dt-factor {setting(stage, 'dt_factor', *path)} "
-        f"--scheme {config['bie']['scheme']} --order {config['bie']['order']}"
+        f"--scheme {config['bie']['scheme']} --order {config['bie']['order']} "
+        f"--bending {config['bie']['bending']}"
     )
 
 

@@ -86,10 +86,11 @@ properties:
   bie:
     type: object
     additionalProperties: false
-    required: [nsub, dt_factor, scheme, order]
+    required: [nsub, dt_factor, scheme, order, bending]
     description: "solver settings shared by all bie scenes"
     properties:
       nsub: {$ref: "#/$defs/nsub"}
+      bending: {type: number, minimum: 0, maximum: 1, description: "reduced bending modulus E_b = kappa_B/(G a^2) of every membrane (0: none)"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
       scheme: {type: string, enum: [euler, rk2, rk3]}
       order: {type: integer, enum: [1, 2, 4, 5], description: "Dunavant degree of the regular rule"}

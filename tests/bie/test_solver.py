@@ -1,0 +1,64 @@
+"""Solver: dt policies, tasks at a cadence, stop conditions, what the summary reports."""
+import numpy as np
+import pytest
+
+from bie.capsule import Capsule
+from bie.flows import SimpleShear
+from bie.scenes.base import Scene
+from bie.solver import AutoDt, FixedDt, Solver, dt_policy
+
+
+def _solver(**kw):
+    return Solver(Scene([Capsule.sphere(1, 0.3)], SimpleShear()), **kw)
+
+
+def test_tasks_run_at_their_cadence_and_steps_land_on_them():
+    s = _solver()
+    seen_a, seen_b = [], []
+    s.add_task(lambda sv: seen_a.append(sv.t), 0.1)
+    s.add_task(lambda sv: seen_b.append(sv.t), 0.25)
+    assert s.evolve(0.5) is None
+    assert np.allclose(seen_a, np.arange(1, 6) * 0.1)
+    assert np.allclose(seen_b, [0.25, 0.5])
+    assert s.t == pytest.approx(0.5)
+
+
+def test_stop_condition_ends_the_run_with_its_reason():
+    s = _solver()
+    s.add_task(lambda sv: None, 0.1)
+    s.add_stop(lambda sv: "enough" if sv.t >= 0.3 - 1e-12 else None)
+    assert s.evolve(5.0) == "enough"
+    assert s.t == pytest.approx(0.3)
+
+
+def test_stats_report_the_last_step_taken():
+    """A fixed dt larger than the analysis interval is shortened: dt says what was taken."""
+    s = _solver(dt_policy=FixedDt(0.4))
+    s.add_task(lambda sv: None, 0.1)
+    s.evolve(0.3)
+    st = s.stats()
+    assert st["dt"] == pytest.approx(0.1) and st["dt_requested"] == 0.4
+    assert st["dt_policy"] == "fixed" and st["steps"] == 3
+    auto = _solver()
+    auto.evolve(0.05)
+    assert auto.stats()["dt"] == auto.last_dt and "dt_requested" not in auto.stats()
+
+
+def test_auto_dt_is_factor_times_stable_time():
+    s = _solver(dt_policy=AutoDt(0.25))
+    cap = s.capsules[0]
+    assert s.dt_policy(s) == pytest.approx(0.25 * cap.stable_time())
+    assert isinstance(dt_policy(None, 0.5), AutoDt) and isinstance(dt_policy(0.1), FixedDt)
+    with pytest.raises(ValueError):
+        FixedDt(0.0)
+    with pytest.raises(ValueError):
+        AutoDt(-1.0)
+
+
+def test_scheme_sees_no_solver_state():
+    """Two identical steps from the same state give the same result (no state set in rhs)."""
+    a, b = _solver(), _solver()
+    a.step(0.01)
+    b.step(0.01)
+    assert np.array_equal(a.state, b.state)
+    assert np.array_equal(a.volume_removed, b.volume_removed) and a.volume_removed[0] > 0
