@@ -12,6 +12,7 @@ bie:                          # solver settings shared by all scenes
   dt_factor: 0.5
   scheme: rk2
   order: 2
+  bending: 0                  # reduced bending modulus E_b = κ_B/(G a²) (bie.bending)
 shape:
   strain: 20
 migrate:                      # single-wall runs, capsule held at centre height y0 (units of a)
