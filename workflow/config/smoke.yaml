@@ -12,6 +12,7 @@ bie:
   dt_factor: 0.5
   scheme: rk2
   order: 1
+  bending: 0                  # reduced bending modulus E_b = κ_B/(G a²) (bie.bending)
 shape:
   strain: 2
 migrate:
