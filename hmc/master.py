@@ -106,8 +106,10 @@ DEFAULT_FLUX = "positive"
 ZERO_EIG = 1e-10
 #: advised HMC strain per replica in units of the slowest relaxation strain (see module docstring)
 STRAIN_PER_TAU = 85.0
-#: a state with asymmetry() above this is symmetry-broken (a symmetric solve stays at rounding level)
-ASYMMETRIC = 1e-6
+#: a state with asymmetry() above this is symmetry-broken (a symmetric solve stays near rounding:
+#: 6e-7 for the unstable symmetric root of the dense case at 512 cells, whose mode amplifies it;
+#: the broken state there: 1.7)
+ASYMMETRIC = 1e-3
 
 
 class NotConverged(RuntimeError):
