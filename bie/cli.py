@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -132,11 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def write_json(path: Path, data) -> None:
     """Write JSON atomically (temp file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
+    from margio.files import write_json as _write
+
+    _write(path, data)
 
 
 def _progress(args):
@@ -175,17 +172,6 @@ def _load_runs(paths, scene):
     return runs
 
 
-def _write_csv(path: Path, header, cols) -> None:
-    import numpy as np
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    np.savetxt(tmp, np.column_stack(cols), delimiter=",", header=",".join(header),
-               comments="", fmt="%.10g")
-    os.replace(tmp, path)
-
-
 def _quadrature(args):
     from .quadrature import QuadratureOptions
 
@@ -220,7 +206,9 @@ def _cmd_migration_table(args):
               file=sys.stderr)
     y, vm, coeffs = migration_table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
                                     shear["stresslet"][1][1], args.confinement, args.points)
-    _write_csv(args.out, ["y", "vm"], [y, vm])
+    from margio import tables as contract
+
+    contract.write(args.out, contract.MIGRATION, y, vm, H=contract.slit_width(args.confinement))
     print(json.dumps({"rows": len(y), "fit": coeffs, "out": str(args.out)}))
 
 
@@ -251,7 +239,9 @@ def _cmd_collision_table(args):
         raise ValueError(f"runs mix capsule pairs {sorted(pairs)}")
     which = 1 if args.pair == "fs" else 0
     d, v = collision_table(runs, which)
-    _write_csv(args.out, ["delta", "Delta"], [d, v])
+    from margio import tables as contract
+
+    contract.write(args.out, contract.COLLISION, d, v)
     print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
 
 

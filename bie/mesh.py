@@ -221,11 +221,10 @@ def write_vtu(path, mesh: Mesh, point_data=None) -> None:
     """Write one snapshot as VTU (ParaView-ready), atomically."""
     import meshio
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    meshio.write(tmp, _meshio_mesh(mesh, point_data), file_format="vtu")
-    tmp.replace(path)
+    from margio.files import atomic_path
+
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, _meshio_mesh(mesh, point_data), file_format="vtu")
 
 
 def read_mesh(path) -> Mesh:
@@ -267,9 +266,9 @@ class SeriesWriter:
                          for t, f in self.entries)
         text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
                 f"  <Collection>\n{rows}\n  </Collection>\n</VTKFile>\n")
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        tmp.write_text(text)
-        tmp.replace(self.path)
+        from margio.files import write_text
+
+        write_text(self.path, text)
 
     def close(self) -> None:
         self._write_index()

@@ -15,10 +15,15 @@ below the lowest linearly, and the two walls are superposed,
 
 *Collisions.*  Δ(δ) of one capsule of a pair from the collide runs at each
 offset, sorted by δ.
+
+The files themselves obey the table contract :mod:`margio.tables`, which the
+CLI applies before writing (``python -m bie migration-table | collision-table``).
 """
 from __future__ import annotations
 
 import numpy as np
+
+from margio.tables import accessible, slit_width
 
 
 def far_field_velocity(y, s_yy: float):
@@ -70,11 +75,9 @@ def fit_wall_velocity(y, v, s_yy: float):
 
 def migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
     """Slit table v_m(y) = v_w(y) − v_w(H − y) on n points strictly inside (a, H − a)."""
-    if not 0 < confinement < 1:
-        raise ValueError(f"confinement 2a/H must be in (0, 1), got {confinement}")
-    height = 2.0 / confinement
+    height = slit_width(confinement)
     vw, coeffs = fit_wall_velocity(y, v, s_yy)
-    yy = np.linspace(1.0, height - 1.0, n + 2)[1:-1]
+    yy = np.linspace(*accessible(height), n + 2)[1:-1]
     vm = vw(yy) - vw(height - yy)
     if not np.all(np.isfinite(vm)):
         raise ValueError("migration table has non-finite values")

@@ -4,7 +4,8 @@ Implements (Kumar & Graham 2012, "Formulation" and "Pair collisions and wall
 induced migration"; DESIGN.md "Tables" and "hmc: the models"):
 
 * the six CSV tables ``migration_<s|f>.csv`` (columns ``y,vm``) and
-  ``collision_<ss|ff|sf|fs>.csv`` (columns ``delta,Delta``), validated row by row;
+  ``collision_<ss|ff|sf|fs>.csv`` (columns ``delta,Delta``), read and validated by
+  the table contract :mod:`margio.tables` (the same rules the bie writer applies);
 * interpolation: piecewise linear through the table points (default) or monotone
   cubic (PCHIP, Fritsch & Carlson 1980) resampled on a fine grid.  Both end up as a
   piecewise-linear :class:`Curve`, the only representation the sampler and the
@@ -33,26 +34,20 @@ and ``f`` (floppy); X_f is the floppy number fraction.
 
 from __future__ import annotations
 
-import csv
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-SPECIES = ("s", "f")
-PAIRS = ("ss", "ff", "sf", "fs")
+from margio import tables as contract
+from margio.tables import (A_RADIUS, DELTA_CUT, PAIRS, SPECIES, TableError,  # noqa: F401 (re-exported)
+                           accessible, slit_width)
+
 CASES = ("A", "B", "C")
-DELTA_CUT = 2.5
-A_RADIUS = 1.0
-_TOL = 1e-9
+_TOL = contract.TOL
 
-MIGRATION_RULE = "migration_table"
-COLLISION_RULE = "collision_table"
-
-
-class TableError(ValueError):
-    """A table is missing or invalid; the message names file, row and problem."""
+MIGRATION_RULE = contract.MIGRATION.rule
+COLLISION_RULE = contract.COLLISION.rule
 
 
 @dataclass(frozen=True)
@@ -158,60 +153,11 @@ class Model:
         return {"s": 1.0 - self.xf, "f": self.xf}
 
 
-def slit_width(confinement: float) -> float:
-    """H = 2a / (2a/H) in units of a."""
-    if not (confinement > 0 and confinement < 1):
-        raise ValueError(f"confinement 2a/H must be in (0, 1), got {confinement}")
-    return 2.0 / confinement
-
-
 def wall_factor(y, H):
     """eta = 1 - exp(-(d_w - 1)), d_w = min(y, H - y) (lengths in a)."""
     y = np.asarray(y, dtype=float)
     dw = np.minimum(y, H - y)
     return 1.0 - np.exp(-(dw - 1.0))
-
-
-def _read_table(path: Path, columns, rule):
-    """Read two named columns; errors name file, line and problem."""
-    where = f"{path} (produced by workflow rule `{rule}`)"
-    if not path.is_file():
-        raise TableError(f"missing table {where}")
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    if not rows:
-        raise TableError(f"{where}: line 1: empty file, expected header {','.join(columns)}")
-    header = [c.strip() for c in rows[0]]
-    idx = []
-    for c in columns:
-        if c not in header:
-            raise TableError(f"{where}: line 1: missing column '{c}' (header is {','.join(header)})")
-        idx.append(header.index(c))
-    data = []
-    for n, row in enumerate(rows[1:], start=2):
-        if not row or all(not c.strip() for c in row):
-            continue  # tolerate blank lines (e.g. a trailing newline)
-        vals = []
-        for c, i in zip(columns, idx):
-            try:
-                s = row[i].strip()
-                x = float(s)
-            except (IndexError, ValueError):
-                raise TableError(f"{where}: line {n}: column '{c}' is not a number: {row!r}") from None
-            if not math.isfinite(x):
-                raise TableError(f"{where}: line {n}: column '{c}' is {s} (NaN/inf not allowed)")
-            vals.append(x)
-        if data and not vals[0] > data[-1][1]:
-            raise TableError(
-                f"{where}: line {n}: {columns[0]}={vals[0]!r} not greater than previous "
-                f"{data[-1][1]!r} ({columns[0]} must be strictly increasing)"
-            )
-        data.append((n, *vals))
-    if len(data) < 2:
-        raise TableError(f"{where}: needs at least 2 data rows, found {len(data)}")
-    arr = np.array([d[1:] for d in data], dtype=float)
-    lines = [d[0] for d in data]
-    return arr[:, 0], arr[:, 1], lines, where
 
 
 def _interpolant(x, v, interp, lo, hi, n_resample):
@@ -234,7 +180,7 @@ def _interpolant(x, v, interp, lo, hi, n_resample):
 
 def migration_curve(y, vm, H, interp="linear", n_resample=2049) -> Curve:
     """Antisymmetrised v_m on [1, H - 1] from table points (y, vm)."""
-    lo, hi = A_RADIUS, H - A_RADIUS
+    lo, hi = accessible(H)
     nodes, val = _interpolant(y, vm, interp, lo, hi, n_resample)
     f = Curve(nodes, val)
     # symmetric node set so that the antisymmetric part is exactly piecewise linear
@@ -286,21 +232,12 @@ def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut
     species = tuple(s for s in SPECIES if s in species)
     mig, col = {}, {}
     for sp in species:
-        y, vm, lines, where = _read_table(folder / f"migration_{sp}.csv", ("y", "vm"), MIGRATION_RULE)
-        for yy, n in zip(y, lines):
-            if not (0.0 < yy < H):
-                raise TableError(f"{where}: line {n}: y={yy!r} outside the slit 0<y<H={H:.6g}")
-            if not (A_RADIUS - _TOL <= yy <= H - A_RADIUS + _TOL):
-                raise TableError(
-                    f"{where}: line {n}: y={yy!r} outside the accessible region a<=y<=H-a=[1, {H - 1:.6g}]"
-                )
+        y, vm = contract.read(folder / contract.MIGRATION.filename(sp), contract.MIGRATION, H)
         mig[sp] = migration_curve(y, vm, H, interp)
     pairs = [a + b for a in species for b in species]
     for p in pairs:
-        d, D, lines, where = _read_table(folder / f"collision_{p}.csv", ("delta", "Delta"), COLLISION_RULE)
-        for dd, n in zip(d, lines):
-            if not (0.0 < dd <= delta_cut + _TOL):
-                raise TableError(f"{where}: line {n}: delta={dd!r} outside 0<delta<=delta_cut={delta_cut}")
+        d, D = contract.read(folder / contract.COLLISION.filename(p), contract.COLLISION,
+                             delta_cut=delta_cut)
         col[p] = collision_curve(d, D, delta_cut, interp)
     return Tables(H=H, delta_cut=float(delta_cut), species=species, migration=mig, collision=col,
                   interp=interp, folder=str(folder))

@@ -1,0 +1,72 @@
+"""Atomic file output and the one CSV number format of the project.
+
+Every output is written to a temporary file in its own folder and renamed over
+the target only once complete (``os.replace`` is atomic on POSIX), so a run that
+fails or is killed leaves either the old file or none — never a partial one.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+#: number format of every CSV the project writes (tables, figure data)
+CSV_FORMAT = "%.10g"
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str | None = None):
+    """Yield a temporary path beside ``path``; on success rename it to ``path``.
+
+    ``suffix``: the temporary file's suffix (default: the target's, so that
+    writers that choose a format by extension — meshio, matplotlib — still do).
+    On an exception the temporary file is removed and the target left as it was.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
+                               suffix=path.suffix if suffix is None else suffix)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_text(path, text: str) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def write_json(path, data) -> None:
+    """JSON, atomically; NaN/inf refused (a JSON reader would not take them)."""
+    write_text(path, json.dumps(data, indent=1, allow_nan=False))
+
+
+def format_number(v) -> str:
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise ValueError(f"non-finite value {v}")
+        return CSV_FORMAT % v
+    return str(v)
+
+
+def write_csv(path, header, rows) -> None:
+    """CSV with a header row, atomically; floats in :data:`CSV_FORMAT`, non-finite refused."""
+    header = list(header)
+    lines = [",".join(header)]
+    for r in rows:
+        r = list(r)
+        if len(r) != len(header):
+            raise ValueError(f"{path}: row {r} has {len(r)} fields, the header {len(header)}")
+        try:
+            lines.append(",".join(format_number(float(v) if hasattr(v, "dtype") else v) for v in r))
+        except ValueError as e:
+            raise ValueError(f"{path}: {e} in row {r}") from None
+    write_text(path, "\n".join(lines) + "\n")
