@@ -24,10 +24,10 @@ def richardson(values):
 
 
 def write_csv(path, rows) -> None:
-    """Write a list of dicts as CSV (columns from the first row), creating the folder."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
+    """Write a list of dicts as CSV (columns from the first row), atomically, creating the folder."""
+    from margio.files import atomic_path
+
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)

@@ -94,7 +94,8 @@ def timing():
     write("scene_timing.csv", rows)
 
 
-def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out=None):
+def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out=None,
+          dt_factor=None):
     """A nearly rigid symmetric pair (x0 = x_end = 3): Δ, closest approach, contact deformation.
 
     Rows are appended to ``out`` (default rigid_pair_n<nsub>.csv) as each run ends, and
@@ -109,20 +110,25 @@ def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out
 
     q = quadrature or QuadratureOptions()
     path = OUT / (out or f"rigid_pair_n{nsub}.csv")
+    from bie.solver import DT_FACTOR
+
+    dt_factor = dt_factor or DT_FACTOR
     key = lambda r: (float(r["ca"]), float(r["delta"]), int(r["nsub"]), float(r["bending"]),  # noqa: E731
-                     int(r["order"]), float(r["near"]), int(r["max_level"]))
+                     int(r["order"]), float(r["near"]), int(r["max_level"]),
+                     float(r.get("dt_factor") or DT_FACTOR))
     have = set()
     if path.is_file():
         with open(path) as fh:
             have = {key(r) for r in csv.DictReader(fh)}
     for delta in deltas:
         row = {"ca": ca, "delta": delta, "nsub": nsub, "bending": bending, "order": q.order,
-               "near": q.near, "max_level": q.max_level}
+               "near": q.near, "max_level": q.max_level, "dt_factor": dt_factor}
         if key(row) in have:
             print(f"skip {row}: in {path}")
             continue
         r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0, quadrature=q,
-                          bending=bending, progress=lambda m: print(m, flush=True))
+                          bending=bending, dt_factor=dt_factor,
+                          progress=lambda m: print(m, flush=True))
         tr = r["trajectory"]
         t, gap, d1 = (np.asarray(tr[k]) for k in ("strain", "gap", "D1"))
         k = int(np.argmin(gap))
@@ -130,13 +136,12 @@ def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out
                    D_before=float(d1[np.searchsorted(t, 1.0)]), D_max=float(d1.max()),
                    D_at_min_gap=float(d1[k]), steps=r["steps"], wall_s=round(r["wall_s"], 1))
         print(row, flush=True)
-        new = not path.is_file()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "a", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(row))
-            if new:
-                w.writeheader()
-            w.writerow(row)
+        old = []
+        if path.is_file():
+            with open(path) as fh:
+                old = list(csv.DictReader(fh))
+        fields = list(dict.fromkeys([k for r in old for k in r] + list(row)))
+        write_csv(path, [{k: r.get(k, "") for k in fields} for r in old + [row]])
 
 
 def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
@@ -183,6 +188,7 @@ if __name__ == "__main__":
     p.add_argument("--near", type=float, default=2.0, help="rigid: nearly-singular threshold")
     p.add_argument("--max-level", type=int, default=4, help="rigid: subdivision levels")
     p.add_argument("--out", default=None, help="rigid: CSV name under results/benchmarks")
+    p.add_argument("--dt-factor", type=float, default=None, help="rigid: automatic-dt factor")
     a = p.parse_args()
     if a.part == "resolution":
         kw = {k: tuple(v) for k, v in (("coarse", a.coarse), ("probes", a.probes)) if v}
@@ -192,6 +198,6 @@ if __name__ == "__main__":
 
         q = QuadratureOptions(order=a.order, near=a.near, max_level=a.max_level)
         for ca in a.ca:
-            rigid(a.nsub, a.deltas, ca, a.bending, q, a.out)
+            rigid(a.nsub, a.deltas, ca, a.bending, q, a.out, a.dt_factor)
     else:
         globals()[a.part]()

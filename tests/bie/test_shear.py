@@ -36,6 +36,48 @@ def test_small_deformation_nsub3():
     assert abs(s["theta_deg"] - 45.0) <= 2.0
 
 
+#: reduced bending modulus that keeps low-Ca shapes steady (benchmarks/bending.py)
+EB = 1e-4
+
+
+def _steady(ca, nsub, strain, bending, settle=2.0):
+    """D and θ over strain ≥ settle: (mean D, relative range of D, range of θ)."""
+    s = run_shear(ca, nsub=nsub, strain=strain, bending=bending, every=0.25)
+    t, d, th = (np.asarray(s["history"][k]) for k in ("strain", "D", "theta_deg"))
+    sel = t >= settle
+    return d[sel].mean(), np.ptp(d[sel]) / d[sel].mean(), np.ptp(th[sel]), s
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ca", [0.01, 0.02])
+def test_low_ca_with_bending_stays_steady_20_strain(ca):
+    """nsub 3, E_b = 1e-4: steady for 20 strain units, D within 3 % of (25/12) Ca.
+
+    Without bending the same membrane wrinkles at nsub 3 and D drifts by 8 % within
+    8 strain units (next test).  Measured: Ca 0.02 D range 8e-5 (relative) over
+    strain 2–8.  Long: ~15 min (Ca 0.02) and ~30 min (Ca 0.01) on one core.
+    """
+    d, d_range, th_range, s = _steady(ca, 3, 20.0, EB)
+    assert abs(d / (25.0 / 12.0 * ca) - 1) <= 0.03
+    assert d_range <= 0.01 and th_range <= 0.5
+    assert abs(s["volume_error"]) <= 1e-3 and s["min_quality"] > 0.3
+
+
+@pytest.mark.slow
+def test_low_ca_without_bending_wrinkles():
+    """The defect bending removes: Ca 0.02, nsub 3, E_b = 0 drifts (D range > 3 %, θ < 41°)."""
+    d, d_range, th_range, s = _steady(0.02, 3, 8.0, 0.0)
+    assert d_range > 0.03 and th_range > 1.0
+
+
+@pytest.mark.slow
+def test_low_ca_with_bending_fine_mesh():
+    """nsub 4 (2562 nodes), Ca 0.02, E_b = 1e-4: steady over strain 1–3 (hours per 20 strain)."""
+    d, d_range, th_range, _ = _steady(0.02, 4, 3.0, EB, settle=1.0)
+    assert abs(d / (25.0 / 12.0 * 0.02) - 1) <= 0.03
+    assert d_range <= 0.01 and th_range <= 0.5
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("ca", [0.2, 0.5])
 def test_mesh_agreement_and_volume(ca):
