@@ -105,7 +105,10 @@ from . import _kernels as K
 from . import observables as obs
 from .tables import Model, wall_factor
 
-DEFAULT_CELLS = 256
+#: default grid: the fast preset's (512 cells: d̂ grid error ≲ 2e-4 on smooth tables, 1e-4 on the
+#: symmetry-broken dense state, below the HMC errors it is compared with; 256 cells were 0.011 off
+#: for the dense floppy species, issue 10.6); ~1 s a solve
+DEFAULT_CELLS = 512
 FLUXES = ("positive", "central")
 DEFAULT_FLUX = "positive"
 #: eigenvalues with Re below this (per strain) count as zero (e-folding strain > 1e10)
