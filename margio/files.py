@@ -57,8 +57,11 @@ def format_number(v) -> str:
     return str(v)
 
 
-def write_csv(path, header, rows) -> None:
-    """CSV with a header row, atomically; floats in :data:`CSV_FORMAT`, non-finite refused."""
+def csv_text(path, header, rows) -> str:
+    """The text of a CSV with a header row; floats in :data:`CSV_FORMAT`, non-finite refused.
+
+    ``path`` only names the file in the messages.
+    """
     header = list(header)
     lines = [",".join(header)]
     for r in rows:
@@ -69,4 +72,49 @@ def write_csv(path, header, rows) -> None:
             lines.append(",".join(format_number(float(v) if hasattr(v, "dtype") else v) for v in r))
         except ValueError as e:
             raise ValueError(f"{path}: {e} in row {r}") from None
-    write_text(path, "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path, header, rows) -> None:
+    """CSV with a header row, atomically; floats in :data:`CSV_FORMAT`, non-finite refused."""
+    write_text(path, csv_text(path, header, rows))
+
+
+def check_outputs(outputs: dict, inputs=()) -> None:
+    """Check output paths before any work starts; raise ``ValueError`` naming the option.
+
+    Parameters
+    ----------
+    outputs : dict
+        Option name (e.g. ``"--out"``) → path (``None``: not requested).
+    inputs : iterable of path
+        Files the command reads; no output may be one of them.
+
+    Refused: an output that is an existing directory, whose parent is an
+    existing file (or otherwise cannot be created), in a folder that cannot be
+    written, two options naming the same file, an output that is an input.
+    Nothing is created.
+    """
+    seen = {}
+    ins = {Path(p).resolve() for p in inputs if p is not None}
+    for opt, p in outputs.items():
+        if p is None:
+            continue
+        path = Path(p)
+        if str(p) == "" or path.name in ("", ".", ".."):
+            raise ValueError(f"{opt}: not a file name: {str(p)!r}")
+        if path.is_dir():
+            raise ValueError(f"{opt}: {path} is a directory")
+        r = path.resolve()
+        if r in seen:
+            raise ValueError(f"{opt} and {seen[r]} name the same file {path}")
+        if r in ins:
+            raise ValueError(f"{opt}: {path} is also an input of the command")
+        seen[r] = opt
+        parent = r.parent
+        while not parent.exists():
+            parent = parent.parent
+        if not parent.is_dir():
+            raise ValueError(f"{opt}: cannot create {path}: {parent} is not a directory")
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise ValueError(f"{opt}: cannot write in {parent} (permission denied)")

@@ -17,19 +17,45 @@ file, the line and the rule that failed; :func:`write` applies the same
 :func:`check` before anything is written, so the writer (bie) cannot produce a
 table that the reader (hmc) refuses.
 
+Completeness (issue 15 item 1; a truncated table must not pass):
+
+* a collision table reaches δ_cut: its last offset is δ_cut (to :data:`TOL`);
+* a migration table spans the accessible region: its first row lies within
+  ``max(SPAN_TOL, one row spacing)`` of y = a and its last row as close to
+  y = H − a (:data:`SPAN_TOL` = 0.25 a; the bie writer's grid ends one spacing
+  inside each wall-contact plane).
+
+Plausibility (issue 15 item 4; values no capsule suspension can produce):
+
+* Δ ≥ −:data:`DELTA_NEG_TOL` (a collision moves each capsule away from its
+  partner) and Δ ≤ H − 2a (no displacement exceeds the accessible region;
+  without H, :data:`DELTA_MAX_NO_H`);
+* v_m does not point towards the nearer wall by more than
+  :data:`VM_WALLWARD_TOL` (deformable capsules migrate away from walls), and
+  |v_m| ≤ :data:`VM_MAX` γ̇a (no faster than the shear velocity across one radius).
+
+Provenance: :func:`write` with ``provenance`` also writes a sidecar
+``<table>.json`` (:func:`meta_path`: the command, Ca, nsub, … that made the
+table, its row count and the sha256 of the CSV file).  The sidecar is optional
+on read; where it exists, :func:`read` refuses a table whose bytes no longer
+match it (truncated, edited or replaced since it was written).
+:func:`provenance` gives what a reader records (sha256 and the sidecar).
+
 The slit: walls at y = 0 and y = H with H = 2a/(2a/H) (:func:`slit_width`);
 capsule centres live in the accessible region [a, H − a] (:func:`accessible`).
 """
 from __future__ import annotations
 
 import csv
+import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .files import write_csv
+from .files import atomic_path, csv_text
 
 SPECIES = ("s", "f")
 PAIRS = ("ss", "ff", "sf", "fs")
@@ -39,6 +65,16 @@ DELTA_CUT = 2.5
 A_RADIUS = 1.0
 #: tolerance of the range rules (round-off of written tables)
 TOL = 1e-9
+#: a migration table's first (last) row lies within max(SPAN_TOL, one row spacing) of a (H − a)
+SPAN_TOL = 0.25
+#: most negative displacement Δ/a accepted (BI round-off at large offsets; Δ is > 0 physically)
+DELTA_NEG_TOL = 0.01
+#: largest |Δ|/a accepted when the slit width is not known (otherwise H − 2a)
+DELTA_MAX_NO_H = 10.0
+#: largest wall-ward migration velocity v_m/(γ̇a) accepted (round-off near the centreline)
+VM_WALLWARD_TOL = 1e-4
+#: largest |v_m|/(γ̇a) accepted
+VM_MAX = 1.0
 
 
 class TableError(ValueError):
@@ -119,11 +155,34 @@ def check(kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT, wher
             if not (lo - TOL <= yy <= hi + TOL):
                 raise TableError(f"{where}: line {n}: y={yy!r} outside the accessible region "
                                  f"a<=y<=H-a=[{lo:g}, {hi:.6g}]")
+        reach = max(SPAN_TOL, float(np.max(np.diff(x))) * (1 + 1e-6))
+        if x[0] - lo > reach or hi - x[-1] > reach:
+            raise TableError(f"{where}: rows span y={x[0]:.6g}..{x[-1]:.6g}, not the accessible region "
+                             f"[{lo:g}, {hi:.6g}] (incomplete table: the ends must lie within "
+                             f"max({SPAN_TOL:g}, one row spacing)={reach:.3g} of a and H-a)")
+        wallward = v * np.sign(x - 0.5 * H)  # > 0: towards the nearer wall
+        for i in np.flatnonzero(wallward > VM_WALLWARD_TOL)[:1]:
+            raise TableError(f"{where}: line {lines[i]}: vm={v[i]!r} at y={x[i]!r} points towards the "
+                             f"nearer wall (implausible: capsules migrate away from walls; "
+                             f"tolerance {VM_WALLWARD_TOL:g})")
+        for i in np.flatnonzero(np.abs(v) > VM_MAX)[:1]:
+            raise TableError(f"{where}: line {lines[i]}: |vm|={abs(v[i])!r} > {VM_MAX:g} (implausible: "
+                             f"faster than the shear velocity across one radius; wrong units?)")
     else:
         for dd, n in zip(x, lines):
             if not (0.0 < dd <= delta_cut + TOL):
                 raise TableError(f"{where}: line {n}: delta={dd!r} outside "
                                  f"0<delta<=delta_cut={delta_cut}")
+        if x[-1] < delta_cut - TOL:
+            raise TableError(f"{where}: last offset delta={x[-1]!r} does not reach delta_cut={delta_cut} "
+                             f"(incomplete table: it must end at delta_cut)")
+        dmax = DELTA_MAX_NO_H if H is None else H - 2 * A_RADIUS
+        for i in np.flatnonzero(v < -DELTA_NEG_TOL)[:1]:
+            raise TableError(f"{where}: line {lines[i]}: Delta={v[i]!r} < -{DELTA_NEG_TOL:g} (implausible: "
+                             f"a collision moves a capsule away from its partner, Delta >= 0)")
+        for i in np.flatnonzero(v > dmax)[:1]:
+            raise TableError(f"{where}: line {lines[i]}: Delta={v[i]!r} > {dmax:.4g} (implausible: larger "
+                             f"than the accessible region; wrong units?)")
 
 
 def parse(path, kind):
@@ -167,15 +226,110 @@ def parse(path, kind):
     return arr[:, 0], arr[:, 1], lines, where
 
 
+def meta_path(path) -> Path:
+    """The provenance sidecar of a table: ``collision_sf.csv`` → ``collision_sf.json``."""
+    return Path(path).with_suffix(".json")
+
+
+def sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def sha256_file(path) -> str:
+    """sha256 (hex) of a file's bytes."""
+    return sha256_bytes(Path(path).read_bytes())
+
+
+def _read_meta(path, where):
+    mp = meta_path(path)
+    if not mp.is_file():
+        return None
+    try:
+        meta = json.loads(mp.read_text())
+    except (OSError, ValueError) as e:
+        raise TableError(f"{where}: its provenance sidecar {mp} is not readable JSON ({e}); "
+                         f"rewrite the table, or delete the sidecar to use the table as it is") from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("sha256"), str):
+        raise TableError(f"{where}: its provenance sidecar {mp} has no 'sha256'; rewrite the table, "
+                         f"or delete the sidecar to use the table as it is")
+    return meta
+
+
+def _check_meta(path, meta, where):
+    """The table's bytes must be those its sidecar declares (checked before its rows are parsed)."""
+    if meta is None:
+        return
+    mp = meta_path(path)
+    if sha256_file(path) == meta["sha256"]:
+        return
+    try:
+        rows = f"has {parse(path, _kind(meta.get('kind', 'collision')))[0].size} data rows"
+    except (TableError, ValueError):
+        rows = "no longer parses"
+    raise TableError(f"{where}: sha256 differs from its sidecar {mp}: it {rows}, the sidecar declares "
+                     f"{meta.get('rows', '?')} (truncated, edited or replaced since "
+                     f"`{meta.get('command', '?')}` wrote it); rerun the rule, or delete the sidecar to "
+                     f"use the table as it is")
+
+
 def read(path, kind, H: float | None = None, delta_cut: float = DELTA_CUT):
-    """Read and validate a table file: (x, v).  Every rule of the contract applies."""
-    x, v, lines, where = parse(path, kind)
-    check(kind, x, v, H, delta_cut, where, lines)
+    """Read and validate a table file: (x, v).  Every rule of the contract applies.
+
+    Where a provenance sidecar (:func:`meta_path`) exists, the file's sha256 must
+    be the one it declares.
+    """
+    k = _kind(kind)
+    path = Path(path)
+    if path.is_file():
+        _check_meta(path, _read_meta(path, f"{path} (produced by workflow rule `{k.rule}`)"),
+                    f"{path} (produced by workflow rule `{k.rule}`)")
+    x, v, lines, where = parse(path, k)
+    check(k, x, v, H, delta_cut, where, lines)
     return x, v
 
 
-def write(path, kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT) -> None:
-    """Check the table against the contract, then write it atomically (header row, CSV_FORMAT)."""
+def provenance(path) -> dict:
+    """What a reader records about a table it read: ``{"sha256": ..., "made_by": sidecar or None}``."""
+    meta = _read_meta(path, str(path))
+    made_by = None if meta is None else {k: v for k, v in meta.items() if k != "sha256"}
+    return {"sha256": sha256_file(path), "made_by": made_by}
+
+
+def write(path, kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT,
+          provenance: dict | None = None) -> None:
+    """Check the table against the contract, then write it atomically (header row, CSV_FORMAT).
+
+    Parameters
+    ----------
+    path : path
+        The CSV file.
+    kind : {"migration", "collision"} or Kind
+    x, v : array_like
+        The two columns.
+    H : float, optional
+        Slit width (needed for migration tables; bounds Δ of collision tables).
+    delta_cut : float
+        Collision cut-off the table must reach.
+    provenance : dict, optional
+        What made the table (command, Ca, nsub, ...).  Written with the row count,
+        the columns and the CSV's sha256 to the sidecar :func:`meta_path`; without
+        it a sidecar left by an earlier write is removed (it would no longer match).
+    """
     k = _kind(kind)
     check(k, x, v, H, delta_cut, where=f"{path} (not written)")
-    write_csv(path, k.columns, zip(np.asarray(x, float), np.asarray(v, float)))
+    x = np.asarray(x, float)
+    v = np.asarray(v, float)
+    text = csv_text(path, k.columns, zip(x, v))
+    mp = meta_path(path)
+    if provenance is None:
+        with atomic_path(path) as tmp:
+            tmp.write_text(text)
+        if mp.is_file():
+            mp.unlink()
+        return
+    meta = {"table": Path(path).name, "kind": k.name, "columns": list(k.columns), "rows": int(x.size),
+            "range": [float(x[0]), float(x[-1])], **provenance,
+            "sha256": sha256_bytes(text.encode())}
+    with atomic_path(path) as tmp, atomic_path(mp) as tmp_meta:
+        tmp.write_text(text)
+        tmp_meta.write_text(json.dumps(meta, indent=1, allow_nan=False) + "\n")
