@@ -19,7 +19,8 @@ Equations
   thinning).  Particles are advanced lazily (only when drawn, and all at
   observation times), which is exact because v depends on y only.
 * Collision: y_i += sign(y_i - y_j) eta(y_i) Delta^{ab}(|delta|), likewise for j
-  with Delta^{ba}; eta = 1 - exp(-(d_w - 1)) (Kumar & Graham 2012).
+  with Delta^{ba}; eta = 1 - exp(-(d_w - 1)) (Kumar & Graham 2012; :func:`wall_factor`,
+  its one definition).
 * Wall rule: a collision that would put a centre outside [1, H - 1] is mirrored
   at the wall-contact plane (y -> 2 - y, or 2(H - 1) - y) and counted; migration
   that reaches y = 1 or H - 1 stops there (zero flux) and is counted.
@@ -34,12 +35,33 @@ import math
 import numba
 import numpy as np
 
+from margio.tables import A_RADIUS, accessible
+
 # One shared setting: cached (every workflow job is a fresh process) and GIL-free
 # so that independent replicas run on threads.
 kernel = functools.partial(numba.njit, cache=True, nogil=True)
 # the small helpers of the inner loop are also inlined at the Numba-IR level
 # (measured ~20 % faster candidate loop)
 kernel_inline = functools.partial(numba.njit, cache=True, nogil=True, inline="always")
+
+
+
+def wall_factor(y, H):
+    """Wall damping of collision displacements, eta = 1 - exp(-(d_w - a)/a), d_w = min(y, H - y).
+
+    The one definition of eta (Kumar & Graham 2012): NumPy ufuncs only, so the same
+    source runs on arrays (the master equation, the references) and, compiled as
+    :data:`wall_factor_jit`, on one centre inside :func:`simulate`.  It lives in this
+    file because numba's cache is keyed on the source file of the kernel that inlines
+    it: an edit here recompiles :func:`simulate`, an edit elsewhere would not.
+    """
+    return 1.0 - np.exp(-(np.minimum(y, H - y) - A_RADIUS))
+
+
+wall_factor_jit = kernel_inline(wall_factor)
+#: the accessible region [a, H - a] (:func:`margio.tables.accessible`), compiled for the kernels
+#: (it reads only A_RADIUS = a, the unit of length, so no cached kernel can go stale on it)
+accessible_jit = kernel_inline(accessible)
 
 # counters returned by simulate()
 C_CANDIDATES, C_ACCEPTED, C_QUICK_REJECT, C_WALL_COLLISION, C_WALL_MIGRATION, C_OBS = range(6)
@@ -313,8 +335,7 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     """
     state = np.uint64(seed)
     N = y.shape[0]
-    lo = 1.0
-    hi = H - 1.0
+    lo, hi = accessible_jit(H)
     half = 0.5 * H
     bw = (hi - lo) / n_bins
     n_blocks = (n_obs + block - 1) // block
@@ -412,8 +433,8 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             pji = aj * ns + ai
             Di = interp_fast(dx[pij], dv[pij], db[pij], dn[pij], d, dinv[pij])
             Dj = interp_fast(dx[pji], dv[pji], db[pji], dn[pji], d, dinv[pji])
-            ei = 1.0 - math.exp(-(min(y[i], H - y[i]) - 1.0))
-            ej = 1.0 - math.exp(-(min(y[j], H - y[j]) - 1.0))
+            ei = wall_factor_jit(y[i], H)
+            ej = wall_factor_jit(y[j], H)
             yi = y[i] + s * ei * Di
             yj = y[j] - s * ej * Dj
             y[i], h = reflect(yi, lo, hi)
@@ -556,7 +577,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
     rng = SplitMixRef(seed)
     y = np.array(y, dtype=float)
     N = y.size
-    lo, hi = 1.0, H - 1.0
+    lo, hi = accessible(H)
     bw = (hi - lo) / n_bins
     dsum = np.zeros((n_obs, ns))
     hist = np.zeros(((n_obs + block - 1) // block, ns, n_bins), dtype=np.int64)
@@ -603,7 +624,7 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
             ai, aj = sp[i], sp[j]
             Di = np.interp(d, *dcurves[ai * ns + aj])
             Dj = np.interp(d, *dcurves[aj * ns + ai])
-            eta = 1.0 - np.exp(-(np.minimum(y[[i, j]], H - y[[i, j]]) - 1.0))
+            eta = wall_factor(y[[i, j]], H)
             new = np.array([y[i] + s * eta[0] * Di, y[j] - s * eta[1] * Dj])
             for q, p in enumerate((i, j)):
                 yy = new[q]

@@ -103,7 +103,8 @@ from threadpoolctl import threadpool_limits
 
 from . import _kernels as K
 from . import observables as obs
-from .tables import Model, wall_factor
+from ._kernels import wall_factor
+from .tables import Model, accessible
 
 #: default grid: the fast preset's (512 cells: d̂ grid error ≲ 2e-4 on smooth tables, 1e-4 on the
 #: symmetry-broken dense state, below the HMC errors it is compared with; 256 cells were 0.011 off
@@ -138,7 +139,8 @@ def slit_factor(H):
     [a, H - a].  Defined here (not taken from :mod:`hmc.observables`) so the
     master equation does not depend on that module's normalisation.
     """
-    return H / (H - 2.0)
+    lo, hi = accessible(H)
+    return H / (hi - lo)
 
 
 def offset_nodes(h, delta_cut):
@@ -194,7 +196,7 @@ def build_operator(model: Model, cells: int = DEFAULT_CELLS, flux: str = DEFAULT
     M = int(cells)
     if M < 8:
         raise ValueError("cells must be >= 8")
-    lo, hi = 1.0, H - 1.0
+    lo, hi = accessible(H)
     h = (hi - lo) / M
     faces = np.linspace(lo, hi, M + 1)
     c = 0.5 * (faces[1:] + faces[:-1])
@@ -455,7 +457,7 @@ class MasterResult:
         """n-hat averaged over ``n_bins`` equal bins of [1, H-1] (as the sampler's)."""
         M = self.y.size
         if M % n_bins:
-            edges = np.linspace(1.0, self.model.H - 1.0, n_bins + 1)
+            edges = np.linspace(*accessible(self.model.H), n_bins + 1)
             out = {}
             for a, v in self.nhat.items():
                 cum = np.concatenate([[0.0], np.cumsum(v)]) * (edges[-1] - edges[0]) / M

@@ -26,7 +26,8 @@ induced migration"; DESIGN.md "Tables" and "hmc: the models"):
 * suspension migration velocity (applied after the case):
   v^{alpha,s} = xi v^alpha + (1 - xi) sum_beta X_beta v^beta;
 * wall damping factor of collision displacements
-  eta(y) = 1 - exp(-(d_w - a)/a),  d_w = min(y, H - y).
+  eta(y) = 1 - exp(-(d_w - a)/a),  d_w = min(y, H - y): defined once, in
+  :func:`hmc._kernels.wall_factor` (the sampler's kernel and the master equation use it).
 
 Units: lengths in a (so a = 1), velocities in gamma-dot a.  Species ``s`` (stiff)
 and ``f`` (floppy); X_f is the floppy number fraction.
@@ -151,13 +152,6 @@ class Model:
     def fractions(self):
         """Number fraction of each present species."""
         return {"s": 1.0 - self.xf, "f": self.xf}
-
-
-def wall_factor(y, H):
-    """eta = 1 - exp(-(d_w - 1)), d_w = min(y, H - y) (lengths in a)."""
-    y = np.asarray(y, dtype=float)
-    dw = np.minimum(y, H - y)
-    return 1.0 - np.exp(-(dw - 1.0))
 
 
 def _interpolant(x, v, interp, lo, hi, n_resample):
@@ -346,7 +340,7 @@ def synthetic_tables(folder, confinement=0.197, amp=(0.02, 0.05), coef=None, n_y
     folder.mkdir(parents=True, exist_ok=True)
     H = slit_width(confinement)
     coef = coef or {"ss": 0.3, "ff": 0.25, "sf": 0.4, "fs": 0.15}
-    y = np.linspace(1.0, H - 1.0, n_y)
+    y = np.linspace(*accessible(H), n_y)
     for sp, A in zip(SPECIES, amp):
         write_table(folder / f"migration_{sp}.csv", ("y", "vm"), y, A * (1 / y**2 - 1 / (H - y) ** 2))
     d = np.linspace(delta_cut / n_delta, delta_cut, n_delta)

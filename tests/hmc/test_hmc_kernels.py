@@ -60,6 +60,23 @@ def test_flow_composition_exact(syn_tables):
     assert abs(a - b) < 1e-12
 
 
+def test_wall_factor_one_definition_kernel_equals_numpy():
+    """eta = 1 - exp(-(d_w - a)): the compiled copy in the kernel equals the NumPy one to 1 ulp
+    (numba's scalar exp and NumPy's vectorised exp may round differently)."""
+    rng = np.random.default_rng(3)
+    y = np.concatenate([[1.0, 1.5, 2.0, H / 2, H - 1.5, H - 1.0], rng.uniform(1.0, H - 1.0, 200)])
+    ref = K.wall_factor(y, H)
+    dw = np.minimum(y, H - y)
+    np.testing.assert_array_equal(ref, 1 - np.exp(-(dw - 1)))  # the formula of the paper
+    got = np.array([K.wall_factor_jit(v, H) for v in y])
+    np.testing.assert_array_max_ulp(got, ref, maxulp=1)
+    assert K.wall_factor_jit(1.0, H) == 0.0 and K.wall_factor(H - 1.0, H) == 0.0
+    assert K.wall_factor_jit(H - 1.5, H) == pytest.approx(1 - np.exp(-0.5), rel=1e-12)
+    # the master equation damps with the same function (no copy of its own)
+    assert master.wall_factor is K.wall_factor
+    assert K.accessible_jit(H) == tb.accessible(H) == (1.0, H - 1.0)
+
+
 def test_splitmix_reference_stream():
     r = K.SplitMixRef(123)
     st = np.uint64(123)

@@ -156,14 +156,6 @@ def test_pure_suspension_species(syn_tables):
             tb.suspension(syn_tables, *bad)
 
 
-def test_wall_factor_exact():
-    y = np.array([1.0, 1.5, 2.0, H / 2, H - 1.5, H - 1.0])
-    dw = np.minimum(y, H - y)
-    np.testing.assert_array_equal(tb.wall_factor(y, H), 1 - np.exp(-(dw - 1)))
-    assert tb.wall_factor(1.0, H) == 0.0
-    assert tb.wall_factor(H - 1.5, H) == pytest.approx(1 - np.exp(-0.5), rel=1e-12)
-
-
 def test_pchip_option(syn_dir):
     T = tb.load_tables(syn_dir, 0.197, interp="pchip")
     y = np.linspace(1.05, H - 1.05, 400)
