@@ -5,19 +5,26 @@
 
 Bad input (including ``--threads`` outside 1..NUMBA_NUM_THREADS, the rule of
 ``python -m bie``) gives one line on stderr and exit code 2; a run that fails
-(a master equation that does not converge) one line and exit code 1, as
-``python -m bie`` does; the JSON is written atomically (temporary file, then
-rename), so a failed run leaves no output.
+(a master equation that does not converge, memory exhausted) one line and exit
+code 1, as ``python -m bie`` does; ``--debug`` shows the traceback instead.
+Every option is range-checked (nothing is silently replaced by a default) and
+the output paths are checked before the work starts; the JSON and the n-hat CSV
+are written atomically after the run, so a failed run leaves no output.  The
+JSON records the sha256 (and the provenance sidecar, if any) of every table read.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
+
+from margio import tables as contract
 
 from . import tables as tb
 
@@ -45,6 +52,7 @@ def _common(p):
     p.add_argument("--threads", type=int, default=1, help="numba/worker threads, 1..NUMBA_NUM_THREADS (default 1)")
     p.add_argument("--out", required=True, help="output JSON")
     p.add_argument("--nhat-csv", default=None, help="also write the n-hat profile as CSV")
+    p.add_argument("--debug", action="store_true", help="show the traceback of an error")
 
 
 def parser():
@@ -76,6 +84,33 @@ def parser():
     return p
 
 
+#: master residual tolerances that can mean convergence (per strain, |F|_1/|N|_1)
+TOL_RANGE = (1e-14, 1e-6)
+#: most pseudo-time steps per march
+MAX_STEPS = 100_000
+#: most n-hat bins
+MAX_BINS = 10_000
+#: dense (2M)^2 matrices the master solve holds at once (Jacobian, its factorisation, eigen-analysis)
+DENSE_COPIES = 4
+
+
+def _finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def master_memory_bytes(cells: int, n_species: int = 2) -> float:
+    """Estimated peak memory of ``hmc.master.solve``: :data:`DENSE_COPIES` dense (n_species cells)^2 matrices."""
+    return DENSE_COPIES * 8.0 * (n_species * cells) ** 2
+
+
+def memory_limit_bytes() -> float:
+    """Half the machine's physical memory (the most a run may plan to use)."""
+    try:
+        return 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
+        return 8e9
+
+
 def _validate(a):
     if not (0.0 <= a.xf <= 1.0):
         raise InputError(f"--xf must be in [0, 1], got {a.xf}")
@@ -85,29 +120,71 @@ def _validate(a):
         raise InputError(f"--xi must be in [0, 1], got {a.xi}")
     if not (0.0 < a.confinement < 1.0):
         raise InputError(f"--confinement must be in (0, 1), got {a.confinement}")
+    H = 2.0 / a.confinement
+    if not (_finite(a.delta_cut) and 0 < a.delta_cut <= H - 2.0):
+        raise InputError(f"--delta-cut must be in (0, H-2a={H - 2:.4g}], got {a.delta_cut}")
     if a.np_ is not None and a.np_ < 2:
         raise InputError(f"--np must be >= 2, got {a.np_}")
     lim = thread_limit()
     if not 1 <= a.threads <= lim:
         raise InputError(f"--threads must be in 1..{lim}, got {a.threads}")
-    if a.bins < 2:
-        raise InputError(f"--bins must be >= 2, got {a.bins}")
+    if not 2 <= a.bins <= MAX_BINS:
+        raise InputError(f"--bins must be in 2..{MAX_BINS}, got {a.bins}")
     if not Path(a.tables).is_dir():
         raise InputError(f"--tables: no such folder {a.tables}")
     if a.cmd == "master":
+        from . import master
+
         if a.cells is not None and a.cells < 8:
             raise InputError(f"--cells must be >= 8, got {a.cells}")
-        if a.grid_error and a.cells is not None and (a.cells % 2 or a.cells < 16):
-            raise InputError(f"--cells must be even and >= 16 for the grid error (or --no-grid-error), got {a.cells}")
-        if not (a.tol > 0 and math.isfinite(a.tol)):
-            raise InputError(f"--tol must be > 0, got {a.tol}")
-        if a.max_steps < 1:
-            raise InputError(f"--max-steps must be >= 1, got {a.max_steps}")
+        cells = master.DEFAULT_CELLS if a.cells is None else a.cells
+        if a.grid_error and (cells % 2 or cells < 16):
+            raise InputError(f"--cells must be even and >= 16 for the grid error (or --no-grid-error), got {cells}")
+        need, have = master_memory_bytes(cells), memory_limit_bytes()
+        if need > have:
+            raise InputError(f"--cells {cells} needs ~{need / 2**30:.3g} GiB (dense Jacobian), more than "
+                             f"{have / 2**30:.3g} GiB (half this machine's memory)")
+        if not (_finite(a.tol) and TOL_RANGE[0] <= a.tol <= TOL_RANGE[1]):
+            raise InputError(f"--tol must be in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}] (a larger residual is not "
+                             f"a steady state), got {a.tol}")
+        if not 1 <= a.max_steps <= MAX_STEPS:
+            raise InputError(f"--max-steps must be in 1..{MAX_STEPS}, got {a.max_steps}")
+        if a.np_ is not None and a.np_ > 100_000:
+            raise InputError(f"--np must be <= 100000, got {a.np_}")
     if a.cmd == "run":
+        from . import sampler
+
+        if not 2 <= a.np_ <= sampler.MAX_PARTICLES:
+            raise InputError(f"--np must be in 2..{sampler.MAX_PARTICLES}, got {a.np_}")
         if not (a.strain > 0 and math.isfinite(a.strain)):
             raise InputError(f"--strain must be > 0, got {a.strain}")
-        if a.replicas is not None and a.replicas < 1:
-            raise InputError(f"--replicas must be >= 1, got {a.replicas}")
+        if not (_finite(a.obs_every) and a.obs_every > 0):
+            raise InputError(f"--obs-every (obs_every) must be > 0, got {a.obs_every}")
+        n_obs = a.strain / a.obs_every
+        if n_obs < 40:
+            raise InputError(f"--strain/--obs-every must give >= 40 observations, got {n_obs:.3g}")
+        if n_obs > sampler.MAX_OBSERVATIONS:
+            raise InputError(f"--strain/--obs-every = {n_obs:.3g} observations > {sampler.MAX_OBSERVATIONS:.0e} "
+                             f"(memory); raise --obs-every")
+        if a.burn_in is not None and not (_finite(a.burn_in) and 0 <= a.burn_in <= a.strain - 40 * a.obs_every):
+            raise InputError(f"--burn-in must be in [0, strain - 40 obs_every] = [0, "
+                             f"{a.strain - 40 * a.obs_every:g}] (>= 40 observations left), got {a.burn_in}")
+        if a.seed < 0:
+            raise InputError(f"--seed must be >= 0, got {a.seed}")
+        if a.replicas is not None and not 1 <= a.replicas <= 1000:
+            raise InputError(f"--replicas must be in 1..1000, got {a.replicas}")
+        species = tb.present_species(a.xf)
+        try:
+            sampler.check_species_numbers(a.xf, a.np_, species)
+        except ValueError as e:
+            raise InputError(f"--xf/--np: {e}") from None
+
+
+def _table_files(a):
+    species = tb.required_species(a.xf, a.case)
+    names = [contract.MIGRATION.filename(s) for s in species]
+    names += [contract.COLLISION.filename(x + y) for x in species for y in species]
+    return [Path(a.tables) / n for n in names]
 
 
 def _write_atomic(path, text):
@@ -147,13 +224,20 @@ def _set_threads(n):
     numba.set_num_threads(int(n))  # in range: checked by _validate
 
 
-def execute(a) -> dict:
-    """Run one parsed command and return the JSON-ready result."""
+def execute(a):
+    """Run one parsed command; return (the JSON-ready result, the n-hat CSV text or None)."""
+    from margio.files import check_outputs
+
     _validate(a)
+    files = _table_files(a)
+    check_outputs({"--out": a.out, "--nhat-csv": a.nhat_csv}, inputs=files)
     _set_threads(a.threads)
     t0 = time.perf_counter()
+    before = {f.name: contract.provenance(f) for f in files if f.is_file()}
     T = tb.load_tables(a.tables, a.confinement, species=tb.required_species(a.xf, a.case), interp=a.interp,
                        delta_cut=a.delta_cut)
+    if {f.name: contract.provenance(f) for f in files} != before:
+        raise InputError(f"--tables: a table in {a.tables} changed while it was read; rerun")
     model = tb.suspension(T, a.xf, a.xi, a.case)
     if a.cmd == "run":
         from . import sampler
@@ -164,33 +248,60 @@ def execute(a) -> dict:
     else:
         from . import master
 
-        res = master.solve(model, a.n0, cells=a.cells or master.DEFAULT_CELLS, n_particles=a.np_, tol=a.tol,
-                           max_steps=a.max_steps, flux=a.flux, stability_check=a.stability, follow_unstable=a.follow)
+        res = master.solve(model, a.n0, cells=master.DEFAULT_CELLS if a.cells is None else a.cells,
+                           n_particles=a.np_, tol=a.tol, max_steps=a.max_steps, flux=a.flux,
+                           stability_check=a.stability, follow_unstable=a.follow)
         if a.grid_error:
             master.grid_error(res, tol=a.tol, max_steps=a.max_steps)
         out = res.to_dict(n_bins=a.bins)
     out["tables"] = str(a.tables)
+    out["tables_read"] = before
     out["interp"] = a.interp
     out["confinement"] = a.confinement
     out["total_wall_time_s"] = time.perf_counter() - t0
+    csv = None
     if a.nhat_csv:
         nh = out.get("nhat_binned", out["nhat"])
-        _write_atomic(a.nhat_csv, _nhat_csv(nh, out["species"]))
+        csv = _nhat_csv(nh, out["species"])
         out["nhat_csv"] = str(a.nhat_csv)
-    return out
+    return out, csv
+
+
+def _write_outputs(a, text, csv):
+    """Write the JSON and the n-hat CSV together: both renamed into place, or neither."""
+    from margio.files import atomic_path
+
+    with contextlib.ExitStack() as stack:
+        if csv is not None:
+            tmp_csv = stack.enter_context(atomic_path(a.nhat_csv))
+            tmp_csv.write_text(csv)
+        tmp = stack.enter_context(atomic_path(a.out))
+        tmp.write_text(text)
 
 
 def main(argv=None) -> int:
+    """Parse, run, write; return the exit code (0 done, 1 failed run, 2 bad input)."""
     a = parser().parse_args(argv)
     try:
-        out = execute(a)
+        out, csv = execute(a)
         text = json.dumps(out, indent=1, allow_nan=False)
-    except (tb.TableError, InputError, ValueError, RuntimeError, FloatingPointError, OSError) as e:
-        msg = " ".join(str(e).split())
+        _write_outputs(a, text + "\n", csv)
+    except BaseException as e:  # one line; --debug for the traceback
+        if a.debug or isinstance(e, (SystemExit, KeyboardInterrupt)):
+            raise
+        msg = " ".join(str(e).split()) or type(e).__name__
+        if isinstance(e, MemoryError):
+            msg = f"out of memory ({msg}); use fewer cells, particles or observations"
+            code = 1
+        elif isinstance(e, (tb.TableError, InputError)):
+            code = int(getattr(e, "exit_code", 2))
+        elif isinstance(e, (ValueError, RuntimeError, FloatingPointError, OSError)):
+            # a run that failed (e.g. hmc.master.NotConverged, exit_code 1) is not bad input (2)
+            code = int(getattr(e, "exit_code", 2))
+        else:
+            msg, code = f"internal error: {type(e).__name__}: {msg} (rerun with --debug)", 1
         sys.stderr.write(f"python -m hmc {a.cmd}: error: {msg}\n")
-        # a run that failed (e.g. hmc.master.NotConverged, exit_code 1) is not bad input (2)
-        return int(getattr(e, "exit_code", 2))
-    _write_atomic(a.out, text + "\n")
+        return code
     return 0
 
 

@@ -43,6 +43,12 @@ from .tables import Model, present_species
 DEFAULT_OBS_EVERY = 5.0  # tau_int is ~1e3 strain: denser observation only costs time
 DEFAULT_BINS = 40
 NHAT_NORMALISATION = "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a"
+#: largest |N_f/N_p - X_f| accepted: X_f is simulated as N_f = round(X_f N_p) floppy particles
+XF_TOL = 1e-3
+#: most observations a replica may record (strain/obs_every; memory of the d-hat series and histograms)
+MAX_OBSERVATIONS = 10_000_000
+#: most particles per replica
+MAX_PARTICLES = 100_000
 
 
 def species_numbers(xf: float, n_particles: int, species) -> dict:
@@ -75,17 +81,39 @@ def pack_model(model: Model):
     return (ns,) + pad(vc) + pad(dc)
 
 
+def check_species_numbers(xf: float, n_particles: int, species) -> dict:
+    """The species counts of :func:`species_numbers`, refused if they do not represent X_f.
+
+    N_f = round(X_f N_p); a mixture (two species present) needs at least one
+    particle of each, and |N_f/N_p - X_f| <= :data:`XF_TOL`.  Raises
+    ``ValueError`` naming the X_f that N_p allows.
+    """
+    nums = species_numbers(xf, n_particles, species)
+    if len(species) == 2:
+        nf_exact = xf * n_particles
+        simulated = nums["f"] / n_particles
+        if round(nf_exact) in (0, n_particles) or abs(simulated - xf) > XF_TOL:
+            raise ValueError(f"X_f = {xf:g} with N_p = {n_particles} would simulate N_f = {nums['f']} floppy "
+                             f"particles, X_f = {simulated:.4g} (|change| > {XF_TOL:g}); choose N_p with "
+                             f"X_f N_p an integer >= 1")
+    return nums
+
+
 def _check(model, n0, n_particles, strain, obs_every):
     if not (n0 > 0 and math.isfinite(n0)):
         raise ValueError(f"n0 must be > 0, got {n0}")
-    if int(n_particles) != n_particles or n_particles < 2:
-        raise ValueError(f"N_p must be an integer >= 2, got {n_particles}")
+    if int(n_particles) != n_particles or not 2 <= n_particles <= MAX_PARTICLES:
+        raise ValueError(f"N_p must be an integer in 2..{MAX_PARTICLES}, got {n_particles}")
     if not (strain > 0 and math.isfinite(strain)):
         raise ValueError(f"strain must be > 0, got {strain}")
     if not (obs_every > 0 and math.isfinite(obs_every)):
         raise ValueError(f"obs_every must be > 0, got {obs_every}")
     if strain / obs_every < 40:
         raise ValueError(f"need strain/obs_every >= 40 observations, got {strain}/{obs_every}")
+    if strain / obs_every > MAX_OBSERVATIONS:
+        raise ValueError(f"strain/obs_every = {strain / obs_every:.3g} observations > {MAX_OBSERVATIONS:.0e} "
+                         f"(memory); raise obs_every")
+    check_species_numbers(model.xf, int(n_particles), model.species)
     if len(model.species) == 2 and n_particles < 2:
         raise ValueError("a mixture needs N_p >= 2")
 

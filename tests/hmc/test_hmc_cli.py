@@ -91,3 +91,98 @@ def test_threads_out_of_range_rejected_like_bie(syn_dir, tmp_path, cmd, threads)
     b = subprocess.run([sys.executable, "-m", "bie", "shear", "--ca", "0.2", "--threads", threads, "--out",
                         str(tmp_path / "s.vtu")], capture_output=True, text=True, env=env)
     assert b.returncode == 2 and "--threads must be in 1..2" in b.stderr  # one rule for both packages
+
+
+# ---- issue 15: every option range-checked, outputs checked first, nothing left on failure ----
+_ISSUE15_BAD = [
+    ("run", ["--xf", "0.5", "--np", "3"], "X_f = 0.6667"),            # 1 stiff + 2 floppy
+    ("run", ["--xf", "0.01", "--np", "40"], "X_f = 0.025"),           # the old smoke preset
+    ("run", ["--xf", "0.01", "--np", "20"], "N_f = 1"),               # round(0.2) = 0 floppy
+    ("run", ["--np", "1000000000"], "--np must be in 2..100000"),     # MemoryError before
+    ("run", ["--obs-every", "1e-9"], "observations > 1e+07"),         # MemoryError before
+    ("run", ["--obs-every", "nan"], "--obs-every"),
+    ("run", ["--burn-in", "-1"], "--burn-in"),
+    ("run", ["--burn-in", "1000"], "--burn-in"),                      # nothing left to average
+    ("run", ["--seed", "-1"], "--seed"),
+    ("run", ["--replicas", "0"], "--replicas"),
+    ("run", ["--delta-cut", "0"], "--delta-cut"),
+    ("run", ["--delta-cut", "nan"], "--delta-cut"),
+    ("run", ["--bins", "1"], "--bins"),
+    ("master", ["--tol", "1"], "--tol"),                              # "converged" at the start state
+    ("master", ["--tol", "0.01"], "--tol"),
+    ("master", ["--tol", "1e-30"], "--tol"),
+    ("master", ["--cells", "0"], "--cells"),
+    ("master", ["--cells", "100000"], "GiB"),                         # ~1e3 GiB dense Jacobian
+    ("master", ["--max-steps", "0"], "--max-steps"),
+    ("master", ["--bins", "100000"], "--bins"),
+    ("master", ["--delta-cut", "3"], "does not reach delta_cut"),     # the table ends at 2.5
+]
+
+
+@pytest.mark.parametrize("cmd,bad,needle", _ISSUE15_BAD)
+def test_issue15_every_option_checked(syn_dir, tmp_path, cmd, bad, needle):
+    args = {"--tables": str(syn_dir), "--xf": "0.5", "--n0": "0.026", "--xi": "0.23"}
+    if cmd == "run":
+        args.update({"--np": "50", "--strain": "1e3"})
+    for k, v in zip(bad[::2], bad[1::2]):
+        args[k] = v
+    out, csv = tmp_path / "o.json", tmp_path / "n.csv"
+    r = _run([cmd, *[x for kv in args.items() for x in kv], "--out", str(out), "--nhat-csv", str(csv)])
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count("\n") == 1 and needle in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("which", ["dir", "same", "input", "under_file"])
+def test_issue15_output_paths_checked_before_the_run(syn_dir, tmp_path, which):
+    (tmp_path / "d").mkdir()
+    (tmp_path / "f").write_text("x")
+    out, csv = {"dir": (tmp_path / "d", None), "same": (tmp_path / "o.json", tmp_path / "o.json"),
+                "input": (tmp_path / "o.json", syn_dir / "migration_s.csv"),
+                "under_file": (tmp_path / "f" / "o.json", None)}[which]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    t0 = (syn_dir / "migration_s.csv").read_bytes()
+    r = _run(["master", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--cells", "64",
+              "--out", str(out), *(["--nhat-csv", str(csv)] if csv else [])])
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
+    assert "wall" not in r.stderr and sorted(p.name for p in tmp_path.iterdir()) == before
+    assert (syn_dir / "migration_s.csv").read_bytes() == t0
+
+
+def test_issue15_failed_run_leaves_neither_json_nor_csv(syn_dir, tmp_path):
+    out, csv = tmp_path / "o.json", tmp_path / "n.csv"
+    r = _run(["master", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--cells", "64",
+              "--max-steps", "1", "--out", str(out), "--nhat-csv", str(csv)])
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_issue15_debug_shows_traceback(syn_dir, tmp_path):
+    r = _run(["master", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--cells", "64",
+              "--max-steps", "1", "--debug", "--out", str(tmp_path / "o.json")])
+    assert r.returncode != 0 and "Traceback" in r.stderr and "NotConverged" in r.stderr
+
+
+def test_issue15_json_records_table_checksums_and_refuses_edited_table(syn_dir, tmp_path):
+    import hashlib
+
+    from margio import tables as contract
+
+    d = tmp_path / "t"
+    shutil.copytree(syn_dir, d)
+    x, v = contract.read(d / "collision_sf.csv", "collision")
+    contract.write(d / "collision_sf.csv", "collision", x, v, provenance={"command": "test", "ca": [0.2, 0.5]})
+    out = tmp_path / "me.json"
+    base = ["master", "--tables", str(d), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--cells", "64"]
+    assert cli.main([*base, "--out", str(out)]) == 0
+    rec = json.loads(out.read_text())["tables_read"]
+    assert set(rec) == {f"migration_{s}.csv" for s in "sf"} | {f"collision_{p}.csv" for p in ("ss", "ff", "sf", "fs")}
+    for name, r in rec.items():
+        assert r["sha256"] == hashlib.sha256((d / name).read_bytes()).hexdigest()
+    assert rec["collision_sf.csv"]["made_by"]["command"] == "test" and rec["collision_ss.csv"]["made_by"] is None
+    with open(d / "collision_sf.csv", "r+b") as fh:  # issue 15 item 1: `truncate -s 60`
+        fh.truncate(60)
+    out2 = tmp_path / "me2.json"
+    r = _run([*base, "--out", str(out2)])
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "collision_sf.csv" in r.stderr, r.stderr
+    assert not out2.exists()
