@@ -1,17 +1,31 @@
 """Command-line interface: ``python -m bie <scene> …``.
 
 Bad arguments give a one-line error on stderr and exit status 2; a failed
-run (blow-up, impossible geometry) gives a one-line error and exit status 1.
-Outputs are written atomically, so a failed run leaves no partial file.
+run (blow-up, impossible geometry, memory exhausted) gives a one-line error and
+exit status 1 (``--debug`` shows the traceback instead).  Output paths are
+checked before the run starts; outputs (the ``--snapshots`` series included)
+are written atomically, so a failed run leaves no partial file.  A starting
+shape must be of the run's mesh level and (where its shear summary says) Ca; a
+run that would take more than :data:`MAX_STEPS` steps is refused up front, and
+a fixed ``--dt`` that the solver shortened is reported as such.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from .mesh import NSUB_RANGE
+
+#: most time steps a run may plan (a tiny Ca or dt would otherwise run for hours silently)
+MAX_STEPS = 1_000_000
+#: largest start height y0/a of ``migrate`` (far above any slit; the wall kernel loses precision)
+MAX_Y0 = 1000.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -68,6 +82,11 @@ def _add_common(p):
                    help="reduced bending modulus E_b = κ_B/(G a²) of the membrane (default 0)")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    _add_debug(p)
+
+
+def _add_debug(p):
+    p.add_argument("--debug", action="store_true", help="show the traceback of an error")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -104,7 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--confinement", type=_positive("confinement"), required=True,
                    help="2a/H")
     t.add_argument("--points", type=int, default=201, help="table rows")
-    t.add_argument("--out", type=Path, required=True, help="CSV table (y,vm)")
+    t.add_argument("--out", type=Path, required=True,
+                   help="CSV table (y,vm); its provenance goes to the sidecar <out>.json")
+    _add_debug(t)
 
     c = sub.add_parser("collide", help="pair collision in unbounded shear: Δ of each capsule")
     c.add_argument("--ca", type=_positive("Ca"), nargs=2, required=True, metavar=("CA1", "CA2"))
@@ -125,7 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
     ct.add_argument("runs", type=Path, nargs="+", help="collide JSON summaries")
     ct.add_argument("--pair", choices=["ss", "ff", "sf", "fs"], required=True,
                     help="sf: first capsule's Δ (stiff); fs: second capsule's Δ (floppy)")
-    ct.add_argument("--out", type=Path, required=True, help="CSV table (delta,Delta)")
+    ct.add_argument("--ca", type=_positive("Ca"), nargs=2, default=None, metavar=("CA1", "CA2"),
+                    help="capillary numbers the runs must have (checked)")
+    ct.add_argument("--out", type=Path, required=True,
+                    help="CSV table (delta,Delta); its provenance goes to the sidecar <out>.json")
+    _add_debug(ct)
     return p
 
 
@@ -148,13 +173,94 @@ def _cmd_shear(args):
 
     if args.out is not None and args.out.suffix != ".vtu":
         raise ValueError(f"--out must end in .vtu, got {args.out}")
+    js = args.json or (args.out.with_suffix(".json") if args.out else None)
+    _check_outputs({"--out": args.out, "--json": js})
+    _plan_steps(args, args.ca, args.strain, "--strain")
     summary = run_shear(args.ca, args.nsub, args.strain, dt=args.dt, dt_factor=args.dt_factor,
                         scheme=args.scheme, quadrature=QuadratureOptions(order=args.order),
                         out=args.out, progress=_progress(args), bending=args.bending)
-    js = args.json or (args.out.with_suffix(".json") if args.out else None)
+    _report_dt(args, summary)
     if js is not None:
-        write_json(js, summary)
-    print(json.dumps({k: v for k, v in summary.items() if k != "history"}, indent=1))
+        try:
+            write_json(js, summary)
+        except BaseException:
+            if args.out is not None:  # both files or neither
+                with contextlib.suppress(FileNotFoundError):
+                    args.out.unlink()
+            raise
+    _print(json.dumps({k: v for k, v in summary.items() if k != "history"}, indent=1))
+
+
+def _print(text):
+    """The summary on stdout; a reader that went away (``| head``) is not an error."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+def _check_outputs(outputs, inputs=()):
+    from margio.files import check_outputs
+
+    check_outputs(outputs, inputs)
+
+
+def _plan_steps(args, ca, strain, what):
+    """Refuse a run of more than MAX_STEPS steps (tiny Ca or dt) before it starts."""
+    from .capsule import Capsule
+
+    if args.dt is not None:
+        dt = args.dt
+    else:
+        dt = args.dt_factor * Capsule.sphere(args.nsub, ca, bending=args.bending).stable_time()
+    steps = strain / dt if dt > 0 else float("inf")
+    if not steps <= MAX_STEPS:
+        raise ValueError(f"{what} {strain:g} at dt ≈ {dt:.3g} needs ~{steps:.3g} steps > {MAX_STEPS:.0e} "
+                         f"(Ca {ca:g}, nsub {args.nsub}); raise --dt/--dt-factor or Ca, or run less strain")
+
+
+def _report_dt(args, summary):
+    """A fixed --dt the solver shortened (analysis times, end time) is reported, not hidden."""
+    if args.dt is None or not summary.get("steps"):
+        return
+    mean = summary["strain"] / summary["steps"]
+    summary["dt_mean"] = mean
+    summary["dt_shortened"] = bool(mean < args.dt * (1 - 1e-9))
+    if summary["dt_shortened"] and not args.quiet:
+        print(f"note: fixed --dt {args.dt:g} was shortened to land on analysis times: mean step {mean:.3g}",
+              file=sys.stderr, flush=True)
+
+
+def _check_shape(path, ca, nsub, opt):
+    """A starting shape must be an icosphere of level ``nsub`` and, where its shear summary says, of ``ca``.
+
+    Returns what is known of the shape (its Ca from the summary, or None) for the run summary.
+    """
+    if path is None:
+        return None
+    from . import mesh as M
+    from .capsule import read_shape
+
+    _, rest = read_shape(path)
+    n = rest.n_nodes
+    level = M.icosphere_level(n)
+    if 10 * 4 ** level + 2 != n:
+        raise ValueError(f"{opt} {path}: {n} vertices is not an icosphere mesh")
+    if level != nsub:
+        raise ValueError(f"{opt} {path} is a level-{level} mesh but the run asks for --nsub {nsub}: "
+                         f"make the shape at the same nsub")
+    summary = Path(path).with_suffix(".json")
+    shape_ca = None
+    if summary.is_file():
+        try:
+            shape_ca = json.loads(summary.read_text()).get("ca")
+        except (OSError, ValueError, AttributeError):
+            shape_ca = None
+    if shape_ca is not None and abs(float(shape_ca) - ca) > 1e-12 * max(1.0, ca):
+        raise ValueError(f"{opt} {path} is the steady shape of Ca {shape_ca:g} (its summary {summary.name}) "
+                         f"but the run has Ca {ca:g}")
+    return shape_ca
 
 
 def _load_runs(paths, scene):
@@ -181,17 +287,35 @@ def _quadrature(args):
 def _cmd_migrate(args):
     from .scenes.migrate import run_migrate
 
+    if not args.y0 <= MAX_Y0:
+        raise ValueError(f"y0 must be ≤ {MAX_Y0:g}, got {args.y0:g}")
+    _check_outputs({"--out": args.out}, inputs=[args.shape] if args.shape else [])
+    shape_ca = _check_shape(args.shape, args.ca, args.nsub, "--shape")
+    _plan_steps(args, args.ca, args.max_strain, "--max-strain")
     s = run_migrate(args.ca, args.y0, nsub=args.nsub, shape=args.shape, dt=args.dt,
                     dt_factor=args.dt_factor, scheme=args.scheme, quadrature=_quadrature(args),
                     transient=args.transient, window=args.window, tol=args.tol,
                     max_strain=args.max_strain, progress=_progress(args), bending=args.bending)
+    s["shape"] = None if args.shape is None else str(args.shape)
+    s["shape_ca"] = shape_ca
+    _report_dt(args, s)
     write_json(args.out, s)
-    print(json.dumps({k: v for k, v in s.items() if k != "history"}, indent=1))
+    _print(json.dumps({k: v for k, v in s.items() if k != "history"}, indent=1))
 
 
 def _cmd_migration_table(args):
+    from margio import tables as contract
+
     from .tables import migration_table
 
+    if not 10 <= args.points <= 100_000:
+        raise ValueError(f"--points must be in 10..100000, got {args.points}")
+    if not args.confinement < 1:
+        raise ValueError(f"--confinement must be in (0, 1), got {args.confinement:g}")
+    _check_outputs({"--out": args.out, "its sidecar": contract.meta_path(args.out)},
+                   inputs=[*args.runs, args.shape_summary])
+    if args.out.suffix != ".csv":
+        raise ValueError(f"--out must end in .csv, got {args.out}")
     runs = _load_runs(args.runs, "migrate")
     shear = _load_runs([args.shape_summary], "shear")[0]
     cas = {r["ca"] for r in runs}
@@ -204,17 +328,42 @@ def _cmd_migration_table(args):
     if bad:
         print(f"python -m bie migration-table: warning: not converged: {', '.join(bad)}",
               file=sys.stderr)
+    nsubs = {r.get("nsub") for r in runs}
+    if len(nsubs) != 1:
+        raise ValueError(f"runs mix mesh levels nsub {sorted(map(str, nsubs))}")
     y, vm, coeffs = migration_table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
                                     shear["stresslet"][1][1], args.confinement, args.points)
-    from margio import tables as contract
-
-    contract.write(args.out, contract.MIGRATION, y, vm, H=contract.slit_width(args.confinement))
-    print(json.dumps({"rows": len(y), "fit": coeffs, "out": str(args.out)}))
+    prov = {"command": "python -m bie migration-table", "ca": runs[0]["ca"], "nsub": nsubs.pop(),
+            "confinement": args.confinement, "points": args.points, "heights": [r["y_mean"] for r in runs],
+            "runs": [str(p) for p in args.runs], "shape_summary": str(args.shape_summary),
+            "not_converged": bad}
+    contract.write(args.out, contract.MIGRATION, y, vm, H=contract.slit_width(args.confinement), provenance=prov)
+    _print(json.dumps({"rows": len(y), "fit": coeffs, "out": str(args.out)}))
 
 
 def _cmd_collide(args):
     from .scenes import collide as C
 
+    if args.snapshots is not None and args.snapshots.suffix != ".pvd":
+        raise ValueError(f"--snapshots must end in .pvd, got {args.snapshots}")
+    shapes_in = list(args.shapes) if args.shapes else []
+    outs = {"--out": args.out, "--snapshots": args.snapshots}
+    if args.snapshots is not None:
+        outs["--snapshots frames"] = args.snapshots.with_suffix("")
+        if outs["--snapshots frames"].exists() and not outs["--snapshots frames"].is_dir():
+            raise ValueError(f"--snapshots: its frame folder {outs['--snapshots frames']} is a file")
+        outs_check = {k: v for k, v in outs.items() if k != "--snapshots frames"}
+        frames = outs["--snapshots frames"].resolve()
+        for k, v in (("--out", args.out), *(("--shapes", p) for p in shapes_in)):
+            if frames in Path(v).resolve().parents:
+                raise ValueError(f"{k} {v} lies in the --snapshots frame folder {frames}")
+    else:
+        outs_check = outs
+    _check_outputs(outs_check, inputs=shapes_in)
+    shape_ca = [_check_shape(p, ca, args.nsub, "--shapes") for p, ca in zip(shapes_in, args.ca)]
+    x0 = args.x0 if args.x0 is not None else C.X0
+    x_end = args.x_end if args.x_end is not None else C.X_END
+    _plan_steps(args, min(args.ca), 4.0 * (x0 + x_end) / args.offset + 20.0, "the collision's strain")
     kw = {}
     for key in ("x0", "x_end", "far_gap"):
         if getattr(args, key) is not None:
@@ -222,27 +371,77 @@ def _cmd_collide(args):
     if args.full:
         kw["symmetric"] = False
     shapes = tuple(args.shapes) if args.shapes else (None, None)
-    s = C.run_collide(args.ca[0], args.ca[1], args.offset, nsub=args.nsub, shapes=shapes,
-                      dt=args.dt, dt_factor=args.dt_factor, scheme=args.scheme,
-                      quadrature=_quadrature(args), snapshots=args.snapshots,
-                      progress=_progress(args), bending=args.bending, **kw)
-    write_json(args.out, s)
-    print(json.dumps({k: v for k, v in s.items() if k != "trajectory"}, indent=1))
+    with _staged_series(args.snapshots) as snapshots:
+        s = C.run_collide(args.ca[0], args.ca[1], args.offset, nsub=args.nsub, shapes=shapes,
+                          dt=args.dt, dt_factor=args.dt_factor, scheme=args.scheme,
+                          quadrature=_quadrature(args), snapshots=snapshots,
+                          progress=_progress(args), bending=args.bending, **kw)
+        s["shapes"] = [str(p) for p in shapes_in] or None
+        s["shape_ca"] = shape_ca or None
+        _report_dt(args, s)
+        write_json(args.out, s)
+    _print(json.dumps({k: v for k, v in s.items() if k != "trajectory"}, indent=1))
+
+
+@contextlib.contextmanager
+def _staged_series(target):
+    """A ``.pvd`` series written into a hidden folder beside ``target``, moved into place on success.
+
+    On failure the staging folder is removed: no index and no frames of a failed
+    run are left (a previous series at ``target`` is kept).  On success the old
+    frames are replaced by the new ones (the index refers to them by the same
+    relative names).
+    """
+    if target is None:
+        yield None
+        return
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.stem}.stage."))
+    try:
+        yield stage / target.name
+        frames, old = target.with_suffix(""), None
+        if frames.exists():
+            old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.stem}.old."))
+            os.replace(frames, old / "frames")
+        os.replace(stage / frames.name, frames)
+        os.replace(stage / target.name, target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def _cmd_collision_table(args):
+    from margio import tables as contract
+
     from .tables import collision_table
 
+    _check_outputs({"--out": args.out, "its sidecar": contract.meta_path(args.out)}, inputs=args.runs)
+    if args.out.suffix != ".csv":
+        raise ValueError(f"--out must end in .csv, got {args.out}")
     runs = _load_runs(args.runs, "collide")
     pairs = {tuple(r["ca"]) for r in runs}
     if len(pairs) != 1:
         raise ValueError(f"runs mix capsule pairs {sorted(pairs)}")
+    (ca1, ca2), = pairs
+    if args.ca is not None and (ca1, ca2) != tuple(args.ca):
+        raise ValueError(f"--ca {args.ca[0]:g} {args.ca[1]:g} but the runs have Ca ({ca1:g}, {ca2:g})")
+    if args.pair in ("ss", "ff") and ca1 != ca2:
+        raise ValueError(f"--pair {args.pair} is a homogeneous pair but the runs collide Ca {ca1:g} with "
+                         f"{ca2:g} (use sf/fs)")
+    if args.pair in ("sf", "fs") and not ca1 < ca2:
+        raise ValueError(f"--pair {args.pair} needs s-f runs (stiff first: Ca1 < Ca2), the runs have Ca "
+                         f"({ca1:g}, {ca2:g})")
+    nsubs = {r.get("nsub") for r in runs}
+    if len(nsubs) != 1:
+        raise ValueError(f"runs mix mesh levels nsub {sorted(map(str, nsubs))}")
     which = 1 if args.pair == "fs" else 0
     d, v = collision_table(runs, which)
-    from margio import tables as contract
-
-    contract.write(args.out, contract.COLLISION, d, v)
-    print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
+    prov = {"command": "python -m bie collision-table", "pair": args.pair, "ca": [ca1, ca2],
+            "nsub": nsubs.pop(), "offsets": [float(x) for x in d], "runs": [str(p) for p in args.runs]}
+    contract.write(args.out, contract.COLLISION, d, v, provenance=prov)
+    _print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
 
 
 COMMANDS = {"shear": _cmd_shear, "migrate": _cmd_migrate,
@@ -251,6 +450,9 @@ COMMANDS = {"shear": _cmd_shear, "migrate": _cmd_migrate,
 
 
 def main(argv=None) -> int:
+    """Parse and run one command; return the exit code (0 done, 1 failed run, 2 bad input)."""
+    from margio.tables import TableError
+
     from .errors import BieError
 
     args = build_parser().parse_args(argv)
@@ -264,10 +466,20 @@ def main(argv=None) -> int:
         numba.set_num_threads(args.threads)
     try:
         COMMANDS[args.command](args)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"python -m bie {args.command}: error: {e}", file=sys.stderr)
-        return 2
-    except BieError as e:
-        print(f"python -m bie {args.command}: failed: {e}", file=sys.stderr)
+    except BaseException as e:  # one line; --debug for the traceback
+        if args.debug or isinstance(e, (SystemExit, KeyboardInterrupt)):
+            raise
+        msg = " ".join(str(e).split()) or type(e).__name__
+        if isinstance(e, BieError):
+            print(f"python -m bie {args.command}: failed: {msg}", file=sys.stderr)
+            return 1
+        if isinstance(e, (ValueError, FileNotFoundError, TableError)):
+            print(f"python -m bie {args.command}: error: {msg}", file=sys.stderr)
+            return 2
+        if isinstance(e, MemoryError):
+            msg = f"out of memory ({msg}); use a lower --nsub"
+        else:
+            msg = f"internal error: {type(e).__name__}: {msg} (rerun with --debug)"
+        print(f"python -m bie {args.command}: failed: {msg}", file=sys.stderr)
         return 1
     return 0

@@ -30,6 +30,9 @@ def atomic_path(path, suffix: str | None = None):
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
                                suffix=path.suffix if suffix is None else suffix)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # the mode of a file opened normally (mkstemp's is 0600)
     try:
         yield Path(tmp)
         os.replace(tmp, path)

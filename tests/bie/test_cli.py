@@ -96,13 +96,153 @@ def test_table_commands(tmp_path):
     assert r.returncode == 2 and "Ca" in r.stderr and not (tmp_path / "x.csv").exists()
 
     col = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.5], "offset": d, "Delta": [0.3 / d, 0.2 / d]}
-                                           for d in (1.0, 0.5, 2.0)])
+                                           for d in (1.0, 0.5, 2.5)])
     for pair, first in (("sf", 0.6), ("fs", 0.4)):
         out = tmp_path / f"collision_{pair}.csv"
         r = _run("collision-table", *col, "--pair", pair, "--out", str(out))
         assert r.returncode == 0, r.stderr
         tab = np.loadtxt(out, delimiter=",", skiprows=1)
         assert out.read_text().startswith("delta,Delta")
-        assert np.allclose(tab[:, 0], [0.5, 1.0, 2.0]) and abs(tab[0, 1] - first) < 1e-12
+        assert np.allclose(tab[:, 0], [0.5, 1.0, 2.5]) and abs(tab[0, 1] - first) < 1e-12
     r = _run("collision-table", *mig, "--pair", "sf", "--out", str(tmp_path / "y.csv"))
     assert r.returncode == 2 and "collide" in r.stderr
+
+
+# ---- issue 15: report the truth or refuse; outputs checked before the run; nothing left on failure ----
+def _shape(tmp_path, ca, nsub, name):
+    out = tmp_path / name
+    r = _run("shear", "--ca", str(ca), "--nsub", str(nsub), "--strain", "0.2", "--quiet", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_table_sidecar_provenance_and_truncation_refused(tmp_path):
+    """Issue 15 item 1: a table carries what made it; a truncated one is refused by hmc's reader."""
+    from margio import tables as T
+    col = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.5], "nsub": 2, "offset": d,
+                                            "Delta": [0.3 / d, 0.2 / d]} for d in (0.5, 1.0, 1.5, 2.0, 2.5)])
+    out = tmp_path / "collision_sf.csv"
+    assert _run("collision-table", *col, "--pair", "sf", "--out", str(out)).returncode == 0
+    meta = json.loads(T.meta_path(out).read_text())
+    assert meta["command"] == "python -m bie collision-table" and meta["ca"] == [0.2, 0.5]
+    assert meta["nsub"] == 2 and meta["rows"] == 5 and meta["sha256"] == T.sha256_file(out)
+    T.read(out, "collision")
+    with open(out, "r+b") as fh:
+        fh.truncate(30)
+    with pytest.raises(T.TableError, match="sidecar"):
+        T.read(out, "collision")
+
+
+@pytest.mark.parametrize("offsets,pair,word", [
+    ((0.5, 1.0, 2.0), "sf", "does not reach delta_cut"),       # incomplete: refused, not written
+    ((0.5, 1.0, 2.5), "ss", "homogeneous pair"),              # ss on s-f runs
+    ((0.5, 1.0, 2.5), "ff", "homogeneous pair"),
+])
+def test_collision_table_refuses_incomplete_or_wrong_pair(tmp_path, offsets, pair, word):
+    col = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.5], "offset": d, "Delta": [0.3 / d, 0.2 / d]}
+                                           for d in offsets])
+    out = tmp_path / "t" / "collision.csv"
+    r = _run("collision-table", *col, "--pair", pair, "--out", str(out))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and word in r.stderr, r.stderr
+    assert not (tmp_path / "t").exists() or list((tmp_path / "t").iterdir()) == []
+
+
+def test_collision_table_sf_needs_heterogeneous_runs(tmp_path):
+    col = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.2], "offset": d, "Delta": [0.3 / d, 0.3 / d]}
+                                           for d in (0.5, 2.5)])
+    r = _run("collision-table", *col, "--pair", "sf", "--out", str(tmp_path / "c.csv"))
+    assert r.returncode == 2 and "s-f runs" in r.stderr
+    r = _run("collision-table", *col, "--pair", "ss", "--ca", "0.5", "0.5", "--out", str(tmp_path / "c.csv"))
+    assert r.returncode == 2 and "--ca 0.5 0.5" in r.stderr and not (tmp_path / "c.csv").exists()
+
+
+def test_migrate_refuses_shape_of_other_ca_or_level(tmp_path):
+    """Issue 15 item 6: --shape of another Ca or mesh level than --ca/--nsub."""
+    shp = _shape(tmp_path, 0.5, 1, "Ca0.5.vtu")
+    for args, word in ((["--ca", "0.2", "--nsub", "1"], "Ca 0.5"),
+                       (["--ca", "0.5", "--nsub", "2"], "level-1")):
+        r = _run("migrate", *args, "--y0", "2", "--shape", str(shp), "--quiet", "--out",
+                 str(tmp_path / "m.json"))
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and word in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr and not (tmp_path / "m.json").exists()
+
+
+def test_collide_shapes_of_two_levels_one_line(tmp_path):
+    a, b = _shape(tmp_path, 0.2, 1, "a.vtu"), _shape(tmp_path, 0.5, 2, "b.vtu")
+    r = _run("collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--nsub", "1", "--shapes", str(a), str(b),
+             "--quiet", "--out", str(tmp_path / "c.json"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "level-2" in r.stderr, r.stderr
+    assert not (tmp_path / "c.json").exists()
+
+
+@pytest.mark.parametrize("args,word", [
+    (["migrate", "--ca", "0.2", "--y0", "1e300", "--out", "o.json"], "y0 must be"),
+    (["shear", "--ca", "1e-9", "--out", "s.vtu"], "steps"),                   # hours without a line
+    (["shear", "--ca", "0.2", "--dt", "1e-9", "--out", "s.vtu"], "steps"),
+    (["shear", "--ca", "0.2", "--out", "s.vtu", "--json", "s.vtu"], "same file"),
+    (["shear", "--ca", "0.2", "--out", "d.vtu"], "is a directory"),
+    (["shear", "--ca", "0.2", "--out", "f/s.vtu"], "not a directory"),
+    (["migrate", "--ca", "0.2", "--y0", "2", "--out", "d"], "is a directory"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--out", "o.json", "--snapshots", "o.json"],
+     ".pvd"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--out", "d", "--snapshots", "s.pvd"],
+     "is a directory"),
+    (["collision-table", "--pair", "sf", "--out", "d", "f"], "is a directory"),
+    (["migration-table", "--confinement", "0.197", "--shape-summary", "f", "--out", "x.csv", "--points",
+      "0", "f"], "--points"),
+])
+def test_outputs_and_ranges_checked_before_the_run(tmp_path, args, word):
+    """Issue 15 item 7 and the traceback list: refused at once, one line, exit 2, nothing written."""
+    (tmp_path / "d.vtu").mkdir()
+    (tmp_path / "d").mkdir()
+    (tmp_path / "f").write_text("x")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    r = _run(*args, "--quiet", cwd=tmp_path) if args[0] in ("shear", "migrate", "collide") else \
+        _run(*args, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and word in lines[0] and "Traceback" not in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_failed_collide_leaves_no_snapshots(tmp_path):
+    """Issue 15 item 7: a collide that fails (blow-up) leaves neither the summary nor a series."""
+    out, snaps = tmp_path / "c.json", tmp_path / "snap" / "c.pvd"
+    r = _run("collide", "--ca", "0.001", "0.002", "--offset", "0.5", "--nsub", "1", "--dt", "0.1", "--quiet",
+             "--x0", "2", "--x-end", "2", "--out", str(out), "--snapshots", str(snaps))
+    assert r.returncode == 1 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not out.exists() and not snaps.exists() and not snaps.with_suffix("").exists()
+    assert not snaps.parent.exists() or list(snaps.parent.iterdir()) == []
+    for _ in range(2):                             # a good run, then its rerun over the same series
+        r = _run("collide", "--ca", "0.2", "0.5", "--offset", "2", "--nsub", "1", "--x0", "2", "--x-end", "2",
+                 "--quiet", "--out", str(out), "--snapshots", str(snaps))
+        assert r.returncode == 0, r.stderr
+        assert sorted(p.name for p in snaps.parent.iterdir()) == ["c", "c.pvd"]   # no staging left
+        frames = sorted(snaps.with_suffix("").iterdir())
+        assert frames and snaps.read_text().count("<DataSet") == len(frames)
+        assert all(f"c/{f.name}" in snaps.read_text() for f in frames)
+
+
+def test_shortened_fixed_dt_is_reported(tmp_path):
+    """Issue 15 item 6: a fixed --dt the solver shortened is reported as such."""
+    out = tmp_path / "s.vtu"
+    r = _run("shear", "--ca", "0.2", "--nsub", "1", "--strain", "0.5", "--dt", "0.3", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    s = json.loads(out.with_suffix(".json").read_text())
+    assert s["dt_requested"] == 0.3 and s["dt_shortened"] is True
+    assert s["dt_mean"] == pytest.approx(s["strain"] / s["steps"]) and s["dt_mean"] < 0.3
+    assert "shortened" in r.stderr
+
+
+def test_broken_pipe_and_debug(tmp_path):
+    """Output piped to a reader that closes (| head): no BrokenPipeError; --debug shows a traceback."""
+    col = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.5], "offset": d, "Delta": [0.3 / d, 0.2 / d]}
+                                           for d in (0.5, 2.5)])
+    cmd = [sys.executable, "-m", "bie", "collision-table", *col, "--pair", "sf", "--out",
+           str(tmp_path / "c.csv")]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()                                   # the reader is gone before the summary
+    err = p.stderr.read().decode()
+    assert p.wait() == 0 and "Traceback" not in err and "BrokenPipe" not in err, err
+    r = _run("collision-table", *col, "--pair", "ss", "--debug", "--out", str(tmp_path / "d.csv"))
+    assert r.returncode != 0 and "Traceback" in r.stderr
