@@ -155,6 +155,33 @@ def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_p
     assert "phi04 case A: $X_f$ = 0.5 (40 %)" in note and "phi12" not in note
 
 
+def test_fig2_marks_a_master_point_whose_symmetric_state_was_unstable(scripts, tmp_path):
+    """Issue 16: a master JSON with symmetry_broken true is drawn with a cross, named in the note, and
+    its CSV rows say so (``reliable`` = symmetry_broken) with the symmetric state's d̂ beside."""
+    meta, records = _fig2_inputs(tmp_path, unreliable=None)
+    rec = next(r for r in records if (r["system"], r["xf"]) == ("phi12", 0.5))
+    m = json.loads(Path(rec["master"]).read_text())
+    sym = {a: v + 0.01 for a, v in m["dhat"].items()}
+    m.update(symmetry_broken=True, symmetric={"dhat": sym, "stable": False, "max_eig": 3e-7})
+    Path(rec["master"]).write_text(json.dumps(m))
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    g = _run("fig2.py", params=SimpleNamespace(meta=meta, records=records), output=out,
+             log=[str(tmp_path / "fig2.log")])
+    with open(out.csv, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    master = [r for r in rows if r["method"] == "master" and r["quantity"] == "dhat"]
+    flagged = {(r["system"], r["xf"], r["species"]) for r in master if r["reliable"] == "symmetry_broken"}
+    assert flagged == {("phi12", "0.5", "s"), ("phi12", "0.5", "f")}
+    assert all(r["reliable"] == "" for r in master if (r["system"], r["xf"]) != ("phi12", "0.5"))
+    symrows = {r["species"]: float(r["value"]) for r in rows if r["method"] == "master_symmetric"}
+    assert symrows == pytest.approx(sym)
+    crosses = [ln for ln in g["axes"][0, 1].lines if ln.get_marker() == "x"]
+    assert sorted(x for ln in crosses for x in ln.get_xdata()) == [0.5, 0.5]
+    assert not [ln for ln in g["axes"][0, 0].lines if ln.get_marker() == "x"]
+    note = " ".join(t.get_text() for t in g["fig"].texts)
+    assert "symmetric steady state is unstable" in note and "phi12 $X_f$ = 0.5" in note
+
+
 def test_fig2_with_reliable_points_has_no_open_marker_and_no_note(scripts, tmp_path):
     meta, records = _fig2_inputs(tmp_path, unreliable=None)
     out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
@@ -240,13 +267,14 @@ def test_check_outputs_names_an_unreliable_point_and_fails_unless_allowed(tmp_pa
     res = tmp_path / "results"
     _fake_results(res, cfg)
     assert co.check(res, cfg) == []  # all reliable: nothing to report
-    _fake_results(res, cfg, unreliable={("phi04", "B", 0.99)})
+    x = cfg["xf"][-2]  # a mixture close to pure floppy
+    _fake_results(res, cfg, unreliable={("phi04", "B", x)})
     cfg["checks"]["allow_unreliable"] = allow
     notes = []
     bad = co.check(res, cfg, notes)
     lines = notes if allow else bad
     assert (bad == []) is allow and len(lines) == 1
-    assert "HMC point phi04 case B X_f = 0.99" in lines[0] and "xf0.99.json" in lines[0]
+    assert f"HMC point phi04 case B X_f = {x:g}" in lines[0] and f"xf{x:g}.json" in lines[0]
     assert "burn-in 50 %" in lines[0]
     cfgfile = tmp_path / "c.yaml"
     cfgfile.write_text(yaml.safe_dump(cfg))

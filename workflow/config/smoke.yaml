@@ -25,7 +25,7 @@ migrate:
   overrides: {}
 collide:
   pairs: [ss, ff, sf]
-  offsets: [1, 2]
+  offsets: [1, 2.5]           # a collision table must reach delta_cut = 2.5 (margio.tables)
   x0: 3
   x_end: 3
   far_gap: null
@@ -44,11 +44,11 @@ master:
 systems:
   phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
-xf: [0, 0.01, 0.5, 0.99, 1]
+xf: [0, 0.025, 0.5, 0.975, 1]  # X_f N_p integer at N_p = 40 (hmc refuses a rounded X_f)
 figures:
   fig1: {render_offset: 1}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
-  fig3: {system: phi04, xf: [0.01, 0.99]}
+  fig3: {system: phi04, xf: [0.025, 0.975]}
   fig4: {system: phi04}
 checks:
   # the smoke runs (2000 strain, N_p = 40) are shorter than 40 τ_int by design: check_outputs.py

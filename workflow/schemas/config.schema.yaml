@@ -11,7 +11,7 @@ required: [preset, confinement, species, tables, bie, shape, migrate, collide, h
 $defs:
   nsub: {type: integer, minimum: 1, maximum: 5, description: "icosphere level of the capsule mesh"}
   dt_factor: {type: number, exclusiveMinimum: 0, maximum: 2, description: "safety factor of the automatic dt = f·Ca·h_min"}
-  strain: {type: number, exclusiveMinimum: 0, description: "strain γ̇t to run"}
+  strain: {type: number, exclusiveMinimum: 0, maximum: 1.0e+9, description: "strain γ̇t to run (finite: inf is refused)"}
   threads: {type: integer, minimum: 1, maximum: 256}
   case: {type: string, enum: [A, B, C]}
   fraction: {type: number, minimum: 0, maximum: 1}
@@ -23,10 +23,10 @@ $defs:
       ca: {type: number, exclusiveMinimum: 0, maximum: 10, description: "capillary number μγ̇a/G"}
       label: {type: string, minLength: 1}
   migrate_run:
-    tol: {type: number, exclusiveMinimum: 0, description: "stop when two windows of v_m agree within this relative change"}
-    window: {type: number, exclusiveMinimum: 0, description: "averaging window (strain)"}
-    transient: {type: number, minimum: 0, description: "strain discarded before the first window"}
-    max_strain: {type: number, exclusiveMinimum: 0, description: "strain limit of one migrate run"}
+    tol: {type: number, exclusiveMinimum: 0, maximum: 1, description: "stop when two windows of v_m agree within this relative change"}
+    window: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "averaging window (strain)"}
+    transient: {type: number, minimum: 0, maximum: 1000, description: "strain discarded before the first window"}
+    max_strain: {type: number, exclusiveMinimum: 0, maximum: 10000, description: "strain limit of one migrate run"}
   migrate_override:
     type: object
     additionalProperties: false
@@ -39,9 +39,9 @@ $defs:
       transient: {$ref: "#/$defs/migrate_run/transient"}
       max_strain: {$ref: "#/$defs/migrate_run/max_strain"}
   collide_run:
-    x0: {type: number, exclusiveMinimum: 1.5, description: "start half-separation in x (units of a)"}
-    x_end: {type: number, exclusiveMinimum: 1.5, description: "end half-separation in x"}
-    far_gap: {type: [number, "null"], exclusiveMinimum: 0, description: "gap above which partners interact through point forces (null: bie default)"}
+    x0: {type: number, exclusiveMinimum: 1.5, maximum: 100, description: "start half-separation in x (units of a)"}
+    x_end: {type: number, exclusiveMinimum: 1.5, maximum: 100, description: "end half-separation in x"}
+    far_gap: {type: [number, "null"], exclusiveMinimum: 0, maximum: 100, description: "gap above which partners interact through point forces (null: bie default)"}
   collide_override:
     type: object
     additionalProperties: false
@@ -109,7 +109,7 @@ properties:
         type: array
         minItems: 2
         uniqueItems: true
-        items: {type: number, exclusiveMinimum: 1, description: "capsule centre height y0/a above the wall"}
+        items: {type: number, exclusiveMinimum: 1, maximum: 1000, description: "capsule centre height y0/a above the wall"}
       tol: {$ref: "#/$defs/migrate_run/tol"}
       window: {$ref: "#/$defs/migrate_run/window"}
       transient: {$ref: "#/$defs/migrate_run/transient"}
@@ -135,6 +135,8 @@ properties:
         minItems: 2
         uniqueItems: true
         items: {type: number, exclusiveMinimum: 0, maximum: 2.5, description: "initial offset δ/a (≤ δ_cut)"}
+        contains: {type: number, minimum: 2.5}
+        description: "must include δ_cut = 2.5: a collision table has to reach it (margio.tables)"
       x0: {$ref: "#/$defs/collide_run/x0"}
       x_end: {$ref: "#/$defs/collide_run/x_end"}
       far_gap: {$ref: "#/$defs/collide_run/far_gap"}
@@ -151,11 +153,11 @@ properties:
     additionalProperties: false
     required: [np, strain, replicas, seed, obs_every, bins, interp]
     properties:
-      np: {type: integer, minimum: 2, maximum: 100000, description: "N_p particles per replica"}
+      np: {type: integer, minimum: 2, maximum: 100000, description: "N_p particles per replica; X_f N_p must be an integer >= 1 for every mixture X_f (hmc refuses |round(X_f N_p)/N_p - X_f| > 1e-3)"}
       strain: {$ref: "#/$defs/strain"}
       replicas: {type: integer, minimum: 1, maximum: 1000, description: "independent replicas (one job each)"}
       seed: {type: integer, minimum: 0}
-      obs_every: {type: number, exclusiveMinimum: 0}
+      obs_every: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6, description: "strain between observations; strain/obs_every must be 40..1e7 (hmc refuses otherwise)"}
       bins: {type: integer, minimum: 4, maximum: 1000}
       interp: {type: string, enum: [linear, pchip]}
   master:
@@ -187,7 +189,7 @@ properties:
         additionalProperties: false
         required: [render_offset]
         properties:
-          render_offset: {type: number, exclusiveMinimum: 0, description: "offset of the s–f collision rendered (one of collide.offsets)"}
+          render_offset: {type: number, exclusiveMinimum: 0, maximum: 2.5, description: "offset of the s–f collision rendered (one of collide.offsets)"}
       fig2:
         type: object
         additionalProperties: false

@@ -3,7 +3,11 @@ n̂ = n/n0 of stiff and floppy at one X_f (n0 the species' mean density over the
 the JSONs carry it: mean H/(H − 2a) over the accessible region).  Reads hmc_point / master JSON,
 draws, writes PDF + CSV.  HMC points flagged ``error_reliable: false`` are drawn open and named
 in the note under the figure; the CSV carries the flag, the burn-in fraction and, where the
-master JSON has it, the master equation's grid error (``dhat_grid_err``) as its ``err``."""
+master JSON has it, the master equation's grid error (``dhat_grid_err``) as its ``err``.  A
+master-equation point whose symmetric steady state was unstable (``symmetry_broken: true``, issue
+16: the stable, symmetry-broken state is drawn) is marked with a cross and named in the note, and
+its CSV rows carry ``symmetry_broken`` in the ``reliable`` column (empty otherwise) and the
+symmetric state's d̂ as an extra row (method ``master_symmetric``)."""
 from _wf import Log, atomic_savefig, write_rows
 
 sm = snakemake  # noqa: F821
@@ -16,7 +20,15 @@ meta = sm.params.meta
 pts = F.points(sm.params.records)
 systems = meta["fig2"]["systems"]
 nsys, nsx = meta["fig2"]["nhat_system"], float(meta["fig2"]["nhat_xf"])
-rows, drawn = [], {}
+rows, drawn, broken = [], {}, set()
+
+
+def master_flags(mp):
+    """CSV flags of a master row: ``reliable`` = "symmetry_broken" where the symmetric state was unstable."""
+    return ["symmetry_broken" if mp.get("symmetry_broken") else "", ""]
+
+
+
 fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 5.2), squeeze=False)
 for k, system in enumerate(systems):
     ax = axes[0, k]
@@ -28,12 +40,22 @@ for k, system in enumerate(systems):
         F.errorbar_flagged(ax, x, d, e, [p["error_reliable"] for p in h], f"{F.species_label(meta, sp)}, HMC",
                            fmt="o", color=F.COLOR[sp], capsize=2)
         ax.plot(x, m, "-", color=F.COLOR[sp], alpha=0.8, label=f"{F.species_label(meta, sp)}, master eq.")
+        xb = [(xi, mi) for xi, _, _, mi, _ in ser if pts[(system, "A", xi)][1].get("symmetry_broken")]
+        if xb:
+            ax.plot(*zip(*xb), "x", color=F.COLOR[sp], ms=6,
+                    label=f"{F.species_label(meta, sp)}, master eq.: symmetric state unstable")
         for xi, di, ei, mi, hi in ser:
             drawn[(system, "A", xi)] = hi
             mp = pts[(system, "A", xi)][1]
             rows.append([f"{'abcd'[k]}", "dhat", "HMC", system, "A", sp, xi, "xf", xi, di, ei] + F.hmc_flags(hi))
             rows.append([f"{'abcd'[k]}", "dhat", "master", system, "A", sp, xi, "xf", xi, mi,
-                         F.master_grid_err(mp, sp)] + F.NO_FLAGS)
+                         F.master_grid_err(mp, sp)] + master_flags(mp))
+            if mp.get("symmetry_broken"):
+                broken.add((system, xi))
+                sym = mp.get("symmetric", {}).get("dhat", {})
+                if sp in sym:
+                    rows.append([f"{'abcd'[k]}", "dhat", "master_symmetric", system, "A", sp, xi, "xf", xi,
+                                 sym[sp], ""] + master_flags(mp))
     ax.set_xlabel(r"floppy number fraction $X_f$")
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
@@ -54,7 +76,7 @@ for k, sp in enumerate(("s", "f")):
     for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
         rows.append(["cd"[k], "nhat", "HMC", nsys, "A", sp, nsx, "y/H", y, v, e] + F.hmc_flags(h))
     for y, v in zip(ym, m["nhat"][sp]):
-        rows.append(["cd"[k], "nhat", "master", nsys, "A", sp, nsx, "y/H", y, v, ""] + F.NO_FLAGS)
+        rows.append(["cd"[k], "nhat", "master", nsys, "A", sp, nsx, "y/H", y, v, ""] + master_flags(m))
     ax.set_xlabel(r"wall-normal position $y/H$ (–)")
     ax.set_ylabel(rf"$\hat n_{sp}(y) = n_{sp}/n_0^{sp}$ (–)")
     ax.set_title(f"({'cd'[k]}) {meta['species'][sp]['label']}, $X_f$ = {nsx:g}, $\\phi_v$ = "
@@ -66,6 +88,10 @@ for ax in axes[1, 2:]:
 fig.suptitle(f"Mean distance from the centreline and density profiles ({meta['preset']} preset)", fontsize=8)
 fig.tight_layout()
 note = F.unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
+if broken:
+    note = (note + " " if note else "") + ("Crosses: the master equation's symmetric steady state is unstable "
+                                           "there; the stable, symmetry-broken state is drawn ("
+                                           + "; ".join(f"{b} $X_f$ = {x:g}" for b, x in sorted(broken)) + ").")
 F.add_note(fig, note)
 atomic_savefig(fig, sm.output.pdf)
 write_rows(sm.output.csv, F.HEADER, rows)
