@@ -6,9 +6,11 @@ from snakemake.utils import min_version, validate
 
 min_version("8.10")
 
-# The fast preset is the default; a preset given with --configfile replaces it
-# (instead of being merged into it), so no key of fast.yaml leaks into paper/smoke.
-if not workflow.overwrite_configfiles:
+# The fast preset is the default.  Snakemake puts the --configfile/--config values into
+# `config` before it reads this file, so a preset given on the command line is already
+# here (every preset has `preset:`); fast.yaml is read only without one, hence it is
+# never merged under paper/smoke (no key of fast.yaml leaks into them).
+if "preset" not in config:
 
     configfile: "workflow/config/fast.yaml"
 
@@ -21,6 +23,11 @@ include: "workflow/rules/bie.smk"
 include: "workflow/rules/hmc.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/benchmarks.smk"
+
+
+# One run executing jobs per working directory (common.smk hold_run_lock; issue 15.10).
+onstart:
+    hold_run_lock()
 
 
 rule all:

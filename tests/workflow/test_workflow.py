@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import fcntl
 import re
 
 import pytest
@@ -112,6 +113,8 @@ def test_presets_share_every_key():
     (lambda c: c["migrate"]["overrides"].__setitem__("2.25", {"tol": 0.1}), "migrate.overrides.2.25"),
     (lambda c: c["checks"].__setitem__("allow_unreliable", "yes"), "allow_unreliable"),  # not a boolean
     (lambda c: c.pop("checks"), "checks"),                                    # the switch must be explicit
+    (lambda c: c["tables"].__setitem__("external", "no/such/folder"), "tables.external"),  # issue 15.2
+    (lambda c: c["tables"].__setitem__("external", "workflow"), "lacks migration_s.csv"),  # a folder, no tables
 ])
 def test_invalid_config_is_rejected_naming_the_key(project, edit, named):
     cfg = copy.deepcopy(load_preset("smoke"))
@@ -174,3 +177,57 @@ def test_changing_one_migration_height_reruns_only_that_species(completed):
     assert counts["migrate"] == 2 and counts["migration_table"] == 2  # the height, for both species
     for rule in ("shape", "collide", "collide_render", "collision_table"):
         assert rule not in counts, counts
+
+
+def test_a_preset_on_the_command_line_replaces_the_default_one(project):
+    """--configfile replaces fast.yaml instead of being merged into it: a preset with one system
+    gets the jobs of one system (a merge would bring fast.yaml's second system back)."""
+    cfg = copy.deepcopy(load_preset("smoke"))
+    cfg["systems"].pop("phi12")
+    cfg["figures"]["fig2"]["systems"] = ["phi04"]
+    name = project.write_config("one_system.yaml", cfg)
+    assert "phi12" in load_preset("fast")["systems"]
+    r = project.snakemake("-n", "all", "--configfile", name)
+    assert "results/hmc/phi12" not in r.stdout
+    assert project.job_counts("all", "--configfile", name) == expected_counts(cfg)
+
+
+def test_default_profile_is_loaded_and_resumes(project):
+    """Snakemake loads profiles/default (a link to workflow/profiles/default) in the repository root;
+    it sets rerun-incomplete, so a run stopped by Ctrl-C or kill -9 resumes with the same command."""
+    import yaml
+
+    from .conftest import ROOT
+
+    prof = yaml.safe_load((ROOT / "profiles" / "default" / "config.yaml").read_text())
+    assert prof["rerun-incomplete"] is True
+    (project.path / "profiles").symlink_to(ROOT / "profiles")
+    r = project.snakemake("-n", "all", "--configfile", "workflow/config/smoke.yaml")
+    assert "Using workflow specific profile profiles/default" in r.stdout + r.stderr
+
+
+def test_second_run_in_the_same_directory_is_refused_before_any_job(project):
+    """While one run executes jobs (it holds .snakemake/margination.run.lock), another run in the
+    directory stops before its first job, naming the holder: Snakemake >= 9.17 removes every run's
+    lock files when any run ends, so its own lock does not keep a third run out (issue 15.10)."""
+    from hmc.tables import synthetic_tables
+
+    synthetic_tables(project.path / "synth")
+    cfg = copy.deepcopy(load_preset("smoke"))
+    cfg["tables"]["external"] = "synth"
+    name = project.write_config("synth.yaml", cfg)
+    out = "results/hmc/phi04/A/xf0/r0.json"
+    lock = project.path / ".snakemake" / "margination.run.lock"
+    lock.parent.mkdir(parents=True)
+    with open(lock, "w") as fh:
+        fh.write("pid 12345\n")
+        fh.flush()
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as a run in progress holds it
+        r = project.snakemake("-c1", out, "--configfile", name, check=False)
+    err = r.stdout + r.stderr
+    assert r.returncode != 0
+    assert "another snakemake run (pid 12345) is executing jobs" in err, err[-3000:]
+    assert not (project.path / out).exists() and not (project.path / "logs/hmc").exists()
+    # the lock goes with its holder: the same command then runs
+    project.snakemake("-c1", out, "--configfile", name)
+    assert (project.path / out).exists()

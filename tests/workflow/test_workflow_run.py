@@ -5,8 +5,11 @@ import copy
 import csv
 import io
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -51,3 +54,37 @@ def test_smoke_preset_end_to_end(project):
     assert project.job_counts("all", "--configfile", cfg) == {}
     for log in ("logs/fig2.log", "logs/collide/sf/d1.log", "logs/hmc/phi04/A/xf0.5/r0.log"):
         assert (project.path / log).stat().st_size > 0
+
+
+def test_killed_run_resumes_after_unlock(project):
+    """kill -9 of the whole run (Snakemake and its job, as a power cut would) mid-job: the plain rerun
+    stops on the stale lock and names --unlock; after `snakemake --unlock` the same command reruns
+    the job and finishes (issue 15.9; the job's output is written atomically, so nothing partial is
+    left to be taken for done)."""
+    from hmc.tables import synthetic_tables
+
+    (project.path / "profiles").symlink_to(ROOT / "profiles")
+    synthetic_tables(project.path / "synth")
+    cfg = copy.deepcopy(load_preset("smoke"))
+    cfg["tables"]["external"] = "synth"
+    cfg["hmc"]["strain"] = 50000  # seconds: long enough to be killed while it runs
+    name = project.write_config("synth.yaml", cfg)
+    out = project.path / "results/hmc/phi04/A/xf0/r0.json"
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cmd = [sys.executable, "-m", "snakemake", "-c1", str(out.relative_to(project.path)), "--configfile", name]
+    run = subprocess.Popen(cmd, cwd=project.path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           start_new_session=True)
+    log = project.path / "logs/hmc/phi04/A/xf0/r0.log"
+    t0 = time.time()
+    while not (log.exists() and "python -m hmc run" in log.read_text()) and time.time() - t0 < 120:
+        time.sleep(0.2)
+    assert run.poll() is None and log.exists(), "the job did not start"
+    os.killpg(run.pid, signal.SIGKILL)
+    run.wait()
+    assert not out.exists()
+    r = project.snakemake("-c1", out.relative_to(project.path), "--configfile", name, check=False)
+    assert r.returncode != 0 and "--unlock" in r.stdout + r.stderr
+    project.snakemake("--unlock", "--configfile", name)
+    r = project.snakemake("-c1", out.relative_to(project.path), "--configfile", name)
+    assert out.exists() and "Using workflow specific profile profiles/default" in r.stdout + r.stderr
+    assert json.loads(out.read_text())["strain"] == 50000

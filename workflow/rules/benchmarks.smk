@@ -13,12 +13,14 @@ rule accuracy_vs_cost:
         "logs/benchmarks_run/accuracy_vs_cost.log",
     benchmark:
         "logs/benchmarks/accuracy_vs_cost.tsv"
+    params:
+        script=f"{workflow.basedir}/benchmarks/accuracy_vs_cost.py",
     threads: 2
     resources:
         mem_mb=4000,
         runtime=600,
     shell:
-        "NUMBA_NUM_THREADS={threads} python {workflow.basedir}/benchmarks/accuracy_vs_cost.py "
+        "NUMBA_NUM_THREADS={threads} python {params.script} "
         "--out {output.pdf} > {log} 2>&1"
 
 
@@ -31,10 +33,12 @@ rule hmc_accuracy_vs_cost:
         "logs/benchmarks_run/hmc_accuracy_vs_cost.log",
     benchmark:
         "logs/benchmarks/hmc_accuracy_vs_cost.tsv"
+    params:
+        script=f"{workflow.basedir}/benchmarks/hmc_accuracy_vs_cost.py",
     threads: 2
     resources:
         mem_mb=2000,
         runtime=30,
     shell:
-        "python {workflow.basedir}/benchmarks/hmc_accuracy_vs_cost.py --threads {threads} "
+        "python {params.script} --threads {threads} "
         "--out {output.pdf} > {log} 2>&1"

@@ -1,18 +1,8 @@
 # Stage 1-3: bie boundary-integral runs and the tables (DESIGN.md "Tables").
-# Every job runs one bie CLI command; numba gets --threads {threads}.
+# Every job runs one `python -m bie` command; numba gets --threads {threads}.
 # The bie CLIs write their outputs atomically and exit non-zero on failure, so
 # a failed job leaves no partial output (Snakemake also deletes what is there).
-
-BIE = "python -m bie"
-
-
-def _common(stage, *path):
-    """Solver options of one job: bie defaults, then the stage's per-job overrides."""
-    return (
-        f"--nsub {setting(stage, 'nsub', *path)} --dt-factor {setting(stage, 'dt_factor', *path)} "
-        f"--scheme {config['bie']['scheme']} --order {config['bie']['order']} "
-        f"--bending {config['bie']['bending']}"
-    )
+# Options are built in common.smk (bie_options, stage_options, collide_options).
 
 
 rule shape:
@@ -23,7 +13,7 @@ rule shape:
     params:
         ca=lambda w: CA_BY_NAME[w.ca],
         strain=config["shape"]["strain"],
-        opts=_common("shape"),
+        opts=bie_options("shape"),
     log:
         "logs/shape/Ca{ca}.log",
     benchmark:
@@ -33,7 +23,7 @@ rule shape:
         mem_mb=1000,
         runtime=30,
     shell:
-        "{BIE} shear --ca {params.ca} --strain {params.strain} {params.opts} --threads {threads} "
+        "python -m bie shear --ca {params.ca} --strain {params.strain} {params.opts} --threads {threads} "
         "--out {output.vtu} --json {output.summary} > {log} 2>&1"
 
 
@@ -45,10 +35,8 @@ rule migrate:
         "results/bie/migrate/{sp}/y{y}.json",
     params:
         ca=lambda w: CA[w.sp],
-        opts=lambda w: _common("migrate", w.y),
-        run=lambda w: " ".join(
-            f"--{k.replace('_', '-')} {setting('migrate', k, w.y)}" for k in ("tol", "window", "transient", "max_strain")
-        ),
+        opts=lambda w: bie_options("migrate", w.y),
+        run=lambda w: stage_options("migrate", ("tol", "window", "transient", "max_strain"), w.y),
     log:
         "logs/migrate/{sp}/y{y}.log",
     benchmark:
@@ -58,7 +46,7 @@ rule migrate:
         mem_mb=1000,
         runtime=120,
     shell:
-        "{BIE} migrate --ca {params.ca} --y0 {wildcards.y} {params.run} {params.opts} "
+        "python -m bie migrate --ca {params.ca} --y0 {wildcards.y} {params.run} {params.opts} "
         "--threads {threads} --shape {input.shape} --out {output} > {log} 2>&1"
 
 
@@ -83,26 +71,8 @@ rule migration_table:
         mem_mb=500,
         runtime=5,
     shell:
-        "{BIE} migration-table --ca {params.ca} --confinement {params.confinement} --points {params.points} "
+        "python -m bie migration-table --ca {params.ca} --confinement {params.confinement} --points {params.points} "
         "--shape-summary {input.summary} {input.runs} --out {output} > {log} 2>&1"
-
-
-def _collide_params(w):
-    return dict(
-        ca=f"{CA[w.pair[0]]} {CA[w.pair[1]]}",
-        opts=_common("collide", w.pair, w.d),
-        run=" ".join(
-            f"--{k.replace('_', '-')} {setting('collide', k, w.pair, w.d)}"
-            for k in ("x0", "x_end", "far_gap")
-            if setting("collide", k, w.pair, w.d) is not None
-        ),
-    )
-
-
-COLLIDE_SHELL = (
-    "{BIE} collide --ca {params.ca} --offset {wildcards.d} {params.run} {params.opts} "
-    "--threads {threads} --shapes {input.shapes} --out {output.json} "
-)
 
 
 rule collide:
@@ -112,9 +82,7 @@ rule collide:
     output:
         json="results/bie/collide/{pair}/d{d}.json",
     params:
-        ca=lambda w: _collide_params(w)["ca"],
-        opts=lambda w: _collide_params(w)["opts"],
-        run=lambda w: _collide_params(w)["run"],
+        opts=collide_options,
     log:
         "logs/collide/{pair}/d{d}.log",
     benchmark:
@@ -124,14 +92,12 @@ rule collide:
         mem_mb=1500,
         runtime=240,
     shell:
-        COLLIDE_SHELL + "> {log} 2>&1"
+        "python -m bie collide {params.opts} --threads {threads} --shapes {input.shapes} "
+        "--out {output.json} > {log} 2>&1"
 
 
 # The s-f collision that fig1 renders is the same job with a ParaView series of both
 # surfaces (.pvd + one VTU per output time) written beside its JSON.
-RENDER_D = fmt(config["figures"]["fig1"]["render_offset"])
-
-
 rule collide_render:
     """collide for pair sf at figures.fig1.render_offset, with the snapshot series for fig1."""
     input:
@@ -141,11 +107,9 @@ rule collide_render:
         snapshots=directory("results/bie/collide/{pair}/d{d}_snapshots"),
     wildcard_constraints:
         pair="sf",
-        d=RENDER_D.replace(".", r"\."),
+        d=fmt(config["figures"]["fig1"]["render_offset"]).replace(".", r"\."),
     params:
-        ca=lambda w: _collide_params(w)["ca"],
-        opts=lambda w: _collide_params(w)["opts"],
-        run=lambda w: _collide_params(w)["run"],
+        opts=collide_options,
     log:
         "logs/collide/{pair}/d{d}.log",
     benchmark:
@@ -155,7 +119,8 @@ rule collide_render:
         mem_mb=1500,
         runtime=240,
     shell:
-        COLLIDE_SHELL + "--snapshots {output.snapshots}/series.pvd > {log} 2>&1"
+        "python -m bie collide {params.opts} --threads {threads} --shapes {input.shapes} "
+        "--out {output.json} --snapshots {output.snapshots}/series.pvd > {log} 2>&1"
 
 
 ruleorder: collide_render > collide
@@ -165,15 +130,13 @@ rule collision_table:
     """collision_<a><b>.csv and collision_<b><a>.csv (columns delta,Delta) from one pair's runs.
 
     For the s-f pair one set of runs gives both tables (stiff's Δ in sf, floppy's in fs);
-    for a homogeneous pair both names are the same file.
+    for a homogeneous pair both names are the same file, written once.
     """
     input:
         lambda w: expand("results/bie/collide/{p}/d{d}.json", p=canonical_pair(w.a, w.b), d=OFFSETS),
     output:
         ab="results/tables/collision_{a}{b}.csv",
         ba="results/tables/collision_{b}{a}.csv",
-    params:
-        pair=lambda w: canonical_pair(w.a, w.b),
     log:
         "logs/collision_table/{a}{b}.log",
     benchmark:
@@ -183,7 +146,7 @@ rule collision_table:
         mem_mb=500,
         runtime=5,
     shell:
-        "(set -e; p={params.pair}; r=${{p:1:1}}${{p:0:1}}; "
-        "{BIE} collision-table {input} --pair $p --out results/tables/collision_$p.csv; "
-        "if [ $r != $p ]; then {BIE} collision-table {input} --pair $r --out results/tables/collision_$r.csv; fi"
+        "(python -m bie collision-table {input} --pair {wildcards.a}{wildcards.b} --out {output.ab} && "
+        "if [ {output.ba} != {output.ab} ]; then "
+        "python -m bie collision-table {input} --pair {wildcards.b}{wildcards.a} --out {output.ba}; fi"
         ") > {log} 2>&1"

@@ -1,11 +1,20 @@
-# Shared helpers: number formatting in file names, config look-ups, input functions.
-# Nothing physical here: the physics is in bie/ and hmc/.
+# Shared helpers: number formatting in file names, config look-ups, input and params functions
+# of every rule (kept here so that the rule files hold rules only).
+# Nothing physical here: the physics is in bie/ and hmc/; the table names and the slit come from
+# the bie -> hmc table contract (margio.tables), the species a point needs from hmc.tables.
+import fcntl
+import os
 import zlib
 from pathlib import Path
 
-SPECIES = ["s", "f"]
-PAIRS_ALL = ["ss", "ff", "sf", "fs"]
-NUM = r"[0-9]+(\.[0-9]+)?"  # numbers in file names, written with fmt()
+from snakemake.exceptions import WorkflowError
+
+from hmc.tables import required_species
+from margio import tables as contract
+from margio.tables import accessible, slit_width
+
+SPECIES = list(contract.SPECIES)
+PAIRS_ALL = list(contract.PAIRS)
 
 
 def fmt(x):
@@ -20,15 +29,20 @@ def config_error(key, msg):
     raise ValueError(f"config key '{key}': {msg}")
 
 
+def _table_names():
+    """File names of the six tables (margio.tables: migration_<sp>.csv, collision_<ab>.csv)."""
+    return [contract.MIGRATION.filename(s) for s in SPECIES] + [contract.COLLISION.filename(p) for p in PAIRS_ALL]
+
+
 # ---- consistency checks the JSON schema cannot express (each names its key) ----
 def _check_config(c):
     cas = [c["species"][s]["ca"] for s in SPECIES]
     if len({fmt(x) for x in cas}) != len(cas):
         config_error("species", f"the two species need different Ca, got {cas}")
-    H = 2.0 / c["confinement"]
+    lo, hi = accessible(slit_width(c["confinement"]))
     for y in c["migrate"]["heights"]:
-        if not 1.0 < y < H - 1.0:
-            config_error("migrate.heights", f"height {y} outside the slit 1 < y < H-1 = {H - 1:.4g}")
+        if not lo < y < hi:
+            config_error("migrate.heights", f"height {y} outside the slit {lo:g} < y < H-1 = {hi:.4g}")
     for k in c["migrate"]["overrides"]:
         if k not in {fmt(y) for y in c["migrate"]["heights"]}:
             config_error(f"migrate.overrides.{k}", f"not one of migrate.heights {c['migrate']['heights']}")
@@ -52,7 +66,16 @@ def _check_config(c):
     f = c["figures"]
     if fmt(f["fig1"]["render_offset"]) not in {fmt(d) for d in c["collide"]["offsets"]}:
         config_error("figures.fig1.render_offset", f"not one of collide.offsets {c['collide']['offsets']}")
-    if not c["tables"]["external"] and "sf" not in c["collide"]["pairs"]:
+    ext = c["tables"]["external"]
+    if ext:
+        # a folder that is not there must stop the run, not leave "Nothing to be done" with old figures
+        if not Path(ext).is_dir():
+            config_error("tables.external", f"{ext!r} is not a folder (relative to the working directory "
+                         f"{os.getcwd()}); give the folder of the precomputed tables, or \"\" to compute them")
+        missing = [t for t in _table_names() if not (Path(ext) / t).is_file()]
+        if missing:
+            config_error("tables.external", f"folder {ext!r} lacks {', '.join(missing)}")
+    if not ext and "sf" not in c["collide"]["pairs"]:
         config_error("collide.pairs", "fig1 renders an s-f collision: include sf")
     for s in f["fig2"]["systems"]:
         if s not in systems:
@@ -83,7 +106,6 @@ HEIGHTS = [fmt(y) for y in config["migrate"]["heights"]]
 OFFSETS = [fmt(d) for d in config["collide"]["offsets"]]
 XF = [fmt(x) for x in config["xf"]]
 SYSTEMS = list(config["systems"])
-CASES = sorted({c for s in SYSTEMS for c in config["systems"][s]["cases"]})
 REPLICAS = [str(r) for r in range(config["hmc"]["replicas"])]
 EXTERNAL = config["tables"]["external"]
 TABLES = EXTERNAL if EXTERNAL else "results/tables"
@@ -111,10 +133,6 @@ def shape_of(sp):
     return f"results/shapes/Ca{fmt(CA[sp])}.vtu"
 
 
-def pair_species(pair):
-    return pair[0], pair[1]
-
-
 def canonical_pair(a, b):
     """The simulated pair (a config collide.pairs entry) for the table of a after b."""
     for p in (a + b, b + a):
@@ -135,25 +153,12 @@ def setting(stage, key, *path):
     return config["bie"][key]
 
 
-def table_path(name):
-    return f"{TABLES}/{name}.csv"
-
-
-def required_species(xf, case):
-    """Species whose tables an (X_f, case) point reads (hmc.tables.required_species)."""
-    x = float(xf)
-    if case != "A":
-        return SPECIES
-    if x == 0.0:
-        return ["s"]
-    if x == 1.0:
-        return ["f"]
-    return SPECIES
-
-
 def tables_for(xf, case):
-    sps = required_species(xf, case)
-    return [table_path(f"migration_{s}") for s in sps] + [table_path(f"collision_{a}{b}") for a in sps for b in sps]
+    """The tables an (X_f, case) point reads (hmc.tables.required_species)."""
+    sps = required_species(float(xf), case)
+    return [f"{TABLES}/{contract.MIGRATION.filename(s)}" for s in sps] + [
+        f"{TABLES}/{contract.COLLISION.filename(a + b)}" for a in sps for b in sps
+    ]
 
 
 def hmc_seed(system, case, xf, r):
@@ -161,17 +166,103 @@ def hmc_seed(system, case, xf, r):
     return config["hmc"]["seed"] * 1_000_003 + zlib.crc32(f"{system}/{case}/{xf}/{r}".encode()) % 1_000_003
 
 
-def hmc_points(system, cases=None, xf=None):
-    cases = cases or config["systems"][system]["cases"]
-    xf = xf or XF
-    return expand("results/hmc/{system}/{case}/xf{xf}.json", system=system, case=cases, xf=xf)
-
-
-def master_points(system, cases=None, xf=None):
-    cases = cases or config["systems"][system]["cases"]
-    xf = xf or XF
-    return expand("results/master/{system}/{case}/xf{xf}.json", system=system, case=cases, xf=xf)
-
-
 def all_tables():
-    return [table_path(f"migration_{s}") for s in SPECIES] + [table_path(f"collision_{p}") for p in PAIRS_ALL]
+    return [f"{TABLES}/{t}" for t in _table_names()]
+
+
+# ---- bie rules: options of one job ----
+def bie_options(stage, *path):
+    """Solver options of one bie job: bie defaults, then the stage's per-job overrides."""
+    return (
+        f"--nsub {setting(stage, 'nsub', *path)} --dt-factor {setting(stage, 'dt_factor', *path)} "
+        f"--scheme {config['bie']['scheme']} --order {config['bie']['order']} "
+        f"--bending {config['bie']['bending']}"
+    )
+
+
+def stage_options(stage, keys, *path):
+    """--key value for each of the stage's run settings that is set (per-job overrides applied)."""
+    return " ".join(
+        f"--{k.replace('_', '-')} {setting(stage, k, *path)}" for k in keys if setting(stage, k, *path) is not None
+    )
+
+
+def collide_options(w):
+    """Everything of one `python -m bie collide` job but its files and threads."""
+    return (
+        f"--ca {CA[w.pair[0]]} {CA[w.pair[1]]} --offset {w.d} "
+        f"{stage_options('collide', ('x0', 'x_end', 'far_gap'), w.pair, w.d)} {bie_options('collide', w.pair, w.d)}"
+    )
+
+
+# ---- hmc rules: the options of `python -m hmc run|master` (hmc/cli.py) but --tables/--threads/--out ----
+def hmc_point_options(w):
+    s = config["systems"][w.system]
+    return (
+        f"--xf {float(w.xf)} --n0 {s['n0']} --xi {s['xi']} --confinement {config['confinement']} "
+        f"--case {w.case} --interp {config['hmc']['interp']} --bins {config['hmc']['bins']}"
+    )
+
+
+def hmc_run_options(w):
+    h = config["hmc"]
+    return (
+        f"{hmc_point_options(w)} --np {h['np']} --strain {float(h['strain'])} "
+        f"--seed {hmc_seed(w.system, w.case, w.xf, w.r)} --replicas 1 --obs-every {h['obs_every']}"
+    )
+
+
+def master_options(w):
+    m = config["master"]
+    return f"{hmc_point_options(w)} --cells {m['cells']}" + (f" --np {config['hmc']['np']}" if m["finite_np"] else "")
+
+
+def tables_folder(w, input):
+    """The folder of a job's tables, from its input (results/tables or tables.external)."""
+    return os.path.dirname(input[0])
+
+
+# ---- figures: the points each figure draws ----
+def figure_records(system, cases, xfs):
+    return [
+        dict(system=system, case=c, xf=x, hmc=f"results/hmc/{system}/{c}/xf{x}.json",
+             master=f"results/master/{system}/{c}/xf{x}.json")
+        for c in cases for x in xfs
+    ]
+
+
+def record_files(records):
+    return [r[k] for r in records for k in ("hmc", "master")]
+
+
+# ---- one executing Snakemake per working directory (issue 15.10) ----
+RUN_LOCK = ".snakemake/margination.run.lock"
+_run_lock = []
+
+
+def hold_run_lock():
+    """Take an exclusive flock on RUN_LOCK for the life of this process, or stop naming the holder.
+
+    Snakemake >= 9.17 removes the whole .snakemake/locks folder when any run ends (even
+    "Nothing to be done"), so its own lock cannot keep a third invocation from running the
+    jobs of one in progress.  The kernel drops a flock when its process dies (Ctrl-C,
+    kill -9), so this one never needs --unlock.  Called from `onstart` (real runs only:
+    not dry runs, and not the per-job processes of a cluster executor, which get --no-hooks).
+    """
+    Path(RUN_LOCK).parent.mkdir(parents=True, exist_ok=True)
+    fh = open(RUN_LOCK, "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.seek(0)
+        holder = fh.read().strip() or "another process"
+        fh.close()
+        raise WorkflowError(
+            f"another snakemake run ({holder}) is executing jobs in {os.getcwd()}; wait for it to end "
+            f"(one executing run per directory: {RUN_LOCK}, released when that process exits)"
+        ) from None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(f"pid {os.getpid()}\n")
+    fh.flush()
+    _run_lock.append(fh)  # keep the file (and its lock) open until this process exits

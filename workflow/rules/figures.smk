@@ -7,24 +7,14 @@ META = dict(
 )
 
 
-def _records(system, cases, xfs):
-    return [
-        dict(system=system, case=c, xf=x, hmc=f"results/hmc/{system}/{c}/xf{x}.json",
-             master=f"results/master/{system}/{c}/xf{x}.json")
-        for c in cases for x in xfs
-    ]
-
-
-def _files(records):
-    return [r[k] for r in records for k in ("hmc", "master")]
-
-
-FIG2 = [r for s in config["figures"]["fig2"]["systems"] for r in _records(s, ["A"], XF)]
+FIG2 = [r for s in config["figures"]["fig2"]["systems"] for r in figure_records(s, ["A"], XF)]
 if config["figures"]["fig2"]["nhat_system"] not in config["figures"]["fig2"]["systems"]:
-    FIG2 += _records(config["figures"]["fig2"]["nhat_system"], ["A"], [fmt(config["figures"]["fig2"]["nhat_xf"])])
-FIG3 = _records(config["figures"]["fig3"]["system"], ["A", "B", "C"], [fmt(x) for x in config["figures"]["fig3"]["xf"]])
-FIG4 = _records(config["figures"]["fig4"]["system"], ["A", "B", "C"], XF)
+    FIG2 += figure_records(config["figures"]["fig2"]["nhat_system"], ["A"], [fmt(config["figures"]["fig2"]["nhat_xf"])])
+FIG3 = figure_records(config["figures"]["fig3"]["system"], ["A", "B", "C"], [fmt(x) for x in config["figures"]["fig3"]["xf"]])
+FIG4 = figure_records(config["figures"]["fig4"]["system"], ["A", "B", "C"], XF)
 RENDER = f"results/bie/collide/sf/d{fmt(config['figures']['fig1']['render_offset'])}"
+RENDER_JSON = f"{RENDER}.json"
+RENDER_SNAPSHOTS = f"{RENDER}_snapshots"
 
 
 rule fig1:
@@ -32,15 +22,15 @@ rule fig1:
     input:
         tables=all_tables(),
         migrate=[] if EXTERNAL else expand("results/bie/migrate/{sp}/y{y}.json", sp=SPECIES, y=HEIGHTS),
-        render=RENDER + ".json",
-        snapshots=RENDER + "_snapshots",
+        render=RENDER_JSON,
+        snapshots=RENDER_SNAPSHOTS,
     output:
         pdf=report("results/fig1.pdf", caption="../report/fig1.rst", category="Figures"),
         csv=report("results/fig1.csv", caption="../report/csv.rst", category="Figure data"),
         png="results/fig1_collision.png",
     params:
         meta=META,
-        tables=TABLES,
+        tables=lambda w, input: os.path.dirname(input.tables[0]),
     log:
         "logs/fig1.log",
     benchmark:
@@ -56,7 +46,7 @@ rule fig1:
 rule fig2:
     """(a, b) d̂ vs X_f per system, HMC ± error and master equation; (c, d) n̂ at one X_f."""
     input:
-        _files(FIG2),
+        record_files(FIG2),
     output:
         pdf=report("results/fig2.pdf", caption="../report/fig2.rst", category="Figures"),
         csv=report("results/fig2.csv", caption="../report/csv.rst", category="Figure data"),
@@ -78,7 +68,7 @@ rule fig2:
 rule fig3:
     """n̂ of stiff and floppy at X_f = 0.01, 0.99 (config), cases A, B, C."""
     input:
-        _files(FIG3),
+        record_files(FIG3),
     output:
         pdf=report("results/fig3.pdf", caption="../report/fig3.rst", category="Figures"),
         csv=report("results/fig3.csv", caption="../report/csv.rst", category="Figure data"),
@@ -100,7 +90,7 @@ rule fig3:
 rule fig4:
     """Δd̂ of stiff and floppy vs X_f, cases A, B, C."""
     input:
-        _files(FIG4),
+        record_files(FIG4),
     output:
         pdf=report("results/fig4.pdf", caption="../report/fig4.rst", category="Figures"),
         csv=report("results/fig4.csv", caption="../report/csv.rst", category="Figure data"),

@@ -1,28 +1,7 @@
 # Stage 4: the margination model (hmc) on the tables: HMC replicas, their combination,
 # and the deterministic master equation, per system (n0, ξ) × case × X_f.
-
-
-def _point_argv(w):
-    """Options of `python -m hmc run|master` shared by both (hmc/cli.py)."""
-    s = config["systems"][w.system]
-    return [
-        "--tables", TABLES, "--xf", float(w.xf), "--n0", s["n0"], "--xi", s["xi"],
-        "--confinement", config["confinement"], "--case", w.case, "--interp", config["hmc"]["interp"],
-        "--bins", config["hmc"]["bins"],
-    ]
-
-
-def _hmc_argv(w):
-    h = config["hmc"]
-    return _point_argv(w) + [
-        "--np", h["np"], "--strain", float(h["strain"]), "--seed", hmc_seed(w.system, w.case, w.xf, w.r),
-        "--replicas", 1, "--obs-every", h["obs_every"],
-    ]
-
-
-def _master_argv(w):
-    m = config["master"]
-    return _point_argv(w) + ["--cells", m["cells"]] + (["--np", config["hmc"]["np"]] if m["finite_np"] else [])
+# Like the bie rules, each job is one `python -m hmc` command (options: common.smk);
+# `set -x` puts the command line in the job's log, the CLI's one-line error follows it.
 
 
 rule hmc:
@@ -32,7 +11,8 @@ rule hmc:
     output:
         "results/hmc/{system}/{case}/xf{xf}/r{r}.json",
     params:
-        argv=_hmc_argv,
+        tables=tables_folder,
+        opts=hmc_run_options,
     log:
         "logs/hmc/{system}/{case}/xf{xf}/r{r}.log",
     benchmark:
@@ -41,8 +21,9 @@ rule hmc:
     resources:
         mem_mb=500,
         runtime=60,
-    script:
-        "../scripts/hmc_run.py"
+    shell:
+        "(set -x; python -m hmc run --tables {params.tables} {params.opts} --threads {threads} "
+        "--out {output}) > {log} 2>&1"
 
 
 rule hmc_point:
@@ -71,7 +52,8 @@ rule master:
     output:
         "results/master/{system}/{case}/xf{xf}.json",
     params:
-        argv=_master_argv,
+        tables=tables_folder,
+        opts=master_options,
     log:
         "logs/master/{system}/{case}/xf{xf}.log",
     benchmark:
@@ -80,5 +62,6 @@ rule master:
     resources:
         mem_mb=2000,
         runtime=30,
-    script:
-        "../scripts/hmc_run.py"
+    shell:
+        "(set -x; python -m hmc master --tables {params.tables} {params.opts} --threads {threads} "
+        "--out {output}) > {log} 2>&1"

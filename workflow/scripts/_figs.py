@@ -6,7 +6,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from _wf import read_json  # noqa: E402
+from _wf import FIG_HEADER, read_json  # noqa: E402
+from margio.tables import accessible  # noqa: E402
 
 plt.rcParams.update({
     "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 6.5,
@@ -17,8 +18,7 @@ plt.rcParams.update({
 COLOR = {"s": "#1f5fa8", "f": "#d2562c"}
 CASE_STYLE = {"A": dict(marker="o", ls="-"), "B": dict(marker="s", ls="--"), "C": dict(marker="^", ls=":")}
 PAIR_COLOR = {"ss": "#1f5fa8", "ff": "#d2562c", "sf": "#2a8f3c", "fs": "#8e44ad"}
-HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err", "reliable",
-          "burn_in_fraction"]
+HEADER = FIG_HEADER
 NO_FLAGS = ["", ""]  # reliable, burn_in_fraction of a row that is not an HMC estimate
 OPEN = dict(mfc="white")  # an HMC point whose error bar is not reliable is drawn open
 
@@ -43,7 +43,8 @@ def check_nhat(d, path):
         Named in the error.
     """
     H = float(d["H"])
-    want = H / (H - 2.0)
+    lo, hi = accessible(H)
+    want = H / (hi - lo)
     for sp in d["species"]:
         v = d["nhat"][sp]
         got = sum(v) / len(v)

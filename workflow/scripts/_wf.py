@@ -1,16 +1,22 @@
-"""Glue shared by the workflow scripts: logging, thread limits, atomic writes.
+"""Glue shared by the workflow scripts: logging, thread limits, the figure CSV header, file I/O.
 
-No physics here: the scripts call the bie / hmc APIs and matplotlib only.
+No physics here: the scripts call the bie / hmc APIs and matplotlib only.  Files are
+written by margio.files (atomic: a temporary file renamed over the target, the project's
+one CSV number format), the writer the bie and hmc CLIs use.
 """
 from __future__ import annotations
 
-import csv
 import json
-import math
 import os
 import sys
 import time
 from pathlib import Path
+
+from margio.files import atomic_path, write_csv, write_json  # noqa: F401 (write_json: for the scripts)
+
+#: columns of every figure CSV (long format: one plotted number per row; check_outputs.py reads them)
+FIG_HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err",
+              "reliable", "burn_in_fraction"]
 
 
 def limit_threads(n: int) -> None:
@@ -44,40 +50,18 @@ class Log:
         return self
 
 
-def _tmp(path):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path, path.with_name(path.name + ".tmp")
-
-
-def write_json(path, data) -> None:
-    path, tmp = _tmp(path)
-    tmp.write_text(json.dumps(data, indent=1, allow_nan=False))
-    os.replace(tmp, path)
-
-
 def read_json(path):
     with open(path) as fh:
         return json.load(fh)
 
 
 def write_rows(path, header, rows) -> None:
-    """Long-format CSV, written atomically; refuses non-finite numbers and rows of the wrong length."""
-    path, tmp = _tmp(path)
-    with open(tmp, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for r in rows:
-            if len(r) != len(header):
-                raise ValueError(f"{path}: row {r} has {len(r)} fields, header {len(header)}")
-            for v in r:
-                if isinstance(v, float) and not math.isfinite(v):
-                    raise ValueError(f"{path}: non-finite value in row {r}")
-            w.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in r])
-    os.replace(tmp, path)
+    """Long-format CSV, atomically, in the project's one CSV format (margio.files.write_csv:
+    header row, floats as CSV_FORMAT, non-finite numbers and rows of the wrong length refused)."""
+    write_csv(path, header, rows)
 
 
 def atomic_savefig(fig, path, **kw) -> None:
-    path, tmp = _tmp(path)
-    fig.savefig(tmp, format=Path(path).suffix.lstrip("."), **kw)
-    os.replace(tmp, path)
+    """A matplotlib figure written atomically (margio.files.atomic_path; format from the suffix)."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=Path(path).suffix.lstrip("."), **kw)
