@@ -12,7 +12,7 @@ bie:                          # solver settings shared by all scenes
   dt_factor: 0.5
   scheme: rk2
   order: 2
-  bending: 0                  # reduced bending modulus E_b = κ_B/(G a²) (bie.bending)
+  bending: 1.0e-4             # E_b = κ_B/(G a²): keeps low-Ca shapes steady at nsub 3; moves D, v_m, Δ at Ca 0.2/0.5 by ≤ 0.35 % (README "Bending rigidity")
 shape:
   strain: 20
 migrate:                      # single-wall runs, capsule held at centre height y0 (units of a)
