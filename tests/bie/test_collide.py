@@ -84,12 +84,37 @@ def test_nearly_rigid_pair_has_no_net_displacement():
 
 @pytest.mark.slow
 def test_close_pair_displacement_falls_with_stiffness():
-    """At δ = 1 the pair passes within ~0.08a, where the lubrication load flattens even a
-    Ca = 0.005 membrane by ~6π Ca a ≈ 0.1a: Δ is O(0.1), not 0 (nsub 2: 0.107, nsub 3: 0.139,
-    finer quadrature −0.24 %), and it falls as Ca falls (the rigid limit is approached only
-    where gaps below the nsub 2 mesh's resolution would be needed)."""
-    d = {ca: C.run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0)["Delta"][0] for ca in (0.02, 0.005)}
+    """At δ = 1, nsub 2, E_b = 1e-4: Δ falls with Ca, the pair comes closer, and the contact
+    deformation (max D during the pass − D before it) scales like Ca.
+
+    Measured (benchmarks/bie_scenes.py rigid --nsub 2 --ca 0.02 0.01 0.005 --bending 1e-4):
+    Δ 0.154, 0.135, 0.102; min node gap 0.146, 0.110, 0.065; D_max − D_before 0.029, 0.018,
+    0.0092.  Numerically converged at nsub 2: dt/2 changes Δ(Ca 0.005) by < 1e-5 relative,
+    Dunavant 4 with near 3 and 6 subdivision levels by −0.21 %.
+    """
+    r = {ca: C.run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
+         for ca in (0.02, 0.005)}
+    d = {ca: v["Delta"][0] for ca, v in r.items()}
     assert 0.0 < d[0.005] < 0.8 * d[0.02]
+    assert r[0.005]["min_gap"] < 0.6 * r[0.02]["min_gap"]
+    flat = {}
+    for ca, v in r.items():
+        t, d1 = np.asarray(v["trajectory"]["strain"]), np.asarray(v["trajectory"]["D1"])
+        flat[ca] = d1.max() - d1[np.searchsorted(t, 1.0)]      # before contact: strain 1
+    ratio = (flat[0.02] / 0.02) / (flat[0.005] / 0.005)
+    assert 0.5 < ratio < 1.25
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "open (issue 10 item 3): a Ca = 0.005 pair at δ = 1 should approach the rigid-sphere "
+    "limit Δ → 0, but Δ = 0.102 at nsub 2 (dt and near-field quadrature converged to 0.2 %) "
+    "and 0.139 at nsub 3 (E_b = 0): it rises with the mesh; not yet known whether this is "
+    "soft lubrication (the membrane flattens by O(Ca) × the lubrication load) or a "
+    "resolution defect of the near-contact film"))
+def test_nearly_rigid_pair_close_pass_is_reversible():
+    s = C.run_collide(0.005, 0.005, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
+    assert abs(s["Delta"][0]) <= 0.02
 
 
 def test_partners_of_different_mesh_levels():
