@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from margio.tables import accessible
+
 N_BATCHES = 20
 
 
@@ -164,10 +166,10 @@ def nhat_mean_accessible(H):
         H / (H - 2), e.g. 1.2453 at 2a/H = 0.197; the value n-hat takes in every
         bin of a distribution that is uniform over the accessible region.
     """
-    H = float(H)
-    if not H > 2.0:
+    lo, hi = accessible(float(H))
+    if not hi > lo:
         raise ValueError(f"slit width H must exceed 2a = 2, got {H}")
-    return H / (H - 2.0)
+    return float(H) / (hi - lo)
 
 
 def nhat_from_counts(counts, H):
@@ -198,7 +200,7 @@ def nhat_from_counts(counts, H):
 
 def bin_centres(H, n_bins):
     """Centres of ``n_bins`` equal bins of the accessible region [1, H - 1]."""
-    e = np.linspace(1.0, H - 1.0, n_bins + 1)
+    e = np.linspace(*accessible(H), n_bins + 1)
     return 0.5 * (e[1:] + e[:-1])
 
 
