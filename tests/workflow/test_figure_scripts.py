@@ -339,3 +339,41 @@ def test_fig3_fig4_flag_what_they_draw(scripts, tmp_path):
     assert open_labels == {"case B, HMC, error unreliable"}
     assert all(r["reliable"] == "true" for r in rows[3] if r["method"] == "HMC")
     assert {r["err"] for r in rows[3] if r["method"] == "master"} == {""}
+
+
+def test_fig3_fig4_mark_master_points_whose_symmetric_state_was_unstable(scripts, tmp_path):
+    """Issue 16: fig4's Δd̂ of a master point made from a symmetry-broken solution (mixture or pure)
+    is drawn with a cross and flagged in the CSV; fig3's master profile says so in its legend/CSV."""
+    meta = dict(preset="smoke", confinement=0.197, species={"s": {"ca": 0.2, "label": "stiff"},
+                                                             "f": {"ca": 0.5, "label": "floppy"}},
+                systems={"phi12": {"n0": 0.093, "xi": 0.63, "phi_v": 0.12}},
+                fig3={"system": "phi12", "xf": [0.01, 0.99]}, fig4={"system": "phi12"})
+    records = []
+    for case in ("A", "B", "C"):
+        for x in (0.0, 0.01, 0.99, 1.0):
+            rec = dict(system="phi12", case=case, xf=x, hmc=str(tmp_path / f"h{case}{x}.json"),
+                       master=str(tmp_path / f"m{case}{x}.json"))
+            m = _master(_species(x), 1e-4)
+            if (case, x) == ("A", 0.01):
+                m.update(symmetry_broken=True, symmetric={"dhat": m["dhat"], "stable": False})
+            Path(rec["hmc"]).write_text(json.dumps(_hmc_point(_species(x), dhat=0.4 + 0.1 * x)))
+            Path(rec["master"]).write_text(json.dumps(m))
+            records.append(rec)
+    rows, figs = {}, {}
+    for n in (3, 4):
+        out = _Output(pdf=str(tmp_path / f"fig{n}.pdf"), csv=str(tmp_path / f"fig{n}.csv"))
+        figs[n] = _run(f"fig{n}.py", params=SimpleNamespace(meta=meta, records=records), output=out,
+                       log=[str(tmp_path / f"fig{n}.log")])
+        with open(out.csv, newline="") as fh:
+            rows[n] = list(csv.DictReader(fh))
+    m4 = [r for r in rows[4] if r["method"] == "master"]
+    flagged = {(r["case"], r["species"], r["xf"]) for r in m4 if r["reliable"] == "symmetry_broken"}
+    assert flagged == {("A", "s", "0.01"), ("A", "f", "0.01")}
+    crosses = {ax_i: [ln for ln in ax.lines if ln.get_marker() == "x"]
+               for ax_i, ax in enumerate(figs[4]["axes"])}
+    assert all(len(c) == 1 and list(c[0].get_xdata()) == [0.01] for c in crosses.values())
+    m3 = [r for r in rows[3] if r["method"] == "master"]
+    assert {r["reliable"] for r in m3 if (r["case"], r["xf"]) == ("A", "0.01")} == {"symmetry_broken"}
+    assert {r["reliable"] for r in m3 if (r["case"], r["xf"]) != ("A", "0.01")} == {""}
+    labels = [ln.get_label() for ax in figs[3]["axes"].flat for ln in ax.lines]
+    assert sum("symmetric state unstable" in lb for lb in labels) == 2   # stiff and floppy panels of case A

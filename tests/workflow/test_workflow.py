@@ -115,6 +115,11 @@ def test_presets_share_every_key():
     (lambda c: c.pop("checks"), "checks"),                                    # the switch must be explicit
     (lambda c: c["tables"].__setitem__("external", "no/such/folder"), "tables.external"),  # issue 15.2
     (lambda c: c["tables"].__setitem__("external", "workflow"), "lacks migration_s.csv"),  # a folder, no tables
+    # issue 15.8: what the schema lets through and a job would fail on, refused before any job
+    (lambda c: c["systems"]["phi04"].__setitem__("n0", float("nan")), "systems.phi04.n0"),
+    (lambda c: c["migrate"].__setitem__("heights", [1.5, 2, 2.0000001]), "migrate.heights"),
+    (lambda c: c["hmc"].__setitem__("obs_every", c["hmc"]["strain"]), "hmc.obs_every"),
+    (lambda c: c.__setitem__("xf", [0, 0.333, 1]), "not a whole number"),
 ])
 def test_invalid_config_is_rejected_naming_the_key(project, edit, named):
     cfg = copy.deepcopy(load_preset("smoke"))

@@ -3,6 +3,7 @@
 # Nothing physical here: the physics is in bie/ and hmc/; the table names and the slit come from
 # the bie -> hmc table contract (margio.tables), the species a point needs from hmc.tables.
 import fcntl
+import math
 import os
 import zlib
 from pathlib import Path
@@ -35,7 +36,35 @@ def _table_names():
 
 
 # ---- consistency checks the JSON schema cannot express (each names its key) ----
+def _nonfinite(node, path=""):
+    """Dotted keys of every NaN/inf number in the config (JSON Schema cannot refuse NaN)."""
+    if isinstance(node, dict):
+        return [k for key, v in node.items() for k in _nonfinite(v, f"{path}.{key}" if path else str(key))]
+    if isinstance(node, list):
+        return [k for i, v in enumerate(node) for k in _nonfinite(v, f"{path}[{i}]")]
+    if isinstance(node, float) and not math.isfinite(node):
+        return [path]
+    return []
+
+
 def _check_config(c):
+    bad = _nonfinite(c)
+    if bad:
+        config_error(bad[0], "NaN/inf is not a value")
+    for key, values in (("migrate.heights", c["migrate"]["heights"]), ("collide.offsets", c["collide"]["offsets"]),
+                        ("xf", c["xf"])):
+        names = [fmt(v) for v in values]
+        if len(set(names)) != len(names):
+            config_error(key, f"values {values} map to the same file names {names}; make them distinct at 6 digits")
+    h = c["hmc"]
+    obs = h["strain"] / h["obs_every"]
+    if not 40 <= obs <= 1e7:
+        config_error("hmc.obs_every", f"strain/obs_every = {obs:.3g} observations; hmc needs 40..1e7")
+    for x in c["xf"]:
+        nf = round(x * h["np"])
+        if abs(nf / h["np"] - x) > 1e-3 or (0 < x < 1 and nf in (0, h["np"])):
+            config_error("xf", f"X_f = {x} is not a whole number of the N_p = {h['np']} particles "
+                         f"(N_f = {nf}: X_f {nf / h['np']:g}); hmc refuses it")
     cas = [c["species"][s]["ca"] for s in SPECIES]
     if len({fmt(x) for x in cas}) != len(cas):
         config_error("species", f"the two species need different Ca, got {cas}")

@@ -82,6 +82,19 @@ def hmc_flags(h):
     return ["true" if h["error_reliable"] else "false", float(h["burn_in_fraction"])]
 
 
+def master_flags(*masters):
+    """CSV flags of a master row: ``reliable`` = "symmetry_broken" where any of the master
+    solutions it is made of had an unstable symmetric state (issue 16), else empty."""
+    return ["symmetry_broken" if any(m.get("symmetry_broken") for m in masters) else "", ""]
+
+
+def master_label(label, *masters):
+    """Legend label of a master curve, saying when a symmetric state was unstable."""
+    if any(m.get("symmetry_broken") for m in masters):
+        return label + " (symmetric state unstable: the stable one)"
+    return label
+
+
 def master_grid_err(m, sp):
     """Grid error of the master equation's d̂ of ``sp`` (``dhat_grid_err``), or "" if the JSON has none."""
     e = m.get("dhat_grid_err") or {}

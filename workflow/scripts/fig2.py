@@ -23,12 +23,6 @@ nsys, nsx = meta["fig2"]["nhat_system"], float(meta["fig2"]["nhat_xf"])
 rows, drawn, broken = [], {}, set()
 
 
-def master_flags(mp):
-    """CSV flags of a master row: ``reliable`` = "symmetry_broken" where the symmetric state was unstable."""
-    return ["symmetry_broken" if mp.get("symmetry_broken") else "", ""]
-
-
-
 fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 5.2), squeeze=False)
 for k, system in enumerate(systems):
     ax = axes[0, k]
@@ -49,13 +43,13 @@ for k, system in enumerate(systems):
             mp = pts[(system, "A", xi)][1]
             rows.append([f"{'abcd'[k]}", "dhat", "HMC", system, "A", sp, xi, "xf", xi, di, ei] + F.hmc_flags(hi))
             rows.append([f"{'abcd'[k]}", "dhat", "master", system, "A", sp, xi, "xf", xi, mi,
-                         F.master_grid_err(mp, sp)] + master_flags(mp))
+                         F.master_grid_err(mp, sp)] + F.master_flags(mp))
             if mp.get("symmetry_broken"):
                 broken.add((system, xi))
                 sym = mp.get("symmetric", {}).get("dhat", {})
                 if sp in sym:
                     rows.append([f"{'abcd'[k]}", "dhat", "master_symmetric", system, "A", sp, xi, "xf", xi,
-                                 sym[sp], ""] + master_flags(mp))
+                                 sym[sp], ""] + F.master_flags(mp))
     ax.set_xlabel(r"floppy number fraction $X_f$")
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
@@ -76,7 +70,7 @@ for k, sp in enumerate(("s", "f")):
     for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
         rows.append(["cd"[k], "nhat", "HMC", nsys, "A", sp, nsx, "y/H", y, v, e] + F.hmc_flags(h))
     for y, v in zip(ym, m["nhat"][sp]):
-        rows.append(["cd"[k], "nhat", "master", nsys, "A", sp, nsx, "y/H", y, v, ""] + master_flags(m))
+        rows.append(["cd"[k], "nhat", "master", nsys, "A", sp, nsx, "y/H", y, v, ""] + F.master_flags(m))
     ax.set_xlabel(r"wall-normal position $y/H$ (–)")
     ax.set_ylabel(rf"$\hat n_{sp}(y) = n_{sp}/n_0^{sp}$ (–)")
     ax.set_title(f"({'cd'[k]}) {meta['species'][sp]['label']}, $X_f$ = {nsx:g}, $\\phi_v$ = "

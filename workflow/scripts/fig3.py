@@ -32,13 +32,14 @@ for j, case in enumerate(("A", "B", "C")):
                                f"HMC, $X_f$ = {x:g}", fmt=marks[x], ms=2.2, capsize=1, color=F.COLOR[sp],
                                alpha=0.35 + 0.65 * (x == xfs[0]) if len(xfs) > 1 else 1)
             ym = F.y_over_H(m["nhat"]["y"], H)
-            ax.plot(ym, m["nhat"][sp], shades[x], color="k", lw=0.9, label=f"master eq., $X_f$ = {x:g}")
+            ax.plot(ym, m["nhat"][sp], shades[x], color="k", lw=0.9,
+                    label=F.master_label(f"master eq., $X_f$ = {x:g}", m))
             for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
                 rows.append(["abcdef"[3 * i + j], "nhat", "HMC", system, case, sp, x, "y/H", y, v, e]
                             + F.hmc_flags(h))
             for y, v in zip(ym, m["nhat"][sp]):
                 rows.append(["abcdef"[3 * i + j], "nhat", "master", system, case, sp, x, "y/H", y, v, ""]
-                            + F.NO_FLAGS)
+                            + F.master_flags(m))
         ax.axhline(H / (H - 2.0), color="0.5", lw=0.6, ls=":")
         ax.set_title(f"({'abcdef'[3 * i + j]}) case {case}" + (f": {CASE_TEXT[case]}" if i == 0 else ""),
                      fontsize=6.5)

@@ -27,7 +27,7 @@ for k, sp in enumerate(("s", "f")):
         xfs = sorted({x for (s, c, x) in pts if s == system and c == case})
         hp, mp = pts[(system, case, PURE[sp])]
         ser = [r for r in F.dhat_series(pts, system, case, sp, xfs)]
-        xs, dd, ee, mm, rel = [], [], [], [], []
+        xs, dd, ee, mm, rel, broken = [], [], [], [], [], []
         for x, d, e, m, h in ser:
             v, err = delta_dhat(d, e, hp["dhat"][sp], hp["dhat_err"][sp])
             ok = bool(h["error_reliable"] and hp["error_reliable"])
@@ -39,12 +39,18 @@ for k, sp in enumerate(("s", "f")):
             xs.append(x), dd.append(float(v)), ee.append(err), mm.append(m - mp["dhat"][sp]), rel.append(ok)
             flags = ["true" if ok else "false", burn]
             rows.append(["ab"[k], "delta_dhat", "HMC", system, case, sp, x, "xf", x, float(v), err] + flags)
+            mx = pts[(system, case, x)][1]
             rows.append(["ab"[k], "delta_dhat", "master", system, case, sp, x, "xf", x, m - mp["dhat"][sp], gerr]
-                        + F.NO_FLAGS)
+                        + F.master_flags(mx, mp))
+            if mx.get("symmetry_broken") or mp.get("symmetry_broken"):
+                broken.append((x, m - mp["dhat"][sp]))
         st = F.CASE_STYLE[case]
         F.errorbar_flagged(ax, xs, dd, ee, rel, f"case {case}, HMC", fmt=st["marker"], color=F.COLOR[sp],
                            capsize=2)
         ax.plot(xs, mm, st["ls"], color=F.COLOR[sp], lw=1.0, label=f"case {case}, master eq.")
+        if broken:
+            ax.plot(*zip(*broken), "x", color=F.COLOR[sp], ms=6,
+                    label=f"case {case}, master eq.: symmetric state unstable")
     ax.axhline(0, color="0.5", lw=0.6)
     ax.set_xlabel(r"floppy number fraction $X_f$")
     ax.set_ylabel(r"$\Delta\hat d$ = $\hat d$(mixture) $-$ $\hat d$(pure) (–)")
