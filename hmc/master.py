@@ -526,6 +526,8 @@ def _stability_json(st):
         "advised_strain": float(STRAIN_PER_TAU * tau) if math.isfinite(tau) else None,
         "method": st["method"],
         "wall_time_s": float(st["wall_time_s"]),
+        # a positive eigenvalue at the symmetric state that the march along its mode did not confirm
+        "unconfirmed_max_eig": _finite_or_none(st.get("unconfirmed_max_eig", float("nan"))),
     }
 
 
@@ -666,6 +668,14 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
                                           dt_cap=0.5 / st["max_eig"])
             steps, t_pseudo = steps + s2, t_pseudo + t2
             st = stability(J, M, ns, n_eigs)
+            if asymmetry(N, M, ns) <= ASYMMETRIC:
+                # the march from the perturbed symmetric state came back to it: the positive
+                # eigenvalue is not confirmed.  Seen on the fast preset's tables (phi_v 0.12,
+                # X_f 0): +0.043 at the symmetric state, -0.013 at the same state (asymmetry
+                # 8e-11) after the march, i.e. the upwind flux's Jacobian is only piecewise
+                # smooth there.  Report it, return the symmetric state as stable.
+                st = dict(st, unconfirmed_max_eig=sym["stability"]["max_eig"])
+                sym = None
             if not st["stable"]:
                 raise NotConverged(f"master equation: the march from the unstable symmetric state ended on "
                                    f"another unstable state (max Re lambda {st['max_eig']:.3g} per strain)")

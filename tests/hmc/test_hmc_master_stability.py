@@ -187,3 +187,29 @@ def test_phi04_symmetric_state_is_stable(dense_dir, syn_tables):
     r = master.solve(tb.suspension(syn_tables, 0.5, XI_PHI04, "A"), N0_PHI04, 256)
     assert r.stability["stable"]
     assert 2 * r.stability["relaxation_strain"] > 3600
+
+
+def test_unconfirmed_instability_returns_the_symmetric_state(syn_tables, monkeypatch):
+    """A positive eigenvalue at the symmetric state that the march along its mode does not confirm
+    (the march comes back to the symmetric state) is reported as ``unconfirmed_max_eig``, not as a
+    broken symmetry.  Seen on the fast preset's tables (phi_v 0.12, X_f 0): +0.043 at the symmetric
+    state, -0.013 at the same state after the march (the upwind Jacobian is piecewise smooth)."""
+    model = tb.suspension(syn_tables, 0.0, 0.23, "A")
+    real = master.stability
+    calls = []
+
+    def first_one_unstable(J, M, ns, k=6):
+        st = real(J, M, ns, k)
+        calls.append(st)
+        if len(calls) == 1:  # pretend the symmetric state had an antisymmetric unstable mode
+            mode = np.concatenate([np.linspace(-1.0, 1.0, M) for _ in range(ns)])
+            st = dict(st, max_eig=0.05, stable=False, unstable_mode=mode)
+        return st
+
+    monkeypatch.setattr(master, "stability", first_one_unstable)
+    r = master.solve(model, 0.026, 128)
+    assert len(calls) == 2
+    assert not r.symmetry_broken and r.stability["stable"]
+    assert r.stability["unconfirmed_max_eig"] == 0.05
+    assert master.asymmetry(r.N, 128, 1) <= master.ASYMMETRIC
+    assert master._stability_json(r.stability)["unconfirmed_max_eig"] == 0.05
