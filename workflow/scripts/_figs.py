@@ -172,3 +172,17 @@ def add_note(fig, text, width=150):
 
 def y_over_H(y, H):
     return [v / H for v in y]
+
+
+def finish(fig, sm, rows, drawn, log, extra_note=""):
+    """Lay out, add the note on unreliable points (and ``extra_note``), write PDF + CSV, log."""
+    from _wf import atomic_savefig, write_rows
+
+    fig.tight_layout()
+    note = unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
+    if extra_note:
+        note = (note + " " if note else "") + extra_note
+    add_note(fig, note)
+    atomic_savefig(fig, sm.output.pdf)
+    write_rows(sm.output.csv, HEADER, rows)
+    log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))

@@ -8,7 +8,7 @@ master-equation point whose symmetric steady state was unstable (``symmetry_brok
 16: the stable, symmetry-broken state is drawn) is marked with a cross and named in the note, and
 its CSV rows carry ``symmetry_broken`` in the ``reliable`` column (empty otherwise) and the
 symmetric state's d̂ as an extra row (method ``master_symmetric``)."""
-from _wf import Log, atomic_savefig, write_rows
+from _wf import Log
 
 sm = snakemake  # noqa: F821
 log = Log(sm.log[0], "fig2").redirect_stderr()
@@ -80,13 +80,8 @@ for k, sp in enumerate(("s", "f")):
 for ax in axes[1, 2:]:
     ax.set_visible(False)
 fig.suptitle(f"Mean distance from the centreline and density profiles ({meta['preset']} preset)", fontsize=8)
-fig.tight_layout()
-note = F.unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
+extra = ""
 if broken:
-    note = (note + " " if note else "") + ("Crosses: the master equation's symmetric steady state is unstable "
-                                           "there; the stable, symmetry-broken state is drawn ("
-                                           + "; ".join(f"{b} $X_f$ = {x:g}" for b, x in sorted(broken)) + ").")
-F.add_note(fig, note)
-atomic_savefig(fig, sm.output.pdf)
-write_rows(sm.output.csv, F.HEADER, rows)
-log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))
+    extra = ("Crosses: the master equation's symmetric steady state is unstable there; the stable, "
+             "symmetry-broken state is drawn (" + "; ".join(f"{b} $X_f$ = {x:g}" for b, x in sorted(broken)) + ").")
+F.finish(fig, sm, rows, drawn, log, extra)

@@ -2,7 +2,7 @@
 (HMC ± error, master equation), as the JSONs carry it (n0 the species' mean density over the whole
 slit).  HMC points flagged ``error_reliable: false`` are drawn open and named in the note under
 the figure.  Writes PDF + CSV (with the flag and burn-in fraction of every HMC row)."""
-from _wf import Log, atomic_savefig, write_rows
+from _wf import Log
 
 sm = snakemake  # noqa: F821
 log = Log(sm.log[0], "fig3").redirect_stderr()
@@ -53,9 +53,4 @@ sysm = meta["systems"][system]
 fig.suptitle(f"Number density of stiff (top) and floppy (bottom) capsules; $\\phi_v$ = {sysm['phi_v']:g} "
              f"($n_0$ = {sysm['n0']:g} $a^{{-2}}$, $\\xi$ = {sysm['xi']:g}), {meta['preset']} preset; dotted: "
              f"uniform over $a \\leq y \\leq H - a$, $H/(H - 2a)$", fontsize=7)
-fig.tight_layout()
-note = F.unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
-F.add_note(fig, note)
-atomic_savefig(fig, sm.output.pdf)
-write_rows(sm.output.csv, F.HEADER, rows)
-log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))
+F.finish(fig, sm, rows, drawn, log)

@@ -6,7 +6,7 @@ the flag, the larger burn-in fraction of the two points and, where both master J
 ``dhat_grid_err``, the master Δd̂'s grid error (in quadrature)."""
 import math
 
-from _wf import Log, atomic_savefig, write_rows
+from _wf import Log
 
 sm = snakemake  # noqa: F821
 log = Log(sm.log[0], "fig4").redirect_stderr()
@@ -61,9 +61,4 @@ sysm = meta["systems"][system]
 fig.suptitle(f"Segregation relative to the pure suspensions; $\\phi_v$ = {sysm['phi_v']:g} ($n_0$ = {sysm['n0']:g} "
              f"$a^{{-2}}$, $\\xi$ = {sysm['xi']:g}); cases A full, B heterogeneous collisions only, "
              f"C migration only ({meta['preset']} preset)", fontsize=7)
-fig.tight_layout()
-note = F.unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
-F.add_note(fig, note)
-atomic_savefig(fig, sm.output.pdf)
-write_rows(sm.output.csv, F.HEADER, rows)
-log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))
+F.finish(fig, sm, rows, drawn, log)
