@@ -3,7 +3,7 @@
     python benchmarks/accuracy_vs_cost.py [--quantities D vm Delta] [--max-nsub 4 4 3]
            [--out results/benchmarks/accuracy_vs_cost.pdf]
 
-Quantities (DESIGN.md, benchmark issue):
+Quantities (docs/design.md, benchmark issue):
 
 * ``D``     — Taylor deformation, shear scene, Ca 0.2, strain 8;
 * ``vm``    — migration velocity, migrate scene, Ca 0.2, y0 = 2;

@@ -1,6 +1,6 @@
 """Observables of the margination model and their statistical errors.
 
-Definitions (Kumar & Graham 2012, Fig. 2; DESIGN.md "hmc: the models"):
+Definitions (Kumar & Graham 2012, Fig. 2; docs/design.md "hmc: the models"):
 
 * d-hat_alpha = 2 d-bar_alpha / H, d-bar_alpha = mean |y - H/2| over species alpha
   (distance from the centreline, 0 at the centre, 1 - 2a/H at wall contact);

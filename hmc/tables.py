@@ -1,7 +1,7 @@
 """Input tables of the margination model and the suspension model built from them.
 
 Implements (Kumar & Graham 2012, "Formulation" and "Pair collisions and wall
-induced migration"; DESIGN.md "Tables" and "hmc: the models"):
+induced migration"; docs/design.md "Tables" and "hmc: the models"):
 
 * the six CSV tables ``migration_<s|f>.csv`` (columns ``y,vm``) and
   ``collision_<ss|ff|sf|fs>.csv`` (columns ``delta,Delta``), read and validated by

@@ -1,4 +1,4 @@
-"""Shared fixtures: synthetic tables in the DESIGN.md format.
+"""Shared fixtures: synthetic tables in the docs/design.md format.
 
 v_m = A (1/y^2 - 1/(H - y)^2) with A_s = 0.02, A_f = 0.05 and
 Delta^{ab} = c_ab (1 - (delta/2.5)^2)^2 (see hmc.tables.synthetic_tables).

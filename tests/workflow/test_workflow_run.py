@@ -19,7 +19,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_downstream_on_synthetic_tables(project):
-    """hmc, master and fig2-4 from tables a fixture writes (DESIGN.md "Tables" format):
+    """hmc, master and fig2-4 from tables a fixture writes (docs/design.md "Tables" format):
     v_m ∝ 1/y² − 1/(H − y)², smooth Δ with Δsf > Δss, Δff > Δfs (hmc.tables.synthetic_tables)."""
     from hmc.tables import synthetic_tables
 

@@ -1,4 +1,4 @@
-# Stage 1-3: bie boundary-integral runs and the tables (DESIGN.md "Tables").
+# Stage 1-3: bie boundary-integral runs and the tables (docs/design.md "Tables").
 # Every job runs one `python -m bie` command; numba gets --threads {threads}.
 # The bie CLIs write their outputs atomically and exit non-zero on failure, so
 # a failed job leaves no partial output (Snakemake also deletes what is there).

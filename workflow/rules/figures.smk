@@ -1,4 +1,4 @@
-# Stage 5: figures (DESIGN.md "Figures"): vector PDF + long-format CSV of every plotted
+# Stage 5: figures (docs/design.md "Figures"): vector PDF + long-format CSV of every plotted
 # number, declared as report() outputs (snakemake --report report.html).
 
 META = dict(

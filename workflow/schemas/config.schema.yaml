@@ -81,7 +81,7 @@ properties:
       external:
         type: string
         description: >
-          folder with precomputed migration_/collision_ CSV tables (DESIGN.md
+          folder with precomputed migration_/collision_ CSV tables (docs/design.md
           "Tables"); empty: compute them with bie under results/tables
   bie:
     type: object
