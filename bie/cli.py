@@ -221,15 +221,10 @@ def _plan_steps(args, ca, strain, what):
 
 
 def _report_dt(args, summary):
-    """A fixed --dt the solver shortened (analysis times, end time) is reported, not hidden."""
-    if args.dt is None or not summary.get("steps"):
-        return
-    mean = summary["strain"] / summary["steps"]
-    summary["dt_mean"] = mean
-    summary["dt_shortened"] = bool(mean < args.dt * (1 - 1e-9))
-    if summary["dt_shortened"] and not args.quiet:
-        print(f"note: fixed --dt {args.dt:g} was shortened to land on analysis times: mean step {mean:.3g}",
-              file=sys.stderr, flush=True)
+    """Say on stderr when the solver shortened a fixed --dt (the summary records it)."""
+    if summary.get("dt_shortened") and not args.quiet:
+        print(f"note: fixed --dt {args.dt:g} was shortened to land on analysis times: mean step "
+              f"{summary['dt_mean']:.3g}", file=sys.stderr, flush=True)
 
 
 def _check_shape(path, ca, nsub, opt):

@@ -161,8 +161,9 @@ class Solver:
     def stats(self) -> dict:
         """Run statistics shared by every scene's summary (JSON-ready).
 
-        ``dt`` is the last step taken (a fixed dt is shortened to land on the
-        analysis times: ``dt_requested`` says what was asked).
+        ``dt`` is the last step taken.  A fixed dt is shortened to land on the
+        analysis times: ``dt_requested`` says what was asked, ``dt_mean`` the mean
+        step taken and ``dt_shortened`` whether it was shortened.
         """
         out = {
             "strain": float(self.t),
@@ -176,7 +177,10 @@ class Solver:
                              for c, x in zip(self.capsules, self.positions())],
         }
         if isinstance(self.dt_policy, FixedDt):
-            out["dt_requested"] = self.dt_policy.dt
+            # steps are shortened to land on analysis and end times: say so, with the mean step
+            mean = self.t / self.steps if self.steps else self.dt_policy.dt
+            out.update(dt_requested=self.dt_policy.dt, dt_mean=float(mean),
+                       dt_shortened=bool(mean < self.dt_policy.dt * (1 - 1e-9)))
         return out
 
     # ---------------------------------------------------------------- physics

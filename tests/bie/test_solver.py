@@ -39,6 +39,7 @@ def test_stats_report_the_last_step_taken():
     st = s.stats()
     assert st["dt"] == pytest.approx(0.1) and st["dt_requested"] == 0.4
     assert st["dt_policy"] == "fixed" and st["steps"] == 3
+    assert st["dt_shortened"] and st["dt_mean"] == pytest.approx(0.1)
     auto = _solver()
     auto.evolve(0.05)
     assert auto.stats()["dt"] == auto.last_dt and "dt_requested" not in auto.stats()
