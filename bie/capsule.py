@@ -48,13 +48,11 @@ class Capsule:
                    bending: float = 0.0, nsub: int | None = None) -> "Capsule":
         """Load a steady shape written by the shear scene and centre it at ``center``.
 
-        ``nsub``: the mesh level the scene runs at; a shape of another level is refused.
+        ``nsub``: the mesh level the scene runs at; a shape of another level (or, where
+        its shear summary says so, of another Ca) is refused (:func:`check_shape`).
         """
         shape, rest = read_shape(path)
-        level = M.icosphere_level(rest.n_nodes)
-        if nsub is not None and level != nsub:
-            raise ValueError(f"shape {path} is a level-{level} mesh but the run asks for "
-                             f"nsub {nsub}: make the shape at the same nsub")
+        check_shape(path, rest, ca, nsub)
         x = shape.x - M.centroid(shape.x, shape.faces) + np.asarray(center, dtype=float)
         return cls(rest, ca, x, bending)
 
@@ -93,6 +91,33 @@ class Capsule:
 
     def mesh(self, x=None) -> M.Mesh:
         return M.Mesh(self.x if x is None else x, self.faces)
+
+
+def check_shape(path, rest: M.Mesh, ca: float | None = None, nsub: int | None = None,
+                what: str = "shape"):
+    """A starting shape must be an icosphere of level ``nsub`` and, where its shear summary
+    (``<shape>.json``) says, of capillary number ``ca``.  Returns the summary's Ca (or None)."""
+    n = rest.n_nodes
+    level = M.icosphere_level(n)
+    if 10 * 4 ** level + 2 != n:
+        raise ValueError(f"{what} {path}: {n} vertices is not an icosphere mesh")
+    if nsub is not None and level != nsub:
+        raise ValueError(f"{what} {path} is a level-{level} mesh but the run asks for nsub {nsub}: "
+                         f"make the shape at the same nsub")
+    import json
+    from pathlib import Path
+
+    summary = Path(path).with_suffix(".json")
+    shape_ca = None
+    if summary.is_file():
+        try:
+            shape_ca = json.loads(summary.read_text()).get("ca")
+        except (OSError, ValueError, AttributeError):
+            shape_ca = None
+    if ca is not None and shape_ca is not None and abs(float(shape_ca) - ca) > 1e-12 * max(1.0, ca):
+        raise ValueError(f"{what} {path} is the steady shape of Ca {shape_ca:g} (its summary "
+                         f"{summary.name}) but the run has Ca {ca:g}")
+    return shape_ca
 
 
 def write_shape(path, capsule: Capsule, extra=None) -> None:

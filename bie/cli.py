@@ -228,34 +228,12 @@ def _report_dt(args, summary):
 
 
 def _check_shape(path, ca, nsub, opt):
-    """A starting shape must be an icosphere of level ``nsub`` and, where its shear summary says, of ``ca``.
-
-    Returns what is known of the shape (its Ca from the summary, or None) for the run summary.
-    """
+    """Check a starting shape before the run (bie.capsule.check_shape); its Ca or None."""
     if path is None:
         return None
-    from . import mesh as M
-    from .capsule import read_shape
+    from .capsule import check_shape, read_shape
 
-    _, rest = read_shape(path)
-    n = rest.n_nodes
-    level = M.icosphere_level(n)
-    if 10 * 4 ** level + 2 != n:
-        raise ValueError(f"{opt} {path}: {n} vertices is not an icosphere mesh")
-    if level != nsub:
-        raise ValueError(f"{opt} {path} is a level-{level} mesh but the run asks for --nsub {nsub}: "
-                         f"make the shape at the same nsub")
-    summary = Path(path).with_suffix(".json")
-    shape_ca = None
-    if summary.is_file():
-        try:
-            shape_ca = json.loads(summary.read_text()).get("ca")
-        except (OSError, ValueError, AttributeError):
-            shape_ca = None
-    if shape_ca is not None and abs(float(shape_ca) - ca) > 1e-12 * max(1.0, ca):
-        raise ValueError(f"{opt} {path} is the steady shape of Ca {shape_ca:g} (its summary {summary.name}) "
-                         f"but the run has Ca {ca:g}")
-    return shape_ca
+    return check_shape(path, read_shape(path)[1], ca, nsub, opt)
 
 
 def _load_runs(paths, scene):
