@@ -10,7 +10,8 @@ from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 
-from hmc.tables import required_species
+from hmc.sampler import check_species_numbers
+from hmc.tables import present_species, required_species
 from margio import tables as contract
 from margio.tables import accessible, slit_width
 
@@ -61,10 +62,10 @@ def _check_config(c):
     if not 40 <= obs <= 1e7:
         config_error("hmc.obs_every", f"strain/obs_every = {obs:.3g} observations; hmc needs 40..1e7")
     for x in c["xf"]:
-        nf = round(x * h["np"])
-        if abs(nf / h["np"] - x) > 1e-3 or (0 < x < 1 and nf in (0, h["np"])):
-            config_error("xf", f"X_f = {x} is not a whole number of the N_p = {h['np']} particles "
-                         f"(N_f = {nf}: X_f {nf / h['np']:g}); hmc refuses it")
+        try:  # the sampler's own rule (it would refuse the job)
+            check_species_numbers(x, h["np"], present_species(x))
+        except ValueError as e:
+            config_error("xf", f"not a whole number of particles: {e}")
     cas = [c["species"][s]["ca"] for s in SPECIES]
     if len({fmt(x) for x in cas}) != len(cas):
         config_error("species", f"the two species need different Ca, got {cas}")
