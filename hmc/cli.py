@@ -160,12 +160,10 @@ def _validate(a):
             raise InputError(f"--strain must be > 0, got {a.strain}")
         if not (_finite(a.obs_every) and a.obs_every > 0):
             raise InputError(f"--obs-every (obs_every) must be > 0, got {a.obs_every}")
-        n_obs = a.strain / a.obs_every
-        if n_obs < 40:
-            raise InputError(f"--strain/--obs-every must give >= 40 observations, got {n_obs:.3g}")
-        if n_obs > sampler.MAX_OBSERVATIONS:
-            raise InputError(f"--strain/--obs-every = {n_obs:.3g} observations > {sampler.MAX_OBSERVATIONS:.0e} "
-                             f"(memory); raise --obs-every")
+        try:
+            sampler.check_observations(a.strain, a.obs_every)
+        except ValueError as e:
+            raise InputError(f"--strain/--obs-every: {e}") from None
         if a.burn_in is not None and not (_finite(a.burn_in) and 0 <= a.burn_in <= a.strain - 40 * a.obs_every):
             raise InputError(f"--burn-in must be in [0, strain - 40 obs_every] = [0, "
                              f"{a.strain - 40 * a.obs_every:g}] (>= 40 observations left), got {a.burn_in}")

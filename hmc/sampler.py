@@ -47,6 +47,8 @@ NHAT_NORMALISATION = "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a"
 XF_TOL = 1e-3
 #: most observations a replica may record (strain/obs_every; memory of the d-hat series and histograms)
 MAX_OBSERVATIONS = 10_000_000
+#: fewest observations a replica needs (batch means and MSER-5 burn-in)
+MIN_OBSERVATIONS = 40
 #: most particles per replica
 MAX_PARTICLES = 100_000
 
@@ -99,6 +101,17 @@ def check_species_numbers(xf: float, n_particles: int, species) -> dict:
     return nums
 
 
+def check_observations(strain: float, obs_every: float) -> float:
+    """strain/obs_every, refused (ValueError) outside MIN_OBSERVATIONS..MAX_OBSERVATIONS."""
+    n_obs = strain / obs_every
+    if n_obs < MIN_OBSERVATIONS:
+        raise ValueError(f"strain/obs_every must give >= {MIN_OBSERVATIONS} observations, got {n_obs:.3g}")
+    if n_obs > MAX_OBSERVATIONS:
+        raise ValueError(f"strain/obs_every = {n_obs:.3g} observations > {MAX_OBSERVATIONS:.0e} "
+                         f"(memory); raise obs_every")
+    return n_obs
+
+
 def _check(model, n0, n_particles, strain, obs_every):
     if not (n0 > 0 and math.isfinite(n0)):
         raise ValueError(f"n0 must be > 0, got {n0}")
@@ -108,11 +121,7 @@ def _check(model, n0, n_particles, strain, obs_every):
         raise ValueError(f"strain must be > 0, got {strain}")
     if not (obs_every > 0 and math.isfinite(obs_every)):
         raise ValueError(f"obs_every must be > 0, got {obs_every}")
-    if strain / obs_every < 40:
-        raise ValueError(f"need strain/obs_every >= 40 observations, got {strain}/{obs_every}")
-    if strain / obs_every > MAX_OBSERVATIONS:
-        raise ValueError(f"strain/obs_every = {strain / obs_every:.3g} observations > {MAX_OBSERVATIONS:.0e} "
-                         f"(memory); raise obs_every")
+    check_observations(strain, obs_every)
     check_species_numbers(model.xf, int(n_particles), model.species)
     if len(model.species) == 2 and n_particles < 2:
         raise ValueError("a mixture needs N_p >= 2")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 
-from hmc.sampler import check_species_numbers
+from hmc.sampler import check_observations, check_species_numbers
 from hmc.tables import present_species, required_species
 from margio import tables as contract
 from margio.tables import accessible, slit_width
@@ -58,9 +58,10 @@ def _check_config(c):
         if len(set(names)) != len(names):
             config_error(key, f"values {values} map to the same file names {names}; make them distinct at 6 digits")
     h = c["hmc"]
-    obs = h["strain"] / h["obs_every"]
-    if not 40 <= obs <= 1e7:
-        config_error("hmc.obs_every", f"strain/obs_every = {obs:.3g} observations; hmc needs 40..1e7")
+    try:  # the sampler's own rule
+        check_observations(h["strain"], h["obs_every"])
+    except ValueError as e:
+        config_error("hmc.obs_every", str(e))
     for x in c["xf"]:
         try:  # the sampler's own rule (it would refuse the job)
             check_species_numbers(x, h["np"], present_species(x))
