@@ -303,23 +303,33 @@ def test_smoke_is_the_only_preset_allowing_unreliable_points():
         assert load_preset(p)["checks"]["allow_unreliable"] is False
 
 
-def test_fig3_fig4_flag_what_they_draw(scripts, tmp_path):
-    """Issue 10.6: Δd̂ (fig4) is unreliable when its mixture or its pure-suspension point is; fig3
-    flags only the points it draws, and its master rows carry no error."""
+def _fig34_inputs(tmp_path, system, sysm, edit=lambda case, x, h, m: None):
+    """meta and records of fig3/fig4 for cases A, B, C at X_f 0, 0.01, 0.99, 1; ``edit`` may change
+    each point's HMC (h) and master (m) JSON in place before it is written."""
     meta = dict(preset="smoke", confinement=0.197, species={"s": {"ca": 0.2, "label": "stiff"},
                                                              "f": {"ca": 0.5, "label": "floppy"}},
-                systems={"phi04": {"n0": 0.026, "xi": 0.23, "phi_v": 0.04}},
-                fig3={"system": "phi04", "xf": [0.01, 0.99]}, fig4={"system": "phi04"})
+                systems={system: sysm}, fig3={"system": system, "xf": [0.01, 0.99]}, fig4={"system": system})
     records = []
     for case in ("A", "B", "C"):
         for x in (0.0, 0.01, 0.99, 1.0):
-            bad = (case, x) == ("B", 0.0)  # the pure stiff suspension of case B
-            rec = dict(system="phi04", case=case, xf=x, hmc=str(tmp_path / f"h{case}{x}.json"),
+            rec = dict(system=system, case=case, xf=x, hmc=str(tmp_path / f"h{case}{x}.json"),
                        master=str(tmp_path / f"m{case}{x}.json"))
-            Path(rec["hmc"]).write_text(json.dumps(_hmc_point(_species(x), reliable=not bad, burn=0.3 if bad else 0.0,
-                                                              dhat=0.4 + 0.1 * x)))
-            Path(rec["master"]).write_text(json.dumps(_master(_species(x), 1e-4)))
+            h, m = _hmc_point(_species(x), dhat=0.4 + 0.1 * x), _master(_species(x), 1e-4)
+            edit(case, x, h, m)
+            Path(rec["hmc"]).write_text(json.dumps(h))
+            Path(rec["master"]).write_text(json.dumps(m))
             records.append(rec)
+    return meta, records
+
+
+def test_fig3_fig4_flag_what_they_draw(scripts, tmp_path):
+    """Issue 10.6: Δd̂ (fig4) is unreliable when its mixture or its pure-suspension point is; fig3
+    flags only the points it draws, and its master rows carry no error."""
+    def bad_pure_stiff_b(case, x, h, m):  # the pure stiff suspension of case B
+        if (case, x) == ("B", 0.0):
+            h.update(_hmc_point(_species(x), reliable=False, burn=0.3, dhat=0.4 + 0.1 * x))
+
+    meta, records = _fig34_inputs(tmp_path, "phi04", {"n0": 0.026, "xi": 0.23, "phi_v": 0.04}, bad_pure_stiff_b)
     rows = {}
     for n in (3, 4):
         out = _Output(pdf=str(tmp_path / f"fig{n}.pdf"), csv=str(tmp_path / f"fig{n}.csv"))
@@ -344,21 +354,11 @@ def test_fig3_fig4_flag_what_they_draw(scripts, tmp_path):
 def test_fig3_fig4_mark_master_points_whose_symmetric_state_was_unstable(scripts, tmp_path):
     """Issue 16: fig4's Δd̂ of a master point made from a symmetry-broken solution (mixture or pure)
     is drawn with a cross and flagged in the CSV; fig3's master profile says so in its legend/CSV."""
-    meta = dict(preset="smoke", confinement=0.197, species={"s": {"ca": 0.2, "label": "stiff"},
-                                                             "f": {"ca": 0.5, "label": "floppy"}},
-                systems={"phi12": {"n0": 0.093, "xi": 0.63, "phi_v": 0.12}},
-                fig3={"system": "phi12", "xf": [0.01, 0.99]}, fig4={"system": "phi12"})
-    records = []
-    for case in ("A", "B", "C"):
-        for x in (0.0, 0.01, 0.99, 1.0):
-            rec = dict(system="phi12", case=case, xf=x, hmc=str(tmp_path / f"h{case}{x}.json"),
-                       master=str(tmp_path / f"m{case}{x}.json"))
-            m = _master(_species(x), 1e-4)
-            if (case, x) == ("A", 0.01):
-                m.update(symmetry_broken=True, symmetric={"dhat": m["dhat"], "stable": False})
-            Path(rec["hmc"]).write_text(json.dumps(_hmc_point(_species(x), dhat=0.4 + 0.1 * x)))
-            Path(rec["master"]).write_text(json.dumps(m))
-            records.append(rec)
+    def broken_a(case, x, h, m):
+        if (case, x) == ("A", 0.01):
+            m.update(symmetry_broken=True, symmetric={"dhat": m["dhat"], "stable": False})
+
+    meta, records = _fig34_inputs(tmp_path, "phi12", {"n0": 0.093, "xi": 0.63, "phi_v": 0.12}, broken_a)
     rows, figs = {}, {}
     for n in (3, 4):
         out = _Output(pdf=str(tmp_path / f"fig{n}.pdf"), csv=str(tmp_path / f"fig{n}.csv"))
