@@ -120,9 +120,9 @@ def _validate(a):
         raise InputError(f"--xi must be in [0, 1], got {a.xi}")
     if not (0.0 < a.confinement < 1.0):
         raise InputError(f"--confinement must be in (0, 1), got {a.confinement}")
-    H = 2.0 / a.confinement
-    if not (_finite(a.delta_cut) and 0 < a.delta_cut <= H - 2.0):
-        raise InputError(f"--delta-cut must be in (0, H-2a={H - 2:.4g}], got {a.delta_cut}")
+    lo, hi = tb.accessible(tb.slit_width(a.confinement))
+    if not (_finite(a.delta_cut) and 0 < a.delta_cut <= hi - lo):
+        raise InputError(f"--delta-cut must be in (0, H-2a={hi - lo:.4g}], got {a.delta_cut}")
     if a.np_ is not None and a.np_ < 2:
         raise InputError(f"--np must be >= 2, got {a.np_}")
     lim = thread_limit()

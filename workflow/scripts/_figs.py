@@ -7,7 +7,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from _wf import FIG_HEADER, read_json  # noqa: E402
-from margio.tables import accessible  # noqa: E402
+from hmc.observables import nhat_mean_accessible  # noqa: E402,F401 (figures draw it)
 
 plt.rcParams.update({
     "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 6.5,
@@ -42,9 +42,7 @@ def check_nhat(d, path):
     path : str
         Named in the error.
     """
-    H = float(d["H"])
-    lo, hi = accessible(H)
-    want = H / (hi - lo)
+    want = nhat_mean_accessible(float(d["H"]))
     for sp in d["species"]:
         v = d["nhat"][sp]
         got = sum(v) / len(v)

@@ -11,10 +11,11 @@ log = Log(sm.log[0], "fig1").redirect_stderr()
 import _figs as F  # noqa: E402
 from _figs import plt  # noqa: E402
 import numpy as np  # noqa: E402
+from margio.tables import slit_width  # noqa: E402
 
 meta = sm.params.meta
 tables = sm.params.tables
-H = 2.0 / meta["confinement"]
+H = slit_width(meta["confinement"])
 
 
 def read_table(name, cols):

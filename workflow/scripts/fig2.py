@@ -66,7 +66,7 @@ for k, sp in enumerate(("s", "f")):
                        f"{F.species_label(meta, sp)}, HMC", fmt="o", ms=2.5, color=F.COLOR[sp], capsize=1.5)
     ym = F.y_over_H(m["nhat"]["y"], H)
     ax.plot(ym, m["nhat"][sp], "-", color="k", lw=1.0, label="master eq.")
-    ax.axhline(H / (H - 2.0), color="0.5", lw=0.6, ls=":", label=r"uniform over $a \leq y \leq H - a$")
+    ax.axhline(F.nhat_mean_accessible(H), color="0.5", lw=0.6, ls=":", label=r"uniform over $a \leq y \leq H - a$")
     for y, v, e in zip(yh, h["nhat"][sp], h["nhat"][sp + "_err"]):
         rows.append(["cd"[k], "nhat", "HMC", nsys, "A", sp, nsx, "y/H", y, v, e] + F.hmc_flags(h))
     for y, v in zip(ym, m["nhat"][sp]):

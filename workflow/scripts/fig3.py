@@ -40,7 +40,7 @@ for j, case in enumerate(("A", "B", "C")):
             for y, v in zip(ym, m["nhat"][sp]):
                 rows.append(["abcdef"[3 * i + j], "nhat", "master", system, case, sp, x, "y/H", y, v, ""]
                             + F.master_flags(m))
-        ax.axhline(H / (H - 2.0), color="0.5", lw=0.6, ls=":")
+        ax.axhline(F.nhat_mean_accessible(H), color="0.5", lw=0.6, ls=":")
         ax.set_title(f"({'abcdef'[3 * i + j]}) case {case}" + (f": {CASE_TEXT[case]}" if i == 0 else ""),
                      fontsize=6.5)
         if i == 1:
