@@ -5,11 +5,14 @@ Every kernel here has a plain-NumPy reference in the module of its concept
 Kernels are compiled with ``cache=True``: each workflow job is a new process
 and recompiling in every one would cost more than many of the jobs.
 
-Green's-function kinds (``kind``), the single switch shared by all kernels:
-
-* ``FREE = 0``  free-space Stokeslet S_ij = δ_ij/r + r_i r_j/r³;
-* ``BLAKE = 1`` Stokeslet plus the Blake (1971) image system of a no-slip
-  plane wall y = ``wall``.
+Green's functions are kept apart from the quadrature loops: the Stokeslet
+layer (``stokeslet_layer``: Duffy, adaptive and fixed rules) is the singular
+part every geometry shares; a geometry adds its regular remainder with its own
+kernel (``blake_image_layer`` for the Blake 1971 image system, integrated with
+the adaptive rule about the mirror image of the target).  The geometry objects
+in ``greens`` choose which kernels they call; no kernel asks for a geometry.
+The shared low-level rules (``_fixed_rule``, ``_adaptive``) take the integrand
+id ``STOKESLET`` or ``BLAKE_IMAGE``, a compile-time constant at each call site.
 """
 from __future__ import annotations
 
@@ -23,8 +26,9 @@ jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
 jit_inline = numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 jit_parallel = numba.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
 
-FREE = 0
-BLAKE = 1
+#: integrand ids of the shared rules (constants at every call site)
+STOKESLET = 0
+BLAKE_IMAGE = 1
 
 
 # ------------------------------------------------------------ Green's functions
@@ -76,32 +80,33 @@ def blake_image_dot(x, y, z, sx, sy, sz, fx, fy, fz, wall):
     return ux, uy, uz
 
 
-@jit_inline
-def green_dot(kind, wall, x, y, z, sx, sy, sz, fx, fy, fz):
-    """G(x, x_s)·f for the Green's function ``kind``."""
-    ux, uy, uz = stokeslet_dot(x - sx, y - sy, z - sz, fx, fy, fz)
-    if kind == BLAKE:
-        vx, vy, vz = blake_image_dot(x, y, z, sx, sy, sz, fx, fy, fz, wall)
-        ux += vx
-        uy += vy
-        uz += vz
-    return ux, uy, uz
-
-
 @jit
-def green_apply_pairs(kind, wall, x0, xs, f, out):
-    """out[p] = G(x0[p], xs[p])·f[p] for paired points (used by tests)."""
+def stokeslet_apply_pairs(x0, xs, f, out):
+    """out[p] = S(x0[p] − xs[p])·f[p] for paired points (used by tests)."""
     for p in range(x0.shape[0]):
-        ux, uy, uz = green_dot(kind, wall, x0[p, 0], x0[p, 1], x0[p, 2],
-                               xs[p, 0], xs[p, 1], xs[p, 2], f[p, 0], f[p, 1], f[p, 2])
+        ux, uy, uz = stokeslet_dot(x0[p, 0] - xs[p, 0], x0[p, 1] - xs[p, 1],
+                                   x0[p, 2] - xs[p, 2], f[p, 0], f[p, 1], f[p, 2])
         out[p, 0] = ux
         out[p, 1] = uy
         out[p, 2] = uz
 
 
+@jit
+def blake_apply_pairs(wall, x0, xs, f, out):
+    """out[p] = G_Blake(x0[p], xs[p])·f[p] for paired points (used by tests)."""
+    for p in range(x0.shape[0]):
+        ux, uy, uz = stokeslet_dot(x0[p, 0] - xs[p, 0], x0[p, 1] - xs[p, 1],
+                                   x0[p, 2] - xs[p, 2], f[p, 0], f[p, 1], f[p, 2])
+        vx, vy, vz = blake_image_dot(x0[p, 0], x0[p, 1], x0[p, 2], xs[p, 0], xs[p, 1],
+                                     xs[p, 2], f[p, 0], f[p, 1], f[p, 2], wall)
+        out[p, 0] = ux + vx
+        out[p, 1] = uy + vy
+        out[p, 2] = uz + vz
+
+
 @jit_parallel
-def point_forces_velocity(kind, wall, targets, xs, fw, out):
-    """out[t] = Σ_s G(targets[t], xs[s])·fw[s] (no quadrature: point forces)."""
+def stokeslet_point_forces(targets, xs, fw, out):
+    """out[t] = Σ_s S(targets[t] − xs[s])·fw[s] (point forces, no quadrature)."""
     for t in numba.prange(targets.shape[0]):
         ax = 0.0
         ay = 0.0
@@ -110,11 +115,34 @@ def point_forces_velocity(kind, wall, targets, xs, fw, out):
         y = targets[t, 1]
         z = targets[t, 2]
         for s in range(xs.shape[0]):
-            ux, uy, uz = green_dot(kind, wall, x, y, z, xs[s, 0], xs[s, 1], xs[s, 2],
-                                   fw[s, 0], fw[s, 1], fw[s, 2])
+            ux, uy, uz = stokeslet_dot(x - xs[s, 0], y - xs[s, 1], z - xs[s, 2],
+                                       fw[s, 0], fw[s, 1], fw[s, 2])
             ax += ux
             ay += uy
             az += uz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az
+
+
+@jit_parallel
+def blake_point_forces(wall, targets, xs, fw, out):
+    """out[t] = Σ_s G_Blake(targets[t], xs[s])·fw[s] (point forces, no quadrature)."""
+    for t in numba.prange(targets.shape[0]):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        x = targets[t, 0]
+        y = targets[t, 1]
+        z = targets[t, 2]
+        for s in range(xs.shape[0]):
+            ux, uy, uz = stokeslet_dot(x - xs[s, 0], y - xs[s, 1], z - xs[s, 2],
+                                       fw[s, 0], fw[s, 1], fw[s, 2])
+            vx, vy, vz = blake_image_dot(x, y, z, xs[s, 0], xs[s, 1], xs[s, 2],
+                                         fw[s, 0], fw[s, 1], fw[s, 2], wall)
+            ax += ux + vx
+            ay += uy + vy
+            az += uz + vz
         out[t, 0] = ax
         out[t, 1] = ay
         out[t, 2] = az
@@ -169,7 +197,7 @@ def element_rule(x, f, faces, bary, w, qx, qf, cen, rad, area):
 def _subtri_rule(which, wall, tx, ty, tz, pa, pb, pc, fa, fb, fc, area, bary, w):
     """Fixed rule on a flat sub-triangle (vertices pa, pb, pc; tractions fa, fb, fc).
 
-    which = 0: Stokeslet part; which = 1: Blake image part.
+    which = STOKESLET or BLAKE_IMAGE.
     """
     ax = 0.0
     ay = 0.0
@@ -185,7 +213,7 @@ def _subtri_rule(which, wall, tx, ty, tz, pa, pb, pc, fa, fb, fc, area, bary, w)
         gx = wa * (b0 * fa[0] + b1 * fb[0] + b2 * fc[0])
         gy = wa * (b0 * fa[1] + b1 * fb[1] + b2 * fc[1])
         gz = wa * (b0 * fa[2] + b1 * fb[2] + b2 * fc[2])
-        if which == 0:
+        if which == STOKESLET:
             ux, uy, uz = stokeslet_dot(tx - sx, ty - sy, tz - sz, gx, gy, gz)
         else:
             ux, uy, uz = blake_image_dot(tx, ty, tz, sx, sy, sz, gx, gy, gz, wall)
@@ -318,12 +346,12 @@ def _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc):
 
 @jit_inline
 def _fixed_rule(which, wall, tx, ty, tz, qx, qf, q0, q1):
-    """Σ over precomputed rule points q0..q1 (which = 0 Stokeslet, 1 Blake image)."""
+    """Σ over precomputed rule points q0..q1 (which = STOKESLET or BLAKE_IMAGE)."""
     ux = 0.0
     uy = 0.0
     uz = 0.0
     for q in range(q0, q1):
-        if which == 0:
+        if which == STOKESLET:
             vx, vy, vz = stokeslet_dot(tx - qx[q, 0], ty - qx[q, 1], tz - qx[q, 2],
                                        qf[q, 0], qf[q, 1], qf[q, 2])
         else:
@@ -336,39 +364,26 @@ def _fixed_rule(which, wall, tx, ty, tz, qx, qf, q0, q1):
 
 
 @jit_parallel
-def single_layer(kind, wall, targets, tnode, x, f, faces, qx, qf, cen, rad, area,
-                 bary, w, gx, gw, near, max_level, out):
-    """out[t] = Σ_e ∫_e G(targets[t], x)·f(x) dS(x)  (no 1/8π factor).
+def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
+                    bary, w, gx, gw, near, max_level, out):
+    """out[t] = Σ_e ∫_e S(targets[t] − x)·f(x) dS(x)  (no 1/8π factor).
 
     Per element: Duffy when ``tnode[t]`` is one of its vertices, adaptive
     subdivision when the target is within ``near`` circumradii of its
-    centroid, the precomputed fixed rule (qx, qf) otherwise.  For the Blake
-    kernel the image part is integrated the same way about the mirror image
-    of the target.
+    centroid, the precomputed fixed rule (qx, qf) otherwise.
     """
     nq = bary.shape[0]
     ne = faces.shape[0]
     near2 = near * near
     for t in numba.prange(targets.shape[0]):
         stack = np.empty((3 * max_level + 2, 7))
-        xa = np.empty(3)
-        xb = np.empty(3)
-        xc = np.empty(3)
-        fa = np.empty(3)
-        fb = np.empty(3)
-        fc = np.empty(3)
-        pa = np.empty(3)
-        pb = np.empty(3)
-        pc = np.empty(3)
-        qa = np.empty(3)
-        qb = np.empty(3)
-        qc = np.empty(3)
+        sc = np.empty((12, 3))      # per-thread scratch: vertices, tractions, sub-triangles
+        xa, xb, xc, fa, fb, fc = sc[0], sc[1], sc[2], sc[3], sc[4], sc[5]
+        pa, pb, pc, qa, qb, qc = sc[6], sc[7], sc[8], sc[9], sc[10], sc[11]
         tx = targets[t, 0]
         ty = targets[t, 1]
         tz = targets[t, 2]
         my = tnode[t]
-        # mirror image of the target (singular point of the image system)
-        iy = 2.0 * wall - ty
         ax = 0.0
         ay = 0.0
         az = 0.0
@@ -388,29 +403,61 @@ def single_layer(kind, wall, targets, tnode, x, f, faces, qx, qf, cen, rad, area
                 ux, uy, uz = _duffy(tx, ty, tz, xa, xb, xc, fa, fb, fc, area[e], gx, gw)
             elif d2 < near2 * r2:
                 _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc)
-                ux, uy, uz = _adaptive(0, wall, tx, ty, tz, tx, ty, tz, xa, xb, xc,
+                ux, uy, uz = _adaptive(STOKESLET, 0.0, tx, ty, tz, tx, ty, tz, xa, xb, xc,
                                        fa, fb, fc, area[e], bary, w, near, max_level,
                                        stack, pa, pb, pc, qa, qb, qc)
             else:
-                ux, uy, uz = _fixed_rule(0, wall, tx, ty, tz, qx, qf, e * nq, (e + 1) * nq)
+                ux, uy, uz = _fixed_rule(STOKESLET, 0.0, tx, ty, tz, qx, qf, e * nq,
+                                         (e + 1) * nq)
             ax += ux
             ay += uy
             az += uz
-            if kind == BLAKE:
-                d2i = (tx - cen[e, 0]) ** 2 + (iy - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
-                if d2i < near2 * r2:
-                    _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc)
-                    ux, uy, uz = _adaptive(1, wall, tx, ty, tz, tx, iy, tz, xa, xb, xc,
-                                           fa, fb, fc, area[e], bary, w, near, max_level,
-                                           stack, pa, pb, pc, qa, qb, qc)
-                else:
-                    ux, uy, uz = _fixed_rule(1, wall, tx, ty, tz, qx, qf, e * nq, (e + 1) * nq)
-                ax += ux
-                ay += uy
-                az += uz
         out[t, 0] = ax
         out[t, 1] = ay
         out[t, 2] = az
+
+
+@jit_parallel
+def blake_image_layer(wall, targets, x, f, faces, qx, qf, cen, rad, area,
+                      bary, w, near, max_level, out):
+    """out[t] += Σ_e ∫_e (G_Blake − S)(targets[t], x)·f(x) dS(x)  (no 1/8π).
+
+    The image system is regular in the fluid but nearly singular when the
+    target's mirror image (x, 2·wall − y, z) is close to an element: those
+    elements get the adaptive rule about the mirror point, the others the
+    precomputed fixed rule.
+    """
+    nq = bary.shape[0]
+    ne = faces.shape[0]
+    near2 = near * near
+    for t in numba.prange(targets.shape[0]):
+        stack = np.empty((3 * max_level + 2, 7))
+        sc = np.empty((12, 3))      # per-thread scratch: vertices, tractions, sub-triangles
+        xa, xb, xc, fa, fb, fc = sc[0], sc[1], sc[2], sc[3], sc[4], sc[5]
+        pa, pb, pc, qa, qb, qc = sc[6], sc[7], sc[8], sc[9], sc[10], sc[11]
+        tx = targets[t, 0]
+        ty = targets[t, 1]
+        tz = targets[t, 2]
+        iy = 2.0 * wall - ty
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        for e in range(ne):
+            d2i = (tx - cen[e, 0]) ** 2 + (iy - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
+            if d2i < near2 * rad[e] * rad[e]:
+                _gather(x, f, faces[e, 0], faces[e, 1], faces[e, 2], xa, xb, xc, fa, fb, fc)
+                ux, uy, uz = _adaptive(BLAKE_IMAGE, wall, tx, ty, tz, tx, iy, tz, xa, xb, xc,
+                                       fa, fb, fc, area[e], bary, w, near, max_level,
+                                       stack, pa, pb, pc, qa, qb, qc)
+            else:
+                ux, uy, uz = _fixed_rule(BLAKE_IMAGE, wall, tx, ty, tz, qx, qf, e * nq,
+                                         (e + 1) * nq)
+            ax += ux
+            ay += uy
+            az += uz
+        out[t, 0] += ax
+        out[t, 1] += ay
+        out[t, 2] += az
 
 
 # -------------------------------------------------------------------- membrane

@@ -16,54 +16,170 @@ The velocity at x due to a point force F at x_s is u_i = G_ij(x, x_s) F_j / (8π
   diag(−3/4, −3/2, −3/4): the Lorentz mobility corrections 1 − 9a/(16h)
   parallel and 1 − 9a/(8h) normal to the wall.
 
-Both kinds share one interface, :class:`Green`: a *local* singular part that
-the quadrature treats with singular/nearly-singular rules (the Stokeslet) and
-a *regular* remainder (nothing, or the image system).  A future periodic-slit
-kernel (GGEM, Hernández-Ortiz et al. 2007) fits the same split.
+Each geometry is one class with the same interface, :class:`Green` (as
+bempp-cl keeps kernels apart from its quadrature driver and pystokes keeps one
+module per geometry with identical methods):
+
+* ``tensor(x0, xs)`` — the 3×3 tensor (plain-NumPy reference);
+* ``dot(x0, xs, f)`` and ``point_forces(targets, sources, forces)`` — the
+  numba evaluations (paired points, sums over point forces);
+* ``add_regular(rule, targets, out)`` — the integral of the regular remainder
+  G − S over one surface (the quadrature driver integrates the singular
+  Stokeslet part itself, with the singular and nearly-singular rules);
+* ``regular_np(x0, xs, f)``, ``regular_singular_point(x0)`` — the NumPy
+  reference of the remainder and the point about which it is nearly singular;
+* ``induced(single_layer, surfaces, far_gap)`` — the velocity every surface
+  induces on every other, the scene-level sum.  The default is the pairwise
+  sum (own surface and near partners by quadrature, far partners by point
+  forces); a geometry with a fast summation (the periodic slit) overrides it.
+
+The quadrature and the scenes take a Green's function and never ask which one
+it is.
 """
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 
 from . import _kernels as K
 
 
-@dataclasses.dataclass(frozen=True)
+def _paired(*arrays):
+    shape = np.broadcast_shapes(*(np.shape(a) for a in arrays))
+    return [np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).reshape(-1, 3)
+            for a in arrays]
+
+
+def bounding_gap(xa, xb, faces_a, faces_b) -> float:
+    """Gap between the bounding spheres (about the centroids) of two surfaces."""
+    from .mesh import centroid
+
+    ca, cb = centroid(xa, faces_a), centroid(xb, faces_b)
+    ra = np.linalg.norm(xa - ca, axis=1).max()
+    rb = np.linalg.norm(xb - cb, axis=1).max()
+    return float(np.linalg.norm(ca - cb) - ra - rb)
+
+
 class Green:
-    """A Green's function of Stokes flow, selected by ``kind`` in the kernels."""
+    """Interface of a Green's function of Stokes flow (the free-space Stokeslet itself)."""
 
-    kind: int
-    wall: float = 0.0
-    name: str = "free"
+    name = "free"
 
+    # ---- evaluation (numba) -------------------------------------------------
     def dot(self, x0, xs, f) -> np.ndarray:
-        """G(x0[p], xs[p])·f[p] for paired arrays of points, shape (P, 3) (numba)."""
-        x0, xs, f = (np.ascontiguousarray(np.broadcast_to(a, np.broadcast_shapes(
-            np.shape(x0), np.shape(xs), np.shape(f))), dtype=float).reshape(-1, 3)
-            for a in (x0, xs, f))
+        """G(x0[p], xs[p])·f[p] for paired arrays of points, shape (P, 3)."""
+        x0, xs, f = _paired(x0, xs, f)
         out = np.empty_like(x0)
-        K.green_apply_pairs(self.kind, float(self.wall), x0, xs, f, out)
+        self._apply_pairs(x0, xs, f, out)
         return out
-
-    def tensor(self, x0, xs) -> np.ndarray:
-        """The tensor G_ij(x0, xs), shape (..., 3, 3) (plain-NumPy reference)."""
-        if self.kind == K.FREE:
-            return stokeslet_tensor(np.asarray(x0) - np.asarray(xs))
-        return blake_tensor(x0, xs, self.wall)
 
     def point_forces(self, targets, sources, forces) -> np.ndarray:
         """Σ_s G(targets[t], sources[s])·forces[s]  (no 1/8π), shape (T, 3)."""
         targets = np.ascontiguousarray(targets, dtype=float)
         out = np.empty_like(targets)
-        K.point_forces_velocity(self.kind, float(self.wall), targets,
-                                np.ascontiguousarray(sources, dtype=float),
-                                np.ascontiguousarray(forces, dtype=float), out)
+        self._point_forces(targets, np.ascontiguousarray(sources, dtype=float),
+                           np.ascontiguousarray(forces, dtype=float), out)
         return out
 
+    def add_regular(self, rule, targets, out) -> None:
+        """Add Σ_e ∫_e (G − S)(target, x)·f dS over the surface of ``rule`` (no 1/8π)."""
 
-FREE_SPACE = Green(K.FREE, 0.0, "free")
+    def induced(self, single_layer, surfaces, far_gap: float):
+        """Velocity induced on every surface by all of them (pairwise sum).
+
+        ``surfaces``: list of (x, faces, nodal forces, tractions).  Own surface
+        and partners within ``far_gap`` (bounding-sphere gap): the single-layer
+        quadrature; farther partners: their nodal point forces.  Returns the
+        list of velocities (with the 1/8π) and the counts (near, far) of
+        partner evaluations.
+        """
+        out, near = [], 0
+        for i, (xi, fi, _, ti) in enumerate(surfaces):
+            u = single_layer.velocity(xi, fi, ti)
+            for j, (xj, fj, nj, tj) in enumerate(surfaces):
+                if j != i:
+                    du, is_near = self.partner_velocity(single_layer, xi, fi, xj, fj, nj, tj,
+                                                        far_gap)
+                    u += du
+                    near += is_near
+            out.append(u)
+        pairs = len(surfaces) * (len(surfaces) - 1)
+        return out, near, pairs - near
+
+    def partner_velocity(self, single_layer, xi, faces_i, xj, faces_j, fn_j, tr_j,
+                         far_gap: float):
+        """Velocity at the nodes xi due to surface j, and whether it was near (quadrature)."""
+        if bounding_gap(xi, xj, faces_i, faces_j) > far_gap:
+            return self.point_forces(xi, xj, fn_j) / (8.0 * np.pi), False
+        return single_layer.velocity(xj, faces_j, tr_j, targets=xi), True
+
+    # ---- references (NumPy) -------------------------------------------------
+    def tensor(self, x0, xs) -> np.ndarray:
+        """The tensor G_ij(x0, xs), shape (..., 3, 3) (plain-NumPy reference)."""
+        return stokeslet_tensor(np.asarray(x0) - np.asarray(xs))
+
+    def regular_np(self, x0, xs, f):
+        """(G − S)(x0, xs)·f, or None where G is the Stokeslet (NumPy reference)."""
+        return None
+
+    def regular_singular_point(self, x0):
+        """The point about which G − S is nearly singular (None: nowhere)."""
+        return None
+
+    # ---- kernels ------------------------------------------------------------
+    def _apply_pairs(self, x0, xs, f, out):
+        K.stokeslet_apply_pairs(x0, xs, f, out)
+
+    def _point_forces(self, targets, xs, fw, out):
+        K.stokeslet_point_forces(targets, xs, fw, out)
+
+    def __repr__(self):
+        return f"{type(self).__name__}()"
+
+
+class FreeSpace(Green):
+    """The free-space Stokeslet S_ij = δ_ij/r + r_i r_j/r³ (Oseen–Burgers)."""
+
+
+class BlakeWall(Green):
+    """The Blake (1971) tensor of a no-slip plane wall y = ``wall`` (fluid above it)."""
+
+    name = "blake"
+
+    def __init__(self, wall: float = 0.0):
+        self.wall = float(wall)
+
+    def add_regular(self, rule, targets, out) -> None:
+        K.blake_image_layer(self.wall, targets, rule.x, rule.f, rule.faces, rule.qx, rule.qf,
+                            rule.cen, rule.rad, rule.area, rule.bary, rule.w, rule.near,
+                            rule.max_level, out)
+
+    def tensor(self, x0, xs) -> np.ndarray:
+        return blake_tensor(x0, xs, self.wall)
+
+    def regular_np(self, x0, xs, f):
+        return blake_image_np(x0, xs, f, self.wall)
+
+    def regular_singular_point(self, x0):
+        return np.asarray(x0, float) * np.array([1.0, -1.0, 1.0]) + \
+            np.array([0.0, 2.0 * self.wall, 0.0])
+
+    def _apply_pairs(self, x0, xs, f, out):
+        K.blake_apply_pairs(self.wall, x0, xs, f, out)
+
+    def _point_forces(self, targets, xs, fw, out):
+        K.blake_point_forces(self.wall, targets, xs, fw, out)
+
+    def __eq__(self, other):
+        return isinstance(other, BlakeWall) and other.wall == self.wall
+
+    def __hash__(self):
+        return hash(("blake", self.wall))
+
+    def __repr__(self):
+        return f"BlakeWall(wall={self.wall!r})"
+
+
+FREE_SPACE = FreeSpace()
 
 
 def free_space() -> Green:
@@ -73,7 +189,7 @@ def free_space() -> Green:
 
 def blake(wall: float = 0.0) -> Green:
     """The Blake tensor of a no-slip plane wall y = ``wall`` (fluid above it)."""
-    return Green(K.BLAKE, float(wall), "blake")
+    return BlakeWall(wall)
 
 
 # --------------------------------------------------------- NumPy references

@@ -15,8 +15,12 @@ Zhao, Isfahani, Olson & Freund 2010):
   ``max_level`` levels), then the fixed rule on each piece;
 * **regular** — the fixed Dunavant (1985) rule of degree ``order``.
 
-The traction is interpolated linearly from the nodes.  Everything runs in the
-numba kernel ``_kernels.single_layer``; :func:`single_layer_reference` is the
+The traction is interpolated linearly from the nodes.  The driver integrates
+the Stokeslet S, the singular part shared by every geometry, with the numba
+kernel ``_kernels.stokeslet_layer``; the Green's function adds its regular
+remainder G − S (:meth:`bie.greens.Green.add_regular`, e.g. the Blake image
+system with the same rules about the target's mirror image).  The driver never
+asks which Green's function it has.  :func:`single_layer_reference` is the
 plain-NumPy reference of the same algorithm used by the tests.
 """
 from __future__ import annotations
@@ -26,7 +30,7 @@ import dataclasses
 import numpy as np
 
 from . import _kernels as K
-from .greens import Green, blake_image_np, stokeslet_dot_np
+from .greens import Green, stokeslet_dot_np
 
 # Dunavant (1985) symmetric rules: (barycentric points, weights summing to 1).
 _D4 = (0.445948490915965, 0.223381589678011, 0.091576213509771, 0.109951743655322)
@@ -83,6 +87,31 @@ class QuadratureOptions:
             raise ValueError(f"invalid quadrature options {self}")
 
 
+@dataclasses.dataclass(frozen=True)
+class ElementRule:
+    """One surface prepared for quadrature: nodes, tractions, fixed-rule points, options.
+
+    ``qx``/``qf``: the fixed-rule points of every element and their weighted
+    tractions (weight·area·f); ``cen``, ``rad``, ``area``: element centroids,
+    circumradii and areas; ``bary``, ``w``, ``near``, ``max_level``: the rule
+    and the adaptive-subdivision settings.  A Green's function integrates its
+    regular remainder from these.
+    """
+
+    x: np.ndarray
+    f: np.ndarray
+    faces: np.ndarray
+    qx: np.ndarray
+    qf: np.ndarray
+    cen: np.ndarray
+    rad: np.ndarray
+    area: np.ndarray
+    bary: np.ndarray
+    w: np.ndarray
+    near: float
+    max_level: int
+
+
 class SingleLayer:
     """Single-layer operator of one triangulated surface, for a fixed Green's function.
 
@@ -96,6 +125,20 @@ class SingleLayer:
         self._bary, self._w = dunavant(self.options.order)
         self._gx, self._gw = gauss01(self.options.duffy_n)
 
+    def rule(self, x, faces, f) -> ElementRule:
+        """The fixed-rule points and element data of one surface with tractions ``f``."""
+        x = np.ascontiguousarray(x, dtype=float)
+        f = np.ascontiguousarray(f, dtype=float)
+        ne, nq = faces.shape[0], self._bary.shape[0]
+        qx = np.empty((ne * nq, 3))
+        qf = np.empty((ne * nq, 3))
+        cen = np.empty((ne, 3))
+        rad = np.empty(ne)
+        ar = np.empty(ne)
+        K.element_rule(x, f, faces, self._bary, self._w, qx, qf, cen, rad, ar)
+        return ElementRule(x, f, faces, qx, qf, cen, rad, ar, self._bary, self._w,
+                           float(self.options.near), int(self.options.max_level))
+
     def velocity(self, x, faces, f, targets=None, target_nodes=None) -> np.ndarray:
         """(1/8π) ∫ G(target, x)·f(x) dS, shape (T, 3).
 
@@ -106,27 +149,19 @@ class SingleLayer:
         targets : (T, 3) points; default: the surface's own nodes
         target_nodes : (T,) node index of each target on this surface, or −1.
         """
-        x = np.ascontiguousarray(x, dtype=float)
-        f = np.ascontiguousarray(f, dtype=float)
+        rule = self.rule(x, faces, f)
         if targets is None:
-            targets = x
-            target_nodes = np.arange(x.shape[0])
+            targets = rule.x
+            target_nodes = np.arange(rule.x.shape[0])
         targets = np.ascontiguousarray(targets, dtype=float)
         if target_nodes is None:
             target_nodes = np.full(targets.shape[0], -1, dtype=np.int64)
         target_nodes = np.ascontiguousarray(target_nodes, dtype=np.int64)
-        ne, nq = faces.shape[0], self._bary.shape[0]
-        qx = np.empty((ne * nq, 3))
-        qf = np.empty((ne * nq, 3))
-        cen = np.empty((ne, 3))
-        rad = np.empty(ne)
-        ar = np.empty(ne)
-        K.element_rule(x, f, faces, self._bary, self._w, qx, qf, cen, rad, ar)
         out = np.empty_like(targets)
-        o = self.options
-        K.single_layer(self.green.kind, float(self.green.wall), targets, target_nodes, x, f,
-                       faces, qx, qf, cen, rad, ar, self._bary, self._w, self._gx, self._gw,
-                       float(o.near), int(o.max_level), out)
+        K.stokeslet_layer(targets, target_nodes, rule.x, rule.f, rule.faces, rule.qx, rule.qf,
+                          rule.cen, rule.rad, rule.area, rule.bary, rule.w, self._gx,
+                          self._gw, rule.near, rule.max_level, out)
+        self.green.add_regular(rule, targets, out)
         return out / (8.0 * np.pi)
 
 
@@ -164,9 +199,9 @@ def single_layer_reference(green: Green, options: QuadratureOptions, x, faces, f
             return stokeslet_dot_np(x0 - s, fs)
 
         def image(s, fs, x0=x0):
-            return blake_image_np(x0, s, fs, green.wall)
+            return green.regular_np(x0, s, fs)
 
-        mirror = x0 * np.array([1.0, -1.0, 1.0]) + np.array([0.0, 2.0 * green.wall, 0.0])
+        mirror = green.regular_singular_point(x0)
         for tri_idx in faces:
             tri_idx = list(tri_idx)
             if node in tri_idx:
@@ -186,7 +221,7 @@ def single_layer_reference(green: Green, options: QuadratureOptions, x, faces, f
                                        options.max_level, local)
             else:
                 out[t] += _rule_on(tri, ftri, bary, w, local)
-            if green.kind == K.BLAKE:
+            if mirror is not None:
                 if np.linalg.norm(mirror - c) < options.near * r:
                     out[t] += _adaptive_np(tri, ftri, mirror, bary, w, options.near, 0,
                                            options.max_level, image)

@@ -25,19 +25,11 @@ import numpy as np
 
 from ..capsule import Capsule
 from ..greens import Green, free_space
-from ..mesh import centroid, node_areas
+from ..mesh import node_areas
 from ..quadrature import QuadratureOptions, SingleLayer
 
 #: default gap (in a) beyond which partners interact through point forces
 FAR_GAP = 1.0
-
-
-def bounding_gap(xa, xb, faces_a, faces_b) -> float:
-    """Gap between the bounding spheres (about the centroids) of two surfaces."""
-    ca, cb = centroid(xa, faces_a), centroid(xb, faces_b)
-    ra = np.linalg.norm(xa - ca, axis=1).max()
-    rb = np.linalg.norm(xb - cb, axis=1).max()
-    return float(np.linalg.norm(ca - cb) - ra - rb)
 
 
 class Scene:
@@ -57,11 +49,11 @@ class Scene:
 
     def _interaction(self, xi, faces_i, xj, faces_j, fn_j, tr_j) -> np.ndarray:
         """Velocity at the nodes xi (of the surface faces_i) due to the surface (xj, faces_j)."""
-        if bounding_gap(xi, xj, faces_i, faces_j) > self.far_gap:
-            self.far_evaluations += 1
-            return self.green.point_forces(xi, xj, fn_j) / (8.0 * np.pi)
-        self.near_evaluations += 1
-        return self.single_layer.velocity(xj, faces_j, tr_j, targets=xi)
+        u, near = self.green.partner_velocity(self.single_layer, xi, faces_i, xj, faces_j,
+                                              fn_j, tr_j, self.far_gap)
+        self.near_evaluations += near
+        self.far_evaluations += not near
+        return u
 
     def _forces(self, capsule, x):
         fn, _ = capsule.membrane.forces(x)
@@ -69,15 +61,11 @@ class Scene:
 
     def velocities(self, xs: list[np.ndarray]) -> list[np.ndarray]:
         """Membrane velocity of every capsule at the positions ``xs``."""
-        forces = [self._forces(c, x) for c, x in zip(self.capsules, xs)]
-        out = []
-        for i, (ci, xi) in enumerate(zip(self.capsules, xs)):
-            u = self.flow.velocity(xi) + self.single_layer.velocity(xi, ci.faces, forces[i][1])
-            for j, (cj, xj) in enumerate(zip(self.capsules, xs)):
-                if j != i:
-                    u += self._interaction(xi, ci.faces, xj, cj.faces, *forces[j])
-            out.append(u)
-        return out
+        surfaces = [(x, c.faces, *self._forces(c, x)) for c, x in zip(self.capsules, xs)]
+        induced, near, far = self.green.induced(self.single_layer, surfaces, self.far_gap)
+        self.near_evaluations += near
+        self.far_evaluations += far
+        return [self.flow.velocity(x) + u for x, u in zip(xs, induced)]
 
 
 class SymmetricPair(Scene):

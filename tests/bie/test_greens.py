@@ -134,3 +134,42 @@ def test_point_forces_sum():
     got = g.point_forces(tgt, src, f)
     ref = np.einsum("tsij,sj->ti", g.tensor(tgt[:, None], src[None]), f)
     assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_quadrature_takes_any_green_through_the_interface():
+    """A Green's function defined outside the package plugs into SingleLayer and Scene.
+
+    ``NumpyWall`` implements only the interface (regular part by the fixed rule from
+    its NumPy reference); with the adaptive rule switched off (max_level 0) the
+    package's Blake kernel must give the same numbers: the driver never asks
+    which Green's function it has.
+    """
+    from bie import mesh
+    from bie.capsule import Capsule
+    from bie.flows import SimpleShear
+    from bie.quadrature import QuadratureOptions, SingleLayer
+    from bie.scenes.base import Scene
+
+    class NumpyWall(greens.Green):
+        name = "numpy-wall"
+
+        def add_regular(self, rule, targets, out):
+            img = greens.blake_image_np(targets[:, None, :], rule.qx[None], rule.qf[None], 0.0)
+            out += img.sum(axis=1)
+
+        def point_forces(self, targets, sources, forces):
+            return np.einsum("tsij,sj->ti",
+                             greens.blake_tensor(targets[:, None], sources[None]), forces)
+
+    opts = QuadratureOptions(max_level=0)
+    m = mesh.icosphere(1, center=(0.0, 1.4, 0.0))
+    f = np.random.default_rng(2).normal(size=m.x.shape)
+    ref = SingleLayer(greens.blake(0.0), opts).velocity(m.x, m.faces, f)
+    got = SingleLayer(NumpyWall(), opts).velocity(m.x, m.faces, f)
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+    caps = [Capsule.sphere(1, 0.2, (0, 1.3, 0)), Capsule.sphere(1, 0.2, (3.5, 2.0, 0))]
+    xs = [c.x for c in caps]
+    u_ref = Scene(caps, SimpleShear(), greens.blake(0.0), opts).velocities(xs)
+    u_got = Scene(caps, SimpleShear(), NumpyWall(), opts).velocities(xs)
+    for a, b in zip(u_got, u_ref):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
