@@ -1,0 +1,327 @@
+"""Numba kernels of the periodic-slit Green's function (GGEM), flat functions on plain arrays.
+
+The equations are in :mod:`bie.slit`; each kernel has a plain-NumPy reference
+there (``*_np``) that the tests compare it with.  Point forces F_s at x_s,
+targets x_t; the box is periodic in x (length ``lx``) and z (``lz``); the
+walls are y = 0 and y = ``h``.  Kernels return 8πμ u, the normalisation of
+:mod:`bie.greens`.
+"""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ._kernels import jit, jit_inline, jit_parallel
+
+_SQRT_PI = math.sqrt(math.pi)
+
+
+# --------------------------------------------------------------- local kernels
+@jit_inline
+def screened_dot(rx, ry, rz, fx, fy, fz, alpha):
+    """S_l(r)·f, the Stokeslet screened by the modified Gaussian (r > 0).
+
+    S_l = (δ/r + r r/r³) erfc(αr) − (2α/√π)(δ − r r/r²) e^{−α²r²}.
+    """
+    r2 = rx * rx + ry * ry + rz * rz
+    r = math.sqrt(r2)
+    ec = math.erfc(alpha * r) / r
+    g = 2.0 * alpha / _SQRT_PI * math.exp(-alpha * alpha * r2)
+    a = ec - g
+    b = (ec + g) * (rx * fx + ry * fy + rz * fz) / r2
+    return a * fx + b * rx, a * fy + b * ry, a * fz + b * rz
+
+
+@jit_inline
+def smooth_dot(rx, ry, rz, fx, fy, fz, alpha):
+    """S_g(r)·f = (S − S_l)(r)·f, the free-space flow of the modified Gaussian force.
+
+    S_g = δ [erf(αr)/r + (2α/√π) e^{−α²r²}] + (r r/r²)[erf(αr)/r − (2α/√π) e^{−α²r²}],
+    regular at r = 0 (S_g(0) = 4α/√π δ); below αr = 0.2 the r r term is its series
+    (2α³/√π) Σ_n (−1)^{n+1} 2n x^{2n−2}/(n!(2n+1)), x = αr, which has no cancellation.
+    """
+    r2 = rx * rx + ry * ry + rz * rz
+    x2 = alpha * alpha * r2
+    c = 2.0 * alpha / _SQRT_PI
+    e = math.exp(-x2)
+    if x2 < 0.04:
+        # erf(x)/x·√π/2 = Σ (−1)^n x^{2n}/(n!(2n+1)); both sums to x^12
+        s_erf = 1.0 - x2 / 3.0 + x2 * x2 / 10.0 - x2 ** 3 / 42.0 + x2 ** 4 / 216.0 \
+            - x2 ** 5 / 1320.0 + x2 ** 6 / 9360.0
+        a = c * (s_erf + e)
+        b = c * alpha * alpha * (2.0 / 3.0 - 0.4 * x2 + x2 * x2 / 7.0 - x2 ** 3 / 27.0
+                                 + x2 ** 4 / 132.0 - x2 ** 5 / 780.0)
+    else:
+        r = math.sqrt(r2)
+        ef = math.erf(alpha * r) / r
+        a = ef + c * e
+        b = (ef - c * e) / r2
+    b *= rx * fx + ry * fy + rz * fz
+    return a * fx + b * rx, a * fy + b * ry, a * fz + b * rz
+
+
+@jit_inline
+def _wrap(d, length):
+    """Minimum image of a periodic separation."""
+    return d - length * math.floor(d / length + 0.5)
+
+
+# ------------------------------------------------------------------- cell list
+@jit
+def cell_sort(points, lx, lz, h, ncx, ncy, ncz, start, order):
+    """Counting sort of ``points`` into ncx × ncy × ncz cells of the box.
+
+    ``start`` (ncx·ncy·ncz + 1) gets the offsets, ``order`` the point indices
+    sorted by cell; x and z are wrapped into the box, y is clipped to [0, h].
+    """
+    n = points.shape[0]
+    cell = np.empty(n, dtype=np.int64)
+    start[:] = 0
+    for p in range(n):
+        cx = int(math.floor((points[p, 0] / lx - math.floor(points[p, 0] / lx)) * ncx)) % ncx
+        cz = int(math.floor((points[p, 2] / lz - math.floor(points[p, 2] / lz)) * ncz)) % ncz
+        cy = int(math.floor(points[p, 1] / h * ncy))
+        cy = min(max(cy, 0), ncy - 1)
+        c = (cx * ncy + cy) * ncz + cz
+        cell[p] = c
+        start[c + 1] += 1
+    for c in range(ncx * ncy * ncz):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    for p in range(n):
+        order[fill[cell[p]]] = p
+        fill[cell[p]] += 1
+
+
+@jit_inline
+def _offsets(nc):
+    """Neighbour offsets of a periodic direction with nc cells, without repeats."""
+    if nc >= 3:
+        return -1, 1
+    if nc == 2:
+        return 0, 1
+    return 0, 0
+
+
+@jit_parallel
+def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
+                 lx, lz, h, alpha, rc, out):
+    """out[t] = Σ_s S_l(x_t − x_s)·F_s over the minimum images within ``rc``.
+
+    Cell lists with cells no smaller than ``rc`` (27 neighbours at most; a
+    direction with fewer than three cells is not visited twice).  A source
+    that *is* the target (``tsource[t] == s``) contributes the regular limit
+    (S_l − S)(0)·F_s = −(4α/√π) F_s instead of its singular Stokeslet.
+    """
+    rc2 = rc * rc
+    self_coef = 4.0 * alpha / _SQRT_PI
+    ox0, ox1 = _offsets(ncx)
+    oz0, oz1 = _offsets(ncz)
+    for t in numba.prange(targets.shape[0]):
+        tx = targets[t, 0]
+        ty = targets[t, 1]
+        tz = targets[t, 2]
+        cx = int(math.floor((tx / lx - math.floor(tx / lx)) * ncx)) % ncx
+        cz = int(math.floor((tz / lz - math.floor(tz / lz)) * ncz)) % ncz
+        cy = min(max(int(math.floor(ty / h * ncy)), 0), ncy - 1)
+        me = tsource[t]
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        for dx in range(ox0, ox1 + 1):
+            ix = (cx + dx) % ncx
+            for dy in range(-1, 2):
+                iy = cy + dy
+                if iy < 0 or iy >= ncy:
+                    continue
+                for dz in range(oz0, oz1 + 1):
+                    iz = (cz + dz) % ncz
+                    c = (ix * ncy + iy) * ncz + iz
+                    for k in range(start[c], start[c + 1]):
+                        s = order[k]
+                        if s == me:
+                            ax -= self_coef * forces[s, 0]
+                            ay -= self_coef * forces[s, 1]
+                            az -= self_coef * forces[s, 2]
+                            continue
+                        rx = _wrap(tx - sources[s, 0], lx)
+                        ry = ty - sources[s, 1]
+                        rz = _wrap(tz - sources[s, 2], lz)
+                        if rx * rx + ry * ry + rz * rz >= rc2:
+                            continue
+                        ux, uy, uz = screened_dot(rx, ry, rz, forces[s, 0], forces[s, 1],
+                                                  forces[s, 2], alpha)
+                        ax += ux
+                        ay += uy
+                        az += uz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az
+
+
+@jit_parallel
+def smooth_pairs_sum(targets, sources, forces, alpha, out):
+    """out[t] += Σ_s S_g(x_t − x_s)·F_s over all given sources (no images, no cutoff)."""
+    for t in numba.prange(targets.shape[0]):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        for s in range(sources.shape[0]):
+            ux, uy, uz = smooth_dot(targets[t, 0] - sources[s, 0], targets[t, 1] - sources[s, 1],
+                                    targets[t, 2] - sources[s, 2], forces[s, 0], forces[s, 1],
+                                    forces[s, 2], alpha)
+            ax += ux
+            ay += uy
+            az += uz
+        out[t, 0] += ax
+        out[t, 1] += ay
+        out[t, 2] += az
+
+
+# ------------------------------------------------------- spreading and gathering
+@jit
+def spread(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grid):
+    """grid[d, i, j, k] += Σ_s F_s,d g(x_ijk − x_s) with the modified Gaussian.
+
+    g(r) = α³π^{−3/2} e^{−α²r²}(5/2 − α²r²), summed over the periodic images in
+    x and z, truncated at |Δ| ≤ ``support`` in each direction (separable
+    window), evaluated exactly at the grid points (uniform in x and z,
+    ``ygrid`` in y).  ``grid`` (3, nx, ny, nz) is added to.
+    """
+    hx = lx / nx
+    hz = lz / nz
+    a2 = alpha * alpha
+    norm = alpha ** 3 / math.pi ** 1.5
+    wx_n = 2 * int(math.ceil(support / hx)) + 1
+    wz_n = 2 * int(math.ceil(support / hz)) + 1
+    ny = ygrid.shape[0]
+    ix = np.empty(wx_n, dtype=np.int64)
+    ex = np.empty(wx_n)
+    qx = np.empty(wx_n)
+    iz = np.empty(wz_n, dtype=np.int64)
+    ez = np.empty(wz_n)
+    qz = np.empty(wz_n)
+    ey = np.empty(ny)
+    qy = np.empty(ny)
+    for s in range(sources.shape[0]):
+        sx = sources[s, 0]
+        sy = sources[s, 1]
+        sz = sources[s, 2]
+        i0 = int(math.floor((sx - support) / hx)) + 1
+        nwx = 0
+        for m in range(wx_n):
+            i = i0 + m
+            d = i * hx - sx
+            if abs(d) > support:
+                continue
+            ix[nwx] = i % nx
+            qx[nwx] = a2 * d * d
+            ex[nwx] = math.exp(-qx[nwx])
+            nwx += 1
+        k0 = int(math.floor((sz - support) / hz)) + 1
+        nwz = 0
+        for m in range(wz_n):
+            k = k0 + m
+            d = k * hz - sz
+            if abs(d) > support:
+                continue
+            iz[nwz] = k % nz
+            qz[nwz] = a2 * d * d
+            ez[nwz] = math.exp(-qz[nwz])
+            nwz += 1
+        for j in range(ny):
+            d = ygrid[j] - sy
+            qy[j] = a2 * d * d
+            ey[j] = math.exp(-qy[j]) if abs(d) <= support else 0.0
+        fx = forces[s, 0] * norm
+        fy = forces[s, 1] * norm
+        fz = forces[s, 2] * norm
+        for a in range(nwx):
+            i = ix[a]
+            for j in range(ny):
+                exy = ex[a] * ey[j]
+                if exy == 0.0:
+                    continue
+                qxy = 2.5 - qx[a] - qy[j]
+                for b in range(nwz):
+                    w = exy * ez[b] * (qxy - qz[b])
+                    k = iz[b]
+                    grid[0, i, j, k] += fx * w
+                    grid[1, i, j, k] += fy * w
+                    grid[2, i, j, k] += fz * w
+
+
+@jit
+def lagrange_weights(t, p, w):
+    """Weights of the p-point Lagrange interpolant on unit-spaced nodes 0..p−1 at t."""
+    for a in range(p):
+        v = 1.0
+        for b in range(p):
+            if b != a:
+                v *= (t - b) / (a - b)
+        w[a] = v
+
+
+@jit_parallel
+def gather(u, targets, lx, lz, ygrid, ybw, p, out):
+    """out[t] = u(x_t): p-point Lagrange in x and z (periodic), barycentric in y.
+
+    ``u`` (3, nx, nz, ny) on the grid (y last, contiguous for the y sums);
+    ``ybw`` the barycentric weights of the Chebyshev–Lobatto nodes ``ygrid``
+    (exact at a node).
+    """
+    nx = u.shape[1]
+    nz = u.shape[2]
+    ny = u.shape[3]
+    hx = lx / nx
+    hz = lz / nz
+    for t in numba.prange(targets.shape[0]):
+        wx = np.empty(p)
+        wz = np.empty(p)
+        wy = np.empty(ny)
+        fx = targets[t, 0] / hx
+        fz = targets[t, 2] / hz
+        i0 = int(math.floor(fx)) - (p // 2 - 1)
+        k0 = int(math.floor(fz)) - (p // 2 - 1)
+        lagrange_weights(fx - i0, p, wx)
+        lagrange_weights(fz - k0, p, wz)
+        y = targets[t, 1]
+        hit = -1
+        den = 0.0
+        for j in range(ny):
+            d = y - ygrid[j]
+            if d == 0.0:
+                hit = j
+                break
+            wy[j] = ybw[j] / d
+            den += wy[j]
+        if hit >= 0:
+            for j in range(ny):
+                wy[j] = 0.0
+            wy[hit] = 1.0
+        else:
+            for j in range(ny):
+                wy[j] /= den
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        for a in range(p):
+            i = (i0 + a) % nx
+            for b in range(p):
+                k = (k0 + b) % nz
+                w = wx[a] * wz[b]
+                sx = 0.0
+                sy = 0.0
+                sz = 0.0
+                for j in range(ny):
+                    sx += wy[j] * u[0, i, k, j]
+                    sy += wy[j] * u[1, i, k, j]
+                    sz += wy[j] * u[2, i, k, j]
+                ax += w * sx
+                ay += w * sy
+                az += w * sz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az

@@ -1,0 +1,233 @@
+"""The Green's function of the periodic slit by GGEM (Hernández-Ortiz, de Pablo & Graham 2007).
+
+Geometry: no-slip walls y = 0 and y = H, periodic in x (period Lx) and z
+(period Lz).  G_slit(x, x_s)·F/(8πμ) is the velocity at x due to a point force
+F at x_s and all its periodic images, vanishing on both walls.  (The walls'
+own motion, the background shear, is the flow object's, as for Blake.)
+
+Splitting (General geometry Ewald-like method, GGEM: Hernández-Ortiz, de Pablo
+& Graham, PRL 98, 140602, 2007; for boundary integrals Kumar & Graham,
+J. Comput. Phys. 231, 6682, 2012).  Each point force F δ(x − x_s) is written
+as F [δ − g] + F g with the *modified* Gaussian
+
+    g(r) = α³ π^{−3/2} e^{−α²r²} (5/2 − α²r²)
+
+(zero second moment: the flow of δ − g then decays like e^{−α²r²}; with the
+plain Gaussian it would keep a 1/r³ potential-dipole tail and could not be
+cut off).
+
+* local part: the free-space flow of δ − g,
+  S_l(r) = (δ/r + r r/r³) erfc(αr) − (2α/√π)(δ − r r/r²) e^{−α²r²},
+  summed over the minimum images within the cutoff r_c (cell lists);
+* global part: the slit flow of the smooth density Σ_s F_s g(x − x_s) with
+  the wall values u = −u_local on y = 0 and y = H, solved on a grid (Fourier
+  in x and z, Chebyshev in y: :class:`bie.slit_stokes.SlitStokes`), the
+  density spread exactly at the grid points, the velocity interpolated back
+  (Lagrange of ``order`` points in x and z, barycentric Chebyshev in y).
+
+Their sum solves Stokes with the point forces in the slit and vanishes on the
+walls.  S − S_l = S_g (the free-space flow of g) is regular:
+S_g(0) = (4α/√π) δ, so at a source point the regular part of G_slit is
+(G_slit − S)(x_s, x_s) = −S_g(0) + u_global(x_s).
+
+Settings from a tolerance ``tol`` (relative velocity error aimed at; the
+accuracy-against-cost benchmark measures what each gives): β = √ln(1/tol),
+cutoff r_c = (β + 0.5)/α, spreading window (β + 0.5)/α, grid spacing in x and
+z ≤ π/k_max and Chebyshev degree ≥ 1.25 k_max H/2 with k_max the wavenumber at
+which the spectrum of g, e^{−k²/4α²}(1 + k²/4α²), falls to tol.
+
+Near walls the wall data −u_local vary on the scale of a source's distance to
+the wall; a source closer to a wall than about the grid spacing is not
+resolved (the error is measured in the tests and benchmarks).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from . import _kernels_slit as KS
+from .errors import GeometryError
+from .greens import Green
+from .slit_stokes import SlitStokes, cheb_points
+
+
+def _kmax(alpha: float, tol: float) -> float:
+    """Wavenumber where the modified-Gaussian spectrum e^{−q}(1 + q), q = k²/4α², falls to tol."""
+    q = max(1.0, math.log(1.0 / tol))
+    for _ in range(60):                        # Newton on q − ln(1 + q) = ln(1/tol)
+        q -= (q - math.log1p(q) - math.log(1.0 / tol)) / (1.0 - 1.0 / (1.0 + q))
+    return 2.0 * alpha * math.sqrt(q)
+
+
+@dataclasses.dataclass(frozen=True)
+class SlitSettings:
+    """Numerical settings of the GGEM slit kernel (see the module docstring)."""
+
+    alpha: float
+    cutoff: float
+    support: float
+    nx: int
+    ny: int
+    nz: int
+    order: int = 8
+
+    @classmethod
+    def for_tolerance(cls, lx: float, h: float, lz: float, tol: float = 1e-4,
+                      alpha: float | None = None, order: int | None = None) -> "SlitSettings":
+        """Settings aimed at relative error ``tol`` for the box lx × h × lz.
+
+        The x–z grid is oversampled (1.25 for tol ≥ 1e-5, else 1.5) and the
+        interpolation order set (8; 10 for tol ≥ 3e-7; else 12): measured, the Lagrange
+        interpolation back to the targets is what limits the accuracy at the
+        Nyquist spacing of the force density (4e-4 at order 8 for tol 1e-4).
+        """
+        if not (0 < tol < 0.1):
+            raise ValueError(f"slit tolerance must be in (0, 0.1), got {tol!r}")
+        beta = math.sqrt(math.log(1.0 / tol)) + 0.5
+        if alpha is None:
+            # the local cutoff at about a quarter of the smaller period, not below 1.2a
+            alpha = beta / max(1.2, min(0.25 * min(lx, lz), 2.0))
+        km = _kmax(alpha, tol)
+        coarse = tol >= 1e-5
+        order = order or (8 if coarse else 10 if tol >= 3e-7 else 12)
+        dx = math.pi / km / (1.25 if coarse else 1.5)
+        nx = max(8, 2 * math.ceil(lx / dx / 2))
+        nz = max(8, 2 * math.ceil(lz / dx / 2))
+        ny = max(16, 2 * math.ceil(1.25 * km * h / 2 / 2))
+        return cls(float(alpha), beta / alpha, beta / alpha, nx, ny, nz, int(order))
+
+
+class PeriodicSlit(Green):
+    """G_slit of the box lx × h × lz (walls y = 0, h; periodic in x and z) by GGEM.
+
+    Parameters
+    ----------
+    lx, h, lz : box periods and wall distance (units of a)
+    tol : aimed relative velocity error; sets the defaults of ``settings``
+    settings : explicit :class:`SlitSettings` (overrides tol)
+    workers : threads of the FFTs
+    """
+
+    name = "slit"
+
+    def __init__(self, lx: float, h: float, lz: float, tol: float = 1e-4,
+                 settings: SlitSettings | None = None, workers: int = 1):
+        for name, v in (("lx", lx), ("h", h), ("lz", lz)):
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"slit {name} must be > 0, got {v!r}")
+        self.lx, self.h, self.lz = float(lx), float(h), float(lz)
+        s = settings or SlitSettings.for_tolerance(lx, h, lz, tol)
+        if s.cutoff > 0.5 * min(self.lx, self.lz):
+            raise ValueError(f"slit cutoff {s.cutoff:.3g} exceeds half the period "
+                             f"(lx {self.lx:.3g}, lz {self.lz:.3g}): raise alpha or enlarge the box")
+        if s.order < 2 or s.order % 2:
+            raise ValueError(f"slit interpolation order must be even and ≥ 2, got {s.order}")
+        self.settings = s
+        self.tol = tol
+        self.stokes = SlitStokes(self.lx, self.lz, self.h, s.nx, s.nz, s.ny, workers=workers)
+        self.ygrid = cheb_points(s.ny, self.h)
+        bw = np.ones(s.ny + 1)
+        bw[1::2] = -1.0
+        bw[0] *= 0.5
+        bw[-1] *= 0.5
+        self._ybw = bw
+        # the walls as targets: the x–z grid on y = 0 and y = h
+        gx, gz = np.meshgrid(self.stokes.x, self.stokes.z, indexing="ij")
+        self._wall_pts = [np.ascontiguousarray(np.stack([gx.ravel(), np.full(gx.size, y),
+                                                         gz.ravel()], axis=1))
+                          for y in (0.0, self.h)]
+        nc = lambda length: max(1, int(length // s.cutoff))  # noqa: E731
+        self._cells = (nc(self.lx), nc(self.h), nc(self.lz))
+
+    def __repr__(self):
+        s = self.settings
+        return (f"PeriodicSlit(lx={self.lx:g}, h={self.h:g}, lz={self.lz:g}, alpha={s.alpha:.3g}, "
+                f"grid={s.nx}x{s.ny + 1}x{s.nz}, cutoff={s.cutoff:.3g})")
+
+    # ---- geometry checks ----------------------------------------------------
+    def check_inside(self, x, what: str = "point") -> None:
+        """Refuse points on or beyond a wall (one line, naming the worst point)."""
+        y = np.asarray(x, float)[..., 1]
+        if y.size and (y.min() <= 0.0 or y.max() >= self.h):
+            bad = float(y.min()) if y.min() <= 0 else float(y.max())
+            raise GeometryError(f"{what} at y = {bad:.4g} is outside the slit 0 < y < {self.h:g}")
+
+    # ---- the two parts --------------------------------------------------------
+    def _cell_list(self, sources):
+        ncx, ncy, ncz = self._cells
+        start = np.empty(ncx * ncy * ncz + 1, dtype=np.int64)
+        order = np.empty(sources.shape[0], dtype=np.int64)
+        KS.cell_sort(sources, self.lx, self.lz, self.h, ncx, ncy, ncz, start, order)
+        return start, order
+
+    def local(self, targets, sources, forces, target_sources=None, cells=None) -> np.ndarray:
+        """Σ_s S_l(x_t − x_s)·F_s over the minimum images within the cutoff (8πμ u)."""
+        targets = np.ascontiguousarray(targets, dtype=float)
+        ts = (np.full(targets.shape[0], -1, dtype=np.int64) if target_sources is None
+              else np.ascontiguousarray(target_sources, dtype=np.int64))
+        start, order = cells if cells is not None else self._cell_list(sources)
+        out = np.empty_like(targets)
+        ncx, ncy, ncz = self._cells
+        KS.screened_sum(targets, ts, sources, forces, start, order, ncx, ncy, ncz,
+                        self.lx, self.lz, self.h, self.settings.alpha, self.settings.cutoff, out)
+        return out
+
+    def global_field(self, sources, forces, cells=None) -> np.ndarray:
+        """The grid velocity (3, nx, ny+1, nz) of the smooth part, walls corrected (8πμ u)."""
+        s = self.settings
+        grid = np.zeros(self.stokes.shape)
+        KS.spread(sources, forces, s.alpha, self.lx, self.lz, s.nx, s.nz, self.ygrid,
+                  s.support, grid)
+        walls = []
+        for pts in self._wall_pts:
+            u = -self.local(pts, sources, forces, cells=cells)
+            u[:, 1] -= u[:, 1].mean()      # the exact plane mean is 0 (no net flux)
+            walls.append(u.T.reshape(3, s.nx, s.nz))
+        # 8π μ u: the grid solution of the density (with μ = 1) times 8π
+        return 8.0 * np.pi * self.stokes.solve(grid, walls[0] / (8.0 * np.pi),
+                                               walls[1] / (8.0 * np.pi))
+
+    def gather(self, field, targets) -> np.ndarray:
+        """The grid field interpolated at the targets."""
+        u = np.ascontiguousarray(field.transpose(0, 1, 3, 2))
+        targets = np.ascontiguousarray(targets, dtype=float)
+        out = np.empty_like(targets)
+        KS.gather(u, targets, self.lx, self.lz, self.ygrid, self._ybw, self.settings.order, out)
+        return out
+
+    # ---- the Green interface ----------------------------------------------------
+    def point_forces(self, targets, sources, forces, target_sources=None) -> np.ndarray:
+        """Σ_s G_slit(x_t, x_s)·F_s (8πμ u), all periodic images included.
+
+        ``target_sources[t] = s`` marks a target that is the source s itself:
+        that term is the regular part (G_slit − S)(x_s, x_s)·F_s.
+        """
+        sources = np.ascontiguousarray(sources, dtype=float)
+        forces = np.ascontiguousarray(forces, dtype=float)
+        self.check_inside(sources, "a source")
+        self.check_inside(targets, "a target")
+        cells = self._cell_list(sources)
+        return (self.local(targets, sources, forces, target_sources, cells)
+                + self.gather(self.global_field(sources, forces, cells), targets))
+
+    def dot(self, x0, xs, f) -> np.ndarray:
+        x0, xs, f = (np.atleast_2d(np.asarray(a, float)) for a in (x0, xs, f))
+        return np.array([self.point_forces(a[None], b[None], c[None])[0]
+                         for a, b, c in zip(*np.broadcast_arrays(x0, xs, f))])
+
+    def tensor(self, x0, xs) -> np.ndarray:
+        """G_ij(x0, xs) column by column from :meth:`point_forces` (no closed form exists)."""
+        x0 = np.asarray(x0, float)
+        xs = np.asarray(xs, float)
+        shape = np.broadcast_shapes(x0.shape, xs.shape)
+        a = np.broadcast_to(x0, shape).reshape(-1, 3)
+        b = np.broadcast_to(xs, shape).reshape(-1, 3)
+        out = np.empty((a.shape[0], 3, 3))
+        for p in range(a.shape[0]):
+            for j in range(3):
+                e = np.zeros((1, 3))
+                e[0, j] = 1.0
+                out[p, :, j] = self.point_forces(a[p:p + 1], b[p:p + 1], e)[0]
+        return out.reshape(shape[:-1] + (3, 3))

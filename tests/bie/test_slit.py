@@ -1,0 +1,209 @@
+"""The periodic-slit Green's function (GGEM) against exact references."""
+import numpy as np
+import pytest
+
+from bie import _kernels_slit as KS
+from bie import greens
+from bie.errors import GeometryError
+from bie.slit import PeriodicSlit, SlitSettings
+
+LX, H, LZ = 6.0, 5.0, 6.0
+
+
+@pytest.fixture(scope="module")
+def slit():
+    return PeriodicSlit(LX, H, LZ, tol=1e-6)
+
+
+def _plane(y, n=24, lx=LX, lz=LZ):
+    gx, gz = np.meshgrid(np.arange(n) * lx / n, np.arange(n) * lz / n, indexing="ij")
+    return np.stack([gx.ravel(), np.full(gx.size, y), gz.ravel()], axis=1)
+
+
+# ------------------------------------------------------------ kernels vs NumPy
+def _screened_np(r, f, alpha):
+    from scipy.special import erfc
+
+    rn = np.linalg.norm(r, axis=-1, keepdims=True)
+    e = 2 * alpha / np.sqrt(np.pi) * np.exp(-(alpha * rn) ** 2)
+    rr = np.sum(r * f, axis=-1, keepdims=True) * r / rn**2
+    return (erfc(alpha * rn) / rn - e) * f + (erfc(alpha * rn) / rn + e) * rr
+
+
+def test_screened_plus_smooth_is_the_stokeslet():
+    """S_l + S_g = S (numba kernels), S_l against its NumPy form, S_g(0) = 4α/√π."""
+    rng = np.random.default_rng(0)
+    alpha = 1.7
+    r = rng.normal(size=(200, 3)) * rng.uniform(0.01, 2.0, (200, 1))
+    f = rng.normal(size=(200, 3))
+    sl = np.array([KS.screened_dot(*a, *b, alpha) for a, b in zip(r, f)])
+    sg = np.array([KS.smooth_dot(*a, *b, alpha) for a, b in zip(r, f)])
+    s = greens.stokeslet_dot_np(r, f)
+    assert np.abs(sl + sg - s).max() <= 1e-11 * np.abs(s).max()
+    assert np.abs(sl - _screened_np(r, f, alpha)).max() <= 1e-12 * np.abs(s).max()
+    assert np.allclose(KS.smooth_dot(0.0, 0.0, 0.0, 1.0, 2.0, 3.0, alpha),
+                       4 * alpha / np.sqrt(np.pi) * np.array([1.0, 2.0, 3.0]), rtol=1e-14)
+
+
+def test_smooth_kernel_series_branch_is_continuous():
+    """S_g on both sides of the small-r series switch (αr = 0.2) agrees to 1e-12."""
+    alpha = 2.0
+    for x in (0.2 - 1e-9, 0.2 + 1e-9):
+        a = np.array(KS.smooth_dot(x / alpha, 0.0, 0.0, 1.0, 1.0, 0.0, alpha))
+        b = np.array(KS.smooth_dot((0.4 - x) / alpha, 0.0, 0.0, 1.0, 1.0, 0.0, alpha))
+        assert np.abs(a - b).max() <= 1e-8   # smooth in r: the two sides nearly equal
+    r = 0.2 / alpha
+    lo = np.array(KS.smooth_dot(r * (1 - 1e-12), 0, 0, 1.0, 0.0, 0.0, alpha))
+    hi = np.array(KS.smooth_dot(r * (1 + 1e-12), 0, 0, 1.0, 0.0, 0.0, alpha))
+    assert np.abs(lo - hi).max() <= 1e-12 * np.abs(lo).max()
+
+
+# ------------------------------------------------------------- exact references
+@pytest.mark.parametrize("y0", [1.7, 0.4])
+def test_plane_average_is_couette_like(slit, y0):
+    """⟨u⟩(y) = 8πF/(Lx Lz) · min(y, y0)(H − max(y, y0))/H for a force parallel to the walls.
+
+    Planes at least 0.75 from the source, where the 24×24 plane sample integrates
+    the (smooth there) field spectrally; also the wall-normal mean vanishes.
+    """
+    src = np.array([[1.0, y0, 2.0]])
+    for y in np.linspace(0.25, H - 0.25, 10):
+        if abs(y - y0) < 0.75:
+            continue
+        u = slit.point_forces(_plane(y), src, np.array([[1.0, 0.0, 0.0]]))
+        exact = 8 * np.pi / (LX * LZ) * min(y, y0) * (H - max(y, y0)) / H
+        assert abs(u[:, 0].mean() / exact - 1) <= 1e-6
+        assert abs(u[:, 1].mean()) <= 1e-6 * exact
+
+
+def test_wall_normal_force_has_zero_plane_average(slit):
+    src = np.array([[0.3, 2.2, 4.0]])
+    for y in (0.5, 1.2, 3.5, 4.6):
+        u = slit.point_forces(_plane(y), src, np.array([[0.0, 1.0, 0.0]]))
+        scale = np.abs(u).max()
+        assert np.abs(u.mean(axis=0)).max() <= 1e-6 * scale
+
+
+@pytest.mark.parametrize("gap", [1.6, pytest.param(0.3, marks=pytest.mark.xfail(
+    strict=True, reason="wall data of a source nearer the wall than ~ the cutoff vary on the "
+    "scale of its distance and are not resolved by the wall grid (GGEM without a "
+    "wall-screened local part); measured 2e-3 of the velocity scale at gap 0.3"))])
+def test_no_slip_on_both_walls(slit, gap):
+    rng = np.random.default_rng(4)
+    src = rng.uniform([0, gap, 0], [LX, H - gap, LZ], (20, 3))
+    f = rng.normal(size=(20, 3))
+    scale = np.abs(slit.point_forces(src + [0.0, 0.01, 0.0], src, f)).max()
+    for y in (1e-13, H - 1e-13):
+        pts = rng.uniform([0, y, 0], [LX, y, LZ], (200, 3))
+        pts[:, 1] = y
+        assert np.abs(slit.point_forces(pts, src, f)).max() <= 1e-8 * scale
+
+
+def test_reciprocity_and_midplane_symmetry(slit):
+    """G_ij(x, x') = G_ji(x', x); reflection y → H − y maps G to M G M, M = diag(1, −1, 1)."""
+    a = np.array([0.5, 1.1, 4.2])
+    b = np.array([2.9, 3.7, 0.8])
+    gab, gba = slit.tensor(a, b), slit.tensor(b, a)
+    assert np.abs(gab - gba.T).max() <= 1e-7 * np.abs(gab).max()
+    m = np.diag([1.0, -1.0, 1.0])
+    ra, rb = a * [1, -1, 1] + [0, H, 0], b * [1, -1, 1] + [0, H, 0]
+    assert np.abs(slit.tensor(ra, rb) - m @ gab @ m).max() <= 1e-7 * np.abs(gab).max()
+
+
+def test_independent_of_the_splitting():
+    """The total velocity does not depend on α (grid scaled with it): ≤ 1e-6 relative."""
+    rng = np.random.default_rng(5)
+    src = rng.uniform([0, 0.6, 0], [LX, H - 0.6, LZ], (6, 3))
+    f = rng.normal(size=(6, 3))
+    tg = rng.uniform([0, 0.2, 0], [LX, H - 0.2, LZ], (40, 3))
+    res = []
+    for alpha in (1.6, 3.2, 6.4):
+        s = SlitSettings.for_tolerance(LX, H, LZ, 1e-7, alpha=alpha)
+        res.append(PeriodicSlit(LX, H, LZ, settings=s).point_forces(tg, src, f))
+    scale = np.abs(res[1]).max()
+    assert np.abs(res[0] - res[1]).max() <= 1e-6 * scale
+    assert np.abs(res[2] - res[1]).max() <= 1e-6 * scale
+
+
+def test_supercell_invariance():
+    """A 2×1×2 copy of the box (forces copied) gives the same velocities."""
+    rng = np.random.default_rng(6)
+    lx, lz = 4.0, 4.0
+    src = rng.uniform([0, 0.6, 0], [lx, H - 0.6, lz], (5, 3))
+    f = rng.normal(size=(5, 3))
+    tg = rng.uniform([0, 0.3, 0], [lx, H - 0.3, lz], (30, 3))
+    one = PeriodicSlit(lx, H, lz, tol=1e-7).point_forces(tg, src, f)
+    shifts = [np.array([i * lx, 0, k * lz]) for i in (0, 1) for k in (0, 1)]
+    big = PeriodicSlit(2 * lx, H, 2 * lz, tol=1e-7)
+    four = big.point_forces(tg, np.concatenate([src + s for s in shifts]), np.tile(f, (4, 1)))
+    assert np.abs(four - one).max() <= 1e-6 * np.abs(one).max()
+
+
+def _wide(hh, lx, alpha=1.0):
+    return PeriodicSlit(lx, hh, lx, settings=SlitSettings.for_tolerance(lx, hh, lx, 1e-5,
+                                                                          alpha=alpha))
+
+
+def test_wide_slit_approaches_blake_near_a_wall():
+    """H = 40, sources at h = 1.5 and 3 above y = 0: the Blake tensor to ≤ 1e-3.
+
+    The box (24 × 40 × 24) is periodic, so the reference is Blake summed over
+    the 5 × 5 nearest periodic images: for a wall-normal force and for a
+    force-free pair of parallel forces, whose wall-bounded far fields decay like
+    r⁻³ and converge (measured 1e-4 off; 1e-3 for the single wall-normal
+    force without images at h = 3).  A single parallel force drives the box's
+    Couette-like mean flow, which is not part of Blake's solution.
+    """
+    lx = 24.0
+    g = _wide(40.0, lx)
+    blake = greens.blake(0.0)
+    rng = np.random.default_rng(8)
+    for h in (1.5, 3.0):
+        tg = np.array([12.0, h, 12.0]) + rng.uniform(-1.5, 1.5, (20, 3))
+        tg[:, 1] = np.abs(tg[:, 1]) + 0.2
+        cases = [(np.array([[12.0, h, 12.0]]), np.array([[0.0, 1.0, 0.0]])),
+                 (np.array([[12.0, h, 11.7], [12.0, h, 12.3]]),
+                  np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]))]
+        for src, f in cases:
+            got = g.point_forces(tg, src, f)
+            ref = sum(blake.point_forces(tg, src + [i * lx, 0, k * lx], f)
+                      for i in range(-2, 3) for k in range(-2, 3))
+            assert np.abs(got - ref).max() <= 1e-3 * np.abs(ref).max()
+
+
+def test_wide_slit_approaches_free_space():
+    """Midplane, targets within 1.5 of the source: the walls' correction G − S is
+    O(1/H) — it halves (±10 %) from H = 20 to H = 40 for a wall-normal force, and
+    H·(G − S) at the source itself is the same at both H to 1e-4 (boxes 0.6 H
+    wide, the same α: the two discrete problems differ; Stokes scaling says
+    G(λx; λH) = G(x; H)/λ)."""
+    offsets = np.random.default_rng(9).uniform(-1.5, 1.5, (20, 3))
+    dev, self_part = [], []
+    for hh in (20.0, 40.0):
+        g = _wide(hh, 0.6 * hh)
+        src = np.array([[0.3 * hh, hh / 2, 0.3 * hh]])
+        tg = src + offsets
+        f = np.array([[0.0, 1.0, 0.0]])
+        got = g.point_forces(tg, src, f)
+        ref = greens.free_space().point_forces(tg, src, f)
+        dev.append(np.abs(got - ref).max() / np.abs(ref).max())
+        self_part.append(hh * np.array([g.point_forces(src, src, np.eye(3)[[d]],
+                                                       target_sources=np.array([0]))[0, d]
+                                        for d in range(3)]))
+    assert 1.8 <= dev[0] / dev[1] <= 2.2
+    assert np.abs(self_part[0] - self_part[1]).max() <= 1e-4 * np.abs(self_part[1]).max()
+    assert self_part[1][1] < 0          # the walls slow a wall-normal motion
+
+
+# ---------------------------------------------------------------------- errors
+def test_bad_input_is_a_clear_error():
+    with pytest.raises(ValueError, match="half the period"):
+        PeriodicSlit(2.0, H, 6.0, settings=SlitSettings(0.5, 8.0, 8.0, 8, 16, 8))
+    with pytest.raises(ValueError, match="lz must be > 0"):
+        PeriodicSlit(6.0, H, 0.0)
+    with pytest.raises(ValueError, match="tolerance"):
+        PeriodicSlit(6.0, H, 6.0, tol=0.5)
+    g = PeriodicSlit(LX, H, LZ, tol=1e-3)
+    with pytest.raises(GeometryError, match="outside the slit"):
+        g.point_forces(np.array([[1.0, 1.0, 1.0]]), np.array([[1.0, -0.1, 1.0]]),
+                       np.array([[1.0, 0.0, 0.0]]))
