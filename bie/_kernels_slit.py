@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from ._kernels import jit, jit_inline, jit_parallel
+from ._kernels import stokeslet_dot as _stokeslet
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -322,6 +323,29 @@ def gather(u, targets, lx, lz, ygrid, ybw, p, out):
                 ax += w * sx
                 ay += w * sy
                 az += w * sz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az
+
+
+@jit_parallel
+def stokeslet_sum_skip(targets, tsource, sources, forces, out):
+    """out[t] = Σ_{s ≠ tsource[t]} S(x_t − x_s)·F_s (no images): the point-force
+    counterpart of a surface's Stokeslet quadrature, which the near correction removes."""
+    for t in numba.prange(targets.shape[0]):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        me = tsource[t]
+        for s in range(sources.shape[0]):
+            if s == me:
+                continue
+            ux, uy, uz = _stokeslet(targets[t, 0] - sources[s, 0], targets[t, 1] - sources[s, 1],
+                                    targets[t, 2] - sources[s, 2], forces[s, 0], forces[s, 1],
+                                    forces[s, 2])
+            ax += ux
+            ay += uy
+            az += uz
         out[t, 0] = ax
         out[t, 1] = ay
         out[t, 2] = az

@@ -231,3 +231,71 @@ class PeriodicSlit(Green):
                 e[0, j] = 1.0
                 out[p, :, j] = self.point_forces(a[p:p + 1], b[p:p + 1], e)[0]
         return out.reshape(shape[:-1] + (3, 3))
+
+    # ---- surfaces -----------------------------------------------------------------
+    def add_regular(self, rule, targets, out) -> None:
+        """Add Σ_q (G_slit − S)(x_t, x_q)·w_q f_q over the fixed-rule points of one surface.
+
+        G_slit − S is regular at x_q = x_t (the singular Stokeslet is the
+        driver's), so the fixed rule integrates it; used when a single surface
+        is evaluated on its own (``SingleLayer(slit).velocity``).  A scene of
+        capsules goes through :meth:`induced`, which sums all of them at once.
+        """
+        targets = np.ascontiguousarray(targets, dtype=float)
+        s = np.empty_like(targets)
+        KS.stokeslet_sum_skip(targets, np.full(targets.shape[0], -1, dtype=np.int64),
+                              rule.qx, rule.qf, s)
+        out += self.point_forces(targets, rule.qx, rule.qf) - s
+
+    def near_pairs(self, surfaces, far_gap: float):
+        """Pairs (i, j, shift) whose bounding spheres, j moved by its minimum-image
+        ``shift`` in x and z, are within ``far_gap``; vectorised over all pairs."""
+        from .mesh import centroid
+
+        c = np.array([centroid(x, f) for x, f, *_ in surfaces])
+        r = np.array([np.linalg.norm(x - ci, axis=1).max() for (x, *_), ci in zip(surfaces, c)])
+        d = c[None, :, :] - c[:, None, :]                     # c_j − c_i
+        shift = np.zeros_like(d)
+        shift[..., 0] = -self.lx * np.round(d[..., 0] / self.lx)
+        shift[..., 2] = -self.lz * np.round(d[..., 2] / self.lz)
+        gap = np.linalg.norm(d + shift, axis=-1) - r[:, None] - r[None, :]
+        np.fill_diagonal(gap, np.inf)
+        return [(i, j, shift[i, j]) for i, j in zip(*np.nonzero(gap <= far_gap))]
+
+    def induced(self, single_layer, surfaces, far_gap: float):
+        """Velocity on every surface from all of them, all periodic images included.
+
+        u_t = Σ_n G_slit(x_t, x_n) F_n (nodal forces; the node's own term its
+        regular part) + Σ_{surfaces j near t} [Q_j(S)(x_t) − Σ_{n∈j, n≠t} S(x_t − x_n) F_n]:
+        the GGEM sum of all nodal point forces, corrected on the own surface and
+        on near partners (nearest image) by the Stokeslet quadrature minus its
+        point-force counterpart.  The regular remainder G_slit − S is thereby
+        taken by the nodal rule, as the far field is in the free-space scenes.
+        """
+        from .greens import FREE_SPACE
+        from .quadrature import SingleLayer
+
+        xs = np.ascontiguousarray(np.concatenate([s[0] for s in surfaces]), dtype=float)
+        fn = np.ascontiguousarray(np.concatenate([s[2] for s in surfaces]), dtype=float)
+        self.check_inside(xs, "a capsule node")
+        sizes = [s[0].shape[0] for s in surfaces]
+        offs = np.concatenate([[0], np.cumsum(sizes)])
+        cells = self._cell_list(xs)
+        u = (self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
+             + self.gather(self.global_field(xs, fn, cells), xs)) / (8.0 * np.pi)
+        stokes = SingleLayer(FREE_SPACE, single_layer.options)
+        out = [u[offs[i]:offs[i + 1]].copy() for i in range(len(surfaces))]
+        for i, (x, faces, f_n, tr) in enumerate(surfaces):
+            own = np.empty_like(x)
+            KS.stokeslet_sum_skip(x, np.arange(x.shape[0]), x, f_n, own)
+            out[i] += stokes.velocity(x, faces, tr) - own / (8.0 * np.pi)
+        pairs = self.near_pairs(surfaces, far_gap)
+        for i, j, shift in pairs:
+            xi = surfaces[i][0]
+            xj, fj, nj, tj = surfaces[j]
+            xj = xj + shift
+            pt = np.empty_like(xi)
+            KS.stokeslet_sum_skip(xi, np.full(xi.shape[0], -1, dtype=np.int64), xj, nj, pt)
+            out[i] += stokes.velocity(xj, fj, tj, targets=xi) - pt / (8.0 * np.pi)
+        n = len(surfaces)
+        return out, len(pairs), n * (n - 1) - len(pairs)

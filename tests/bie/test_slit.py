@@ -207,3 +207,52 @@ def test_bad_input_is_a_clear_error():
     with pytest.raises(GeometryError, match="outside the slit"):
         g.point_forces(np.array([[1.0, 1.0, 1.0]]), np.array([[1.0, -0.1, 1.0]]),
                        np.array([[1.0, 0.0, 0.0]]))
+
+
+# ------------------------------------------------------------- capsule surfaces
+def _sphere_mobility_ratio(g, nsub, center):
+    """Area-mean velocity of a sphere under uniform x traction, slit over free space."""
+    from bie import mesh
+    from bie.quadrature import SingleLayer
+
+    m = mesh.icosphere(nsub, center=center)
+    w = mesh.node_areas(m.x, m.faces)
+    f = np.zeros_like(m.x)
+    f[:, 0] = 1.0
+    free = SingleLayer(greens.free_space()).velocity(m.x, m.faces, f)[:, 0]
+    (u,), _, _ = g.induced(SingleLayer(g), [(m.x, m.faces, f * w[:, None], f)], 1.0)
+    return (w * u[:, 0]).sum() / (w * free).sum(), m, f, w
+
+
+def test_sphere_on_the_midplane_follows_faxen():
+    """Parallel mobility of a sphere on the midplane of H = 10.152 (2a/H = 0.197)
+    against Faxén's series 1 − 1.004λ + 0.418λ³ + 0.21λ⁴ − 0.169λ⁵, λ = a/(H/2),
+    within 0.5 %: boxes L = 30 and 40 extrapolated in 1/L² (a net force per box
+    drives the Couette-like mean flow, and its strength falls as 1/(Lx Lz)).
+    Uniform traction, the same mesh in free space divides out the discretisation
+    error (measured nsub 2: +0.08 %, nsub 3: −0.02 % with the default α)."""
+    hh = 10.152
+    lam = 1.0 / (hh / 2)
+    faxen = 1 - 1.004 * lam + 0.418 * lam**3 + 0.21 * lam**4 - 0.169 * lam**5
+    ratios = []
+    for L in (30.0, 40.0):
+        g = PeriodicSlit(L, hh, L, settings=SlitSettings.for_tolerance(L, hh, L, 1e-4,
+                                                                         alpha=1.2))
+        ratios.append(_sphere_mobility_ratio(g, 2, (L / 2, hh / 2, L / 2))[0])
+    c = (ratios[0] - ratios[1]) / (1 / 30.0**2 - 1 / 40.0**2)
+    extrapolated = ratios[1] - c / 40.0**2
+    assert c > 0                       # the periodic mean flow adds to the mobility
+    assert abs(extrapolated / faxen - 1) <= 5e-3
+
+
+def test_surface_paths_agree():
+    """SingleLayer(slit) (fixed-rule regular part) and the scene sum (nodal rule)
+    agree to the O(h²) of their quadratures (≤ 2e-3 of the velocity)."""
+    g = PeriodicSlit(LX, H, LZ, tol=1e-4)
+    ratio, m, f, w = _sphere_mobility_ratio(g, 2, (2.0, 2.3, 3.0))
+    from bie.quadrature import SingleLayer
+
+    direct = SingleLayer(g).velocity(m.x, m.faces, f)
+    (u,), _, _ = g.induced(SingleLayer(g), [(m.x, m.faces, f * w[:, None], f)], 1.0)
+    assert 0.5 < ratio < 1.0
+    assert np.abs(direct - u).max() <= 2e-3 * np.abs(u).max()
