@@ -111,6 +111,15 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--transient", type=_nonneg("transient"), default=2.0,
                    help="strain discarded before the first window")
     m.add_argument("--max-strain", type=_positive("max-strain"), default=30.0)
+    m.add_argument("--geometry", choices=("wall", "slit"), default="wall",
+                   help="wall: one Blake wall y = 0 (v_w; the slit table superposes two); "
+                        "slit: the periodic slit of --confinement (v_m directly)")
+    m.add_argument("--confinement", type=_positive("confinement"), default=0.197,
+                   help="2a/H of the slit (geometry slit)")
+    m.add_argument("--box", type=_positive("box"), default=None,
+                   help="slit period Lx = Lz (default 2H)")
+    m.add_argument("--slit-tol", type=_positive("slit-tol"), default=1e-4,
+                   help="relative accuracy of the slit Green's function (default 1e-4)")
     m.add_argument("--out", type=Path, required=True, help="summary JSON")
     _add_common(m)
 
@@ -268,7 +277,9 @@ def _cmd_migrate(args):
     s = run_migrate(args.ca, args.y0, nsub=args.nsub, shape=args.shape, dt=args.dt,
                     dt_factor=args.dt_factor, scheme=args.scheme, quadrature=_quadrature(args),
                     transient=args.transient, window=args.window, tol=args.tol,
-                    max_strain=args.max_strain, progress=_progress(args), bending=args.bending)
+                    max_strain=args.max_strain, progress=_progress(args), bending=args.bending,
+                    geometry=args.geometry, confinement=args.confinement, box=args.box,
+                    slit_tol=args.slit_tol)
     s["shape"] = None if args.shape is None else str(args.shape)
     s["shape_ca"] = shape_ca
     _report_dt(args, s)
@@ -279,7 +290,7 @@ def _cmd_migrate(args):
 def _cmd_migration_table(args):
     from margio import tables as contract
 
-    from .tables import migration_table
+    from .tables import migration_table, slit_migration_table
 
     if not 10 <= args.points <= 100_000:
         raise ValueError(f"--points must be in 10..100000, got {args.points}")
@@ -304,10 +315,22 @@ def _cmd_migration_table(args):
     nsubs = {r.get("nsub") for r in runs}
     if len(nsubs) != 1:
         raise ValueError(f"runs mix mesh levels nsub {sorted(map(str, nsubs))}")
-    y, vm, coeffs = migration_table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
-                                    shear["stresslet"][1][1], args.confinement, args.points)
+    geometries = {r.get("geometry", "wall") for r in runs}
+    if len(geometries) != 1:
+        raise ValueError(f"runs mix geometries {sorted(geometries)}: use wall runs or slit runs")
+    geometry = geometries.pop()
+    table = migration_table
+    if geometry == "slit":
+        heights = {round(r["H"], 9) for r in runs}
+        if heights != {round(contract.slit_width(args.confinement), 9)}:
+            raise ValueError(f"slit runs have H {sorted(heights)} but --confinement "
+                             f"{args.confinement:g} gives H = {contract.slit_width(args.confinement):.6g}")
+        table = slit_migration_table
+    y, vm, coeffs = table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
+                          shear["stresslet"][1][1], args.confinement, args.points)
     prov = {"command": "python -m bie migration-table", "ca": runs[0]["ca"], "nsub": nsubs.pop(),
-            "confinement": args.confinement, "points": args.points, "heights": [r["y_mean"] for r in runs],
+            "confinement": args.confinement, "points": args.points, "geometry": geometry,
+            "heights": [r["y_mean"] for r in runs],
             "runs": [str(p) for p in args.runs], "shape_summary": str(args.shape_summary),
             "not_converged": bad}
     contract.write(args.out, contract.MIGRATION, y, vm, H=contract.slit_width(args.confinement), provenance=prov)

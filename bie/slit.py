@@ -61,6 +61,11 @@ def _kmax(alpha: float, tol: float) -> float:
     return 2.0 * alpha * math.sqrt(q)
 
 
+def screening_width(tol: float) -> float:
+    """αr_c for a tolerance: √ln(1/tol) + 0.5 (the cutoff and the spreading window)."""
+    return math.sqrt(math.log(1.0 / tol)) + 0.5
+
+
 @dataclasses.dataclass(frozen=True)
 class SlitSettings:
     """Numerical settings of the GGEM slit kernel (see the module docstring)."""
@@ -85,7 +90,7 @@ class SlitSettings:
         """
         if not (0 < tol < 0.1):
             raise ValueError(f"slit tolerance must be in (0, 0.1), got {tol!r}")
-        beta = math.sqrt(math.log(1.0 / tol)) + 0.5
+        beta = screening_width(tol)
         if alpha is None:
             # the local cutoff at about a quarter of the smaller period, not below 1.2a
             alpha = beta / max(1.2, min(0.25 * min(lx, lz), 2.0))

@@ -13,6 +13,12 @@ below the lowest linearly, and the two walls are superposed,
 
     v_m(y) = v_w(y) − v_w(H − y),   a < y < H − a.
 
+*Slit runs* (``migrate --geometry slit``) measure v_m itself, both walls and
+their interaction included: :func:`slit_migration_table` interpolates the
+ratio r = v_m/[v_ff(y) − v_ff(H − y)] through them (PCHIP, continued beyond the
+points as the one-wall fit is) and mirrors it about H/2, so
+v_m is odd about H/2 and v_m(H/2) = 0 exactly; no superposition.
+
 *Collisions.*  Δ(δ) of one capsule of a pair from the collide runs at each
 offset, sorted by δ.
 
@@ -82,6 +88,43 @@ def migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
     if not np.all(np.isfinite(vm)):
         raise ValueError("migration table has non-finite values")
     return yy, vm, coeffs
+
+
+def slit_migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
+    """Slit table v_m(y) from slit runs at heights 1 < y ≤ H/2 (odd about H/2).
+
+    Runs within 0.05a of H/2 (where v_m = 0 and the ratio is 0/0) only check
+    the table's zero there: |v| must be below 1e-3 of the largest |v|.
+    """
+    height = slit_width(confinement)
+    y = np.asarray(y, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(v))):
+        raise ValueError("non-finite migration points")
+    if np.any(y > height / 2 + 1e-9) or np.any(y <= 1.0):
+        raise ValueError(f"slit runs must lie in (1, H/2 = {height / 2:.4g}]: got {y.tolist()}")
+    mid = np.abs(y - height / 2) < 0.05
+    if mid.any() and np.abs(v[mid]).max() > 1e-3 * np.abs(v).max():
+        raise ValueError(f"a run at the midplane has v_m = {v[mid].tolist()}, not 0")
+    vw, coeffs = fit_wall_velocity(y[~mid], v[~mid] / _two_wall_factor(y[~mid], height), s_yy)
+
+    def vm(yy):
+        low = np.minimum(yy, height - yy)
+        return np.sign(height - 2 * yy) * vw(low) * np.abs(_two_wall_factor(low, height))
+
+    yy = np.linspace(*accessible(height), n + 2)[1:-1]
+    out = vm(yy)
+    if not np.all(np.isfinite(out)):
+        raise ValueError("migration table has non-finite values")
+    coeffs = {**coeffs, "model": "v_m = [v_ff(y) − v_ff(H − y)] r(y), r: PCHIP through the "
+              "slit BI points, mirrored about H/2"}
+    return yy, out, coeffs
+
+
+def _two_wall_factor(y, height):
+    """[v_ff(y) − v_ff(H − y)]/v_ff(y) = 1 − y²/(H − y)²."""
+    y = np.asarray(y, dtype=float)
+    return 1.0 - y**2 / (height - y) ** 2
 
 
 def collision_table(runs: list[dict], which: int):

@@ -18,6 +18,12 @@ each output interval (no extra velocity evaluation).  After a transient of
 agree within ``tol`` (relative), or at ``max_strain``.
 
 The slit table v_m(y) built from these runs is :func:`bie.tables.migration_table`.
+
+``geometry="slit"`` puts the capsule in the periodic slit instead (walls y = 0
+at rest and y = H = 2/confinement moving at γ̇H, so u∞ = y x̂ is the same;
+box L × H × L, Green's function :class:`bie.slit.PeriodicSlit`): the measured
+velocity is then v_m(y0) itself, with both walls and their interaction, and no
+superposition is needed.
 """
 from __future__ import annotations
 
@@ -29,6 +35,7 @@ from ..capsule import Capsule
 from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..greens import blake
+from ..slit import PeriodicSlit, SlitSettings, screening_width
 from ..mesh import element_quality, icosphere_level
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
@@ -49,11 +56,35 @@ def _windows(hist, t_now, window):
     return last.mean(), prev.mean()
 
 
+def _geometry(geometry, y0, confinement, box, slit_tol):
+    """(Green's function, start centre, upper wall height) of the migrate scene."""
+    if geometry == "wall":
+        return blake(0.0), (0.0, y0, 0.0), np.inf
+    if geometry != "slit":
+        raise ValueError(f"geometry must be 'wall' or 'slit', got {geometry!r}")
+    if not 0 < confinement < 1:
+        raise ValueError(f"confinement 2a/H must be in (0, 1), got {confinement!r}")
+    height = 2.0 / confinement
+    if y0 >= height - 1.0 - START_MARGIN:
+        raise ValueError(f"y0 = {y0} overlaps the upper wall of the slit H = {height:.4g}: "
+                         f"need y0 < {height - 1.0 - START_MARGIN:.4g}")
+    box = 2.0 * height if box is None else float(box)
+    if not box > 2.0 + 2 * START_MARGIN:
+        raise ValueError(f"slit box {box:g} is smaller than the capsule: need > {2 + 2 * START_MARGIN:g}")
+    # a cutoff of ~3a: one capsule has few sources, so a small α (a coarse grid) is cheap
+    alpha = screening_width(slit_tol) / min(3.0, 0.45 * box)
+    green = PeriodicSlit(box, height, box,
+                         settings=SlitSettings.for_tolerance(box, height, box, slit_tol, alpha))
+    return green, (box / 2, y0, box / 2), height
+
+
 def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | None = None,
                 dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                 quadrature: QuadratureOptions | None = None, transient: float = 2.0,
                 window: float = 2.0, tol: float = 0.01, max_strain: float = 30.0,
-                every: float = 0.1, progress=None, bending: float = 0.0) -> dict:
+                every: float = 0.1, progress=None, bending: float = 0.0,
+                geometry: str = "wall", confinement: float = 0.197, box: float | None = None,
+                slit_tol: float = 1e-4) -> dict:
     """Migration velocity of a capsule of capillary number ``ca`` started at height ``y0``.
 
     ``shape``: steady unbounded shape (VTU from the shear scene); default a
@@ -71,14 +102,14 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
                          f"y0 > {1.0 + START_MARGIN:g}")
     if window <= 0 or transient < 0 or max_strain < transient + 2 * window:
         raise ValueError("need window > 0, transient ≥ 0 and max_strain ≥ transient + 2·window")
+    green, center, height = _geometry(geometry, y0, confinement, box, slit_tol)
     t_start = time.perf_counter()
-    center = (0.0, y0, 0.0)
     cap = (Capsule.from_shape(shape, ca, center, bending, nsub) if shape is not None
            else Capsule.sphere(nsub, ca, center, bending))
-    if cap.x[:, 1].min() < MIN_WALL_GAP:
+    if cap.x[:, 1].min() < MIN_WALL_GAP or cap.x[:, 1].max() > height - MIN_WALL_GAP:
         raise ValueError(f"y0 = {y0}: the starting shape reaches within {MIN_WALL_GAP} of "
-                         f"the wall; start higher")
-    scene = Scene([cap], SimpleShear(), blake(0.0), quadrature)
+                         f"a wall; start farther from it")
+    scene = Scene([cap], SimpleShear(), green, quadrature)
     shift = [0.0]
 
     def hold_height(xs):
@@ -94,7 +125,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
 
     def record(s: Solver):
         (x,) = s.positions()
-        gap = float(x[:, 1].min())
+        gap = float(min(x[:, 1].min(), height - x[:, 1].max()))
         if gap < MIN_WALL_GAP:
             raise GeometryError(
                 f"step {s.steps} (strain {s.t:.3g}): capsule came within {gap:.3g} of the wall "
@@ -128,6 +159,9 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         "nsub": icosphere_level(cap.rest.n_nodes),
         "bending": bending,
         "y0": y0,
+        "geometry": geometry,
+        **({"H": height, "box": [green.lx, height, green.lz], "slit": repr(green)}
+           if geometry == "slit" else {}),
         "y_mean": float(np.mean(np.array(hist["y"])[sel])),
         "vm": float(vv.mean()),
         "vm_spread": float(vv.std()),

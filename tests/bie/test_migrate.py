@@ -77,3 +77,42 @@ def test_nsub2_nsub3_agree_at_y2(tmp_path):
         run_shear(0.2, nsub=nsub, strain=8.0, out=path)
         vals.append(MG.run_migrate(0.2, 2.0, nsub=nsub, shape=path)["vm"])
     assert abs(vals[0] / vals[1] - 1) <= 0.05
+
+
+# ------------------------------------------------------------------ the slit
+def test_slit_migration_is_odd_about_the_midplane():
+    """In the slit the capsule at y0 and its mirror at H − y0 migrate oppositely,
+    and at the midplane not at all (nsub 1, short runs, the same settings)."""
+    from bie.scenes.migrate import run_migrate
+
+    kw = dict(nsub=1, transient=0.5, window=0.5, max_strain=1.5, geometry="slit", box=12.0)
+    h = 2 / 0.197
+    lo = run_migrate(0.2, 2.5, **kw)
+    hi = run_migrate(0.2, h - 2.5, **kw)
+    mid = run_migrate(0.2, h / 2, **kw)
+    assert lo["vm"] > 0 and lo["geometry"] == "slit" and lo["H"] == pytest.approx(h)
+    assert hi["vm"] == pytest.approx(-lo["vm"], rel=2e-3)
+    assert abs(mid["vm"]) <= 2e-3 * lo["vm"]
+
+
+def test_slit_start_overlapping_upper_wall_is_error():
+    from bie.scenes.migrate import run_migrate
+
+    with pytest.raises(ValueError, match="upper wall"):
+        run_migrate(0.2, 9.5, nsub=1, geometry="slit")
+    with pytest.raises(ValueError, match="geometry"):
+        run_migrate(0.2, 2.0, nsub=1, geometry="tube")
+
+
+def test_slit_table_from_slit_runs_is_odd_and_passes_the_points():
+    from bie.tables import slit_migration_table
+
+    h = 2 / 0.197
+    y = np.array([1.5, 2.0, 3.0, 4.0])
+    v = 0.01 / y**2 * (1 - y**2 / (h - y) ** 2) * (1 + 0.1 / y)
+    yy, vm, _ = slit_migration_table(y, v, -0.5, 0.197, n=401)
+    assert np.allclose(vm, -vm[::-1], atol=1e-15)
+    assert abs(np.interp(h / 2, yy, vm)) <= 1e-12
+    assert np.allclose(np.interp(y, yy, vm), v, rtol=2e-3)
+    with pytest.raises(ValueError, match="must lie in"):
+        slit_migration_table(np.array([2.0, 6.0]), np.array([0.01, -0.01]), -0.5, 0.197)
