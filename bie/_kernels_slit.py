@@ -64,6 +64,66 @@ def smooth_dot(rx, ry, rz, fx, fy, fz, alpha):
 
 
 @jit_inline
+def screened_image_dot(rx, ry, rz, hh, fx, fy, fz, alpha):
+    """I_l·F: the Blake (1971) image system of the screened Stokeslet S_l, wall y' = 0.
+
+    Primed coordinates: the wall at y' = 0, the fluid above it, the source at
+    height ``hh``; R = (rx, ry, rz) = x' − x'*, with x'* the mirror image of the
+    source, so ry = y' + hh; g = M F, M = diag(1, −1, 1).  Blake's construction
+    applied to S_l instead of S,
+
+        I_l = −S_l(R)·F + hh² ∇²S_l(R)·g − 2 hh g_k ∂_k S_l,iy(R),
+
+    decays like e^{−α²R²}; S_l + I_l = G_Blake − G_Blake^g, with G_Blake^g the
+    flow of the Gaussian-smoothed Stokeslet and its smoothed images, so its
+    wall values are smooth.  With S_l = A δ + B̃ R R (B̃ = B/R²),
+    ∇²S_l = (A'' + 2A'/R + 2B̃) δ + (B̃'' + 6B̃'/R) R R and
+    g_k ∂_k S_l,iy = (A'/R)(g·R) δ_iy + (B̃'/R)(g·R) R_i R_y + B̃ (g_i R_y + R_i g_y).
+    """
+    r2 = rx * rx + ry * ry + rz * rz
+    r = math.sqrt(r2)
+    a2 = alpha * alpha
+    c = 2.0 * alpha / _SQRT_PI
+    e = math.exp(-a2 * r2)
+    ec = math.erfc(alpha * r)
+    E = ec / r
+    E1 = -c * e / r - ec / r2
+    E2 = 2.0 * c * a2 * e + 2.0 * c * e / r2 + 2.0 * ec / (r2 * r)
+    A = E - c * e
+    A1 = E1 + 2.0 * c * a2 * r * e
+    A2 = E2 + 2.0 * c * a2 * e - 4.0 * c * a2 * a2 * r2 * e
+    B = E + c * e
+    B1 = E1 - 2.0 * c * a2 * r * e
+    B2 = E2 - 2.0 * c * a2 * e + 4.0 * c * a2 * a2 * r2 * e
+    Bt = B / r2
+    Bt1 = B1 / r2 - 2.0 * B / (r2 * r)
+    Bt2 = B2 / r2 - 4.0 * B1 / (r2 * r) + 6.0 * B / (r2 * r2)
+    gx = fx
+    gy = -fy
+    gz = fz
+    rf = rx * fx + ry * fy + rz * fz
+    rg = rx * gx + ry * gy + rz * gz
+    # −S_l(R) F
+    ux = -(A * fx + Bt * rx * rf)
+    uy = -(A * fy + Bt * ry * rf)
+    uz = -(A * fz + Bt * rz * rf)
+    # hh² ∇²S_l(R) g
+    la = hh * hh * (A2 + 2.0 * A1 / r + 2.0 * Bt)
+    lb = hh * hh * (Bt2 + 6.0 * Bt1 / r) * rg
+    ux += la * gx + lb * rx
+    uy += la * gy + lb * ry
+    uz += la * gz + lb * rz
+    # −2 hh g_k ∂_k S_l,iy(R)
+    d1 = A1 / r * rg
+    d2 = Bt1 / r * rg * ry
+    m = -2.0 * hh
+    ux += m * (d2 * rx + Bt * (gx * ry + rx * gy))
+    uy += m * (d1 + d2 * ry + Bt * (gy * ry + ry * gy))
+    uz += m * (d2 * rz + Bt * (gz * ry + rz * gy))
+    return ux, uy, uz
+
+
+@jit_inline
 def _wrap(d, length):
     """Minimum image of a periodic separation."""
     return d - length * math.floor(d / length + 0.5)
@@ -108,8 +168,15 @@ def _offsets(nc):
 
 @jit_parallel
 def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
-                 lx, lz, h, alpha, rc, out):
-    """out[t] = Σ_s S_l(x_t − x_s)·F_s over the minimum images within ``rc``.
+                 lx, lz, h, alpha, rc, images, rci, out):
+    """out[t] = Σ_s [S_l(x_t − x_s) + I_l]·F_s over the minimum images within ``rc``.
+
+    With ``images``, a source within ``rci`` of a wall adds the screened image
+    system I_l of that wall (:func:`screened_image_dot`) where the target is
+    within ``rci`` of its mirror image (I_l decays more slowly than S_l: its
+    doublet and dipole carry powers of αR); both are then near the same wall,
+    so with cells no smaller than ``rci`` the neighbour cells that hold the
+    source hold its image partners too.
 
     Cell lists with cells no smaller than ``rc`` (27 neighbours at most; a
     direction with fewer than three cells is not visited twice).  A source
@@ -117,6 +184,7 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
     (S_l − S)(0)·F_s = −(4α/√π) F_s instead of its singular Stokeslet.
     """
     rc2 = rc * rc
+    rci2 = rci * rci
     self_coef = 4.0 * alpha / _SQRT_PI
     ox0, ox1 = _offsets(ncx)
     oz0, oz1 = _offsets(ncz)
@@ -146,11 +214,30 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
                             ax -= self_coef * forces[s, 0]
                             ay -= self_coef * forces[s, 1]
                             az -= self_coef * forces[s, 2]
-                            continue
                         rx = _wrap(tx - sources[s, 0], lx)
                         ry = ty - sources[s, 1]
                         rz = _wrap(tz - sources[s, 2], lz)
-                        if rx * rx + ry * ry + rz * rz >= rc2:
+                        rxz = rx * rx + rz * rz
+                        if images:
+                            # the screened images in the walls of a source near them
+                            sy = sources[s, 1]
+                            ryb = ty + sy
+                            if rxz + ryb * ryb < rci2:
+                                ux, uy, uz = screened_image_dot(
+                                    rx, ryb, rz, sy, forces[s, 0], forces[s, 1],
+                                    forces[s, 2], alpha)
+                                ax += ux
+                                ay += uy
+                                az += uz
+                            ryt = 2.0 * h - ty - sy
+                            if rxz + ryt * ryt < rci2:
+                                ux, uy, uz = screened_image_dot(
+                                    rx, ryt, rz, h - sy, forces[s, 0], -forces[s, 1],
+                                    forces[s, 2], alpha)
+                                ax += ux
+                                ay -= uy
+                                az += uz
+                        if me == s or rxz + ry * ry >= rc2:
                             continue
                         ux, uy, uz = screened_dot(rx, ry, rz, forces[s, 0], forces[s, 1],
                                                   forces[s, 2], alpha)
@@ -252,6 +339,82 @@ def spread(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grid):
                     grid[0, i, j, k] += fx * w
                     grid[1, i, j, k] += fy * w
                     grid[2, i, j, k] += fz * w
+
+
+@jit
+def spread_images(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rc, grid):
+    """Add the smoothed image force densities of the sources within ``rc`` of a wall.
+
+    The image system of a Stokeslet F at height hh above a wall is a Stokeslet
+    −F, a Stokeslet doublet and a source dipole at the mirror point x*
+    (Blake 1971); smoothed by g, as the local part subtracts them, their force
+    density (primed coordinates of the wall, g' = M F') is
+
+        d'(x) = −F' g(r) + hh² g' ∇²g(r) − 2 hh e_y (g'·∇g(r)),  r = x' − x'*,
+
+    with ∇g = −2α² N e^{−α²r²} r (7/2 − α²r²) and
+    ∇²g = N α² (−21 + 24α²r² − 4α⁴r⁴) e^{−α²r²}, N = α³π^{−3/2}.  Its tails
+    reach into the slit, so the global problem carries them.
+    """
+    hx = lx / nx
+    hz = lz / nz
+    a2 = alpha * alpha
+    norm = alpha ** 3 / math.pi ** 1.5
+    wx_n = 2 * int(math.ceil(support / hx)) + 1
+    wz_n = 2 * int(math.ceil(support / hz)) + 1
+    ny = ygrid.shape[0]
+    for s in range(sources.shape[0]):
+        for side in range(2):
+            sigma = 1.0 if side == 0 else -1.0
+            wall = 0.0 if side == 0 else h
+            hh = sigma * (sources[s, 1] - wall)
+            if hh >= rc:
+                continue
+            # primed force F' and g' = M F'
+            fpx = forces[s, 0]
+            fpy = sigma * forces[s, 1]
+            fpz = forces[s, 2]
+            gpx = fpx
+            gpy = -fpy
+            gpz = fpz
+            sx = sources[s, 0]
+            sz = sources[s, 2]
+            i0 = int(math.floor((sx - support) / hx)) + 1
+            k0 = int(math.floor((sz - support) / hz)) + 1
+            for m in range(wx_n):
+                dx = (i0 + m) * hx - sx
+                if abs(dx) > support:
+                    continue
+                i = (i0 + m) % nx
+                for j in range(ny):
+                    dy = sigma * (ygrid[j] - wall) + hh          # y' − y'*, y'* = −hh
+                    if dy > support:
+                        continue
+                    for q in range(wz_n):
+                        dz = (k0 + q) * hz - sz
+                        if abs(dz) > support:
+                            continue
+                        k = (k0 + q) % nz
+                        r2 = dx * dx + dy * dy + dz * dz
+                        e = norm * math.exp(-a2 * r2)
+                        g0 = e * (2.5 - a2 * r2)
+                        lap = e * a2 * (-21.0 + 24.0 * a2 * r2 - 4.0 * a2 * a2 * r2 * r2)
+                        gr = -2.0 * a2 * e * (3.5 - a2 * r2) * (gpx * dx + gpy * dy + gpz * dz)
+                        c2 = hh * hh * lap
+                        grid[0, i, j, k] += -fpx * g0 + c2 * gpx
+                        grid[1, i, j, k] += sigma * (-fpy * g0 + c2 * gpy - 2.0 * hh * gr)
+                        grid[2, i, j, k] += -fpz * g0 + c2 * gpz
+
+
+@jit_parallel
+def spread_chunks(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grids):
+    """:func:`spread` of contiguous chunks of the sources into grids[c], in parallel."""
+    nc = grids.shape[0]
+    n = sources.shape[0]
+    for c in numba.prange(nc):
+        a = c * n // nc
+        b = (c + 1) * n // nc
+        spread(sources[a:b], forces[a:b], alpha, lx, lz, nx, nz, ygrid, support, grids[c])
 
 
 @jit

@@ -61,9 +61,12 @@ def _kmax(alpha: float, tol: float) -> float:
     return 2.0 * alpha * math.sqrt(q)
 
 
-def screening_width(tol: float) -> float:
-    """αr_c for a tolerance: √ln(1/tol) + 0.5 (the cutoff and the spreading window)."""
-    return math.sqrt(math.log(1.0 / tol)) + 0.5
+def screening_width(tol: float, image: bool = False) -> float:
+    """αr_c for a tolerance: √ln(1/tol) + 0.5 (the cutoff and the spreading window),
+    + 2 for the screened wall images, whose doublet and dipole terms carry powers of αR
+    (measured: with +0.5 the images' truncation leaves 6e-3 of the wall data beyond
+    the grid's Nyquist wavenumber, with +1.5 about 1e-7)."""
+    return math.sqrt(math.log(1.0 / tol)) + (2.0 if image else 0.5)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,16 +80,22 @@ class SlitSettings:
     ny: int
     nz: int
     order: int = 8
+    images: bool = True
+    image_cutoff: float = 0.0
 
     @classmethod
     def for_tolerance(cls, lx: float, h: float, lz: float, tol: float = 1e-4,
                       alpha: float | None = None, order: int | None = None) -> "SlitSettings":
         """Settings aimed at relative error ``tol`` for the box lx × h × lz.
 
-        The x–z grid is oversampled (1.25 for tol ≥ 1e-5, else 1.5) and the
-        interpolation order set (8; 10 for tol ≥ 3e-7; else 12): measured, the Lagrange
-        interpolation back to the targets is what limits the accuracy at the
-        Nyquist spacing of the force density (4e-4 at order 8 for tol 1e-4).
+        The x–z grid is oversampled (1.75 for tol ≥ 1e-5, else 2.1) and the
+        interpolation order set (8; 10 for tol ≥ 3e-7; else 12), both measured:
+        away from the walls, the Lagrange interpolation back to the targets
+        limits the accuracy at the Nyquist spacing of the force density (4e-4 at
+        order 8 for tol 1e-4, 8e-5 with 1.25× oversampling); near a wall the
+        smoothed image densities (dipole, doublet) need a further 1.4×
+        (wall slip of unit forces 0.05–1 from a wall: 8e-3 → 1e-3 at tol 1e-4,
+        2.6e-4 → 6e-6 at tol 1e-6; ``python /tmp/wallscan.py`` in the notes).
         """
         if not (0 < tol < 0.1):
             raise ValueError(f"slit tolerance must be in (0, 0.1), got {tol!r}")
@@ -97,11 +106,12 @@ class SlitSettings:
         km = _kmax(alpha, tol)
         coarse = tol >= 1e-5
         order = order or (8 if coarse else 10 if tol >= 3e-7 else 12)
-        dx = math.pi / km / (1.25 if coarse else 1.5)
+        dx = math.pi / km / (1.75 if coarse else 2.1)
         nx = max(8, 2 * math.ceil(lx / dx / 2))
         nz = max(8, 2 * math.ceil(lz / dx / 2))
         ny = max(16, 2 * math.ceil(1.25 * km * h / 2 / 2))
-        return cls(float(alpha), beta / alpha, beta / alpha, nx, ny, nz, int(order))
+        return cls(float(alpha), beta / alpha, beta / alpha, nx, ny, nz, int(order), True,
+                   screening_width(tol, image=True) / alpha)
 
 
 class PeriodicSlit(Green):
@@ -124,8 +134,11 @@ class PeriodicSlit(Green):
                 raise ValueError(f"slit {name} must be > 0, got {v!r}")
         self.lx, self.h, self.lz = float(lx), float(h), float(lz)
         s = settings or SlitSettings.for_tolerance(lx, h, lz, tol)
-        if s.cutoff > 0.5 * min(self.lx, self.lz):
-            raise ValueError(f"slit cutoff {s.cutoff:.3g} exceeds half the period "
+        if s.images and s.image_cutoff < s.cutoff:
+            s = dataclasses.replace(s, image_cutoff=s.cutoff)
+        reach = max(s.cutoff, s.image_cutoff if s.images else 0.0)
+        if reach > 0.5 * min(self.lx, self.lz):
+            raise ValueError(f"slit cutoff {reach:.3g} exceeds half the period "
                              f"(lx {self.lx:.3g}, lz {self.lz:.3g}): raise alpha or enlarge the box")
         if s.order < 2 or s.order % 2:
             raise ValueError(f"slit interpolation order must be even and ≥ 2, got {s.order}")
@@ -143,7 +156,7 @@ class PeriodicSlit(Green):
         self._wall_pts = [np.ascontiguousarray(np.stack([gx.ravel(), np.full(gx.size, y),
                                                          gz.ravel()], axis=1))
                           for y in (0.0, self.h)]
-        nc = lambda length: max(1, int(length // s.cutoff))  # noqa: E731
+        nc = lambda length: max(1, int(length // reach))  # noqa: E731
         self._cells = (nc(self.lx), nc(self.h), nc(self.lz))
 
     def __repr__(self):
@@ -168,7 +181,11 @@ class PeriodicSlit(Green):
         return start, order
 
     def local(self, targets, sources, forces, target_sources=None, cells=None) -> np.ndarray:
-        """Σ_s S_l(x_t − x_s)·F_s over the minimum images within the cutoff (8πμ u)."""
+        """Σ_s [S_l + I_l](x_t, x_s)·F_s over the minimum images within the cutoff (8πμ u).
+
+        I_l: the screened image systems in the walls of sources near them
+        (``settings.images``), which make the wall values of the local part smooth.
+        """
         targets = np.ascontiguousarray(targets, dtype=float)
         ts = (np.full(targets.shape[0], -1, dtype=np.int64) if target_sources is None
               else np.ascontiguousarray(target_sources, dtype=np.int64))
@@ -176,15 +193,17 @@ class PeriodicSlit(Green):
         out = np.empty_like(targets)
         ncx, ncy, ncz = self._cells
         KS.screened_sum(targets, ts, sources, forces, start, order, ncx, ncy, ncz,
-                        self.lx, self.lz, self.h, self.settings.alpha, self.settings.cutoff, out)
+                        self.lx, self.lz, self.h, self.settings.alpha, self.settings.cutoff,
+                        self.settings.images, self.settings.image_cutoff, out)
         return out
 
     def global_field(self, sources, forces, cells=None) -> np.ndarray:
         """The grid velocity (3, nx, ny+1, nz) of the smooth part, walls corrected (8πμ u)."""
         s = self.settings
-        grid = np.zeros(self.stokes.shape)
-        KS.spread(sources, forces, s.alpha, self.lx, self.lz, s.nx, s.nz, self.ygrid,
-                  s.support, grid)
+        grid = self._spread(sources, forces)
+        if s.images:
+            KS.spread_images(sources, forces, s.alpha, self.lx, self.lz, s.nx, s.nz, self.ygrid,
+                             s.image_cutoff, self.h, s.image_cutoff, grid)
         walls = []
         for pts in self._wall_pts:
             u = -self.local(pts, sources, forces, cells=cells)
@@ -193,6 +212,17 @@ class PeriodicSlit(Green):
         # 8π μ u: the grid solution of the density (with μ = 1) times 8π
         return 8.0 * np.pi * self.stokes.solve(grid, walls[0] / (8.0 * np.pi),
                                                walls[1] / (8.0 * np.pi))
+
+    def _spread(self, sources, forces) -> np.ndarray:
+        """Σ_s F_s g(x − x_s) on the grid; chunks of sources in parallel, private grids."""
+        import numba
+
+        s = self.settings
+        chunks = max(1, min(numba.get_num_threads(), sources.shape[0] // 256))
+        grids = np.zeros((chunks,) + self.stokes.shape)
+        KS.spread_chunks(sources, forces, s.alpha, self.lx, self.lz, s.nx, s.nz, self.ygrid,
+                         s.support, grids)
+        return grids.sum(axis=0) if chunks > 1 else grids[0]
 
     def gather(self, field, targets) -> np.ndarray:
         """The grid field interpolated at the targets."""
@@ -252,13 +282,19 @@ class PeriodicSlit(Green):
                               rule.qx, rule.qf, s)
         out += self.point_forces(targets, rule.qx, rule.qf) - s
 
+    @staticmethod
+    def _sphere(x, faces):
+        from .mesh import centroid
+
+        c = centroid(x, faces)
+        return c, float(np.linalg.norm(x - c, axis=1).max())
+
     def near_pairs(self, surfaces, far_gap: float):
         """Pairs (i, j, shift) whose bounding spheres, j moved by its minimum-image
         ``shift`` in x and z, are within ``far_gap``; vectorised over all pairs."""
-        from .mesh import centroid
-
-        c = np.array([centroid(x, f) for x, f, *_ in surfaces])
-        r = np.array([np.linalg.norm(x - ci, axis=1).max() for (x, *_), ci in zip(surfaces, c)])
+        spheres = [self._sphere(x, f) for x, f, *_ in surfaces]
+        c = np.array([sp[0] for sp in spheres])
+        r = np.array([sp[1] for sp in spheres])
         d = c[None, :, :] - c[:, None, :]                     # c_j − c_i
         shift = np.zeros_like(d)
         shift[..., 0] = -self.lx * np.round(d[..., 0] / self.lx)
@@ -299,8 +335,15 @@ class PeriodicSlit(Green):
             xi = surfaces[i][0]
             xj, fj, nj, tj = surfaces[j]
             xj = xj + shift
-            pt = np.empty_like(xi)
-            KS.stokeslet_sum_skip(xi, np.full(xi.shape[0], -1, dtype=np.int64), xj, nj, pt)
-            out[i] += stokes.velocity(xj, fj, tj, targets=xi) - pt / (8.0 * np.pi)
+            # only the nodes of i near j need it: farther, the quadrature and the nodal
+            # sum differ by the O(h²/d²) that far partners keep anyway
+            cj, rj = self._sphere(xj, fj)
+            sel = np.nonzero(np.linalg.norm(xi - cj, axis=1) <= rj + far_gap)[0]
+            if sel.size == 0:
+                continue
+            tg = np.ascontiguousarray(xi[sel])
+            pt = np.empty_like(tg)
+            KS.stokeslet_sum_skip(tg, np.full(sel.size, -1, dtype=np.int64), xj, nj, pt)
+            out[i][sel] += stokes.velocity(xj, fj, tj, targets=tg) - pt / (8.0 * np.pi)
         n = len(surfaces)
         return out, len(pairs), n * (n - 1) - len(pairs)

@@ -84,19 +84,71 @@ def test_wall_normal_force_has_zero_plane_average(slit):
         assert np.abs(u.mean(axis=0)).max() <= 1e-6 * scale
 
 
-@pytest.mark.parametrize("gap", [1.6, pytest.param(0.3, marks=pytest.mark.xfail(
-    strict=True, reason="wall data of a source nearer the wall than ~ the cutoff vary on the "
-    "scale of its distance and are not resolved by the wall grid (GGEM without a "
-    "wall-screened local part); measured 2e-3 of the velocity scale at gap 0.3"))])
-def test_no_slip_on_both_walls(slit, gap):
+@pytest.mark.parametrize("gap,bound", [(2.4, 1e-12), (1.0, 1e-8), (0.3, 1e-6), (0.1, 1e-6),
+                                       (0.05, 1e-6)])
+def test_no_slip_on_both_walls(slit, gap, bound):
+    """u = 0 on both walls for sources at ``gap`` from them, relative to the largest
+    velocity in the sources' own layer.  Sources nearer a wall than the image cutoff
+    (2.0 here) carry the screened wall images, whose smoothed densities the grid
+    resolves to the kernel's tolerance (1e-6 here; measured 1.1e-7 at gap 0.3,
+    2.3e-9 at gap 1, 1e-14 beyond the cutoff)."""
     rng = np.random.default_rng(4)
     src = rng.uniform([0, gap, 0], [LX, H - gap, LZ], (20, 3))
+    src[:10, 1] = gap
+    src[10:, 1] = H - gap
     f = rng.normal(size=(20, 3))
-    scale = np.abs(slit.point_forces(src + [0.0, 0.01, 0.0], src, f)).max()
+    layer = rng.uniform([0, 0, 0], [LX, 0, LZ], (400, 3))
+    layer[:, 1] = gap
+    scale = np.abs(slit.point_forces(layer, src, f)).max()
     for y in (1e-13, H - 1e-13):
         pts = rng.uniform([0, y, 0], [LX, y, LZ], (200, 3))
         pts[:, 1] = y
-        assert np.abs(slit.point_forces(pts, src, f)).max() <= 1e-8 * scale
+        assert np.abs(slit.point_forces(pts, src, f)).max() <= bound * scale
+
+
+def test_without_wall_images_near_wall_sources_slip():
+    """The screened wall images are what makes near-wall sources exact: without
+    them (``images=False``) sources 0.3 from the wall leave ≥ 10× the slip on the
+    wall grid's gaps (the wall data then vary on the scale of the source's
+    distance, finer than the grid; measured 2.3e-6 against 1.1e-7 of the scale)."""
+    import dataclasses
+
+    s = dataclasses.replace(SlitSettings.for_tolerance(LX, H, LZ, 1e-6), images=False)
+    g = PeriodicSlit(LX, H, LZ, settings=s)
+    with_images = PeriodicSlit(LX, H, LZ, tol=1e-6)
+    rng = np.random.default_rng(4)
+    src = rng.uniform([0, 0.3, 0], [LX, 0.3, LZ], (10, 3))
+    src[:, 1] = 0.3
+    f = rng.normal(size=(10, 3))
+    layer = rng.uniform([0, 0.3, 0], [LX, 0.3, LZ], (400, 3))
+    layer[:, 1] = 0.3
+    pts = rng.uniform([0, 0, 0], [LX, 0, LZ], (200, 3))
+    pts[:, 1] = 1e-13
+    scale = np.abs(g.point_forces(layer, src, f)).max()
+    slip = np.abs(g.point_forces(pts, src, f)).max()
+    assert slip >= 10 * np.abs(with_images.point_forces(pts, src, f)).max()
+    assert slip >= 1e-6 * scale
+
+
+def test_screened_image_kernel_matches_finite_differences():
+    """I_l = −S_l(R)F + h²∇²S_l(R)g − 2h g_k ∂_k S_l,iy(R), g = MF: the numba kernel
+    against central differences of the screened kernel (1e-6 relative)."""
+    alpha, hh, d = 1.3, 0.4, 1e-4
+
+    def kmat(r):
+        return np.array([KS.screened_dot(*r, *e, alpha) for e in np.eye(3)]).T
+
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        r = rng.normal(size=3) * 0.8
+        r[1] = abs(r[1]) + 0.3
+        f = rng.normal(size=3)
+        g = f * [1, -1, 1]
+        lap = sum((kmat(r + e * d) - 2 * kmat(r) + kmat(r - e * d)) / d**2 for e in np.eye(3))
+        dk = np.stack([(kmat(r + e * d) - kmat(r - e * d)) / (2 * d) for e in np.eye(3)], -1)
+        ref = -kmat(r) @ f + hh**2 * lap @ g - 2 * hh * dk[:, 1, :] @ g
+        got = np.array(KS.screened_image_dot(*r, hh, *f, alpha))
+        assert np.abs(got - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
 def test_reciprocity_and_midplane_symmetry(slit):
@@ -111,15 +163,18 @@ def test_reciprocity_and_midplane_symmetry(slit):
 
 
 def test_independent_of_the_splitting():
-    """The total velocity does not depend on α (grid scaled with it): ≤ 1e-6 relative."""
+    """The total velocity does not depend on α (grid scaled with it): ≤ 1e-6 relative
+    when α is halved or doubled (box 8 × 5 × 8, settings for tol 1e-6; measured
+    1.7e-7 both ways)."""
+    lx = lz = 8.0
     rng = np.random.default_rng(5)
-    src = rng.uniform([0, 0.6, 0], [LX, H - 0.6, LZ], (6, 3))
+    src = rng.uniform([0, 0.6, 0], [lx, H - 0.6, lz], (6, 3))
     f = rng.normal(size=(6, 3))
-    tg = rng.uniform([0, 0.2, 0], [LX, H - 0.2, LZ], (40, 3))
+    tg = rng.uniform([0, 0.2, 0], [lx, H - 0.2, lz], (40, 3))
     res = []
     for alpha in (1.6, 3.2, 6.4):
-        s = SlitSettings.for_tolerance(LX, H, LZ, 1e-7, alpha=alpha)
-        res.append(PeriodicSlit(LX, H, LZ, settings=s).point_forces(tg, src, f))
+        s = SlitSettings.for_tolerance(lx, H, lz, 1e-6, alpha=alpha)
+        res.append(PeriodicSlit(lx, H, lz, settings=s).point_forces(tg, src, f))
     scale = np.abs(res[1]).max()
     assert np.abs(res[0] - res[1]).max() <= 1e-6 * scale
     assert np.abs(res[2] - res[1]).max() <= 1e-6 * scale
