@@ -354,7 +354,8 @@ def spread_images(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rc,
 
     with ∇g = −2α² N e^{−α²r²} r (7/2 − α²r²) and
     ∇²g = N α² (−21 + 24α²r² − 4α⁴r⁴) e^{−α²r²}, N = α³π^{−3/2}.  Its tails
-    reach into the slit, so the global problem carries them.
+    reach into the slit, so the global problem carries them.  The Gaussian
+    factor is separable (1-D exponentials per source), the polynomial not.
     """
     hx = lx / nx
     hz = lz / nz
@@ -363,6 +364,15 @@ def spread_images(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rc,
     wx_n = 2 * int(math.ceil(support / hx)) + 1
     wz_n = 2 * int(math.ceil(support / hz)) + 1
     ny = ygrid.shape[0]
+    ix = np.empty(wx_n, dtype=np.int64)
+    ex = np.empty(wx_n)
+    ddx = np.empty(wx_n)
+    iz = np.empty(wz_n, dtype=np.int64)
+    ez = np.empty(wz_n)
+    ddz = np.empty(wz_n)
+    jy = np.empty(ny, dtype=np.int64)
+    ey = np.empty(ny)
+    ddy = np.empty(ny)
     for s in range(sources.shape[0]):
         for side in range(2):
             sigma = 1.0 if side == 0 else -1.0
@@ -370,7 +380,6 @@ def spread_images(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rc,
             hh = sigma * (sources[s, 1] - wall)
             if hh >= rc:
                 continue
-            # primed force F' and g' = M F'
             fpx = forces[s, 0]
             fpy = sigma * forces[s, 1]
             fpz = forces[s, 2]
@@ -380,41 +389,68 @@ def spread_images(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rc,
             sx = sources[s, 0]
             sz = sources[s, 2]
             i0 = int(math.floor((sx - support) / hx)) + 1
-            k0 = int(math.floor((sz - support) / hz)) + 1
+            nwx = 0
             for m in range(wx_n):
-                dx = (i0 + m) * hx - sx
-                if abs(dx) > support:
-                    continue
-                i = (i0 + m) % nx
-                for j in range(ny):
-                    dy = sigma * (ygrid[j] - wall) + hh          # y' − y'*, y'* = −hh
-                    if dy > support:
-                        continue
-                    for q in range(wz_n):
-                        dz = (k0 + q) * hz - sz
-                        if abs(dz) > support:
-                            continue
-                        k = (k0 + q) % nz
-                        r2 = dx * dx + dy * dy + dz * dz
-                        e = norm * math.exp(-a2 * r2)
-                        g0 = e * (2.5 - a2 * r2)
-                        lap = e * a2 * (-21.0 + 24.0 * a2 * r2 - 4.0 * a2 * a2 * r2 * r2)
-                        gr = -2.0 * a2 * e * (3.5 - a2 * r2) * (gpx * dx + gpy * dy + gpz * dz)
-                        c2 = hh * hh * lap
+                d = (i0 + m) * hx - sx
+                if abs(d) <= support:
+                    ix[nwx] = (i0 + m) % nx
+                    ddx[nwx] = d
+                    ex[nwx] = math.exp(-a2 * d * d)
+                    nwx += 1
+            k0 = int(math.floor((sz - support) / hz)) + 1
+            nwz = 0
+            for m in range(wz_n):
+                d = (k0 + m) * hz - sz
+                if abs(d) <= support:
+                    iz[nwz] = (k0 + m) % nz
+                    ddz[nwz] = d
+                    ez[nwz] = math.exp(-a2 * d * d)
+                    nwz += 1
+            nwy = 0
+            for j in range(ny):
+                d = sigma * (ygrid[j] - wall) + hh          # y' − y'*, y'* = −hh
+                if d <= support:
+                    jy[nwy] = j
+                    ddy[nwy] = d
+                    ey[nwy] = norm * math.exp(-a2 * d * d)
+                    nwy += 1
+            h2 = hh * hh
+            for a in range(nwx):
+                i = ix[a]
+                dx = ddx[a]
+                for c in range(nwy):
+                    j = jy[c]
+                    dy = ddy[c]
+                    exy = ex[a] * ey[c]
+                    qxy = dx * dx + dy * dy
+                    gxy = gpx * dx + gpy * dy
+                    for b in range(nwz):
+                        dz = ddz[b]
+                        e = exy * ez[b]
+                        r2 = a2 * (qxy + dz * dz)
+                        g0 = e * (2.5 - r2)
+                        c2 = h2 * a2 * e * (-21.0 + 24.0 * r2 - 4.0 * r2 * r2)
+                        gr = -2.0 * a2 * e * (3.5 - r2) * (gxy + gpz * dz)
+                        k = iz[b]
                         grid[0, i, j, k] += -fpx * g0 + c2 * gpx
                         grid[1, i, j, k] += sigma * (-fpy * g0 + c2 * gpy - 2.0 * hh * gr)
                         grid[2, i, j, k] += -fpz * g0 + c2 * gpz
 
 
 @jit_parallel
-def spread_chunks(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grids):
-    """:func:`spread` of contiguous chunks of the sources into grids[c], in parallel."""
+def spread_chunks(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rci, isupport,
+                  images, grids):
+    """:func:`spread` (and :func:`spread_images`) of contiguous chunks of the sources
+    into private grids[c], in parallel."""
     nc = grids.shape[0]
     n = sources.shape[0]
     for c in numba.prange(nc):
         a = c * n // nc
         b = (c + 1) * n // nc
         spread(sources[a:b], forces[a:b], alpha, lx, lz, nx, nz, ygrid, support, grids[c])
+        if images:
+            spread_images(sources[a:b], forces[a:b], alpha, lx, lz, nx, nz, ygrid, isupport,
+                          h, rci, grids[c])
 
 
 @jit

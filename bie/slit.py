@@ -63,10 +63,11 @@ def _kmax(alpha: float, tol: float) -> float:
 
 def screening_width(tol: float, image: bool = False) -> float:
     """αr_c for a tolerance: √ln(1/tol) + 0.5 (the cutoff and the spreading window),
-    + 2 for the screened wall images, whose doublet and dipole terms carry powers of αR
-    (measured: with +0.5 the images' truncation leaves 6e-3 of the wall data beyond
-    the grid's Nyquist wavenumber, with +1.5 about 1e-7)."""
-    return math.sqrt(math.log(1.0 / tol)) + (2.0 if image else 0.5)
+    + 1.5 for the screened wall images, whose doublet and dipole terms carry powers of
+    αR (measured: with +0.5 the images' truncation leaves 6e-3 of the wall data beyond
+    the grid's Nyquist wavenumber, with +2 about 1e-7).  Their smoothed densities are
+    spread over a window of (√ln(1/tol) + 1)/α."""
+    return math.sqrt(math.log(1.0 / tol)) + (1.5 if image else 0.5)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,6 +83,7 @@ class SlitSettings:
     order: int = 8
     images: bool = True
     image_cutoff: float = 0.0
+    image_support: float = 0.0
 
     @classmethod
     def for_tolerance(cls, lx: float, h: float, lz: float, tol: float = 1e-4,
@@ -111,7 +113,7 @@ class SlitSettings:
         nz = max(8, 2 * math.ceil(lz / dx / 2))
         ny = max(16, 2 * math.ceil(1.25 * km * h / 2 / 2))
         return cls(float(alpha), beta / alpha, beta / alpha, nx, ny, nz, int(order), True,
-                   screening_width(tol, image=True) / alpha)
+                   screening_width(tol, image=True) / alpha, (beta + 0.5) / alpha)
 
 
 class PeriodicSlit(Green):
@@ -136,6 +138,8 @@ class PeriodicSlit(Green):
         s = settings or SlitSettings.for_tolerance(lx, h, lz, tol)
         if s.images and s.image_cutoff < s.cutoff:
             s = dataclasses.replace(s, image_cutoff=s.cutoff)
+        if s.images and s.image_support < s.support:
+            s = dataclasses.replace(s, image_support=s.support)
         reach = max(s.cutoff, s.image_cutoff if s.images else 0.0)
         if reach > 0.5 * min(self.lx, self.lz):
             raise ValueError(f"slit cutoff {reach:.3g} exceeds half the period "
@@ -201,9 +205,6 @@ class PeriodicSlit(Green):
         """The grid velocity (3, nx, ny+1, nz) of the smooth part, walls corrected (8πμ u)."""
         s = self.settings
         grid = self._spread(sources, forces)
-        if s.images:
-            KS.spread_images(sources, forces, s.alpha, self.lx, self.lz, s.nx, s.nz, self.ygrid,
-                             s.image_cutoff, self.h, s.image_cutoff, grid)
         walls = []
         for pts in self._wall_pts:
             u = -self.local(pts, sources, forces, cells=cells)
@@ -221,7 +222,7 @@ class PeriodicSlit(Green):
         chunks = max(1, min(numba.get_num_threads(), sources.shape[0] // 256))
         grids = np.zeros((chunks,) + self.stokes.shape)
         KS.spread_chunks(sources, forces, s.alpha, self.lx, self.lz, s.nx, s.nz, self.ygrid,
-                         s.support, grids)
+                         s.support, self.h, s.image_cutoff, s.image_support, s.images, grids)
         return grids.sum(axis=0) if chunks > 1 else grids[0]
 
     def gather(self, field, targets) -> np.ndarray:

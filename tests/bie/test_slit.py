@@ -151,8 +151,10 @@ def test_screened_image_kernel_matches_finite_differences():
         assert np.abs(got - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
-def test_reciprocity_and_midplane_symmetry(slit):
-    """G_ij(x, x') = G_ji(x', x); reflection y → H − y maps G to M G M, M = diag(1, −1, 1)."""
+def test_reciprocity_and_midplane_symmetry():
+    """G_ij(x, x') = G_ji(x', x); reflection y → H − y maps G to M G M, M = diag(1, −1, 1)
+    (to 1e-7 with the settings for tol 1e-7)."""
+    slit = PeriodicSlit(LX, H, LZ, tol=1e-7)
     a = np.array([0.5, 1.1, 4.2])
     b = np.array([2.9, 3.7, 0.8])
     gab, gba = slit.tensor(a, b), slit.tensor(b, a)
