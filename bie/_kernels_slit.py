@@ -157,41 +157,41 @@ def cell_sort(points, lx, lz, h, ncx, ncy, ncz, start, order):
 
 
 @jit_inline
-def _offsets(nc):
-    """Neighbour offsets of a periodic direction with nc cells, without repeats."""
-    if nc >= 3:
-        return -1, 1
-    if nc == 2:
-        return 0, 1
-    return 0, 0
+def _offsets(nc, w):
+    """Offsets −w..w of a periodic direction with nc cells, without repeats."""
+    if 2 * w + 1 <= nc:
+        return -w, w
+    return 0, nc - 1
 
 
 @jit_parallel
 def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
-                 lx, lz, h, alpha, rc, images, rci, out):
+                 lx, lz, h, alpha, rc, images, rci, w, wi, out):
     """out[t] = Σ_s [S_l(x_t − x_s) + I_l]·F_s over the minimum images within ``rc``.
 
     With ``images``, a source within ``rci`` of a wall adds the screened image
     system I_l of that wall (:func:`screened_image_dot`) where the target is
     within ``rci`` of its mirror image (I_l decays more slowly than S_l: its
     doublet and dipole carry powers of αR); both are then near the same wall,
-    so with cells no smaller than ``rci`` the neighbour cells that hold the
-    source hold its image partners too.
+    so the stencil of ``wi`` cells about a target near a wall (cells of
+    at least rci/wi) holds its image partners too.
 
-    Cell lists with cells no smaller than ``rc`` (27 neighbours at most; a
-    direction with fewer than three cells is not visited twice).  A source
+    Cell lists: a target visits the cells within ``w`` of its own (cells of at
+    least rc/w; a periodic direction with fewer cells is not visited twice),
+    ``wi`` near a wall.  A source
     that *is* the target (``tsource[t] == s``) contributes the regular limit
     (S_l − S)(0)·F_s = −(4α/√π) F_s instead of its singular Stokeslet.
     """
     rc2 = rc * rc
     rci2 = rci * rci
     self_coef = 4.0 * alpha / _SQRT_PI
-    ox0, ox1 = _offsets(ncx)
-    oz0, oz1 = _offsets(ncz)
     for t in numba.prange(targets.shape[0]):
         tx = targets[t, 0]
         ty = targets[t, 1]
         tz = targets[t, 2]
+        wt = wi if (images and (ty < rci or h - ty < rci)) else w
+        ox0, ox1 = _offsets(ncx, wt)
+        oz0, oz1 = _offsets(ncz, wt)
         cx = int(math.floor((tx / lx - math.floor(tx / lx)) * ncx)) % ncx
         cz = int(math.floor((tz / lz - math.floor(tz / lz)) * ncz)) % ncz
         cy = min(max(int(math.floor(ty / h * ncy)), 0), ncy - 1)
@@ -201,7 +201,7 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
         az = 0.0
         for dx in range(ox0, ox1 + 1):
             ix = (cx + dx) % ncx
-            for dy in range(-1, 2):
+            for dy in range(-wt, wt + 1):
                 iy = cy + dy
                 if iy < 0 or iy >= ncy:
                     continue

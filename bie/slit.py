@@ -160,8 +160,13 @@ class PeriodicSlit(Green):
         self._wall_pts = [np.ascontiguousarray(np.stack([gx.ravel(), np.full(gx.size, y),
                                                          gz.ravel()], axis=1))
                           for y in (0.0, self.h)]
-        nc = lambda length: max(1, int(length // reach))  # noqa: E731
+        # cells of at least rc/2 (stencil ±2): a target visits (2.5 rc)³, not (3 rc)³;
+        # near a wall the stencil widens to cover the image cutoff
+        size = s.cutoff / 2.0
+        nc = lambda length: max(1, int(length // size))  # noqa: E731
         self._cells = (nc(self.lx), nc(self.h), nc(self.lz))
+        cell = min(self.lx / self._cells[0], self.h / self._cells[1], self.lz / self._cells[2])
+        self._stencil = (2, max(2, math.ceil(reach / cell)))
 
     def __repr__(self):
         s = self.settings
@@ -198,7 +203,7 @@ class PeriodicSlit(Green):
         ncx, ncy, ncz = self._cells
         KS.screened_sum(targets, ts, sources, forces, start, order, ncx, ncy, ncz,
                         self.lx, self.lz, self.h, self.settings.alpha, self.settings.cutoff,
-                        self.settings.images, self.settings.image_cutoff, out)
+                        self.settings.images, self.settings.image_cutoff, *self._stencil, out)
         return out
 
     def global_field(self, sources, forces, cells=None) -> np.ndarray:

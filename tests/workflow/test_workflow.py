@@ -38,6 +38,19 @@ def test_dry_run_of_each_preset_resolves(project, preset):
     assert counts == expected_counts(load_preset(preset))
 
 
+def test_slit_geometry_runs_migrate_in_the_slit(project):
+    """migrate.geometry: slit puts --geometry slit --confinement into every migrate job."""
+    cfg = copy.deepcopy(load_preset("smoke"))
+    cfg["migrate"]["geometry"] = "slit"
+    name = project.write_config("slit.yaml", cfg)
+    r = project.snakemake("-n", "-p", "all", "--configfile", name)
+    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie migrate " in ln]
+    assert jobs and all(f"--geometry slit --confinement {cfg['confinement']}" in j for j in jobs)
+    r = project.snakemake("-n", "-p", "all", "--configfile", "workflow/config/smoke.yaml")
+    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie migrate " in ln]
+    assert jobs and all("--geometry wall" in j for j in jobs)
+
+
 def test_every_job_has_a_log_a_benchmark_and_threads(project):
     r = project.snakemake("-n", "-p", "all", "--configfile", "workflow/config/smoke.yaml")
     blocks = re.split(r"\n(?=\[[^\]]+\]\n(?:local)?rule )", r.stdout + r.stderr)
@@ -120,6 +133,8 @@ def test_presets_share_every_key():
     (lambda c: c["migrate"].__setitem__("heights", [1.5, 2, 2.0000001]), "migrate.heights"),
     (lambda c: c["hmc"].__setitem__("obs_every", c["hmc"]["strain"]), "hmc.obs_every"),
     (lambda c: c.__setitem__("xf", [0, 0.333, 1]), "not a whole number"),
+    (lambda c: c["migrate"].__setitem__("geometry", "tube"), "geometry"),
+    (lambda c: c["migrate"].update(geometry="slit", heights=[1.5, 2, 6]), "migrate.heights"),
 ])
 def test_invalid_config_is_rejected_naming_the_key(project, edit, named):
     cfg = copy.deepcopy(load_preset("smoke"))

@@ -16,6 +16,7 @@ bie:                          # solver settings shared by all scenes
 shape:
   strain: 10
 migrate:                      # single-wall runs, capsule held at centre height y0 (units of a)
+  geometry: superposed           # one-wall runs, two walls superposed: 5-10x cheaper than slit runs
   heights: [1.25, 1.5, 2, 2.5, 3, 4, 5]   # 1.25: the fit must not extrapolate far towards the wall
   tol: 0.01                   # stop when two windows of v_m agree to 1 %
   window: 2

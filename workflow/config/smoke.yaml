@@ -16,6 +16,7 @@ bie:
 shape:
   strain: 2
 migrate:
+  geometry: superposed           # one-wall runs (cheapest)
   heights: [1.75, 3]
   tol: 0.05
   window: 1

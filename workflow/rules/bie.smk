@@ -28,7 +28,8 @@ rule shape:
 
 
 rule migrate:
-    """One capsule of one species held at height y0 above one wall: migration velocity v_w(y0)."""
+    """One capsule of one species held at height y0: above one wall (migrate.geometry
+    superposed: v_w(y0)) or in the periodic slit (slit: v_m(y0) itself)."""
     input:
         shape=lambda w: shape_of(w.sp),
     output:
@@ -37,6 +38,7 @@ rule migrate:
         ca=lambda w: CA[w.sp],
         opts=lambda w: bie_options("migrate", w.y),
         run=lambda w: stage_options("migrate", ("tol", "window", "transient", "max_strain"), w.y),
+        geometry=migrate_geometry_options(),
     log:
         "logs/migrate/{sp}/y{y}.log",
     benchmark:
@@ -46,13 +48,14 @@ rule migrate:
         mem_mb=1000,
         runtime=120,
     shell:
-        "python -m bie migrate --ca {params.ca} --y0 {wildcards.y} {params.run} {params.opts} "
+        "python -m bie migrate --ca {params.ca} --y0 {wildcards.y} {params.geometry} {params.run} {params.opts} "
         "--threads {threads} --shape {input.shape} --out {output} > {log} 2>&1"
 
 
 rule migration_table:
-    """migration_<sp>.csv (columns y,vm) across the slit: far-field fit of the single-wall
-    runs, two walls superposed (bie migration-table)."""
+    """migration_<sp>.csv (columns y,vm) across the slit (bie migration-table): far-field fit
+    of the single-wall runs with the two walls superposed, or, from slit runs, the runs
+    themselves mirrored about H/2."""
     input:
         summary=lambda w: shape_of(w.sp).replace(".vtu", ".json"),
         runs=expand("results/bie/migrate/{{sp}}/y{y}.json", y=HEIGHTS),

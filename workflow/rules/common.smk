@@ -71,9 +71,12 @@ def _check_config(c):
     if len({fmt(x) for x in cas}) != len(cas):
         config_error("species", f"the two species need different Ca, got {cas}")
     lo, hi = accessible(slit_width(c["confinement"]))
+    if c["migrate"]["geometry"] == "slit":
+        hi = slit_width(c["confinement"]) / 2   # slit runs give v_m on (1, H/2]; odd about H/2
     for y in c["migrate"]["heights"]:
-        if not lo < y < hi:
-            config_error("migrate.heights", f"height {y} outside the slit {lo:g} < y < H-1 = {hi:.4g}")
+        if not lo < y <= hi:
+            config_error("migrate.heights", f"height {y} outside {lo:g} < y ≤ {hi:.4g} "
+                         f"(migrate.geometry {c['migrate']['geometry']})")
     for k in c["migrate"]["overrides"]:
         if k not in {fmt(y) for y in c["migrate"]["heights"]}:
             config_error(f"migrate.overrides.{k}", f"not one of migrate.heights {c['migrate']['heights']}")
@@ -202,6 +205,13 @@ def all_tables():
 
 
 # ---- bie rules: options of one job ----
+def migrate_geometry_options():
+    """--geometry/--confinement of `python -m bie migrate` for migrate.geometry."""
+    if config["migrate"]["geometry"] == "slit":
+        return f"--geometry slit --confinement {config['confinement']}"
+    return "--geometry wall"
+
+
 def bie_options(stage, *path):
     """Solver options of one bie job: bie defaults, then the stage's per-job overrides."""
     return (

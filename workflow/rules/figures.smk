@@ -3,7 +3,7 @@
 
 META = dict(
     preset=config["preset"], confinement=config["confinement"], species=config["species"],
-    systems=config["systems"], **config["figures"],
+    systems=config["systems"], migrate_geometry=config["migrate"]["geometry"], **config["figures"],
 )
 
 

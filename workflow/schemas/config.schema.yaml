@@ -103,8 +103,12 @@ properties:
   migrate:
     type: object
     additionalProperties: false
-    required: [heights, tol, window, transient, max_strain, table_points, overrides]
+    required: [geometry, heights, tol, window, transient, max_strain, table_points, overrides]
     properties:
+      geometry:
+        type: string
+        enum: [superposed, slit]
+        description: "superposed: one-wall (Blake) runs, v_m(y) = v_w(y) − v_w(H − y); slit: runs in the periodic slit (GGEM), v_m(y) measured with both walls (heights ≤ H/2)"
       heights:
         type: array
         minItems: 2

@@ -58,24 +58,30 @@ def render(snapdir, summary, png):
     return t, gap
 
 
+GEOMETRY = meta.get("migrate_geometry", "superposed")
+RUN_LABEL = {"slit": r"BI runs in the slit $v_m(y_0)$", "superposed": r"BI runs, one wall $v_w(y_0)$"}
+TABLE_LABEL = {"slit": "slit table (slit runs)", "superposed": "slit table (two walls superposed)"}
+
 rows = []
 fig, axes = plt.subplots(1, 3, figsize=(9.0, 2.8), gridspec_kw=dict(width_ratios=[1, 1, 1.1]))
 ax = axes[0]
 for sp in ("s", "f"):
     y, v = read_table(f"migration_{sp}.csv", ("y", "vm"))
-    ax.plot(np.array(y) / H, v, "-", color=F.COLOR[sp], label=f"{F.species_label(meta, sp)}: slit table")
+    ax.plot(np.array(y) / H, v, "-", color=F.COLOR[sp], label=f"{F.species_label(meta, sp)}: {TABLE_LABEL[GEOMETRY]}")
     rows += [["c", "vm", "bie", "", "", sp, "", "y/H", yy / H, vv, 0.0] for yy, vv in zip(y, v)]
     runs = [read_json(f) for f in sm.input.migrate if f"/migrate/{sp}/" in f]
     if runs:
         y0 = np.array([r["y_mean"] for r in runs])
         vw = np.array([r["vm"] for r in runs])
         ax.plot(y0 / H, vw, "o", mfc="white", color=F.COLOR[sp], ms=3.5,
-                label=f"{meta['species'][sp]['label']}: BI runs, one wall $v_w(y_0)$")
-        rows += [["c", "vw_one_wall", "bie", "", "", sp, "", "y/H", a / H, b, 0.0] for a, b in zip(y0, vw)]
+                label=f"{meta['species'][sp]['label']}: {RUN_LABEL[GEOMETRY]}")
+        name = "vm_slit_run" if GEOMETRY == "slit" else "vw_one_wall"
+        rows += [["c", name, "bie", "", "", sp, "", "y/H", a / H, b, 0.0] for a, b in zip(y0, vw)]
 ax.axhline(0, color="0.5", lw=0.6)
 ax.set_xlabel(r"wall-normal position $y/H$ (–)")
 ax.set_ylabel(r"isolated migration velocity $v_m/(\dot\gamma a)$ (–)")
-ax.set_title(f"(c) wall-induced migration, $2a/H$ = {meta['confinement']:g}")
+ax.set_title(f"(c) wall-induced migration, $2a/H$ = {meta['confinement']:g}\n"
+             f"(migrate.geometry: {GEOMETRY})")
 ax.set_xlim(0, 1)
 ax.legend()
 ax = axes[1]
