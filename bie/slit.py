@@ -116,6 +116,19 @@ class SlitSettings:
                    screening_width(tol, image=True) / alpha, (beta + 0.5) / alpha)
 
 
+    def check_tolerance(self, lx: float, h: float, lz: float, tol: float) -> None:
+        """Refuse settings too coarse for ``tol`` (one line naming the setting)."""
+        need = SlitSettings.for_tolerance(lx, h, lz, tol, alpha=self.alpha)
+        for name in ("nx", "ny", "nz", "order"):
+            if getattr(self, name) < getattr(need, name):
+                raise ValueError(f"slit {name} = {getattr(self, name)} is too coarse for tol "
+                                 f"{tol:g} at alpha {self.alpha:.3g}: need ≥ {getattr(need, name)}")
+        for name in ("cutoff", "support") + (("image_cutoff", "image_support") if self.images else ()):
+            if getattr(self, name) < getattr(need, name) * (1 - 1e-12):
+                raise ValueError(f"slit {name} = {getattr(self, name):.3g} is too short for tol "
+                                 f"{tol:g} at alpha {self.alpha:.3g}: need ≥ {getattr(need, name):.3g}")
+
+
 class PeriodicSlit(Green):
     """G_slit of the box lx × h × lz (walls y = 0, h; periodic in x and z) by GGEM.
 
@@ -123,18 +136,23 @@ class PeriodicSlit(Green):
     ----------
     lx, h, lz : box periods and wall distance (units of a)
     tol : aimed relative velocity error; sets the defaults of ``settings``
-    settings : explicit :class:`SlitSettings` (overrides tol)
+        (1e-4 if neither is given)
+    settings : explicit :class:`SlitSettings`; given with ``tol``, they are checked
+        against it (a grid or cutoff too coarse is a ValueError naming it)
     workers : threads of the FFTs
     """
 
     name = "slit"
 
-    def __init__(self, lx: float, h: float, lz: float, tol: float = 1e-4,
+    def __init__(self, lx: float, h: float, lz: float, tol: float | None = None,
                  settings: SlitSettings | None = None, workers: int = 1):
         for name, v in (("lx", lx), ("h", h), ("lz", lz)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"slit {name} must be > 0, got {v!r}")
         self.lx, self.h, self.lz = float(lx), float(h), float(lz)
+        if settings is not None and tol is not None:
+            settings.check_tolerance(lx, h, lz, tol)
+        tol = 1e-4 if tol is None else tol
         s = settings or SlitSettings.for_tolerance(lx, h, lz, tol)
         if s.images and s.image_cutoff < s.cutoff:
             s = dataclasses.replace(s, image_cutoff=s.cutoff)

@@ -260,6 +260,13 @@ def test_bad_input_is_a_clear_error():
         PeriodicSlit(6.0, H, 0.0)
     with pytest.raises(ValueError, match="tolerance"):
         PeriodicSlit(6.0, H, 6.0, tol=0.5)
+    coarse = SlitSettings.for_tolerance(LX, H, LZ, 1e-3)
+    with pytest.raises(ValueError, match="slit nx = .* too coarse for tol 1e-06"):
+        PeriodicSlit(LX, H, LZ, tol=1e-6, settings=coarse)
+    import dataclasses
+
+    with pytest.raises(ValueError, match="slit cutoff = .* too short"):
+        PeriodicSlit(LX, H, LZ, tol=1e-3, settings=dataclasses.replace(coarse, cutoff=0.5))
     g = PeriodicSlit(LX, H, LZ, tol=1e-3)
     with pytest.raises(GeometryError, match="outside the slit"):
         g.point_forces(np.array([[1.0, 1.0, 1.0]]), np.array([[1.0, -0.1, 1.0]]),
