@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from ._kernels import jit, jit_inline, jit_parallel
+from ._kernels import blake_image_dot as _blake_image
 from ._kernels import stokeslet_dot as _stokeslet
 
 _SQRT_PI = math.sqrt(math.pi)
@@ -542,6 +543,26 @@ def stokeslet_sum_skip(targets, tsource, sources, forces, out):
             ux, uy, uz = _stokeslet(targets[t, 0] - sources[s, 0], targets[t, 1] - sources[s, 1],
                                     targets[t, 2] - sources[s, 2], forces[s, 0], forces[s, 1],
                                     forces[s, 2])
+            ax += ux
+            ay += uy
+            az += uz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az
+
+
+@jit_parallel
+def blake_image_sum(wall, targets, sources, forces, out):
+    """out[t] = Σ_s (G_Blake − S)(x_t, x_s)·F_s: the nodal-rule counterpart of a surface's
+    image quadrature about the wall y = ``wall`` (regular at x_t = x_s, so no skip)."""
+    for t in numba.prange(targets.shape[0]):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        for s in range(sources.shape[0]):
+            ux, uy, uz = _blake_image(targets[t, 0], targets[t, 1], targets[t, 2],
+                                      sources[s, 0], sources[s, 1], sources[s, 2],
+                                      forces[s, 0], forces[s, 1], forces[s, 2], wall)
             ax += ux
             ay += uy
             az += uz

@@ -335,9 +335,14 @@ class PeriodicSlit(Green):
         the GGEM sum of all nodal point forces, corrected on the own surface and
         on near partners (nearest image) by the Stokeslet quadrature minus its
         point-force counterpart.  The regular remainder G_slit − S is thereby
-        taken by the nodal rule, as the far field is in the free-space scenes.
+        taken by the nodal rule, as the far field is in the free-space scenes,
+        except near a wall: a surface within ``far_gap`` of a wall also gets
+        [Q_i(I_w) − Σ_n I_w(x_t, x_n) F_n], I_w the Blake image system of that
+        wall, integrated as the wall scenes do (adaptive about the mirror
+        point), so the nearly singular part of G_slit − S there is not left to
+        the nodal rule; what remains, G_slit − S − I_w, is smooth at the wall.
         """
-        from .greens import FREE_SPACE
+        from .greens import FREE_SPACE, BlakeWall
         from .quadrature import SingleLayer
 
         xs = np.ascontiguousarray(np.concatenate([s[0] for s in surfaces]), dtype=float)
@@ -354,6 +359,16 @@ class PeriodicSlit(Green):
             own = np.empty_like(x)
             KS.stokeslet_sum_skip(x, np.arange(x.shape[0]), x, f_n, own)
             out[i] += stokes.velocity(x, faces, tr) - own / (8.0 * np.pi)
+        for i, (x, faces, f_n, tr) in enumerate(surfaces):
+            for wall in (0.0, self.h):
+                if np.abs(x[:, 1] - wall).min() >= far_gap:
+                    continue
+                bw = BlakeWall(wall)
+                img = np.zeros_like(x)
+                bw.add_regular(stokes.rule(x, faces, tr), x, img)
+                pts = np.empty_like(x)
+                KS.blake_image_sum(wall, x, x, f_n, pts)
+                out[i] += (img - pts) / (8.0 * np.pi)
         pairs = self.near_pairs(surfaces, far_gap)
         for i, j, shift in pairs:
             xi = surfaces[i][0]
