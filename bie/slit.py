@@ -140,16 +140,22 @@ class PeriodicSlit(Green):
     settings : explicit :class:`SlitSettings`; given with ``tol``, they are checked
         against it (a grid or cutoff too coarse is a ValueError naming it)
     workers : threads of the FFTs
+    wall_gap : a surface nearer a wall than this gets that wall's image by the
+        one-wall quadrature (:meth:`induced`); default: every surface, both walls
     """
 
     name = "slit"
 
     def __init__(self, lx: float, h: float, lz: float, tol: float | None = None,
-                 settings: SlitSettings | None = None, workers: int = 1):
+                 settings: SlitSettings | None = None, workers: int = 1,
+                 wall_gap: float = np.inf):
         for name, v in (("lx", lx), ("h", h), ("lz", lz)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"slit {name} must be > 0, got {v!r}")
         self.lx, self.h, self.lz = float(lx), float(h), float(lz)
+        if not wall_gap >= 0:
+            raise ValueError(f"slit wall_gap must be ≥ 0, got {wall_gap!r}")
+        self.wall_gap = float(wall_gap)
         if settings is not None and tol is not None:
             settings.check_tolerance(lx, h, lz, tol)
         tol = 1e-4 if tol is None else tol
@@ -336,11 +342,16 @@ class PeriodicSlit(Green):
         on near partners (nearest image) by the Stokeslet quadrature minus its
         point-force counterpart.  The regular remainder G_slit − S is thereby
         taken by the nodal rule, as the far field is in the free-space scenes,
-        except near a wall: a surface within ``far_gap`` of a wall also gets
-        [Q_i(I_w) − Σ_n I_w(x_t, x_n) F_n], I_w the Blake image system of that
-        wall, integrated as the wall scenes do (adaptive about the mirror
-        point), so the nearly singular part of G_slit − S there is not left to
-        the nodal rule; what remains, G_slit − S − I_w, is smooth at the wall.
+        except for the walls' images: a surface within ``wall_gap`` (default:
+        any distance) of a wall also gets [Q_i(I_w) − Σ_n I_w(x_t, x_n) F_n], I_w
+        the Blake image system of that wall, integrated as the one-wall scenes do
+        (fixed rule, adaptive about the mirror point), so the part of
+        G_slit − S that is nearly singular at the wall is not left to the nodal
+        rule; what remains, G_slit − S − I_w, is smooth at the wall.  Measured
+        (wide slit H = 40, a steady Ca 0.2 capsule, nsub 2): the nodal rule alone
+        moves the capsule's normal velocity by +1.8 % at y0 = 2 and −2 % at
+        y0 = 3–4 against the one-wall quadrature; migration velocities are small
+        residues of the image flow, so they amplify the quadrature's error.
         """
         from .greens import FREE_SPACE, BlakeWall
         from .quadrature import SingleLayer
@@ -361,7 +372,7 @@ class PeriodicSlit(Green):
             out[i] += stokes.velocity(x, faces, tr) - own / (8.0 * np.pi)
         for i, (x, faces, f_n, tr) in enumerate(surfaces):
             for wall in (0.0, self.h):
-                if np.abs(x[:, 1] - wall).min() >= far_gap:
+                if np.abs(x[:, 1] - wall).min() >= self.wall_gap:
                     continue
                 bw = BlakeWall(wall)
                 img = np.zeros_like(x)

@@ -325,15 +325,16 @@ def test_surface_paths_agree():
 def test_near_wall_image_correction_removes_the_mesh_dependence():
     """A sphere 0.25 from a wall of a wide slit, force-free traction: slit − Blake is
     physics (the far wall, the periodic images) and must not depend on the mesh.  With
-    the near-wall image correction (surfaces within far_gap of a wall) nsub 2 and 3 give
+    the wall-image correction (``wall_gap`` 1 here, the near wall only) nsub 2 and 3 give
     the same sphere-mean slit − Blake (1.546e-3, 1.569e-3) to ≤ 5e-4 of the velocity
-    (measured 1.0e-4); without it (far_gap 0: the nodal rule takes the wall's image)
+    (measured 1.0e-4); without it (wall_gap 0: the nodal rule takes the wall's image)
     they differ by ≥ 2e-3 (measured 3.3e-3: 2.56e-3 against 1.83e-3)."""
     from bie import mesh
     from bie.quadrature import SingleLayer
 
     L, hh = 16.0, 20.0
-    g = PeriodicSlit(L, hh, L, settings=SlitSettings.for_tolerance(L, hh, L, 1e-4, alpha=1.2))
+    settings = SlitSettings.for_tolerance(L, hh, L, 1e-4, alpha=1.2)
+    slits = {gap: PeriodicSlit(L, hh, L, settings=settings, wall_gap=gap) for gap in (0.0, 1.0)}
     dev = {}
     for nsub in (2, 3):
         m = mesh.icosphere(nsub, center=(L / 2, 1.25, L / 2))
@@ -341,12 +342,11 @@ def test_near_wall_image_correction_removes_the_mesh_dependence():
         n = m.x - m.x.mean(axis=0)
         f = np.stack([n[:, 1], n[:, 0], 0 * n[:, 0]], axis=1)
         ub = SingleLayer(greens.blake(0.0)).velocity(m.x, m.faces, f)
-        for far_gap in (0.0, 1.0):
-            (u,), _, _ = g.induced(SingleLayer(g), [(m.x, m.faces, f * w[:, None], f)], far_gap)
+        for gap, g in slits.items():
+            (u,), _, _ = g.induced(SingleLayer(g), [(m.x, m.faces, f * w[:, None], f)], 1.0)
             # compare the sphere-mean of slit − Blake (a mesh-independent physical number)
-            dev[nsub, far_gap] = ((w[:, None] * (u - ub)).sum(0) / w.sum(),
-                                  np.abs(ub).max())
-    for far_gap, bound, cmp in ((1.0, 5e-4, "le"), (0.0, 2e-3, "ge")):
-        (a, scale), (b, _) = dev[2, far_gap], dev[3, far_gap]
+            dev[nsub, gap] = ((w[:, None] * (u - ub)).sum(0) / w.sum(), np.abs(ub).max())
+    for gap, bound, cmp in ((1.0, 5e-4, "le"), (0.0, 2e-3, "ge")):
+        (a, scale), (b, _) = dev[2, gap], dev[3, gap]
         change = np.abs(a - b).max() / scale
-        assert (change <= bound) if cmp == "le" else (change >= bound), (far_gap, change)
+        assert (change <= bound) if cmp == "le" else (change >= bound), (gap, change)
