@@ -275,9 +275,10 @@ def spread(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grid):
     """grid[d, i, j, k] += Σ_s F_s,d g(x_ijk − x_s) with the modified Gaussian.
 
     g(r) = α³π^{−3/2} e^{−α²r²}(5/2 − α²r²), summed over the periodic images in
-    x and z, truncated at |Δ| ≤ ``support`` in each direction (separable
-    window), evaluated exactly at the grid points (uniform in x and z,
-    ``ygrid`` in y).  ``grid`` (3, nx, ny, nz) is added to.
+    x and z, truncated at |r| ≤ ``support`` (a ball: the separable factors are
+    computed on the cube, the z-range of each (x, y) pair cut to the ball),
+    evaluated exactly at the grid points (uniform in x and z, ``ygrid`` in y).
+    ``grid`` (3, nx, ny, nz) is added to.
     """
     hx = lx / nx
     hz = lz / nz
@@ -327,14 +328,28 @@ def spread(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grid):
         fx = forces[s, 0] * norm
         fy = forces[s, 1] * norm
         fz = forces[s, 2] * norm
+        s2 = a2 * support * support
+        # the kept z offsets are dz0 + b·hz, ascending: a ball |r| ≤ support is a b-range
+        dz0 = 0.0
+        for m in range(wz_n):
+            d = (k0 + m) * hz - sz
+            if abs(d) <= support:
+                dz0 = d
+                break
         for a in range(nwx):
             i = ix[a]
             for j in range(ny):
                 exy = ex[a] * ey[j]
                 if exy == 0.0:
                     continue
+                rem = s2 - qx[a] - qy[j]
+                if rem < 0.0:
+                    continue               # outside the ball of radius support
                 qxy = 2.5 - qx[a] - qy[j]
-                for b in range(nwz):
+                zl = math.sqrt(rem) / alpha
+                b0 = max(0, int(math.ceil((-zl - dz0) / hz)))
+                b1 = min(nwz - 1, int(math.floor((zl - dz0) / hz)))
+                for b in range(b0, b1 + 1):
                     w = exy * ez[b] * (qxy - qz[b])
                     k = iz[b]
                     grid[0, i, j, k] += fx * w
