@@ -84,20 +84,21 @@ class SlitSettings:
     images: bool = True
     image_cutoff: float = 0.0
     image_support: float = 0.0
+    upsample: float = 1.0
 
     @classmethod
     def for_tolerance(cls, lx: float, h: float, lz: float, tol: float = 1e-4,
                       alpha: float | None = None, order: int | None = None) -> "SlitSettings":
         """Settings aimed at relative error ``tol`` for the box lx × h × lz.
 
-        The x–z grid is oversampled (1.75 for tol ≥ 1e-5, else 2.1) and the
-        interpolation order set (8; 10 for tol ≥ 3e-7; else 12), both measured:
-        away from the walls, the Lagrange interpolation back to the targets
-        limits the accuracy at the Nyquist spacing of the force density (4e-4 at
-        order 8 for tol 1e-4, 8e-5 with 1.25× oversampling); near a wall the
-        smoothed image densities (dipole, doublet) need a further 1.4×
-        (wall slip of unit forces 0.05–1 from a wall: 8e-3 → 1e-3 at tol 1e-4,
-        2.6e-4 → 6e-6 at tol 1e-6; ``python /tmp/wallscan.py`` in the notes).
+        The density is spread and the Stokes problem solved on an x–z grid just
+        above the Nyquist spacing of the density (1.1×); the velocity is then
+        refined spectrally (``upsample``: to 3× Nyquist) for the Lagrange gather
+        of order 8 (10 for tol < 1e-5, 12 below 3e-7).  Measured (24 spheres,
+        3888 nodal forces, tol 1e-4): the same node error (1.6e-5) as spreading
+        on a 1.75× grid at about 0.6 of the time, and 60× less wall slip of
+        sources 0.3 from a wall (the gather, not the density, needed the finer
+        grid).
         """
         if not (0 < tol < 0.1):
             raise ValueError(f"slit tolerance must be in (0, 0.1), got {tol!r}")
@@ -106,22 +107,21 @@ class SlitSettings:
             # the local cutoff at about a quarter of the smaller period, not below 1.2a
             alpha = beta / max(1.2, min(0.25 * min(lx, lz), 2.0))
         km = _kmax(alpha, tol)
-        coarse = tol >= 1e-5
-        order = order or (8 if coarse else 10 if tol >= 3e-7 else 12)
-        dx = math.pi / km / (1.75 if coarse else 2.1)
+        order = order or (8 if tol >= 1e-5 else 10 if tol >= 3e-7 else 12)
+        dx = math.pi / km / 1.1
         nx = max(8, 2 * math.ceil(lx / dx / 2))
         nz = max(8, 2 * math.ceil(lz / dx / 2))
         ny = max(16, 2 * math.ceil(1.25 * km * h / 2 / 2))
         # spreading window: a ball (the kernel skips the cube's corners) of (√ln(1/tol) + 0.8)/α;
         # measured, a ball of the cutoff's radius loses accuracy (1e-4 instead of 1.4e-5)
         return cls(float(alpha), beta / alpha, (beta + 0.3) / alpha, nx, ny, nz, int(order), True,
-                   screening_width(tol, image=True) / alpha, (beta + 0.5) / alpha)
+                   screening_width(tol, image=True) / alpha, (beta + 0.5) / alpha, 3.0 / 1.1)
 
 
     def check_tolerance(self, lx: float, h: float, lz: float, tol: float) -> None:
         """Refuse settings too coarse for ``tol`` (one line naming the setting)."""
         need = SlitSettings.for_tolerance(lx, h, lz, tol, alpha=self.alpha)
-        for name in ("nx", "ny", "nz", "order"):
+        for name in ("nx", "ny", "nz", "order", "upsample"):
             if getattr(self, name) < getattr(need, name):
                 raise ValueError(f"slit {name} = {getattr(self, name)} is too coarse for tol "
                                  f"{tol:g} at alpha {self.alpha:.3g}: need ≥ {getattr(need, name)}")
@@ -175,6 +175,10 @@ class PeriodicSlit(Green):
         self.settings = s
         self.tol = tol
         self.stokes = SlitStokes(self.lx, self.lz, self.h, s.nx, s.nz, s.ny, workers=workers)
+        self._workers = workers
+        if not s.upsample >= 1:
+            raise ValueError(f"slit upsample must be ≥ 1, got {s.upsample!r}")
+        self._fine_shape = tuple(max(n, 2 * math.ceil(n * s.upsample / 2)) for n in (s.nx, s.nz))
         self.ygrid = cheb_points(s.ny, self.h)
         bw = np.ones(s.ny + 1)
         bw[1::2] = -1.0
@@ -256,8 +260,25 @@ class PeriodicSlit(Green):
                          s.support, self.h, s.image_cutoff, s.image_support, s.images, grids)
         return grids.sum(axis=0) if chunks > 1 else grids[0]
 
+    def _fine(self, field) -> np.ndarray:
+        """The field on the x–z grid refined ``settings.upsample`` times, by zero-padding its
+        Fourier series (exact for the grid's band-limited field; the solver zeroes the
+        Nyquist modes), for a cheaper, more accurate Lagrange gather."""
+        from scipy import fft
+
+        nx, nz = field.shape[1], field.shape[3]
+        fx, fz = self._fine_shape
+        u = fft.rfft2(field, axes=(1, 3), workers=self._workers)
+        pad = np.zeros((3, fx, field.shape[2], fz // 2 + 1), dtype=complex)
+        hx, hz = nx // 2, nz // 2
+        pad[:, :hx, :, :hz] = u[:, :hx, :, :hz]
+        pad[:, fx - (nx - hx - 1):, :, :hz] = u[:, hx + 1:, :, :hz]
+        return fft.irfft2(pad, s=(fx, fz), axes=(1, 3), workers=self._workers) * (fx * fz / (nx * nz))
+
     def gather(self, field, targets) -> np.ndarray:
         """The grid field interpolated at the targets."""
+        if self.settings.upsample > 1:
+            field = self._fine(field)
         u = np.ascontiguousarray(field.transpose(0, 1, 3, 2))
         targets = np.ascontiguousarray(targets, dtype=float)
         out = np.empty_like(targets)

@@ -84,14 +84,14 @@ def test_wall_normal_force_has_zero_plane_average(slit):
         assert np.abs(u.mean(axis=0)).max() <= 1e-6 * scale
 
 
-@pytest.mark.parametrize("gap,bound", [(2.4, 1e-12), (1.0, 1e-8), (0.3, 1e-6), (0.1, 1e-6),
-                                       (0.05, 1e-6)])
+@pytest.mark.parametrize("gap,bound", [(2.4, 1e-12), (1.0, 1e-8), (0.3, 1e-8), (0.1, 1e-8),
+                                       (0.05, 1e-8)])
 def test_no_slip_on_both_walls(slit, gap, bound):
     """u = 0 on both walls for sources at ``gap`` from them, relative to the largest
-    velocity in the sources' own layer.  Sources nearer a wall than the image cutoff
-    (2.0 here) carry the screened wall images, whose smoothed densities the grid
-    resolves to the kernel's tolerance (1e-6 here; measured 1.1e-7 at gap 0.3,
-    2.3e-9 at gap 1, 1e-14 beyond the cutoff)."""
+    velocity in the sources' own layer (the issue's 1e-8).  Sources nearer a wall than
+    the image cutoff (2.0 here) carry the screened wall images (measured, tol 1e-6:
+    7.8e-9 at gap 0.3, 3.4e-9 at 0.1, 4.8e-9 at 0.05, 3.2e-9 at 1, 1e-14 beyond the
+    cutoff)."""
     rng = np.random.default_rng(4)
     src = rng.uniform([0, gap, 0], [LX, H - gap, LZ], (20, 3))
     src[:10, 1] = gap
@@ -110,7 +110,7 @@ def test_without_wall_images_near_wall_sources_slip():
     """The screened wall images are what makes near-wall sources exact: without
     them (``images=False``) sources 0.3 from the wall leave ≥ 10× the slip on the
     wall grid's gaps (the wall data then vary on the scale of the source's
-    distance, finer than the grid; measured 2.3e-6 against 1.1e-7 of the scale)."""
+    distance, finer than the grid; measured 8.4e-5 against 2.9e-9 of the scale)."""
     import dataclasses
 
     s = dataclasses.replace(SlitSettings.for_tolerance(LX, H, LZ, 1e-6), images=False)
@@ -167,7 +167,7 @@ def test_reciprocity_and_midplane_symmetry():
 def test_independent_of_the_splitting():
     """The total velocity does not depend on α (grid scaled with it): ≤ 1e-6 relative
     when α is halved or doubled (box 8 × 5 × 8, settings for tol 1e-6; measured
-    1.7e-7 both ways)."""
+    9.9e-8 and 7.8e-8)."""
     lx = lz = 8.0
     rng = np.random.default_rng(5)
     src = rng.uniform([0, 0.6, 0], [lx, H - 0.6, lz], (6, 3))
@@ -207,8 +207,8 @@ def test_wide_slit_approaches_blake_near_a_wall():
     The box (24 × 40 × 24) is periodic, so the reference is Blake summed over
     the 5 × 5 nearest periodic images: for a wall-normal force and for a
     force-free pair of parallel forces, whose wall-bounded far fields decay like
-    r⁻³ and converge (measured 1e-4 off; 1e-3 for the single wall-normal
-    force without images at h = 3).  A single parallel force drives the box's
+    r⁻³ and converge (measured 2.6e-7 to 2.4e-5 off; 1e-3 for the single
+    wall-normal force without images at h = 3).  A single parallel force drives the box's
     Couette-like mean flow, which is not part of Blake's solution.
     """
     lx = 24.0
@@ -294,7 +294,7 @@ def test_sphere_on_the_midplane_follows_faxen():
     within 0.5 %: boxes L = 30 and 40 extrapolated in 1/L² (a net force per box
     drives the Couette-like mean flow, and its strength falls as 1/(Lx Lz)).
     Uniform traction, the same mesh in free space divides out the discretisation
-    error (measured nsub 2: +0.08 %, nsub 3: −0.02 % with the default α)."""
+    error (measured with α = 1.2: nsub 2 +0.076 %, nsub 3 −0.016 %)."""
     hh = 10.152
     lam = 1.0 / (hh / 2)
     faxen = 1 - 1.004 * lam + 0.418 * lam**3 + 0.21 * lam**4 - 0.169 * lam**5
