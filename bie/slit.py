@@ -93,12 +93,13 @@ class SlitSettings:
 
         The density is spread and the Stokes problem solved on an x–z grid just
         above the Nyquist spacing of the density (1.1×); the velocity is then
-        refined spectrally (``upsample``: to 3× Nyquist) for the Lagrange gather
-        of order 8 (10 for tol < 1e-5, 12 below 3e-7).  Measured (24 spheres,
-        3888 nodal forces, tol 1e-4): the same node error (1.6e-5) as spreading
-        on a 1.75× grid at about 0.6 of the time, and 60× less wall slip of
-        sources 0.3 from a wall (the gather, not the density, needed the finer
-        grid).
+        refined spectrally (``upsample``: to 2× Nyquist, 3× for tol < 1e-5) for
+        the Lagrange gather of order 8 (10 for tol < 1e-5, 12 below 3e-7).
+        Measured (24 spheres, 3888 nodal forces, tol 1e-4): the same node error
+        (1.6e-5) as spreading on a 1.75× grid at about 0.6 of the time, and less
+        wall slip of sources 0.3 from a wall (2.6e-4 against 9.3e-4 absolute for
+        ten unit forces; at tol 1e-6 with 3×: 7.8e-9 of the velocity scale): the
+        gather, not the density, needed the finer grid.
         """
         if not (0 < tol < 0.1):
             raise ValueError(f"slit tolerance must be in (0, 0.1), got {tol!r}")
@@ -115,7 +116,8 @@ class SlitSettings:
         # spreading window: a ball (the kernel skips the cube's corners) of (√ln(1/tol) + 0.8)/α;
         # measured, a ball of the cutoff's radius loses accuracy (1e-4 instead of 1.4e-5)
         return cls(float(alpha), beta / alpha, (beta + 0.3) / alpha, nx, ny, nz, int(order), True,
-                   screening_width(tol, image=True) / alpha, (beta + 0.5) / alpha, 3.0 / 1.1)
+                   screening_width(tol, image=True) / alpha, (beta + 0.5) / alpha,
+                   (2.0 if tol >= 1e-5 else 3.0) / 1.1)
 
 
     def check_tolerance(self, lx: float, h: float, lz: float, tol: float) -> None:
