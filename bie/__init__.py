@@ -1,7 +1,8 @@
 """bie: a compact Stokes boundary-integral solver for neo-Hookean capsules (λ = 1).
 
 Modules by physical concept: ``mesh`` (icosphere surfaces, geometry, I/O),
-``greens`` (Stokeslet, Blake wall tensor), ``quadrature`` (single-layer
+``greens`` (the Green interface: Stokeslet, Blake wall tensor), ``slit`` (the
+periodic slit by GGEM) with ``slit_stokes`` (its grid solver), ``quadrature`` (single-layer
 operator), ``membrane`` (neo-Hookean forces), ``flows`` (background flows),
 ``capsule``, ``solver`` (state advanced by ``step(dt)``), ``schemes`` (time
 integrators) and ``scenes`` (shear, migrate, collide).

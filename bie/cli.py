@@ -100,7 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="summary JSON (default: --out with suffix .json)")
     _add_common(s)
 
-    m = sub.add_parser("migrate", help="one capsule above a wall in shear: v_m at height y0")
+    m = sub.add_parser("migrate", help="one capsule above a wall (or in the periodic slit) in "
+                                        "shear: its migration velocity at height y0")
     m.add_argument("--ca", type=_positive("Ca"), required=True)
     m.add_argument("--y0", type=_positive("y0"), required=True, help="centroid height above the wall")
     m.add_argument("--shape", type=Path, default=None,
