@@ -208,7 +208,10 @@ class PeriodicSlit(Green):
     # ---- geometry checks ----------------------------------------------------
     def check_inside(self, x, what: str = "point") -> None:
         """Refuse points on or beyond a wall (one line, naming the worst point)."""
-        y = np.asarray(x, float)[..., 1]
+        x = np.asarray(x, float)
+        if not np.all(np.isfinite(x)):
+            raise GeometryError(f"{what}: non-finite coordinates in the slit")
+        y = x[..., 1]
         if y.size and (y.min() <= 0.0 or y.max() >= self.h):
             bad = float(y.min()) if y.min() <= 0 else float(y.max())
             raise GeometryError(f"{what} at y = {bad:.4g} is outside the slit 0 < y < {self.h:g}")

@@ -268,6 +268,9 @@ def test_bad_input_is_a_clear_error():
     with pytest.raises(ValueError, match="slit cutoff = .* too short"):
         PeriodicSlit(LX, H, LZ, tol=1e-3, settings=dataclasses.replace(coarse, cutoff=0.5))
     g = PeriodicSlit(LX, H, LZ, tol=1e-3)
+    with pytest.raises(GeometryError, match="non-finite"):
+        g.point_forces(np.array([[1.0, np.nan, 1.0]]), np.array([[1.0, 1.0, 1.0]]),
+                       np.array([[1.0, 0.0, 0.0]]))
     with pytest.raises(GeometryError, match="outside the slit"):
         g.point_forces(np.array([[1.0, 1.0, 1.0]]), np.array([[1.0, -0.1, 1.0]]),
                        np.array([[1.0, 0.0, 0.0]]))
