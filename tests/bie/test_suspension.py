@@ -1,0 +1,99 @@
+"""Scene suspension (first part): box bookkeeping, species counts, the start, its scene."""
+import math
+
+import numpy as np
+import pytest
+
+from bie.capsule import Capsule
+from bie.flows import SimpleShear
+from bie.scenes import suspension as S
+from bie.scenes.base import Scene
+from bie.slit import PeriodicSlit
+
+
+def test_box_gives_the_volume_fraction():
+    """φ_v = N (4π/3)/(L² H); the issue's φ_v = 0.12, N = 24, 2a/H = 0.197 box is L ≈ 9.08."""
+    box = S.suspension_box(24, 0.12, 0.197)
+    assert box.height == pytest.approx(2 / 0.197)
+    assert box.length == pytest.approx(9.084, abs=1e-3)
+    assert box.volume_fraction == pytest.approx(0.12, rel=1e-14)
+    for n, phi in ((1, 0.01), (48, 0.04), (96, 0.12)):
+        assert S.suspension_box(n, phi, 0.197).volume_fraction == pytest.approx(phi, rel=1e-14)
+
+
+def test_species_counts_are_whole_or_refused():
+    assert S.species_counts(24, 0.5) == (12, 12)
+    assert S.species_counts(24, 0.0) == (24, 0)
+    assert S.species_counts(24, 1.0) == (0, 24)
+    with pytest.raises(ValueError, match=r"not a whole number \(counts are not rounded\); N = "
+                                         r".*20.*, 24"):
+        S.species_counts(22, 0.25)
+
+
+@pytest.mark.parametrize("args,match", [
+    ((0, 0.12, 0.197), "N ≥ 1"),
+    ((24, 0.0, 0.197), "volume fraction"),
+    ((24, float("nan"), 0.197), "volume fraction"),
+    ((24, 0.12, 1.2), "confinement"),
+    ((1, 0.45, 0.197), "smaller than a capsule"),
+])
+def test_bad_box_is_a_one_line_error(args, match):
+    with pytest.raises(ValueError, match=match) as e:
+        S.suspension_box(*args)
+    assert "\n" not in str(e.value)
+
+
+def test_start_is_non_overlapping_reproducible_and_inside():
+    box = S.suspension_box(24, 0.12, 0.197)
+    a = S.place_centres(box, seed=3)
+    b = S.place_centres(box, seed=3)
+    c = S.place_centres(box, seed=4)
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert a[:, 1].min() >= 1.1 and a[:, 1].max() <= box.height - 1.1
+    d = a[:, None, :] - a[None, :, :]
+    d[..., 0] -= box.length * np.round(d[..., 0] / box.length)
+    d[..., 2] -= box.length * np.round(d[..., 2] / box.length)
+    dist = np.linalg.norm(d, axis=-1) + np.eye(24) * 1e9
+    assert dist.min() >= 2.1
+
+
+def test_start_is_uniform_in_the_accessible_region():
+    """Over many seeds the centre heights fill 1.1 ≤ y ≤ H − 1.1 evenly (χ² over 8 bins)."""
+    box = S.suspension_box(24, 0.04, 0.197)
+    y = np.concatenate([S.place_centres(box, seed=s)[:, 1] for s in range(40)])
+    counts, _ = np.histogram(y, bins=8, range=(1.1, box.height - 1.1))
+    expected = y.size / 8
+    chi2 = ((counts - expected) ** 2 / expected).sum()
+    assert chi2 < 24.3          # 99.9 % point of χ² with 7 degrees of freedom
+
+
+def test_too_full_a_box_is_refused():
+    box = S.suspension_box(24, 0.45, 0.197)
+    with pytest.raises(ValueError, match="too large to place N = 24"):
+        S.place_centres(box, seed=1, max_draws=2000)
+
+
+def test_a_suspension_of_one_capsule_is_the_single_capsule_slit_scene():
+    """N = 1: the same velocities as one capsule in the slit box built by hand (1e-12)."""
+    scene, box, species = S.suspension_scene((0.2, 0.5), 0.0, 0.01, 1, nsub=1, seed=2)
+    cap = scene.capsules[0]
+    centre = cap.centroid(cap.x)
+    x = cap.x + 0.05 * np.sin(3 * cap.x)          # a deformed state
+    alone = Scene([Capsule.sphere(1, 0.2, tuple(centre))], SimpleShear(),
+                  PeriodicSlit(box.length, box.height, box.length, tol=1e-4))
+    assert species.tolist() == [0] and cap.ca == 0.2
+    (u1,) = scene.velocities([x])
+    (u2,) = alone.velocities([x])
+    assert np.abs(u1 - u2).max() <= 1e-12 * np.abs(u2).max()
+
+
+def test_mixture_scene_has_both_species():
+    scene, box, species = S.suspension_scene((0.2, 0.5), 0.5, 0.12, 8, nsub=1, seed=1)
+    assert sorted(species.tolist()) == [0] * 4 + [1] * 4
+    assert [c.ca for c in scene.capsules] == [0.2 if s == 0 else 0.5 for s in species]
+    assert math.isclose(box.volume_fraction, 0.12)
+    xs = [c.x for c in scene.capsules]
+    u = scene.velocities(xs)
+    # rest spheres carry no membrane force: the velocity is the undisturbed shear
+    for x, ui in zip(xs, u):
+        assert np.allclose(ui[:, 0], x[:, 1], atol=1e-12) and np.abs(ui[:, 1:]).max() <= 1e-12
