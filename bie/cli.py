@@ -137,6 +137,26 @@ def build_parser() -> argparse.ArgumentParser:
                    help="CSV table (y,vm); its provenance goes to the sidecar <out>.json")
     _add_debug(t)
 
+    su = sub.add_parser("suspension", help="a capsule suspension in the periodic slit (the paper's "
+                                           "B runs): centroid/D time series, checkpoints")
+    su.add_argument("--ca", type=_positive("Ca"), nargs=2, required=True, metavar=("CA_S", "CA_F"),
+                    help="capillary numbers of the stiff and the floppy species")
+    su.add_argument("--xf", type=_nonneg("xf"), required=True, help="floppy fraction X_f")
+    su.add_argument("--phi", type=_positive("phi"), required=True, help="volume fraction φ_v")
+    su.add_argument("--n", type=int, required=True, help="number of capsules N")
+    su.add_argument("--confinement", type=_positive("confinement"), default=0.197, help="2a/H")
+    su.add_argument("--strain", type=_positive("strain"), required=True)
+    su.add_argument("--seed", type=int, default=1, help="seed of the random start")
+    su.add_argument("--record", type=_positive("record"), default=0.5,
+                    help="strain between rows of series.csv (default 0.5)")
+    su.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=10.0,
+                    help="strain between checkpoints (default 10)")
+    su.add_argument("--resume", action="store_true", help="continue the run in --out")
+    su.add_argument("--slit-tol", type=_positive("slit-tol"), default=1e-4)
+    su.add_argument("--out", type=Path, required=True,
+                    help="run folder: series.csv, checkpoint.npz, summary.json")
+    _add_common(su)
+
     c = sub.add_parser("collide", help="pair collision in unbounded shear: Δ of each capsule")
     c.add_argument("--ca", type=_positive("Ca"), nargs=2, required=True, metavar=("CA1", "CA2"))
     c.add_argument("--offset", type=_positive("offset"), required=True, help="initial |δ|/a")
@@ -441,7 +461,22 @@ def _cmd_collision_table(args):
     _print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
 
 
-COMMANDS = {"shear": _cmd_shear, "migrate": _cmd_migrate,
+def _cmd_suspension(args):
+    from .scenes.suspension import run_suspension
+
+    if args.out.exists() and not args.out.is_dir():
+        raise ValueError(f"--out {args.out} is a file: it must be a run folder")
+    _plan_steps(args, min(args.ca), args.strain, "--strain")
+    s = run_suspension(tuple(args.ca), args.xf, args.phi, args.n, args.strain, args.out,
+                       confinement=args.confinement, nsub=args.nsub, seed=args.seed,
+                       record=args.record, checkpoint_every=args.checkpoint_every,
+                       resume=args.resume, dt=args.dt, dt_factor=args.dt_factor,
+                       scheme=args.scheme, bending=args.bending, slit_tol=args.slit_tol,
+                       progress=_progress(args))
+    _print(json.dumps({k: v for k, v in s.items() if k != "species"}, indent=1))
+
+
+COMMANDS = {"shear": _cmd_shear, "migrate": _cmd_migrate, "suspension": _cmd_suspension,
             "migration-table": _cmd_migration_table, "collide": _cmd_collide,
             "collision-table": _cmd_collision_table}
 

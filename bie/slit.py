@@ -107,6 +107,8 @@ class SlitSettings:
         if alpha is None:
             # the local cutoff at about a quarter of the smaller period, not below 1.2a
             alpha = beta / max(1.2, min(0.25 * min(lx, lz), 2.0))
+            # and the images' reach within half the period in a small box
+            alpha = max(alpha, screening_width(tol, image=True) / (0.45 * min(lx, lz)))
         km = _kmax(alpha, tol)
         order = order or (8 if tol >= 1e-5 else 10 if tol >= 3e-7 else 12)
         dx = math.pi / km / 1.1

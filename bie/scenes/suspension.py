@@ -1,5 +1,4 @@
-"""Scene ``suspension`` (first part): the box, the species counts and the start of a
-capsule suspension in the periodic slit — the paper's "B" simulations.
+"""Scene ``suspension``: a capsule suspension in the periodic slit — the paper's "B" simulations.
 
 Bookkeeping.  N capsules of rest radius a = 1 between walls y = 0 and y = H =
 2/confinement, periodic in x and z with Lx = Lz = L; the volume fraction
@@ -16,21 +15,35 @@ least 2 + gap from every kept centre (minimum image in x and z); rest spheres,
 species assigned at random among the capsules.  A box too full to place N
 capsules so is refused (one line, with the φ_v reached).
 
-The time integration, outputs, checkpoints and statistics of the run are the
-next part (issue 13); :func:`suspension_scene` returns the scene that
-:class:`bie.solver.Solver` advances.
+Run (:func:`run_suspension`).  The scene is advanced by :class:`bie.solver.Solver`
+(automatic dt); every ``record`` strain units the centroid and Taylor D of every
+capsule are appended to ``series.csv`` (strain, capsule, species, x, y, z, D; x and z
+unwrapped), every ``checkpoint_every`` strain units (and at the end) the whole
+solver state goes atomically to ``checkpoint.npz``; ``resume=True`` continues from
+it and reproduces the uninterrupted run (the series rows written after the
+checkpoint are dropped first).  At every record the closest approach between
+capsules (nodes of different capsules, minimum image) and to the walls is
+measured; one below ``overlap_gap`` stops the run with a GeometryError naming
+the capsules and the strain.  No short-range repulsion is applied yet (issue 13).
+``summary.json`` at the end: N, box, φ_v, X_f, steps, dt, wall time, volume
+errors, closest approaches.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..capsule import Capsule
+from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..slit import PeriodicSlit
+from ..solver import DT_FACTOR, Progress, Solver, dt_policy
 from .base import Scene
+
+SERIES_HEADER = ["strain", "capsule", "species", "x", "y", "z", "D"]
 
 #: capsule volume (a = 1)
 VOLUME = 4.0 * math.pi / 3.0
@@ -129,3 +142,156 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
     caps = [Capsule.sphere(nsub, cas[s], tuple(c), bending) for s, c in zip(species, centres)]
     green = PeriodicSlit(box.length, box.height, box.length, tol=slit_tol)
     return Scene(caps, SimpleShear(), green, quadrature), box, species
+
+
+# ------------------------------------------------------------------------------ the run
+def closest_approach(xs, length):
+    """(gap, i, j): the smallest node distance between two different capsules (minimum
+    image in x and z), with the capsules; (inf, −1, −1) for one capsule."""
+    from scipy.spatial import cKDTree
+
+    if len(xs) < 2:
+        return math.inf, -1, -1
+    pts = np.concatenate(xs)
+    owner = np.repeat(np.arange(len(xs)), [len(x) for x in xs])
+    wrapped = pts.copy()
+    wrapped[:, [0, 2]] %= length
+    ymax = float(np.abs(pts[:, 1]).max()) * 4 + 10.0
+    tree = cKDTree(wrapped, boxsize=[length, ymax, length])
+    best, bi, bj = math.inf, -1, -1
+    for r in (0.25, 1.0, 4.0, math.inf):
+        d, k = tree.query(wrapped, k=min(len(pts), 64), distance_upper_bound=r)
+        other = (owner[np.minimum(k, len(pts) - 1)] != owner[:, None]) & np.isfinite(d)
+        if other.any():
+            dd = np.where(other, d, np.inf)
+            a = int(np.argmin(dd.min(axis=1)))
+            b = int(k[a, np.argmin(dd[a])])
+            return float(dd[a].min()), int(owner[a]), int(owner[b])
+    return best, bi, bj
+
+
+def _wall_gap(xs, height):
+    gaps = [min(float(x[:, 1].min()), height - float(x[:, 1].max())) for x in xs]
+    i = int(np.argmin(gaps))
+    return gaps[i], i
+
+
+def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
+                   confinement: float = 0.197, nsub: int = 2, seed: int = 1,
+                   record: float = 0.5, checkpoint_every: float = 10.0, resume: bool = False,
+                   dt: float | None = None, dt_factor: float = DT_FACTOR, scheme: str = "rk2",
+                   bending: float = 0.0, slit_tol: float = 1e-4, overlap_gap: float = 0.02,
+                   progress=None) -> dict:
+    """Run (or, with ``resume``, continue) a suspension to ``strain``; see the module."""
+    import json
+    import time
+
+    from margio.files import atomic_path, format_number, write_json
+
+    if not (np.isfinite(strain) and strain > 0):
+        raise ValueError(f"strain must be > 0, got {strain!r}")
+    if not (record > 0 and checkpoint_every > 0):
+        raise ValueError("record and checkpoint_every must be > 0")
+    out = Path(out_dir)
+    series, ckpt, summ = out / "series.csv", out / "checkpoint.npz", out / "summary.json"
+    if resume and not ckpt.exists():
+        raise ValueError(f"--resume: no checkpoint {ckpt}")
+    if not resume and out.exists() and any(out.iterdir()):
+        raise ValueError(f"{out} exists and is not empty: pass --resume to continue its run, "
+                         f"or choose another --out")
+    scene, box, species = suspension_scene(cas, xf, phi, n, confinement, nsub, seed,
+                                           bending=bending, slit_tol=slit_tol)
+    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
+    state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
+             "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
+    out.mkdir(parents=True, exist_ok=True)
+    if resume:
+        z = np.load(ckpt)
+        meta = json.loads(str(z["meta"]))
+        if meta["config"] != _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol):
+            raise ValueError(f"--resume: {ckpt} was written by another run configuration")
+        solver.state = z["state"].copy()
+        solver.volume_removed = z["volume_removed"].copy()
+        solver._area = z["area"].copy()
+        solver.t, solver.steps = float(meta["t"]), int(meta["steps"])
+        solver.last_dt, solver.wall_s = meta["last_dt"], float(meta["wall_s"])
+        state.update(meta["state"])
+        # drop the rows recorded after the checkpoint (the run is repeated from there)
+        rows = series.read_text().splitlines() if series.exists() else [",".join(SERIES_HEADER)]
+        keep = [rows[0]] + [r for r in rows[1:] if float(r.split(",")[0]) <= solver.t + 1e-9]
+        with atomic_path(series) as tmp:
+            tmp.write_text("\n".join(keep) + "\n")
+    else:
+        series.write_text(",".join(SERIES_HEADER) + "\n")
+    t_start = time.perf_counter()
+    fh = series.open("a")
+
+    def rec(s: Solver):
+        xs = s.positions()
+        gap, i, j = closest_approach(xs, box.length)
+        wall, k = _wall_gap(xs, box.height)
+        if gap < state["closest"]:
+            state.update(closest=gap, closest_pair=[i, j], closest_strain=s.t)
+        if wall < state["wall"]:
+            state.update(wall=wall, wall_capsule=k)
+        if gap < overlap_gap:
+            raise GeometryError(f"strain {s.t:.4g}: capsules {i} and {j} came within {gap:.3g} "
+                                f"(limit {overlap_gap:g}); use a finer mesh or a smaller "
+                                f"--dt-factor (no short-range repulsion is applied)")
+        if wall < overlap_gap:
+            raise GeometryError(f"strain {s.t:.4g}: capsule {k} came within {wall:.3g} of a wall "
+                                f"(limit {overlap_gap:g}); use a finer mesh or a smaller "
+                                f"--dt-factor")
+        for c, (cap, x) in enumerate(zip(s.capsules, xs)):
+            cen = cap.centroid(x)
+            fh.write(",".join(format_number(v) for v in
+                              (float(s.t), c, int(species[c]), *map(float, cen),
+                               float(cap.taylor(x)[0]))) + "\n")
+        fh.flush()
+
+    def checkpoint(s: Solver):
+        meta = {"t": s.t, "steps": s.steps, "last_dt": s.last_dt,
+                "wall_s": s.wall_s, "state": state,
+                "config": _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol)}
+        state["t_ckpt"] = s.t
+        with atomic_path(ckpt, suffix=".npz") as tmp:
+            with open(tmp, "wb") as f:
+                np.savez(f, state=s.state, volume_removed=s.volume_removed, area=s._area,
+                         meta=np.array(json.dumps(meta)))
+
+    try:
+        if not resume:
+            rec(solver)
+        # tasks continue the cadence of the interrupted run
+        for fn, every in ((rec, record), (checkpoint, checkpoint_every)):
+            solver.add_task(fn, every)
+            solver.tasks[-1].next = (math.floor(solver.t / every + 1e-9) + 1) * every
+        if progress is not None:
+            solver.add_task(Progress(progress, f"suspension N={n} phi={phi:g} xf={xf:g}", strain,
+                                     lambda s: f"closest {state['closest']:.3g} wall "
+                                               f"{state['wall']:.3g}"), record)
+        if solver.t < strain - 1e-12:
+            solver.evolve(strain)
+        checkpoint(solver)
+    finally:
+        fh.close()
+    summary = {
+        "scene": "suspension", "n": n, "ca": list(cas), "xf": xf, "phi": phi,
+        "phi_box": box.volume_fraction, "confinement": confinement,
+        "box": [box.length, box.height, box.length], "nsub": nsub, "seed": seed,
+        "species": species.tolist(), **solver.stats(),
+        "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
+        "closest_pair": state["closest_pair"],
+        "closest_strain": state["closest_strain"], "min_wall_gap": state["wall"],
+        "min_wall_gap_capsule": state["wall_capsule"], "repulsion": None,
+        "slit": repr(scene.green), "wall_s": solver.wall_s,
+        "session_wall_s": time.perf_counter() - t_start, "resumed": bool(resume),
+    }
+    write_json(summ, summary)
+    return summary
+
+
+def _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol):
+    return {"ca": [float(c) for c in cas], "xf": float(xf), "phi": float(phi), "n": int(n),
+            "confinement": float(confinement), "nsub": int(nsub), "seed": int(seed),
+            "bending": float(bending), "slit_tol": float(slit_tol)}

@@ -38,6 +38,14 @@ def _run(*args, cwd=None):
       "--out", "o.json"], "tolerance"),
     (["migrate", "--ca", "0.2", "--y0", "2", "--geometry", "slit", "--confinement", "1.2",
       "--out", "o.json"], "confinement"),
+    (["suspension", "--ca", "0.2", "0.5", "--xf", "0.25", "--phi", "0.12", "--n", "22",
+      "--strain", "1", "--out", "run"], "not a whole number"),
+    (["suspension", "--ca", "0.2", "0.5", "--xf", "0", "--phi", "0.12", "--n", "0",
+      "--strain", "1", "--out", "run"], "N ≥ 1"),
+    (["suspension", "--ca", "0.2", "0.5", "--xf", "0", "--phi", "0.45", "--n", "24",
+      "--strain", "1", "--out", "run"], "too large to place"),
+    (["suspension", "--ca", "0.2", "0.5", "--xf", "0", "--phi", "0.12", "--n", "2",
+      "--strain", "1", "--resume", "--out", "run"], "no checkpoint"),
     (["collision-table", "--pair", "xy", "--out", "o.csv", "r.json"], "invalid choice"),
     (["collision-table", "--pair", "sf", "--out", "o.csv", "missing.json"], "missing.json"),
 ])
@@ -49,6 +57,19 @@ def test_bad_arguments_one_line(args, word, tmp_path):
     assert len(lines) == 1 and word in lines[0], r.stderr
     assert "Traceback" not in r.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["bad.vtu"]       # nothing written
+
+
+def test_suspension_writes_its_run_folder(tmp_path):
+    r = _run("suspension", "--ca", "0.2", "0.5", "--xf", "0.5", "--phi", "0.05", "--n", "2",
+             "--nsub", "1", "--strain", "0.2", "--record", "0.1", "--out", "run", "--quiet",
+             cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["n"] == 2 and out["strain"] == pytest.approx(0.2) and out["closest_approach"] > 0
+    rows = (tmp_path / "run" / "series.csv").read_text().splitlines()
+    assert rows[0] == "strain,capsule,species,x,y,z,D" and len(rows) == 1 + 2 * 3
+    assert (tmp_path / "run" / "checkpoint.npz").exists()
+    assert (tmp_path / "run" / "summary.json").exists()
 
 
 def test_shear_writes_shape_and_summary(tmp_path):

@@ -97,3 +97,49 @@ def test_mixture_scene_has_both_species():
     # rest spheres carry no membrane force: the velocity is the undisturbed shear
     for x, ui in zip(xs, u):
         assert np.allclose(ui[:, 0], x[:, 1], atol=1e-12) and np.abs(ui[:, 1:]).max() <= 1e-12
+
+
+def _series(path):
+    import csv
+    with open(path) as fh:
+        return [[float(v) for v in r.values()] for r in csv.DictReader(fh)]
+
+
+def test_restart_reproduces_the_uninterrupted_run(tmp_path):
+    """Two capsules, nsub 1: 0 → 0.6 in one go against 0 → 0.3, kill, resume → 0.6 (1e-10)."""
+    kw = dict(cas=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=3, record=0.1,
+              checkpoint_every=0.3)
+    a = S.run_suspension(strain=0.6, out_dir=tmp_path / "a", **kw)
+    S.run_suspension(strain=0.3, out_dir=tmp_path / "b", **kw)
+    # what a killed run leaves: rows after its last checkpoint, which resume drops
+    with open(tmp_path / "b" / "series.csv", "a") as fh:
+        fh.write("0.35,0,0,9,9,9,0.5\n")
+    b = S.run_suspension(strain=0.6, out_dir=tmp_path / "b", resume=True, **kw)
+    sa, sb = _series(tmp_path / "a" / "series.csv"), _series(tmp_path / "b" / "series.csv")
+    assert len(sa) == len(sb) == 2 * 7
+    assert np.abs(np.array(sa) - np.array(sb)).max() <= 1e-10
+    assert a["steps"] == b["steps"] and b["resumed"]
+    za = np.load(tmp_path / "a" / "checkpoint.npz")
+    zb = np.load(tmp_path / "b" / "checkpoint.npz")
+    assert np.abs(za["state"] - zb["state"]).max() <= 1e-10
+    assert a["volume_error"] == pytest.approx(b["volume_error"], abs=1e-12)
+
+
+def test_run_refuses_to_overwrite_and_a_bad_resume(tmp_path):
+    kw = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1)
+    S.run_suspension(strain=0.1, out_dir=tmp_path / "r", **kw)
+    with pytest.raises(ValueError, match="not empty: pass --resume"):
+        S.run_suspension(strain=0.2, out_dir=tmp_path / "r", **kw)
+    with pytest.raises(ValueError, match="another run configuration"):
+        S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True,
+                         **{**kw, "seed": 2})
+    with pytest.raises(ValueError, match="no checkpoint"):
+        S.run_suspension(strain=0.2, out_dir=tmp_path / "none", resume=True, **kw)
+
+
+def test_closest_approach_uses_the_minimum_image():
+    a = np.array([[0.1, 5.0, 1.0], [0.3, 5.0, 1.0]])
+    b = np.array([[9.0, 5.0, 1.0]])          # 1.1 from a[0] across x = 10
+    gap, i, j = S.closest_approach([a, b], 10.0)
+    assert gap == pytest.approx(1.1) and {i, j} == {0, 1}
+    assert S.closest_approach([a], 10.0)[0] == math.inf
