@@ -207,3 +207,79 @@ def bin_centres(H, n_bins):
 def delta_dhat(d_mix, err_mix, d_pure, err_pure):
     """Delta d-hat = d-hat(mixture) - d-hat(pure), errors in quadrature."""
     return d_mix - d_pure, float(np.hypot(err_mix, err_pure))
+
+
+def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None):
+    """d-hat and n-hat of recorded trajectories (e.g. a BI suspension's series.csv).
+
+    Parameters
+    ----------
+    strain : (T,) recorded strains, equally spaced
+    y : (T, N) centre heights of the N particles at each record
+    species : (N,) species index of each particle (0, 1, ...)
+    H : slit width (units of a)
+    n_bins : bins of the accessible region for n-hat
+    burn_in : strain to discard (default: MSER-5 on the d-hat series of all species)
+
+    Returns
+    -------
+    dict with ``dhat_t`` (T, S), and over the stationary window: ``dhat``,
+    ``dhat_err`` (batch means of >= 10 tau_int where the run allows),
+    ``nhat``, ``nhat_err`` (S, n_bins), ``tau`` (strain), ``burn_strain``,
+    ``n_batches`` and ``error_reliable`` (the window holds >= 40 tau_int), the
+    same rules as the HMC sampler's.
+    """
+    t = _finite("strain", strain)
+    y = _finite("y", y)
+    sp = np.asarray(species, dtype=int)
+    if y.ndim != 2 or y.shape[0] != t.size or y.shape[1] != sp.size:
+        raise ValueError(f"trajectory shapes disagree: strain {t.shape}, y {y.shape}, "
+                         f"species {sp.shape}")
+    if t.size < 8 or np.any(np.diff(t) <= 0):
+        raise ValueError("need at least 8 records at increasing strain")
+    every = float(np.mean(np.diff(t)))
+    kinds = np.unique(sp)
+    counts = np.array([(sp == k).sum() for k in kinds], dtype=float)
+    dsum = np.stack([np.abs(y[:, sp == k] - H / 2).sum(axis=1) for k in kinds], axis=1)
+    dhat_t = dhat_from_dsum(dsum, counts, H)
+    d = mser(dhat_t) if burn_in is None else int(round(burn_in / every))
+    window = dhat_t[d:]
+    if window.shape[0] < 8:
+        raise ValueError("stationary window too short: run longer")
+    tau = tau_int(window)
+    nb, reliable = n_batches_for(window.shape[0], tau)
+    dh, dh_err = batch_means(window, nb)
+    edges = np.linspace(*accessible(H), n_bins + 1)
+    per = window.shape[0] // nb
+    hist = np.stack([np.stack([np.histogram(y[d + b * per:d + (b + 1) * per, sp == k], edges)[0]
+                               for k in kinds]) for b in range(nb)])
+    nh, nh_err = batch_means(nhat_from_counts(hist, H), nb)
+    return dict(species=kinds.tolist(), dhat_t=dhat_t, dhat=dh, dhat_err=dh_err, nhat=nh,
+                nhat_err=nh_err, tau=tau * every, burn_strain=float(t[d] - t[0]),
+                n_batches=nb, error_reliable=bool(reliable))
+
+
+SERIES_COLUMNS = ("strain", "capsule", "species", "x", "y", "z", "D")
+
+
+def read_series(path):
+    """(strain (T,), y (T, N), species (N,)) from a suspension's ``series.csv``.
+
+    Columns strain,capsule,species,x,y,z,D (``python -m bie suspension``), one row
+    per capsule per record; every record must list every capsule once.
+    """
+    import csv
+
+    with open(path) as fh:
+        r = csv.reader(fh)
+        header = tuple(next(r))
+        if header != SERIES_COLUMNS:
+            raise ValueError(f"{path}: columns {header}, expected {SERIES_COLUMNS}")
+        a = np.array([[float(v) for v in row] for row in r])
+    if a.size == 0:
+        raise ValueError(f"{path}: no records")
+    n = int(a[:, 1].max()) + 1
+    if a.shape[0] % n or np.any(a[:, 1].reshape(-1, n) != np.arange(n)):
+        raise ValueError(f"{path}: records do not list capsules 0..{n - 1} once each")
+    rec = a.reshape(-1, n, a.shape[1])
+    return rec[:, 0, 0], rec[:, :, 4], rec[0, :, 2].astype(int)
