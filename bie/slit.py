@@ -388,7 +388,8 @@ class PeriodicSlit(Green):
 
         xs = np.ascontiguousarray(np.concatenate([s[0] for s in surfaces]), dtype=float)
         fn = np.ascontiguousarray(np.concatenate([s[2] for s in surfaces]), dtype=float)
-        self.check_inside(xs, "a capsule node")
+        for i, s in enumerate(surfaces):
+            self.check_inside(s[0], f"capsule {i}: a node")
         sizes = [s[0].shape[0] for s in surfaces]
         offs = np.concatenate([[0], np.cumsum(sizes)])
         cells = self._cell_list(xs)

@@ -312,6 +312,18 @@ def test_sphere_on_the_midplane_follows_faxen():
     assert abs(extrapolated / faxen - 1) <= 5e-3
 
 
+def test_a_capsule_through_a_wall_is_named():
+    from bie import mesh
+    from bie.quadrature import SingleLayer
+
+    g = PeriodicSlit(LX, H, LZ, tol=1e-3)
+    ok = mesh.icosphere(1, center=(2.0, 2.5, 2.0))
+    bad = mesh.icosphere(1, center=(4.0, 0.9, 4.0))
+    surfaces = [(m.x, m.faces, np.zeros_like(m.x), np.zeros_like(m.x)) for m in (ok, bad)]
+    with pytest.raises(GeometryError, match="capsule 1: a node at y = -0.1 is outside the slit"):
+        g.induced(SingleLayer(g), surfaces, 1.0)
+
+
 def test_surface_paths_agree():
     """SingleLayer(slit) (fixed-rule regular part) and the scene sum (nodal rule)
     agree to the O(h²) of their quadratures (≤ 2e-3 of the velocity)."""
