@@ -153,6 +153,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="strain between checkpoints (default 10)")
     su.add_argument("--resume", action="store_true", help="continue the run in --out")
     su.add_argument("--slit-tol", type=_positive("slit-tol"), default=1e-4)
+    su.add_argument("--repulsion", type=_nonneg("repulsion"), nargs=2, default=[0.1, 1.0],
+                    metavar=("GAP", "STRENGTH"),
+                    help="range (a) and strength ε of the short-range repulsion between "
+                         "capsules and with the walls (default 0.1 1; strength 0: off)")
     su.add_argument("--out", type=Path, required=True,
                     help="run folder: series.csv, checkpoint.npz, summary.json")
     _add_common(su)
@@ -472,6 +476,7 @@ def _cmd_suspension(args):
                        record=args.record, checkpoint_every=args.checkpoint_every,
                        resume=args.resume, dt=args.dt, dt_factor=args.dt_factor,
                        scheme=args.scheme, bending=args.bending, slit_tol=args.slit_tol,
+                       repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
                        progress=_progress(args))
     _print(json.dumps({k: v for k, v in s.items() if k != "species"}, indent=1))
 

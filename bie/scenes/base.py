@@ -36,7 +36,8 @@ class Scene:
     """Capsules in the flow ``flow`` with the Green's function ``green``."""
 
     def __init__(self, capsules: list[Capsule], flow, green: Green | None = None,
-                 quadrature: QuadratureOptions | None = None, far_gap: float = FAR_GAP):
+                 quadrature: QuadratureOptions | None = None, far_gap: float = FAR_GAP,
+                 repulsion=None):
         if not capsules:
             raise ValueError("a scene needs at least one capsule")
         self.capsules = list(capsules)
@@ -46,6 +47,9 @@ class Scene:
         self.far_gap = float(far_gap)
         self.far_evaluations = 0
         self.near_evaluations = 0
+        #: optional :class:`bie.repulsion.Repulsion` added to the membrane forces
+        self.repulsion = repulsion
+        self.repulsion_events = 0
 
     def _interaction(self, xi, faces_i, xj, faces_j, fn_j, tr_j) -> np.ndarray:
         """Velocity at the nodes xi (of the surface faces_i) due to the surface (xj, faces_j)."""
@@ -59,9 +63,19 @@ class Scene:
         fn, _ = capsule.membrane.forces(x)
         return fn, fn / node_areas(x, capsule.faces)[:, None]
 
+    def _all_forces(self, xs):
+        """(nodal forces, tractions) of every capsule, repulsion included."""
+        fns = [c.membrane.forces(x)[0] for c, x in zip(self.capsules, xs)]
+        if self.repulsion is not None:
+            extra, events = self.repulsion.forces(xs, [1.0 / c.ca for c in self.capsules])
+            self.repulsion_events += events
+            fns = [f + e for f, e in zip(fns, extra)]
+        return [(fn, fn / node_areas(x, c.faces)[:, None])
+                for fn, c, x in zip(fns, self.capsules, xs)]
+
     def velocities(self, xs: list[np.ndarray]) -> list[np.ndarray]:
         """Membrane velocity of every capsule at the positions ``xs``."""
-        surfaces = [(x, c.faces, *self._forces(c, x)) for c, x in zip(self.capsules, xs)]
+        surfaces = [(x, c.faces, *f) for c, x, f in zip(self.capsules, xs, self._all_forces(xs))]
         induced, near, far = self.green.induced(self.single_layer, surfaces, self.far_gap)
         self.near_evaluations += near
         self.far_evaluations += far
@@ -72,8 +86,8 @@ class SymmetricPair(Scene):
     """Two identical capsules, point-symmetric about ``center``; only capsule 1 is solved."""
 
     def __init__(self, capsule: Capsule, flow, quadrature: QuadratureOptions | None = None,
-                 far_gap: float = FAR_GAP, center=(0.0, 0.0, 0.0)):
-        super().__init__([capsule], flow, free_space(), quadrature, far_gap)
+                 far_gap: float = FAR_GAP, center=(0.0, 0.0, 0.0), repulsion=None):
+        super().__init__([capsule], flow, free_space(), quadrature, far_gap, repulsion)
         self.center = np.asarray(center, dtype=float)
 
     def partner(self, x: np.ndarray) -> np.ndarray:
@@ -83,6 +97,13 @@ class SymmetricPair(Scene):
         (x,) = xs
         c = self.capsules[0]
         fn, tr = self._forces(c, x)
+        if self.repulsion is not None:
+            # the partner's nodes repel capsule 1's (and by symmetry the reverse)
+            (extra, _), events = self.repulsion.forces([x, self.partner(x)],
+                                                        [1.0 / c.ca] * 2)
+            self.repulsion_events += events
+            fn = fn + extra
+            tr = fn / node_areas(x, c.faces)[:, None]
         u = self.flow.velocity(x) + self.single_layer.velocity(x, c.faces, tr)
         # the partner's surface is the reflection; reflection keeps the orientation
         # of a closed surface's triangles outward only after reversing them

@@ -21,6 +21,8 @@ capsule inside the other (winding number, Van Oosterom & Strackee 1983) is a
 """
 from __future__ import annotations
 
+import dataclasses
+
 import time
 
 import numpy as np
@@ -80,7 +82,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                 dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                 quadrature: QuadratureOptions | None = None, every: float = 0.1,
                 max_strain: float | None = None, snapshots=None, progress=None,
-                bending: float = 0.0) -> dict:
+                bending: float = 0.0, repulsion=None) -> dict:
     """Collide capsules of Ca ``ca1`` (upper, moving +x) and ``ca2`` at offset δ = ``offset``.
 
     ``shapes``: steady unbounded shapes (VTU) of the two capsules, or None
@@ -112,7 +114,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         raise ValueError("symmetric solution needs the same Ca and shape for both capsules")
     flow = SimpleShear()
     if symmetric:
-        scene = SymmetricPair(cap1, flow, quadrature, far_gap)
+        scene = SymmetricPair(cap1, flow, quadrature, far_gap, repulsion=repulsion)
         cap2 = _reflected(cap1, (0.0, 0.0, 0.0))
     else:
         if same:
@@ -120,7 +122,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         else:
             cap2 = (Capsule.from_shape(shapes[1], ca2, c2, bending, nsub) if shapes[1] is not None
                     else Capsule.sphere(nsub, ca2, c2, bending))
-        scene = Scene([cap1, cap2], flow, quadrature=quadrature, far_gap=far_gap)
+        scene = Scene([cap1, cap2], flow, quadrature=quadrature, far_gap=far_gap,
+                      repulsion=repulsion)
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
     if max_strain is None:
         max_strain = 4.0 * (x0 + x_end) / offset + 20.0   # relative speed ≈ δ
@@ -187,6 +190,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         "x_end": x_end,
         "symmetric": bool(symmetric),
         "far_gap": far_gap,
+        "repulsion": None if repulsion is None else dataclasses.asdict(repulsion),
+        "repulsion_events": scene.repulsion_events,
         "far_evaluations": scene.far_evaluations,
         "near_evaluations": scene.near_evaluations,
         **solver.stats(),

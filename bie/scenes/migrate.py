@@ -84,7 +84,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
                 window: float = 2.0, tol: float = 0.01, max_strain: float = 30.0,
                 every: float = 0.1, progress=None, bending: float = 0.0,
                 geometry: str = "wall", confinement: float = 0.197, box: float | None = None,
-                slit_tol: float = 1e-4) -> dict:
+                slit_tol: float = 1e-4, repulsion=None) -> dict:
     """Migration velocity of a capsule of capillary number ``ca`` started at height ``y0``.
 
     ``shape``: steady unbounded shape (VTU from the shear scene); default a
@@ -109,7 +109,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
     if cap.x[:, 1].min() < MIN_WALL_GAP or cap.x[:, 1].max() > height - MIN_WALL_GAP:
         raise ValueError(f"y0 = {y0}: the starting shape reaches within {MIN_WALL_GAP} of "
                          f"a wall; start farther from it")
-    scene = Scene([cap], SimpleShear(), green, quadrature)
+    scene = Scene([cap], SimpleShear(), green, quadrature, repulsion=repulsion)
     shift = [0.0]
 
     def hold_height(xs):
@@ -171,6 +171,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         **solver.stats(),
         "held_shift": float(shift[0]),
         "min_wall_gap": float(np.min(hist["min_gap"])),
+        "repulsion_events": scene.repulsion_events,
         "min_quality": float(element_quality(cap.x, cap.faces).min()),
         "wall_s": time.perf_counter() - t_start,
         "history": hist,

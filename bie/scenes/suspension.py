@@ -24,7 +24,9 @@ it and reproduces the uninterrupted run (the series rows written after the
 checkpoint are dropped first).  At every record the closest approach between
 capsules (nodes of different capsules, minimum image) and to the walls is
 measured; one below ``overlap_gap`` stops the run with a GeometryError naming
-the capsules and the strain.  No short-range repulsion is applied yet (issue 13).
+the capsules and the strain.  A short-range repulsion (:mod:`bie.repulsion`,
+default range 0.1a, strength 1) acts between capsules and with both walls; the
+number of node pairs and wall contacts in its range is summed in the summary.
 ``summary.json`` at the end: N, box, φ_v, X_f, steps, dt, wall time, volume
 errors, closest approaches.
 """
@@ -128,11 +130,13 @@ def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
 def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
                      confinement: float = 0.197, nsub: int = 2, seed: int = 1,
                      gap: float = 0.1, bending: float = 0.0, slit_tol: float = 1e-4,
-                     quadrature=None):
+                     quadrature=None, repulsion: tuple[float, float] | None = None):
     """The suspension at its start: (scene, box, species) with species 0 stiff, 1 floppy.
 
     ``cas`` = (Ca_s, Ca_f).  Walls y = 0 at rest and y = H moving at γ̇H, so the
-    undisturbed flow is u∞ = y x̂ (:class:`bie.flows.SimpleShear`).
+    undisturbed flow is u∞ = y x̂ (:class:`bie.flows.SimpleShear`).  ``repulsion``:
+    (range d0, strength ε) of :class:`bie.repulsion.Repulsion` between capsules and
+    with both walls, or None.
     """
     box = suspension_box(n, phi, confinement)
     ns, nf = species_counts(n, xf)
@@ -141,7 +145,12 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
     np.random.default_rng(seed + 1).shuffle(species)
     caps = [Capsule.sphere(nsub, cas[s], tuple(c), bending) for s, c in zip(species, centres)]
     green = PeriodicSlit(box.length, box.height, box.length, tol=slit_tol)
-    return Scene(caps, SimpleShear(), green, quadrature), box, species
+    rep = None
+    if repulsion is not None:
+        from ..repulsion import Repulsion
+
+        rep = Repulsion(repulsion[0], repulsion[1], walls=(0.0, box.height), period=box.length)
+    return Scene(caps, SimpleShear(), green, quadrature, repulsion=rep), box, species
 
 
 # ------------------------------------------------------------------------------ the run
@@ -181,7 +190,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
                    record: float = 0.5, checkpoint_every: float = 10.0, resume: bool = False,
                    dt: float | None = None, dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                    bending: float = 0.0, slit_tol: float = 1e-4, overlap_gap: float = 0.02,
-                   progress=None) -> dict:
+                   repulsion: tuple[float, float] | None = (0.1, 1.0), progress=None) -> dict:
     """Run (or, with ``resume``, continue) a suspension to ``strain``; see the module."""
     import json
     import time
@@ -200,7 +209,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         raise ValueError(f"{out} exists and is not empty: pass --resume to continue its run, "
                          f"or choose another --out")
     scene, box, species = suspension_scene(cas, xf, phi, n, confinement, nsub, seed,
-                                           bending=bending, slit_tol=slit_tol)
+                                           bending=bending, slit_tol=slit_tol,
+                                           repulsion=repulsion)
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
     state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
              "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
@@ -208,7 +218,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     if resume:
         z = np.load(ckpt)
         meta = json.loads(str(z["meta"]))
-        if meta["config"] != _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol):
+        if meta["config"] != _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol,
+                                     repulsion):
             raise ValueError(f"--resume: {ckpt} was written by another run configuration")
         solver.state = z["state"].copy()
         solver.volume_removed = z["volume_removed"].copy()
@@ -252,7 +263,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     def checkpoint(s: Solver):
         meta = {"t": s.t, "steps": s.steps, "last_dt": s.last_dt,
                 "wall_s": s.wall_s, "state": state,
-                "config": _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol)}
+                "config": _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol,
+                                  repulsion)}
         state["t_ckpt"] = s.t
         with atomic_path(ckpt, suffix=".npz") as tmp:
             with open(tmp, "wb") as f:
@@ -283,7 +295,10 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
         "closest_pair": state["closest_pair"],
         "closest_strain": state["closest_strain"], "min_wall_gap": state["wall"],
-        "min_wall_gap_capsule": state["wall_capsule"], "repulsion": None,
+        "min_wall_gap_capsule": state["wall_capsule"],
+        "repulsion": None if repulsion is None else {"gap": repulsion[0],
+                                                     "strength": repulsion[1]},
+        "repulsion_events": scene.repulsion_events,
         "slit": repr(scene.green), "wall_s": solver.wall_s,
         "session_wall_s": time.perf_counter() - t_start, "resumed": bool(resume),
     }
@@ -291,7 +306,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     return summary
 
 
-def _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol):
+def _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion):
     return {"ca": [float(c) for c in cas], "xf": float(xf), "phi": float(phi), "n": int(n),
             "confinement": float(confinement), "nsub": int(nsub), "seed": int(seed),
-            "bending": float(bending), "slit_tol": float(slit_tol)}
+            "bending": float(bending), "slit_tol": float(slit_tol),
+            "repulsion": None if repulsion is None else [float(v) for v in repulsion]}

@@ -1,0 +1,111 @@
+"""Short-range repulsion between membranes and between a membrane and a wall.
+
+Boundary-integral suspension codes keep nearly touching membranes apart with a
+short-range pairwise force that vanishes beyond a small gap (e.g. Kumar &
+Graham 2012; Zhao, Isfahani, Olson & Freund 2010).  Here it is the exact
+gradient of a node-pair energy, so it conserves momentum and does no work on
+rigid motions:
+
+    E_ij = (K d0 / 3) (1 − d_ij/d0)³,   d_ij < d0,
+    F_i  = −∂E/∂x_i = K (1 − d_ij/d0)² (x_i − x_j)/d_ij,
+
+for nodes i, j of *different* capsules (minimum image in x and z when a
+period is given), and the same law with d the node's distance to a wall and
+the force along the wall normal.  K = ε G Ā: ε dimensionless (``strength``),
+G = 1/Ca the membrane's shear modulus (the mean of the two capsules' for a
+pair), Ā = 4π/N_nodes the rest area per node, so the force per node area is
+ε G (1 − d/d0)² — a membrane tension's worth at contact.  ``gap`` = d0 is
+the range (default 0.1 a); beyond it nothing acts.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class Repulsion:
+    """Node-pair and node-wall repulsion of range ``gap`` and strength ``strength`` (ε)."""
+
+    gap: float = 0.1
+    strength: float = 1.0
+    walls: tuple = ()                 # wall heights y (fluid between them)
+    period: float | None = None       # Lx = Lz for the minimum image, None: free space
+
+    def __post_init__(self):
+        if not (self.gap > 0 and np.isfinite(self.gap)):
+            raise ValueError(f"repulsion gap must be > 0, got {self.gap!r}")
+        if not (self.strength >= 0 and np.isfinite(self.strength)):
+            raise ValueError(f"repulsion strength must be ≥ 0, got {self.strength!r}")
+
+    def forces(self, xs, moduli):
+        """Nodal forces (list like ``xs``) and the number of node pairs/walls in range.
+
+        ``moduli``: the shear modulus G = 1/Ca of each capsule.
+        """
+        from scipy.spatial import cKDTree
+
+        out = [np.zeros_like(x) for x in xs]
+        if self.strength == 0 or not xs:
+            return out, 0
+        k = [self.strength * g * 4.0 * math.pi / x.shape[0] for g, x in zip(moduli, xs)]
+        d0 = self.gap
+        events = 0
+        if len(xs) > 1:
+            pts = np.concatenate(xs)
+            owner = np.repeat(np.arange(len(xs)), [x.shape[0] for x in xs])
+            start = np.concatenate([[0], np.cumsum([x.shape[0] for x in xs])])
+            if self.period is not None:
+                L = float(self.period)
+                w = pts.copy()
+                w[:, [0, 2]] %= L
+                ymax = float(np.abs(pts[:, 1]).max()) * 4 + 10.0
+                tree = cKDTree(w, boxsize=[L, ymax, L])
+            else:
+                tree = cKDTree(pts)
+            pairs = tree.query_pairs(d0, output_type="ndarray")
+            if pairs.size:
+                pairs = pairs[owner[pairs[:, 0]] != owner[pairs[:, 1]]]
+            if pairs.size:
+                i, j = pairs[:, 0], pairs[:, 1]
+                r = pts[i] - pts[j]
+                if self.period is not None:
+                    r[:, [0, 2]] -= L * np.round(r[:, [0, 2]] / L)
+                d = np.linalg.norm(r, axis=1)
+                kk = 0.5 * (np.array(k)[owner[i]] + np.array(k)[owner[j]])
+                f = (kk * (1.0 - d / d0) ** 2 / d)[:, None] * r
+                flat = np.zeros_like(pts)
+                np.add.at(flat, i, f)
+                np.add.at(flat, j, -f)
+                for c in range(len(xs)):
+                    out[c] += flat[start[c]:start[c + 1]]
+                events += int(pairs.shape[0])
+        for c, x in enumerate(xs):
+            for wall in self.walls:
+                d = np.abs(x[:, 1] - wall)
+                near = d < d0
+                if near.any():
+                    sign = np.sign(x[near, 1] - wall)
+                    out[c][near, 1] += sign * k[c] * (1.0 - d[near] / d0) ** 2
+                    events += int(near.sum())
+        return out, events
+
+    def energy(self, xs, moduli) -> float:
+        """The repulsion energy (for the tests: the forces are its exact gradient)."""
+        k = [self.strength * g * 4.0 * math.pi / x.shape[0] for g, x in zip(moduli, xs)]
+        d0, e = self.gap, 0.0
+        for a in range(len(xs)):
+            for b in range(a + 1, len(xs)):
+                r = xs[a][:, None, :] - xs[b][None, :, :]
+                if self.period is not None:
+                    r[..., [0, 2]] -= self.period * np.round(r[..., [0, 2]] / self.period)
+                d = np.linalg.norm(r, axis=-1)
+                m = d < d0
+                e += 0.5 * (k[a] + k[b]) * d0 / 3.0 * ((1.0 - d[m] / d0) ** 3).sum()
+            for wall in self.walls:
+                d = np.abs(xs[a][:, 1] - wall)
+                m = d < d0
+                e += k[a] * d0 / 3.0 * ((1.0 - d[m] / d0) ** 3).sum()
+        return float(e)
