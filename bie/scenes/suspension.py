@@ -247,8 +247,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             state.update(wall=wall, wall_capsule=k)
         if gap < overlap_gap:
             raise GeometryError(f"strain {s.t:.4g}: capsules {i} and {j} came within {gap:.3g} "
-                                f"(limit {overlap_gap:g}); use a finer mesh or a smaller "
-                                f"--dt-factor (no short-range repulsion is applied)")
+                                f"(limit {overlap_gap:g}); use a finer mesh, a smaller "
+                                f"--dt-factor or a stronger --repulsion")
         if wall < overlap_gap:
             raise GeometryError(f"strain {s.t:.4g}: capsule {k} came within {wall:.3g} of a wall "
                                 f"(limit {overlap_gap:g}); use a finer mesh or a smaller "

@@ -143,3 +143,14 @@ def test_closest_approach_uses_the_minimum_image():
     gap, i, j = S.closest_approach([a, b], 10.0)
     assert gap == pytest.approx(1.1) and {i, j} == {0, 1}
     assert S.closest_approach([a], 10.0)[0] == math.inf
+
+
+def test_close_approach_stops_the_run_naming_the_capsules(tmp_path):
+    """Capsules nearer than overlap_gap (here set above the start's 2.1 centre spacing) stop
+    the run with one line naming them; the series written so far is kept."""
+    from bie.errors import GeometryError
+
+    with pytest.raises(GeometryError, match=r"strain 0: capsules \d+ and \d+ came within"):
+        S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.2, tmp_path / "r", nsub=1, seed=3,
+                         overlap_gap=5.0)
+    assert (tmp_path / "r" / "series.csv").read_text().startswith("strain,capsule")
