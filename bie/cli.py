@@ -152,6 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
     su.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=10.0,
                     help="strain between checkpoints (default 10)")
     su.add_argument("--resume", action="store_true", help="continue the run in --out")
+    su.add_argument("--snapshots", type=_positive("snapshots"), default=None, metavar="STRAIN",
+                    help="ParaView snapshots of all surfaces every STRAIN (DIR/snapshots.pvd)")
     su.add_argument("--slit-tol", type=_positive("slit-tol"), default=1e-4)
     su.add_argument("--repulsion", type=_nonneg("repulsion"), nargs=2, default=[0.1, 1.0],
                     metavar=("GAP", "STRENGTH"),
@@ -477,7 +479,7 @@ def _cmd_suspension(args):
                        resume=args.resume, dt=args.dt, dt_factor=args.dt_factor,
                        scheme=args.scheme, bending=args.bending, slit_tol=args.slit_tol,
                        repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
-                       progress=_progress(args))
+                       snapshot_every=args.snapshots, progress=_progress(args))
     _print(json.dumps({k: v for k, v in s.items() if k != "species"}, indent=1))
 
 

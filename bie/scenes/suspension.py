@@ -190,8 +190,14 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
                    record: float = 0.5, checkpoint_every: float = 10.0, resume: bool = False,
                    dt: float | None = None, dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                    bending: float = 0.0, slit_tol: float = 1e-4, overlap_gap: float = 0.02,
-                   repulsion: tuple[float, float] | None = (0.1, 1.0), progress=None) -> dict:
-    """Run (or, with ``resume``, continue) a suspension to ``strain``; see the module."""
+                   repulsion: tuple[float, float] | None = (0.1, 1.0),
+                   snapshot_every: float | None = None, progress=None) -> dict:
+    """Run (or, with ``resume``, continue) a suspension to ``strain``; see the module.
+
+    ``snapshot_every``: strain between ParaView snapshots of all surfaces
+    (``DIR/snapshots.pvd`` + one VTU each, point data ``capsule`` and ``species``);
+    a resumed run keeps the snapshots up to its checkpoint and continues the series.
+    """
     import json
     import time
 
@@ -201,6 +207,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         raise ValueError(f"strain must be > 0, got {strain!r}")
     if not (record > 0 and checkpoint_every > 0):
         raise ValueError("record and checkpoint_every must be > 0")
+    if snapshot_every is not None and not snapshot_every > 0:
+        raise ValueError(f"snapshot_every must be > 0, got {snapshot_every!r}")
     out = Path(out_dir)
     series, ckpt, summ = out / "series.csv", out / "checkpoint.npz", out / "summary.json"
     if resume and not ckpt.exists():
@@ -271,9 +279,23 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
                 np.savez(f, state=s.state, volume_removed=s.volume_removed, area=s._area,
                          meta=np.array(json.dumps(meta)))
 
+    writer = None
+    if snapshot_every is not None:
+        writer = _snapshots(out / "snapshots.pvd", scene.capsules, species, solver.t if resume
+                            else None)
+
+        def snap(s: Solver):
+            writer.write(s.t, np.concatenate(s.positions()), writer.point_data)
+
     try:
         if not resume:
             rec(solver)
+            if writer is not None:
+                snap(solver)
+        if writer is not None:
+            solver.add_task(snap, snapshot_every)
+            solver.tasks[-1].next = (math.floor(solver.t / snapshot_every + 1e-9) + 1) * \
+                snapshot_every
         # tasks continue the cadence of the interrupted run
         for fn, every in ((rec, record), (checkpoint, checkpoint_every)):
             solver.add_task(fn, every)
@@ -304,6 +326,26 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     }
     write_json(summ, summary)
     return summary
+
+
+def _snapshots(path, capsules, species, resume_t):
+    """A SeriesWriter of all surfaces; on resume, the existing entries up to ``resume_t``."""
+    import xml.etree.ElementTree as ET
+
+    from ..mesh import Mesh, SeriesWriter
+
+    offs = np.cumsum([0] + [c.x.shape[0] for c in capsules])
+    both = Mesh(np.concatenate([c.x for c in capsules]),
+                np.concatenate([c.faces + o for c, o in zip(capsules, offs)]))
+    writer = SeriesWriter(path, both)
+    writer.point_data = {
+        "capsule": np.repeat(np.arange(len(capsules)), np.diff(offs)).astype(float),
+        "species": np.repeat(np.asarray(species, float), np.diff(offs))}
+    if resume_t is not None and path.exists():
+        writer.entries = [(float(e.get("timestep")), e.get("file"))
+                          for e in ET.parse(path).iter("DataSet")
+                          if float(e.get("timestep")) <= resume_t + 1e-9]
+    return writer
 
 
 def _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion):

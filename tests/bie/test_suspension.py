@@ -108,7 +108,7 @@ def _series(path):
 def test_restart_reproduces_the_uninterrupted_run(tmp_path):
     """Two capsules, nsub 1: 0 → 0.6 in one go against 0 → 0.3, kill, resume → 0.6 (1e-10)."""
     kw = dict(cas=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=3, record=0.1,
-              checkpoint_every=0.3)
+              checkpoint_every=0.3, snapshot_every=0.2)
     a = S.run_suspension(strain=0.6, out_dir=tmp_path / "a", **kw)
     S.run_suspension(strain=0.3, out_dir=tmp_path / "b", **kw)
     # what a killed run leaves: rows after its last checkpoint, which resume drops
@@ -123,6 +123,22 @@ def test_restart_reproduces_the_uninterrupted_run(tmp_path):
     zb = np.load(tmp_path / "b" / "checkpoint.npz")
     assert np.abs(za["state"] - zb["state"]).max() <= 1e-10
     assert a["volume_error"] == pytest.approx(b["volume_error"], abs=1e-12)
+    # the ParaView series continues across the restart: the same times, readable frames
+    import xml.etree.ElementTree as ET
+
+    import meshio
+
+    def frames(run):
+        return [(float(e.get("timestep")), e.get("file"))
+                for e in ET.parse(tmp_path / run / "snapshots.pvd").iter("DataSet")]
+
+    fa, fb = frames("a"), frames("b")
+    assert [t for t, _ in fa] == [t for t, _ in fb] == pytest.approx([0.0, 0.2, 0.4, 0.6])
+    last = meshio.read(tmp_path / "b" / fb[-1][1])
+    assert last.points.shape[0] == 2 * 42
+    assert sorted(set(last.point_data["species"].tolist())) == [0.0, 1.0]
+    za_last = meshio.read(tmp_path / "a" / fa[-1][1]).points
+    assert np.abs(za_last - last.points).max() <= 1e-10
 
 
 def test_run_refuses_to_overwrite_and_a_bad_resume(tmp_path):
