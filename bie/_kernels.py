@@ -105,8 +105,12 @@ def blake_apply_pairs(wall, x0, xs, f, out):
 
 
 @jit_parallel
-def stokeslet_point_forces(targets, xs, fw, out):
-    """out[t] = Σ_s S(targets[t] − xs[s])·fw[s] (point forces, no quadrature)."""
+def stokeslet_point_forces(targets, tsource, xs, fw, out):
+    """out[t] = Σ_{s ≠ tsource[t]} S(targets[t] − xs[s])·fw[s] (point forces, no quadrature).
+
+    ``tsource[t]``: the source that is the target itself (its singular term is
+    left out), or −1.
+    """
     for t in numba.prange(targets.shape[0]):
         ax = 0.0
         ay = 0.0
@@ -114,9 +118,32 @@ def stokeslet_point_forces(targets, xs, fw, out):
         x = targets[t, 0]
         y = targets[t, 1]
         z = targets[t, 2]
+        me = tsource[t]
         for s in range(xs.shape[0]):
+            if s == me:
+                continue
             ux, uy, uz = stokeslet_dot(x - xs[s, 0], y - xs[s, 1], z - xs[s, 2],
                                        fw[s, 0], fw[s, 1], fw[s, 2])
+            ax += ux
+            ay += uy
+            az += uz
+        out[t, 0] = ax
+        out[t, 1] = ay
+        out[t, 2] = az
+
+
+@jit_parallel
+def blake_image_point_forces(wall, targets, xs, fw, out):
+    """out[t] = Σ_s (G_Blake − S)(targets[t], xs[s])·fw[s]: the image part alone, regular
+    at coincident points (the nodal-rule counterpart of ``blake_image_layer``)."""
+    for t in numba.prange(targets.shape[0]):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        for s in range(xs.shape[0]):
+            ux, uy, uz = blake_image_dot(targets[t, 0], targets[t, 1], targets[t, 2],
+                                         xs[s, 0], xs[s, 1], xs[s, 2],
+                                         fw[s, 0], fw[s, 1], fw[s, 2], wall)
             ax += ux
             ay += uy
             az += uz

@@ -14,8 +14,6 @@ import numba
 import numpy as np
 
 from ._kernels import jit, jit_inline, jit_parallel
-from ._kernels import blake_image_dot as _blake_image
-from ._kernels import stokeslet_dot as _stokeslet
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -250,26 +248,25 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
         out[t, 2] = az
 
 
-@jit_parallel
-def smooth_pairs_sum(targets, sources, forces, alpha, out):
-    """out[t] += Σ_s S_g(x_t − x_s)·F_s over all given sources (no images, no cutoff)."""
-    for t in numba.prange(targets.shape[0]):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        for s in range(sources.shape[0]):
-            ux, uy, uz = smooth_dot(targets[t, 0] - sources[s, 0], targets[t, 1] - sources[s, 1],
-                                    targets[t, 2] - sources[s, 2], forces[s, 0], forces[s, 1],
-                                    forces[s, 2], alpha)
-            ax += ux
-            ay += uy
-            az += uz
-        out[t, 0] += ax
-        out[t, 1] += ay
-        out[t, 2] += az
-
-
 # ------------------------------------------------------- spreading and gathering
+@jit_inline
+def _window(c, support, h, n, a2, idx, dd, q, e):
+    """The periodic grid points (spacing h, n of them) within ``support`` of c:
+    their indices, offsets (ascending), α²·offset² and e^{−α²·offset²}; returns how many."""
+    i0 = int(math.floor((c - support) / h)) + 1
+    k = 0
+    for m in range(idx.shape[0]):
+        d = (i0 + m) * h - c
+        if abs(d) > support:
+            continue
+        idx[k] = (i0 + m) % n
+        dd[k] = d
+        q[k] = a2 * d * d
+        e[k] = math.exp(-q[k])
+        k += 1
+    return k
+
+
 @jit
 def spread(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grid):
     """grid[d, i, j, k] += Σ_s F_s,d g(x_ijk − x_s) with the modified Gaussian.
@@ -288,39 +285,20 @@ def spread(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grid):
     wz_n = 2 * int(math.ceil(support / hz)) + 1
     ny = ygrid.shape[0]
     ix = np.empty(wx_n, dtype=np.int64)
+    dx = np.empty(wx_n)
     ex = np.empty(wx_n)
     qx = np.empty(wx_n)
     iz = np.empty(wz_n, dtype=np.int64)
+    dz = np.empty(wz_n)
     ez = np.empty(wz_n)
     qz = np.empty(wz_n)
     ey = np.empty(ny)
     qy = np.empty(ny)
+    s2 = a2 * support * support
     for s in range(sources.shape[0]):
-        sx = sources[s, 0]
         sy = sources[s, 1]
-        sz = sources[s, 2]
-        i0 = int(math.floor((sx - support) / hx)) + 1
-        nwx = 0
-        for m in range(wx_n):
-            i = i0 + m
-            d = i * hx - sx
-            if abs(d) > support:
-                continue
-            ix[nwx] = i % nx
-            qx[nwx] = a2 * d * d
-            ex[nwx] = math.exp(-qx[nwx])
-            nwx += 1
-        k0 = int(math.floor((sz - support) / hz)) + 1
-        nwz = 0
-        for m in range(wz_n):
-            k = k0 + m
-            d = k * hz - sz
-            if abs(d) > support:
-                continue
-            iz[nwz] = k % nz
-            qz[nwz] = a2 * d * d
-            ez[nwz] = math.exp(-qz[nwz])
-            nwz += 1
+        nwx = _window(sources[s, 0], support, hx, nx, a2, ix, dx, qx, ex)
+        nwz = _window(sources[s, 2], support, hz, nz, a2, iz, dz, qz, ez)
         for j in range(ny):
             d = ygrid[j] - sy
             qy[j] = a2 * d * d
@@ -328,14 +306,8 @@ def spread(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, grid):
         fx = forces[s, 0] * norm
         fy = forces[s, 1] * norm
         fz = forces[s, 2] * norm
-        s2 = a2 * support * support
-        # the kept z offsets are dz0 + b·hz, ascending: a ball |r| ≤ support is a b-range
-        dz0 = 0.0
-        for m in range(wz_n):
-            d = (k0 + m) * hz - sz
-            if abs(d) <= support:
-                dz0 = d
-                break
+        # the kept z offsets are dz[0] + b·hz, ascending: a ball |r| ≤ support is a b-range
+        dz0 = dz[0]
         for a in range(nwx):
             i = ix[a]
             for j in range(ny):
@@ -383,9 +355,11 @@ def spread_images(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rc,
     ix = np.empty(wx_n, dtype=np.int64)
     ex = np.empty(wx_n)
     ddx = np.empty(wx_n)
+    qx = np.empty(wx_n)
     iz = np.empty(wz_n, dtype=np.int64)
     ez = np.empty(wz_n)
     ddz = np.empty(wz_n)
+    qz = np.empty(wz_n)
     jy = np.empty(ny, dtype=np.int64)
     ey = np.empty(ny)
     ddy = np.empty(ny)
@@ -402,26 +376,8 @@ def spread_images(sources, forces, alpha, lx, lz, nx, nz, ygrid, support, h, rc,
             gpx = fpx
             gpy = -fpy
             gpz = fpz
-            sx = sources[s, 0]
-            sz = sources[s, 2]
-            i0 = int(math.floor((sx - support) / hx)) + 1
-            nwx = 0
-            for m in range(wx_n):
-                d = (i0 + m) * hx - sx
-                if abs(d) <= support:
-                    ix[nwx] = (i0 + m) % nx
-                    ddx[nwx] = d
-                    ex[nwx] = math.exp(-a2 * d * d)
-                    nwx += 1
-            k0 = int(math.floor((sz - support) / hz)) + 1
-            nwz = 0
-            for m in range(wz_n):
-                d = (k0 + m) * hz - sz
-                if abs(d) <= support:
-                    iz[nwz] = (k0 + m) % nz
-                    ddz[nwz] = d
-                    ez[nwz] = math.exp(-a2 * d * d)
-                    nwz += 1
+            nwx = _window(sources[s, 0], support, hx, nx, a2, ix, ddx, qx, ex)
+            nwz = _window(sources[s, 2], support, hz, nz, a2, iz, ddz, qz, ez)
             nwy = 0
             for j in range(ny):
                 d = sigma * (ygrid[j] - wall) + hh          # y' − y'*, y'* = −hh
@@ -542,45 +498,3 @@ def gather(u, targets, lx, lz, ygrid, ybw, p, out):
         out[t, 1] = ay
         out[t, 2] = az
 
-
-@jit_parallel
-def stokeslet_sum_skip(targets, tsource, sources, forces, out):
-    """out[t] = Σ_{s ≠ tsource[t]} S(x_t − x_s)·F_s (no images): the point-force
-    counterpart of a surface's Stokeslet quadrature, which the near correction removes."""
-    for t in numba.prange(targets.shape[0]):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        me = tsource[t]
-        for s in range(sources.shape[0]):
-            if s == me:
-                continue
-            ux, uy, uz = _stokeslet(targets[t, 0] - sources[s, 0], targets[t, 1] - sources[s, 1],
-                                    targets[t, 2] - sources[s, 2], forces[s, 0], forces[s, 1],
-                                    forces[s, 2])
-            ax += ux
-            ay += uy
-            az += uz
-        out[t, 0] = ax
-        out[t, 1] = ay
-        out[t, 2] = az
-
-
-@jit_parallel
-def blake_image_sum(wall, targets, sources, forces, out):
-    """out[t] = Σ_s (G_Blake − S)(x_t, x_s)·F_s: the nodal-rule counterpart of a surface's
-    image quadrature about the wall y = ``wall`` (regular at x_t = x_s, so no skip)."""
-    for t in numba.prange(targets.shape[0]):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        for s in range(sources.shape[0]):
-            ux, uy, uz = _blake_image(targets[t, 0], targets[t, 1], targets[t, 2],
-                                      sources[s, 0], sources[s, 1], sources[s, 2],
-                                      forces[s, 0], forces[s, 1], forces[s, 2], wall)
-            ax += ux
-            ay += uy
-            az += uz
-        out[t, 0] = ax
-        out[t, 1] = ay
-        out[t, 2] = az

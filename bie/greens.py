@@ -130,7 +130,8 @@ class Green:
         K.stokeslet_apply_pairs(x0, xs, f, out)
 
     def _point_forces(self, targets, xs, fw, out):
-        K.stokeslet_point_forces(targets, xs, fw, out)
+        K.stokeslet_point_forces(targets, np.full(targets.shape[0], -1, dtype=np.int64), xs, fw,
+                                 out)
 
     def __repr__(self):
         return f"{type(self).__name__}()"

@@ -149,7 +149,10 @@ class SingleLayer:
         targets : (T, 3) points; default: the surface's own nodes
         target_nodes : (T,) node index of each target on this surface, or −1.
         """
-        rule = self.rule(x, faces, f)
+        return self.layer(self.rule(x, faces, f), targets, target_nodes)
+
+    def layer(self, rule: ElementRule, targets=None, target_nodes=None) -> np.ndarray:
+        """:meth:`velocity` of a surface already prepared by :meth:`rule`."""
         if targets is None:
             targets = rule.x
             target_nodes = np.arange(rule.x.shape[0])

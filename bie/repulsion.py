@@ -25,6 +25,29 @@ import math
 import numpy as np
 
 
+def node_tree(pts, period=None):
+    """A k-d tree of points, periodic in x and z with ``period`` (None: free space).
+
+    Coordinates are wrapped into the box for the tree; y is not periodic (its
+    tree period is far larger than any separation queried).
+    """
+    from scipy.spatial import cKDTree
+
+    if period is None:
+        return cKDTree(pts)
+    w = np.array(pts, dtype=float)
+    w[:, [0, 2]] %= period
+    ymax = float(np.abs(w[:, 1]).max()) * 4 + 10.0
+    return cKDTree(w, boxsize=[period, ymax, period])
+
+
+def minimum_image(r, period=None):
+    """Separations r (…, 3) reduced to the minimum image in x and z."""
+    if period is not None:
+        r[..., [0, 2]] -= period * np.round(r[..., [0, 2]] / period)
+    return r
+
+
 @dataclasses.dataclass(frozen=True)
 class Repulsion:
     """Node-pair and node-wall repulsion of range ``gap`` and strength ``strength`` (ε)."""
@@ -45,8 +68,6 @@ class Repulsion:
 
         ``moduli``: the shear modulus G = 1/Ca of each capsule.
         """
-        from scipy.spatial import cKDTree
-
         out = [np.zeros_like(x) for x in xs]
         if self.strength == 0 or not xs:
             return out, 0
@@ -57,22 +78,12 @@ class Repulsion:
             pts = np.concatenate(xs)
             owner = np.repeat(np.arange(len(xs)), [x.shape[0] for x in xs])
             start = np.concatenate([[0], np.cumsum([x.shape[0] for x in xs])])
-            if self.period is not None:
-                L = float(self.period)
-                w = pts.copy()
-                w[:, [0, 2]] %= L
-                ymax = float(np.abs(pts[:, 1]).max()) * 4 + 10.0
-                tree = cKDTree(w, boxsize=[L, ymax, L])
-            else:
-                tree = cKDTree(pts)
-            pairs = tree.query_pairs(d0, output_type="ndarray")
+            pairs = node_tree(pts, self.period).query_pairs(d0, output_type="ndarray")
             if pairs.size:
                 pairs = pairs[owner[pairs[:, 0]] != owner[pairs[:, 1]]]
             if pairs.size:
                 i, j = pairs[:, 0], pairs[:, 1]
-                r = pts[i] - pts[j]
-                if self.period is not None:
-                    r[:, [0, 2]] -= L * np.round(r[:, [0, 2]] / L)
+                r = minimum_image(pts[i] - pts[j], self.period)
                 d = np.linalg.norm(r, axis=1)
                 kk = 0.5 * (np.array(k)[owner[i]] + np.array(k)[owner[j]])
                 f = (kk * (1.0 - d / d0) ** 2 / d)[:, None] * r
@@ -98,9 +109,7 @@ class Repulsion:
         d0, e = self.gap, 0.0
         for a in range(len(xs)):
             for b in range(a + 1, len(xs)):
-                r = xs[a][:, None, :] - xs[b][None, :, :]
-                if self.period is not None:
-                    r[..., [0, 2]] -= self.period * np.round(r[..., [0, 2]] / self.period)
+                r = minimum_image(xs[a][:, None, :] - xs[b][None, :, :], self.period)
                 d = np.linalg.norm(r, axis=-1)
                 m = d < d0
                 e += 0.5 * (k[a] + k[b]) * d0 / 3.0 * ((1.0 - d[m] / d0) ** 3).sum()

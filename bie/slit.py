@@ -50,7 +50,8 @@ import numpy as np
 from . import _kernels_slit as KS
 from .errors import GeometryError
 from .greens import Green
-from .slit_stokes import SlitStokes, cheb_points
+from . import _kernels as K
+from .slit_stokes import SlitStokes, cheb_barycentric_weights
 
 
 def _kmax(alpha: float, tol: float) -> float:
@@ -183,12 +184,9 @@ class PeriodicSlit(Green):
         if not s.upsample >= 1:
             raise ValueError(f"slit upsample must be ≥ 1, got {s.upsample!r}")
         self._fine_shape = tuple(max(n, 2 * math.ceil(n * s.upsample / 2)) for n in (s.nx, s.nz))
-        self.ygrid = cheb_points(s.ny, self.h)
-        bw = np.ones(s.ny + 1)
-        bw[1::2] = -1.0
-        bw[0] *= 0.5
-        bw[-1] *= 0.5
-        self._ybw = bw
+        self.ygrid = self.stokes.y
+        self._ybw = cheb_barycentric_weights(s.ny)
+        self._stokeslet_layers = {}     # the near corrections' free-space layer, per options
         # the walls as targets: the x–z grid on y = 0 and y = h
         gx, gz = np.meshgrid(self.stokes.x, self.stokes.z, indexing="ij")
         self._wall_pts = [np.ascontiguousarray(np.stack([gx.ravel(), np.full(gx.size, y),
@@ -336,11 +334,19 @@ class PeriodicSlit(Green):
         is evaluated on its own (``SingleLayer(slit).velocity``).  A scene of
         capsules goes through :meth:`induced`, which sums all of them at once.
         """
-        targets = np.ascontiguousarray(targets, dtype=float)
-        s = np.empty_like(targets)
-        KS.stokeslet_sum_skip(targets, np.full(targets.shape[0], -1, dtype=np.int64),
-                              rule.qx, rule.qf, s)
-        out += self.point_forces(targets, rule.qx, rule.qf) - s
+        from .greens import FREE_SPACE
+
+        out += (self.point_forces(targets, rule.qx, rule.qf)
+                - FREE_SPACE.point_forces(targets, rule.qx, rule.qf))
+
+    def _stokeslet_layer(self, options):
+        """The free-space single layer of the near corrections (one per quadrature options)."""
+        from .greens import FREE_SPACE
+        from .quadrature import SingleLayer
+
+        if options not in self._stokeslet_layers:
+            self._stokeslet_layers[options] = SingleLayer(FREE_SPACE, options)
+        return self._stokeslet_layers[options]
 
     @staticmethod
     def _sphere(x, faces):
@@ -383,8 +389,7 @@ class PeriodicSlit(Green):
         y0 = 3–4 against the one-wall quadrature; migration velocities are small
         residues of the image flow, so they amplify the quadrature's error.
         """
-        from .greens import FREE_SPACE, BlakeWall
-        from .quadrature import SingleLayer
+        from .greens import BlakeWall
 
         xs = np.ascontiguousarray(np.concatenate([s[0] for s in surfaces]), dtype=float)
         fn = np.ascontiguousarray(np.concatenate([s[2] for s in surfaces]), dtype=float)
@@ -395,22 +400,23 @@ class PeriodicSlit(Green):
         cells = self._cell_list(xs)
         u = (self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
              + self.gather(self.global_field(xs, fn, cells), xs)) / (8.0 * np.pi)
-        stokes = SingleLayer(FREE_SPACE, single_layer.options)
+        stokes = self._stokeslet_layer(single_layer.options)
         out = [u[offs[i]:offs[i + 1]].copy() for i in range(len(surfaces))]
         for i, (x, faces, f_n, tr) in enumerate(surfaces):
+            # one element rule of the own surface for its Stokeslet and its wall images
+            rule = stokes.rule(x, faces, tr)
             own = np.empty_like(x)
-            KS.stokeslet_sum_skip(x, np.arange(x.shape[0]), x, f_n, own)
-            out[i] += stokes.velocity(x, faces, tr) - own / (8.0 * np.pi)
-        for i, (x, faces, f_n, tr) in enumerate(surfaces):
+            K.stokeslet_point_forces(x, np.arange(x.shape[0]), x, f_n, own)
+            corr = stokes.layer(rule) - own / (8.0 * np.pi)
             for wall in (0.0, self.h):
                 if np.abs(x[:, 1] - wall).min() >= self.wall_gap:
                     continue
-                bw = BlakeWall(wall)
                 img = np.zeros_like(x)
-                bw.add_regular(stokes.rule(x, faces, tr), x, img)
+                BlakeWall(wall).add_regular(rule, x, img)
                 pts = np.empty_like(x)
-                KS.blake_image_sum(wall, x, x, f_n, pts)
-                out[i] += (img - pts) / (8.0 * np.pi)
+                K.blake_image_point_forces(wall, x, x, f_n, pts)
+                corr += (img - pts) / (8.0 * np.pi)
+            out[i] += corr
         pairs = self.near_pairs(surfaces, far_gap)
         for i, j, shift in pairs:
             xi = surfaces[i][0]
@@ -423,8 +429,7 @@ class PeriodicSlit(Green):
             if sel.size == 0:
                 continue
             tg = np.ascontiguousarray(xi[sel])
-            pt = np.empty_like(tg)
-            KS.stokeslet_sum_skip(tg, np.full(sel.size, -1, dtype=np.int64), xj, nj, pt)
+            pt = stokes.green.point_forces(tg, xj, nj)
             out[i][sel] += stokes.velocity(xj, fj, tj, targets=tg) - pt / (8.0 * np.pi)
         n = len(surfaces)
         return out, len(pairs), n * (n - 1) - len(pairs)

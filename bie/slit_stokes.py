@@ -117,7 +117,7 @@ import numba
 import numpy as np
 import scipy.fft
 
-__all__ = ["SlitStokes", "cheb_points", "cheb_diff", "cheb_barycentric_matrix",
+__all__ = ["SlitStokes", "cheb_points", "cheb_diff", "cheb_barycentric_weights", "cheb_barycentric_matrix",
            "clenshaw_curtis_weights"]
 
 
@@ -221,6 +221,15 @@ def clenshaw_curtis_weights(ny: int, H: float) -> np.ndarray:
     return 0.5 * H * w
 
 
+def cheb_barycentric_weights(ny: int) -> np.ndarray:
+    """Barycentric weights of the ny+1 Chebyshev–Lobatto nodes: (−1)^j, halved at the ends
+    (Berrut & Trefethen 2004)."""
+    w = (-1.0) ** np.arange(ny + 1)
+    w[0] *= 0.5
+    w[-1] *= 0.5
+    return w
+
+
 def cheb_barycentric_matrix(y_nodes, y_targets) -> np.ndarray:
     """Barycentric interpolation matrix from Chebyshev–Lobatto nodes to targets.
 
@@ -260,9 +269,7 @@ def cheb_barycentric_matrix(y_nodes, y_targets) -> np.ndarray:
     expect = lo + (hi - lo) * np.sin(0.5 * np.pi * np.arange(n + 1) / n) ** 2
     if hi == lo or np.abs(nodes - expect).max() > 1e-10 * abs(hi - lo):
         raise ValueError("y_nodes must be Chebyshev-Lobatto points (see cheb_points)")
-    w = (-1.0) ** np.arange(n + 1)
-    w[0] *= 0.5
-    w[-1] *= 0.5
+    w = cheb_barycentric_weights(n)
     diff = targets[:, None] - nodes[None, :]
     exact = diff == 0.0
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -59,23 +59,26 @@ class Scene:
         self.far_evaluations += not near
         return u
 
-    def _forces(self, capsule, x):
+    def _forces(self, capsule, x, extra=None):
+        """(nodal forces, tractions) of one capsule, with ``extra`` nodal forces added."""
         fn, _ = capsule.membrane.forces(x)
+        if extra is not None:
+            fn = fn + extra
         return fn, fn / node_areas(x, capsule.faces)[:, None]
 
-    def _all_forces(self, xs):
-        """(nodal forces, tractions) of every capsule, repulsion included."""
-        fns = [c.membrane.forces(x)[0] for c, x in zip(self.capsules, xs)]
-        if self.repulsion is not None:
-            extra, events = self.repulsion.forces(xs, [1.0 / c.ca for c in self.capsules])
-            self.repulsion_events += events
-            fns = [f + e for f, e in zip(fns, extra)]
-        return [(fn, fn / node_areas(x, c.faces)[:, None])
-                for fn, c, x in zip(fns, self.capsules, xs)]
+    def _repulsion(self, xs, capsules):
+        """The repulsion's nodal forces on each of ``xs`` (None each without one)."""
+        if self.repulsion is None:
+            return [None] * len(xs)
+        extra, events = self.repulsion.forces(xs, [1.0 / c.ca for c in capsules])
+        self.repulsion_events += events
+        return extra
 
     def velocities(self, xs: list[np.ndarray]) -> list[np.ndarray]:
         """Membrane velocity of every capsule at the positions ``xs``."""
-        surfaces = [(x, c.faces, *f) for c, x, f in zip(self.capsules, xs, self._all_forces(xs))]
+        extra = self._repulsion(xs, self.capsules)
+        surfaces = [(x, c.faces, *self._forces(c, x, e))
+                    for c, x, e in zip(self.capsules, xs, extra)]
         induced, near, far = self.green.induced(self.single_layer, surfaces, self.far_gap)
         self.near_evaluations += near
         self.far_evaluations += far
@@ -96,14 +99,8 @@ class SymmetricPair(Scene):
     def velocities(self, xs):
         (x,) = xs
         c = self.capsules[0]
-        fn, tr = self._forces(c, x)
-        if self.repulsion is not None:
-            # the partner's nodes repel capsule 1's (and by symmetry the reverse)
-            (extra, _), events = self.repulsion.forces([x, self.partner(x)],
-                                                        [1.0 / c.ca] * 2)
-            self.repulsion_events += events
-            fn = fn + extra
-            tr = fn / node_areas(x, c.faces)[:, None]
+        # the partner's nodes repel capsule 1's (and by symmetry the reverse)
+        fn, tr = self._forces(c, x, self._repulsion([x, self.partner(x)], [c, c])[0])
         u = self.flow.velocity(x) + self.single_layer.velocity(x, c.faces, tr)
         # the partner's surface is the reflection; reflection keeps the orientation
         # of a closed surface's triangles outward only after reversing them

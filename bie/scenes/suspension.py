@@ -157,26 +157,25 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
 def closest_approach(xs, length):
     """(gap, i, j): the smallest node distance between two different capsules (minimum
     image in x and z), with the capsules; (inf, −1, −1) for one capsule."""
-    from scipy.spatial import cKDTree
+    from ..repulsion import minimum_image, node_tree
 
     if len(xs) < 2:
         return math.inf, -1, -1
     pts = np.concatenate(xs)
     owner = np.repeat(np.arange(len(xs)), [len(x) for x in xs])
-    wrapped = pts.copy()
-    wrapped[:, [0, 2]] %= length
-    ymax = float(np.abs(pts[:, 1]).max()) * 4 + 10.0
-    tree = cKDTree(wrapped, boxsize=[length, ymax, length])
-    best, bi, bj = math.inf, -1, -1
-    for r in (0.25, 1.0, 4.0, math.inf):
-        d, k = tree.query(wrapped, k=min(len(pts), 64), distance_upper_bound=r)
-        other = (owner[np.minimum(k, len(pts) - 1)] != owner[:, None]) & np.isfinite(d)
-        if other.any():
-            dd = np.where(other, d, np.inf)
-            a = int(np.argmin(dd.min(axis=1)))
-            b = int(k[a, np.argmin(dd[a])])
-            return float(dd[a].min()), int(owner[a]), int(owner[b])
-    return best, bi, bj
+    tree = node_tree(pts, length)
+    # all node pairs within r (exact), r doubled until two capsules' nodes are among them
+    r = 0.25
+    while True:
+        pairs = tree.query_pairs(r, output_type="ndarray")
+        if pairs.size:
+            pairs = pairs[owner[pairs[:, 0]] != owner[pairs[:, 1]]]
+        if pairs.size or r > 2 * length + 2 * float(np.ptp(pts[:, 1])):
+            break
+        r *= 2.0
+    d = np.linalg.norm(minimum_image(pts[pairs[:, 0]] - pts[pairs[:, 1]], length), axis=1)
+    m = int(np.argmin(d))
+    return float(d[m]), int(owner[pairs[m, 0]]), int(owner[pairs[m, 1]])
 
 
 def _wall_gap(xs, height):

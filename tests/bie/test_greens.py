@@ -173,3 +173,25 @@ def test_quadrature_takes_any_green_through_the_interface():
     u_got = Scene(caps, SimpleShear(), NumpyWall(), opts).velocities(xs)
     for a, b in zip(u_got, u_ref):
         assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+
+
+def test_point_force_kernels_match_references():
+    """stokeslet_point_forces (with its own-source skip) and blake_image_point_forces
+    against the NumPy tensors."""
+    from bie import _kernels as K
+
+    rng = np.random.default_rng(3)
+    src = rng.uniform([-1, 0.5, -1], [1, 2, 1], (25, 3))
+    f = rng.normal(size=(25, 3))
+    skip = np.arange(25)
+    out = np.empty_like(src)
+    K.stokeslet_point_forces(src, skip, src, f, out)
+    r = src[:, None] - src[None]
+    r[np.arange(25), np.arange(25)] = 1.0            # placeholder, its term is dropped
+    s = greens.stokeslet_tensor(r)
+    s[np.arange(25), np.arange(25)] = 0.0
+    ref = np.einsum("tsij,sj->ti", s, f)
+    assert np.abs(out - ref).max() <= 1e-12 * np.abs(ref).max()
+    K.blake_image_point_forces(-0.3, src, src, f, out)
+    ref = np.einsum("tsij,sj->ti", greens.blake_image_tensor(src[:, None], src[None], -0.3), f)
+    assert np.abs(out - ref).max() <= 1e-12 * np.abs(ref).max()

@@ -170,3 +170,19 @@ def test_close_approach_stops_the_run_naming_the_capsules(tmp_path):
         S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.2, tmp_path / "r", nsub=1, seed=3,
                          overlap_gap=5.0)
     assert (tmp_path / "r" / "series.csv").read_text().startswith("strain,capsule")
+
+
+def test_closest_approach_is_the_brute_force_minimum():
+    """Against all node pairs of different capsules (minimum image), on random clouds
+    whose closest nodes are farther apart than nodes within a capsule."""
+    rng = np.random.default_rng(5)
+    L = 6.0
+    xs = [rng.uniform(0.0, 0.4, (40, 3)) + rng.uniform([0, 1, 0], [L, 4, L]) for _ in range(5)]
+    best = (math.inf, -1, -1)
+    for i in range(5):
+        for j in range(i + 1, 5):
+            r = xs[i][:, None, :] - xs[j][None, :, :]
+            r[..., [0, 2]] -= L * np.round(r[..., [0, 2]] / L)
+            best = min(best, (float(np.linalg.norm(r, axis=-1).min()), i, j))
+    gap, i, j = S.closest_approach(xs, L)
+    assert gap == pytest.approx(best[0], rel=1e-12) and {i, j} == {best[1], best[2]}
