@@ -422,14 +422,11 @@ class PeriodicSlit(Green):
             xi = surfaces[i][0]
             xj, fj, nj, tj = surfaces[j]
             xj = xj + shift
-            # only the nodes of i near j need it: farther, the quadrature and the nodal
-            # sum differ by the O(h²/d²) that far partners keep anyway
-            cj, rj = self._sphere(xj, fj)
-            sel = np.nonzero(np.linalg.norm(xi - cj, axis=1) <= rj + far_gap)[0]
-            if sel.size == 0:
-                continue
-            tg = np.ascontiguousarray(xi[sel])
-            pt = stokes.green.point_forces(tg, xj, nj)
-            out[i][sel] += stokes.velocity(xj, fj, tj, targets=tg) - pt / (8.0 * np.pi)
+            # every node of i, as the free-space scenes do: correcting only the nodes within
+            # far_gap of j's bounding sphere left the nodal rule's O(h²/d²) on the rest,
+            # measured 1.4 % (nsub 2) and 3 % (nsub 1) of the pair-induced lateral velocity
+            # at centre distance 2.4 against the free-space scene (tests/bie/test_suspension.py)
+            pt = stokes.green.point_forces(xi, xj, nj)
+            out[i] += stokes.velocity(xj, fj, tj, targets=xi) - pt / (8.0 * np.pi)
         n = len(surfaces)
         return out, len(pairs), n * (n - 1) - len(pairs)

@@ -82,13 +82,17 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                 dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                 quadrature: QuadratureOptions | None = None, every: float = 0.1,
                 max_strain: float | None = None, snapshots=None, progress=None,
-                bending: float = 0.0, repulsion=None) -> dict:
+                bending: float = 0.0, repulsion=None, green=None,
+                y_center: float = 0.0) -> dict:
     """Collide capsules of Ca ``ca1`` (upper, moving +x) and ``ca2`` at offset δ = ``offset``.
 
     ``shapes``: steady unbounded shapes (VTU) of the two capsules, or None
     for spheres.  ``symmetric``: solve one capsule of a homogeneous pair
     (default: when Ca and shape are the same).  ``snapshots``: a ``.pvd``
-    path for a ParaView series of both surfaces.
+    path for a ParaView series of both surfaces.  ``green``: the Green's function
+    (default free space), e.g. a :class:`bie.slit.PeriodicSlit` with the pair at
+    height ``y_center`` (the shear u∞ = (y − y_center) x̂ then has its zero
+    there, as in free space; a wall-bounded pair is solved in full).
 
     Returns ``Delta`` [Δ₁, Δ₂], ``min_gap`` (smallest node gap), ``strain``,
     ``steps``, ``wall_s``, ``symmetric``, the counts of far- and near-field
@@ -103,26 +107,30 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         raise ValueError(f"x0 and x_end must exceed 1.5 (capsules must start apart): "
                          f"{x0}, {x_end}")
     t_start = time.perf_counter()
-    c1 = (-x0, 0.5 * offset, 0.0)
-    c2 = (x0, -0.5 * offset, 0.0)
+    if green is not None and symmetric:
+        raise ValueError("the symmetric pair is a free-space solution: pass symmetric=False "
+                         "with a Green's function")
+    c1 = (-x0, y_center + 0.5 * offset, 0.0)
+    c2 = (x0, y_center - 0.5 * offset, 0.0)
     cap1 = (Capsule.from_shape(shapes[0], ca1, c1, bending, nsub) if shapes[0] is not None
             else Capsule.sphere(nsub, ca1, c1, bending))
     same = ca1 == ca2 and (shapes[0] == shapes[1])
     if symmetric is None:
-        symmetric = same
+        symmetric = same and green is None
     if symmetric and not same:
         raise ValueError("symmetric solution needs the same Ca and shape for both capsules")
-    flow = SimpleShear()
+    flow = SimpleShear(y0=y_center)
     if symmetric:
-        scene = SymmetricPair(cap1, flow, quadrature, far_gap, repulsion=repulsion)
-        cap2 = _reflected(cap1, (0.0, 0.0, 0.0))
+        scene = SymmetricPair(cap1, flow, quadrature, far_gap, center=(0.0, y_center, 0.0),
+                              repulsion=repulsion)
+        cap2 = _reflected(cap1, (0.0, y_center, 0.0))
     else:
         if same:
-            cap2 = _reflected(cap1, (0.0, 0.0, 0.0))
+            cap2 = _reflected(cap1, (0.0, y_center, 0.0))
         else:
             cap2 = (Capsule.from_shape(shapes[1], ca2, c2, bending, nsub) if shapes[1] is not None
                     else Capsule.sphere(nsub, ca2, c2, bending))
-        scene = Scene([cap1, cap2], flow, quadrature=quadrature, far_gap=far_gap,
+        scene = Scene([cap1, cap2], flow, green, quadrature=quadrature, far_gap=far_gap,
                       repulsion=repulsion)
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
     if max_strain is None:

@@ -87,6 +87,51 @@ def test_a_suspension_of_one_capsule_is_the_single_capsule_slit_scene():
     assert np.abs(u1 - u2).max() <= 1e-12 * np.abs(u2).max()
 
 
+def test_two_far_capsules_move_as_two_single_capsules():
+    """Two capsules beyond far_gap in the slit: each moves as alone in the box plus the
+    other's nodal point forces through G_slit, here computed independently at tol 1e-7
+    (the scene at its default 1e-4; GGEM error measured 1.6e-5 of the velocity there)."""
+    lx, h = 9.0, 10.0
+    caps = [Capsule.sphere(1, 0.2, (2.0, 3.0, 2.0)), Capsule.sphere(1, 0.5, (6.5, 6.5, 6.0))]
+    xs = [c.x + 0.05 * np.sin(3 * c.x + k) for k, c in enumerate(caps)]
+    flow = SimpleShear()
+    pair = Scene(caps, flow, PeriodicSlit(lx, h, lx, tol=1e-4))
+    u_pair = pair.velocities(xs)
+    assert pair.near_evaluations == 0                  # far apart: GGEM only
+    fine = PeriodicSlit(lx, h, lx, tol=1e-7)
+    forces = [pair._forces(c, x)[0] for c, x in zip(caps, xs)]
+    for a, b in ((0, 1), (1, 0)):
+        (alone,) = Scene([caps[a]], flow, fine).velocities([xs[a]])
+        cross = fine.point_forces(xs[a], xs[b], forces[b]) / (8 * np.pi)
+        scale = np.abs(u_pair[a] - flow.velocity(xs[a])).max()
+        tol = 1e-4 * scale
+        # the partner's flow is well above the tolerance (dropped or doubled, it would show) ...
+        assert np.abs(cross).max() > 10 * tol
+        # ... and the pair is the superposition, to the GGEM tolerance
+        assert np.abs(u_pair[a] - (alone + cross)).max() <= tol
+
+
+def test_pair_collision_in_a_large_slit_is_the_free_space_collision():
+    """A homogeneous pair (Ca 0.5, δ = 1, nsub 1) at mid-height of a 30 × 30 × 30 slit box
+    (2a/H = 0.067) against the free-space collision: Δ within 2 % (measured −1.0 %; at
+    H = L = 45, −0.3 %).  Correcting only the nodes near the partner gave −2.7 % at 45."""
+    from bie.scenes.collide import run_collide
+    from bie.slit import SlitSettings
+
+    free = run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0)
+    big = 30.0
+    slit = PeriodicSlit(big, big, big, settings=SlitSettings.for_tolerance(big, big, big, 1e-3,
+                                                                           alpha=0.6))
+    boxed = run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0, green=slit,
+                        y_center=big / 2, symmetric=False)
+    assert not boxed["symmetric"] and boxed["near_evaluations"] > 0
+    d_free, d_slit = free["Delta"][0], np.array(boxed["Delta"])
+    assert d_free > 0.1
+    assert np.abs(d_slit - d_free).max() <= 0.02 * d_free
+    with pytest.raises(ValueError, match="symmetric pair is a free-space"):
+        run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0, green=slit, symmetric=True)
+
+
 def test_mixture_scene_has_both_species():
     scene, box, species = S.suspension_scene((0.2, 0.5), 0.5, 0.12, 8, nsub=1, seed=1)
     assert sorted(species.tolist()) == [0] * 4 + [1] * 4
