@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..capsule import Capsule
-from ..errors import GeometryError
+from ..errors import BieError, GeometryError
 from ..flows import SimpleShear
 from ..slit import PeriodicSlit
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
@@ -286,6 +286,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         def snap(s: Solver):
             writer.write(s.t, np.concatenate(s.positions()), writer.point_data)
 
+    failure = None
     try:
         if not resume:
             rec(solver)
@@ -306,12 +307,31 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         if solver.t < strain - 1e-12:
             solver.evolve(strain)
         checkpoint(solver)
+    except BaseException as e:
+        # a blow-up, an overlap, a kill: the summary still says how far the run got and why
+        # it stopped (the checkpoint before it and the series up to it are kept)
+        failure = str(e) if isinstance(e, BieError) else f"{type(e).__name__}: {e}"
+        raise
     finally:
         fh.close()
+        _write_summary(summ, solver, scene, box, state, species, dict(
+            n=n, ca=list(cas), xf=xf, phi=phi, confinement=confinement, nsub=nsub, seed=seed,
+            repulsion=repulsion, resume=resume, t_start=t_start), failure)
+    return json.loads(summ.read_text())
+
+
+def _write_summary(path, solver, scene, box, state, species, run, failure):
+    """summary.json of a run, finished or failed (``failure``: the error's line)."""
+    import time
+
+    from margio.files import write_json
+
+    repulsion = run["repulsion"]
     summary = {
-        "scene": "suspension", "n": n, "ca": list(cas), "xf": xf, "phi": phi,
-        "phi_box": box.volume_fraction, "confinement": confinement,
-        "box": [box.length, box.height, box.length], "nsub": nsub, "seed": seed,
+        "scene": "suspension", "status": "finished" if failure is None else "failed",
+        "failure": failure, "n": run["n"], "ca": run["ca"], "xf": run["xf"], "phi": run["phi"],
+        "phi_box": box.volume_fraction, "confinement": run["confinement"],
+        "box": [box.length, box.height, box.length], "nsub": run["nsub"], "seed": run["seed"],
         "species": species.tolist(), **solver.stats(),
         "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
         "closest_pair": state["closest_pair"],
@@ -321,10 +341,9 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
                                                      "strength": repulsion[1]},
         "repulsion_events": scene.repulsion_events,
         "slit": repr(scene.green), "wall_s": solver.wall_s,
-        "session_wall_s": time.perf_counter() - t_start, "resumed": bool(resume),
+        "session_wall_s": time.perf_counter() - run["t_start"], "resumed": bool(run["resume"]),
     }
-    write_json(summ, summary)
-    return summary
+    write_json(path, summary)
 
 
 def _snapshots(path, capsules, species, resume_t):

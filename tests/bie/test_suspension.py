@@ -1,4 +1,5 @@
 """Scene suspension (first part): box bookkeeping, species counts, the start, its scene."""
+import json
 import math
 
 import numpy as np
@@ -164,6 +165,7 @@ def test_restart_reproduces_the_uninterrupted_run(tmp_path):
     assert len(sa) == len(sb) == 2 * 7
     assert np.abs(np.array(sa) - np.array(sb)).max() <= 1e-10
     assert a["steps"] == b["steps"] and b["resumed"]
+    assert a["status"] == b["status"] == "finished" and a["failure"] is None
     za = np.load(tmp_path / "a" / "checkpoint.npz")
     zb = np.load(tmp_path / "b" / "checkpoint.npz")
     assert np.abs(za["state"] - zb["state"]).max() <= 1e-10
@@ -215,6 +217,10 @@ def test_close_approach_stops_the_run_naming_the_capsules(tmp_path):
         S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.2, tmp_path / "r", nsub=1, seed=3,
                          overlap_gap=5.0)
     assert (tmp_path / "r" / "series.csv").read_text().startswith("strain,capsule")
+    # the summary says that it failed, why and how far it got
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert summary["status"] == "failed" and "came within" in summary["failure"]
+    assert summary["strain"] == 0.0 and summary["n"] == 2
 
 
 def test_closest_approach_is_the_brute_force_minimum():
