@@ -509,6 +509,9 @@ def main(argv=None) -> int:
         if args.debug or isinstance(e, (SystemExit, KeyboardInterrupt)):
             raise
         msg = " ".join(str(e).split()) or type(e).__name__
+        if type(e).__name__ == "Terminated":      # SIGTERM during a suspension run
+            print(f"python -m bie {args.command}: stopped: {msg}", file=sys.stderr)
+            return 143
         if isinstance(e, BieError):
             print(f"python -m bie {args.command}: failed: {msg}", file=sys.stderr)
             return 1

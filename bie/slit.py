@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 
@@ -136,6 +137,10 @@ class SlitSettings:
                                  f"{tol:g} at alpha {self.alpha:.3g}: need ≥ {getattr(need, name):.3g}")
 
 
+#: the parts of one scene evaluation that :attr:`PeriodicSlit.timings` accumulates
+TIMING_PARTS = ("local", "spread", "wall_data", "solve", "gather", "self", "wall_images", "near")
+
+
 class PeriodicSlit(Green):
     """G_slit of the box lx × h × lz (walls y = 0, h; periodic in x and z) by GGEM.
 
@@ -187,6 +192,9 @@ class PeriodicSlit(Green):
         self.ygrid = self.stokes.y
         self._ybw = cheb_barycentric_weights(s.ny)
         self._stokeslet_layers = {}     # the near corrections' free-space layer, per options
+        #: wall seconds spent in each part of :meth:`induced`, summed over calls (a profile
+        #: that costs nothing: the suspension reports its shares)
+        self.timings = dict.fromkeys(TIMING_PARTS, 0.0)
         # the walls as targets: the x–z grid on y = 0 and y = h
         gx, gz = np.meshgrid(self.stokes.x, self.stokes.z, indexing="ij")
         self._wall_pts = [np.ascontiguousarray(np.stack([gx.ravel(), np.full(gx.size, y),
@@ -244,15 +252,25 @@ class PeriodicSlit(Green):
     def global_field(self, sources, forces, cells=None) -> np.ndarray:
         """The grid velocity (3, nx, ny+1, nz) of the smooth part, walls corrected (8πμ u)."""
         s = self.settings
+        clock = time.perf_counter()
         grid = self._spread(sources, forces)
+        clock = self._tick("spread", clock)
         walls = []
         for pts in self._wall_pts:
             u = -self.local(pts, sources, forces, cells=cells)
             u[:, 1] -= u[:, 1].mean()      # the exact plane mean is 0 (no net flux)
             walls.append(u.T.reshape(3, s.nx, s.nz))
+        clock = self._tick("wall_data", clock)
         # 8π μ u: the grid solution of the density (with μ = 1) times 8π
-        return 8.0 * np.pi * self.stokes.solve(grid, walls[0] / (8.0 * np.pi),
-                                               walls[1] / (8.0 * np.pi))
+        out = 8.0 * np.pi * self.stokes.solve(grid, walls[0] / (8.0 * np.pi),
+                                              walls[1] / (8.0 * np.pi))
+        self._tick("solve", clock)
+        return out
+
+    def _tick(self, part, since):
+        now = time.perf_counter()
+        self.timings[part] += now - since
+        return now
 
     def _spread(self, sources, forces) -> np.ndarray:
         """Σ_s F_s g(x − x_s) on the grid; chunks of sources in parallel, private grids."""
@@ -397,9 +415,14 @@ class PeriodicSlit(Green):
             self.check_inside(s[0], f"capsule {i}: a node")
         sizes = [s[0].shape[0] for s in surfaces]
         offs = np.concatenate([[0], np.cumsum(sizes)])
+        clock = time.perf_counter()
         cells = self._cell_list(xs)
-        u = (self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
-             + self.gather(self.global_field(xs, fn, cells), xs)) / (8.0 * np.pi)
+        u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
+        clock = self._tick("local", clock)
+        field = self.global_field(xs, fn, cells)
+        clock = time.perf_counter()
+        u = (u + self.gather(field, xs)) / (8.0 * np.pi)
+        clock = self._tick("gather", clock)
         stokes = self._stokeslet_layer(single_layer.options)
         out = [u[offs[i]:offs[i + 1]].copy() for i in range(len(surfaces))]
         for i, (x, faces, f_n, tr) in enumerate(surfaces):
@@ -408,6 +431,7 @@ class PeriodicSlit(Green):
             own = np.empty_like(x)
             K.stokeslet_point_forces(x, np.arange(x.shape[0]), x, f_n, own)
             corr = stokes.layer(rule) - own / (8.0 * np.pi)
+            clock = self._tick("self", clock)
             for wall in (0.0, self.h):
                 if np.abs(x[:, 1] - wall).min() >= self.wall_gap:
                     continue
@@ -417,6 +441,7 @@ class PeriodicSlit(Green):
                 K.blake_image_point_forces(wall, x, x, f_n, pts)
                 corr += (img - pts) / (8.0 * np.pi)
             out[i] += corr
+            clock = self._tick("wall_images", clock)
         pairs = self.near_pairs(surfaces, far_gap)
         for i, j, shift in pairs:
             xi = surfaces[i][0]
@@ -428,5 +453,6 @@ class PeriodicSlit(Green):
             # at centre distance 2.4 against the free-space scene (tests/bie/test_suspension.py)
             pt = stokes.green.point_forces(xi, xj, nj)
             out[i] += stokes.velocity(xj, fj, tj, targets=xi) - pt / (8.0 * np.pi)
+        self._tick("near", clock)
         n = len(surfaces)
         return out, len(pairs), n * (n - 1) - len(pairs)

@@ -259,6 +259,88 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
                 n_batches=nb, error_reliable=bool(reliable))
 
 
+def relaxation_fit(strain, series):
+    """Exponential relaxation d(t) = d_inf + (d_0 - d_inf) exp(-t / tau), least squares.
+
+    Parameters
+    ----------
+    strain : (T,) increasing strains
+    series : (T,) the relaxing observable (e.g. one species' d-hat(t))
+
+    Returns
+    -------
+    dict with ``tau``, ``tau_err``, ``d_inf``, ``d_inf_err``, ``d_0`` (fit values and the
+    standard errors of the fit's covariance, residual-scaled), ``rms`` (residual) and
+    ``resolved``: the record spans at least 3 tau and tau is determined to 30 %; an
+    unresolved fit (tau beyond the record, no relaxation at all) keeps its numbers but
+    says so, and one that fails gives None values with ``reason``.
+    """
+    from scipy.optimize import curve_fit
+
+    t = _finite("strain", strain)
+    d = _finite("series", series)
+    if t.ndim != 1 or t.shape != d.shape or t.size < 8 or np.any(np.diff(t) <= 0):
+        raise ValueError("relaxation_fit: need >= 8 records of (strain, value) at increasing strain")
+    t0 = t - t[0]
+    span = float(t0[-1])
+    tail = d[int(0.7 * d.size):].mean()
+
+    def model(x, d_inf, amp, rate):
+        return d_inf + amp * np.exp(-rate * x)
+
+    try:
+        p, cov = curve_fit(model, t0, d, p0=(tail, d[0] - tail, 5.0 / span), maxfev=20000)
+    except (RuntimeError, ValueError) as e:  # no convergence
+        return dict(tau=None, tau_err=None, d_inf=None, d_inf_err=None, d_0=None, rms=None,
+                    resolved=False, reason=f"fit failed: {e}")
+    err = np.sqrt(np.abs(np.diag(cov))) if np.all(np.isfinite(cov)) else np.full(3, np.inf)
+    rate, rate_err = p[2], err[2]
+    if not rate > 0:
+        return dict(tau=None, tau_err=None, d_inf=float(p[0]), d_inf_err=float(err[0]),
+                    d_0=float(p[0] + p[1]), rms=float(np.sqrt(np.mean((model(t0, *p) - d) ** 2))),
+                    resolved=False, reason="no relaxation (the fitted rate is not positive)")
+    tau = 1.0 / rate
+    tau_err = rate_err / rate ** 2
+    return dict(tau=float(tau), tau_err=float(tau_err), d_inf=float(p[0]), d_inf_err=float(err[0]),
+                d_0=float(p[0] + p[1]), rms=float(np.sqrt(np.mean((model(t0, *p) - d) ** 2))),
+                resolved=bool(span >= 3 * tau and tau_err <= 0.3 * tau), reason=None)
+
+
+def nhat_windows(strain, y, species, H, windows, n_bins: int = 20):
+    """n-hat of each species over successive strain windows (how a profile forms).
+
+    Parameters
+    ----------
+    strain : (T,) recorded strains;  y : (T, N) centre heights;  species : (N,)
+    H : slit width (units of a)
+    windows : increasing strain edges [t_0, t_1, ...]; window k holds the records with
+        t_k <= strain < t_{k+1} (the last one includes its end)
+    n_bins : bins of the accessible region
+
+    Returns
+    -------
+    (edges (K+1,), nhat (K, S, n_bins), records (K,)): a window without records is refused.
+    """
+    t = _finite("strain", strain)
+    y = _finite("y", y)
+    sp = np.asarray(species, dtype=int)
+    w = _finite("windows", windows)
+    if w.ndim != 1 or w.size < 2 or np.any(np.diff(w) <= 0):
+        raise ValueError("windows: need >= 2 increasing strain edges")
+    kinds = np.unique(sp)
+    edges = np.linspace(*accessible(H), n_bins + 1)
+    out, rec = [], []
+    for k in range(w.size - 1):
+        last = k == w.size - 2
+        m = (t >= w[k]) & ((t <= w[k + 1]) if last else (t < w[k + 1]))
+        if not m.any():
+            raise ValueError(f"strain window [{w[k]:g}, {w[k + 1]:g}) holds no records")
+        counts = np.stack([np.histogram(y[m][:, sp == a], edges)[0] for a in kinds])
+        out.append(nhat_from_counts(counts, H))
+        rec.append(int(m.sum()))
+    return edges, np.stack(out), np.array(rec)
+
+
 SERIES_COLUMNS = ("strain", "capsule", "species", "x", "y", "z", "D")
 
 

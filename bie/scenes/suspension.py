@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -287,6 +288,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             writer.write(s.t, np.concatenate(s.positions()), writer.point_data)
 
     failure = None
+    previous = _terminate_raises()
     try:
         if not resume:
             rec(solver)
@@ -314,10 +316,32 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         raise
     finally:
         fh.close()
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         _write_summary(summ, solver, scene, box, state, species, dict(
             n=n, ca=list(cas), xf=xf, phi=phi, confinement=confinement, nsub=nsub, seed=seed,
             repulsion=repulsion, resume=resume, t_start=t_start), failure)
     return json.loads(summ.read_text())
+
+
+class Terminated(BaseException):
+    """SIGTERM (a batch system's time limit, ``kill``) arrived during a run."""
+
+
+def _terminate_raises():
+    """Make SIGTERM raise :class:`Terminated`, so that a killed run still writes its summary
+    (the last checkpoint is what ``--resume`` continues); the previous handler, or None
+    where signals cannot be set (not the main thread)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise Terminated(f"terminated by signal {signum}; --resume continues from the last "
+                         f"checkpoint")
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 def _write_summary(path, solver, scene, box, state, species, run, failure):
@@ -343,6 +367,11 @@ def _write_summary(path, solver, scene, box, state, species, run, failure):
         "slit": repr(scene.green), "wall_s": solver.wall_s,
         "session_wall_s": time.perf_counter() - run["t_start"], "resumed": bool(run["resume"]),
     }
+    # where this session's time went: the slit's parts, the rest (membrane forces, repulsion,
+    # volume correction, checks, records, checkpoints) as "other"
+    parts = dict(getattr(scene.green, "timings", {}))
+    parts["other"] = max(0.0, summary["session_wall_s"] - sum(parts.values()))
+    summary["session_time_parts_s"] = parts
     write_json(path, summary)
 
 

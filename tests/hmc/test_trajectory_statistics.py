@@ -64,3 +64,44 @@ def test_read_series_round_trip(tmp_path):
     p.write_text("\n".join(rows[:-1]) + "\n")
     with pytest.raises(ValueError, match="once each"):
         obs.read_series(p)
+
+
+def test_relaxation_fit_recovers_a_known_time():
+    """d(t) = 0.45 + 0.2 e^{−t/40} with noise 0.005, 300 strain: τ within 3 σ of 40, resolved."""
+    t = np.arange(0.0, 300.0, 0.5)
+    d = 0.45 + 0.2 * np.exp(-t / 40.0) + np.random.default_rng(3).normal(0, 0.005, t.size)
+    f = obs.relaxation_fit(t, d)
+    assert f["resolved"] and f["reason"] is None
+    assert abs(f["tau"] - 40.0) <= 3 * f["tau_err"] and f["tau_err"] < 4.0
+    assert abs(f["d_inf"] - 0.45) <= 3 * f["d_inf_err"]
+
+
+def test_relaxation_fit_says_when_the_record_is_too_short():
+    """τ = 200 seen over 100 strain: numbers kept, resolved false; a flat series is no relaxation."""
+    t = np.arange(0.0, 100.0, 0.5)
+    rng = np.random.default_rng(4)
+    f = obs.relaxation_fit(t, 0.45 + 0.2 * np.exp(-t / 200.0) + rng.normal(0, 0.002, t.size))
+    assert not f["resolved"]
+    flat = obs.relaxation_fit(t, 0.45 + rng.normal(0, 0.002, t.size))
+    assert not flat["resolved"]
+    with pytest.raises(ValueError, match="increasing strain"):
+        obs.relaxation_fit(t[:5], t[:5])
+
+
+def test_nhat_windows_of_a_forming_profile():
+    """Centres uniform for strain < 50, then all in the central fifth: the first window has
+    n-hat = H/(H − 2) everywhere (within noise), the second none near the walls."""
+    T, N = 400, 24
+    t = np.arange(T) * 0.25
+    y = _uniform(T, N, seed=5)
+    late = t >= 50
+    y[late] = np.random.default_rng(6).uniform(H / 2 - 0.8, H / 2 + 0.8, (late.sum(), N))
+    sp = np.array([0, 1] * 12)
+    edges, nh, rec = obs.nhat_windows(t, y, sp, H, [0, 50, 100], n_bins=10)
+    assert rec.tolist() == [200, 200] and nh.shape == (2, 2, 10)
+    assert np.all(np.abs(nh[0] - H / (H - 2)) < 0.25)
+    assert np.all(nh[1][:, [0, 1, -2, -1]] == 0) and nh[1][:, 4:6].min() > 3
+    with pytest.raises(ValueError, match="holds no records"):
+        obs.nhat_windows(t, y, sp, H, [0, 50, 100, 200])
+    with pytest.raises(ValueError, match="increasing"):
+        obs.nhat_windows(t, y, sp, H, [50, 0])

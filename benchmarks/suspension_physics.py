@@ -1,0 +1,143 @@
+"""Physics of suspension runs (issue 13): d̂_α(t), n̂_α(y) as it forms, relaxation, wall layer.
+
+    python benchmarks/suspension_physics.py RUN_DIR [RUN_DIR ...] \
+        [--windows 0 25 50 100 200 300] [--bins 12] [--out results/benchmarks/suspension_physics]
+
+Each RUN_DIR is a ``python -m bie suspension`` folder (series.csv, summary.json; a run still
+going or one that failed is read up to its last record).  Per run, from
+:mod:`hmc.observables` (nothing computed twice): d̂_α(t) of each species, the exponential
+relaxation fit of d̂_α(t) (``relaxation_fit``: τ, d̂_∞, resolved or not), n̂_α(y) over the
+strain windows (``nhat_windows``; windows beyond the record are dropped), the stationary
+statistics where the record allows (``trajectory_statistics``), and the wall-layer proxy
+δ(t) = mean over both walls of the smallest centre-to-wall distance minus a (a sphere's gap;
+the centroid-based stand-in for the cell-free layer).  Writes ``OUT/<run>.json`` and one
+figure ``OUT/suspension_physics.png`` (+ .pdf) with all runs overlaid.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hmc import observables as obs
+from margio.files import atomic_path, write_json
+from margio.tables import slit_width
+
+SPECIES = ("stiff", "floppy")
+
+
+def analyse(run: Path, windows, bins: int) -> dict:
+    summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").exists() else {}
+    if not summary and (run / "checkpoint.npz").exists():
+        # a run still going: its configuration from the last checkpoint
+        summary = json.loads(str(np.load(run / "checkpoint.npz")["meta"]))["config"]
+    t, y, sp = obs.read_series(run / "series.csv")
+    H = slit_width(summary.get("confinement", 0.197))
+    kinds = np.unique(sp)
+    dsum = np.stack([np.abs(y[:, sp == k] - H / 2).sum(axis=1) for k in kinds], axis=1)
+    dhat_t = obs.dhat_from_dsum(dsum, [(sp == k).sum() for k in kinds], H)
+    fits = {SPECIES[k]: obs.relaxation_fit(t, dhat_t[:, i]) if t.size >= 8 else None
+            for i, k in enumerate(kinds)}
+    w = [x for x in windows if x <= t[-1] + 1e-9]
+    if len(w) >= 2:
+        edges, nh, rec = obs.nhat_windows(t, y, sp, H, w, bins)
+    else:
+        edges, nh, rec = None, None, None
+    try:
+        st = obs.trajectory_statistics(t, y, sp, H, n_bins=bins)
+        stationary = {"dhat": st["dhat"].tolist(), "dhat_err": st["dhat_err"].tolist(),
+                      "burn_strain": st["burn_strain"], "tau": st["tau"],
+                      "error_reliable": st["error_reliable"]}
+    except ValueError as e:
+        stationary = {"reason": str(e)}
+    layer = 0.5 * (np.min(y, axis=1) - 1.0 + np.min(H - y, axis=1) - 1.0)
+    return {
+        "run": str(run), "status": summary.get("status", "running"),
+        "failure": summary.get("failure"), "n": int(sp.size), "nsub": summary.get("nsub"),
+        "xf": summary.get("xf"), "phi": summary.get("phi"), "H": H,
+        "strain_reached": float(t[-1]), "records": int(t.size),
+        "species": [SPECIES[k] for k in kinds],
+        "strain": t.tolist(), "dhat_t": dhat_t.tolist(), "wall_layer_t": layer.tolist(),
+        "relaxation": fits,
+        "windows": None if edges is None else {"strain_edges": list(map(float, w)),
+                                               "records": rec.tolist(),
+                                               "y_edges": edges.tolist(), "nhat": nh.tolist()},
+        "stationary": stationary,
+        "dhat_first_last_10": [dhat_t[t <= t[0] + 10].mean(axis=0).tolist(),
+                               dhat_t[t >= t[-1] - 10].mean(axis=0).tolist()],
+        "wall_s": summary.get("wall_s"),
+    }
+
+
+def plot(results, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"stiff": "tab:blue", "floppy": "tab:red"}
+    styles = ["-", "--", ":", "-."]
+    fig, ax = plt.subplots(1, 4, figsize=(17, 4.2))
+    for r, ls in zip(results, styles):
+        label = f"N={r['n']} nsub {r['nsub']} X_f={r['xf']}"
+        t = np.array(r["strain"])
+        d = np.array(r["dhat_t"])
+        for i, s in enumerate(r["species"]):
+            ax[0].plot(t, d[:, i], ls, color=colours[s], lw=1, label=f"{s}, {label}")
+            f = r["relaxation"][s]
+            if f and f.get("tau"):
+                tt = t - t[0]
+                ax[0].plot(t, f["d_inf"] + (f["d_0"] - f["d_inf"]) * np.exp(-tt / f["tau"]), ls,
+                           color="k", lw=0.8)
+        ax[3].plot(t, r["wall_layer_t"], ls, color="k", lw=1, label=label)
+        if r["windows"] is not None:
+            ye = np.array(r["windows"]["y_edges"])
+            yc = 0.5 * (ye[1:] + ye[:-1]) / r["H"]
+            nh = np.array(r["windows"]["nhat"])
+            we = r["windows"]["strain_edges"]
+            cmap = plt.get_cmap("viridis")
+            for k in range(nh.shape[0]):
+                for i, s in enumerate(r["species"]):
+                    a = ax[1] if s == "stiff" else ax[2]
+                    a.plot(yc, nh[k, i], ls, color=cmap(k / max(1, nh.shape[0] - 1)), lw=1,
+                           label=f"{we[k]:g}–{we[k + 1]:g} ({label})")
+    ax[0].set(xlabel="strain γ̇t", ylabel="d̂ = 2 d̄/H", title="d̂_α(t) (black: exponential fit)")
+    ax[1].set(xlabel="y/H", ylabel="n̂ = n/n0", title="n̂ stiff, by strain window")
+    ax[2].set(xlabel="y/H", ylabel="n̂ = n/n0", title="n̂ floppy, by strain window")
+    ax[3].set(xlabel="strain γ̇t", ylabel="min(y_c) − a (mean of both walls)",
+              title="wall layer (centroid proxy)")
+    for a in ax:
+        a.legend(fontsize=6)
+    fig.tight_layout()
+    for ext in (".png", ".pdf"):
+        with atomic_path(path.with_suffix(ext), suffix=ext) as tmp:
+            fig.savefig(tmp, dpi=130)
+    plt.close(fig)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--windows", type=float, nargs="+", default=[0, 25, 50, 100, 200, 300])
+    p.add_argument("--bins", type=int, default=12)
+    p.add_argument("--out", type=Path, default=Path("results/benchmarks/suspension_physics"))
+    a = p.parse_args()
+    a.out.mkdir(parents=True, exist_ok=True)
+    results = []
+    for run in a.runs:
+        r = analyse(run, a.windows, a.bins)
+        write_json(a.out / f"{run.name}.json", r)
+        results.append(r)
+        fits = {s: (None if f is None else (f.get("tau"), f.get("tau_err"), f.get("resolved")))
+                for s, f in r["relaxation"].items()}
+        print(f"{run.name}: {r['status']}, strain {r['strain_reached']:g}, d̂ first/last 10 "
+              f"{np.round(r['dhat_first_last_10'], 4).tolist()} ({r['species']}), "
+              f"relaxation (τ, err, resolved) {fits}")
+    plot(results, a.out / "suspension_physics")
+    print(f"wrote {a.out}/suspension_physics.png")
+
+
+if __name__ == "__main__":
+    main()
