@@ -145,7 +145,11 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
     species = np.array([0] * ns + [1] * nf)
     np.random.default_rng(seed + 1).shuffle(species)
     caps = [Capsule.sphere(nsub, cas[s], tuple(c), bending) for s, c in zip(species, centres)]
-    green = PeriodicSlit(box.length, box.height, box.length, tol=slit_tol)
+    import numba
+
+    # the FFTs of the grid solve and the gather on as many threads as the kernels
+    green = PeriodicSlit(box.length, box.height, box.length, tol=slit_tol,
+                         workers=numba.get_num_threads())
     rep = None
     if repulsion is not None:
         from ..repulsion import Repulsion
