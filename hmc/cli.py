@@ -81,6 +81,14 @@ def parser():
                    help="report an unstable symmetric state instead of marching to the stable one")
     m.add_argument("--no-grid-error", dest="grid_error", action="store_false",
                    help="skip the grid-error estimate (the same solve on cells/2, Richardson)")
+    m.add_argument("--transient", type=float, default=None, metavar="STRAIN",
+                   help="solve in time from --initial (default uniform) to STRAIN instead of the "
+                        "steady state: d-hat(t) and n-hat(y, t)")
+    m.add_argument("--every", type=float, default=None,
+                   help="strain between the recorded states of --transient (default STRAIN/100)")
+    m.add_argument("--initial", default=None,
+                   help="--transient start: CSV with columns y,nhat_<species>... (the --nhat-csv "
+                        "format; e.g. a suspension run's first window); default uniform")
     return p
 
 
@@ -151,6 +159,15 @@ def _validate(a):
             raise InputError(f"--max-steps must be in 1..{MAX_STEPS}, got {a.max_steps}")
         if a.np_ is not None and a.np_ > 100_000:
             raise InputError(f"--np must be <= 100000, got {a.np_}")
+        if a.transient is not None:
+            if not (_finite(a.transient) and a.transient > 0):
+                raise InputError(f"--transient must be a strain > 0, got {a.transient}")
+            if a.every is not None and not (_finite(a.every) and 0 < a.every <= a.transient):
+                raise InputError(f"--every must be in (0, --transient], got {a.every}")
+            if a.initial is not None and not Path(a.initial).is_file():
+                raise InputError(f"--initial: no such file {a.initial}")
+        elif a.every is not None or a.initial is not None:
+            raise InputError("--every and --initial need --transient")
     if a.cmd == "run":
         from . import sampler
 
@@ -243,6 +260,8 @@ def execute(a):
         replicas = a.replicas or a.threads
         out = sampler.run(model, a.n0, a.np_, strain=a.strain, seed=a.seed, replicas=replicas, threads=a.threads,
                           obs_every=a.obs_every, n_bins=a.bins, burn_in=a.burn_in)
+    elif a.transient is not None:
+        out = _transient(a, model)
     else:
         from . import master
 
@@ -259,10 +278,51 @@ def execute(a):
     out["total_wall_time_s"] = time.perf_counter() - t0
     csv = None
     if a.nhat_csv:
-        nh = out.get("nhat_binned", out["nhat"])
+        # --transient: the profile at the final strain
+        nh = ({"y": out["y"], **{k: v[-1] for k, v in out["nhat"].items()}} if out.get("transient")
+              else out.get("nhat_binned", out["nhat"]))
         csv = _nhat_csv(nh, out["species"])
         out["nhat_csv"] = str(a.nhat_csv)
     return out, csv
+
+
+def _read_initial(path, species):
+    """{species: (y, nhat)} from a CSV with columns y, nhat_<species> (extra columns ignored)."""
+    import csv
+
+    with open(path) as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise InputError(f"--initial {path}: no rows")
+    out = {}
+    for a in species:
+        for col in ("y", f"nhat_{a}"):
+            if col not in rows[0]:
+                raise InputError(f"--initial {path}: no column {col!r} (need y and nhat_<species>)")
+        try:
+            out[a] = ([float(r["y"]) for r in rows], [float(r[f"nhat_{a}"]) for r in rows])
+        except ValueError as e:
+            raise InputError(f"--initial {path}: {e}") from None
+    return out
+
+
+def _transient(a, model):
+    """``master --transient``: the JSON of :func:`hmc.master.transient`."""
+    from . import master
+
+    cells = master.DEFAULT_CELLS if a.cells is None else a.cells
+    init = None if a.initial is None else _read_initial(a.initial, model.species)
+    try:
+        r = master.transient(model, a.n0, a.transient, every=a.every or a.transient / 100,
+                             cells=cells, nhat_init=init, n_particles=a.np_, flux=a.flux)
+    except ValueError as e:
+        raise InputError(f"--initial: {e}") from None
+    return {"transient": True, "species": list(model.species), "strain": r["strain"].tolist(),
+            "dhat": {k: v.tolist() for k, v in r["dhat"].items()}, "y": r["y"].tolist(),
+            "nhat": {k: v.tolist() for k, v in r["nhat"].items()}, "mass_error": r["mass_error"],
+            "rhs_evaluations": r["rhs_evaluations"], "cells": r["cells"], "n0": a.n0, "xi": a.xi,
+            "xf": a.xf, "case": a.case, "flux": a.flux, "initial": a.initial or "uniform",
+            "wall_time_s": r["wall_time_s"]}
 
 
 def _write_outputs(a, text, csv):

@@ -686,6 +686,93 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
                         flux=flux, stability=st, symmetric=sym)
 
 
+def transient(model: Model, n0: float, strain: float, every: float = 1.0, cells: int = DEFAULT_CELLS,
+              nhat_init=None, n_particles=None, flux: str = DEFAULT_FLUX, rtol: float = 1e-8) -> dict:
+    """The master equation in time, dN/dt = F(N), from an initial profile to ``strain``.
+
+    The same discrete operator as :func:`solve` (conservative: the number of each
+    species is a linear invariant of F), integrated by the variable-order BDF method
+    (``scipy.integrate.solve_ivp``, method "BDF", with the exact Jacobian), which keeps
+    linear invariants to round-off (every linear multistep method does): the
+    migration terms are stiff on fine grids, so an explicit scheme would need a step
+    of the cell crossing time.
+
+    Parameters
+    ----------
+    model, n0, cells, n_particles, flux : as for :func:`solve`
+    strain : final strain (> 0)
+    every : strain between the recorded states (the last one lands on ``strain``)
+    nhat_init : None for the uniform start over [a, H - a] (the suspension runs' start),
+        else {species: (y, nhat)} sampled profiles, linearly interpolated to the cell
+        centres and rescaled to the species' number (only the shape is used)
+    rtol : relative tolerance of the integrator (absolute: rtol times the largest N)
+
+    Returns
+    -------
+    dict with ``strain`` (T,), ``dhat`` {species: (T,)}, ``nhat`` {species: (T, cells)}
+    on ``y`` (cell centres), ``mass_error`` (largest relative change of a species'
+    number over the run), ``rhs_evaluations``, ``jacobians`` and ``wall_time_s``.
+    """
+    from scipy.integrate import solve_ivp
+
+    if not (strain > 0 and math.isfinite(strain)):
+        raise ValueError(f"strain must be > 0, got {strain}")
+    if not (every > 0 and math.isfinite(every)):
+        raise ValueError(f"every must be > 0, got {every}")
+    if not (n0 > 0 and math.isfinite(n0)):
+        raise ValueError(f"n0 must be > 0, got {n0}")
+    t_start = time.perf_counter()
+    op = build_operator(model, cells, flux)
+    tot, scale = _scales(model, n_particles, n0)
+    sp = model.species
+    M = op.M
+    parts = []
+    for a in sp:
+        if nhat_init is None:
+            shape = np.ones(M)
+        else:
+            if a not in nhat_init:
+                raise ValueError(f"nhat_init has no profile of species {a!r}")
+            y, v = (np.asarray(x, float) for x in nhat_init[a])
+            if y.ndim != 1 or y.shape != v.shape or y.size < 2 or np.any(np.diff(y) <= 0):
+                raise ValueError(f"nhat_init[{a!r}]: need increasing y and a value per y")
+            if not (np.all(np.isfinite(v)) and np.all(v >= 0) and v.sum() > 0):
+                raise ValueError(f"nhat_init[{a!r}]: values must be finite, >= 0 and not all 0")
+            shape = np.interp(op.centres, y, v)
+        parts.append(shape / shape.sum() * tot[a])
+    N0 = np.concatenate(parts)
+    times = np.arange(0.0, strain, every)
+    times = np.append(times[times < strain - 1e-9 * strain], strain)
+
+    def rhs(t, N):
+        return residual(op, model, N, scale, with_jacobian=False)[0]
+
+    def jac(t, N):
+        return residual(op, model, N, scale)[1]
+
+    sol = solve_ivp(rhs, (0.0, strain), N0, method="BDF", t_eval=times, jac=jac, rtol=rtol,
+                    atol=rtol * float(N0.max()))
+    if not sol.success:
+        raise NotConverged(f"master equation in time: the integrator failed at strain "
+                           f"{sol.t[-1]:.4g}: {sol.message}")
+    Ns = sol.y.T
+    if not np.all(np.isfinite(Ns)):
+        raise FloatingPointError("master equation in time: non-finite densities")
+    dhat = {a: [] for a in sp}
+    nhat = {a: [] for a in sp}
+    for N in Ns:
+        nh, dh = _observables(op, model, N)
+        for a in sp:
+            dhat[a].append(dh[a])
+            nhat[a].append(nh[a])
+    mass = np.array([[N[q * M:(q + 1) * M].sum() for q in range(len(sp))] for N in Ns])
+    return dict(strain=sol.t, y=op.centres, dhat={a: np.array(v) for a, v in dhat.items()},
+                nhat={a: np.array(v) for a, v in nhat.items()},
+                mass_error=float(np.abs(mass / mass[0] - 1).max()), rhs_evaluations=int(sol.nfev),
+                jacobians=int(sol.njev),
+                wall_time_s=time.perf_counter() - t_start, cells=M, n0=float(n0))
+
+
 def restrict(N, M, ns):
     """Cell numbers on M/2 cells: the fine cells summed in pairs (conserves each species)."""
     return np.concatenate([N[q * M:(q + 1) * M].reshape(M // 2, 2).sum(axis=1) for q in range(ns)])
