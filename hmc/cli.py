@@ -1,7 +1,8 @@
-"""Command line: ``python -m hmc run|master``.
+"""Command line: ``python -m hmc run|master|calibrate``.
 
 ``run``    HMC sampler (:func:`hmc.sampler.run`) -> JSON with d-hat, errors, n-hat, counters.
 ``master`` deterministic master equation (:func:`hmc.master.solve`) -> JSON.
+``calibrate`` n0 and xi fitted to measured d-hat (:func:`hmc.calibrate.calibrate`) -> JSON.
 
 Bad input (including ``--threads`` outside 1..NUMBA_NUM_THREADS, the rule of
 ``python -m bie``) gives one line on stderr and exit code 2; a run that fails
@@ -89,6 +90,19 @@ def parser():
     m.add_argument("--initial", default=None,
                    help="--transient start: CSV with columns y,nhat_<species>... (the --nhat-csv "
                         "format; e.g. a suspension run's first window); default uniform")
+    c = sub.add_parser("calibrate", help="fit n0 to a pure stiff d-hat, then xi to a mixture's "
+                                         "d-hats (the paper's calibration)")
+    c.add_argument("--tables", required=True, help="folder with the migration and collision tables")
+    c.add_argument("--confinement", type=float, default=0.197, help="2a/H (default 0.197)")
+    c.add_argument("--pure", type=float, nargs=2, required=True, metavar=("DHAT", "ERR"),
+                   help="d-hat of the pure stiff suspension and its error")
+    c.add_argument("--mixture", type=float, nargs=5, required=True,
+                   metavar=("XF", "DHAT_S", "ERR_S", "DHAT_F", "ERR_F"),
+                   help="floppy fraction of the mixture and both species' d-hat with errors")
+    c.add_argument("--cells", type=int, default=128, help="master-equation cells (default 128)")
+    c.add_argument("--out", required=True, help="output JSON")
+    c.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    c.set_defaults(nhat_csv=None, threads=1)
     return p
 
 
@@ -243,6 +257,8 @@ def execute(a):
     """Run one parsed command; return (the JSON-ready result, the n-hat CSV text or None)."""
     from margio.files import check_outputs
 
+    if a.cmd == "calibrate":
+        return _calibrate(a), None
     _validate(a)
     files = _table_files(a)
     check_outputs({"--out": a.out, "--nhat-csv": a.nhat_csv}, inputs=files)
@@ -323,6 +339,37 @@ def _transient(a, model):
             "rhs_evaluations": r["rhs_evaluations"], "cells": r["cells"], "n0": a.n0, "xi": a.xi,
             "xf": a.xf, "case": a.case, "flux": a.flux, "initial": a.initial or "uniform",
             "wall_time_s": r["wall_time_s"]}
+
+
+def _calibrate(a):
+    """``calibrate``: :func:`hmc.calibrate.calibrate` on the tables of both species."""
+    from margio.files import check_outputs
+
+    from . import calibrate as cal
+
+    if not (0.0 < a.confinement < 1.0):
+        raise InputError(f"--confinement must be in (0, 1), got {a.confinement}")
+    if not Path(a.tables).is_dir():
+        raise InputError(f"--tables: no such folder {a.tables}")
+    if not 8 <= a.cells <= 4096:
+        raise InputError(f"--cells must be in 8..4096, got {a.cells}")
+    xf = a.mixture[0]
+    if not 0 < xf < 1:
+        raise InputError(f"--mixture: X_f must be in (0, 1) (xi is fitted to a mixture), got {xf}")
+    for name, (d, e) in (("--pure", a.pure), ("--mixture (stiff)", a.mixture[1:3]),
+                         ("--mixture (floppy)", a.mixture[3:5])):
+        if not (_finite(d) and 0 < d < 1 and _finite(e) and e > 0):
+            raise InputError(f"{name}: d-hat must be in (0, 1) and its error > 0, got {d}, {e}")
+    names = [contract.MIGRATION.filename(x) for x in "sf"]
+    names += [contract.COLLISION.filename(x + y) for x in "sf" for y in "sf"]
+    files = [Path(a.tables) / n for n in names]
+    check_outputs({"--out": a.out}, inputs=files)
+    T = tb.load_tables(a.tables, a.confinement, species=("s", "f"))
+    out = cal.calibrate(T, tuple(a.pure), tuple(a.mixture), cells=a.cells)
+    out.update(tables=str(a.tables), confinement=a.confinement,
+               tables_read={f.name: contract.provenance(f) for f in files},
+               pure=list(a.pure), mixture=list(a.mixture))
+    return out
 
 
 def _write_outputs(a, text, csv):
