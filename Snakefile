@@ -23,6 +23,7 @@ include: "workflow/rules/bie.smk"
 include: "workflow/rules/hmc.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/benchmarks.smk"
+include: "workflow/rules/suspension.smk"
 
 
 # One run executing jobs per working directory (common.smk hold_run_lock; issue 15.10).

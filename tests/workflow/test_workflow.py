@@ -101,7 +101,7 @@ def test_presets_share_every_key():
     def keys(d, prefix=""):
         out = set()
         for k, v in d.items():
-            if k in ("overrides", "systems"):
+            if k in ("overrides", "systems", "runs"):   # keyed by the user's names
                 out.add(prefix + k)
             elif isinstance(v, dict):
                 out |= keys(v, prefix + k + ".")

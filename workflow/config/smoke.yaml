@@ -46,6 +46,21 @@ systems:
   phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
 xf: [0, 0.025, 0.5, 0.975, 1]  # X_f N_p integer at N_p = 40 (hmc refuses a rounded X_f)
+suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
+  runs: {phi04: [0, 0.5]}     # tiny: a check of the job chain and the statistics, not physics
+  seeds: [1]
+  n: 4
+  nsub: 1
+  dt_factor: 1.0
+  strain: 6
+  segment: 3                  # two jobs: the second continues the first's checkpoint
+  record: 0.25
+  checkpoint_every: 1
+  repulsion: [0.1, 1.0]
+  slit_tol: 1.0e-4
+  burn_in: 0
+  bins: 4
+  minutes_per_strain: 1.5
 figures:
   fig1: {render_offset: 1}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}

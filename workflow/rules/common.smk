@@ -129,6 +129,40 @@ def _check_config(c):
         s = f[key]["system"]
         if sorted(systems[s]["cases"]) != ["A", "B", "C"]:
             config_error(f"systems.{s}.cases", f"{key} needs cases A, B, C")
+    _check_suspension(c)
+
+
+def _check_suspension(c):
+    """The suspension section: systems known, whole species counts, a box that can hold N,
+    and segment >= checkpoint_every >= record (bie refuses the rest itself)."""
+    from bie.scenes.suspension import species_counts, suspension_box
+
+    u = c["suspension"]
+    for sysname, xfs in u["runs"].items():
+        if sysname not in c["systems"]:
+            config_error(f"suspension.runs.{sysname}", f"unknown system (systems: {list(c['systems'])})")
+        names = [fmt(x) for x in xfs]
+        if len(set(names)) != len(names):
+            config_error(f"suspension.runs.{sysname}", f"X_f {xfs} map to the same file names")
+        for x in xfs:
+            try:
+                species_counts(u["n"], x)
+            except ValueError as e:
+                config_error(f"suspension.runs.{sysname}", str(e))
+        try:
+            suspension_box(u["n"], c["systems"][sysname]["phi_v"], c["confinement"])
+        except ValueError as e:
+            config_error(f"systems.{sysname}.phi_v", f"suspension of N = {u['n']}: {e}")
+    if u["segment"] > u["strain"]:
+        config_error("suspension.segment", f"{u['segment']} exceeds suspension.strain {u['strain']}")
+    if u["checkpoint_every"] > u["segment"]:
+        config_error("suspension.checkpoint_every", f"{u['checkpoint_every']} exceeds the segment "
+                     f"{u['segment']}: a job would end without a checkpoint of its own")
+    if u["record"] > u["checkpoint_every"]:
+        config_error("suspension.record", f"{u['record']} exceeds checkpoint_every {u['checkpoint_every']}")
+    n_rec = u["strain"] / u["record"]
+    if n_rec < 8:
+        config_error("suspension.record", f"only {n_rec:g} records over the run: the statistics need 8")
 
 
 _check_config(config)
@@ -159,8 +193,10 @@ wildcard_constraints:
     d=_alt(OFFSETS),
     system=_alt(SYSTEMS),
     case="A|B|C",
-    xf=_alt(XF),
+    xf=_alt(XF + [fmt(x) for xs in config["suspension"]["runs"].values() for x in xs]),
     r=r"[0-9]+",
+    seed=r"[0-9]+",
+    upto=r"[0-9.]+",
 
 
 def shape_of(sp):
@@ -261,6 +297,57 @@ def master_options(w):
 def tables_folder(w, input):
     """The folder of a job's tables, from its input (results/tables or tables.external)."""
     return os.path.dirname(input[0])
+
+
+# ---- suspension rules (the B method) ----
+SUSPENSION = config["suspension"]
+
+
+def suspension_segments():
+    """The strains at which the jobs of one run end: segment, 2 segment, ..., strain."""
+    u = SUSPENSION
+    ends, k = [], 1
+    while k * u["segment"] < u["strain"] * (1 - 1e-12):
+        ends.append(fmt(k * u["segment"]))
+        k += 1
+    return ends + [fmt(u["strain"])]
+
+
+def suspension_dir(w):
+    return f"results/suspension/{w.system}/xf{w.xf}/s{w.seed}"
+
+
+def suspension_previous(w):
+    """The marker of the segment before this one (none for the first)."""
+    ends = suspension_segments()
+    k = ends.index(w.upto)
+    return [] if k == 0 else [f"{suspension_dir(w)}/upto{ends[k - 1]}.json"]
+
+
+def suspension_options(w):
+    """Everything of one `python -m bie suspension` job but --strain/--out/--resume/--threads."""
+    u = SUSPENSION
+    return (
+        f"--ca {CA['s']} {CA['f']} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
+        f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {w.seed} "
+        f"--dt-factor {u['dt_factor']} --scheme {config['bie']['scheme']} --order {config['bie']['order']} "
+        f"--bending {config['bie']['bending']} --record {u['record']} "
+        f"--checkpoint-every {u['checkpoint_every']} --repulsion {u['repulsion'][0]} {u['repulsion'][1]} "
+        f"--slit-tol {u['slit_tol']}"
+    )
+
+
+def suspension_runtime(w):
+    """Minutes of one segment job (config suspension.minutes_per_strain), at least 10."""
+    ends = [0.0] + [float(e) for e in suspension_segments()]
+    k = ends.index(float(w.upto))
+    return max(10, int(math.ceil((ends[k] - ends[k - 1]) * SUSPENSION["minutes_per_strain"])))
+
+
+def suspension_runs(system, xf):
+    """The final markers of every seed of one (system, X_f)."""
+    last = suspension_segments()[-1]
+    return [f"results/suspension/{system}/xf{xf}/s{s}/upto{last}.json" for s in SUSPENSION["seeds"]]
 
 
 # ---- figures: the points each figure draws ----

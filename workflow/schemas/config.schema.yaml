@@ -6,7 +6,7 @@ description: >
   message names the key (additionalProperties is false everywhere).
 type: object
 additionalProperties: false
-required: [preset, confinement, species, tables, bie, shape, migrate, collide, hmc, master, systems, xf, figures, checks]
+required: [preset, confinement, species, tables, bie, shape, migrate, collide, hmc, master, systems, xf, suspension, figures, checks]
 
 $defs:
   nsub: {type: integer, minimum: 1, maximum: 5, description: "icosphere level of the capsule mesh"}
@@ -215,6 +215,35 @@ properties:
         required: [system]
         properties:
           system: {type: string}
+  suspension:
+    type: object
+    additionalProperties: false
+    required: [runs, seeds, n, nsub, dt_factor, strain, segment, record, checkpoint_every, repulsion, slit_tol, burn_in, bins, minutes_per_strain]
+    description: "direct boundary-integral simulation of the suspension (the paper's B method; python -m bie suspension); targets results/suspension/<system>/xf<X_f>.json"
+    properties:
+      runs:
+        type: object
+        description: "system -> the X_f simulated (the volume fraction is systems.<name>.phi_v)"
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fraction"}}
+      seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}, description: "independent starts per (system, X_f); combined by suspension_stats"}
+      n: {type: integer, minimum: 1, maximum: 10000, description: "capsules N per run; X_f N must be whole"}
+      nsub: {$ref: "#/$defs/nsub"}
+      dt_factor: {$ref: "#/$defs/dt_factor"}
+      strain: {$ref: "#/$defs/strain"}
+      segment: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6, description: "strain per job; each job continues the run from its checkpoint (--resume)"}
+      record: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "strain between rows of series.csv"}
+      checkpoint_every: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6, description: "strain between checkpoints (what a killed job loses at most)"}
+      repulsion:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 0, maximum: 100}
+        description: "[range d0/a, strength ε] of the short-range repulsion (strength 0: off)"
+      slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
+      burn_in: {type: [number, "null"], minimum: 0, description: "strain discarded by the statistics (null: MSER-5)"}
+      bins: {type: integer, minimum: 2, maximum: 1000, description: "n-hat bins of the statistics"}
+      minutes_per_strain: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "job runtime per strain unit (resources.runtime of a segment; measured ~1 at N 24, nsub 2, dt_factor 1, 1 thread)"}
   checks:
     type: object
     additionalProperties: false

@@ -20,11 +20,15 @@ set-threads:
   migrate: 4
   collide: 4
   collide_render: 4
+  suspension: 2                 # GGEM kernels scale 1.6x on 2 threads; more seeds beat more threads
 set-resources:
   shape: {mem_mb: 2000, runtime: 60}
   migrate: {mem_mb: 4000, runtime: 240}
   collide: {mem_mb: 4000, runtime: 480}
   collide_render: {mem_mb: 4000, runtime: 480}
+  # suspension: runtime per segment from config suspension.minutes_per_strain (the rule's own)
+  suspension_stats: {mem_mb: 2000, runtime: 20}
+  calibrate: {mem_mb: 2000, runtime: 60}
   migration_table: {mem_mb: 1000, runtime: 10}
   collision_table: {mem_mb: 1000, runtime: 10}
   hmc: {mem_mb: 1000, runtime: 60}

@@ -1,0 +1,82 @@
+"""The workflow's B stage: suspension segments, their statistics and the calibration."""
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from .conftest import load_preset
+
+
+def _segments(u):
+    n = 1
+    while n * u["segment"] < u["strain"] * (1 - 1e-12):
+        n += 1
+    return n
+
+
+def test_paper_b_series_dry_run(project):
+    """Every (system, X_f, seed) of the paper preset is a chain of strain/segment jobs; one
+    statistics job per (system, X_f); one calibration per system with X_f 0 and 0.5."""
+    cfg = load_preset("paper")
+    u = cfg["suspension"]
+    counts = project.job_counts("suspension_all", "--configfile", "workflow/config/paper.yaml")
+    runs = sum(len(x) for x in u["runs"].values())
+    assert counts["suspension"] == runs * len(u["seeds"]) * _segments(u)
+    assert counts["suspension_stats"] == runs
+    assert counts["calibrate"] == sum({0, 0.5} <= set(x) for x in u["runs"].values())
+
+
+def test_segment_jobs_continue_the_checkpoint_with_the_configured_options(project):
+    r = project.snakemake("-n", "-p", "results/suspension/phi12/xf0.5.json",
+                          "--configfile", "workflow/config/fast.yaml")
+    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+    u = load_preset("fast")["suspension"]
+    assert len(jobs) == _segments(u)
+    for j in jobs:
+        assert "--resume" in j and "checkpoint.npz" in j          # picks up a checkpoint if any
+        assert f"--n {u['n']} " in j and f"--dt-factor {u['dt_factor']} " in j
+        assert "--phi 0.12 " in j and "--xf 0.5 " in j
+
+
+@pytest.mark.parametrize("edit, named", [
+    (lambda u: u["runs"].__setitem__("phi99", [0]), "suspension.runs.phi99"),
+    (lambda u: u["runs"].__setitem__("phi04", [0, 0.3]), "not a whole number"),
+    (lambda u: u.__setitem__("segment", 10 * u["strain"]), "suspension.segment"),
+    (lambda u: u.__setitem__("checkpoint_every", u["segment"] * 2), "suspension.checkpoint_every"),
+    (lambda u: u.__setitem__("seeds", []), "seeds"),
+    (lambda u: u.__setitem__("repulsion", [0.1]), "repulsion"),
+    (lambda u: u.pop("minutes_per_strain"), "minutes_per_strain"),
+])
+def test_suspension_config_errors_are_named(project, edit, named):
+    cfg = copy.deepcopy(load_preset("smoke"))
+    edit(cfg["suspension"])
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "suspension_all", "--configfile", name, check=False)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and named in out, out[-3000:]
+    assert "Job stats" not in out
+
+
+def test_smoke_chain_runs_resumes_and_gives_statistics(project):
+    """Two segment jobs (the second with --resume), then the statistics of the run; a lost
+    marker reruns only its segment, which finds the run already there."""
+    target = "results/suspension/phi04/xf0.5.json"
+    project.snakemake("-c2", target, "--configfile", "workflow/config/smoke.yaml", timeout=900)
+    base = project.path / "results/suspension/phi04/xf0.5/s1"
+    assert (base / "upto3.json").exists() and (base / "upto6.json").exists()
+    assert "--resume" in (project.path / "logs/suspension/phi04/xf0.5/s1/upto6.log").read_text()
+    s = json.loads((base / "upto6.json").read_text())
+    assert s["status"] == "finished" and s["strain"] == 6 and s["resumed"]
+    st = json.loads((project.path / target).read_text())
+    assert st["method"] == "BI" and set(st["dhat"]) == {"s", "f"} and st["n"] == 4
+    assert all(0 < st["dhat"][a] < 1 and st["dhat_err"][a] > 0 for a in "sf")
+    assert len(st["nhat"]["s"]) == 4
+    (base / "upto6.json").unlink()
+    (project.path / target).unlink()
+    counts = project.job_counts(target, "--configfile", "workflow/config/smoke.yaml")
+    assert counts == {"suspension": 1, "suspension_stats": 1}
+    project.snakemake("-c2", target, "--configfile", "workflow/config/smoke.yaml", timeout=900)
+    again = json.loads((base / "upto6.json").read_text())
+    assert again["resumed"] and again["steps"] == s["steps"]     # nothing left to integrate

@@ -1,0 +1,89 @@
+# Stage 5: the B method, direct boundary-integral simulation of the suspension
+# (python -m bie suspension), its statistics and the calibration of n0 and xi.
+# One run (system x X_f x seed) is a chain of segment jobs: the job for upto<S> runs the
+# run folder <run>/ to strain S, continuing its last checkpoint (--resume) whenever there
+# is one, so a job killed by a time limit (SIGTERM: summary written, exit 143) or a node
+# failure is simply rerun (profiles: retries) and loses at most checkpoint_every strain.
+# Each segment leaves a copy of the run's summary as its marker upto<S>.json.
+
+
+rule suspension:
+    """One segment of one suspension run: to strain {upto}, continuing the checkpoint."""
+    input:
+        suspension_previous,
+    output:
+        "results/suspension/{system}/xf{xf}/s{seed}/upto{upto}.json",
+    params:
+        run=lambda w: f"{suspension_dir(w)}/run",
+        opts=suspension_options,
+    log:
+        "logs/suspension/{system}/xf{xf}/s{seed}/upto{upto}.log",
+    benchmark:
+        "logs/benchmarks/suspension/{system}/xf{xf}/s{seed}/upto{upto}.tsv"
+    threads: 2
+    resources:
+        mem_mb=2000,
+        runtime=suspension_runtime,
+    shell:
+        # no checkpoint yet: start afresh (a first job that died before its first checkpoint
+        # leaves only a partial series, which a fresh start replaces)
+        "(set -x; if [ -f {params.run}/checkpoint.npz ]; then R=--resume; else rm -rf {params.run}; R=; fi; "
+        "python -m bie suspension {params.opts} --strain {wildcards.upto} --out {params.run} $R "
+        "--threads {threads} && cp {params.run}/summary.json {output}) > {log} 2>&1"
+
+
+rule suspension_stats:
+    """d-hat, n-hat and their errors of one (system, X_f) from all its seeds (hmc.observables)."""
+    input:
+        lambda w: suspension_runs(w.system, w.xf),
+    output:
+        json="results/suspension/{system}/xf{xf}.json",
+    params:
+        runs=lambda w, input: [os.path.join(os.path.dirname(f), "run") for f in input],
+        bins=SUSPENSION["bins"],
+        burn_in=SUSPENSION["burn_in"],
+        confinement=config["confinement"],
+    log:
+        "logs/suspension_stats/{system}/xf{xf}.log",
+    benchmark:
+        "logs/benchmarks/suspension_stats/{system}/xf{xf}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/suspension_stats.py"
+
+
+rule calibrate:
+    """n0 from the pure stiff suspension's d-hat, then xi from both species' d-hat of the
+    X_f = 0.5 mixture (python -m hmc calibrate on the BI statistics)."""
+    input:
+        pure="results/suspension/{system}/xf0.json",
+        mixture="results/suspension/{system}/xf0.5.json",
+        tables=all_tables(),
+    output:
+        "results/suspension/{system}/calibration.json",
+    params:
+        tables=lambda w, input: os.path.dirname(input.tables[0]),
+        confinement=config["confinement"],
+        cells=config["master"]["cells"],
+    log:
+        "logs/calibrate/{system}.log",
+    benchmark:
+        "logs/benchmarks/calibrate/{system}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    script:
+        "../scripts/calibrate.py"
+
+
+rule suspension_all:
+    """Every configured B run's statistics, and the calibration of each system that has both
+    X_f = 0 and 0.5 (snakemake -c2 suspension_all --configfile ...)."""
+    input:
+        [f"results/suspension/{s}/xf{fmt(x)}.json" for s, xs in SUSPENSION["runs"].items() for x in xs],
+        [f"results/suspension/{s}/calibration.json" for s, xs in SUSPENSION["runs"].items()
+         if {"0", "0.5"} <= {fmt(x) for x in xs}],
