@@ -309,23 +309,31 @@ class Progress:
 
     ``label: strain t/until <fields(solver)> elapsed …s remaining ~…s``, and always at
     the end time.  ``fraction(solver)``: the share of the run done, for scenes whose end
-    is not a strain (default t/until).
+    is not a strain (default t/until).  ``start``: the share already done when this
+    process began (a resumed run); the remaining time is estimated from this session's pace.
     """
 
     def __init__(self, emit, label: str, until: float, fields=None, fraction=None,
-                 interval: float = 2.0):
+                 interval: float = 2.0, start: float | None = None):
         self.emit, self.label, self.until = emit, label, float(until)
         self.fields = fields or (lambda s: "")
         self.fraction = fraction or (lambda s: s.t / self.until if self.until > 0 else 1.0)
         self.interval = interval
         self.t0 = self.last = time.perf_counter()
+        # the share done when this process began (a resumed run); None: at the first call
+        self.start = start
 
     def __call__(self, solver: Solver) -> None:
         now = time.perf_counter()
+        if self.start is None:
+            self.start = min(max(self.fraction(solver), 0.0), 1.0)
         if now - self.last <= self.interval and solver.t < self.until - 1e-9:
             return
         el = now - self.t0
-        frac = min(max(self.fraction(solver), 1e-3), 1.0)
+        # the remaining time from this session's pace (a resumed run did the rest earlier)
+        done = min(max(self.fraction(solver), 0.0), 1.0)
+        frac = max((done - self.start) / max(1.0 - self.start, 1e-12), 1e-3)
+        frac = min(frac, 1.0)
         extra = self.fields(solver)
         self.emit(f"{self.label}: strain {solver.t:.2f}/{self.until:g}{' ' + extra if extra else ''} "
                   f"elapsed {el:.1f}s remaining ~{el * (1 - frac) / frac:.0f}s")

@@ -309,7 +309,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         if progress is not None:
             solver.add_task(Progress(progress, f"suspension N={n} phi={phi:g} xf={xf:g}", strain,
                                      lambda s: f"closest {state['closest']:.3g} wall "
-                                               f"{state['wall']:.3g}"), record)
+                                               f"{state['wall']:.3g}",
+                                     start=solver.t / strain), record)
         if solver.t < strain - 1e-12:
             solver.evolve(strain)
         checkpoint(solver)

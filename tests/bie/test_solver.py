@@ -63,3 +63,17 @@ def test_scheme_sees_no_solver_state():
     b.step(0.01)
     assert np.array_equal(a.state, b.state)
     assert np.array_equal(a.volume_removed, b.volume_removed) and a.volume_removed[0] > 0
+
+
+def test_progress_of_a_resumed_run_uses_this_sessions_pace(monkeypatch):
+    """Resumed at half the strain, a quarter more done in 10 s: 10 s remain (not 3.3 s)."""
+    import types
+
+    from bie import solver as S
+
+    clock = iter([0.0, 10.0])
+    monkeypatch.setattr(S.time, "perf_counter", lambda: next(clock))
+    lines = []
+    p = S.Progress(lines.append, "run", 100.0, start=0.5)
+    p(types.SimpleNamespace(t=75.0))
+    assert lines and "remaining ~10s" in lines[0], lines
