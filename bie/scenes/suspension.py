@@ -239,6 +239,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         solver.t, solver.steps = float(meta["t"]), int(meta["steps"])
         solver.last_dt, solver.wall_s = meta["last_dt"], float(meta["wall_s"])
         state.update(meta["state"])
+        history = list(meta.get("history", []))
         # drop the rows recorded after the checkpoint (the run is repeated from there)
         rows = series.read_text().splitlines() if series.exists() else [",".join(SERIES_HEADER)]
         keep = [rows[0]] + [r for r in rows[1:] if float(r.split(",")[0]) <= solver.t + 1e-9]
@@ -246,7 +247,11 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             tmp.write_text("\n".join(keep) + "\n")
     else:
         series.write_text(",".join(SERIES_HEADER) + "\n")
+        history = []
     t_start = time.perf_counter()
+    # provenance of this session (a long run spans several, perhaps several versions of the code)
+    session = _session(solver, dt, dt_factor, scheme)
+    history.append(session)
     fh = series.open("a")
 
     def rec(s: Solver):
@@ -273,8 +278,9 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         fh.flush()
 
     def checkpoint(s: Solver):
+        session.update(strain_end=s.t, wall_s=time.perf_counter() - t_start)
         meta = {"t": s.t, "steps": s.steps, "last_dt": s.last_dt,
-                "wall_s": s.wall_s, "state": state,
+                "wall_s": s.wall_s, "state": state, "history": history,
                 "config": _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol,
                                   repulsion)}
         state["t_ckpt"] = s.t
@@ -323,10 +329,32 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         fh.close()
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        session.update(strain_end=solver.t, wall_s=time.perf_counter() - t_start)
         _write_summary(summ, solver, scene, box, state, species, dict(
             n=n, ca=list(cas), xf=xf, phi=phi, confinement=confinement, nsub=nsub, seed=seed,
-            repulsion=repulsion, resume=resume, t_start=t_start), failure)
+            repulsion=repulsion, resume=resume, t_start=t_start, history=history), failure)
     return json.loads(summ.read_text())
+
+
+def _session(solver, dt, dt_factor, scheme) -> dict:
+    """Provenance of one session of a run (appended to the checkpoint's history)."""
+    import datetime
+    import subprocess
+
+    import numba
+
+    from .. import __version__
+
+    try:  # the commit of a source checkout (None for an installed copy)
+        commit = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "--short",
+                                 "HEAD"], capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return {"strain_start": float(solver.t), "strain_end": float(solver.t), "dt": dt,
+            "dt_factor": None if dt is not None else dt_factor, "scheme": scheme,
+            "threads": numba.get_num_threads(), "version": __version__, "commit": commit or None,
+            "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "wall_s": 0.0}
 
 
 class Terminated(BaseException):
@@ -377,6 +405,8 @@ def _write_summary(path, solver, scene, box, state, species, run, failure):
     parts = dict(getattr(scene.green, "timings", {}))
     parts["other"] = max(0.0, summary["session_wall_s"] - sum(parts.values()))
     summary["session_time_parts_s"] = parts
+    # every session of the run: strain range, time step policy, threads, code version
+    summary["sessions"] = run["history"]
     write_json(path, summary)
 
 

@@ -166,6 +166,11 @@ def test_restart_reproduces_the_uninterrupted_run(tmp_path):
     assert np.abs(np.array(sa) - np.array(sb)).max() <= 1e-10
     assert a["steps"] == b["steps"] and b["resumed"]
     assert a["status"] == b["status"] == "finished" and a["failure"] is None
+    # the provenance of each session: one for a, two for b (0 → 0.3, 0.3 → 0.6)
+    assert [(x["strain_start"], x["strain_end"]) for x in a["sessions"]] == [(0.0, 0.6)]
+    assert [(x["strain_start"], x["strain_end"]) for x in b["sessions"]] == [(0.0, 0.3),
+                                                                            (0.3, 0.6)]
+    assert b["sessions"][1]["threads"] >= 1 and b["sessions"][1]["scheme"] == "rk2"
     za = np.load(tmp_path / "a" / "checkpoint.npz")
     zb = np.load(tmp_path / "b" / "checkpoint.npz")
     assert np.abs(za["state"] - zb["state"]).max() <= 1e-10
