@@ -43,8 +43,10 @@ class InputError(ValueError):
 def _common(p):
     p.add_argument("--tables", required=True, help="folder with migration_<s|f>.csv, collision_<ab>.csv")
     p.add_argument("--xf", type=float, required=True, help="floppy number fraction X_f in [0, 1]")
-    p.add_argument("--n0", type=float, required=True, help="mean area number density (a^-2), > 0")
-    p.add_argument("--xi", type=float, required=True, help="migration mixing parameter in [0, 1]")
+    p.add_argument("--n0", type=float, default=None, help="mean area number density (a^-2), > 0")
+    p.add_argument("--xi", type=float, default=None, help="migration mixing parameter in [0, 1]")
+    p.add_argument("--calibration", default=None,
+                   help="take n0 and xi from a `python -m hmc calibrate` JSON instead of --n0/--xi")
     p.add_argument("--confinement", type=float, default=0.197, help="2a/H (default 0.197)")
     p.add_argument("--case", choices=tb.CASES, default="A", help="A full, B same migration, C same Delta")
     p.add_argument("--interp", choices=("linear", "pchip"), default="linear")
@@ -133,7 +135,24 @@ def memory_limit_bytes() -> float:
         return 8e9
 
 
+def _parameters(a):
+    """n0 and xi from --n0/--xi or from --calibration (exactly one of the two ways)."""
+    if a.calibration is not None:
+        if a.n0 is not None or a.xi is not None:
+            raise InputError("--calibration gives n0 and xi: do not pass --n0/--xi with it")
+        try:
+            c = json.loads(Path(a.calibration).read_text())
+            a.n0, a.xi = float(c["n0"]["n0"]), float(c["xi"]["xi"])
+        except FileNotFoundError:
+            raise InputError(f"--calibration: no such file {a.calibration}") from None
+        except (ValueError, KeyError, TypeError) as e:
+            raise InputError(f"--calibration {a.calibration}: not a calibrate JSON ({e})") from None
+    elif a.n0 is None or a.xi is None:
+        raise InputError("give --n0 and --xi, or --calibration")
+
+
 def _validate(a):
+    _parameters(a)
     if not (0.0 <= a.xf <= 1.0):
         raise InputError(f"--xf must be in [0, 1], got {a.xf}")
     if not (a.n0 > 0 and math.isfinite(a.n0)):
@@ -289,6 +308,7 @@ def execute(a):
         out = res.to_dict(n_bins=a.bins)
     out["tables"] = str(a.tables)
     out["tables_read"] = before
+    out["calibration"] = a.calibration      # None: n0 and xi given as options
     out["interp"] = a.interp
     out["confinement"] = a.confinement
     out["total_wall_time_s"] = time.perf_counter() - t0

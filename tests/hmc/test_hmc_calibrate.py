@@ -74,3 +74,23 @@ def test_cli(syn_dir, truth, tmp_path):
     r = subprocess.run(base + ["--pure", "0.4", "-1", "--mixture", "0.5", "0.4", "0.01", "0.3",
                                "0.01"], capture_output=True, text=True)
     assert r.returncode == 2 and "--pure" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_model_commands_take_a_calibration(syn_dir, fit, tmp_path):
+    """`hmc master --calibration FILE` uses the fitted n0 and xi (and says so); with --n0 too,
+    or without either, it is a one-line error."""
+    calib = tmp_path / "calibration.json"
+    calib.write_text(json.dumps(fit))
+    out = tmp_path / "m.json"
+    base = [sys.executable, "-m", "hmc", "master", "--tables", str(syn_dir), "--xf", "0.5",
+            "--cells", "32", "--no-grid-error", "--out", str(out)]
+    r = subprocess.run(base + ["--calibration", str(calib)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    j = json.loads(out.read_text())
+    assert j["n0"] == fit["n0"]["n0"] and j["xi"] == fit["xi"]["xi"]
+    assert j["calibration"] == str(calib)
+    for extra, what in ((["--calibration", str(calib), "--n0", "0.03"], "do not pass"),
+                        ([], "give --n0 and --xi, or --calibration"),
+                        (["--calibration", str(tmp_path / "none.json")], "no such file")):
+        r = subprocess.run(base + extra, capture_output=True, text=True)
+        assert r.returncode == 2 and what in r.stderr and r.stderr.count("\n") == 1, r.stderr

@@ -80,3 +80,27 @@ def test_smoke_chain_runs_resumes_and_gives_statistics(project):
     project.snakemake("-c2", target, "--configfile", "workflow/config/smoke.yaml", timeout=900)
     again = json.loads((base / "upto6.json").read_text())
     assert again["resumed"] and again["steps"] == s["steps"]     # nothing left to integrate
+
+
+def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
+    """systems.phi12.parameters: calibrated: the phi12 model jobs read the calibration of the
+    B runs (--calibration, no --n0/--xi), which needs its suspension chain; phi04 keeps its
+    numbers; calibrated without B runs of X_f 0 and 0.5 is refused naming the key."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["systems"]["phi12"]["parameters"] = "calibrated"
+    name = project.write_config("cal.yaml", cfg)
+    r = project.snakemake("-n", "-p", "results/master/phi12/A/xf0.5.json", "results/master/phi04/A/xf0.5.json",
+                          "--configfile", name)
+    out = r.stdout + r.stderr
+    cmds = [ln for ln in out.splitlines() if "python -m hmc master " in ln]
+    assert len(cmds) == 2
+    (c12,) = [c for c in cmds if "--calibration results/suspension/phi12/calibration.json" in c]
+    assert "--n0" not in c12 and "--xi" not in c12
+    (c04,) = [c for c in cmds if "--calibration" not in c]
+    assert "--n0 0.026 --xi 0.23" in c04
+    counts = project.job_counts("results/master/phi12/A/xf0.5.json", "--configfile", name)
+    assert counts["calibrate"] == 1 and counts["suspension_stats"] == 2 and counts["suspension"] > 0
+    cfg["suspension"]["runs"] = {"phi12": [0]}
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    assert r.returncode != 0 and "systems.phi12.parameters" in r.stdout + r.stderr

@@ -43,8 +43,8 @@ master:
   cells: 1024                 # d̂ grid error ~1e-4 (against Richardson 512/1024), ~4 s a solve
   finite_np: false            # continuum master equation (N_p -> infinity)
 systems:                      # the paper's two suspensions (2a/H = 0.197)
-  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
-  phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
+  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C], parameters: paper}
+  phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99, 1]
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
   runs: {phi04: [0, 0.25, 0.5, 0.75, 1], phi12: [0, 0.25, 0.5, 0.75, 1]}   # the B series of fig 2

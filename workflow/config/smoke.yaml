@@ -43,8 +43,8 @@ master:
   cells: 40
   finite_np: false
 systems:
-  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C]}
-  phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A]}
+  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C], parameters: paper}
+  phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.025, 0.5, 0.975, 1]  # X_f N_p integer at N_p = 40 (hmc refuses a rounded X_f)
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
   runs: {phi04: [0, 0.5]}     # tiny: a check of the job chain and the statistics, not physics

@@ -130,6 +130,11 @@ def _check_config(c):
         if sorted(systems[s]["cases"]) != ["A", "B", "C"]:
             config_error(f"systems.{s}.cases", f"{key} needs cases A, B, C")
     _check_suspension(c)
+    for name, s in systems.items():
+        xs = {fmt(x) for x in c["suspension"]["runs"].get(name, [])}
+        if s["parameters"] == "calibrated" and not {"0", "0.5"} <= xs:
+            config_error(f"systems.{name}.parameters", "calibrated needs the B runs of X_f 0 and 0.5: "
+                         f"set suspension.runs.{name} to include them")
 
 
 def _check_suspension(c):
@@ -273,10 +278,24 @@ def collide_options(w):
 
 
 # ---- hmc rules: the options of `python -m hmc run|master` (hmc/cli.py) but --tables/--threads/--out ----
-def hmc_point_options(w):
+def calibration_of(w):
+    """The calibration JSON a system's model reads (systems.<name>.parameters: calibrated)."""
+    if config["systems"][w.system]["parameters"] == "calibrated":
+        return [f"results/suspension/{w.system}/calibration.json"]
+    return []
+
+
+def model_parameters(w):
+    """--n0/--xi of the preset, or --calibration with the B runs' fit."""
     s = config["systems"][w.system]
+    if s["parameters"] == "calibrated":
+        return f"--calibration {calibration_of(w)[0]}"
+    return f"--n0 {s['n0']} --xi {s['xi']}"
+
+
+def hmc_point_options(w):
     return (
-        f"--xf {float(w.xf)} --n0 {s['n0']} --xi {s['xi']} --confinement {config['confinement']} "
+        f"--xf {float(w.xf)} {model_parameters(w)} --confinement {config['confinement']} "
         f"--case {w.case} --interp {config['hmc']['interp']} --bins {config['hmc']['bins']}"
     )
 

@@ -7,7 +7,7 @@
 rule hmc:
     """One HMC replica (own seed) of one point."""
     input:
-        lambda w: tables_for(w.xf, w.case),
+        lambda w: tables_for(w.xf, w.case) + calibration_of(w),
     output:
         "results/hmc/{system}/{case}/xf{xf}/r{r}.json",
     params:
@@ -48,7 +48,7 @@ rule hmc_point:
 rule master:
     """Deterministic master equation, marched to steady state."""
     input:
-        lambda w: tables_for(w.xf, w.case),
+        lambda w: tables_for(w.xf, w.case) + calibration_of(w),
     output:
         "results/master/{system}/{case}/xf{xf}.json",
     params:

@@ -55,8 +55,12 @@ $defs:
   system:
     type: object
     additionalProperties: false
-    required: [n0, xi, phi_v, cases]
+    required: [n0, xi, phi_v, cases, parameters]
     properties:
+      parameters:
+        type: string
+        enum: [paper, calibrated]
+        description: "paper: the model uses n0 and xi below; calibrated: the n0 and xi fitted to this system's B runs (results/suspension/<system>/calibration.json; needs suspension.runs.<system> with X_f 0 and 0.5)"
       n0: {type: number, exclusiveMinimum: 0, maximum: 0.32, description: "mean area number density (a^-2)"}
       xi: {$ref: "#/$defs/fraction", description: "migration mixing parameter ξ"}
       phi_v: {type: number, exclusiveMinimum: 0, maximum: 1, description: "volume fraction of the BI suspension it stands for (labels only)"}

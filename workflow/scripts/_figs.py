@@ -63,6 +63,19 @@ def points(records):
     return out
 
 
+def system_parameters(meta, pts, system):
+    """phi_v, n0 and xi of a system as its jobs used them (from the master JSONs: with
+    ``parameters: calibrated`` the fit to the B runs, not the preset's numbers)."""
+    out = dict(meta["systems"][system])
+    # a JSON without them (hand-made in tests) stands for the preset's numbers
+    used = {(m.get("n0", out["n0"]), m.get("xi", out["xi"]))
+            for (s, _, _), (_, m) in pts.items() if s == system}
+    if len(used) != 1:
+        raise ValueError(f"system {system}: its points were made with different (n0, xi): {used}")
+    out["n0"], out["xi"] = used.pop()
+    return out
+
+
 def hmc_flags(h):
     """CSV columns ``reliable``, ``burn_in_fraction`` of an HMC point (hmc_point JSON).
 

@@ -26,7 +26,7 @@ rows, drawn, broken = [], {}, set()
 fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 5.2), squeeze=False)
 for k, system in enumerate(systems):
     ax = axes[0, k]
-    sysm = meta["systems"][system]
+    sysm = F.system_parameters(meta, pts, system)
     xfs = sorted({x for (s, c, x) in pts if s == system and c == "A"})
     for sp in ("s", "f"):
         ser = F.dhat_series(pts, system, "A", sp, xfs)

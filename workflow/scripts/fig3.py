@@ -49,7 +49,7 @@ for j, case in enumerate(("A", "B", "C")):
             ax.set_ylabel(rf"$\hat n_{sp} = n_{sp}/n_0^{sp}$, {F.species_label(meta, sp)} (–)")
         ax.set_xlim(0, 1)
         ax.legend(loc="upper center", fontsize=5.5)
-sysm = meta["systems"][system]
+sysm = F.system_parameters(meta, pts, system)
 fig.suptitle(f"Number density of stiff (top) and floppy (bottom) capsules; $\\phi_v$ = {sysm['phi_v']:g} "
              f"($n_0$ = {sysm['n0']:g} $a^{{-2}}$, $\\xi$ = {sysm['xi']:g}), {meta['preset']} preset; dotted: "
              f"uniform over $a \\leq y \\leq H - a$, $H/(H - 2a)$", fontsize=7)

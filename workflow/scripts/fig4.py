@@ -57,7 +57,7 @@ for k, sp in enumerate(("s", "f")):
     ax.set_title(f"({'ab'[k]}) {F.species_label(meta, sp)}")
     ax.set_xlim(-0.03, 1.03)
     ax.legend(loc="best", ncol=2)
-sysm = meta["systems"][system]
+sysm = F.system_parameters(meta, pts, system)
 fig.suptitle(f"Segregation relative to the pure suspensions; $\\phi_v$ = {sysm['phi_v']:g} ($n_0$ = {sysm['n0']:g} "
              f"$a^{{-2}}$, $\\xi$ = {sysm['xi']:g}); cases A full, B heterogeneous collisions only, "
              f"C migration only ({meta['preset']} preset)", fontsize=7)
