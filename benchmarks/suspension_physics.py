@@ -2,6 +2,7 @@
 
     python benchmarks/suspension_physics.py RUN_DIR [RUN_DIR ...] \
         [--windows 0 25 50 100 200 300] [--bins 12] [--out results/benchmarks/suspension_physics]
+        [--master-tables results/tables --n0 0.093 --xi 0.63 --cells 256]
 
 Each RUN_DIR is a ``python -m bie suspension`` folder (series.csv, summary.json; a run still
 going or one that failed is read up to its last record).  Per run, from
@@ -10,7 +11,10 @@ relaxation fit of d̂_α(t) (``relaxation_fit``: τ, d̂_∞, resolved or not), 
 strain windows (``nhat_windows``; windows beyond the record are dropped), the stationary
 statistics where the record allows (``trajectory_statistics``), and the wall-layer proxy
 δ(t) = mean over both walls of the smallest centre-to-wall distance minus a (a sphere's gap;
-the centroid-based stand-in for the cell-free layer).  Writes ``OUT/<run>.json`` and one
+the centroid-based stand-in for the cell-free layer).  With ``--master-tables``, the
+margination model in time from the run's own start (``hmc.master.transient`` from a
+Gaussian kernel density, width 0.5a, of each species' initial centres; n0 and ξ given, the
+paper's φ_v = 0.12 values by default) is drawn beside d̂_α(t).  Writes ``OUT/<run>.json`` and one
 figure ``OUT/suspension_physics.png`` (+ .pdf) with all runs overlaid.
 """
 from __future__ import annotations
@@ -28,7 +32,7 @@ from margio.tables import slit_width
 SPECIES = ("stiff", "floppy")
 
 
-def analyse(run: Path, windows, bins: int) -> dict:
+def analyse(run: Path, windows, bins: int, master=None) -> dict:
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").exists() else {}
     if not summary and (run / "checkpoint.npz").exists():
         # a run still going: its configuration from the last checkpoint
@@ -53,7 +57,32 @@ def analyse(run: Path, windows, bins: int) -> dict:
     except ValueError as e:
         stationary = {"reason": str(e)}
     layer = 0.5 * (np.min(y, axis=1) - 1.0 + np.min(H - y, axis=1) - 1.0)
+    model_t = None
+    if master is not None:
+        # the margination model in time from the same (uniform) start: hmc.master.transient
+        from hmc import master as me
+        from hmc import tables as tb
+
+        xf = float(summary.get("xf", 0.0))
+        T = tb.load_tables(master["tables"], summary.get("confinement", 0.197),
+                           species=tb.present_species(xf))
+        # from the run's own start: a Gaussian kernel density (width 0.5a, mirrored at the
+        # wall-contact planes) of each species' initial centres
+        lo, hi = 1.0, H - 1.0
+        yy = np.linspace(lo, hi, 201)
+        init = {}
+        for i, k in enumerate(kinds):
+            y0 = y[0, sp == k]
+            dens = sum(np.exp(-0.5 * ((yy - c) / 0.5) ** 2) for y_ in y0
+                       for c in (y_, 2 * lo - y_, 2 * hi - y_))
+            init["sf"[k]] = (yy, dens)
+        r = me.transient(tb.suspension(T, xf, master["xi"]), master["n0"], float(t[-1]),
+                         every=float(np.mean(np.diff(t))), cells=master["cells"], nhat_init=init)
+        model_t = {"n0": master["n0"], "xi": master["xi"], "tables": str(master["tables"]),
+                   "strain": r["strain"].tolist(),
+                   "dhat": {SPECIES["sf".index(a)]: v.tolist() for a, v in r["dhat"].items()}}
     return {
+        "model_transient": model_t,
         "run": str(run), "status": summary.get("status", "running"),
         "failure": summary.get("failure"), "n": int(sp.size), "nsub": summary.get("nsub"),
         "xf": summary.get("xf"), "phi": summary.get("phi"), "H": H,
@@ -91,6 +120,11 @@ def plot(results, path: Path):
                 tt = t - t[0]
                 ax[0].plot(t, f["d_inf"] + (f["d_0"] - f["d_inf"]) * np.exp(-tt / f["tau"]), ls,
                            color="k", lw=0.8)
+        m = r.get("model_transient")
+        if m is not None:
+            for s, d in m["dhat"].items():
+                ax[0].plot(m["strain"], d, ls, color=colours[s], lw=2.2, alpha=0.45,
+                           label=f"{s}, master eq. n0={m['n0']:g} ξ={m['xi']:g}")
         ax[3].plot(t, r["wall_layer_t"], ls, color="k", lw=1, label=label)
         if r["windows"] is not None:
             ye = np.array(r["windows"]["y_edges"])
@@ -103,7 +137,7 @@ def plot(results, path: Path):
                     a = ax[1] if s == "stiff" else ax[2]
                     a.plot(yc, nh[k, i], ls, color=cmap(k / max(1, nh.shape[0] - 1)), lw=1,
                            label=f"{we[k]:g}–{we[k + 1]:g} ({label})")
-    ax[0].set(xlabel="strain γ̇t", ylabel="d̂ = 2 d̄/H", title="d̂_α(t) (black: exponential fit)")
+    ax[0].set(xlabel="strain γ̇t", ylabel="d̂ = 2 d̄/H", title="d̂_α(t) (black: exponential fit; thick: model)")
     ax[1].set(xlabel="y/H", ylabel="n̂ = n/n0", title="n̂ stiff, by strain window")
     ax[2].set(xlabel="y/H", ylabel="n̂ = n/n0", title="n̂ floppy, by strain window")
     ax[3].set(xlabel="strain γ̇t", ylabel="min(y_c) − a (mean of both walls)",
@@ -123,11 +157,18 @@ def main():
     p.add_argument("--windows", type=float, nargs="+", default=[0, 25, 50, 100, 200, 300])
     p.add_argument("--bins", type=int, default=12)
     p.add_argument("--out", type=Path, default=Path("results/benchmarks/suspension_physics"))
+    p.add_argument("--master-tables", type=Path, default=None,
+                   help="overlay the master equation in time from the uniform start (hmc tables)")
+    p.add_argument("--n0", type=float, default=0.093, help="model n0 (default: the paper's φ_v 0.12)")
+    p.add_argument("--xi", type=float, default=0.63, help="model ξ (default: the paper's φ_v 0.12)")
+    p.add_argument("--cells", type=int, default=256)
     a = p.parse_args()
+    master = None if a.master_tables is None else {"tables": a.master_tables, "n0": a.n0,
+                                                    "xi": a.xi, "cells": a.cells}
     a.out.mkdir(parents=True, exist_ok=True)
     results = []
     for run in a.runs:
-        r = analyse(run, a.windows, a.bins)
+        r = analyse(run, a.windows, a.bins, master)
         write_json(a.out / f"{run.name}.json", r)
         results.append(r)
         fits = {s: (None if f is None else (f.get("tau"), f.get("tau_err"), f.get("resolved")))
