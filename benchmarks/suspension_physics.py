@@ -13,7 +13,7 @@ statistics where the record allows (``trajectory_statistics``), and the wall-lay
 δ(t) = mean over both walls of the smallest centre-to-wall distance minus a (a sphere's gap;
 the centroid-based stand-in for the cell-free layer).  With ``--master-tables``, the
 margination model in time from the run's own start (``hmc.master.transient`` from a
-Gaussian kernel density, width 0.5a, of each species' initial centres; n0 and ξ given, the
+Gaussian kernel density, width 0.25a, of each species' initial centres; n0 and ξ given, the
 paper's φ_v = 0.12 values by default) is drawn beside d̂_α(t).  Writes ``OUT/<run>.json`` and one
 figure ``OUT/suspension_physics.png`` (+ .pdf) with all runs overlaid.
 """
@@ -66,16 +66,9 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
         xf = float(summary.get("xf", 0.0))
         T = tb.load_tables(master["tables"], summary.get("confinement", 0.197),
                            species=tb.present_species(xf))
-        # from the run's own start: a Gaussian kernel density (width 0.5a, mirrored at the
+        # from the run's own start: a Gaussian kernel density (width 0.25a, as fig5, mirrored at the
         # wall-contact planes) of each species' initial centres
-        lo, hi = 1.0, H - 1.0
-        yy = np.linspace(lo, hi, 201)
-        init = {}
-        for i, k in enumerate(kinds):
-            y0 = y[0, sp == k]
-            dens = sum(np.exp(-0.5 * ((yy - c) / 0.5) ** 2) for y_ in y0
-                       for c in (y_, 2 * lo - y_, 2 * hi - y_))
-            init["sf"[k]] = (yy, dens)
+        init = {"sf"[k]: obs.kernel_profile(y[0, sp == k], H, 0.25) for k in kinds}
         r = me.transient(tb.suspension(T, xf, master["xi"]), master["n0"], float(t[-1]),
                          every=float(np.mean(np.diff(t))), cells=master["cells"], nhat_init=init)
         model_t = {"n0": master["n0"], "xi": master["xi"], "tables": str(master["tables"]),

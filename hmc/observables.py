@@ -341,6 +341,26 @@ def nhat_windows(strain, y, species, H, windows, n_bins: int = 20):
     return edges, np.stack(out), np.array(rec)
 
 
+def kernel_profile(centres, H, width: float = 0.25, points: int = 201):
+    """A smooth number-density profile of a few centres, for starting the master equation
+    where a suspension run starts: Gaussian kernels of ``width`` (units of a), mirrored at the
+    wall-contact planes y = a and H - a so that no mass leaves [a, H - a].
+
+    Returns (y (points,), density (points,)) on [1, H - 1]; only its shape is used
+    (:func:`hmc.master.transient` rescales it).  Narrow kernels keep d-hat of the start:
+    0.25a moved it by < 0.005 for 6 centres, 0.5a by 0.012.
+    """
+    c = _finite("centres", centres).ravel()
+    if c.size == 0:
+        raise ValueError("kernel_profile: no centres")
+    if not width > 0:
+        raise ValueError(f"kernel_profile: width must be > 0, got {width}")
+    lo, hi = accessible(H)
+    y = np.linspace(lo, hi, points)
+    src = np.concatenate([c, 2 * lo - c, 2 * hi - c])
+    return y, np.exp(-0.5 * ((y[:, None] - src[None, :]) / width) ** 2).sum(axis=1)
+
+
 SERIES_COLUMNS = ("strain", "capsule", "species", "x", "y", "z", "D")
 
 

@@ -105,3 +105,15 @@ def test_nhat_windows_of_a_forming_profile():
         obs.nhat_windows(t, y, sp, H, [0, 50, 100, 200])
     with pytest.raises(ValueError, match="increasing"):
         obs.nhat_windows(t, y, sp, H, [50, 0])
+
+
+def test_kernel_profile_keeps_the_start():
+    """Mass stays in [a, H − a] (mirrored kernels) and d̂ of the profile is near the centres'."""
+    c = np.array([1.2, 2.0, 4.5, 6.0, 8.9, 9.1])
+    y, d = obs.kernel_profile(c, H, 0.25)
+    assert y[0] == 1.0 and y[-1] == H - 1.0 and np.all(d >= 0)
+    w = d / d.sum()
+    dhat = 2 * (w * np.abs(y - H / 2)).sum() / H
+    assert abs(dhat - 2 * np.abs(c - H / 2).mean() / H) < 0.005
+    with pytest.raises(ValueError, match="width"):
+        obs.kernel_profile(c, H, 0.0)

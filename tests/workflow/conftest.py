@@ -81,3 +81,11 @@ def completed(tmp_path_factory):
     p = Project(tmp_path_factory.mktemp("completed"))
     p.fake_complete(p.write_config("base.yaml", load_preset("smoke")))
     return p
+
+
+@pytest.fixture(scope="session")
+def syn_tables_dir(tmp_path_factory):
+    """Synthetic hmc tables (hmc.tables.synthetic_tables) for scripts that run the model."""
+    from hmc import tables
+
+    return tables.synthetic_tables(tmp_path_factory.mktemp("syn_tables"))

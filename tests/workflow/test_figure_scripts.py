@@ -377,3 +377,48 @@ def test_fig3_fig4_mark_master_points_whose_symmetric_state_was_unstable(scripts
     assert {r["reliable"] for r in m3 if (r["case"], r["xf"]) != ("A", "0.01")} == {""}
     labels = [ln.get_label() for ax in figs[3]["axes"].flat for ln in ax.lines]
     assert sum("symmetric state unstable" in lb for lb in labels) == 2   # stiff and floppy panels of case A
+
+
+def _series(path, t, y, species):
+    rows = ["strain,capsule,species,x,y,z,D"]
+    for k, tt in enumerate(t):
+        for c in range(y.shape[1]):
+            rows.append(f"{tt},{c},{species[c]},0.0,{y[k, c]},0.0,0.01")
+    path.mkdir(parents=True, exist_ok=True)
+    (path / "series.csv").write_text("\n".join(rows) + "\n")
+
+
+def test_fig5_bi_against_the_model_from_the_same_start(scripts, tmp_path, syn_tables_dir):
+    """Two seeds at X_f 0.5 (mean ± error over seeds), one at X_f 0 (no error); the model starts
+    where the runs start (d̂ within 0.01 of theirs at strain 0) and conserves its mass."""
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 10.5, 0.5)
+    runs = {"0.5": [], "0": []}
+    for xf, seeds, sp in (("0.5", 2, [0, 1] * 6), ("0", 1, [0] * 12)):
+        for s in range(seeds):
+            y0 = rng.uniform(1.1, H - 1.1, 12)
+            y = y0[None, :] + 0.02 * t[:, None] * np.sign(H / 2 - y0)[None, :]
+            d = tmp_path / f"xf{xf}_s{s}"
+            _series(d, t, y, sp)
+            runs[xf].append(str(d))
+    meta = copy.deepcopy(load_preset("smoke"))
+    meta = {"preset": "smoke", "confinement": 0.197, "species": meta["species"],
+            "systems": meta["systems"]}
+    out = _Output(pdf=str(tmp_path / "fig5.pdf"), csv=str(tmp_path / "fig5.csv"))
+    _run("fig5.py", params=SimpleNamespace(meta=meta, runs=runs, system="phi12", cells=64,
+                                           tables=str(syn_tables_dir)),
+         input=SimpleNamespace(calibration=[]), output=out, log=[str(tmp_path / "fig5.log")],
+         threads=1)
+    with open(out.csv, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == HEADER
+    bi = [r for r in rows if r["method"] == "BI"]
+    me = [r for r in rows if r["method"] == "master_transient"]
+    assert {(r["xf"], r["species"]) for r in bi} == {("0.5", "s"), ("0.5", "f"), ("0", "s")}
+    assert all(r["err"] != "" for r in bi if r["xf"] == "0.5")
+    assert all(r["err"] == "" for r in bi if r["xf"] == "0")
+    for key in {(r["xf"], r["species"]) for r in bi}:
+        b0 = [float(r["value"]) for r in bi if (r["xf"], r["species"]) == key and float(r["x"]) == 0]
+        m0 = [float(r["value"]) for r in me if (r["xf"], r["species"]) == key and float(r["x"]) == 0]
+        assert abs(b0[0] - m0[0]) < 0.005, (key, b0, m0)
+    assert Path(out.pdf).stat().st_size > 1000

@@ -104,3 +104,22 @@ def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
     name = project.write_config("bad.yaml", cfg)
     r = project.snakemake("-n", "all", "--configfile", name, check=False)
     assert r.returncode != 0 and "systems.phi12.parameters" in r.stdout + r.stderr
+
+
+def test_fig5_reads_the_committed_b_runs(project):
+    """fig5 is one job on the committed runs of figures.fig5 and the tables; an unknown system
+    or a key that is no X_f is named."""
+    import os
+
+    from .conftest import ROOT
+
+    os.symlink(ROOT / "data", project.path / "data")
+    counts = project.job_counts("results/fig5.pdf", "--configfile", "workflow/config/smoke.yaml")
+    assert counts.get("fig5") == 1
+    for edit, named in ((lambda f: f.__setitem__("system", "phi99"), "figures.fig5.system"),
+                        (lambda f: f["runs"].__setitem__("half", ["x"]), "figures.fig5.runs.half")):
+        cfg = copy.deepcopy(load_preset("smoke"))
+        edit(cfg["figures"]["fig5"])
+        name = project.write_config("bad.yaml", cfg)
+        r = project.snakemake("-n", "results/fig5.pdf", "--configfile", name, check=False)
+        assert r.returncode != 0 and named in r.stdout + r.stderr

@@ -66,5 +66,8 @@ figures:
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
+  fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)
+    system: phi12
+    runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_s1]}
 checks:
   allow_unreliable: false     # an HMC point flagged error_reliable: false fails check_outputs.py

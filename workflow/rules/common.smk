@@ -5,6 +5,7 @@
 import fcntl
 import math
 import os
+import types
 import zlib
 from pathlib import Path
 
@@ -125,6 +126,15 @@ def _check_config(c):
     for x in f["fig3"]["xf"]:
         if fmt(x) not in xf:
             config_error("figures.fig3.xf", f"{x} not one of xf {c['xf']}")
+    if f["fig5"]["system"] not in systems:
+        config_error("figures.fig5.system", f"unknown system {f['fig5']['system']!r} (systems: {list(systems)})")
+    for x in f["fig5"]["runs"]:
+        try:
+            ok = 0 <= float(x) <= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            config_error(f"figures.fig5.runs.{x}", "the key must be an X_f in [0, 1]")
     for key in ("fig3", "fig4"):
         s = f[key]["system"]
         if sorted(systems[s]["cases"]) != ["A", "B", "C"]:

@@ -107,3 +107,34 @@ rule fig4:
         runtime=10,
     script:
         "../scripts/fig4.py"
+
+
+FIG5 = config["figures"]["fig5"]
+
+
+rule fig5:
+    """d̂_α(t) of B runs (mean ± error over seeds) against the master equation in time from
+    their start, with the system's n0 and ξ (its calibration when parameters: calibrated)."""
+    input:
+        tables=all_tables(),
+        series=[f"{d}/series.csv" for ds in FIG5["runs"].values() for d in ds],
+        calibration=calibration_of(types.SimpleNamespace(system=FIG5["system"])),
+    output:
+        pdf=report("results/fig5.pdf", caption="../report/fig5.rst", category="Figures"),
+        csv=report("results/fig5.csv", caption="../report/csv.rst", category="Figure data"),
+    params:
+        meta=META,
+        runs=FIG5["runs"],
+        system=FIG5["system"],
+        cells=config["master"]["cells"],
+        tables=lambda w, input: os.path.dirname(input.tables[0]),
+    log:
+        "logs/fig5.log",
+    benchmark:
+        "logs/benchmarks/fig5.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=20,
+    script:
+        "../scripts/fig5.py"

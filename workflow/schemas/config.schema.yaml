@@ -190,7 +190,7 @@ properties:
   figures:
     type: object
     additionalProperties: false
-    required: [fig1, fig2, fig3, fig4]
+    required: [fig1, fig2, fig3, fig4, fig5]
     properties:
       fig1:
         type: object
@@ -219,6 +219,17 @@ properties:
         required: [system]
         properties:
           system: {type: string}
+      fig5:
+        type: object
+        additionalProperties: false
+        required: [system, runs]
+        description: "d-hat(t) of B runs (suspension folders with series.csv) against the master equation in time from their start; not part of all"
+        properties:
+          system: {type: string, description: "the system whose n0 and xi the model uses"}
+          runs:
+            type: object
+            description: "X_f (as a string, e.g. '0.5') -> run folders (seeds) of that X_f"
+            additionalProperties: {type: array, minItems: 1, items: {type: string, minLength: 1}}
   suspension:
     type: object
     additionalProperties: false

@@ -1,0 +1,83 @@
+"""Fig. 5: d̂_α(t) of B runs against the master equation in time from the same start.
+
+Per X_f of figures.fig5.runs: each run's series.csv (hmc.observables.read_series) gives d̂_α(t)
+(hmc.observables.dhat_from_dsum); the seeds are averaged on their common records (standard
+error over seeds where there are >= 2).  The model: hmc.master.transient from the runs' start
+(a Gaussian kernel density, width 0.25a, of all seeds' initial centres of each species, mirrored
+at the wall-contact planes) with the system's n0 and xi (its calibration JSON when the rule has
+one) on master.cells cells, recorded at the runs' record interval."""
+import json
+
+from _wf import Log, limit_threads, read_json
+
+sm = snakemake  # noqa: F821
+limit_threads(sm.threads)
+log = Log(sm.log[0], "fig5").redirect_stderr()
+
+import _figs as F  # noqa: E402
+from _figs import plt  # noqa: E402
+import numpy as np  # noqa: E402
+from hmc import master as me  # noqa: E402
+from hmc import observables as obs  # noqa: E402
+from hmc import tables as tb  # noqa: E402
+from margio.tables import slit_width  # noqa: E402
+
+#: width (a) of the kernel density of the runs' initial centres that starts the model: narrow, so
+#: that the model's d̂(0) is the runs' (0.5a moved it by 0.012 for 6 capsules, 0.25a by < 0.005)
+KDE_WIDTH = 0.25
+meta = sm.params.meta
+H = slit_width(meta["confinement"])
+system = sm.params.system
+if sm.input.calibration:
+    c = read_json(sm.input.calibration[0] if isinstance(sm.input.calibration, list) else sm.input.calibration)
+    n0, xi, source = c["n0"]["n0"], c["xi"]["xi"], "calibrated"
+else:
+    n0, xi, source = meta["systems"][system]["n0"], meta["systems"][system]["xi"], "preset"
+runs = {float(x): dirs for x, dirs in sm.params.runs.items()}
+rows = []
+fig, axes = plt.subplots(1, len(runs), figsize=(3.6 * len(runs), 3.2), squeeze=False)
+for k, (xf, dirs) in enumerate(sorted(runs.items())):
+    ax = axes[0, k]
+    series = [obs.read_series(f"{d}/series.csv") for d in dirs]
+    n_rec = min(s[0].size for s in series)
+    t = series[0][0][:n_rec]
+    for s in series[1:]:
+        if not np.allclose(s[0][:n_rec], t):
+            raise ValueError(f"fig5: the runs of X_f = {xf:g} were recorded at different strains")
+    sp = series[0][2]
+    kinds = [int(q) for q in np.unique(sp)]
+    per = np.stack([obs.dhat_from_dsum(np.stack([np.abs(y[:n_rec, spc == q] - H / 2).sum(axis=1)
+                                                 for q in kinds], axis=1),
+                                       [(spc == q).sum() for q in kinds], H)
+                    for _, y, spc in series])           # seeds × records × species
+    mean = per.mean(axis=0)
+    err = per.std(axis=0, ddof=1) / np.sqrt(per.shape[0]) if per.shape[0] > 1 else None
+    init = {"sf"[q]: obs.kernel_profile(np.concatenate([y[0, spc == q] for _, y, spc in series]), H,
+                                         KDE_WIDTH) for q in kinds}
+    T = tb.load_tables(sm.params.tables, meta["confinement"], species=tb.present_species(xf))
+    model = tb.suspension(T, xf, xi)
+    r = me.transient(model, n0, float(t[-1]), every=float(np.mean(np.diff(t))), cells=sm.params.cells,
+                     nhat_init=init)
+    for i, q in enumerate(kinds):
+        a = "sf"[q]
+        lab = F.species_label(meta, a)
+        ax.plot(t, mean[:, i], "-", color=F.COLOR[a], lw=1.2, label=f"{lab}, BI ({per.shape[0]} seed"
+                f"{'s' if per.shape[0] > 1 else ''})")
+        if err is not None:
+            ax.fill_between(t, mean[:, i] - err[:, i], mean[:, i] + err[:, i], color=F.COLOR[a], alpha=0.2)
+        ax.plot(r["strain"], r["dhat"][a], "--", color=F.COLOR[a], lw=1.2, label=f"{lab}, master eq.")
+        for j, tt in enumerate(t):
+            rows.append(["abcd"[k], "dhat", "BI", system, "A", a, xf, "strain", float(tt), float(mean[j, i]),
+                         "" if err is None else float(err[j, i]), "", ""])
+        for tt, v in zip(r["strain"], r["dhat"][a]):
+            rows.append(["abcd"[k], "dhat", "master_transient", system, "A", a, xf, "strain", float(tt),
+                         float(v), "", "", ""])
+    ax.set_xlabel(r"strain $\dot\gamma t$")
+    ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
+    ax.set_title(f"({'abcd'[k]}) $X_f$ = {xf:g}", fontsize=8)
+    ax.legend(fontsize=6)
+    log(f"X_f {xf:g}: {per.shape[0]} runs to strain {t[-1]:g}; model mass error {r['mass_error']:.2g}")
+fig.suptitle(f"Approach to the steady state, {system}: BI against the master equation in time "
+             f"($n_0$ = {n0:.3g} $a^{{-2}}$, $\\xi$ = {xi:.3g}, {source})", fontsize=7)
+drawn = {}
+F.finish(fig, sm, rows, drawn, log)
