@@ -388,7 +388,11 @@ def stability(J, M, ns, k=6):
     with threadpool_limits(1, "blas"), warnings.catch_warnings():
         warnings.simplefilter("error", sla.LinAlgWarning)  # a singular R: the LU is useless
         try:
-            lam, vec = eigs(R, k=k, sigma=0.0, which="LM", tol=1e-12, maxiter=50 * n)
+            # a fixed start vector: without one ARPACK draws it from a process-wide random
+            # state, so the result depended on the eigensolves run before in the process (seen:
+            # the dense case's march ended on another unstable state after other tests)
+            v0 = np.random.default_rng(12345).standard_normal(n)
+            lam, vec = eigs(R, k=k, sigma=0.0, which="LM", tol=1e-12, maxiter=50 * n, v0=v0)
             if not np.all(np.isfinite(lam)):
                 raise ValueError("non-finite eigenvalues")
         except (RuntimeError, ValueError, sla.LinAlgWarning):

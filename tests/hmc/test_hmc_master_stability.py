@@ -213,3 +213,19 @@ def test_unconfirmed_instability_returns_the_symmetric_state(syn_tables, monkeyp
     assert r.stability["unconfirmed_max_eig"] == 0.05
     assert master.asymmetry(r.N, 128, 1) <= master.ASYMMETRIC
     assert master._stability_json(r.stability)["unconfirmed_max_eig"] == 0.05
+
+
+def test_stability_does_not_depend_on_earlier_eigensolves(dense):
+    """The same Jacobian gives the same spectrum whatever ARPACK ran before in the process
+    (it used to draw its start vector from a process-wide random state: the full test run
+    then sent the dense case's march to another unstable state)."""
+    from scipy.sparse.linalg import eigs
+
+    r = master.solve(dense, N0_DENSE, 128, follow_unstable=False)
+    _, _, (F, J) = _jacobian(r)
+    first = master.stability(J, r.cells, 2)
+    rng = np.random.default_rng(7)
+    for _ in range(3):  # advance ARPACK's own random state
+        eigs(rng.standard_normal((40, 40)), k=3)
+    again = master.stability(J, r.cells, 2)
+    assert np.array_equal(first["eigenvalues"], again["eigenvalues"])

@@ -205,6 +205,7 @@ def test_a_preset_on_the_command_line_replaces_the_default_one(project):
     cfg = copy.deepcopy(load_preset("smoke"))
     cfg["systems"].pop("phi12")
     cfg["figures"]["fig2"]["systems"] = ["phi04"]
+    cfg["figures"]["fig5"]["system"] = "phi04"      # every reference to the system removed
     name = project.write_config("one_system.yaml", cfg)
     assert "phi12" in load_preset("fast")["systems"]
     r = project.snakemake("-n", "all", "--configfile", name)
