@@ -405,6 +405,10 @@ def _write_summary(path, solver, scene, box, state, species, run, failure):
     parts = dict(getattr(scene.green, "timings", {}))
     parts["other"] = max(0.0, summary["session_wall_s"] - sum(parts.values()))
     summary["session_time_parts_s"] = parts
+    import resource
+
+    # the process's peak resident memory (Linux reports KiB)
+    summary["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     # every session of the run: strain range, time step policy, threads, code version
     summary["sessions"] = run["history"]
     write_json(path, summary)

@@ -171,6 +171,7 @@ def test_restart_reproduces_the_uninterrupted_run(tmp_path):
     assert [(x["strain_start"], x["strain_end"]) for x in b["sessions"]] == [(0.0, 0.3),
                                                                             (0.3, 0.6)]
     assert b["sessions"][1]["threads"] >= 1 and b["sessions"][1]["scheme"] == "rk2"
+    assert 50 < b["peak_rss_mib"] < 4000
     za = np.load(tmp_path / "a" / "checkpoint.npz")
     zb = np.load(tmp_path / "b" / "checkpoint.npz")
     assert np.abs(za["state"] - zb["state"]).max() <= 1e-10
