@@ -10,9 +10,9 @@ relative change, the closest gap and the number of node pairs/walls in range.
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
+from _common import write_csv
 from bie.repulsion import Repulsion
 from bie.scenes.collide import run_collide
 from bie.scenes.migrate import run_migrate
@@ -49,13 +49,7 @@ def main():
                  "events": res["on"]["repulsion_events"]})
     for r in rows:
         r.update(nsub=a.nsub, strength=a.strength, gap=a.gap)
-    out = Path("results/benchmarks/repulsion_effect.csv")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {out}")
+    write_csv(Path("results/benchmarks/repulsion_effect.csv"), rows)
 
 
 if __name__ == "__main__":

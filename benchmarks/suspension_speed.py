@@ -17,7 +17,6 @@ The trajectories of dt factor 1.0 agree with 0.5 to 1e-4 in the centres over 5 s
 from __future__ import annotations
 
 import argparse
-import csv
 import resource
 import subprocess
 import tempfile
@@ -25,6 +24,7 @@ import time
 from pathlib import Path
 
 import numba
+from _common import write_csv
 
 from bie.scenes.suspension import run_suspension
 
@@ -69,12 +69,7 @@ def main():
                 rows.append(r)
                 print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()},
                       flush=True)
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    with open(a.out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {a.out}")
+    write_csv(a.out, rows)
 
 
 if __name__ == "__main__":
