@@ -425,9 +425,11 @@ class PeriodicSlit(Green):
         clock = self._tick("gather", clock)
         stokes = self._stokeslet_layer(single_layer.options)
         out = [u[offs[i]:offs[i + 1]].copy() for i in range(len(surfaces))]
+        rules = []
         for i, (x, faces, f_n, tr) in enumerate(surfaces):
-            # one element rule of the own surface for its Stokeslet and its wall images
+            # one element rule per surface: its own Stokeslet, its wall images, its near partners
             rule = stokes.rule(x, faces, tr)
+            rules.append(rule)
             own = np.empty_like(x)
             K.stokeslet_point_forces(x, np.arange(x.shape[0]), x, f_n, own)
             corr = stokes.layer(rule) - own / (8.0 * np.pi)
@@ -444,15 +446,16 @@ class PeriodicSlit(Green):
             clock = self._tick("wall_images", clock)
         pairs = self.near_pairs(surfaces, far_gap)
         for i, j, shift in pairs:
-            xi = surfaces[i][0]
-            xj, fj, nj, tj = surfaces[j]
-            xj = xj + shift
+            # the free-space Stokeslet is translation invariant: j's image moved by ``shift``
+            # acts on x_i as j itself on x_i − shift, so j's own rule serves every image of it
+            xi = np.ascontiguousarray(surfaces[i][0] - shift)
+            xj, nj = surfaces[j][0], surfaces[j][2]
             # every node of i, as the free-space scenes do: correcting only the nodes within
             # far_gap of j's bounding sphere left the nodal rule's O(h²/d²) on the rest,
             # measured 1.4 % (nsub 2) and 3 % (nsub 1) of the pair-induced lateral velocity
             # at centre distance 2.4 against the free-space scene (tests/bie/test_suspension.py)
             pt = stokes.green.point_forces(xi, xj, nj)
-            out[i] += stokes.velocity(xj, fj, tj, targets=xi) - pt / (8.0 * np.pi)
+            out[i] += stokes.layer(rules[j], targets=xi) - pt / (8.0 * np.pi)
         self._tick("near", clock)
         n = len(surfaces)
         return out, len(pairs), n * (n - 1) - len(pairs)
