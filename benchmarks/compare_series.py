@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hmc.observables import dhat_series
 from margio.tables import slit_width
 
 
@@ -45,7 +46,8 @@ def main():
         if not j.size or abs(t / a.every - round(t / a.every)) > 1e-9:
             continue
         A, B = x[i], y[j[0]]
-        d = [2 * np.abs(C[sp == k, 4] - H / 2).mean() / H for k in np.unique(sp) for C in (A, B)]
+        d = [dhat_series(C[None, :, 4], sp, H)[1][0, q] for q in range(len(np.unique(sp)))
+             for C in (A, B)]
         print(f"{t:6.2f}  {np.abs(A[:, 3] - B[:, 3]).max():.2e}  {np.abs(A[:, 4] - B[:, 4]).max():.2e}"
               f"  {np.abs(A[:, 6] - B[:, 6]).max():.2e}   "
               + "  ".join(f"{d[2 * q]:.5f} {d[2 * q + 1]:.5f}" for q in range(len(d) // 2))

@@ -39,9 +39,7 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
         summary = json.loads(str(np.load(run / "checkpoint.npz")["meta"]))["config"]
     t, y, sp = obs.read_series(run / "series.csv")
     H = slit_width(summary.get("confinement", 0.197))
-    kinds = np.unique(sp)
-    dsum = np.stack([np.abs(y[:, sp == k] - H / 2).sum(axis=1) for k in kinds], axis=1)
-    dhat_t = obs.dhat_from_dsum(dsum, [(sp == k).sum() for k in kinds], H)
+    kinds, dhat_t = obs.dhat_series(y, sp, H)
     fits = {SPECIES[k]: obs.relaxation_fit(t, dhat_t[:, i]) if t.size >= 8 else None
             for i, k in enumerate(kinds)}
     w = [x for x in windows if x <= t[-1] + 1e-9]

@@ -152,6 +152,16 @@ def dhat_from_dsum(dsum, counts, H):
     return 2.0 * np.asarray(dsum) / (np.asarray(counts, float) * H)
 
 
+def dhat_series(y, species, H):
+    """(species kinds (S,), d-hat (T, S)) of recorded centre heights y (T, N) with ``species`` (N,):
+    per record, 2 mean|y - H/2| / H over each species' particles."""
+    y = np.asarray(y, dtype=float)
+    sp = np.asarray(species, dtype=int)
+    kinds = np.unique(sp)
+    dsum = np.stack([np.abs(y[:, sp == k] - H / 2).sum(axis=1) for k in kinds], axis=1)
+    return kinds, dhat_from_dsum(dsum, [(sp == k).sum() for k in kinds], H)
+
+
 def nhat_mean_accessible(H):
     """Mean of n-hat over the accessible region a <= y <= H - a: H / (H - 2a) (a = 1).
 
@@ -238,10 +248,7 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     if t.size < 8 or np.any(np.diff(t) <= 0):
         raise ValueError("need at least 8 records at increasing strain")
     every = float(np.mean(np.diff(t)))
-    kinds = np.unique(sp)
-    counts = np.array([(sp == k).sum() for k in kinds], dtype=float)
-    dsum = np.stack([np.abs(y[:, sp == k] - H / 2).sum(axis=1) for k in kinds], axis=1)
-    dhat_t = dhat_from_dsum(dsum, counts, H)
+    kinds, dhat_t = dhat_series(y, sp, H)
     d = mser(dhat_t) if burn_in is None else int(round(burn_in / every))
     window = dhat_t[d:]
     if window.shape[0] < 8:

@@ -1,7 +1,7 @@
 """Fig. 5: d̂_α(t) of B runs against the master equation in time from the same start.
 
 Per X_f of figures.fig5.runs: each run's series.csv (hmc.observables.read_series) gives d̂_α(t)
-(hmc.observables.dhat_from_dsum); the seeds are averaged on their common records (standard
+(hmc.observables.dhat_series); the seeds are averaged on their common records (standard
 error over seeds where there are >= 2).  The model: hmc.master.transient from the runs' start
 (a Gaussian kernel density, width 0.25a, of all seeds' initial centres of each species, mirrored
 at the wall-contact planes) with the system's n0 and xi (its calibration JSON when the rule has
@@ -44,12 +44,8 @@ for k, (xf, dirs) in enumerate(sorted(runs.items())):
     for s in series[1:]:
         if not np.allclose(s[0][:n_rec], t):
             raise ValueError(f"fig5: the runs of X_f = {xf:g} were recorded at different strains")
-    sp = series[0][2]
-    kinds = [int(q) for q in np.unique(sp)]
-    per = np.stack([obs.dhat_from_dsum(np.stack([np.abs(y[:n_rec, spc == q] - H / 2).sum(axis=1)
-                                                 for q in kinds], axis=1),
-                                       [(spc == q).sum() for q in kinds], H)
-                    for _, y, spc in series])           # seeds × records × species
+    kinds = [int(q) for q in np.unique(series[0][2])]
+    per = np.stack([obs.dhat_series(y[:n_rec], spc, H)[1] for _, y, spc in series])  # seeds × records × species
     mean = per.mean(axis=0)
     err = per.std(axis=0, ddof=1) / np.sqrt(per.shape[0]) if per.shape[0] > 1 else None
     init = {"sf"[q]: obs.kernel_profile(np.concatenate([y[0, spc == q] for _, y, spc in series]), H,
