@@ -15,12 +15,11 @@ import argparse
 import datetime
 import json
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 
-from margio.files import write_json, write_text
+from margio.files import source_commit, write_json, write_text
 
 
 def copy_run(src: Path, dst: Path) -> dict:
@@ -35,8 +34,7 @@ def copy_run(src: Path, dst: Path) -> dict:
     shutil.copyfile(src / "checkpoint.npz", dst / "checkpoint.npz")
     if (src / "summary.json").exists():
         shutil.copyfile(src / "summary.json", dst / "summary.json")
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
+    commit = source_commit()
     prov = {"source": str(src), "records_to_strain": float(body[-1].split(",")[0]),
             "checkpoint_strain": meta["t"], "config": meta["config"],
             "sessions": meta.get("history", []), "copied_at_commit": commit,

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import csv
 import platform
-import subprocess
 import time
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from bie.capsule import Capsule
 from bie.flows import SimpleShear
 from bie.scenes.base import Scene
 from bie.slit import PeriodicSlit, SlitSettings
+from margio.files import source_commit
 
 OUT = Path("results/benchmarks")
 H = 2 / 0.197
@@ -142,8 +142,7 @@ def main():
     p.add_argument("what", choices=("accuracy", "speed"))
     a = p.parse_args()
     rows = accuracy() if a.what == "accuracy" else speed()
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
+    commit = source_commit()
     for r in rows:
         r.update(threads=numba.get_num_threads(), commit=commit, machine=platform.node())
     OUT.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import resource
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ import numba
 from _common import write_csv
 
 from bie.scenes.suspension import run_suspension
+from margio.files import source_commit
 
 
 def one(n, nsub, f, strain, tmp):
@@ -58,8 +58,7 @@ def main():
     a = p.parse_args()
     if a.threads:
         numba.set_num_threads(a.threads)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
+    commit = source_commit()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for nsub in a.nsub:

@@ -1,8 +1,10 @@
-"""Command line: ``python -m hmc run|master|calibrate``.
+"""Command line: ``python -m hmc run|master|calibrate|bi-stats``.
 
 ``run``    HMC sampler (:func:`hmc.sampler.run`) -> JSON with d-hat, errors, n-hat, counters.
 ``master`` deterministic master equation (:func:`hmc.master.solve`) -> JSON.
 ``calibrate`` n0 and xi fitted to measured d-hat (:func:`hmc.calibrate.calibrate`) -> JSON.
+``bi-stats`` d-hat, n-hat and errors of suspension runs, all seeds of one system and X_f
+(:func:`hmc.observables.suspension_statistics`) -> JSON, the input of ``calibrate``.
 
 Bad input (including ``--threads`` outside 1..NUMBA_NUM_THREADS, the rule of
 ``python -m bie``) gives one line on stderr and exit code 2; a run that fails
@@ -105,6 +107,17 @@ def parser():
     c.add_argument("--out", required=True, help="output JSON")
     c.add_argument("--debug", action="store_true", help="show the traceback of an error")
     c.set_defaults(nhat_csv=None, threads=1)
+    b = sub.add_parser("bi-stats", help="d-hat and n-hat of `python -m bie suspension` runs (the B "
+                                        "method), the seeds of one system and X_f combined")
+    b.add_argument("runs", nargs="+", help="run folders (each with series.csv), all of one system and X_f")
+    b.add_argument("--confinement", type=float, default=0.197, help="2a/H (default 0.197)")
+    b.add_argument("--bins", type=int, default=12, help="n-hat bins over [a, H-a] (default 12)")
+    b.add_argument("--burn-in", type=float, default=None,
+                   help="strain discarded from every run's start (default: MSER-5 per run)")
+    b.add_argument("--system", default=None, help="a name stored in the JSON (e.g. phi12)")
+    b.add_argument("--out", required=True, help="output JSON")
+    b.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    b.set_defaults(nhat_csv=None, threads=1)
     return p
 
 
@@ -278,6 +291,8 @@ def execute(a):
 
     if a.cmd == "calibrate":
         return _calibrate(a), None
+    if a.cmd == "bi-stats":
+        return _bi_stats(a), None
     _validate(a)
     files = _table_files(a)
     check_outputs({"--out": a.out, "--nhat-csv": a.nhat_csv}, inputs=files)
@@ -392,6 +407,36 @@ def _calibrate(a):
     return out
 
 
+def _bi_stats(a):
+    """``bi-stats``: :func:`hmc.observables.suspension_statistics` of the given run folders."""
+    from margio.files import check_outputs
+    from margio.tables import slit_width
+
+    from . import observables as obs
+
+    if not (0.0 < a.confinement < 1.0):
+        raise InputError(f"--confinement must be in (0, 1), got {a.confinement}")
+    if not 1 <= a.bins <= MAX_BINS:
+        raise InputError(f"--bins must be in 1..{MAX_BINS}, got {a.bins}")
+    if a.burn_in is not None and not (_finite(a.burn_in) and a.burn_in >= 0):
+        raise InputError(f"--burn-in must be a strain >= 0, got {a.burn_in}")
+    series = [Path(r) / "series.csv" for r in a.runs]
+    for r, f in zip(a.runs, series):
+        if not f.is_file():
+            raise InputError(f"{r}: no series.csv (not a `python -m bie suspension` run folder)")
+    check_outputs({"--out": a.out}, inputs=series)
+    out = obs.suspension_statistics(a.runs, slit_width(a.confinement), n_bins=a.bins, burn_in=a.burn_in)
+    if a.confinement != out.get("confinement", a.confinement):
+        raise InputError(f"--confinement {a.confinement}: the runs were made at {out['confinement']}")
+    import shlex
+
+    from margio.files import source_commit
+
+    out.update(system=a.system, bins=a.bins, burn_in=a.burn_in,
+               command=" ".join(["python -m hmc"] + [shlex.quote(x) for x in a.argv]), commit=source_commit())
+    return out
+
+
 def _write_outputs(a, text, csv):
     """Write the JSON and the n-hat CSV together: both renamed into place, or neither."""
     from margio.files import atomic_path
@@ -407,6 +452,7 @@ def _write_outputs(a, text, csv):
 def main(argv=None) -> int:
     """Parse, run, write; return the exit code (0 done, 1 failed run, 2 bad input)."""
     a = parser().parse_args(argv)
+    a.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         out, csv = execute(a)
         text = json.dumps(out, indent=1, allow_nan=False)

@@ -392,3 +392,91 @@ def read_series(path):
         raise ValueError(f"{path}: records do not list capsules 0..{n - 1} once each")
     rec = a.reshape(-1, n, a.shape[1])
     return rec[:, 0, 0], rec[:, :, 4], rec[0, :, 2].astype(int)
+
+
+SPECIES_KEYS = {0: "s", 1: "f"}
+#: a suspension run's options that the statistics of several seeds must share (and the seed)
+RUN_KEYS = ("ca", "xf", "phi", "n", "confinement", "nsub", "bending", "seed")
+
+
+def _run_record(run):
+    """What a run folder says about how it was made: ``provenance.json`` (a copied run,
+    benchmarks/copy_runs.py) or else ``summary.json`` (a run in place); {} if neither."""
+    import json
+    import os
+
+    for name in ("provenance.json", "summary.json"):
+        p = os.path.join(run, name)
+        if os.path.exists(p):
+            with open(p) as fh:
+                return name, json.load(fh)
+    return None, {}
+
+
+def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
+    """d-hat and n-hat of one suspension (one system and X_f) from all its seeds.
+
+    Each run folder's ``series.csv`` goes through :func:`trajectory_statistics`
+    (MSER-5 burn-in unless ``burn_in`` strain is given, tau_int, batch means, the
+    paper's n-hat); the seeds are combined by :func:`combine`, weighted by their
+    stationary strain, as HMC replicas are.  ``error_reliable`` is true only when
+    every seed's window holds >= 40 tau_int.
+
+    Parameters
+    ----------
+    runs : folders of ``python -m bie suspension`` runs (same system and X_f)
+    H : slit width (units of a)
+    n_bins : bins of the accessible region for n-hat
+    burn_in : strain discarded from the start of every run (None: MSER-5 per run)
+
+    Returns
+    -------
+    dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``dhat``,
+    ``dhat_err``, ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
+    per seed ``strain`` (last record), ``burn_strain``, ``tau_strain``,
+    ``window_over_tau``, and ``provenance`` (each run's provenance or summary).
+    """
+    import os
+
+    runs = list(runs)
+    if not runs:
+        raise ValueError("suspension_statistics: no runs")
+    per, weights, prov, last = [], [], [], []
+    for run in runs:
+        t, y, species = read_series(os.path.join(run, "series.csv"))
+        st = trajectory_statistics(t, y, species, H, n_bins=n_bins, burn_in=burn_in)
+        if per and st["species"] != per[0]["species"]:
+            raise ValueError(f"{run}: species {st['species']}, the first run has {per[0]['species']}")
+        per.append(st)
+        weights.append(float(t[-1] - t[0]) - st["burn_strain"])
+        last.append(float(t[-1]))
+        src, rec = _run_record(run)
+        cfg = rec.get("config", rec)  # a copied run keeps its options under "config"
+        prov.append(dict(run=run, source=src, **{k: rec[k] for k in
+                    ("sessions", "records_to_strain", "copied_at_commit", "wall_s") if k in rec},
+                    **{k: cfg[k] for k in RUN_KEYS if k in cfg}))
+    for k in RUN_KEYS[:-1]:  # all but the seed must agree
+        vals = {repr(p.get(k)) for p in prov}
+        if len(vals) > 1:
+            raise ValueError(f"suspension_statistics: the runs differ in {k}: {sorted(vals)}")
+    kinds = per[0]["species"]
+    out = {"method": "BI", "H": float(H), **{k: prov[0].get(k) for k in RUN_KEYS[:-1]}, "species": [SPECIES_KEYS[k] for k in kinds],
+           "seeds": len(per), "strain": last,
+           "burn_strain": [st["burn_strain"] for st in per],
+           "tau_strain": [st["tau"] for st in per],
+           "window_over_tau": [w / st["tau"] if st["tau"] > 0 else float("inf")
+                               for w, st in zip(weights, per)],
+           "error_reliable": all(st["error_reliable"] for st in per),
+           "dhat": {}, "dhat_err": {}, "dhat_seeds": {},
+           "nhat": {"y": bin_centres(H, n_bins).tolist()},
+           "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
+           "provenance": prov}
+    for i, k in enumerate(kinds):
+        a = SPECIES_KEYS[k]
+        m, e = combine([st["dhat"][i] for st in per], [st["dhat_err"][i] for st in per], weights)
+        out["dhat"][a], out["dhat_err"][a] = float(m), float(e)
+        out["dhat_seeds"][a] = [float(st["dhat"][i]) for st in per]
+        nm, ne = combine(np.array([st["nhat"][i] for st in per]),
+                         np.array([st["nhat_err"][i] for st in per]), weights)
+        out["nhat"][a], out["nhat"][a + "_err"] = nm.tolist(), ne.tolist()
+    return out

@@ -121,3 +121,16 @@ def check_outputs(outputs: dict, inputs=()) -> None:
             raise ValueError(f"{opt}: cannot create {path}: {parent} is not a directory")
         if not os.access(parent, os.W_OK | os.X_OK):
             raise ValueError(f"{opt}: cannot write in {parent} (permission denied)")
+
+
+def source_commit() -> str | None:
+    """The short commit of this source checkout (None for an installed copy or without git):
+    the provenance that runs, data and benchmarks record."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None

@@ -339,17 +339,14 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
 def _session(solver, dt, dt_factor, scheme) -> dict:
     """Provenance of one session of a run (appended to the checkpoint's history)."""
     import datetime
-    import subprocess
 
     import numba
 
+    from margio.files import source_commit
+
     from .. import __version__
 
-    try:  # the commit of a source checkout (None for an installed copy)
-        commit = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "--short",
-                                 "HEAD"], capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ""
+    commit = source_commit()
     return {"strain_start": float(solver.t), "strain_end": float(solver.t), "dt": dt,
             "dt_factor": None if dt is not None else dt_factor, "scheme": scheme,
             "threads": numba.get_num_threads(), "version": __version__, "commit": commit or None,

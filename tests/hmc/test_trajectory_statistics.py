@@ -117,3 +117,71 @@ def test_kernel_profile_keeps_the_start():
     assert abs(dhat - 2 * np.abs(c - H / 2).mean() / H) < 0.005
     with pytest.raises(ValueError, match="width"):
         obs.kernel_profile(c, H, 0.0)
+
+
+def _write_run(folder, t, y, sp, **cfg):
+    """A suspension run folder: series.csv and a provenance.json with the run's options."""
+    import json
+
+    folder.mkdir(parents=True)
+    rows = ["strain,capsule,species,x,y,z,D"]
+    for k, tk in enumerate(t):
+        rows += [f"{tk},{c},{sp[c]},0.0,{float(y[k, c])!r},0.0,0.01" for c in range(y.shape[1])]
+    (folder / "series.csv").write_text("\n".join(rows) + "\n")
+    base = dict(ca=[0.2, 0.5], xf=0.5, phi=0.12, n=y.shape[1], confinement=0.197, nsub=2, bending=0.0, seed=1)
+    (folder / "provenance.json").write_text(json.dumps({"config": {**base, **cfg}, "sessions": []}))
+
+
+def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
+    """Two seeds of iid uniform centres: each seed's d-hat is trajectory_statistics', the combined
+    one their mean weighted by stationary strain with errors sqrt(sum w^2 err^2), near the exact
+    (H − 2)/(2H); the options of the runs come along, and runs of different options are refused."""
+    T, N = 1500, 8
+    sp = np.array([0, 1] * 4)
+    t = np.arange(T) * 0.5
+    runs = []
+    for seed in (1, 2):
+        y = _uniform(T, N, seed=10 + seed)
+        _write_run(tmp_path / f"s{seed}", t, y, sp, seed=seed)
+        runs.append(str(tmp_path / f"s{seed}"))
+    out = obs.suspension_statistics(runs, H, n_bins=6)
+    one = [obs.trajectory_statistics(*obs.read_series(f"{r}/series.csv"), H, n_bins=6) for r in runs]
+    w = np.array([t[-1] - st["burn_strain"] for st in one])
+    w /= w.sum()
+    for i, a in enumerate("sf"):
+        assert out["dhat_seeds"][a] == [st["dhat"][i] for st in one]
+        assert out["dhat"][a] == pytest.approx(sum(wk * st["dhat"][i] for wk, st in zip(w, one)), rel=1e-12)
+        assert out["dhat_err"][a] == pytest.approx(np.sqrt(sum((wk * st["dhat_err"][i]) ** 2
+                                                               for wk, st in zip(w, one))), rel=1e-12)
+        assert abs(out["dhat"][a] - (H - 2) / (2 * H)) <= 4 * out["dhat_err"][a]
+    assert out["species"] == ["s", "f"] and out["seeds"] == 2 and out["n"] == N and out["nsub"] == 2
+    assert out["xf"] == 0.5 and [p["seed"] for p in out["provenance"]] == [1, 2]
+    assert len(out["nhat"]["s"]) == 6 and out["error_reliable"]
+    _write_run(tmp_path / "other", t, _uniform(T, N, seed=3), sp, nsub=1)
+    with pytest.raises(ValueError, match="differ in nsub"):
+        obs.suspension_statistics(runs + [str(tmp_path / "other")], H)
+    with pytest.raises(ValueError, match="no runs"):
+        obs.suspension_statistics([], H)
+
+
+def test_bi_stats_cli_writes_the_statistics_or_one_line(tmp_path, capsys):
+    """python -m hmc bi-stats: the JSON of suspension_statistics with the command and the system;
+    a folder without series.csv or a confinement other than the runs' is one line, exit 2, no file."""
+    import json
+
+    from hmc.cli import main
+
+    T, N = 400, 4
+    _write_run(tmp_path / "r", np.arange(T) * 0.5, _uniform(T, N, seed=7), np.array([0, 1, 0, 1]))
+    out = tmp_path / "st.json"
+    assert main(["bi-stats", str(tmp_path / "r"), "--system", "phi12", "--bins", "5", "--out", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["system"] == "phi12" and d["command"].startswith("python -m hmc bi-stats ") and d["bins"] == 5
+    assert d["dhat"] == obs.suspension_statistics([str(tmp_path / "r")], H, n_bins=5)["dhat"]
+    for args, msg in (([str(tmp_path)], "no series.csv"),
+                      ([str(tmp_path / "r"), "--confinement", "0.3"], "the runs were made at 0.197"),
+                      ([str(tmp_path / "r"), "--bins", "0"], "--bins")):
+        bad = tmp_path / "bad.json"
+        assert main(["bi-stats", *args, "--out", str(bad)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and msg in err and not bad.exists()

@@ -1,4 +1,4 @@
-"""Fixtures for the workflow tests: a scratch project (links to Snakefile and workflow/)
+"""Fixtures for the workflow tests: a scratch project (links to Snakefile, workflow/ and data/)
 in which Snakemake runs without touching the checkout's results/, and helpers."""
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ class Project:
         self.path = path
         (path / "Snakefile").symlink_to(ROOT / "Snakefile")
         (path / "workflow").symlink_to(ROOT / "workflow")
+        (path / "data").symlink_to(ROOT / "data")  # the committed B runs and statistics
 
     def write_config(self, name, cfg) -> str:
         p = self.path / name

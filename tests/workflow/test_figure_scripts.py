@@ -123,13 +123,57 @@ def _fig2_inputs(tmp_path, unreliable=("phi04", 0.5), grid_err={"phi04": 2e-4}):
     return meta, records
 
 
+def _fig2(meta, records, out, tmp_path, bi=(), tables_nsub=2):
+    """Run fig2.py; ``bi``: (system, xf, stats JSON dict) of the B points."""
+    recs, files = [], []
+    for system, x, b in bi:
+        f = tmp_path / f"bi_{system}_{x}.json"
+        f.write_text(json.dumps(b))
+        recs.append(dict(system=system, xf=x, stats=str(f)))
+        files.append(str(f))
+    return _run("fig2.py", params=SimpleNamespace(meta=meta, records=records, bi=recs, tables_nsub=tables_nsub),
+                input=_Output(bi=files), output=out, log=[str(tmp_path / "fig2.log")])
+
+
+def _bi_stats(xf, reliable, nsub=2):
+    sp = _species(xf)
+    return {"method": "BI", "system": "phi12", "xf": xf, "n": 24, "nsub": nsub, "seeds": 1, "species": sp,
+            "strain": [300.0], "burn_strain": [60.0], "window_over_tau": [50.0 if reliable else 7.0],
+            "error_reliable": reliable, "dhat": {a: 0.33 + 0.05 * q for q, a in enumerate(sp)},
+            "dhat_err": {a: 0.004 for a in sp}}
+
+
+def test_fig2_draws_the_b_points_with_their_flags_and_how_they_were_made(scripts, tmp_path):
+    """The B statistics are squares in their system's panel (open where unreliable), CSV rows of
+    method BI with flag and burn-in fraction, and the note says N, nsub, strain and a mesh that
+    differs from the tables'."""
+    meta, records = _fig2_inputs(tmp_path, unreliable=None)
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    bi = [("phi12", "0", _bi_stats(0.0, True)), ("phi12", "0.5", _bi_stats(0.5, False))]
+    g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=3)
+    with open(out.csv, newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["method"] == "BI"]
+    got = {(r["system"], r["xf"], r["species"]): (float(r["value"]), float(r["err"]), r["reliable"]) for r in rows}
+    assert got == {("phi12", "0", "s"): (0.33, 0.004, "true"), ("phi12", "0.5", "s"): (0.33, 0.004, "false"),
+                   ("phi12", "0.5", "f"): (0.38, 0.004, "false")}
+    assert {float(r["burn_in_fraction"]) for r in rows} == {0.2}
+    squares = [c.lines[0] for c in g["axes"][0, 1].containers if c.lines[0].get_marker() == "s"]
+    assert sorted(x for ln in squares for x in ln.get_xdata()) == [0.0, 0.5, 0.5]
+    assert sorted(x for ln in squares if ln.get_markerfacecolor() == "white" for x in ln.get_xdata()) == [0.5, 0.5]
+    assert not [c for c in g["axes"][0, 0].containers if c.lines[0].get_marker() == "s"]  # phi04: no B
+    note = " ".join(" ".join(t.get_text() for t in g["fig"].texts).split())  # the note is wrapped
+    assert "N = 24, nsub 2" in note and "to strain 300" in note
+    assert "Not like with like: B at nsub 2, the model's tables at nsub 3" in note
+    g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
+    assert "like with like" not in " ".join(t.get_text() for t in g["fig"].texts)
+
+
 def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_path):
     """Issue 10.6: the point flagged error_reliable false is drawn open (unfilled marker) and named
     in the note; the CSV has its flag and burn-in fraction, and the master grid error where known."""
     meta, records = _fig2_inputs(tmp_path)
     out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
-    g = _run("fig2.py", params=SimpleNamespace(meta=meta, records=records), output=out,
-             log=[str(tmp_path / "fig2.log")])
+    g = _fig2(meta, records, out, tmp_path)
     with open(out.csv, newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == HEADER
@@ -165,8 +209,7 @@ def test_fig2_marks_a_master_point_whose_symmetric_state_was_unstable(scripts, t
     m.update(symmetry_broken=True, symmetric={"dhat": sym, "stable": False, "max_eig": 3e-7})
     Path(rec["master"]).write_text(json.dumps(m))
     out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
-    g = _run("fig2.py", params=SimpleNamespace(meta=meta, records=records), output=out,
-             log=[str(tmp_path / "fig2.log")])
+    g = _fig2(meta, records, out, tmp_path)
     with open(out.csv, newline="") as fh:
         rows = list(csv.DictReader(fh))
     master = [r for r in rows if r["method"] == "master" and r["quantity"] == "dhat"]
@@ -185,8 +228,7 @@ def test_fig2_marks_a_master_point_whose_symmetric_state_was_unstable(scripts, t
 def test_fig2_with_reliable_points_has_no_open_marker_and_no_note(scripts, tmp_path):
     meta, records = _fig2_inputs(tmp_path, unreliable=None)
     out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
-    g = _run("fig2.py", params=SimpleNamespace(meta=meta, records=records), output=out,
-             log=[str(tmp_path / "fig2.log")])
+    g = _fig2(meta, records, out, tmp_path)
     for ax in g["axes"].flat:
         assert all(c.lines[0].get_markerfacecolor() != "white" for c in ax.containers)
     assert not [t for t in g["fig"].texts if "Open markers" in t.get_text()]

@@ -48,6 +48,9 @@ def test_segment_jobs_continue_the_checkpoint_with_the_configured_options(projec
     (lambda u: u.__setitem__("seeds", []), "seeds"),
     (lambda u: u.__setitem__("repulsion", [0.1]), "repulsion"),
     (lambda u: u.pop("minutes_per_strain"), "minutes_per_strain"),
+    (lambda u: u.__setitem__("source", "both"), "source"),
+    (lambda u: u.__setitem__("nsub", 2), "suspension.nsub"),           # smoke tables: nsub 1
+    (lambda u: u.update(source="data", runs={"phi12": [0.25]}), "suspension.runs.phi12"),  # no such data
 ])
 def test_suspension_config_errors_are_named(project, edit, named):
     cfg = copy.deepcopy(load_preset("smoke"))
@@ -84,8 +87,9 @@ def test_smoke_chain_runs_resumes_and_gives_statistics(project):
 
 def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
     """systems.phi12.parameters: calibrated: the phi12 model jobs read the calibration of the
-    B runs (--calibration, no --n0/--xi), which needs its suspension chain; phi04 keeps its
-    numbers; calibrated without B runs of X_f 0 and 0.5 is refused naming the key."""
+    B statistics (--calibration, no --n0/--xi): the committed ones (suspension.source: data, no
+    suspension job) or those of its suspension chain (source: run); phi04 keeps its numbers;
+    calibrated without B runs of X_f 0 and 0.5 is refused naming the key."""
     cfg = copy.deepcopy(load_preset("fast"))
     cfg["systems"]["phi12"]["parameters"] = "calibrated"
     name = project.write_config("cal.yaml", cfg)
@@ -98,6 +102,11 @@ def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
     assert "--n0" not in c12 and "--xi" not in c12
     (c04,) = [c for c in cmds if "--calibration" not in c]
     assert "--n0 0.026 --xi 0.23" in c04
+    assert cfg["suspension"]["source"] == "data"
+    counts = project.job_counts("results/master/phi12/A/xf0.5.json", "--configfile", name)
+    assert counts["calibrate"] == 1 and "suspension_stats" not in counts and "suspension" not in counts
+    cfg["suspension"]["source"] = "run"
+    name = project.write_config("cal_run.yaml", cfg)
     counts = project.job_counts("results/master/phi12/A/xf0.5.json", "--configfile", name)
     assert counts["calibrate"] == 1 and counts["suspension_stats"] == 2 and counts["suspension"] > 0
     cfg["suspension"]["runs"] = {"phi12": [0]}
@@ -106,14 +115,22 @@ def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
     assert r.returncode != 0 and "systems.phi12.parameters" in r.stdout + r.stderr
 
 
+def test_committed_b_statistics_must_match_the_preset(project):
+    """source: data takes the committed statistics only where they were made like the preset's
+    model (mesh, capsules, volume fraction): fast matches; the smoke mesh (nsub 1) is named."""
+    assert project.job_counts("results/suspension/phi12/calibration.json", "--configfile",
+                              "workflow/config/fast.yaml").get("calibrate") == 1
+    cfg = copy.deepcopy(load_preset("smoke"))
+    cfg["suspension"].update(source="data", runs={"phi12": [0, 0.5]})
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and "suspension.runs.phi12" in out and "nsub 2, this preset has 1" in out, out[-2000:]
+
+
 def test_fig5_reads_the_committed_b_runs(project):
     """fig5 is one job on the committed runs of figures.fig5 and the tables; an unknown system
     or a key that is no X_f is named."""
-    import os
-
-    from .conftest import ROOT
-
-    os.symlink(ROOT / "data", project.path / "data")
     counts = project.job_counts("results/fig5.pdf", "--configfile", "workflow/config/smoke.yaml")
     assert counts.get("fig5") == 1
     for edit, named in ((lambda f: f.__setitem__("system", "phi99"), "figures.fig5.system"),

@@ -47,6 +47,8 @@ systems:                      # the paper's two suspensions (2a/H = 0.197)
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.01, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 1]
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
+  source: data                 # data: the committed statistics (data/suspension/stats); run: simulate here (hours per run)
+  data: data/suspension/stats
   runs: {phi12: [0, 0.5]}     # system -> X_f simulated; phi_v from systems.<name>.phi_v
   seeds: [1]
   n: 24
@@ -63,7 +65,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   minutes_per_strain: 1.5     # job runtime per strain (~1 measured at N 24, nsub 2, 1 thread)
 figures:
   fig1: {render_offset: 0.5}
-  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true}
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)

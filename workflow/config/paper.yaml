@@ -47,23 +47,25 @@ systems:                      # the paper's two suspensions (2a/H = 0.197)
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99, 1]
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
+  source: run                  # simulate the B series (a cluster's work: see the README); data: the committed statistics
+  data: data/suspension/stats
   runs: {phi04: [0, 0.25, 0.5, 0.75, 1], phi12: [0, 0.25, 0.5, 0.75, 1]}   # the B series of fig 2
   seeds: [1, 2, 3, 4]
   n: 24
-  nsub: 2
-  dt_factor: 1.0              # trajectories as at 0.5 to 1e-4 over 5 strain; stability margin 2.2-2.5 (nsub 2)
+  nsub: 3                     # = bie.nsub: B beside H on one mesh
+  dt_factor: 0.5              # the stability margin of 1.0 is measured at nsub 1 and 2 only
   strain: 1000
-  segment: 100                # strain per job, each continuing the last checkpoint
+  segment: 25                 # strain per job, each continuing the last checkpoint
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
-  minutes_per_strain: 1.5     # job runtime per strain (~1 measured at N 24, nsub 2, 1 thread)
+  minutes_per_strain: 20      # estimate: ~1 measured at nsub 2, dt_factor 1 (1 thread) x 4 nodes x 2 (dt ~ h) x 2 (dt_factor)
 figures:
   fig1: {render_offset: 0.5}
-  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true}
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)

@@ -47,6 +47,8 @@ systems:
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.025, 0.5, 0.975, 1]  # X_f N_p integer at N_p = 40 (hmc refuses a rounded X_f)
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
+  source: run                  # the tiny chain below is simulated (tests/workflow); fast and paper say more
+  data: data/suspension/stats
   runs: {phi04: [0, 0.5]}     # tiny: a check of the job chain and the statistics, not physics
   seeds: [1]
   n: 4
@@ -63,7 +65,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   minutes_per_strain: 1.5
 figures:
   fig1: {render_offset: 1}
-  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false}   # B points: the fast preset draws the committed ones
   fig3: {system: phi04, xf: [0.025, 0.975]}
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)

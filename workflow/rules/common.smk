@@ -3,6 +3,7 @@
 # Nothing physical here: the physics is in bie/ and hmc/; the table names and the slit come from
 # the bie -> hmc table contract (margio.tables), the species a point needs from hmc.tables.
 import fcntl
+import json
 import math
 import os
 import types
@@ -147,6 +148,15 @@ def _check_config(c):
                          f"set suspension.runs.{name} to include them")
 
 
+def bi_stats(system, xf, c=None):
+    """The B statistics of one (system, X_f): the committed ones (suspension.source: data,
+    <suspension.data>/<system>_xf<X_f>.json) or this workflow's (source: run)."""
+    u = (c or config)["suspension"]
+    if u["source"] == "data":
+        return f"{u['data']}/{system}_xf{xf}.json"
+    return f"results/suspension/{system}/xf{xf}.json"
+
+
 def _check_suspension(c):
     """The suspension section: systems known, whole species counts, a box that can hold N,
     and segment >= checkpoint_every >= record (bie refuses the rest itself)."""
@@ -178,6 +188,26 @@ def _check_suspension(c):
     n_rec = u["strain"] / u["record"]
     if n_rec < 8:
         config_error("suspension.record", f"only {n_rec:g} records over the run: the statistics need 8")
+    # like with like: B beside H only where both use one mesh and the same capsules
+    if u["source"] == "run" and u["nsub"] != c["bie"]["nsub"]:
+        config_error("suspension.nsub", f"{u['nsub']} differs from bie.nsub {c['bie']['nsub']}: the B runs "
+                     "and the model's tables must use one mesh")
+    if u["source"] == "data":
+        for sysname, xfs in u["runs"].items():
+            for x in xfs:
+                f = bi_stats(sysname, fmt(x), c)
+                if not os.path.isfile(f):
+                    config_error(f"suspension.runs.{sysname}", f"source data: no {f} (the committed B "
+                                 "statistics); use source: run to simulate them")
+                with open(f) as fh:
+                    d = json.load(fh)
+                want = dict(nsub=c["bie"]["nsub"], phi=c["systems"][sysname]["phi_v"], xf=float(x),
+                            ca=[c["species"]["s"]["ca"], c["species"]["f"]["ca"]],
+                            confinement=c["confinement"], bending=c["bie"]["bending"])
+                for k, v in want.items():
+                    if d.get(k) != v:
+                        config_error(f"suspension.runs.{sysname}", f"{f} was made at {k} {d.get(k)}, this "
+                                     f"preset has {v}: not like with like (use source: run)")
 
 
 _check_config(config)

@@ -12,6 +12,10 @@ if config["figures"]["fig2"]["nhat_system"] not in config["figures"]["fig2"]["sy
     FIG2 += figure_records(config["figures"]["fig2"]["nhat_system"], ["A"], [fmt(config["figures"]["fig2"]["nhat_xf"])])
 FIG3 = figure_records(config["figures"]["fig3"]["system"], ["A", "B", "C"], [fmt(x) for x in config["figures"]["fig3"]["xf"]])
 FIG4 = figure_records(config["figures"]["fig4"]["system"], ["A", "B", "C"], XF)
+# fig2's B points: every configured B (system, X_f) of the drawn systems (suspension.source)
+FIG2_BI = [dict(system=s, xf=fmt(x), stats=bi_stats(s, fmt(x)))
+           for s in config["figures"]["fig2"]["systems"] for x in config["suspension"]["runs"].get(s, [])
+           ] if config["figures"]["fig2"]["bi"] else []
 RENDER = f"results/bie/collide/sf/d{fmt(config['figures']['fig1']['render_offset'])}"
 RENDER_JSON = f"{RENDER}.json"
 RENDER_SNAPSHOTS = f"{RENDER}_snapshots"
@@ -44,15 +48,19 @@ rule fig1:
 
 
 rule fig2:
-    """(a, b) d̂ vs X_f per system, HMC ± error and master equation; (c, d) n̂ at one X_f."""
+    """(a, b) d̂ vs X_f per system, HMC ± error, master equation and the B points (direct BI
+    simulation, figures.fig2.bi); (c, d) n̂ at one X_f."""
     input:
         record_files(FIG2),
+        bi=[r["stats"] for r in FIG2_BI],
     output:
         pdf=report("results/fig2.pdf", caption="../report/fig2.rst", category="Figures"),
         csv=report("results/fig2.csv", caption="../report/csv.rst", category="Figure data"),
     params:
         meta=META,
         records=FIG2,
+        bi=FIG2_BI,
+        tables_nsub=config["bie"]["nsub"],
     log:
         "logs/fig2.log",
     benchmark:

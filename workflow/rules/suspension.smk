@@ -59,8 +59,8 @@ rule calibrate:
     """n0 from the pure stiff suspension's d-hat, then xi from both species' d-hat of the
     X_f = 0.5 mixture (python -m hmc calibrate on the BI statistics)."""
     input:
-        pure="results/suspension/{system}/xf0.json",
-        mixture="results/suspension/{system}/xf0.5.json",
+        pure=lambda w: bi_stats(w.system, "0"),
+        mixture=lambda w: bi_stats(w.system, "0.5"),
         tables=all_tables(),
     output:
         "results/suspension/{system}/calibration.json",
@@ -84,6 +84,6 @@ rule suspension_all:
     """Every configured B run's statistics, and the calibration of each system that has both
     X_f = 0 and 0.5 (snakemake -c2 suspension_all --configfile ...)."""
     input:
-        [f"results/suspension/{s}/xf{fmt(x)}.json" for s, xs in SUSPENSION["runs"].items() for x in xs],
+        [bi_stats(s, fmt(x)) for s, xs in SUSPENSION["runs"].items() for x in xs],
         [f"results/suspension/{s}/calibration.json" for s, xs in SUSPENSION["runs"].items()
          if {"0", "0.5"} <= {fmt(x) for x in xs}],

@@ -201,11 +201,12 @@ properties:
       fig2:
         type: object
         additionalProperties: false
-        required: [systems, nhat_system, nhat_xf]
+        required: [systems, nhat_system, nhat_xf, bi]
         properties:
           systems: {type: array, minItems: 1, items: {type: string}}
           nhat_system: {type: string}
           nhat_xf: {$ref: "#/$defs/fraction"}
+          bi: {type: boolean, description: "draw the B points (suspension.runs of the drawn systems, from suspension.source) beside H"}
       fig3:
         type: object
         additionalProperties: false
@@ -233,12 +234,16 @@ properties:
   suspension:
     type: object
     additionalProperties: false
-    required: [runs, seeds, n, nsub, dt_factor, strain, segment, record, checkpoint_every, repulsion, slit_tol, burn_in, bins, minutes_per_strain]
+    required: [source, data, runs, seeds, n, nsub, dt_factor, strain, segment, record, checkpoint_every, repulsion, slit_tol, burn_in, bins, minutes_per_strain]
     description: "direct boundary-integral simulation of the suspension (the paper's B method; python -m bie suspension); targets results/suspension/<system>/xf<X_f>.json"
     properties:
+      source:
+        enum: [data, run]
+        description: "where the B statistics come from: data (the committed <data>/<system>_xf<X_f>.json, made by python -m hmc bi-stats on the runs in data/suspension) or run (simulate suspension.runs here: hours per run)"
+      data: {type: string, minLength: 1, description: "folder of the committed B statistics (source: data)"}
       runs:
         type: object
-        description: "system -> the X_f simulated (the volume fraction is systems.<name>.phi_v)"
+        description: "system -> the X_f simulated (the volume fraction is systems.<name>.phi_v); with source: data, the X_f whose committed statistics are used"
         propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
         additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fraction"}}
       seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}, description: "independent starts per (system, X_f); combined by suspension_stats"}

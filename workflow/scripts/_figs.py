@@ -93,6 +93,35 @@ def hmc_flags(h):
     return ["true" if h["error_reliable"] else "false", float(h["burn_in_fraction"])]
 
 
+def bi_flags(b):
+    """CSV flags of a B point (``python -m hmc bi-stats`` JSON): ``reliable`` and the largest
+    burn-in fraction of its seeds."""
+    frac = max(bs / s for bs, s in zip(b["burn_strain"], b["strain"]))
+    return ["true" if b["error_reliable"] else "false", float(frac)]
+
+
+def bi_note(stats, tables_nsub):
+    """Caption note on the B points: how they were made (N, nsub, seeds, strain, burn-in,
+    window in tau_int), and a warning where their mesh is not the tables' (not like with like)."""
+    if not stats:
+        return ""
+    parts = []
+    for b in sorted(stats, key=lambda b: (b.get("system") or "", b["xf"])):
+        win = ", ".join(f"{w:.0f}" for w in b["window_over_tau"])
+        parts.append(f"{b.get('system') or '?'} $X_f$ = {b['xf']:g}: N = {b['n']}, nsub {b['nsub']}, "
+                     f"{b['seeds']} seed{'s' if b['seeds'] > 1 else ''} to strain "
+                     f"{'/'.join(f'{s:g}' for s in b['strain'])}, burn-in {'/'.join(f'{s:g}' for s in b['burn_strain'])}, "
+                     f"window {win} $\\tau_{{int}}$")
+    text = ("Squares (B): direct boundary-integral simulation of the suspension (python -m bie suspension; "
+            "statistics: python -m hmc bi-stats), error bars from batch means, open where the window is "
+            "shorter than 40 $\\tau_{int}$: " + "; ".join(parts) + ".")
+    other = sorted({b["nsub"] for b in stats} - {tables_nsub})
+    if other:
+        text += (f" Not like with like: B at nsub {', '.join(map(str, other))}, the model's tables at nsub "
+                 f"{tables_nsub}.")
+    return text
+
+
 def master_flags(*masters):
     """CSV flags of a master row: ``reliable`` = "symmetry_broken" where any of the master
     solutions it is made of had an unstable symmetric state (issue 16), else empty."""

@@ -123,6 +123,13 @@ def check(results: Path, cfg: dict, notes: list | None = None) -> list[str]:
         for sp in ("s", "f"):
             for m in ("HMC", "master"):
                 need(2, f"dhat of {sp} by {m}", quantity="dhat", method=m, system=system, case="A", species=sp)
+    if f["fig2"].get("bi"):  # the B points of every configured (system, X_f) that fig2 draws
+        for system in f["fig2"]["systems"]:
+            for x in cfg["suspension"]["runs"].get(system, []):
+                sps = ["s"] if float(x) == 0 else ["f"] if float(x) == 1 else ["s", "f"]
+                for sp in sps:
+                    need(2, f"B dhat of {sp} at X_f={x}", quantity="dhat", method="BI", system=system,
+                         species=sp, xf=fmt(x))
     for sp in ("s", "f"):
         for m in ("HMC", "master"):
             need(2, f"nhat of {sp} by {m}", quantity="nhat", method=m, species=sp, xf=fmt(f["fig2"]["nhat_xf"]))

@@ -1,4 +1,5 @@
-"""Fig. 2: d̂ of both species against X_f (HMC ± error, master equation) for each system;
+"""Fig. 2: d̂ of both species against X_f (HMC ± error, master equation, and the B points of the
+direct BI simulation, hmc bi-stats JSONs, squares, open where their error is unreliable) for each system;
 n̂ = n/n0 of stiff and floppy at one X_f (n0 the species' mean density over the whole slit, as
 the JSONs carry it: mean H/(H − 2a) over the accessible region).  Reads hmc_point / master JSON,
 draws, writes PDF + CSV.  HMC points flagged ``error_reliable: false`` are drawn open and named
@@ -8,7 +9,7 @@ master-equation point whose symmetric steady state was unstable (``symmetry_brok
 16: the stable, symmetry-broken state is drawn) is marked with a cross and named in the note, and
 its CSV rows carry ``symmetry_broken`` in the ``reliable`` column (empty otherwise) and the
 symmetric state's d̂ as an extra row (method ``master_symmetric``)."""
-from _wf import Log
+from _wf import Log, read_json
 
 sm = snakemake  # noqa: F821
 log = Log(sm.log[0], "fig2").redirect_stderr()
@@ -21,6 +22,7 @@ pts = F.points(sm.params.records)
 systems = meta["fig2"]["systems"]
 nsys, nsx = meta["fig2"]["nhat_system"], float(meta["fig2"]["nhat_xf"])
 rows, drawn, broken = [], {}, set()
+bi = [(r, read_json(f)) for r, f in zip(sm.params.bi, sm.input.bi)]
 
 
 fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 5.2), squeeze=False)
@@ -50,6 +52,16 @@ for k, system in enumerate(systems):
                 if sp in sym:
                     rows.append([f"{'abcd'[k]}", "dhat", "master_symmetric", system, "A", sp, xi, "xf", xi,
                                  sym[sp], ""] + F.master_flags(mp))
+    for sp in ("s", "f"):  # B: the direct BI simulation of the suspension
+        bp = [(float(r["xf"]), b) for r, b in bi if r["system"] == system and sp in b["dhat"]]
+        if bp:
+            x = [xi for xi, _ in bp]
+            F.errorbar_flagged(ax, x, [b["dhat"][sp] for _, b in bp], [b["dhat_err"][sp] for _, b in bp],
+                               [b["error_reliable"] for _, b in bp], f"{F.species_label(meta, sp)}, BI (B)",
+                               fmt="s", ms=4.5, color=F.COLOR[sp], capsize=2, zorder=3)
+        for xi, b in bp:
+            rows.append([f"{'abcd'[k]}", "dhat", "BI", system, "A", sp, xi, "xf", xi, b["dhat"][sp],
+                         b["dhat_err"][sp]] + F.bi_flags(b))
     ax.set_xlabel(r"floppy number fraction $X_f$")
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
@@ -84,4 +96,5 @@ extra = ""
 if broken:
     extra = ("Crosses: the master equation's symmetric steady state is unstable there; the stable, "
              "symmetry-broken state is drawn (" + "; ".join(f"{b} $X_f$ = {x:g}" for b, x in sorted(broken)) + ").")
+extra = " ".join(t for t in (extra, F.bi_note([b for _, b in bi], sm.params.tables_nsub)) if t)
 F.finish(fig, sm, rows, drawn, log, extra)
