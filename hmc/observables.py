@@ -236,8 +236,10 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     dict with ``dhat_t`` (T, S), and over the stationary window: ``dhat``,
     ``dhat_err`` (batch means of >= 10 tau_int where the run allows),
     ``nhat``, ``nhat_err`` (S, n_bins), ``tau`` (strain), ``burn_strain``,
-    ``n_batches`` and ``error_reliable`` (the window holds >= 40 tau_int), the
-    same rules as the HMC sampler's.
+    ``n_batches``, ``capsule_memory`` (:func:`capsule_memory`) and its limit
+    ``memory_limit`` = 3/sqrt(N), and ``error_reliable``: the window holds >= 40
+    tau_int (the HMC sampler's rule) and the particles do not keep their layers
+    (memory <= limit).
     """
     t = _finite("strain", strain)
     y = _finite("y", y)
@@ -261,9 +263,34 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     hist = np.stack([np.stack([np.histogram(y[d + b * per:d + (b + 1) * per, sp == k], edges)[0]
                                for k in kinds]) for b in range(nb)])
     nh, nh_err = batch_means(nhat_from_counts(hist, H), nb)
+    memory = capsule_memory(y[d:], H)
+    limit = 3.0 / np.sqrt(sp.size)
     return dict(species=kinds.tolist(), dhat_t=dhat_t, dhat=dh, dhat_err=dh_err, nhat=nh,
                 nhat_err=nh_err, tau=tau * every, burn_strain=float(t[d] - t[0]),
-                n_batches=nb, error_reliable=bool(reliable))
+                n_batches=nb, capsule_memory=memory, memory_limit=float(limit),
+                error_reliable=bool(reliable and not memory > limit))
+
+
+def capsule_memory(y, H):
+    """Correlation, over the particles, of each one's mean distance from the centreline |y - H/2|
+    in the first and in the second half of the window ``y`` (T, N); nan for N < 3 or no spread.
+
+    Near 0 (within ~1/sqrt(N)) when every particle visits the whole slit within half the window;
+    near 1 when particles keep their layers (a layered, jammed suspension): then d-hat of a
+    species stays what its particles' start made it, and tau_int of the species' mean d-hat (which
+    averages over particles that do not exchange) underestimates the error.
+    :func:`trajectory_statistics` flags a window whose memory exceeds 3/sqrt(N) (3 sigma of
+    independent halves) as not error_reliable.
+    """
+    y = np.asarray(y, float)
+    if y.shape[1] < 3 or y.shape[0] < 2:
+        return float("nan")
+    half = y.shape[0] // 2
+    a = np.abs(y[:half] - H / 2).mean(axis=0)
+    b = np.abs(y[half:] - H / 2).mean(axis=0)
+    if a.std() == 0 or b.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 def relaxation_fit(strain, series):
@@ -420,7 +447,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
     (MSER-5 burn-in unless ``burn_in`` strain is given, tau_int, batch means, the
     paper's n-hat); the seeds are combined by :func:`combine`, weighted by their
     stationary strain, as HMC replicas are.  ``error_reliable`` is true only when
-    every seed's window holds >= 40 tau_int.
+    every seed's window holds >= 40 tau_int and its capsules do not keep their layers
+    (:func:`capsule_memory`).
 
     Parameters
     ----------
@@ -434,7 +462,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
     dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``dhat``,
     ``dhat_err``, ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
     per seed ``strain`` (last record), ``burn_strain``, ``tau_strain``,
-    ``window_over_tau``, and ``provenance`` (each run's provenance or summary).
+    ``window_over_tau``, ``capsule_memory``, ``memory_limit``, and ``provenance`` (each run's provenance or summary).
     """
     import os
 
@@ -466,6 +494,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
            "tau_strain": [st["tau"] for st in per],
            "window_over_tau": [w / st["tau"] if st["tau"] > 0 else float("inf")
                                for w, st in zip(weights, per)],
+           "capsule_memory": [st["capsule_memory"] for st in per],
+           "memory_limit": [st["memory_limit"] for st in per],
            "error_reliable": all(st["error_reliable"] for st in per),
            "dhat": {}, "dhat_err": {}, "dhat_seeds": {},
            "nhat": {"y": bin_centres(H, n_bins).tolist()},

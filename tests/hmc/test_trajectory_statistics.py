@@ -42,6 +42,25 @@ def test_short_or_correlated_run_is_flagged():
     assert not st["error_reliable"]
 
 
+def test_particles_that_keep_their_layers_make_the_error_unreliable():
+    """Each particle fluctuates quickly about its own height, never leaving it (a layered suspension):
+    tau_int of d-hat is one record and the window is long, yet a species' d-hat is only what its
+    particles' heights make it, so error_reliable is false (capsule_memory near 1 > 3/sqrt(N));
+    the same particles exchanging heights (iid) have memory within 3/sqrt(N) of 0."""
+    T, N = 4000, 24
+    rng = np.random.default_rng(8)
+    home = rng.uniform(1.5, H - 1.5, N)
+    y = home + rng.normal(0, 0.3, (T, N))
+    sp = np.array([0, 1] * 12)
+    st = obs.trajectory_statistics(np.arange(T) * 0.5, y, sp, H, burn_in=0.0)
+    assert st["tau"] <= 1.5 * 0.5                       # d-hat(t) itself decorrelates at once
+    assert st["capsule_memory"] > 0.9 and st["memory_limit"] == pytest.approx(3 / np.sqrt(N))
+    assert not st["error_reliable"]
+    free = obs.trajectory_statistics(np.arange(T) * 0.5, _uniform(T, N, seed=9), sp, H, burn_in=0.0)
+    assert abs(free["capsule_memory"]) < free["memory_limit"] and free["error_reliable"]
+    assert np.isnan(obs.capsule_memory(y[:, :2], H))
+
+
 def test_bad_trajectories_are_refused():
     with pytest.raises(ValueError, match="shapes disagree"):
         obs.trajectory_statistics(np.arange(10.0), np.ones((10, 3)), [0, 1], H)

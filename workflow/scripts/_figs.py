@@ -108,13 +108,16 @@ def bi_note(stats, tables_nsub):
     parts = []
     for b in sorted(stats, key=lambda b: (b.get("system") or "", b["xf"])):
         win = ", ".join(f"{w:.0f}" for w in b["window_over_tau"])
+        mem = "".join(f", capsule memory {m:.2f} (limit {lim:.2f})" for m, lim in
+                      zip(b.get("capsule_memory", []), b.get("memory_limit", [])))
         parts.append(f"{b.get('system') or '?'} $X_f$ = {b['xf']:g}: N = {b['n']}, nsub {b['nsub']}, "
                      f"{b['seeds']} seed{'s' if b['seeds'] > 1 else ''} to strain "
                      f"{'/'.join(f'{s:g}' for s in b['strain'])}, burn-in {'/'.join(f'{s:g}' for s in b['burn_strain'])}, "
-                     f"window {win} $\\tau_{{int}}$")
+                     f"window {win} $\\tau_{{int}}${mem}")
     text = ("Squares (B): direct boundary-integral simulation of the suspension (python -m bie suspension; "
             "statistics: python -m hmc bi-stats), error bars from batch means, open where the window is "
-            "shorter than 40 $\\tau_{int}$: " + "; ".join(parts) + ".")
+            "shorter than 40 $\\tau_{int}$ or the capsules keep their layers (capsule memory, the correlation "
+            "of each capsule's distance from the centreline over the window's two halves, above 3/$\\sqrt{N}$): " + "; ".join(parts) + ".")
     other = sorted({b["nsub"] for b in stats} - {tables_nsub})
     if other:
         text += (f" Not like with like: B at nsub {', '.join(map(str, other))}, the model's tables at nsub "

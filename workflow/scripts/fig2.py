@@ -25,7 +25,7 @@ rows, drawn, broken = [], {}, set()
 bi = [(r, read_json(f)) for r, f in zip(sm.params.bi, sm.input.bi)]
 
 
-fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 5.2), squeeze=False)
+fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 6.4), squeeze=False)
 for k, system in enumerate(systems):
     ax = axes[0, k]
     sysm = F.system_parameters(meta, pts, system)
@@ -67,7 +67,8 @@ for k, system in enumerate(systems):
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
                  f"$\\xi$ = {sysm['xi']:g}, $2a/H$ = {meta['confinement']:g}")
     ax.set_xlim(-0.03, 1.03)
-    ax.legend(loc="best")
+    # below the axes: the points fill the panel (HMC, master, B) and a legend inside hides some
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=2, fontsize=5.5, frameon=False)
 h, m = pts[(nsys, "A", nsx)]
 drawn[(nsys, "A", nsx)] = h
 H = h["H"]
