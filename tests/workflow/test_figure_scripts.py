@@ -446,11 +446,13 @@ def test_fig5_bi_against_the_model_from_the_same_start(scripts, tmp_path, syn_ta
     meta = copy.deepcopy(load_preset("smoke"))
     meta = {"preset": "smoke", "confinement": 0.197, "species": meta["species"],
             "systems": meta["systems"]}
+    cal = tmp_path / "calibration.json"   # the calibration beside the preset's n0 0.093, xi 0.63
+    cal.write_text(json.dumps({"n0": {"n0": 0.3}, "xi": {"xi": 0.2}}))
     out = _Output(pdf=str(tmp_path / "fig5.pdf"), csv=str(tmp_path / "fig5.csv"))
     _run("fig5.py", params=SimpleNamespace(meta=meta, runs=runs, system="phi12", cells=64,
                                            tables=str(syn_tables_dir)),
-         input=SimpleNamespace(calibration=[]), output=out, log=[str(tmp_path / "fig5.log")],
-         threads=1)
+         input=SimpleNamespace(calibration=[], extra_calibration=[str(cal)]), output=out,
+         log=[str(tmp_path / "fig5.log")], threads=1)
     with open(out.csv, newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == HEADER
@@ -463,4 +465,11 @@ def test_fig5_bi_against_the_model_from_the_same_start(scripts, tmp_path, syn_ta
         b0 = [float(r["value"]) for r in bi if (r["xf"], r["species"]) == key and float(r["x"]) == 0]
         m0 = [float(r["value"]) for r in me if (r["xf"], r["species"]) == key and float(r["x"]) == 0]
         assert abs(b0[0] - m0[0]) < 0.005, (key, b0, m0)
+    cm = [r for r in rows if r["method"] == "master_transient_calibrated"]
+    assert {(r["xf"], r["species"]) for r in cm} == {(r["xf"], r["species"]) for r in me}
+    start = {(r["xf"], r["species"], r["x"]): float(r["value"]) for r in me}
+    for r in cm:  # the same start, then another n0 and xi: another path
+        if float(r["x"]) == 0:
+            assert float(r["value"]) == pytest.approx(start[(r["xf"], r["species"], r["x"])], abs=1e-12)
+    assert max(abs(float(r["value"]) - start[(r["xf"], r["species"], r["x"])]) for r in cm) > 1e-3
     assert Path(out.pdf).stat().st_size > 1000

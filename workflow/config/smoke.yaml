@@ -70,6 +70,7 @@ figures:
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)
     system: phi12
+    calibrated: false
     runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_s1]}
 checks:
   # the smoke runs (2000 strain, N_p = 40) are shorter than 40 τ_int by design: check_outputs.py

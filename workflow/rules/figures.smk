@@ -127,6 +127,8 @@ rule fig5:
         tables=all_tables(),
         series=[f"{d}/series.csv" for ds in FIG5["runs"].values() for d in ds],
         calibration=calibration_of(types.SimpleNamespace(system=FIG5["system"])),
+        extra_calibration=[f"results/suspension/{FIG5['system']}/calibration.json"]
+        if FIG5["calibrated"] and not calibration_of(types.SimpleNamespace(system=FIG5["system"])) else [],
     output:
         pdf=report("results/fig5.pdf", caption="../report/fig5.rst", category="Figures"),
         csv=report("results/fig5.csv", caption="../report/csv.rst", category="Figure data"),

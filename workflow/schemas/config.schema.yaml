@@ -223,10 +223,11 @@ properties:
       fig5:
         type: object
         additionalProperties: false
-        required: [system, runs]
+        required: [system, runs, calibrated]
         description: "d-hat(t) of B runs (suspension folders with series.csv) against the master equation in time from their start; not part of all"
         properties:
           system: {type: string, description: "the system whose n0 and xi the model uses"}
+          calibrated: {type: boolean, description: "also draw the model with the calibration to the B statistics (rule calibrate, suspension.source)"}
           runs:
             type: object
             description: "X_f (as a string, e.g. '0.5') -> run folders (seeds) of that X_f"

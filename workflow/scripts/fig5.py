@@ -4,8 +4,10 @@ Per X_f of figures.fig5.runs: each run's series.csv (hmc.observables.read_series
 (hmc.observables.dhat_series); the seeds are averaged on their common records (standard
 error over seeds where there are >= 2).  The model: hmc.master.transient from the runs' start
 (a Gaussian kernel density, width 0.25a, of all seeds' initial centres of each species, mirrored
-at the wall-contact planes) with the system's n0 and xi (its calibration JSON when the rule has
-one) on master.cells cells, recorded at the runs' record interval."""
+at the wall-contact planes) with the system's n0 and xi (its calibration JSON when the system's
+parameters are calibrated), and with figures.fig5.calibrated also with the calibration to the B
+statistics (dotted; CSV method master_transient_calibrated), on master.cells cells, recorded at
+the runs' record interval."""
 import json
 
 from _wf import Log, limit_threads, read_json
@@ -28,11 +30,19 @@ KDE_WIDTH = 0.25
 meta = sm.params.meta
 H = slit_width(meta["confinement"])
 system = sm.params.system
+def _calibration(files):
+    c = read_json(files[0] if isinstance(files, list) else files)
+    return c["n0"]["n0"], c["xi"]["xi"]
+
+
+# the models drawn: the system's (its calibration when parameters: calibrated), and with
+# figures.fig5.calibrated the calibration to the B statistics beside it
 if sm.input.calibration:
-    c = read_json(sm.input.calibration[0] if isinstance(sm.input.calibration, list) else sm.input.calibration)
-    n0, xi, source = c["n0"]["n0"], c["xi"]["xi"], "calibrated"
+    models = [("calibrated", *_calibration(sm.input.calibration), "--")]
 else:
-    n0, xi, source = meta["systems"][system]["n0"], meta["systems"][system]["xi"], "preset"
+    models = [("preset", meta["systems"][system]["n0"], meta["systems"][system]["xi"], "--")]
+    if sm.input.extra_calibration:
+        models.append(("calibrated", *_calibration(sm.input.extra_calibration), ":"))
 runs = {float(x): dirs for x, dirs in sm.params.runs.items()}
 rows = []
 fig, axes = plt.subplots(1, len(runs), figsize=(3.6 * len(runs), 3.2), squeeze=False)
@@ -51,9 +61,8 @@ for k, (xf, dirs) in enumerate(sorted(runs.items())):
     init = {"sf"[q]: obs.kernel_profile(np.concatenate([y[0, spc == q] for _, y, spc in series]), H,
                                          KDE_WIDTH) for q in kinds}
     T = tb.load_tables(sm.params.tables, meta["confinement"], species=tb.present_species(xf))
-    model = tb.suspension(T, xf, xi)
-    r = me.transient(model, n0, float(t[-1]), every=float(np.mean(np.diff(t))), cells=sm.params.cells,
-                     nhat_init=init)
+    res = [me.transient(tb.suspension(T, xf, xi), n0, float(t[-1]), every=float(np.mean(np.diff(t))),
+                        cells=sm.params.cells, nhat_init=init) for _, n0, xi, _ in models]
     for i, q in enumerate(kinds):
         a = "sf"[q]
         lab = F.species_label(meta, a)
@@ -61,19 +70,24 @@ for k, (xf, dirs) in enumerate(sorted(runs.items())):
                 f"{'s' if per.shape[0] > 1 else ''})")
         if err is not None:
             ax.fill_between(t, mean[:, i] - err[:, i], mean[:, i] + err[:, i], color=F.COLOR[a], alpha=0.2)
-        ax.plot(r["strain"], r["dhat"][a], "--", color=F.COLOR[a], lw=1.2, label=f"{lab}, master eq.")
+        for (name, n0, xi, ls), r in zip(models, res):
+            ax.plot(r["strain"], r["dhat"][a], ls, color=F.COLOR[a], lw=1.2,
+                    label=f"{lab}, master eq. ({name}: $n_0$ {n0:.3g}, $\\xi$ {xi:.2g})")
         for j, tt in enumerate(t):
             rows.append(["abcd"[k], "dhat", "BI", system, "A", a, xf, "strain", float(tt), float(mean[j, i]),
                          "" if err is None else float(err[j, i]), "", ""])
-        for tt, v in zip(r["strain"], r["dhat"][a]):
-            rows.append(["abcd"[k], "dhat", "master_transient", system, "A", a, xf, "strain", float(tt),
-                         float(v), "", "", ""])
+        for (name, *_), r in zip(models, res):
+            method = "master_transient" if name == models[0][0] else f"master_transient_{name}"
+            for tt, v in zip(r["strain"], r["dhat"][a]):
+                rows.append(["abcd"[k], "dhat", method, system, "A", a, xf, "strain", float(tt),
+                             float(v), "", "", ""])
     ax.set_xlabel(r"strain $\dot\gamma t$")
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'abcd'[k]}) $X_f$ = {xf:g}", fontsize=8)
     ax.legend(fontsize=6)
-    log(f"X_f {xf:g}: {per.shape[0]} runs to strain {t[-1]:g}; model mass error {r['mass_error']:.2g}")
-fig.suptitle(f"Approach to the steady state, {system}: BI against the master equation in time "
-             f"($n_0$ = {n0:.3g} $a^{{-2}}$, $\\xi$ = {xi:.3g}, {source})", fontsize=7)
+    log(f"X_f {xf:g}: {per.shape[0]} runs to strain {t[-1]:g}; model mass error "
+        f"{max(r['mass_error'] for r in res):.2g}")
+fig.suptitle(f"Approach to the steady state, {system}: BI against the master equation in time from the "
+             "same start", fontsize=7)
 drawn = {}
 F.finish(fig, sm, rows, drawn, log)
