@@ -11,7 +11,9 @@ relaxation fit of d̂_α(t) (``relaxation_fit``: τ, d̂_∞, resolved or not), 
 strain windows (``nhat_windows``; windows beyond the record are dropped), the stationary
 statistics where the record allows (``trajectory_statistics``), and the wall-layer proxy
 δ(t) = mean over both walls of the smallest centre-to-wall distance minus a (a sphere's gap;
-the centroid-based stand-in for the cell-free layer).  With ``--master-tables``, the
+the centroid-based stand-in for the cell-free layer), and whether the capsules keep their
+layers: ``start_memory`` (correlation over the capsules of each one's mean |y − H/2| in the
+first 10 and the last 50 strain) and the stationary window's ``capsule_memory``.  With ``--master-tables``, the
 margination model in time from the run's own start (``hmc.master.transient`` from a
 Gaussian kernel density, width 0.25a, of each species' initial centres; n0 and ξ given, the
 paper's φ_v = 0.12 values by default) is drawn beside d̂_α(t).  Writes ``OUT/<run>.json`` and one
@@ -51,10 +53,16 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
         st = obs.trajectory_statistics(t, y, sp, H, n_bins=bins)
         stationary = {"dhat": st["dhat"].tolist(), "dhat_err": st["dhat_err"].tolist(),
                       "burn_strain": st["burn_strain"], "tau": st["tau"],
+                      "capsule_memory": st["capsule_memory"], "memory_limit": st["memory_limit"],
                       "error_reliable": st["error_reliable"]}
     except ValueError as e:
         stationary = {"reason": str(e)}
     layer = 0.5 * (np.min(y, axis=1) - 1.0 + np.min(H - y, axis=1) - 1.0)
+    # does a capsule forget where it started?  correlation over the capsules of each one's mean
+    # |y − H/2| in the first 10 strain and the last 50 (near 0: mixed; near 1: layers kept)
+    dist = np.abs(y - H / 2)
+    first, last = dist[t <= t[0] + 10].mean(axis=0), dist[t >= t[-1] - 50].mean(axis=0)
+    start_memory = float(np.corrcoef(first, last)[0, 1]) if sp.size >= 3 else None
     model_t = None
     if master is not None:
         # the margination model in time from the same (uniform) start: hmc.master.transient
@@ -85,6 +93,7 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
                                                "records": rec.tolist(),
                                                "y_edges": edges.tolist(), "nhat": nh.tolist()},
         "stationary": stationary,
+        "start_memory": start_memory,
         "dhat_first_last_10": [dhat_t[t <= t[0] + 10].mean(axis=0).tolist(),
                                dhat_t[t >= t[-1] - 10].mean(axis=0).tolist()],
         "wall_s": summary.get("wall_s"),
@@ -166,7 +175,8 @@ def main():
                 for s, f in r["relaxation"].items()}
         print(f"{run.name}: {r['status']}, strain {r['strain_reached']:g}, d̂ first/last 10 "
               f"{np.round(r['dhat_first_last_10'], 4).tolist()} ({r['species']}), "
-              f"relaxation (τ, err, resolved) {fits}")
+              f"relaxation (τ, err, resolved) {fits}, memory of the start {r['start_memory']:.2f}, "
+              f"capsule memory {r['stationary'].get('capsule_memory', float('nan')):.2f}")
     plot(results, a.out / "suspension_physics")
     print(f"wrote {a.out}/suspension_physics.png")
 
