@@ -29,7 +29,22 @@ def expected_counts(cfg):
         "hmc_point": points,
         "master": points,
         "fig1": 1, "fig2": 1, "fig3": 1, "fig4": 1, "all": 1,
+        **b_counts(cfg),
     }
+
+
+def b_counts(cfg):
+    """The B jobs fig2 waits for: none when it draws no B points or reads the committed
+    statistics (suspension.source: data); else every run's segments and one statistics job
+    per (system, X_f) of the drawn systems."""
+    u = cfg["suspension"]
+    if not cfg["figures"]["fig2"]["bi"] or u["source"] == "data":
+        return {}
+    runs = sum(len(u["runs"].get(s, [])) for s in cfg["figures"]["fig2"]["systems"])
+    segments = 1
+    while segments * u["segment"] < u["strain"] * (1 - 1e-12):
+        segments += 1
+    return {"suspension": runs * len(u["seeds"]) * segments, "suspension_stats": runs} if runs else {}
 
 
 @pytest.mark.parametrize("preset", PRESETS)
