@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
-PRESETS = ("fast", "paper", "smoke")
+PRESETS = ("fast", "paper", "smoke", "suspension")
 
 
 def load_preset(name):

@@ -341,7 +341,7 @@ def test_check_outputs_refuses_old_csv_and_missing_flags(tmp_path):
 
 def test_smoke_is_the_only_preset_allowing_unreliable_points():
     assert load_preset("smoke")["checks"]["allow_unreliable"] is True
-    for p in ("fast", "paper"):
+    for p in ("fast", "paper", "suspension"):
         assert load_preset(p)["checks"]["allow_unreliable"] is False
 
 

@@ -28,6 +28,29 @@ def test_paper_b_series_dry_run(project):
     assert counts["calibrate"] == sum({0, 0.5} <= set(x) for x in u["runs"].values())
 
 
+def test_suspension_preset_is_the_fast_model_with_the_b_series(project):
+    """workflow/config/suspension.yaml differs from fast.yaml only in its name, the B series
+    (simulated at fast's mesh: like with like) and what the figures draw of it; its dry run
+    schedules every run's segments and a config error in it is named."""
+    fast, sus = load_preset("fast"), load_preset("suspension")
+    for key in set(fast) | set(sus):
+        if key not in ("preset", "suspension", "figures"):
+            assert sus[key] == fast[key], key
+    assert {k: v for k, v in sus["figures"].items() if k not in ("fig2", "fig5")} == \
+        {k: v for k, v in fast["figures"].items() if k not in ("fig2", "fig5")}
+    u = sus["suspension"]
+    assert u["source"] == "run" and u["nsub"] == sus["bie"]["nsub"] and sus["figures"]["fig2"]["bi"]
+    assert {s: sorted(x) for s, x in u["runs"].items()} == {"phi04": [0, 0.25, 0.5, 0.75, 1],
+                                                            "phi12": [0, 0.25, 0.5, 0.75, 1]}
+    counts = project.job_counts("suspension_all", "--configfile", "workflow/config/suspension.yaml")
+    assert counts["suspension"] == 10 * len(u["seeds"]) * _segments(u) and counts["calibrate"] == 2
+    cfg = copy.deepcopy(sus)
+    cfg["suspension"]["nsub"] = 3
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    assert r.returncode != 0 and "suspension.nsub" in r.stdout + r.stderr
+
+
 def test_segment_jobs_continue_the_checkpoint_with_the_configured_options(project):
     r = project.snakemake("-n", "-p", "results/suspension/phi12/xf0.5.json",
                           "--configfile", "workflow/config/fast.yaml")

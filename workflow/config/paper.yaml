@@ -47,7 +47,7 @@ systems:                      # the paper's two suspensions (2a/H = 0.197)
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99, 1]
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
-  source: run                  # simulate the B series (a cluster's work: see the README); data: the committed statistics
+  source: run                  # B at nsub 3 costs ~28 min per strain and job (below): the B series is workflow/config/suspension.yaml (nsub 2)
   data: data/suspension/stats
   runs: {phi04: [0, 0.25, 0.5, 0.75, 1], phi12: [0, 0.25, 0.5, 0.75, 1]}   # the B series of fig 2
   seeds: [1, 2, 3, 4]
@@ -62,15 +62,15 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
-  minutes_per_strain: 20      # estimate: ~1 measured at nsub 2, dt_factor 1 (1 thread) x 4 nodes x 2 (dt ~ h) x 2 (dt_factor)
+  minutes_per_strain: 28      # measured 27.6 (N 24, nsub 3, dt_factor 0.5, 1 thread beside a 2-thread run; benchmarks/suspension_speed.py)
 figures:
   fig1: {render_offset: 0.5}
-  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false}   # no B at nsub 3 (cost); suspension.yaml draws them at nsub 2
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)
     system: phi12
-    calibrated: true            # and the model calibrated to the B statistics
+    calibrated: false           # the committed runs are nsub 2, these tables nsub 3
     runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_s1]}
 checks:
   allow_unreliable: false     # an HMC point flagged error_reliable: false fails check_outputs.py

@@ -67,7 +67,7 @@ $defs:
       cases: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/case"}}
 
 properties:
-  preset: {type: string, enum: [fast, paper, smoke], description: "name of the preset (labels, logs)"}
+  preset: {type: string, enum: [fast, paper, smoke, suspension], description: "name of the preset (labels, logs)"}
   confinement: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5, description: "2a/H"}
   species:
     type: object
