@@ -409,7 +409,9 @@ def _calibrate(a):
 
 def _bi_stats(a):
     """``bi-stats``: :func:`hmc.observables.suspension_statistics` of the given run folders."""
-    from margio.files import check_outputs
+    import shlex
+
+    from margio.files import check_outputs, source_commit
     from margio.tables import slit_width
 
     from . import observables as obs
@@ -428,10 +430,6 @@ def _bi_stats(a):
     out = obs.suspension_statistics(a.runs, slit_width(a.confinement), n_bins=a.bins, burn_in=a.burn_in)
     if a.confinement != out.get("confinement", a.confinement):
         raise InputError(f"--confinement {a.confinement}: the runs were made at {out['confinement']}")
-    import shlex
-
-    from margio.files import source_commit
-
     out.update(system=a.system, bins=a.bins, burn_in=a.burn_in,
                command=" ".join(["python -m hmc"] + [shlex.quote(x) for x in a.argv]), commit=source_commit())
     return out

@@ -118,6 +118,7 @@ rule fig4:
 
 
 FIG5 = config["figures"]["fig5"]
+FIG5_CALIBRATION = calibration_of(types.SimpleNamespace(system=FIG5["system"]))  # [] unless calibrated
 
 
 rule fig5:
@@ -126,9 +127,9 @@ rule fig5:
     input:
         tables=all_tables(),
         series=[f"{d}/series.csv" for ds in FIG5["runs"].values() for d in ds],
-        calibration=calibration_of(types.SimpleNamespace(system=FIG5["system"])),
+        calibration=FIG5_CALIBRATION,
         extra_calibration=[f"results/suspension/{FIG5['system']}/calibration.json"]
-        if FIG5["calibrated"] and not calibration_of(types.SimpleNamespace(system=FIG5["system"])) else [],
+        if FIG5["calibrated"] and not FIG5_CALIBRATION else [],
     output:
         pdf=report("results/fig5.pdf", caption="../report/fig5.rst", category="Figures"),
         csv=report("results/fig5.csv", caption="../report/csv.rst", category="Figure data"),

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import yaml
 
+from hmc.tables import present_species
+
 HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err", "reliable",
           "burn_in_fraction"]
 
@@ -126,8 +128,7 @@ def check(results: Path, cfg: dict, notes: list | None = None) -> list[str]:
     if f["fig2"].get("bi"):  # the B points of every configured (system, X_f) that fig2 draws
         for system in f["fig2"]["systems"]:
             for x in cfg["suspension"]["runs"].get(system, []):
-                sps = ["s"] if float(x) == 0 else ["f"] if float(x) == 1 else ["s", "f"]
-                for sp in sps:
+                for sp in present_species(float(x)):
                     need(2, f"B dhat of {sp} at X_f={x}", quantity="dhat", method="BI", system=system,
                          species=sp, xf=fmt(x))
     for sp in ("s", "f"):
