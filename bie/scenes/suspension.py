@@ -298,6 +298,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             writer.write(s.t, np.concatenate(s.positions()), writer.point_data)
 
     failure = None
+    stopped = False
     previous = _terminate_raises()
     try:
         if not resume:
@@ -324,6 +325,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         # a blow-up, an overlap, a kill: the summary still says how far the run got and why
         # it stopped (the checkpoint before it and the series up to it are kept)
         failure = str(e) if isinstance(e, BieError) else f"{type(e).__name__}: {e}"
+        # a kill or Ctrl-C is not a defect of the run: "stopped", and --resume goes on
+        stopped = isinstance(e, (Terminated, KeyboardInterrupt))
         raise
     finally:
         fh.close()
@@ -332,7 +335,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         session.update(strain_end=solver.t, wall_s=time.perf_counter() - t_start)
         _write_summary(summ, solver, scene, box, state, species, dict(
             n=n, ca=list(cas), xf=xf, phi=phi, confinement=confinement, nsub=nsub, seed=seed,
-            repulsion=repulsion, resume=resume, t_start=t_start, history=history), failure)
+            repulsion=repulsion, resume=resume, t_start=t_start, history=history), failure,
+            stopped)
     return json.loads(summ.read_text())
 
 
@@ -374,15 +378,17 @@ def _terminate_raises():
     return signal.signal(signal.SIGTERM, handler)
 
 
-def _write_summary(path, solver, scene, box, state, species, run, failure):
-    """summary.json of a run, finished or failed (``failure``: the error's line)."""
+def _write_summary(path, solver, scene, box, state, species, run, failure, stopped=False):
+    """summary.json of a run: ``status`` finished, stopped (SIGTERM or Ctrl-C: resumable) or
+    failed (a blow-up, an overlap, an error); ``failure``: the line that says why."""
     import time
 
     from margio.files import write_json
 
     repulsion = run["repulsion"]
     summary = {
-        "scene": "suspension", "status": "finished" if failure is None else "failed",
+        "scene": "suspension",
+        "status": "finished" if failure is None else "stopped" if stopped else "failed",
         "failure": failure, "n": run["n"], "ca": run["ca"], "xf": run["xf"], "phi": run["phi"],
         "phi_box": box.volume_fraction, "confinement": run["confinement"],
         "box": [box.length, box.height, box.length], "nsub": run["nsub"], "seed": run["seed"],

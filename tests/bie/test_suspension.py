@@ -247,7 +247,7 @@ def test_closest_approach_is_the_brute_force_minimum():
 
 def test_sigterm_stops_the_run_with_its_summary(tmp_path):
     """SIGTERM (a batch system's time limit) mid-run: exit 143 with one line, summary.json
-    says failed/terminated with the strain reached, and --resume continues the run."""
+    says stopped/terminated with the strain reached, and --resume continues the run."""
     import os
     import signal
     import subprocess
@@ -270,7 +270,7 @@ def test_sigterm_stops_the_run_with_its_summary(tmp_path):
     assert p.returncode == 143, err
     assert "stopped: terminated by signal" in err.strip().splitlines()[-1]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "failed" and "terminated" in summary["failure"]
+    assert summary["status"] == "stopped" and "terminated" in summary["failure"]
     assert 0 < summary["strain"] < 50
     done = S.run_suspension((0.2, 0.5), 0.0, 0.05, 2, summary["strain"] + 0.3, out, nsub=1,
                             seed=1, record=0.1, checkpoint_every=0.2, resume=True)
