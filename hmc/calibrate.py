@@ -16,6 +16,15 @@ Here "match" is weighted least squares on the steady master equation
   propagated into xi by the sensitivity d xi / d n0 of the minimum
   (sigma_xi,total^2 = sigma_xi^2 + (d xi / d n0)^2 sigma_n0^2).
 
+Where the pure stiff suspension was not simulated (or to use every measured d-hat at
+once), :func:`fit_joint` fits n0 and xi together: the minimum of
+chi^2(n0, xi) = sum_k ((d_k(n0, xi) - d_k^B) / sigma_k)^2 over all given points k
+(X_f, species, d-hat, error), by trust-region least squares in (ln n0, xi) with xi in
+[0, 1], and the Gauss-Newton covariance (J^T J)^-1 of the weighted residuals r_k = (d_k -
+d_k^B) / sigma_k at the minimum (J by central differences); the two d-hat of one mixture
+determine both parameters.  Where the minimum lies on a xi bound, n0's error is
+1/|dr/dn0| and xi's the one-sided distance at which chi^2 (n0 held) rises by 1.
+
 The errors are those of the fit to the given d-hat errors (the BI batch-means
 errors); the model's own discretisation error (master cells) is far below them
 (``cells`` sets it).
@@ -151,6 +160,103 @@ def fit_xi(tables, n0: float, xf: float, dhat: dict, err: dict, cells: int = 128
                 model_dhat={a: float(d[a]) for a in ("s", "f")}, solves=count[0])
 
 
+def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
+    """n0 and xi fitted together to every given d-hat (weighted least squares).
+
+    Parameters
+    ----------
+    tables : hmc.tables.Tables
+    points : sequence of (X_f, species, d-hat, error); at least one point of a mixture
+        (0 < X_f < 1), and at least two points in all
+    cells : master-equation cells;  n0_guess : where the search for n0 starts
+
+    Returns
+    -------
+    dict ``n0`` {``n0``, ``n0_err``}, ``xi`` {``xi``, ``xi_err``, ``chi2``, ``on_bound``,
+    ``model_dhat`` (one per point)}, ``covariance`` (2x2, n0 and xi; None on a bound),
+    ``correlation``, ``dof`` (points - 2), ``solves``, ``method`` "joint".
+    """
+    pts = [(float(x), str(a), float(d), float(e)) for x, a, d, e in points]
+    if len(pts) < 2:
+        raise ValueError(f"n0 and xi need at least two d-hat, got {len(pts)}")
+    if not any(0 < x < 1 for x, *_ in pts):
+        raise ValueError("xi is fitted to a mixture: give at least one point with 0 < X_f < 1")
+    for x, a, d, e in pts:
+        if not 0 <= x <= 1:
+            raise ValueError(f"X_f must be in [0, 1], got {x}")
+        if a not in tb.present_species(x):
+            raise ValueError(f"species {a!r} is absent at X_f = {x:g}")
+        if not (math.isfinite(d) and 0 < d < 1):
+            raise ValueError(f"d-hat of {a} at X_f = {x:g} must be in (0, 1), got {d}")
+        if not (math.isfinite(e) and e > 0):
+            raise ValueError(f"the d-hat error of {a} at X_f = {x:g} must be > 0, got {e}")
+    from scipy.optimize import least_squares
+
+    count = [0]
+    xfs = sorted({x for x, *_ in pts})
+
+    def resid(n0, xi):
+        # one solve per distinct X_f serves all its points
+        count[0] += len(xfs)
+        xi = float(np.clip(xi, 0.0, 1.0))
+        d = {x: _dhat(tables, x, xi, n0, cells) for x in xfs}
+        return np.array([(d[x][a] - db) / e for x, a, db, e in pts])
+
+    t0 = time.perf_counter()
+    # start: n0 matching the first point at xi = 1/2, then the best xi of a coarse scan
+    x0, a0, d0, e0 = pts[0]
+    start = fit_n0(tables, d0, e0, xf=x0, cells=cells, n0_guess=n0_guess, species=a0, xi=0.5)
+    count[0] += start["solves"]
+    grid = np.linspace(0.0, 1.0, 6)
+    xi_start = float(grid[int(np.argmin([np.sum(resid(start["n0"], x) ** 2) for x in grid]))])
+    # trust-region least squares in (ln n0, xi): a handful of Jacobians, not a simplex crawl
+    r = least_squares(lambda u: resid(math.exp(u[0]), u[1]),
+                      [math.log(start["n0"]), min(max(xi_start, 1e-3), 1 - 1e-3)],
+                      bounds=([math.log(1e-6), 0.0], [math.log(10.0), 1.0]),
+                      method="trf", x_scale=[1.0, 0.1], xtol=1e-10, ftol=1e-12, gtol=1e-12)
+    n0, xi = math.exp(r.x[0]), float(np.clip(r.x[1], 0.0, 1.0))
+    r0 = resid(n0, xi)
+    c0 = float(r0 @ r0)
+    hn, hx = 1e-3 * n0, 1e-3
+    on_bound = xi - hx < 0 or xi + hx > 1
+    # Jacobian of the weighted residuals at the minimum (central differences; one-sided in xi
+    # at a bound); Gauss-Newton covariance (J^T J)^-1, = 2 H^-1 of chi^2 where the fit is exact
+    jn = (resid(n0 + hn, xi) - resid(n0 - hn, xi)) / (2 * hn)
+    cov = corr = None
+    if not on_bound:
+        jx = (resid(n0, xi + hx) - resid(n0, xi - hx)) / (2 * hx)
+        jtj = np.array([[jn @ jn, jn @ jx], [jn @ jx, jx @ jx]])
+        if np.linalg.cond(jtj) < 1e12:
+            cov = np.linalg.inv(jtj)
+            n0_err, xi_err = math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1])
+            corr = float(cov[0, 1] / (n0_err * xi_err))
+        else:                   # the data do not determine both parameters
+            n0_err = xi_err = math.inf
+    else:
+        from scipy.optimize import brentq
+
+        n0_err = 1.0 / math.sqrt(jn @ jn) if jn @ jn > 0 else math.inf
+        inward = 1.0 if xi - hx < 0 else -1.0
+        f = lambda s: float(np.sum(resid(n0, xi + inward * s) ** 2)) - c0 - 1.0  # noqa: E731
+        xi_err = brentq(f, 0.0, 1.0) if f(1.0) > 0 else math.inf
+    d = {x: _dhat(tables, x, xi, n0, cells) for x in xfs}
+    return {"method": "joint",
+            "n0": dict(n0=float(n0), n0_err=float(n0_err)),
+            "xi": dict(xi=xi, xi_err=float(xi_err), chi2=c0, on_bound=bool(on_bound),
+                       model_dhat=[float(d[x][a]) for x, a, *_ in pts]),
+            "covariance": None if cov is None else cov.tolist(), "correlation": corr,
+            "points": [list(p) for p in pts], "dof": len(pts) - 2, "solves": count[0],
+            "cells": cells, "wall_time_s": time.perf_counter() - t0}
+
+
+def points(pure, mixture) -> list:
+    """:func:`fit_joint` points from the two-step inputs: ``pure`` (d-hat, err) or None and
+    ``mixture`` (X_f, d_s, err_s, d_f, err_f)."""
+    xf, ds, es, df, ef = mixture
+    pts = [] if pure is None else [(0.0, "s", pure[0], pure[1])]
+    return pts + [(xf, "s", ds, es), (xf, "f", df, ef)]
+
+
 def calibrate(tables, pure: tuple, mixture: tuple, cells: int = 128) -> dict:
     """The paper's two-step calibration.
 
@@ -162,4 +268,5 @@ def calibrate(tables, pure: tuple, mixture: tuple, cells: int = 128) -> dict:
     xf, ds, es, df, ef = mixture
     x = fit_xi(tables, n["n0"], xf, {"s": ds, "f": df}, {"s": es, "f": ef}, cells=cells,
                n0_err=n["n0_err"])
-    return {"n0": n, "xi": x, "cells": cells, "wall_time_s": time.perf_counter() - t0}
+    return {"method": "two_step", "n0": n, "xi": x, "cells": cells,
+            "wall_time_s": time.perf_counter() - t0}

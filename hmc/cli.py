@@ -95,14 +95,18 @@ def parser():
                    help="--transient start: CSV with columns y,nhat_<species>... (the --nhat-csv "
                         "format; e.g. a suspension run's first window); default uniform")
     c = sub.add_parser("calibrate", help="fit n0 to a pure stiff d-hat, then xi to a mixture's "
-                                         "d-hats (the paper's calibration)")
+                                         "d-hats (the paper's calibration); --joint: both "
+                                         "together to every d-hat given")
     c.add_argument("--tables", required=True, help="folder with the migration and collision tables")
     c.add_argument("--confinement", type=float, default=0.197, help="2a/H (default 0.197)")
-    c.add_argument("--pure", type=float, nargs=2, required=True, metavar=("DHAT", "ERR"),
-                   help="d-hat of the pure stiff suspension and its error")
+    c.add_argument("--pure", type=float, nargs=2, default=None, metavar=("DHAT", "ERR"),
+                   help="d-hat of the pure stiff suspension and its error (optional with --joint)")
     c.add_argument("--mixture", type=float, nargs=5, required=True,
                    metavar=("XF", "DHAT_S", "ERR_S", "DHAT_F", "ERR_F"),
                    help="floppy fraction of the mixture and both species' d-hat with errors")
+    c.add_argument("--joint", action="store_true",
+                   help="fit n0 and xi together to --mixture (and --pure if given) by weighted "
+                        "least squares, e.g. where no pure stiff suspension was simulated")
     c.add_argument("--cells", type=int, default=128, help="master-equation cells (default 128)")
     c.add_argument("--out", required=True, help="output JSON")
     c.add_argument("--debug", action="store_true", help="show the traceback of an error")
@@ -391,8 +395,13 @@ def _calibrate(a):
     xf = a.mixture[0]
     if not 0 < xf < 1:
         raise InputError(f"--mixture: X_f must be in (0, 1) (xi is fitted to a mixture), got {xf}")
-    for name, (d, e) in (("--pure", a.pure), ("--mixture (stiff)", a.mixture[1:3]),
-                         ("--mixture (floppy)", a.mixture[3:5])):
+    if a.pure is None and not a.joint:
+        raise InputError("--pure is needed (n0 is fitted to the pure stiff suspension), or "
+                         "--joint to fit n0 and xi to the mixture alone")
+    given = [("--mixture (stiff)", a.mixture[1:3]), ("--mixture (floppy)", a.mixture[3:5])]
+    if a.pure is not None:
+        given.insert(0, ("--pure", a.pure))
+    for name, (d, e) in given:
         if not (_finite(d) and 0 < d < 1 and _finite(e) and e > 0):
             raise InputError(f"{name}: d-hat must be in (0, 1) and its error > 0, got {d}, {e}")
     names = [contract.MIGRATION.filename(x) for x in "sf"]
@@ -400,10 +409,13 @@ def _calibrate(a):
     files = [Path(a.tables) / n for n in names]
     check_outputs({"--out": a.out}, inputs=files)
     T = tb.load_tables(a.tables, a.confinement, species=("s", "f"))
-    out = cal.calibrate(T, tuple(a.pure), tuple(a.mixture), cells=a.cells)
+    if a.joint:
+        out = cal.fit_joint(T, cal.points(a.pure, a.mixture), cells=a.cells)
+    else:
+        out = cal.calibrate(T, tuple(a.pure), tuple(a.mixture), cells=a.cells)
     out.update(tables=str(a.tables), confinement=a.confinement,
                tables_read={f.name: contract.provenance(f) for f in files},
-               pure=list(a.pure), mixture=list(a.mixture))
+               pure=None if a.pure is None else list(a.pure), mixture=list(a.mixture))
     return out
 
 

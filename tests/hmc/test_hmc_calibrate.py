@@ -94,3 +94,81 @@ def test_model_commands_take_a_calibration(syn_dir, fit, tmp_path):
                         (["--calibration", str(tmp_path / "none.json")], "no such file")):
         r = subprocess.run(base + extra, capture_output=True, text=True)
         assert r.returncode == 2 and what in r.stderr and r.stderr.count("\n") == 1, r.stderr
+
+
+@pytest.fixture(scope="module")
+def joint(syn_tables, truth):
+    """n0 and xi together from the X_f = 0.5 mixture alone (no pure stiff suspension)."""
+    _, mix = truth
+    return cal.fit_joint(syn_tables, [(XF, "s", mix["s"], ERR), (XF, "f", mix["f"], ERR)],
+                         cells=CELLS)
+
+
+def test_joint_round_trip_from_the_mixture_alone(joint):
+    """The two d-hat of one mixture determine both parameters: exact model data give them
+    back to far below their stated errors."""
+    n, x = joint["n0"], joint["xi"]
+    assert abs(n["n0"] - N0) <= 1e-3 * n["n0_err"] and abs(x["xi"] - XI) <= 1e-3 * x["xi_err"]
+    assert x["chi2"] < 1e-8 and not x["on_bound"] and joint["dof"] == 0
+    assert 0 < n["n0_err"] < N0 and 0 < x["xi_err"] < 1 and -1 < joint["correlation"] < 1
+
+
+def test_joint_errors_are_the_response_to_the_data_errors(syn_tables, truth, joint):
+    """Moving each mixture d-hat by its error and refitting moves (n0, xi) by amounts whose
+    quadrature sums are the stated errors (15 %), and the sign of their product is the stated
+    correlation's: the covariance is what linear propagation through the model says."""
+    _, mix = truth
+    shifts = []
+    for a in ("s", "f"):
+        d = dict(mix)
+        d[a] += ERR
+        r = cal.fit_joint(syn_tables, [(XF, "s", d["s"], ERR), (XF, "f", d["f"], ERR)],
+                          cells=CELLS)
+        shifts.append((r["n0"]["n0"] - N0, r["xi"]["xi"] - XI))
+    sn = (shifts[0][0] ** 2 + shifts[1][0] ** 2) ** 0.5
+    sx = (shifts[0][1] ** 2 + shifts[1][1] ** 2) ** 0.5
+    assert sn == pytest.approx(joint["n0"]["n0_err"], rel=0.15)
+    assert sx == pytest.approx(joint["xi"]["xi_err"], rel=0.15)
+    cov = shifts[0][0] * shifts[0][1] + shifts[1][0] * shifts[1][1]
+    assert cov / (sn * sx) == pytest.approx(joint["correlation"], abs=0.15)
+
+
+def test_joint_with_the_pure_suspension_agrees_with_the_two_step_fit(syn_tables, truth, fit):
+    """On exact data both ways give the same parameters; the joint fit, using all three
+    d-hat, states errors no larger than the two-step's."""
+    pure, mix = truth
+    j = cal.fit_joint(syn_tables, cal.points((pure, ERR), (XF, mix["s"], ERR, mix["f"], ERR)),
+                      cells=CELLS)
+    assert j["n0"]["n0"] == pytest.approx(fit["n0"]["n0"], rel=1e-6)
+    assert j["xi"]["xi"] == pytest.approx(fit["xi"]["xi"], abs=1e-5)
+    assert j["dof"] == 1 and j["n0"]["n0_err"] <= fit["n0"]["n0_err"]
+    assert j["xi"]["xi_err"] <= fit["xi"]["xi_err"]
+
+
+def test_joint_refuses_what_cannot_determine_xi(syn_tables):
+    with pytest.raises(ValueError, match="mixture"):
+        cal.fit_joint(syn_tables, [(0.0, "s", 0.4, ERR), (1.0, "f", 0.3, ERR)], cells=CELLS)
+    with pytest.raises(ValueError, match="at least two"):
+        cal.fit_joint(syn_tables, [(0.5, "s", 0.4, ERR)], cells=CELLS)
+    with pytest.raises(ValueError, match="absent"):
+        cal.fit_joint(syn_tables, [(0.0, "f", 0.4, ERR), (0.5, "s", 0.4, ERR)], cells=CELLS)
+    with pytest.raises(ValueError, match="error of s at X_f = 0.5 must be > 0"):
+        cal.fit_joint(syn_tables, [(0.5, "s", 0.4, 0.0), (0.5, "f", 0.3, ERR)], cells=CELLS)
+
+
+def test_cli_joint(syn_dir, truth, tmp_path):
+    """`calibrate --joint --mixture ...` without --pure; without --joint, --pure is needed."""
+    _, mix = truth
+    out = tmp_path / "j.json"
+    base = [sys.executable, "-m", "hmc", "calibrate", "--tables", str(syn_dir), "--cells",
+            str(CELLS), "--out", str(out), "--mixture", str(XF), str(mix["s"]), str(ERR),
+            str(mix["f"]), str(ERR)]
+    r = subprocess.run(base + ["--joint"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    j = json.loads(out.read_text())
+    assert j["method"] == "joint" and j["pure"] is None
+    assert j["n0"]["n0"] == pytest.approx(N0, rel=1e-6) and j["xi"]["xi"] == pytest.approx(XI, abs=1e-5)
+    out.unlink()
+    r = subprocess.run(base, capture_output=True, text=True)
+    assert r.returncode == 2 and "--joint" in r.stderr and r.stderr.count("\n") == 1
+    assert not out.exists()
