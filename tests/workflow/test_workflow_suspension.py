@@ -138,6 +138,27 @@ def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
     assert r.returncode != 0 and "systems.phi12.parameters" in r.stdout + r.stderr
 
 
+def test_joint_calibration_needs_only_the_mixture(project):
+    """systems.<name>.calibration: joint calibrates from the X_f 0.5 run alone (one statistics
+    job feeds the calibration); two_step with the same runs is refused naming the key, and an
+    unknown method is a schema error."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["systems"]["phi12"].update(parameters="calibrated", calibration="joint")
+    cfg["suspension"].update(source="run", runs={"phi12": [0.5]})
+    name = project.write_config("joint.yaml", cfg)
+    counts = project.job_counts("results/master/phi12/A/xf0.5.json", "--configfile", name)
+    assert counts["calibrate"] == 1 and counts["suspension_stats"] == 1
+    cfg["systems"]["phi12"]["calibration"] = "two_step"
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and "systems.phi12.parameters" in out and "joint" in out, out[-2000:]
+    cfg["systems"]["phi12"]["calibration"] = "both"
+    name = project.write_config("bad2.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    assert r.returncode != 0 and "calibration" in r.stdout + r.stderr
+
+
 def test_committed_b_statistics_must_match_the_preset(project):
     """source: data takes the committed statistics only where they were made like the preset's
     model (mesh, capsules, volume fraction): fast matches; the smoke mesh (nsub 1) is named."""

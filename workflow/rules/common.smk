@@ -142,10 +142,28 @@ def _check_config(c):
             config_error(f"systems.{s}.cases", f"{key} needs cases A, B, C")
     _check_suspension(c)
     for name, s in systems.items():
-        xs = {fmt(x) for x in c["suspension"]["runs"].get(name, [])}
-        if s["parameters"] == "calibrated" and not {"0", "0.5"} <= xs:
-            config_error(f"systems.{name}.parameters", "calibrated needs the B runs of X_f 0 and 0.5: "
+        if s["parameters"] == "calibrated" and not can_calibrate(name, c):
+            need = ("X_f 0.5" if s.get("calibration", "two_step") == "joint"
+                    else "X_f 0 and 0.5 (or systems.{name}.calibration: joint, the mixture alone)")
+            config_error(f"systems.{name}.parameters", f"calibrated needs the B runs of {need}: "
                          f"set suspension.runs.{name} to include them")
+
+
+def calibration_xf(name, c=None):
+    """The X_f whose B statistics calibrate a system: 0 and 0.5 (systems.<name>.calibration:
+    two_step, the paper's); joint: 0.5, and 0 where it was run (hmc.calibrate.fit_joint)."""
+    c = c or config
+    if c["systems"][name].get("calibration", "two_step") == "joint":
+        runs = {fmt(x) for x in c["suspension"]["runs"].get(name, [])}
+        return [x for x in ("0", "0.5") if x in runs]
+    return ["0", "0.5"]
+
+
+def can_calibrate(name, c=None):
+    """Whether suspension.runs has the B runs that calibrate the system."""
+    c = c or config
+    runs = {fmt(x) for x in c["suspension"]["runs"].get(name, [])}
+    return "0.5" in runs and set(calibration_xf(name, c)) <= runs
 
 
 def bi_stats(system, xf, c=None):

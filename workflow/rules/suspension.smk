@@ -57,10 +57,10 @@ rule suspension_stats:
 
 rule calibrate:
     """n0 from the pure stiff suspension's d-hat, then xi from both species' d-hat of the
-    X_f = 0.5 mixture (python -m hmc calibrate on the BI statistics)."""
+    X_f = 0.5 mixture (hmc.calibrate on the BI statistics); systems.<name>.calibration: joint
+    fits both together to the mixture (and the pure stiff suspension where it was run)."""
     input:
-        pure=lambda w: bi_stats(w.system, "0"),
-        mixture=lambda w: bi_stats(w.system, "0.5"),
+        stats=lambda w: [bi_stats(w.system, x) for x in calibration_xf(w.system)],
         tables=all_tables(),
     output:
         "results/suspension/{system}/calibration.json",
@@ -68,6 +68,7 @@ rule calibrate:
         tables=lambda w, input: os.path.dirname(input.tables[0]),
         confinement=config["confinement"],
         cells=config["master"]["cells"],
+        method=lambda w: config["systems"][w.system].get("calibration", "two_step"),
     log:
         "logs/calibrate/{system}.log",
     benchmark:
@@ -81,9 +82,9 @@ rule calibrate:
 
 
 rule suspension_all:
-    """Every configured B run's statistics, and the calibration of each system that has both
-    X_f = 0 and 0.5 (snakemake -c2 suspension_all --configfile ...)."""
+    """Every configured B run's statistics, and the calibration of each system whose runs
+    allow it (X_f 0 and 0.5; with calibration: joint, 0.5) (snakemake -c2 suspension_all ...)."""
     input:
         [bi_stats(s, fmt(x)) for s, xs in SUSPENSION["runs"].items() for x in xs],
-        [f"results/suspension/{s}/calibration.json" for s, xs in SUSPENSION["runs"].items()
-         if {"0", "0.5"} <= {fmt(x) for x in xs}],
+        [f"results/suspension/{s}/calibration.json" for s in SUSPENSION["runs"]
+         if can_calibrate(s)],

@@ -60,7 +60,12 @@ $defs:
       parameters:
         type: string
         enum: [paper, calibrated]
-        description: "paper: the model uses n0 and xi below; calibrated: the n0 and xi fitted to this system's B runs (results/suspension/<system>/calibration.json; needs suspension.runs.<system> with X_f 0 and 0.5)"
+        description: "paper: the model uses n0 and xi below; calibrated: the n0 and xi fitted to this system's B runs (results/suspension/<system>/calibration.json; needs suspension.runs.<system> with X_f 0 and 0.5, or 0.5 with calibration: joint)"
+      calibration:
+        type: string
+        enum: [two_step, joint]
+        default: two_step
+        description: "how rule calibrate fits n0 and xi to the B statistics: two_step (the paper's: n0 to the pure stiff d-hat, then xi to the X_f 0.5 mixture) or joint (both together to the X_f 0.5 mixture, and X_f 0 where it was run: hmc.calibrate.fit_joint)"
       n0: {type: number, exclusiveMinimum: 0, maximum: 0.32, description: "mean area number density (a^-2)"}
       xi: {$ref: "#/$defs/fraction", description: "migration mixing parameter ξ"}
       phi_v: {type: number, exclusiveMinimum: 0, maximum: 1, description: "volume fraction of the BI suspension it stands for (labels only)"}
