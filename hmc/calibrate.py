@@ -40,7 +40,9 @@ from . import master
 from . import tables as tb
 
 
-def _dhat(tables, xf, xi, n0, cells, case="A"):
+def model_dhat(tables, xf, xi, n0, cells, case="A") -> dict:
+    """The steady master equation's d-hat per species of the suspension at ``xf`` (the model a
+    calibration fits, and what a calibrated model predicts)."""
     model = tb.suspension(tables, xf, xi, case)
     r = master.solve(model, n0, cells, stability_check=True)
     return r.dhat
@@ -74,7 +76,7 @@ def fit_n0(tables, dhat, err, xf: float = 0.0, cells: int = 128, n0_guess: float
 
     def g(n0):
         count[0] += 1
-        return _dhat(tables, xf, xi, n0, cells)[species] - dhat
+        return model_dhat(tables, xf, xi, n0, cells)[species] - dhat
 
     # more collisions (larger n0) push the stiff species out: d-hat rises with n0; bracket
     lo, hi = n0_guess / 2, n0_guess * 2
@@ -120,7 +122,7 @@ def fit_xi(tables, n0: float, xf: float, dhat: dict, err: dict, cells: int = 128
 
     def chi2(xi, n=n0):
         count[0] += 1
-        d = _dhat(tables, xf, float(np.clip(xi, 0.0, 1.0)), n, cells)
+        d = model_dhat(tables, xf, float(np.clip(xi, 0.0, 1.0)), n, cells)
         return sum(((d[a] - dhat[a]) / err[a]) ** 2 for a in ("s", "f"))
 
     def best(n):
@@ -154,7 +156,7 @@ def fit_xi(tables, n0: float, xf: float, dhat: dict, err: dict, cells: int = 128
         xm, _ = best(n0 - dn)
         sens = (xp - xm) / (2 * dn)
         total = math.hypot(err_fit, sens * n0_err)
-    d = _dhat(tables, xf, xi, n0, cells)
+    d = model_dhat(tables, xf, xi, n0, cells)
     return dict(xi=float(xi), xi_err=float(total), xi_err_fit=float(err_fit), chi2=float(c0),
                 dxi_dn0=None if sens is None else float(sens), on_bound=bool(on_bound),
                 model_dhat={a: float(d[a]) for a in ("s", "f")}, solves=count[0])
@@ -174,7 +176,8 @@ def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
     -------
     dict ``n0`` {``n0``, ``n0_err``}, ``xi`` {``xi``, ``xi_err``, ``chi2``, ``on_bound``,
     ``model_dhat`` (one per point)}, ``covariance`` (2x2, n0 and xi; None on a bound),
-    ``correlation``, ``dof`` (points - 2), ``solves``, ``method`` "joint".
+    ``correlation``, ``fit_xf`` (the X_f fitted), ``dof`` (points - 2), ``solves``,
+    ``method`` "joint".
     """
     pts = [(float(x), str(a), float(d), float(e)) for x, a, d, e in points]
     if len(pts) < 2:
@@ -199,7 +202,7 @@ def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
         # one solve per distinct X_f serves all its points
         count[0] += len(xfs)
         xi = float(np.clip(xi, 0.0, 1.0))
-        d = {x: _dhat(tables, x, xi, n0, cells) for x in xfs}
+        d = {x: model_dhat(tables, x, xi, n0, cells) for x in xfs}
         return np.array([(d[x][a] - db) / e for x, a, db, e in pts])
 
     t0 = time.perf_counter()
@@ -239,13 +242,14 @@ def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
         inward = 1.0 if xi - hx < 0 else -1.0
         f = lambda s: float(np.sum(resid(n0, xi + inward * s) ** 2)) - c0 - 1.0  # noqa: E731
         xi_err = brentq(f, 0.0, 1.0) if f(1.0) > 0 else math.inf
-    d = {x: _dhat(tables, x, xi, n0, cells) for x in xfs}
+    d = {x: model_dhat(tables, x, xi, n0, cells) for x in xfs}
     return {"method": "joint",
             "n0": dict(n0=float(n0), n0_err=float(n0_err)),
             "xi": dict(xi=xi, xi_err=float(xi_err), chi2=c0, on_bound=bool(on_bound),
                        model_dhat=[float(d[x][a]) for x, a, *_ in pts]),
             "covariance": None if cov is None else cov.tolist(), "correlation": corr,
-            "points": [list(p) for p in pts], "dof": len(pts) - 2, "solves": count[0],
+            "points": [list(p) for p in pts], "fit_xf": xfs, "dof": len(pts) - 2,
+            "solves": count[0],
             "cells": cells, "wall_time_s": time.perf_counter() - t0}
 
 
@@ -261,12 +265,13 @@ def calibrate(tables, pure: tuple, mixture: tuple, cells: int = 128) -> dict:
     """The paper's two-step calibration.
 
     ``pure`` = (d-hat, err) of the pure stiff suspension; ``mixture`` = (X_f, d_s, err_s,
-    d_f, err_f).  Returns {"n0": fit_n0(...), "xi": fit_xi(...), "wall_time_s": ...}.
+    d_f, err_f).  Returns {"method": "two_step", "n0": fit_n0(...), "xi": fit_xi(...),
+    "fit_xf": [0, X_f], "wall_time_s": ...}.
     """
     t0 = time.perf_counter()
     n = fit_n0(tables, pure[0], pure[1], cells=cells)
     xf, ds, es, df, ef = mixture
     x = fit_xi(tables, n["n0"], xf, {"s": ds, "f": df}, {"s": es, "f": ef}, cells=cells,
                n0_err=n["n0_err"])
-    return {"method": "two_step", "n0": n, "xi": x, "cells": cells,
+    return {"method": "two_step", "n0": n, "xi": x, "fit_xf": [0.0, float(xf)], "cells": cells,
             "wall_time_s": time.perf_counter() - t0}

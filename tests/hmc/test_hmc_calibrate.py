@@ -13,8 +13,8 @@ N0, XI, XF, ERR, CELLS = 0.026, 0.23, 0.5, 0.005, 64
 @pytest.fixture(scope="module")
 def truth(syn_tables):
     """d-hat that the master equation itself gives at the known (n0, xi)."""
-    pure = cal._dhat(syn_tables, 0.0, 1.0, N0, CELLS)["s"]
-    mix = cal._dhat(syn_tables, XF, XI, N0, CELLS)
+    pure = cal.model_dhat(syn_tables, 0.0, 1.0, N0, CELLS)["s"]
+    mix = cal.model_dhat(syn_tables, XF, XI, N0, CELLS)
     return pure, mix
 
 

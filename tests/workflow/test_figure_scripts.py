@@ -123,16 +123,24 @@ def _fig2_inputs(tmp_path, unreliable=("phi04", 0.5), grid_err={"phi04": 2e-4}):
     return meta, records
 
 
-def _fig2(meta, records, out, tmp_path, bi=(), tables_nsub=2):
-    """Run fig2.py; ``bi``: (system, xf, stats JSON dict) of the B points."""
+def _fig2(meta, records, out, tmp_path, bi=(), tables_nsub=2, calib=None, tables=None):
+    """Run fig2.py; ``bi``: (system, xf, stats JSON dict) of the B points; ``calib``: {system:
+    calibration JSON dict} drawn with the master equation on the ``tables`` folder."""
     recs, files = [], []
     for system, x, b in bi:
         f = tmp_path / f"bi_{system}_{x}.json"
         f.write_text(json.dumps(b))
         recs.append(dict(system=system, xf=x, stats=str(f)))
         files.append(str(f))
-    return _run("fig2.py", params=SimpleNamespace(meta=meta, records=records, bi=recs, tables_nsub=tables_nsub),
-                input=_Output(bi=files), output=out, log=[str(tmp_path / "fig2.log")])
+    cfiles = []
+    for system, c in (calib or {}).items():
+        cfiles.append(str(tmp_path / f"cal_{system}.json"))
+        Path(cfiles[-1]).write_text(json.dumps(c))
+    tfiles = [str(Path(tables) / "migration_s.csv")] if tables else []
+    return _run("fig2.py", params=SimpleNamespace(meta=meta, records=records, bi=recs, tables_nsub=tables_nsub,
+                                                  calibrated=list(calib or {}), cells=64),
+                input=_Output(bi=files, calibration=cfiles, tables=tfiles), output=out,
+                log=[str(tmp_path / "fig2.log")])
 
 
 def _bi_stats(xf, reliable, nsub=2):
@@ -166,6 +174,37 @@ def test_fig2_draws_the_b_points_with_their_flags_and_how_they_were_made(scripts
     assert "Not like with like: B at nsub 2, the model's tables at nsub 3" in note
     g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
     assert "like with like" not in " ".join(t.get_text() for t in g["fig"].texts)
+
+
+def test_fig2_draws_the_calibrated_model_and_tests_it_where_it_was_not_fitted(scripts, tmp_path,
+                                                                              syn_tables_dir):
+    """With a system's calibration, fig2 draws the master equation at the calibrated n0 and xi
+    (dotted, CSV master_calibrated: the model's own d-hat), and the note gives each B point at
+    an X_f outside the fit its distance from that curve in B errors (here +2.0 by construction);
+    the fitted X_f are not listed as tests."""
+    from hmc import calibrate as cal
+    from hmc import tables as tb
+
+    meta, records = _fig2_inputs(tmp_path, unreliable=None)
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    T = tb.load_tables(syn_tables_dir, 0.197)
+    c = {"method": "two_step", "n0": {"n0": 0.09, "n0_err": 0.001}, "fit_xf": [0.0, 0.5],
+         "xi": {"xi": 0.4, "xi_err": 0.05, "chi2": 1.5, "on_bound": False}}
+    b1 = _bi_stats(1.0, True)
+    b1["dhat"]["f"] = cal.model_dhat(T, 1.0, 0.4, 0.09, 64)["f"] + 2 * b1["dhat_err"]["f"]
+    bi = [("phi12", "0", _bi_stats(0.0, True)), ("phi12", "0.5", _bi_stats(0.5, True)), ("phi12", "1", b1)]
+    g = _fig2(meta, records, out, tmp_path, bi=bi, calib={"phi12": c}, tables=syn_tables_dir)
+    with open(out.csv, newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["method"] == "master_calibrated"]
+    assert {(r["system"], r["xf"], r["species"]) for r in rows} == {
+        ("phi12", "0", "s"), ("phi12", "0.5", "s"), ("phi12", "0.5", "f"), ("phi12", "1", "f")}
+    want = cal.model_dhat(T, 0.5, 0.4, 0.09, 64)
+    assert {r["species"]: float(r["value"]) for r in rows if r["xf"] == "0.5"} == pytest.approx(want, rel=1e-9)
+    dotted = [ln for ln in g["axes"][0, 1].get_lines() if ln.get_linestyle() == ":"]
+    assert len(dotted) == 2 and not [ln for ln in g["axes"][0, 0].get_lines() if ln.get_linestyle() == ":"]
+    note = " ".join(" ".join(t.get_text() for t in g["fig"].texts).split())
+    assert "calibrated to the B points (two-step fit to $X_f$ = 0, 0.5)" in note
+    assert "$X_f$ 1 f +2.0" in note and "$X_f$ 0.5" not in note.split("not fitted")[1]
 
 
 def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_path):

@@ -34,17 +34,29 @@ def expected_counts(cfg):
 
 
 def b_counts(cfg):
-    """The B jobs fig2 waits for: none when it draws no B points or reads the committed
-    statistics (suspension.source: data); else every run's segments and one statistics job
-    per (system, X_f) of the drawn systems."""
-    u = cfg["suspension"]
-    if not cfg["figures"]["fig2"]["bi"] or u["source"] == "data":
+    """The B jobs fig2 waits for: none when it draws no B points; one calibration per drawn
+    system whose runs allow one (X_f 0 and 0.5; 0.5 with calibration: joint) where it draws the
+    calibrated model; with suspension.source: run also every run's segments and one statistics
+    job per (system, X_f) of the drawn systems."""
+    u, f2 = cfg["suspension"], cfg["figures"]["fig2"]
+    if not f2["bi"]:
         return {}
-    runs = sum(len(u["runs"].get(s, [])) for s in cfg["figures"]["fig2"]["systems"])
+    out = {}
+    if f2["calibrated"]:
+        joint = {s for s, v in cfg["systems"].items() if v.get("calibration") == "joint"}
+        cal = sum(0.5 in u["runs"].get(s, []) and (s in joint or 0 in u["runs"].get(s, []))
+                  for s in f2["systems"])
+        if cal:
+            out["calibrate"] = cal
+    if u["source"] == "data":
+        return out
+    runs = sum(len(u["runs"].get(s, [])) for s in f2["systems"])
     segments = 1
     while segments * u["segment"] < u["strain"] * (1 - 1e-12):
         segments += 1
-    return {"suspension": runs * len(u["seeds"]) * segments, "suspension_stats": runs} if runs else {}
+    if runs:
+        out.update(suspension=runs * len(u["seeds"]) * segments, suspension_stats=runs)
+    return out
 
 
 @pytest.mark.parametrize("preset", PRESETS)

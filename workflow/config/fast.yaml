@@ -65,7 +65,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   minutes_per_strain: 1.5     # job runtime per strain (~1 measured at N 24, nsub 2, 1 thread)
 figures:
   fig1: {render_offset: 0.5}
-  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true}
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true, calibrated: true}
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)

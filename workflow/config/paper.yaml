@@ -65,7 +65,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   minutes_per_strain: 28      # measured 27.6 (N 24, nsub 3, dt_factor 0.5, 1 thread beside a 2-thread run; benchmarks/suspension_speed.py)
 figures:
   fig1: {render_offset: 0.5}
-  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false}   # no B at nsub 3 (cost); suspension.yaml draws them at nsub 2
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false, calibrated: false}   # no B at nsub 3 (cost); suspension.yaml draws them at nsub 2
   fig3: {system: phi04, xf: [0.01, 0.99]}
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)

@@ -65,7 +65,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   minutes_per_strain: 1.5
 figures:
   fig1: {render_offset: 1}
-  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false}   # B points: the fast preset draws the committed ones
+  fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false, calibrated: false}   # B points: the fast preset draws the committed ones
   fig3: {system: phi04, xf: [0.025, 0.975]}
   fig4: {system: phi04}
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)

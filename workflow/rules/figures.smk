@@ -16,6 +16,9 @@ FIG4 = figure_records(config["figures"]["fig4"]["system"], ["A", "B", "C"], XF)
 FIG2_BI = [dict(system=s, xf=fmt(x), stats=bi_stats(s, fmt(x)))
            for s in config["figures"]["fig2"]["systems"] for x in config["suspension"]["runs"].get(s, [])
            ] if config["figures"]["fig2"]["bi"] else []
+# and, with figures.fig2.calibrated, the calibration of each drawn system whose B runs allow one
+FIG2_CAL = {s: f"results/suspension/{s}/calibration.json" for s in config["figures"]["fig2"]["systems"]
+            if FIG2_BI and config["figures"]["fig2"]["calibrated"] and can_calibrate(s)}
 RENDER = f"results/bie/collide/sf/d{fmt(config['figures']['fig1']['render_offset'])}"
 RENDER_JSON = f"{RENDER}.json"
 RENDER_SNAPSHOTS = f"{RENDER}_snapshots"
@@ -53,6 +56,8 @@ rule fig2:
     input:
         record_files(FIG2),
         bi=[r["stats"] for r in FIG2_BI],
+        calibration=list(FIG2_CAL.values()),
+        tables=all_tables() if FIG2_CAL else [],
     output:
         pdf=report("results/fig2.pdf", caption="../report/fig2.rst", category="Figures"),
         csv=report("results/fig2.csv", caption="../report/csv.rst", category="Figure data"),
@@ -60,6 +65,8 @@ rule fig2:
         meta=META,
         records=FIG2,
         bi=FIG2_BI,
+        calibrated=list(FIG2_CAL),
+        cells=config["master"]["cells"],
         tables_nsub=config["bie"]["nsub"],
     log:
         "logs/fig2.log",

@@ -206,12 +206,13 @@ properties:
       fig2:
         type: object
         additionalProperties: false
-        required: [systems, nhat_system, nhat_xf, bi]
+        required: [systems, nhat_system, nhat_xf, bi, calibrated]
         properties:
           systems: {type: array, minItems: 1, items: {type: string}}
           nhat_system: {type: string}
           nhat_xf: {$ref: "#/$defs/fraction"}
           bi: {type: boolean, description: "draw the B points (suspension.runs of the drawn systems, from suspension.source) beside H"}
+          calibrated: {type: boolean, description: "with bi: also draw the master equation with each drawn system's calibration to its B statistics (rule calibrate; systems whose runs allow one), and say how far each B point not used in the fit lies from it"}
       fig3:
         type: object
         additionalProperties: false

@@ -125,6 +125,22 @@ def bi_note(stats, tables_nsub):
     return text
 
 
+def calibration_note(system, c, pulls):
+    """Caption note on a system's calibrated model (dotted): its n0 and xi with errors, the fit,
+    and ``pulls`` [(X_f, species, (B - model) / B error)] at the X_f not used in the fit."""
+    fit = ", ".join(f"{x:g}" for x in c["fit_xf"])
+    text = (f"Dotted ({system}): master eq. calibrated to the B points ({c['method'].replace('_', '-')} fit "
+            f"to $X_f$ = {fit}): $n_0$ = {c['n0']['n0']:.4g} $\\pm$ {c['n0']['n0_err']:.2g}, $\\xi$ = "
+            f"{c['xi']['xi']:.3g} $\\pm$ {c['xi']['xi_err']:.2g}{' (on its bound)' if c['xi']['on_bound'] else ''}, "
+            f"$\\chi^2$ = {c['xi']['chi2']:.3g}")
+    if pulls:
+        text += ("; B $-$ calibrated model at the $X_f$ not fitted, in B errors: "
+                 + ", ".join(f"$X_f$ {x:g} {sp} {p:+.1f}" for x, sp, p in sorted(pulls)) + ".")
+    else:
+        text += "; no B point outside the fit to test it on."
+    return text
+
+
 def master_flags(*masters):
     """CSV flags of a master row: ``reliable`` = "symmetry_broken" where any of the master
     solutions it is made of had an unstable symmetric state (issue 16), else empty."""

@@ -8,7 +8,13 @@ master JSON has it, the master equation's grid error (``dhat_grid_err``) as its 
 master-equation point whose symmetric steady state was unstable (``symmetry_broken: true``, issue
 16: the stable, symmetry-broken state is drawn) is marked with a cross and named in the note, and
 its CSV rows carry ``symmetry_broken`` in the ``reliable`` column (empty otherwise) and the
-symmetric state's d̂ as an extra row (method ``master_symmetric``)."""
+symmetric state's d̂ as an extra row (method ``master_symmetric``).  With figures.fig2.calibrated,
+each drawn system with a calibration to its B statistics (rule calibrate) also gets the master
+equation with the calibrated n0 and xi (dotted; CSV method ``master_calibrated``), and the note
+gives, for every B point at an X_f not used in the fit, its distance from that curve in B errors
+(the model's prediction tested)."""
+import os
+
 from _wf import Log, read_json
 
 sm = snakemake  # noqa: F821
@@ -23,6 +29,14 @@ systems = meta["fig2"]["systems"]
 nsys, nsx = meta["fig2"]["nhat_system"], float(meta["fig2"]["nhat_xf"])
 rows, drawn, broken = [], {}, set()
 bi = [(r, read_json(f)) for r, f in zip(sm.params.bi, sm.input.bi)]
+calib = {s: read_json(f) for s, f in zip(sm.params.calibrated, sm.input.calibration)}
+tables = None
+if calib:
+    from hmc import calibrate as cal
+    from hmc import tables as tb
+
+    tables = tb.load_tables(os.path.dirname(sm.input.tables[0]), meta["confinement"], species=("s", "f"))
+cal_notes = []
 
 
 fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 6.4), squeeze=False)
@@ -62,6 +76,21 @@ for k, system in enumerate(systems):
         for xi, b in bp:
             rows.append([f"{'abcd'[k]}", "dhat", "BI", system, "A", sp, xi, "xf", xi, b["dhat"][sp],
                          b["dhat_err"][sp]] + F.bi_flags(b))
+    if system in calib:  # the model calibrated to the B points, and its prediction at the others
+        c = calib[system]
+        n0c, xic = c["n0"]["n0"], c["xi"]["xi"]
+        model = {x: cal.model_dhat(tables, x, xic, n0c, sm.params.cells) for x in xfs}
+        for sp in ("s", "f"):
+            xm = [x for x in xfs if sp in model[x]]
+            ax.plot(xm, [model[x][sp] for x in xm], ":", color=F.COLOR[sp], lw=1.2,
+                    label=f"{F.species_label(meta, sp)}, master eq. calibrated to B")
+            rows += [[f"{'abcd'[k]}", "dhat", "master_calibrated", system, "A", sp, x, "xf", x,
+                      model[x][sp], "", "", ""] for x in xm]
+        pulls = [(float(r["xf"]), sp, (b["dhat"][sp] - cal.model_dhat(tables, float(r["xf"]), xic, n0c,
+                                                                      sm.params.cells)[sp]) / b["dhat_err"][sp])
+                 for r, b in bi if r["system"] == system and float(r["xf"]) not in c["fit_xf"]
+                 for sp in b["dhat"]]
+        cal_notes.append(F.calibration_note(system, c, pulls))
     ax.set_xlabel(r"floppy number fraction $X_f$")
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
@@ -97,5 +126,5 @@ extra = ""
 if broken:
     extra = ("Crosses: the master equation's symmetric steady state is unstable there; the stable, "
              "symmetry-broken state is drawn (" + "; ".join(f"{b} $X_f$ = {x:g}" for b, x in sorted(broken)) + ").")
-extra = " ".join(t for t in (extra, F.bi_note([b for _, b in bi], sm.params.tables_nsub)) if t)
+extra = " ".join(t for t in (extra, F.bi_note([b for _, b in bi], sm.params.tables_nsub), *cal_notes) if t)
 F.finish(fig, sm, rows, drawn, log, extra)
