@@ -147,7 +147,8 @@ def _write_run(folder, t, y, sp, **cfg):
     for k, tk in enumerate(t):
         rows += [f"{tk},{c},{sp[c]},0.0,{float(y[k, c])!r},0.0,0.01" for c in range(y.shape[1])]
     (folder / "series.csv").write_text("\n".join(rows) + "\n")
-    base = dict(ca=[0.2, 0.5], xf=0.5, phi=0.12, n=y.shape[1], confinement=0.197, nsub=2, bending=0.0, seed=1)
+    base = dict(ca=[0.2, 0.5], xf=0.5, phi=0.12, n=y.shape[1], confinement=0.197, nsub=2, bending=0.0,
+                repulsion=[0.1, 1.0], seed=1)
     (folder / "provenance.json").write_text(json.dumps({"config": {**base, **cfg}, "sessions": []}))
 
 
@@ -179,6 +180,10 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
     _write_run(tmp_path / "other", t, _uniform(T, N, seed=3), sp, nsub=1)
     with pytest.raises(ValueError, match="differ in nsub"):
         obs.suspension_statistics(runs + [str(tmp_path / "other")], H)
+    _write_run(tmp_path / "rep", t, _uniform(T, N, seed=4), sp, repulsion=[0.25, 1.0])
+    with pytest.raises(ValueError, match="differ in repulsion"):
+        obs.suspension_statistics(runs + [str(tmp_path / "rep")], H)
+    assert out["repulsion"] == [0.1, 1.0]
     with pytest.raises(ValueError, match="no runs"):
         obs.suspension_statistics([], H)
 

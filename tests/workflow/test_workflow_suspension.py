@@ -63,6 +63,24 @@ def test_segment_jobs_continue_the_checkpoint_with_the_configured_options(projec
         assert "--phi 0.12 " in j and "--xf 0.5 " in j
 
 
+def test_overrides_set_one_run_s_repulsion(project):
+    """suspension.overrides.<system>.<X_f>.repulsion reaches that X_f's jobs only; an override of
+    an X_f that is not run is named."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"].update(source="run", runs={"phi12": [0.5, 1]},
+                             overrides={"phi12": {"1": {"repulsion": [0.25, 1.0]}}})
+    name = project.write_config("ov.yaml", cfg)
+    r = project.snakemake("-n", "-p", "results/suspension/phi12/xf1.json", "results/suspension/phi12/xf0.5.json",
+                          "--configfile", name)
+    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+    assert jobs and all(("--repulsion 0.25 1.0 " in j) == ("--xf 1.0 " in j) for j in jobs)
+    assert any("--xf 0.5 " in j and "--repulsion 0.1 1.0 " in j for j in jobs)
+    cfg["suspension"]["overrides"] = {"phi12": {"0.25": {"repulsion": [0.25, 1.0]}}}
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    assert r.returncode != 0 and "suspension.overrides.phi12" in r.stdout + r.stderr
+
+
 @pytest.mark.parametrize("edit, named", [
     (lambda u: u["runs"].__setitem__("phi99", [0]), "suspension.runs.phi99"),
     (lambda u: u["runs"].__setitem__("phi04", [0, 0.3]), "not a whole number"),

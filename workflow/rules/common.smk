@@ -196,6 +196,11 @@ def _check_suspension(c):
             suspension_box(u["n"], c["systems"][sysname]["phi_v"], c["confinement"])
         except ValueError as e:
             config_error(f"systems.{sysname}.phi_v", f"suspension of N = {u['n']}: {e}")
+    for sysname, per in u.get("overrides", {}).items():
+        for x in per:
+            if fmt(float(x)) not in {fmt(v) for v in u["runs"].get(sysname, [])}:
+                config_error(f"suspension.overrides.{sysname}", f"X_f {x} is not among "
+                             f"suspension.runs.{sysname}")
     if u["segment"] > u["strain"]:
         config_error("suspension.segment", f"{u['segment']} exceeds suspension.strain {u['strain']}")
     if u["checkpoint_every"] > u["segment"]:
@@ -221,7 +226,8 @@ def _check_suspension(c):
                     d = json.load(fh)
                 want = dict(nsub=c["bie"]["nsub"], phi=c["systems"][sysname]["phi_v"], xf=float(x),
                             ca=[c["species"]["s"]["ca"], c["species"]["f"]["ca"]],
-                            confinement=c["confinement"], bending=c["bie"]["bending"])
+                            confinement=c["confinement"], bending=c["bie"]["bending"],
+                            repulsion=list(suspension_setting(sysname, x, "repulsion", c)))
                 for k, v in want.items():
                     if d.get(k) != v:
                         config_error(f"suspension.runs.{sysname}", f"{f} was made at {k} {d.get(k)}, this "
@@ -401,15 +407,22 @@ def suspension_previous(w):
     return [] if k == 0 else [f"{suspension_dir(w)}/upto{ends[k - 1]}.json"]
 
 
+def suspension_setting(system, xf, key, c=None):
+    """suspension.<key> of the runs of one (system, X_f): its suspension.overrides entry if any."""
+    u = (c or config)["suspension"]
+    return u.get("overrides", {}).get(system, {}).get(fmt(float(xf)), {}).get(key, u[key])
+
+
 def suspension_options(w):
     """Everything of one `python -m bie suspension` job but --strain/--out/--resume/--threads."""
     u = SUSPENSION
+    rep = suspension_setting(w.system, w.xf, "repulsion")
     return (
         f"--ca {CA['s']} {CA['f']} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
         f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {w.seed} "
-        f"--dt-factor {u['dt_factor']} --scheme {config['bie']['scheme']} --order {config['bie']['order']} "
-        f"--bending {config['bie']['bending']} --record {u['record']} "
-        f"--checkpoint-every {u['checkpoint_every']} --repulsion {u['repulsion'][0]} {u['repulsion'][1]} "
+        f"--dt-factor {suspension_setting(w.system, w.xf, 'dt_factor')} --scheme {config['bie']['scheme']} "
+        f"--order {config['bie']['order']} --bending {config['bie']['bending']} --record {u['record']} "
+        f"--checkpoint-every {u['checkpoint_every']} --repulsion {rep[0]} {rep[1]} "
         f"--slit-tol {u['slit_tol']}"
     )
 

@@ -267,6 +267,18 @@ properties:
         maxItems: 2
         items: {type: number, minimum: 0, maximum: 100}
         description: "[range d0/a, strength ε] of the short-range repulsion (strength 0: off)"
+      overrides:
+        type: object
+        default: {}
+        description: "per system and X_f, the repulsion or dt_factor of its runs, e.g. {phi12: {\"1\": {repulsion: [0.25, 1.0]}}} (a pure floppy suspension at phi_v 0.12, nsub 2 folds a capsule in contact at range 0.1)"
+        additionalProperties:
+          type: object
+          additionalProperties:
+            type: object
+            additionalProperties: false
+            properties:
+              repulsion: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 0, maximum: 100}}
+              dt_factor: {$ref: "#/$defs/dt_factor"}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
       burn_in: {type: [number, "null"], minimum: 0, description: "strain discarded by the statistics (null: MSER-5)"}
       bins: {type: integer, minimum: 2, maximum: 1000, description: "n-hat bins of the statistics"}
