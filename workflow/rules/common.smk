@@ -166,6 +166,12 @@ def can_calibrate(name, c=None):
     return "0.5" in runs and set(calibration_xf(name, c)) <= runs
 
 
+def suspension_setting(system, xf, key, c=None):
+    """suspension.<key> of the runs of one (system, X_f): its suspension.overrides entry if any."""
+    u = (c or config)["suspension"]
+    return u.get("overrides", {}).get(system, {}).get(fmt(float(xf)), {}).get(key, u[key])
+
+
 def bi_stats(system, xf, c=None):
     """The B statistics of one (system, X_f): the committed ones (suspension.source: data,
     <suspension.data>/<system>_xf<X_f>.json) or this workflow's (source: run)."""
@@ -405,12 +411,6 @@ def suspension_previous(w):
     ends = suspension_segments()
     k = ends.index(w.upto)
     return [] if k == 0 else [f"{suspension_dir(w)}/upto{ends[k - 1]}.json"]
-
-
-def suspension_setting(system, xf, key, c=None):
-    """suspension.<key> of the runs of one (system, X_f): its suspension.overrides entry if any."""
-    u = (c or config)["suspension"]
-    return u.get("overrides", {}).get(system, {}).get(fmt(float(xf)), {}).get(key, u[key])
 
 
 def suspension_options(w):
