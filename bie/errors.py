@@ -1,4 +1,5 @@
 """Errors raised by the solver, each naming cause, step and remedy."""
+from __future__ import annotations
 
 
 class BieError(RuntimeError):
@@ -6,7 +7,12 @@ class BieError(RuntimeError):
 
 
 class BlowUp(BieError):
-    """The explicit time integration became unstable or the mesh degenerated."""
+    """The explicit time integration became unstable or the mesh degenerated; ``capsule``: the
+    index of the capsule whose check failed, where one did (a scene may add advice from it)."""
+
+    def __init__(self, message: str, capsule: int | None = None):
+        super().__init__(message)
+        self.capsule = capsule
 
 
 class GeometryError(BieError):

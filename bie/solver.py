@@ -264,11 +264,11 @@ class Solver:
         return self.stop_reason
 
     # ---------------------------------------------------------------- checks
-    def _fail(self, cause: str, dt: float) -> None:
+    def _fail(self, cause: str, dt: float, capsule: int | None = None) -> None:
         raise BlowUp(
             f"step {self.steps} (t = {self.t + dt:.4g}, dt = {dt:.3g}): {cause}; "
             f"reduce the time step ({self._dt_advice()}) "
-            f"or refine the mesh")
+            f"or refine the mesh", capsule=capsule)
 
     def _dt_advice(self) -> str:
         if isinstance(self.dt_policy, AutoDt):
@@ -283,13 +283,13 @@ class Solver:
             v = M.volume(x, c.faces)
             if abs(v / c.volume0 - 1.0) > ck.volume_tol:
                 self._fail(f"capsule {i} volume error {v / c.volume0 - 1:.2e} exceeds "
-                           f"{ck.volume_tol:g}", dt)
+                           f"{ck.volume_tol:g}", dt, i)
             a = M.area(x, c.faces)
             if abs(a / self._area[i] - 1.0) > ck.area_jump:
                 self._fail(f"capsule {i} area jumped by {a / self._area[i] - 1:+.2%} in one step",
-                           dt)
+                           dt, i)
             if a / c.area0 > ck.area_max:
-                self._fail(f"capsule {i} area grew to {a / c.area0:.2f} × rest area", dt)
+                self._fail(f"capsule {i} area grew to {a / c.area0:.2f} × rest area", dt, i)
             self._area[i] = a
             av = M.area_vectors(x, c.faces)
             nn = M.node_normals(x, c.faces)
@@ -297,11 +297,11 @@ class Solver:
             if np.any(np.einsum("ij,ij->i", av, nbar) <= 0.0):
                 self._fail(f"capsule {i} has inverted (folded) elements (a time-step instability, "
                        f"or membrane buckling under compression at high Ca that the mesh "
-                       f"cannot resolve)", dt)
+                       f"cannot resolve)", dt, i)
             q = M.element_quality(x, c.faces).min()
             if q < ck.min_quality:
                 self._fail(f"capsule {i} element quality fell to {q:.3f} "
-                           f"(< {ck.min_quality:g})", dt)
+                           f"(< {ck.min_quality:g})", dt, i)
 
 
 class Progress:

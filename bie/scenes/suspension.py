@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from ..capsule import Capsule
-from ..errors import BieError, GeometryError
+from ..errors import BieError, BlowUp, GeometryError
 from ..flows import SimpleShear
 from ..slit import PeriodicSlit
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
@@ -181,6 +181,30 @@ def closest_approach(xs, length):
     d = np.linalg.norm(minimum_image(pts[pairs[:, 0]] - pts[pairs[:, 1]], length), axis=1)
     m = int(np.argmin(d))
     return float(d[m]), int(owner[pairs[m, 0]]), int(owner[pairs[m, 1]])
+
+
+#: a capsule that fails within this gap (a) of another failed in contact
+CONTACT_GAP = 0.3
+
+
+def contact_advice(xs, i: int, length: float) -> str:
+    """Advice to append to a failure of capsule ``i``: where it was within CONTACT_GAP of
+    another capsule, the failure is a fold in contact, which a smaller time step does not
+    cure at a coarse mesh (measured: a pure floppy suspension at phi_v 0.12, nsub 2, range
+    0.1, failed at the same strain with dt halved); else ""."""
+    if len(xs) < 2 or not 0 <= i < len(xs):
+        return ""
+    best = (math.inf, -1)
+    for j, x in enumerate(xs):
+        if j != i:
+            gap, _, _ = closest_approach([xs[i], x], length)
+            best = min(best, (gap, j))
+    gap, j = best
+    if gap > CONTACT_GAP:
+        return ""
+    return (f"; capsule {i} was {gap:.3g} from capsule {j}: a fold in contact, which a smaller time "
+            f"step does not cure at this mesh; use a longer-range --repulsion (range 0.25: "
+            f"data/suspension/README.md) or a finer --nsub")
 
 
 def _wall_gap(xs, height):
@@ -327,6 +351,11 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         failure = str(e) if isinstance(e, BieError) else f"{type(e).__name__}: {e}"
         # a kill or Ctrl-C is not a defect of the run: "stopped", and --resume goes on
         stopped = isinstance(e, (Terminated, KeyboardInterrupt))
+        advice = (contact_advice(solver.positions(), e.capsule, box.length)
+                  if isinstance(e, BlowUp) and e.capsule is not None else "")
+        if advice:
+            failure += advice
+            raise BlowUp(failure, capsule=e.capsule) from e
         raise
     finally:
         fh.close()

@@ -229,6 +229,36 @@ def test_close_approach_stops_the_run_naming_the_capsules(tmp_path):
     assert summary["strain"] == 0.0 and summary["n"] == 2
 
 
+def test_contact_advice_names_the_neighbour_of_a_failed_capsule():
+    """A capsule that failed within CONTACT_GAP of another (here across the periodic x boundary)
+    gets advice naming that neighbour and the longer-range repulsion; one far from all, none."""
+    a = np.array([[0.05, 5.0, 1.0], [0.5, 5.0, 1.0]])
+    b = np.array([[5.0, 5.0, 5.0]])
+    c = np.array([[9.9, 5.0, 1.0]])             # 0.15 from a[0] across x = 10
+    advice = S.contact_advice([a, b, c], 0, 10.0)
+    assert "capsule 0 was 0.15 from capsule 2" in advice and "--repulsion" in advice
+    assert S.contact_advice([a, b, c], 1, 10.0) == ""
+    assert S.contact_advice([a], 0, 10.0) == ""
+
+
+def test_a_failure_in_contact_carries_the_advice(tmp_path, monkeypatch):
+    """A BlowUp of a capsule in contact stops the run with the advice in its line and in the
+    summary (the solver's check forced to fail for capsule 0; every neighbour counted as
+    contact)."""
+    from bie.errors import BlowUp
+    from bie.solver import Solver
+
+    def fail(self, new, dt):
+        self._fail("capsule 0 has inverted (folded) elements", dt, 0)
+
+    monkeypatch.setattr(Solver, "_check", fail)
+    monkeypatch.setattr(S, "CONTACT_GAP", 100.0)
+    with pytest.raises(BlowUp, match=r"capsule 0 was [0-9.]+ from capsule 1: a fold in contact"):
+        S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.2, tmp_path / "r", nsub=1, seed=3)
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert summary["status"] == "failed" and "a fold in contact" in summary["failure"]
+
+
 def test_closest_approach_is_the_brute_force_minimum():
     """Against all node pairs of different capsules (minimum image), on random clouds
     whose closest nodes are farther apart than nodes within a capsule."""
