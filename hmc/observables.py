@@ -428,7 +428,8 @@ RUN_KEYS = ("ca", "xf", "phi", "n", "confinement", "nsub", "bending", "repulsion
 
 def _run_record(run):
     """What a run folder says about how it was made: ``provenance.json`` (a copied run,
-    benchmarks/copy_runs.py) or else ``summary.json`` (a run in place); {} if neither."""
+    benchmarks/copy_runs.py), else ``summary.json`` (a run in place, ended), else the
+    configuration and sessions in ``checkpoint.npz`` (a run still going); {} if none."""
     import json
     import os
 
@@ -437,6 +438,10 @@ def _run_record(run):
         if os.path.exists(p):
             with open(p) as fh:
                 return name, json.load(fh)
+    p = os.path.join(run, "checkpoint.npz")
+    if os.path.exists(p):
+        meta = json.loads(str(np.load(p)["meta"]))
+        return "checkpoint.npz", {"config": meta["config"], "sessions": meta.get("history", [])}
     return None, {}
 
 

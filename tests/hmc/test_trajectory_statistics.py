@@ -152,6 +152,25 @@ def _write_run(folder, t, y, sp, **cfg):
     (folder / "provenance.json").write_text(json.dumps({"config": {**base, **cfg}, "sessions": []}))
 
 
+def test_a_run_still_going_is_read_from_its_checkpoint(tmp_path):
+    """A run folder without provenance.json or summary.json (still running) gives its options
+    from checkpoint.npz's configuration."""
+    import json
+
+    T, N = 400, 4
+    sp = np.array([0, 1, 0, 1])
+    t = np.arange(T) * 0.5
+    _write_run(tmp_path / "r", t, _uniform(T, N, seed=7), sp, phi=0.04)
+    cfg = json.loads((tmp_path / "r" / "provenance.json").read_text())["config"]
+    (tmp_path / "r" / "provenance.json").unlink()
+    meta = {"t": float(t[-1]), "config": cfg, "history": [{"strain_start": 0.0}]}
+    np.savez(tmp_path / "r" / "checkpoint.npz", state=np.zeros(3), meta=np.array(json.dumps(meta)))
+    out = obs.suspension_statistics([str(tmp_path / "r")], H, n_bins=4)
+    assert out["phi"] == 0.04 and out["repulsion"] == [0.1, 1.0] and out["n"] == N
+    assert out["provenance"][0]["source"] == "checkpoint.npz"
+    assert out["provenance"][0]["sessions"] == [{"strain_start": 0.0}]
+
+
 def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
     """Two seeds of iid uniform centres: each seed's d-hat is trajectory_statistics', the combined
     one their mean weighted by stationary strain with errors sqrt(sum w^2 err^2), near the exact
