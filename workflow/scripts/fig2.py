@@ -21,6 +21,7 @@ sm = snakemake  # noqa: F821
 log = Log(sm.log[0], "fig2").redirect_stderr()
 
 import _figs as F  # noqa: E402
+import numpy as np  # noqa: E402
 from _figs import plt  # noqa: E402
 
 meta = sm.params.meta
@@ -39,7 +40,13 @@ if calib:
 cal_notes = []
 
 
-fig, axes = plt.subplots(2, max(2, len(systems)), figsize=(7.0, 6.4), squeeze=False)
+# d̂ panels on top, one legend for them in a row of its own (per-panel legends overlap), n̂ below
+ncols = max(2, len(systems))
+fig = plt.figure(figsize=(7.0, 7.2))
+grid = fig.add_gridspec(3, ncols, height_ratios=[1.0, 0.36, 1.0])
+axes = np.array([[fig.add_subplot(grid[r, c]) for c in range(ncols)] for r in (0, 2)])
+legend_ax = fig.add_subplot(grid[1, :])
+legend_ax.axis("off")
 for k, system in enumerate(systems):
     ax = axes[0, k]
     sysm = F.system_parameters(meta, pts, system)
@@ -96,8 +103,14 @@ for k, system in enumerate(systems):
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "
                  f"$\\xi$ = {sysm['xi']:g}, $2a/H$ = {meta['confinement']:g}")
     ax.set_xlim(-0.03, 1.03)
-    # below the axes: the points fill the panel (HMC, master, B) and a legend inside hides some
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=2, fontsize=5.5, frameon=False)
+# one legend of every kind drawn in the d̂ panels (the points fill the panels; a legend inside
+# hides some)
+kinds = {}
+for ax in axes[0, :len(systems)]:
+    for handle, label in zip(*ax.get_legend_handles_labels()):
+        kinds.setdefault(label, handle)
+legend_ax.legend(list(kinds.values()), list(kinds.keys()), loc="center", ncol=3, fontsize=5.5,
+                 frameon=False)
 h, m = pts[(nsys, "A", nsx)]
 drawn[(nsys, "A", nsx)] = h
 H = h["H"]
