@@ -150,7 +150,7 @@ def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
     name = project.write_config("cal_run.yaml", cfg)
     counts = project.job_counts("results/master/phi12/A/xf0.5.json", "--configfile", name)
     assert counts["calibrate"] == 1 and counts["suspension_stats"] == 2 and counts["suspension"] > 0
-    cfg["suspension"]["runs"] = {"phi12": [0]}
+    cfg["suspension"].update(runs={"phi12": [0]}, overrides={})
     name = project.write_config("bad.yaml", cfg)
     r = project.snakemake("-n", "all", "--configfile", name, check=False)
     assert r.returncode != 0 and "systems.phi12.parameters" in r.stdout + r.stderr
@@ -162,7 +162,7 @@ def test_joint_calibration_needs_only_the_mixture(project):
     unknown method is a schema error."""
     cfg = copy.deepcopy(load_preset("fast"))
     cfg["systems"]["phi12"].update(parameters="calibrated", calibration="joint")
-    cfg["suspension"].update(source="run", runs={"phi12": [0.5]})
+    cfg["suspension"].update(source="run", runs={"phi12": [0.5]}, overrides={})
     name = project.write_config("joint.yaml", cfg)
     counts = project.job_counts("results/master/phi12/A/xf0.5.json", "--configfile", name)
     assert counts["calibrate"] == 1 and counts["suspension_stats"] == 1

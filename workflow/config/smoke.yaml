@@ -59,6 +59,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   record: 0.25
   checkpoint_every: 1
   repulsion: [0.1, 1.0]
+  overrides: {}               # per system and X_f: {repulsion, dt_factor} of those runs
   slit_tol: 1.0e-4
   burn_in: 0
   bins: 4
