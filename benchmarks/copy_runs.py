@@ -17,9 +17,8 @@ import json
 import shutil
 from pathlib import Path
 
-import numpy as np
 
-from margio.files import source_commit, write_json, write_text
+from margio.files import checkpoint_meta, source_commit, write_json, write_text
 
 
 def copy_run(src: Path, dst: Path) -> dict:
@@ -30,7 +29,7 @@ def copy_run(src: Path, dst: Path) -> dict:
     body = body[: len(body) // n * n]
     dst.mkdir(parents=True, exist_ok=True)
     write_text(dst / "series.csv", "\n".join([head] + body) + "\n")
-    meta = json.loads(str(np.load(src / "checkpoint.npz")["meta"]))
+    meta = checkpoint_meta(src / "checkpoint.npz")
     shutil.copyfile(src / "checkpoint.npz", dst / "checkpoint.npz")
     if (src / "summary.json").exists():
         shutil.copyfile(src / "summary.json", dst / "summary.json")

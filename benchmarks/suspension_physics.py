@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from hmc import observables as obs
-from margio.files import atomic_path, write_json
+from margio.files import atomic_path, checkpoint_meta, write_json
 from margio.tables import slit_width
 
 SPECIES = ("stiff", "floppy")
@@ -38,7 +38,7 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").exists() else {}
     if not summary and (run / "checkpoint.npz").exists():
         # a run still going: its configuration from the last checkpoint
-        summary = json.loads(str(np.load(run / "checkpoint.npz")["meta"]))["config"]
+        summary = checkpoint_meta(run / "checkpoint.npz")["config"]
     t, y, sp = obs.read_series(run / "series.csv")
     H = slit_width(summary.get("confinement", 0.197))
     kinds, dhat_t = obs.dhat_series(y, sp, H)

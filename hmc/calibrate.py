@@ -253,6 +253,24 @@ def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
             "cells": cells, "wall_time_s": time.perf_counter() - t0}
 
 
+def parameters(calibration: dict) -> tuple[float, float]:
+    """(n0, xi) of a calibration (the dict of :func:`calibrate` or :func:`fit_joint`)."""
+    return float(calibration["n0"]["n0"]), float(calibration["xi"]["xi"])
+
+
+def pulls(calibration: dict, stats, model: dict) -> list:
+    """The calibrated model tested where it was not fitted: (X_f, species, (d_B - d_model) /
+    sigma_B) for every B statistics (``python -m hmc bi-stats`` dicts) at an X_f outside the
+    calibration's ``fit_xf``; ``model``: {X_f: d-hat per species} of the calibrated model at
+    (at least) those X_f."""
+    out = []
+    for b in stats:
+        x = float(b["xf"])
+        if x not in calibration["fit_xf"]:
+            out += [(x, a, (b["dhat"][a] - model[x][a]) / b["dhat_err"][a]) for a in b["dhat"]]
+    return out
+
+
 def points(pure, mixture) -> list:
     """:func:`fit_joint` points from the two-step inputs: ``pure`` (d-hat, err) or None and
     ``mixture`` (X_f, d_s, err_s, d_f, err_f)."""

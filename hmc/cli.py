@@ -158,8 +158,9 @@ def _parameters(a):
         if a.n0 is not None or a.xi is not None:
             raise InputError("--calibration gives n0 and xi: do not pass --n0/--xi with it")
         try:
-            c = json.loads(Path(a.calibration).read_text())
-            a.n0, a.xi = float(c["n0"]["n0"]), float(c["xi"]["xi"])
+            from .calibrate import parameters
+
+            a.n0, a.xi = parameters(json.loads(Path(a.calibration).read_text()))
         except FileNotFoundError:
             raise InputError(f"--calibration: no such file {a.calibration}") from None
         except (ValueError, KeyError, TypeError) as e:

@@ -440,7 +440,9 @@ def _run_record(run):
                 return name, json.load(fh)
     p = os.path.join(run, "checkpoint.npz")
     if os.path.exists(p):
-        meta = json.loads(str(np.load(p)["meta"]))
+        from margio.files import checkpoint_meta
+
+        meta = checkpoint_meta(p)
         return "checkpoint.npz", {"config": meta["config"], "sessions": meta.get("history", [])}
     return None, {}
 

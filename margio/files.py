@@ -123,6 +123,15 @@ def check_outputs(outputs: dict, inputs=()) -> None:
             raise ValueError(f"{opt}: cannot write in {parent} (permission denied)")
 
 
+def checkpoint_meta(path) -> dict:
+    """The JSON ``meta`` record of a suspension run's ``checkpoint.npz`` (strain, steps,
+    configuration, session history), without loading its state arrays."""
+    import numpy as np
+
+    with np.load(path) as z:
+        return json.loads(str(z["meta"]))
+
+
 def source_commit() -> str | None:
     """The short commit of this source checkout (None for an installed copy or without git):
     the provenance that runs, data and benchmarks record."""

@@ -172,3 +172,16 @@ def test_cli_joint(syn_dir, truth, tmp_path):
     r = subprocess.run(base, capture_output=True, text=True)
     assert r.returncode == 2 and "--joint" in r.stderr and r.stderr.count("\n") == 1
     assert not out.exists()
+
+
+def test_pulls_test_the_calibration_only_where_it_was_not_fitted():
+    """(B - model)/B error for every B statistics outside fit_xf, per species present."""
+    c = {"n0": {"n0": 0.09}, "xi": {"xi": 0.4}, "fit_xf": [0.0, 0.5]}
+    assert cal.parameters(c) == (0.09, 0.4)
+    stats = [{"xf": 0.0, "dhat": {"s": 0.3}, "dhat_err": {"s": 0.01}},
+             {"xf": 0.75, "dhat": {"s": 0.40, "f": 0.30}, "dhat_err": {"s": 0.01, "f": 0.02}},
+             {"xf": 1.0, "dhat": {"f": 0.33}, "dhat_err": {"f": 0.005}}]
+    model = {0.0: {"s": 0.9}, 0.75: {"s": 0.38, "f": 0.31}, 1.0: {"f": 0.34}}
+    got = cal.pulls(c, stats, model)
+    assert [(x, a) for x, a, _ in got] == [(0.75, "s"), (0.75, "f"), (1.0, "f")]
+    assert [p for *_, p in got] == pytest.approx([2.0, -0.5, -2.0])

@@ -85,19 +85,17 @@ for k, system in enumerate(systems):
                          b["dhat_err"][sp]] + F.bi_flags(b))
     if system in calib:  # the model calibrated to the B points, and its prediction at the others
         c = calib[system]
-        n0c, xic = c["n0"]["n0"], c["xi"]["xi"]
-        model = {x: cal.model_dhat(tables, x, xic, n0c, sm.params.cells) for x in xfs}
+        n0c, xic = cal.parameters(c)
+        own = [b for r, b in bi if r["system"] == system]
+        model = {x: cal.model_dhat(tables, x, xic, n0c, sm.params.cells)
+                 for x in sorted(set(xfs) | {float(b["xf"]) for b in own})}
         for sp in ("s", "f"):
             xm = [x for x in xfs if sp in model[x]]
             ax.plot(xm, [model[x][sp] for x in xm], ":", color=F.COLOR[sp], lw=1.2,
                     label=f"{F.species_label(meta, sp)}, master eq. calibrated to B")
             rows += [[f"{'abcd'[k]}", "dhat", "master_calibrated", system, "A", sp, x, "xf", x,
                       model[x][sp], "", "", ""] for x in xm]
-        pulls = [(float(r["xf"]), sp, (b["dhat"][sp] - cal.model_dhat(tables, float(r["xf"]), xic, n0c,
-                                                                      sm.params.cells)[sp]) / b["dhat_err"][sp])
-                 for r, b in bi if r["system"] == system and float(r["xf"]) not in c["fit_xf"]
-                 for sp in b["dhat"]]
-        cal_notes.append(F.calibration_note(system, c, pulls))
+        cal_notes.append(F.calibration_note(system, c, cal.pulls(c, own, model)))
     ax.set_xlabel(r"floppy number fraction $X_f$")
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'ab'[k]}) $\\phi_v$ = {sysm['phi_v']:g}: $n_0$ = {sysm['n0']:g} $a^{{-2}}$, "

@@ -31,8 +31,9 @@ meta = sm.params.meta
 H = slit_width(meta["confinement"])
 system = sm.params.system
 def _calibration(files):
-    c = read_json(files[0] if isinstance(files, list) else files)
-    return c["n0"]["n0"], c["xi"]["xi"]
+    from hmc.calibrate import parameters
+
+    return parameters(read_json(files[0] if isinstance(files, list) else files))
 
 
 # the models drawn: the system's (its calibration when parameters: calibrated), and with
