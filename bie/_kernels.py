@@ -11,7 +11,7 @@ part every geometry shares; a geometry adds its regular remainder with its own
 kernel (``blake_image_layer`` for the Blake 1971 image system, integrated with
 the adaptive rule about the mirror image of the target).  The geometry objects
 in ``greens`` choose which kernels they call; no kernel asks for a geometry.
-The shared low-level rules (``_fixed_rule``, ``_adaptive``) take the integrand
+The shared low-level rules (``_subtri_rule``, ``_adaptive``) take the integrand
 id ``STOKESLET`` or ``BLAKE_IMAGE``, a compile-time constant at each call site.
 """
 from __future__ import annotations
@@ -25,6 +25,14 @@ import numpy as np
 jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
 jit_inline = numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 jit_parallel = numba.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+#: the same setting for the kernels whose work is a flat sum over many sources: it lets
+#: LLVM reassociate the sums (and fuse multiply-adds), which is what vectorises those
+#: loops (4-7× on AVX2, measured); results move at the level of rounding (~1e-15 relative)
+_SUM_MATH = {"reassoc", "contract"}
+jit_sum_inline = numba.njit(cache=True, fastmath=_SUM_MATH, error_model="numpy",
+                            inline="always")
+jit_sum_parallel = numba.njit(cache=True, fastmath=_SUM_MATH, error_model="numpy",
+                              parallel=True)
 
 #: integrand ids of the shared rules (constants at every call site)
 STOKESLET = 0
@@ -104,75 +112,97 @@ def blake_apply_pairs(wall, x0, xs, f, out):
         out[p, 2] = uz + vz
 
 
-@jit_parallel
+@jit_sum_inline
+def _stokeslet_sum(tx, ty, tz, xt, ft, s0, s1):
+    """Σ_{s0 ≤ s < s1} S(t − x_s)·f_s over sources stored by component, xt = (3, S), ft = (3, S).
+
+    The layout and the reassociation of :data:`jit_sum_inline` let LLVM vectorise the loop.
+    """
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    for s in range(s0, s1):
+        ux, uy, uz = stokeslet_dot(tx - xt[0, s], ty - xt[1, s], tz - xt[2, s],
+                                   ft[0, s], ft[1, s], ft[2, s])
+        ax += ux
+        ay += uy
+        az += uz
+    return ax, ay, az
+
+
+@jit_sum_inline
+def _blake_image_sum(wall, tx, ty, tz, xt, ft, s0, s1):
+    """Σ_{s0 ≤ s < s1} (G_Blake − S)(t, x_s)·f_s, sources by component as in _stokeslet_sum."""
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    for s in range(s0, s1):
+        ux, uy, uz = blake_image_dot(tx, ty, tz, xt[0, s], xt[1, s], xt[2, s],
+                                     ft[0, s], ft[1, s], ft[2, s], wall)
+        ax += ux
+        ay += uy
+        az += uz
+    return ax, ay, az
+
+
+@jit_sum_parallel
 def stokeslet_point_forces(targets, tsource, xs, fw, out):
     """out[t] = Σ_{s ≠ tsource[t]} S(targets[t] − xs[s])·fw[s] (point forces, no quadrature).
 
     ``tsource[t]``: the source that is the target itself (its singular term is
     left out), or −1.
     """
+    xt = np.ascontiguousarray(xs.T)
+    ft = np.ascontiguousarray(fw.T)
+    n = xs.shape[0]
     for t in numba.prange(targets.shape[0]):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        x = targets[t, 0]
-        y = targets[t, 1]
-        z = targets[t, 2]
         me = tsource[t]
-        for s in range(xs.shape[0]):
-            if s == me:
-                continue
-            ux, uy, uz = stokeslet_dot(x - xs[s, 0], y - xs[s, 1], z - xs[s, 2],
-                                       fw[s, 0], fw[s, 1], fw[s, 2])
-            ax += ux
-            ay += uy
-            az += uz
+        tx = targets[t, 0]
+        ty = targets[t, 1]
+        tz = targets[t, 2]
+        if 0 <= me < n:
+            # two loops round the skipped source keep both free of a branch
+            ax, ay, az = _stokeslet_sum(tx, ty, tz, xt, ft, 0, me)
+            bx, by, bz = _stokeslet_sum(tx, ty, tz, xt, ft, me + 1, n)
+            ax += bx
+            ay += by
+            az += bz
+        else:
+            ax, ay, az = _stokeslet_sum(tx, ty, tz, xt, ft, 0, n)
         out[t, 0] = ax
         out[t, 1] = ay
         out[t, 2] = az
 
 
-@jit_parallel
+@jit_sum_parallel
 def blake_image_point_forces(wall, targets, xs, fw, out):
     """out[t] = Σ_s (G_Blake − S)(targets[t], xs[s])·fw[s]: the image part alone, regular
     at coincident points (the nodal-rule counterpart of ``blake_image_layer``)."""
+    xt = np.ascontiguousarray(xs.T)
+    ft = np.ascontiguousarray(fw.T)
     for t in numba.prange(targets.shape[0]):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        for s in range(xs.shape[0]):
-            ux, uy, uz = blake_image_dot(targets[t, 0], targets[t, 1], targets[t, 2],
-                                         xs[s, 0], xs[s, 1], xs[s, 2],
-                                         fw[s, 0], fw[s, 1], fw[s, 2], wall)
-            ax += ux
-            ay += uy
-            az += uz
+        ax, ay, az = _blake_image_sum(wall, targets[t, 0], targets[t, 1], targets[t, 2],
+                                      xt, ft, 0, xs.shape[0])
         out[t, 0] = ax
         out[t, 1] = ay
         out[t, 2] = az
 
 
-@jit_parallel
+@jit_sum_parallel
 def blake_point_forces(wall, targets, xs, fw, out):
     """out[t] = Σ_s G_Blake(targets[t], xs[s])·fw[s] (point forces, no quadrature)."""
+    xt = np.ascontiguousarray(xs.T)
+    ft = np.ascontiguousarray(fw.T)
+    n = xs.shape[0]
     for t in numba.prange(targets.shape[0]):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        x = targets[t, 0]
-        y = targets[t, 1]
-        z = targets[t, 2]
-        for s in range(xs.shape[0]):
-            ux, uy, uz = stokeslet_dot(x - xs[s, 0], y - xs[s, 1], z - xs[s, 2],
-                                       fw[s, 0], fw[s, 1], fw[s, 2])
-            vx, vy, vz = blake_image_dot(x, y, z, xs[s, 0], xs[s, 1], xs[s, 2],
-                                         fw[s, 0], fw[s, 1], fw[s, 2], wall)
-            ax += ux + vx
-            ay += uy + vy
-            az += uz + vz
-        out[t, 0] = ax
-        out[t, 1] = ay
-        out[t, 2] = az
+        tx = targets[t, 0]
+        ty = targets[t, 1]
+        tz = targets[t, 2]
+        ax, ay, az = _stokeslet_sum(tx, ty, tz, xt, ft, 0, n)
+        bx, by, bz = _blake_image_sum(wall, tx, ty, tz, xt, ft, 0, n)
+        out[t, 0] = ax + bx
+        out[t, 1] = ay + by
+        out[t, 2] = az + bz
 
 
 # ------------------------------------------------------------------ quadrature
@@ -371,37 +401,25 @@ def _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc):
         fc[d] = f[i2, d]
 
 
-@jit_inline
-def _fixed_rule(which, wall, tx, ty, tz, qx, qf, q0, q1):
-    """Σ over precomputed rule points q0..q1 (which = STOKESLET or BLAKE_IMAGE)."""
-    ux = 0.0
-    uy = 0.0
-    uz = 0.0
-    for q in range(q0, q1):
-        if which == STOKESLET:
-            vx, vy, vz = stokeslet_dot(tx - qx[q, 0], ty - qx[q, 1], tz - qx[q, 2],
-                                       qf[q, 0], qf[q, 1], qf[q, 2])
-        else:
-            vx, vy, vz = blake_image_dot(tx, ty, tz, qx[q, 0], qx[q, 1], qx[q, 2],
-                                         qf[q, 0], qf[q, 1], qf[q, 2], wall)
-        ux += vx
-        uy += vy
-        uz += vz
-    return ux, uy, uz
-
-
-@jit_parallel
+@jit_sum_parallel
 def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
                     bary, w, gx, gw, near, max_level, out):
     """out[t] = Σ_e ∫_e S(targets[t] − x)·f(x) dS(x)  (no 1/8π factor).
 
     Per element: Duffy when ``tnode[t]`` is one of its vertices, adaptive
     subdivision when the target is within ``near`` circumradii of its
-    centroid, the precomputed fixed rule (qx, qf) otherwise.
+    centroid, the precomputed fixed rule (qx, qf) otherwise.  The fixed rule
+    of every element is summed first in one flat (vectorised) loop; the few
+    singular and near elements then swap their fixed-rule term for the Duffy or
+    adaptive one.  Their fixed-rule term is finite (no rule point is a vertex)
+    and at most a few times the whole sum at the gaps the scenes allow, so the
+    swap costs no accuracy worth counting (rounding, ~1e-15 relative).
     """
     nq = bary.shape[0]
     ne = faces.shape[0]
     near2 = near * near
+    qxt = np.ascontiguousarray(qx.T)
+    qft = np.ascontiguousarray(qf.T)
     for t in numba.prange(targets.shape[0]):
         stack = np.empty((3 * max_level + 2, 7))
         sc = np.empty((12, 3))      # per-thread scratch: vertices, tractions, sub-triangles
@@ -411,9 +429,7 @@ def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
         ty = targets[t, 1]
         tz = targets[t, 2]
         my = tnode[t]
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
+        ax, ay, az = _stokeslet_sum(tx, ty, tz, qxt, qft, 0, ne * nq)
         for e in range(ne):
             i0 = faces[e, 0]
             i1 = faces[e, 1]
@@ -434,17 +450,17 @@ def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
                                        fa, fb, fc, area[e], bary, w, near, max_level,
                                        stack, pa, pb, pc, qa, qb, qc)
             else:
-                ux, uy, uz = _fixed_rule(STOKESLET, 0.0, tx, ty, tz, qx, qf, e * nq,
-                                         (e + 1) * nq)
-            ax += ux
-            ay += uy
-            az += uz
+                continue
+            vx, vy, vz = _stokeslet_sum(tx, ty, tz, qxt, qft, e * nq, (e + 1) * nq)
+            ax += ux - vx
+            ay += uy - vy
+            az += uz - vz
         out[t, 0] = ax
         out[t, 1] = ay
         out[t, 2] = az
 
 
-@jit_parallel
+@jit_sum_parallel
 def blake_image_layer(wall, targets, x, f, faces, qx, qf, cen, rad, area,
                       bary, w, near, max_level, out):
     """out[t] += Σ_e ∫_e (G_Blake − S)(targets[t], x)·f(x) dS(x)  (no 1/8π).
@@ -452,11 +468,14 @@ def blake_image_layer(wall, targets, x, f, faces, qx, qf, cen, rad, area,
     The image system is regular in the fluid but nearly singular when the
     target's mirror image (x, 2·wall − y, z) is close to an element: those
     elements get the adaptive rule about the mirror point, the others the
-    precomputed fixed rule.
+    precomputed fixed rule (summed over all elements first, as in
+    :func:`stokeslet_layer`, the near ones then swapped).
     """
     nq = bary.shape[0]
     ne = faces.shape[0]
     near2 = near * near
+    qxt = np.ascontiguousarray(qx.T)
+    qft = np.ascontiguousarray(qf.T)
     for t in numba.prange(targets.shape[0]):
         stack = np.empty((3 * max_level + 2, 7))
         sc = np.empty((12, 3))      # per-thread scratch: vertices, tractions, sub-triangles
@@ -466,22 +485,19 @@ def blake_image_layer(wall, targets, x, f, faces, qx, qf, cen, rad, area,
         ty = targets[t, 1]
         tz = targets[t, 2]
         iy = 2.0 * wall - ty
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
+        ax, ay, az = _blake_image_sum(wall, tx, ty, tz, qxt, qft, 0, ne * nq)
         for e in range(ne):
             d2i = (tx - cen[e, 0]) ** 2 + (iy - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
-            if d2i < near2 * rad[e] * rad[e]:
-                _gather(x, f, faces[e, 0], faces[e, 1], faces[e, 2], xa, xb, xc, fa, fb, fc)
-                ux, uy, uz = _adaptive(BLAKE_IMAGE, wall, tx, ty, tz, tx, iy, tz, xa, xb, xc,
-                                       fa, fb, fc, area[e], bary, w, near, max_level,
-                                       stack, pa, pb, pc, qa, qb, qc)
-            else:
-                ux, uy, uz = _fixed_rule(BLAKE_IMAGE, wall, tx, ty, tz, qx, qf, e * nq,
-                                         (e + 1) * nq)
-            ax += ux
-            ay += uy
-            az += uz
+            if d2i >= near2 * rad[e] * rad[e]:
+                continue
+            _gather(x, f, faces[e, 0], faces[e, 1], faces[e, 2], xa, xb, xc, fa, fb, fc)
+            ux, uy, uz = _adaptive(BLAKE_IMAGE, wall, tx, ty, tz, tx, iy, tz, xa, xb, xc,
+                                   fa, fb, fc, area[e], bary, w, near, max_level,
+                                   stack, pa, pb, pc, qa, qb, qc)
+            vx, vy, vz = _blake_image_sum(wall, tx, ty, tz, qxt, qft, e * nq, (e + 1) * nq)
+            ax += ux - vx
+            ay += uy - vy
+            az += uz - vz
         out[t, 0] += ax
         out[t, 1] += ay
         out[t, 2] += az

@@ -13,7 +13,7 @@ import math
 import numba
 import numpy as np
 
-from ._kernels import jit, jit_inline, jit_parallel
+from ._kernels import jit, jit_inline, jit_parallel, jit_sum_parallel
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -436,13 +436,14 @@ def lagrange_weights(t, p, w):
         w[a] = v
 
 
-@jit_parallel
+@jit_sum_parallel
 def gather(u, targets, lx, lz, ygrid, ybw, p, out):
     """out[t] = u(x_t): p-point Lagrange in x and z (periodic), barycentric in y.
 
     ``u`` (3, nx, nz, ny) on the grid (y last, contiguous for the y sums);
     ``ybw`` the barycentric weights of the Chebyshev–Lobatto nodes ``ygrid``
-    (exact at a node).
+    (exact at a node).  The sums over y are reductions: the reassociating
+    setting (:data:`bie._kernels.jit_sum_parallel`) vectorises them.
     """
     nx = u.shape[1]
     nz = u.shape[2]
