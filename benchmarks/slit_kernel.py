@@ -98,9 +98,10 @@ def _parts(g, x, f):
     _, t_spread = timed(lambda: g._spread(x, f))
     grid = g._spread(x, f)
     walls = [np.zeros((3, g.settings.nx, g.settings.nz))] * 2
-    _, t_solve = timed(lambda: g.stokes.solve(grid, *walls))
+    # the solve returns the velocity on the gather grid (refined in x and z)
+    _, t_solve = timed(lambda: g.stokes.solve(grid, *walls, refine=g._fine_shape))
     _, t_walls = timed(lambda: [g.local(p, x, f, cells=cells) for p in g._wall_pts])
-    fld = g.stokes.solve(grid)
+    fld = g.stokes.solve(grid, refine=g._fine_shape)
     _, t_gather = timed(lambda: g.gather(fld, x))
     return {"local_ms": 1e3 * t_local, "spread_ms": 1e3 * t_spread, "solve_ms": 1e3 * t_solve,
             "wall_data_ms": 1e3 * t_walls, "gather_ms": 1e3 * t_gather}

@@ -250,7 +250,12 @@ class PeriodicSlit(Green):
         return out
 
     def global_field(self, sources, forces, cells=None) -> np.ndarray:
-        """The grid velocity (3, nx, ny+1, nz) of the smooth part, walls corrected (8πμ u)."""
+        """The velocity (8πμ u) of the smooth part, walls corrected, on the gather grid.
+
+        Shape (3, nx', ny+1, nz'): the solve grid refined ``settings.upsample``
+        times in x and z (the solver zero-pads the modes: exact for its
+        band-limited field), on which :meth:`gather` interpolates.
+        """
         s = self.settings
         clock = time.perf_counter()
         grid = self._spread(sources, forces)
@@ -263,7 +268,7 @@ class PeriodicSlit(Green):
         clock = self._tick("wall_data", clock)
         # 8π μ u: the grid solution of the density (with μ = 1) times 8π
         out = 8.0 * np.pi * self.stokes.solve(grid, walls[0] / (8.0 * np.pi),
-                                              walls[1] / (8.0 * np.pi))
+                                              walls[1] / (8.0 * np.pi), refine=self._fine_shape)
         self._tick("solve", clock)
         return out
 
@@ -283,25 +288,8 @@ class PeriodicSlit(Green):
                          s.support, self.h, s.image_cutoff, s.image_support, s.images, grids)
         return grids.sum(axis=0) if chunks > 1 else grids[0]
 
-    def _fine(self, field) -> np.ndarray:
-        """The field on the x–z grid refined ``settings.upsample`` times, by zero-padding its
-        Fourier series (exact for the grid's band-limited field; the solver zeroes the
-        Nyquist modes), for a cheaper, more accurate Lagrange gather."""
-        from scipy import fft
-
-        nx, nz = field.shape[1], field.shape[3]
-        fx, fz = self._fine_shape
-        u = fft.rfft2(field, axes=(1, 3), workers=self._workers)
-        pad = np.zeros((3, fx, field.shape[2], fz // 2 + 1), dtype=complex)
-        hx, hz = nx // 2, nz // 2
-        pad[:, :hx, :, :hz] = u[:, :hx, :, :hz]
-        pad[:, fx - (nx - hx - 1):, :, :hz] = u[:, hx + 1:, :, :hz]
-        return fft.irfft2(pad, s=(fx, fz), axes=(1, 3), workers=self._workers) * (fx * fz / (nx * nz))
-
     def gather(self, field, targets) -> np.ndarray:
-        """The grid field interpolated at the targets."""
-        if self.settings.upsample > 1:
-            field = self._fine(field)
+        """The field of :meth:`global_field` (on the gather grid) interpolated at the targets."""
         u = np.ascontiguousarray(field.transpose(0, 1, 3, 2))
         targets = np.ascontiguousarray(targets, dtype=float)
         out = np.empty_like(targets)

@@ -573,13 +573,27 @@ class SlitStokes:
             ph[:, 0] = p0 - (self._cc @ p0) / self.h
         return uh, ph
 
-    def _to_real(self, g: np.ndarray) -> np.ndarray:
-        """Inverse real FFT of modes (ny+1, C, M) to a field (C, nx, ny+1, nz)."""
+    def _to_real(self, g: np.ndarray, refine=None) -> np.ndarray:
+        """Inverse real FFT of modes (ny+1, C, M) to a field (C, nx, ny+1, nz).
+
+        ``refine = (fx, fz)``: the same band-limited field on a finer fx × fz grid
+        (zero-padded modes; exact, the Nyquist modes being zero).
+        """
         g = g.reshape(self.ny + 1, -1, self.nx, self._nzr).transpose(1, 2, 0, 3)
-        return scipy.fft.irfft2(g, s=(self.nx, self.nz), axes=(1, 3), workers=self.workers)
+        if refine is None or tuple(refine) == (self.nx, self.nz):
+            return scipy.fft.irfft2(g, s=(self.nx, self.nz), axes=(1, 3), workers=self.workers)
+        fx, fz = (int(n) for n in refine)
+        if fx < self.nx or fz < self.nz:
+            raise ValueError(f"refine {refine} is coarser than the grid ({self.nx}, {self.nz})")
+        hx, hz = self.nx // 2, self.nz // 2
+        pad = np.zeros(g.shape[:1] + (fx, g.shape[2], fz // 2 + 1), dtype=complex)
+        pad[:, :hx, :, :hz] = g[:, :hx, :, :hz]
+        pad[:, fx - (self.nx - hx - 1):, :, :hz] = g[:, hx + 1:, :, :hz]
+        return scipy.fft.irfft2(pad, s=(fx, fz), axes=(1, 3), workers=self.workers) * (
+            fx * fz / (self.nx * self.nz))
 
     # ------------------------------------------------------------------ public
-    def solve(self, f, u_bot=None, u_top=None, *, return_pressure=False):
+    def solve(self, f, u_bot=None, u_top=None, *, return_pressure=False, refine=None):
         """Velocity of Stokes flow driven by the force density f and the walls.
 
         Parameters
@@ -591,12 +605,16 @@ class SlitStokes:
             Their plane-mean y-velocities must agree (mass conservation).
         return_pressure : bool, optional
             Also return the pressure (zero volume mean).
+        refine : (fx, fz), optional
+            Return u on a finer fx × fz grid in x and z (its Fourier series
+            zero-padded: the same band-limited field, for a cheaper, more
+            accurate interpolation), without a second transform.
 
         Returns
         -------
         numpy.ndarray or tuple
-            u, shape (3, nx, ny+1, nz); or (u, p) with p of shape
-            (nx, ny+1, nz).
+            u, shape (3, nx, ny+1, nz) (or (3, fx, ny+1, fz)); or (u, p) with p
+            of shape (nx, ny+1, nz).
 
         Raises
         ------
@@ -605,7 +623,7 @@ class SlitStokes:
             wall-normal wall velocities.
         """
         uh, ph = self._spectral(f, u_bot, u_top, return_pressure)
-        u = self._to_real(uh)
+        u = self._to_real(uh, refine)
         if not return_pressure:
             return u
         return u, self._to_real(ph[:, None, :])[0]

@@ -174,6 +174,27 @@ def test_manufactured_several_modes_and_mean_flow():
     _check_manufactured(g, modes, mean)
 
 
+def test_refined_output_is_the_exact_flow_on_the_finer_grid():
+    """solve(refine=...) returns the same band-limited flow on a finer x–z grid: the
+    manufactured solution there, to the solver's accuracy (no second transform)."""
+    lx, lz, h = 3.0, 4.0, 2.0
+    g = SlitStokes(lx, lz, h, 12, 10, 32)
+    fine = SlitStokes(lx, lz, h, 22, 20, 32)
+    modes = [(2 * np.pi / lx, -4 * np.pi / lz,
+              _Exp(0.3 + 0.2j, 0.7 + 1.3j), _Exp(0.5, -0.4 + 0.9j), _Exp(0.8 - 0.1j, 0.2 + 0.5j)),
+             (4 * np.pi / lx, 2 * np.pi / lz, _Exp(-0.4 + 0.1j, -0.6 + 1.1j), _Exp(0.2j, 0.5 + 0.3j),
+              _Exp(0.3, 0.9j))]
+    mean = (_Exp(0.5 + 0.5j, 0.3 + 1j), _Exp(-0.2, 0.8j), _Exp(0.3, 0.4 - 0.6j), 0.37)
+    ue, _, f = _manufactured(g, modes, mean)
+    ue_fine = _manufactured(fine, modes, mean)[0]
+    u = g.solve(f, *_walls(ue), refine=(22, 20))
+    assert u.shape == ue_fine.shape
+    assert _rel(u, ue_fine) <= 1e-8
+    assert np.array_equal(g.solve(f, *_walls(ue), refine=(12, 10)), g.solve(f, *_walls(ue)))
+    with pytest.raises(ValueError, match="coarser"):
+        g.solve(f, *_walls(ue), refine=(10, 10))
+
+
 def test_manufactured_fails_for_a_wrong_force():
     # the manufactured checks can fail: a 1 % error in one force mode is seen
     lx, lz, h = 3.0, 4.0, 2.0
