@@ -401,6 +401,28 @@ def _gather(x, f, i0, i1, i2, xa, xb, xc, fa, fb, fc):
         fc[d] = f[i2, d]
 
 
+@jit_inline
+def _near_reach(cen, rad, near):
+    """A ball (centre, radius) outside which no point is within ``near`` circumradii of
+    any element: centre the mean centroid, radius max_e |cen_e − c| + near·rad_e."""
+    ne = cen.shape[0]
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    for e in range(ne):
+        cx += cen[e, 0]
+        cy += cen[e, 1]
+        cz += cen[e, 2]
+    cx /= ne
+    cy /= ne
+    cz /= ne
+    reach = 0.0
+    for e in range(ne):
+        d = math.sqrt((cen[e, 0] - cx) ** 2 + (cen[e, 1] - cy) ** 2 + (cen[e, 2] - cz) ** 2)
+        reach = max(reach, d + near * rad[e])
+    return cx, cy, cz, reach
+
+
 @jit_sum_parallel
 def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
                     bary, w, gx, gw, near, max_level, out):
@@ -413,13 +435,16 @@ def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
     singular and near elements then swap their fixed-rule term for the Duffy or
     adaptive one.  Their fixed-rule term is finite (no rule point is a vertex)
     and at most a few times the whole sum at the gaps the scenes allow, so the
-    swap costs no accuracy worth counting (rounding, ~1e-15 relative).
+    swap costs no accuracy worth counting (rounding, ~1e-15 relative).  A target
+    of another surface beyond :func:`_near_reach` has no near element and skips
+    the search.
     """
     nq = bary.shape[0]
     ne = faces.shape[0]
     near2 = near * near
     qxt = np.ascontiguousarray(qx.T)
     qft = np.ascontiguousarray(qf.T)
+    bx, by, bz, reach = _near_reach(cen, rad, near)
     for t in numba.prange(targets.shape[0]):
         stack = np.empty((3 * max_level + 2, 7))
         sc = np.empty((12, 3))      # per-thread scratch: vertices, tractions, sub-triangles
@@ -430,6 +455,11 @@ def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
         tz = targets[t, 2]
         my = tnode[t]
         ax, ay, az = _stokeslet_sum(tx, ty, tz, qxt, qft, 0, ne * nq)
+        if my < 0 and (tx - bx) ** 2 + (ty - by) ** 2 + (tz - bz) ** 2 >= reach * reach:
+            out[t, 0] = ax
+            out[t, 1] = ay
+            out[t, 2] = az
+            continue
         for e in range(ne):
             i0 = faces[e, 0]
             i1 = faces[e, 1]
@@ -469,13 +499,15 @@ def blake_image_layer(wall, targets, x, f, faces, qx, qf, cen, rad, area,
     target's mirror image (x, 2·wall − y, z) is close to an element: those
     elements get the adaptive rule about the mirror point, the others the
     precomputed fixed rule (summed over all elements first, as in
-    :func:`stokeslet_layer`, the near ones then swapped).
+    :func:`stokeslet_layer`, the near ones then swapped; a mirror point beyond
+    :func:`_near_reach` skips the search).
     """
     nq = bary.shape[0]
     ne = faces.shape[0]
     near2 = near * near
     qxt = np.ascontiguousarray(qx.T)
     qft = np.ascontiguousarray(qf.T)
+    bx, by, bz, reach = _near_reach(cen, rad, near)
     for t in numba.prange(targets.shape[0]):
         stack = np.empty((3 * max_level + 2, 7))
         sc = np.empty((12, 3))      # per-thread scratch: vertices, tractions, sub-triangles
@@ -486,6 +518,11 @@ def blake_image_layer(wall, targets, x, f, faces, qx, qf, cen, rad, area,
         tz = targets[t, 2]
         iy = 2.0 * wall - ty
         ax, ay, az = _blake_image_sum(wall, tx, ty, tz, qxt, qft, 0, ne * nq)
+        if (tx - bx) ** 2 + (iy - by) ** 2 + (tz - bz) ** 2 >= reach * reach:
+            out[t, 0] += ax
+            out[t, 1] += ay
+            out[t, 2] += az
+            continue
         for e in range(ne):
             d2i = (tx - cen[e, 0]) ** 2 + (iy - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
             if d2i >= near2 * rad[e] * rad[e]:
