@@ -173,22 +173,36 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
     within ``rci`` of its mirror image (I_l decays more slowly than S_l: its
     doublet and dipole carry powers of αR); both are then near the same wall,
     so the stencil of ``wi`` cells about a target near a wall (cells of
-    at least rci/wi) holds its image partners too.
+    at least rci/wi) holds its image partners too, and only such a target can
+    have image partners (the mirror of a source is farther than the target's
+    own distance to the wall).
 
     Cell lists: a target visits the cells within ``w`` of its own (cells of at
     least rc/w; a periodic direction with fewer cells is not visited twice),
-    ``wi`` near a wall.  A source
+    ``wi`` near a wall.  The sources are first copied in cell order and by
+    component, so that a cell's sources are contiguous in memory.  A source
     that *is* the target (``tsource[t] == s``) contributes the regular limit
     (S_l − S)(0)·F_s = −(4α/√π) F_s instead of its singular Stokeslet.
     """
     rc2 = rc * rc
     rci2 = rci * rci
+    ilx = 1.0 / lx
+    ilz = 1.0 / lz
     self_coef = 4.0 * alpha / _SQRT_PI
+    n = sources.shape[0]
+    xs = np.empty((3, n))
+    fs = np.empty((3, n))
+    for k in range(n):
+        s = order[k]
+        for d in range(3):
+            xs[d, k] = sources[s, d]
+            fs[d, k] = forces[s, d]
     for t in numba.prange(targets.shape[0]):
         tx = targets[t, 0]
         ty = targets[t, 1]
         tz = targets[t, 2]
-        wt = wi if (images and (ty < rci or h - ty < rci)) else w
+        near_wall = images and (ty < rci or h - ty < rci)
+        wt = wi if near_wall else w
         ox0, ox1 = _offsets(ncx, wt)
         oz0, oz1 = _offsets(ncz, wt)
         cx = int(math.floor((tx / lx - math.floor(tx / lx)) * ncx)) % ncx
@@ -208,38 +222,41 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
                     iz = (cz + dz) % ncz
                     c = (ix * ncy + iy) * ncz + iz
                     for k in range(start[c], start[c + 1]):
-                        s = order[k]
-                        if s == me:
-                            ax -= self_coef * forces[s, 0]
-                            ay -= self_coef * forces[s, 1]
-                            az -= self_coef * forces[s, 2]
-                        rx = _wrap(tx - sources[s, 0], lx)
-                        ry = ty - sources[s, 1]
-                        rz = _wrap(tz - sources[s, 2], lz)
+                        # minimum image (the separation times the inverse period: no division)
+                        rx = tx - xs[0, k]
+                        rx -= lx * math.floor(rx * ilx + 0.5)
+                        ry = ty - xs[1, k]
+                        rz = tz - xs[2, k]
+                        rz -= lz * math.floor(rz * ilz + 0.5)
+                        fx = fs[0, k]
+                        fy = fs[1, k]
+                        fz = fs[2, k]
                         rxz = rx * rx + rz * rz
-                        if images:
+                        if near_wall:
                             # the screened images in the walls of a source near them
-                            sy = sources[s, 1]
+                            sy = xs[1, k]
                             ryb = ty + sy
                             if rxz + ryb * ryb < rci2:
-                                ux, uy, uz = screened_image_dot(
-                                    rx, ryb, rz, sy, forces[s, 0], forces[s, 1],
-                                    forces[s, 2], alpha)
+                                ux, uy, uz = screened_image_dot(rx, ryb, rz, sy, fx, fy, fz,
+                                                                alpha)
                                 ax += ux
                                 ay += uy
                                 az += uz
                             ryt = 2.0 * h - ty - sy
                             if rxz + ryt * ryt < rci2:
-                                ux, uy, uz = screened_image_dot(
-                                    rx, ryt, rz, h - sy, forces[s, 0], -forces[s, 1],
-                                    forces[s, 2], alpha)
+                                ux, uy, uz = screened_image_dot(rx, ryt, rz, h - sy, fx, -fy,
+                                                                fz, alpha)
                                 ax += ux
                                 ay -= uy
                                 az += uz
-                        if me == s or rxz + ry * ry >= rc2:
+                        if order[k] == me:
+                            ax -= self_coef * fx
+                            ay -= self_coef * fy
+                            az -= self_coef * fz
                             continue
-                        ux, uy, uz = screened_dot(rx, ry, rz, forces[s, 0], forces[s, 1],
-                                                  forces[s, 2], alpha)
+                        if rxz + ry * ry >= rc2:
+                            continue
+                        ux, uy, uz = screened_dot(rx, ry, rz, fx, fy, fz, alpha)
                         ax += ux
                         ay += uy
                         az += uz

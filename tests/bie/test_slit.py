@@ -45,6 +45,67 @@ def test_screened_plus_smooth_is_the_stokeslet():
                        4 * alpha / np.sqrt(np.pi) * np.array([1.0, 2.0, 3.0]), rtol=1e-14)
 
 
+def _screened_sum_brute(targets, tsource, sources, forces, slit):
+    """The local sum by brute force over all pairs (minimum image in x and z): the
+    reference of the cell-list kernel, built from the pointwise kernels tested above."""
+    s = slit.settings
+    out = np.zeros_like(targets)
+    for t, (x0, me) in enumerate(zip(targets, tsource)):
+        for j, (xs, fs) in enumerate(zip(sources, forces)):
+            r = x0 - xs
+            r[0] -= slit.lx * np.round(r[0] / slit.lx)
+            r[2] -= slit.lz * np.round(r[2] / slit.lz)
+            rxz = r[0] ** 2 + r[2] ** 2
+            if s.images:
+                sy = xs[1]
+                if rxz + (x0[1] + sy) ** 2 < s.image_cutoff ** 2:
+                    out[t] += KS.screened_image_dot(r[0], x0[1] + sy, r[2], sy, *fs, s.alpha)
+                ryt = 2 * slit.h - x0[1] - sy
+                if rxz + ryt ** 2 < s.image_cutoff ** 2:
+                    u = KS.screened_image_dot(r[0], ryt, r[2], slit.h - sy, fs[0], -fs[1],
+                                              fs[2], s.alpha)
+                    out[t] += [u[0], -u[1], u[2]]
+            if j == me:
+                out[t] -= 4 * s.alpha / np.sqrt(np.pi) * fs
+            elif rxz + r[1] ** 2 < s.cutoff ** 2:
+                out[t] += KS.screened_dot(*r, *fs, s.alpha)
+    return out
+
+
+@pytest.mark.parametrize("box", [(3.5, 5.0, 3.5), (13.0, 7.0, 11.0)])
+def test_local_sum_matches_brute_force(box):
+    """The cell-list local sum (sources copied in cell order, minimum images, wall
+    images near the walls, own-source limit) equals the all-pairs sum to 1e-12, for
+    unwrapped coordinates several periods away, in a box where the stencil of a target
+    near a wall covers a whole period (3.5 × 5 × 3.5: 6 cells, stencil 7) and in one
+    where no stencil does."""
+    lx, h, lz = box
+    g = PeriodicSlit(lx, h, lz, tol=1e-4)
+    ncx, wi = g._cells[0], g._stencil[1]
+    assert (2 * wi + 1 > ncx) == (lx < 5)
+    rng = np.random.default_rng(4)
+    n = 150
+    src = rng.uniform(size=(n, 3)) * [lx, h - 0.2, lz] + [0.0, 0.1, 0.0]
+    src[:, 0] += rng.integers(-3, 4, n) * lx
+    src[:, 2] += rng.integers(-3, 4, n) * lz
+    f = rng.normal(size=(n, 3))
+    tgt = np.concatenate([src[:60], rng.uniform(size=(40, 3)) * [3 * lx, h, lz]])
+    tgt[60:70, 1] = rng.uniform(0.0, 0.3, 10)            # targets near both walls
+    tgt[70:80, 1] = h - rng.uniform(0.0, 0.3, 10)
+    me = np.concatenate([np.arange(60), np.full(40, -1)])
+    got = g.local(tgt, src, f, me)
+    ref = _screened_sum_brute(tgt, me, src, f, g)
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+    # the check can fail: dropping the wall images is seen
+    assert np.abs(got[60:80] - _screened_sum_brute(
+        tgt[60:80], me[60:80], src, f, _without_images(g))).max() > 1e-6 * np.abs(ref).max()
+
+
+def _without_images(g):
+    import dataclasses
+    return PeriodicSlit(g.lx, g.h, g.lz, settings=dataclasses.replace(g.settings, images=False))
+
+
 def test_smooth_kernel_series_branch_is_continuous():
     """S_g on both sides of the small-r series switch (αr = 0.2) agrees to 1e-12."""
     alpha = 2.0
