@@ -13,11 +13,17 @@ wall-image and near-pair corrections, other) and the process's peak resident mem
 The trajectories of dt factor 1.0 agree with 0.5 to 1e-4 in the centres over 5 strain
 (docs/design.md, section 3.7); its stability margin at nsub 2 is 2.2–2.5
 (``data/benchmarks/dt_sweep.csv``).
+
+``--from RUN`` (a run folder with a checkpoint, e.g. ``data/suspension/phi12_xf0.5_n24_nsub2_s1``)
+measures instead a copy of that run resumed for ``--strain`` more: a developed suspension,
+whose capsules have about three times the near partners of the uniform start (176 against
+60 ordered pairs at φ_v 0.12), at its own N, nsub and repulsion.
 """
 from __future__ import annotations
 
 import argparse
 import resource
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -26,7 +32,7 @@ import numba
 from _common import write_csv
 
 from bie.scenes.suspension import run_suspension
-from margio.files import source_commit
+from margio.files import checkpoint_meta, source_commit
 
 
 def one(n, nsub, f, strain, tmp):
@@ -35,12 +41,37 @@ def one(n, nsub, f, strain, tmp):
     t = time.perf_counter()
     s = run_suspension((0.2, 0.5), 0.5, 0.12, n, strain, Path(tmp) / f"run{nsub}_{f}", nsub=nsub,
                        dt_factor=f, record=0.5, checkpoint_every=strain)
+    return _row(s, time.perf_counter() - t, s["strain"], s["steps"], "uniform start")
+
+
+def resumed(run, f, strain, tmp):
+    """A copy of ``run`` resumed for ``strain`` more (after a warm-up of its scene)."""
+    cfg = checkpoint_meta(Path(run) / "checkpoint.npz")["config"]
+    args = dict(cas=tuple(cfg["ca"]), xf=cfg["xf"], phi=cfg["phi"], n=cfg["n"],
+                confinement=cfg["confinement"], nsub=cfg["nsub"], seed=cfg["seed"],
+                bending=cfg["bending"], slit_tol=cfg["slit_tol"],
+                repulsion=tuple(cfg["repulsion"]) if cfg["repulsion"] else None)
+    warm = Path(tmp) / "warm"
+    shutil.copytree(run, warm)
+    meta = checkpoint_meta(warm / "checkpoint.npz")
+    t0 = meta["t"]
+    run_suspension(strain=t0 + 0.02, out_dir=warm, resume=True, dt_factor=f, **args)
+    copy = Path(tmp) / f"resumed_{f}"
+    shutil.copytree(run, copy)
+    t = time.perf_counter()
+    s = run_suspension(strain=t0 + strain, out_dir=copy, resume=True, dt_factor=f,
+                       checkpoint_every=strain, **args)
     wall = time.perf_counter() - t
+    steps = s["steps"] - meta["steps"]
+    return _row(s, wall, s["strain"] - t0, steps, f"from {run} at strain {t0:g}")
+
+
+def _row(s, wall, strain, steps, start):
     parts = s["session_time_parts_s"]
     total = sum(parts.values())
-    row = {"n": n, "nsub": nsub, "dt_factor": f, "strain": s["strain"], "steps": s["steps"],
-           "dt": s["dt"], "wall_s": wall, "strain_per_hour": s["strain"] / wall * 3600,
-           "ms_per_eval": 1000 * wall / (2 * s["steps"]),
+    row = {"start": start, "n": s["n"], "nsub": s["nsub"], "dt_factor": s["dt_factor"],
+           "strain": strain, "steps": steps, "dt": s["dt"], "wall_s": wall,
+           "strain_per_hour": strain / wall * 3600, "ms_per_eval": 1000 * wall / (2 * steps),
            **{f"share_{k}": v / total for k, v in parts.items()},
            "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
            "threads": numba.get_num_threads()}
@@ -54,6 +85,8 @@ def main():
     p.add_argument("--dt-factor", type=float, nargs="+", default=[0.5, 1.0])
     p.add_argument("--strain", type=float, default=1.0)
     p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--from", dest="run", type=Path, default=None,
+                   help="resume a copy of this run folder instead of a uniform start")
     p.add_argument("--out", type=Path, default=Path("results/benchmarks/suspension_speed.csv"))
     a = p.parse_args()
     if a.threads:
@@ -61,9 +94,11 @@ def main():
     commit = source_commit()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for nsub in a.nsub:
-            for f in a.dt_factor:
-                r = one(a.n, nsub, f, a.strain, tmp)
+        cases = ([(None, f) for f in a.dt_factor] if a.run
+                 else [(nsub, f) for nsub in a.nsub for f in a.dt_factor])
+        for nsub, f in cases:
+            with tempfile.TemporaryDirectory(dir=tmp) as sub:
+                r = resumed(a.run, f, a.strain, sub) if a.run else one(a.n, nsub, f, a.strain, sub)
                 r["commit"] = commit
                 rows.append(r)
                 print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()},

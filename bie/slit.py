@@ -63,6 +63,19 @@ def _kmax(alpha: float, tol: float) -> float:
     return 2.0 * alpha * math.sqrt(q)
 
 
+def fft_size(n: float) -> int:
+    """The smallest even FFT-friendly (5-smooth) length ≥ n: a length with a large prime
+    factor costs the FFTs up to twice as much (measured: 74 points 23 ms, 80 points 15 ms).
+    Used for the gather grid, whose size costs only its transform; the solve grid keeps
+    the smallest even size, as the spreading cost grows with it."""
+    from scipy import fft
+
+    m = fft.next_fast_len(max(2, math.ceil(n)), real=True)
+    while m % 2:
+        m = fft.next_fast_len(m + 1, real=True)
+    return m
+
+
 def screening_width(tol: float, image: bool = False) -> float:
     """αr_c for a tolerance: √ln(1/tol) + 0.5 (the cutoff and the spreading window),
     + 1.5 for the screened wall images, whose doublet and dipole terms carry powers of
@@ -95,8 +108,9 @@ class SlitSettings:
 
         The density is spread and the Stokes problem solved on an x–z grid just
         above the Nyquist spacing of the density (1.1×); the velocity is then
-        refined spectrally (``upsample``: to 2× Nyquist, 3× for tol < 1e-5) for
-        the Lagrange gather of order 8 (10 for tol < 1e-5, 12 below 3e-7).
+        refined spectrally (``upsample``: to 2× Nyquist, 3× for tol < 1e-5, rounded
+        up to an FFT-friendly size, :func:`fft_size`) for the Lagrange gather of
+        order 8 (10 for tol < 1e-5, 12 below 3e-7).
         Measured (24 spheres, 3888 nodal forces, tol 1e-4): the same node error
         (1.6e-5) as spreading on a 1.75× grid at about 0.6 of the time, and less
         wall slip of sources 0.3 from a wall (2.6e-4 against 9.3e-4 absolute for
@@ -188,7 +202,7 @@ class PeriodicSlit(Green):
         self._workers = workers
         if not s.upsample >= 1:
             raise ValueError(f"slit upsample must be ≥ 1, got {s.upsample!r}")
-        self._fine_shape = tuple(max(n, 2 * math.ceil(n * s.upsample / 2)) for n in (s.nx, s.nz))
+        self._fine_shape = tuple(max(n, fft_size(n * s.upsample)) for n in (s.nx, s.nz))
         self.ygrid = self.stokes.y
         self._ybw = cheb_barycentric_weights(s.ny)
         self._stokeslet_layers = {}     # the near corrections' free-space layer, per options

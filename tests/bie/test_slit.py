@@ -426,3 +426,22 @@ def test_near_wall_image_correction_removes_the_mesh_dependence():
         (a, scale), (b, _) = dev[2, gap], dev[3, gap]
         change = np.abs(a - b).max() / scale
         assert (change <= bound) if cmp == "le" else (change >= bound), (gap, change)
+
+
+def test_gather_grid_size_is_even_and_fft_friendly():
+    """fft_size: the smallest even 5-smooth length ≥ n (74 = 2·37 becomes 80)."""
+    from bie.slit import fft_size
+
+    def smooth(m):
+        for p in (2, 3, 5):
+            while m % p == 0:
+                m //= p
+        return m == 1
+
+    for n in (7.2, 37, 72.7, 121, 124):
+        m = fft_size(n)
+        assert m >= n and m % 2 == 0 and smooth(m)
+        assert not any(k % 2 == 0 and smooth(k) for k in range(int(np.ceil(n)), m))
+    assert fft_size(72.7) == 80
+    g = PeriodicSlit(9.08, 10.15, 9.08, tol=1e-4)
+    assert g._fine_shape == (80, 80) and (g.settings.nx, g.settings.nz) == (40, 40)
