@@ -1,4 +1,5 @@
-"""Helpers shared by the benchmark scripts: Richardson extrapolation, CSV output, hmc tables."""
+"""Helpers shared by the benchmark scripts: Richardson extrapolation, CSV output, hmc tables,
+resumed copies of suspension runs."""
 from __future__ import annotations
 
 import csv
@@ -49,3 +50,32 @@ def hmc_tables(args, confinement: float = 0.197):
 
     folder = args.tables or tb.synthetic_tables(tempfile.mkdtemp(prefix="hmc_bench_"))
     return folder, tb.load_tables(folder, confinement)
+
+
+def resume_copy(run, dest, strain: float, **options):
+    """Copy the suspension run folder ``run`` to ``dest`` and resume it for ``strain`` more.
+
+    The run's own configuration (capsules, N, φ_v, mesh, seed, repulsion, slit tolerance)
+    comes from its checkpoint; ``options`` (dt_factor, scheme, ...) go to
+    :func:`bie.scenes.suspension.run_suspension`.  Returns (summary, checkpoint meta at the
+    start, wall seconds).
+    """
+    import shutil
+    import time
+    from pathlib import Path
+
+    from bie.scenes.suspension import run_suspension
+    from margio.files import checkpoint_meta
+
+    dest = Path(dest)
+    shutil.copytree(run, dest)
+    meta = checkpoint_meta(dest / "checkpoint.npz")
+    cfg = meta["config"]
+    args = dict(cas=tuple(cfg["ca"]), xf=cfg["xf"], phi=cfg["phi"], n=cfg["n"],
+                confinement=cfg["confinement"], nsub=cfg["nsub"], seed=cfg["seed"],
+                bending=cfg["bending"], slit_tol=cfg["slit_tol"],
+                repulsion=tuple(cfg["repulsion"]) if cfg["repulsion"] else None)
+    t = time.perf_counter()
+    s = run_suspension(strain=meta["t"] + strain, out_dir=dest, resume=True,
+                       checkpoint_every=strain, **args, **options)
+    return s, meta, time.perf_counter() - t

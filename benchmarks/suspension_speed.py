@@ -23,16 +23,15 @@ from __future__ import annotations
 
 import argparse
 import resource
-import shutil
 import tempfile
 import time
 from pathlib import Path
 
 import numba
-from _common import write_csv
+from _common import resume_copy, write_csv
 
 from bie.scenes.suspension import run_suspension
-from margio.files import checkpoint_meta, source_commit
+from margio.files import source_commit
 
 
 def one(n, nsub, f, strain, tmp):
@@ -46,24 +45,10 @@ def one(n, nsub, f, strain, tmp):
 
 def resumed(run, f, strain, tmp):
     """A copy of ``run`` resumed for ``strain`` more (after a warm-up of its scene)."""
-    cfg = checkpoint_meta(Path(run) / "checkpoint.npz")["config"]
-    args = dict(cas=tuple(cfg["ca"]), xf=cfg["xf"], phi=cfg["phi"], n=cfg["n"],
-                confinement=cfg["confinement"], nsub=cfg["nsub"], seed=cfg["seed"],
-                bending=cfg["bending"], slit_tol=cfg["slit_tol"],
-                repulsion=tuple(cfg["repulsion"]) if cfg["repulsion"] else None)
-    warm = Path(tmp) / "warm"
-    shutil.copytree(run, warm)
-    meta = checkpoint_meta(warm / "checkpoint.npz")
-    t0 = meta["t"]
-    run_suspension(strain=t0 + 0.02, out_dir=warm, resume=True, dt_factor=f, **args)
-    copy = Path(tmp) / f"resumed_{f}"
-    shutil.copytree(run, copy)
-    t = time.perf_counter()
-    s = run_suspension(strain=t0 + strain, out_dir=copy, resume=True, dt_factor=f,
-                       checkpoint_every=strain, **args)
-    wall = time.perf_counter() - t
-    steps = s["steps"] - meta["steps"]
-    return _row(s, wall, s["strain"] - t0, steps, f"from {run} at strain {t0:g}")
+    resume_copy(run, Path(tmp) / "warm", 0.02, dt_factor=f)
+    s, meta, wall = resume_copy(run, Path(tmp) / f"resumed_{f}", strain, dt_factor=f)
+    return _row(s, wall, s["strain"] - meta["t"], s["steps"] - meta["steps"],
+                f"from {run} at strain {meta['t']:g}")
 
 
 def _row(s, wall, strain, steps, start):
