@@ -7,7 +7,7 @@
 Lx = Lz = 9.08, H = 10.152 (2a/H = 0.197), random unit-variance nodal forces; velocities at
 the nodes (each node's own term its regular part) for several tolerances and α, against the
 settings of tol 1e-9; max error over max velocity, time per evaluation (after JIT), grid and
-cutoff.  ``speed``: one velocity evaluation of the scene (membrane forces, GGEM sum, near
+cutoff; then the default's Chebyshev degree in y scaled by 1.25, 0.9 and 0.8 (``ny_factor``).  ``speed``: one velocity evaluation of the scene (membrane forces, GGEM sum, near
 corrections) for N = 24, 48, 96 capsules at fixed φ_v, and one capsule in the slit against
 the same capsule in free space; the share of the GGEM parts (local, spreading, grid solve,
 gather) and of the near corrections.
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import platform
 import time
 from pathlib import Path
@@ -82,6 +83,22 @@ def accuracy():
             row = {"tol": tol, "alpha": round(alpha, 4), "default": alpha == base.alpha,
                    "grid": f"{s.nx}x{s.ny + 1}x{s.nz}", "cutoff": round(s.cutoff, 3),
                    "image_cutoff": round(s.image_cutoff, 3), "order": s.order,
+                   "rel_error": float(np.abs(u - ref).max() / scale),
+                   "rms_error": float(np.sqrt(((u - ref) ** 2).mean()) / np.sqrt((ref**2).mean())),
+                   "ms_per_eval": 1e3 * dt}
+            rows.append(row)
+            print(row, flush=True)
+    # the Chebyshev degree in y: the default (k_max H/2) scaled, at the default α
+    for tol in (1e-4, 1e-6):
+        base = SlitSettings.for_tolerance(L, H, L, tol)
+        for factor in (1.25, 0.9, 0.8):
+            s = dataclasses.replace(base, ny=max(16, 2 * round(factor * base.ny / 2)))
+            g = PeriodicSlit(L, H, L, settings=s)
+            u, dt = timed(lambda g=g: g.point_forces(x, x, f, target_sources=me))
+            row = {"tol": tol, "alpha": round(base.alpha, 4), "default": False,
+                   "grid": f"{s.nx}x{s.ny + 1}x{s.nz}", "cutoff": round(s.cutoff, 3),
+                   "image_cutoff": round(s.image_cutoff, 3), "order": s.order,
+                   "ny_factor": factor,
                    "rel_error": float(np.abs(u - ref).max() / scale),
                    "rms_error": float(np.sqrt(((u - ref) ** 2).mean()) / np.sqrt((ref**2).mean())),
                    "ms_per_eval": 1e3 * dt}

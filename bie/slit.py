@@ -33,7 +33,7 @@ S_g(0) = (4α/√π) δ, so at a source point the regular part of G_slit is
 Settings from a tolerance ``tol`` (relative velocity error aimed at; the
 accuracy-against-cost benchmark measures what each gives): β = √ln(1/tol),
 cutoff r_c = (β + 0.5)/α, spreading ball (β + 0.8)/α, grid spacing in x and
-z ≤ π/k_max and Chebyshev degree ≥ 1.25 k_max H/2 with k_max the wavenumber at
+z ≤ π/k_max and Chebyshev degree ≥ k_max H/2 with k_max the wavenumber at
 which the spectrum of g, e^{−k²/4α²}(1 + k²/4α²), falls to tol.
 
 Near walls the wall data −u_local vary on the scale of a source's distance to
@@ -130,7 +130,10 @@ class SlitSettings:
         dx = math.pi / km / 1.1
         nx = max(8, 2 * math.ceil(lx / dx / 2))
         nz = max(8, 2 * math.ceil(lz / dx / 2))
-        ny = max(16, 2 * math.ceil(1.25 * km * h / 2 / 2))
+        # Chebyshev degree k_max H/2 (rounded up to even): measured (24 spheres, φ_v 0.12),
+        # the node error stays 1.6e-5 (tol 1e-4) and 0.9e-7 (tol 1e-6) from 1.25× this
+        # down to 0.9× and grows 3× and 15× at 0.8×; the wall slip does not change
+        ny = max(16, 2 * math.ceil(km * h / 2 / 2))
         # spreading window: a ball (the kernel skips the cube's corners) of (√ln(1/tol) + 0.8)/α;
         # measured, a ball of the cutoff's radius loses accuracy (1e-4 instead of 1.4e-5)
         return cls(float(alpha), beta / alpha, (beta + 0.3) / alpha, nx, ny, nz, int(order), True,
