@@ -450,17 +450,27 @@ class PeriodicSlit(Green):
             out[i] += corr
             clock = self._tick("wall_images", clock)
         pairs = self.near_pairs(surfaces, far_gap)
+        partners = {}
         for i, j, shift in pairs:
+            partners.setdefault(j, []).append((i, shift))
+        for j, near in partners.items():
             # the free-space Stokeslet is translation invariant: j's image moved by ``shift``
-            # acts on x_i as j itself on x_i − shift, so j's own rule serves every image of it
-            xi = np.ascontiguousarray(surfaces[i][0] - shift)
+            # acts on x_i as j itself on x_i − shift, so j's own rule serves every image of it,
+            # and the nodes of all of j's near partners are its targets in one call
+            xt = np.ascontiguousarray(np.concatenate([surfaces[i][0] - shift
+                                                      for i, shift in near]))
             xj, nj = surfaces[j][0], surfaces[j][2]
             # every node of i, as the free-space scenes do: correcting only the nodes within
             # far_gap of j's bounding sphere left the nodal rule's O(h²/d²) on the rest,
             # measured 1.4 % (nsub 2) and 3 % (nsub 1) of the pair-induced lateral velocity
             # at centre distance 2.4 against the free-space scene (tests/bie/test_suspension.py)
-            pt = stokes.green.point_forces(xi, xj, nj)
-            out[i] += stokes.layer(rules[j], targets=xi) - pt / (8.0 * np.pi)
+            du = stokes.layer(rules[j], targets=xt) - stokes.green.point_forces(xt, xj, nj) / (
+                8.0 * np.pi)
+            k = 0
+            for i, _ in near:
+                m = surfaces[i][0].shape[0]
+                out[i] += du[k:k + m]
+                k += m
         self._tick("near", clock)
         n = len(surfaces)
         return out, len(pairs), n * (n - 1) - len(pairs)
