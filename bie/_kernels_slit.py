@@ -35,6 +35,32 @@ def screened_dot(rx, ry, rz, fx, fy, fz, alpha):
 
 
 @jit_inline
+def screened_dot_table(rx, ry, rz, fx, fy, fz, tab, ih):
+    """S_l(r)·f from the cubic Hermite table of :func:`bie.slit.screened_table` (r > 0).
+
+    S_l·f = (P(r)/r) f + (Q(r)/r³)(r·f) r with P = erfc(αr) − r g, Q = erfc(αr) + r g,
+    g = (2α/√π) e^{−α²r²}: row i of ``tab`` holds P, h P', Q, h Q' at r = i h (h = 1/ih).
+    No erfc or exp per pair (the local sum's cost); agrees with :func:`screened_dot` to
+    ~1e-14 relative (tested).
+    """
+    r = math.sqrt(rx * rx + ry * ry + rz * rz)
+    u = r * ih
+    i = int(u)
+    t = u - i
+    s = 1.0 - t
+    h00 = (1.0 + 2.0 * t) * s * s
+    h10 = t * s * s
+    h01 = t * t * (3.0 - 2.0 * t)
+    h11 = -t * t * s
+    p = h00 * tab[i, 0] + h10 * tab[i, 1] + h01 * tab[i + 1, 0] + h11 * tab[i + 1, 1]
+    q = h00 * tab[i, 2] + h10 * tab[i, 3] + h01 * tab[i + 1, 2] + h11 * tab[i + 1, 3]
+    ir = 1.0 / r
+    a = p * ir
+    b = q * ir * ir * ir * (rx * fx + ry * fy + rz * fz)
+    return a * fx + b * rx, a * fy + b * ry, a * fz + b * rz
+
+
+@jit_inline
 def smooth_dot(rx, ry, rz, fx, fy, fz, alpha):
     """S_g(r)·f = (S − S_l)(r)·f, the free-space flow of the modified Gaussian force.
 
@@ -165,7 +191,7 @@ def _offsets(nc, w):
 
 @jit_parallel
 def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
-                 lx, lz, h, alpha, rc, images, rci, w, wi, out):
+                 lx, lz, h, alpha, rc, images, rci, w, wi, tab, ih, out):
     """out[t] = Σ_s [S_l(x_t − x_s) + I_l]·F_s over the minimum images within ``rc``.
 
     With ``images``, a source within ``rci`` of a wall adds the screened image
@@ -182,7 +208,8 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
     ``wi`` near a wall.  The sources are first copied in cell order and by
     component, so that a cell's sources are contiguous in memory.  A source
     that *is* the target (``tsource[t] == s``) contributes the regular limit
-    (S_l − S)(0)·F_s = −(4α/√π) F_s instead of its singular Stokeslet.
+    (S_l − S)(0)·F_s = −(4α/√π) F_s instead of its singular Stokeslet.  S_l comes
+    from the table ``tab`` (spacing 1/``ih``, :func:`screened_dot_table`).
     """
     rc2 = rc * rc
     rci2 = rci * rci
@@ -256,7 +283,7 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
                             continue
                         if rxz + ry * ry >= rc2:
                             continue
-                        ux, uy, uz = screened_dot(rx, ry, rz, fx, fy, fz, alpha)
+                        ux, uy, uz = screened_dot_table(rx, ry, rz, fx, fy, fz, tab, ih)
                         ax += ux
                         ay += uy
                         az += uz

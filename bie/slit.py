@@ -76,6 +76,26 @@ def fft_size(n: float) -> int:
     return m
 
 
+def screened_table(alpha: float, cutoff: float, intervals: int = 4096):
+    """Cubic Hermite table of the screened Stokeslet's radial factors on [0, cutoff].
+
+    S_l(r)·f = (P(r)/r) f + (Q(r)/r³)(r·f) r with P = erfc(αr) − r g(r) and
+    Q = erfc(αr) + r g(r), g = (2α/√π) e^{−α²r²}; both are smooth with P(0) = Q(0) = 1,
+    P' = 2g(α²r² − 1), Q' = −2α²r² g.  Returns (table, 1/h): rows P, hP', Q, hQ' at
+    r = i h, h = cutoff/intervals (two rows past the cutoff for the last interval).
+    The Hermite error, h⁴/384·max|f⁗|, is ~1e-15 at the default 4096 intervals.
+    """
+    from scipy.special import erfc
+
+    h = cutoff / intervals
+    r = np.arange(intervals + 2) * h
+    g = 2.0 * alpha / math.sqrt(math.pi) * np.exp(-(alpha * r) ** 2)
+    e = erfc(alpha * r)
+    tab = np.column_stack([e - r * g, h * 2.0 * g * (alpha * alpha * r * r - 1.0),
+                           e + r * g, h * (-2.0 * alpha * alpha * r * r * g)])
+    return np.ascontiguousarray(tab), 1.0 / h
+
+
 def screening_width(tol: float, image: bool = False) -> float:
     """αr_c for a tolerance: √ln(1/tol) + 0.5 (the cutoff and the spreading window),
     + 1.5 for the screened wall images, whose doublet and dipole terms carry powers of
@@ -224,6 +244,7 @@ class PeriodicSlit(Green):
         self._cells = (nc(self.lx), nc(self.h), nc(self.lz))
         cell = min(self.lx / self._cells[0], self.h / self._cells[1], self.lz / self._cells[2])
         self._stencil = (2, max(2, math.ceil(reach / cell)))
+        self._table = screened_table(s.alpha, s.cutoff)
 
     def __repr__(self):
         s = self.settings
@@ -263,7 +284,8 @@ class PeriodicSlit(Green):
         ncx, ncy, ncz = self._cells
         KS.screened_sum(targets, ts, sources, forces, start, order, ncx, ncy, ncz,
                         self.lx, self.lz, self.h, self.settings.alpha, self.settings.cutoff,
-                        self.settings.images, self.settings.image_cutoff, *self._stencil, out)
+                        self.settings.images, self.settings.image_cutoff, *self._stencil,
+                        *self._table, out)
         return out
 
     def global_field(self, sources, forces, cells=None) -> np.ndarray:

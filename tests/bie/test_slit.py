@@ -106,6 +106,30 @@ def _without_images(g):
     return PeriodicSlit(g.lx, g.h, g.lz, settings=dataclasses.replace(g.settings, images=False))
 
 
+def test_screened_table_matches_the_kernel():
+    """The local sum's Hermite table of S_l agrees with the closed form to 1e-13 of the
+    Stokeslet (the velocity scale) over (0, r_c), and to 1e-9 of S_l itself; a table of
+    64 intervals is far off (the check can fail)."""
+    from bie.slit import screened_table
+
+    alpha, rc = 1.77, 2.0
+    rng = np.random.default_rng(3)
+    r = rng.normal(size=(500, 3))
+    r *= (rng.uniform(0.01, rc * (1 - 1e-12), 500) / np.linalg.norm(r, axis=1))[:, None]
+    f = rng.normal(size=(500, 3))
+    exact = np.array([KS.screened_dot(*a, *b, alpha) for a, b in zip(r, f)])
+    scale = np.abs(greens.stokeslet_dot_np(r, f)).max(axis=1)
+    for intervals, bound in ((4096, 1e-13), (64, None)):
+        tab, ih = screened_table(alpha, rc, intervals)
+        got = np.array([KS.screened_dot_table(*a, *b, tab, ih) for a, b in zip(r, f)])
+        err = np.abs(got - exact).max(axis=1)
+        if bound:
+            assert np.all(err <= bound * scale)
+            assert np.all(err <= 1e-9 * np.abs(exact).max(axis=1))
+        else:
+            assert np.any(err > 1e-9 * scale)
+
+
 def test_smooth_kernel_series_branch_is_continuous():
     """S_g on both sides of the small-r series switch (αr = 0.2) agrees to 1e-12."""
     alpha = 2.0
