@@ -18,7 +18,8 @@ cut off).
 
 * local part: the free-space flow of δ − g,
   S_l(r) = (δ/r + r r/r³) erfc(αr) − (2α/√π)(δ − r r/r²) e^{−α²r²},
-  summed over the minimum images within the cutoff r_c (cell lists);
+  summed over the minimum images within the cutoff r_c (cell lists; its radial
+  factors from a cubic Hermite table, :func:`screened_table`);
 * global part: the slit flow of the smooth density Σ_s F_s g(x − x_s) with
   the wall values u = −u_local on y = 0 and y = H, solved on a grid (Fourier
   in x and z, Chebyshev in y: :class:`bie.slit_stokes.SlitStokes`), the
