@@ -67,7 +67,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
-  minutes_per_strain: 1.5     # measured 0.4 (2 threads, alone) to 0.97 (1 thread, beside another run)
+  minutes_per_strain: 1.5     # measured 0.22 (2 threads, alone, 2026-12-15; 0.4 before) to 0.97 (1 thread, beside another run, before)
 figures:
   fig1: {render_offset: 0.5}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true, calibrated: true}    # the B series above
