@@ -455,12 +455,8 @@ def stokeslet_layer(targets, tnode, x, f, faces, qx, qf, cen, rad, area,
         tz = targets[t, 2]
         my = tnode[t]
         ax, ay, az = _stokeslet_sum(tx, ty, tz, qxt, qft, 0, ne * nq)
-        if my < 0 and (tx - bx) ** 2 + (ty - by) ** 2 + (tz - bz) ** 2 >= reach * reach:
-            out[t, 0] = ax
-            out[t, 1] = ay
-            out[t, 2] = az
-            continue
-        for e in range(ne):
+        search = my >= 0 or (tx - bx) ** 2 + (ty - by) ** 2 + (tz - bz) ** 2 < reach * reach
+        for e in range(ne if search else 0):
             i0 = faces[e, 0]
             i1 = faces[e, 1]
             i2 = faces[e, 2]
@@ -518,12 +514,8 @@ def blake_image_layer(wall, targets, x, f, faces, qx, qf, cen, rad, area,
         tz = targets[t, 2]
         iy = 2.0 * wall - ty
         ax, ay, az = _blake_image_sum(wall, tx, ty, tz, qxt, qft, 0, ne * nq)
-        if (tx - bx) ** 2 + (iy - by) ** 2 + (tz - bz) ** 2 >= reach * reach:
-            out[t, 0] += ax
-            out[t, 1] += ay
-            out[t, 2] += az
-            continue
-        for e in range(ne):
+        search = (tx - bx) ** 2 + (iy - by) ** 2 + (tz - bz) ** 2 < reach * reach
+        for e in range(ne if search else 0):
             d2i = (tx - cen[e, 0]) ** 2 + (iy - cen[e, 1]) ** 2 + (tz - cen[e, 2]) ** 2
             if d2i >= near2 * rad[e] * rad[e]:
                 continue

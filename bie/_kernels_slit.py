@@ -149,9 +149,9 @@ def screened_image_dot(rx, ry, rz, hh, fx, fy, fz, alpha):
 
 
 @jit_inline
-def _wrap(d, length):
-    """Minimum image of a periodic separation."""
-    return d - length * math.floor(d / length + 0.5)
+def _wrap(d, length, inv):
+    """Minimum image of a periodic separation (``inv`` = 1/length: no division per pair)."""
+    return d - length * math.floor(d * inv + 0.5)
 
 
 # ------------------------------------------------------------------- cell list
@@ -249,12 +249,9 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
                     iz = (cz + dz) % ncz
                     c = (ix * ncy + iy) * ncz + iz
                     for k in range(start[c], start[c + 1]):
-                        # minimum image (the separation times the inverse period: no division)
-                        rx = tx - xs[0, k]
-                        rx -= lx * math.floor(rx * ilx + 0.5)
+                        rx = _wrap(tx - xs[0, k], lx, ilx)
                         ry = ty - xs[1, k]
-                        rz = tz - xs[2, k]
-                        rz -= lz * math.floor(rz * ilz + 0.5)
+                        rz = _wrap(tz - xs[2, k], lz, ilz)
                         fx = fs[0, k]
                         fy = fs[1, k]
                         fz = fs[2, k]
