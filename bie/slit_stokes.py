@@ -280,6 +280,23 @@ def cheb_barycentric_matrix(y_nodes, y_targets) -> np.ndarray:
     return p
 
 
+_BLAS = []
+
+
+def _one_blas_thread():
+    """A context with one BLAS thread (``threadpoolctl``; its controller made once, 12 µs a
+    call).  The matrix products of a solve gain nothing from a second BLAS thread, and a
+    multithreaded OpenBLAS keeps its workers spinning for a while after each call, which
+    took the second core from the numba kernels that follow: measured, 24 capsules at
+    nsub 2 in the φ_v 0.12 box, one scene evaluation on 2 threads 258 → 205 ms, the
+    own-surface corrections 25 → 13 ms."""
+    if not _BLAS:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0].limit(limits=1, user_api="blas")
+
+
 def _rmatmul(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Real matrix a (m, n) times C-contiguous complex x (n, M): one real GEMM."""
     return (a @ x.view(np.float64)).view(np.complex128)
@@ -394,8 +411,8 @@ class SlitStokes:
     ny : int
         Chebyshev degree in y (≥ 8); ny + 1 points.
     workers : int, optional
-        Threads for ``scipy.fft``.  The matrix products use the BLAS library's
-        own thread setting (e.g. ``threadpoolctl.threadpool_limits``).
+        Threads for ``scipy.fft``.  The matrix products run on one BLAS thread
+        (:func:`_one_blas_thread`).
 
     Attributes
     ----------
@@ -622,8 +639,9 @@ class SlitStokes:
             Wrong shape, non-finite or complex input, or unequal mean
             wall-normal wall velocities.
         """
-        uh, ph = self._spectral(f, u_bot, u_top, return_pressure)
-        u = self._to_real(uh, refine)
+        with _one_blas_thread():
+            uh, ph = self._spectral(f, u_bot, u_top, return_pressure)
+            u = self._to_real(uh, refine)
         if not return_pressure:
             return u
         return u, self._to_real(ph[:, None, :])[0]

@@ -352,3 +352,23 @@ def test_bad_input():
             SlitStokes(*args)
     with pytest.raises(ValueError, match="workers"):
         SlitStokes(LX, LZ, H, 8, 8, 16, workers=0)
+
+
+def test_solve_runs_its_matrix_products_on_one_blas_thread(monkeypatch):
+    """A multithreaded OpenBLAS keeps spinning after each product and took the second core
+    from the numba kernels that follow (a scene evaluation 258 → 205 ms when limited)."""
+    from threadpoolctl import threadpool_info
+
+    g = SlitStokes(3.0, 4.0, 2.0, 8, 10, 16)
+    seen = []
+    spectral = g._spectral
+
+    def spy(*args, **kwargs):
+        seen.extend(p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas")
+        return spectral(*args, **kwargs)
+
+    monkeypatch.setattr(g, "_spectral", spy)
+    g.solve(np.random.default_rng(0).normal(size=g.shape))
+    if not seen:
+        pytest.skip("no BLAS library reported by threadpoolctl")
+    assert set(seen) == {1}
