@@ -661,3 +661,87 @@ def dihedral_bending_forces(x, hinges, theta0, kb, forces):
         forces[ib, 1] += g * (cb_ * w1 * n1y + db_ * w2 * n2y)
         forces[ib, 2] += g * (cb_ * w1 * n1z + db_ * w2 * n2z)
     return energy
+
+
+# ------------------------------------------------------------------------ mesh
+@jit
+def surface_measures(x, faces, vgrad, nodal_area, normal, moment):
+    """One pass over the faces of a closed surface (references: ``bie.mesh``).
+
+    Per face (a, b, c): area vector A_f = ½ (b − a) × (c − a), V_f = a · (b × c)/6
+    (the tetrahedron with the origin).  Fills ∂V/∂x (``vgrad``: (b × c)/6 to a, cyclic),
+    the barycentric nodal areas (|A_f|/3 to each vertex), the unit area-weighted node
+    normals and the first moment Σ_f V_f (a + b + c)/4 (``moment``, (3,)).  Returns
+    (volume, area, min quality 4√3|A_f|/Σ l², min_f A_f · (n_a + n_b + n_c)): the last is
+    ≤ 0 for a folded (inverted) element.
+    """
+    n = x.shape[0]
+    for i in range(n):
+        nodal_area[i] = 0.0
+        for d in range(3):
+            vgrad[i, d] = 0.0
+            normal[i, d] = 0.0
+    for d in range(3):
+        moment[d] = 0.0
+    vol = 0.0
+    area = 0.0
+    qmin = np.inf
+    c6 = 1.0 / 6.0
+    q0 = 4.0 * math.sqrt(3.0)
+    for e in range(faces.shape[0]):
+        i0 = faces[e, 0]
+        i1 = faces[e, 1]
+        i2 = faces[e, 2]
+        ax, ay, az = x[i0, 0], x[i0, 1], x[i0, 2]
+        bx, by, bz = x[i1, 0], x[i1, 1], x[i1, 2]
+        cx, cy, cz = x[i2, 0], x[i2, 1], x[i2, 2]
+        ux, uy, uz = bx - ax, by - ay, bz - az
+        wx, wy, wz = cx - ax, cy - ay, cz - az
+        nx = 0.5 * (uy * wz - uz * wy)
+        ny = 0.5 * (uz * wx - ux * wz)
+        nz = 0.5 * (ux * wy - uy * wx)
+        ar = math.sqrt(nx * nx + ny * ny + nz * nz)
+        area += ar
+        l2 = (ux * ux + uy * uy + uz * uz + wx * wx + wy * wy + wz * wz
+              + (cx - bx) ** 2 + (cy - by) ** 2 + (cz - bz) ** 2)
+        qmin = min(qmin, q0 * ar / l2)
+        # b × c, c × a, a × b
+        p0x, p0y, p0z = by * cz - bz * cy, bz * cx - bx * cz, bx * cy - by * cx
+        p1x, p1y, p1z = cy * az - cz * ay, cz * ax - cx * az, cx * ay - cy * ax
+        p2x, p2y, p2z = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        vt = (ax * p0x + ay * p0y + az * p0z) * c6
+        vol += vt
+        moment[0] += vt * (ax + bx + cx) * 0.25
+        moment[1] += vt * (ay + by + cy) * 0.25
+        moment[2] += vt * (az + bz + cz) * 0.25
+        vgrad[i0, 0] += p0x * c6
+        vgrad[i0, 1] += p0y * c6
+        vgrad[i0, 2] += p0z * c6
+        vgrad[i1, 0] += p1x * c6
+        vgrad[i1, 1] += p1y * c6
+        vgrad[i1, 2] += p1z * c6
+        vgrad[i2, 0] += p2x * c6
+        vgrad[i2, 1] += p2y * c6
+        vgrad[i2, 2] += p2z * c6
+        for i in (i0, i1, i2):
+            nodal_area[i] += ar / 3.0
+            normal[i, 0] += nx
+            normal[i, 1] += ny
+            normal[i, 2] += nz
+    for i in range(n):
+        r = math.sqrt(normal[i, 0] ** 2 + normal[i, 1] ** 2 + normal[i, 2] ** 2)
+        for d in range(3):
+            normal[i, d] /= r
+    fold = np.inf
+    for e in range(faces.shape[0]):
+        i0 = faces[e, 0]
+        i1 = faces[e, 1]
+        i2 = faces[e, 2]
+        ux, uy, uz = x[i1, 0] - x[i0, 0], x[i1, 1] - x[i0, 1], x[i1, 2] - x[i0, 2]
+        wx, wy, wz = x[i2, 0] - x[i0, 0], x[i2, 1] - x[i0, 1], x[i2, 2] - x[i0, 2]
+        s = 0.0
+        for d, nd in ((0, 0.5 * (uy * wz - uz * wy)), (1, 0.5 * (uz * wx - ux * wz)),
+                      (2, 0.5 * (ux * wy - uy * wx))):
+            s += nd * (normal[i0, d] + normal[i1, d] + normal[i2, d])
+        fold = min(fold, s)
+    return vol, area, qmin, fold

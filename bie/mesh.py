@@ -145,6 +145,38 @@ def centroid(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return (vt[:, None] * (a + b + c) / 4.0).sum(axis=0) / vt.sum()
 
 
+@dataclasses.dataclass(frozen=True)
+class SurfaceMeasures:
+    """What the time stepping needs of a surface at every evaluation, from one pass
+    (:func:`measures`): volume, area, volume centroid, ∂V/∂x, nodal areas, unit node
+    normals, the smallest element quality and the fold indicator (min over elements of
+    the area vector dotted with the sum of its vertices' normals; ≤ 0: folded)."""
+
+    volume: float
+    area: float
+    centroid: np.ndarray
+    volume_gradient: np.ndarray
+    node_areas: np.ndarray
+    node_normals: np.ndarray
+    min_quality: float
+    min_fold: float
+
+
+def measures(x: np.ndarray, faces: np.ndarray) -> SurfaceMeasures:
+    """:class:`SurfaceMeasures` of the surface (x, faces), by the numba kernel
+    ``_kernels.surface_measures``; :func:`volume`, :func:`area`, :func:`centroid`,
+    :func:`volume_gradient`, :func:`node_areas`, :func:`node_normals` and
+    :func:`element_quality` are its NumPy references.  (Those cost ~0.7 ms a capsule
+    in NumPy call overhead, ~15 ms of every suspension evaluation of 24 capsules.)"""
+    from . import _kernels as K
+
+    x = np.ascontiguousarray(x, dtype=float)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    g, na, nn, m = np.empty_like(x), np.empty(x.shape[0]), np.empty_like(x), np.empty(3)
+    v, a, q, fold = K.surface_measures(x, faces, g, na, nn, m)
+    return SurfaceMeasures(float(v), float(a), m / v, g, na, nn, float(q), float(fold))
+
+
 def second_moment(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Central volume second moment ∫_V (x − c)(x − c)ᵀ dV, shape (3, 3)."""
     xc = x - centroid(x, faces)

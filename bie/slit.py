@@ -396,9 +396,9 @@ class PeriodicSlit(Green):
 
     @staticmethod
     def _sphere(x, faces):
-        from .mesh import centroid
+        from .mesh import measures
 
-        c = centroid(x, faces)
+        c = measures(x, faces).centroid
         return c, float(np.linalg.norm(x - c, axis=1).max())
 
     def near_pairs(self, surfaces, far_gap: float):

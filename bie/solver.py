@@ -193,9 +193,10 @@ class Solver:
         xs = self.positions(state)
         us = self.scene.velocities(xs)
         for i, (c, x, u) in enumerate(zip(self.capsules, xs, us)):
-            g = M.volume_gradient(x, c.faces)
+            m = M.measures(x, c.faces)
+            g = m.volume_gradient
             rate = float(np.einsum("ij,ij->", u, g))
-            drift = (c.volume0 - M.volume(x, c.faces)) / dt
+            drift = (c.volume0 - m.volume) / dt
             u += ((drift - rate) / float(np.einsum("ij,ij->", g, g))) * g
             if removed is not None:
                 removed[i] += abs(rate) * dt / c.volume0
@@ -280,25 +281,24 @@ class Solver:
             self._fail("non-finite node positions (NaN/inf)", dt)
         ck = self.checks
         for i, (c, x) in enumerate(zip(self.capsules, self.positions(new))):
-            v = M.volume(x, c.faces)
+            m = M.measures(x, c.faces)
+            v = m.volume
             if abs(v / c.volume0 - 1.0) > ck.volume_tol:
                 self._fail(f"capsule {i} volume error {v / c.volume0 - 1:.2e} exceeds "
                            f"{ck.volume_tol:g}", dt, i)
-            a = M.area(x, c.faces)
+            a = m.area
             if abs(a / self._area[i] - 1.0) > ck.area_jump:
                 self._fail(f"capsule {i} area jumped by {a / self._area[i] - 1:+.2%} in one step",
                            dt, i)
             if a / c.area0 > ck.area_max:
                 self._fail(f"capsule {i} area grew to {a / c.area0:.2f} × rest area", dt, i)
             self._area[i] = a
-            av = M.area_vectors(x, c.faces)
-            nn = M.node_normals(x, c.faces)
-            nbar = nn[c.faces].sum(axis=1)
-            if np.any(np.einsum("ij,ij->i", av, nbar) <= 0.0):
+            # an element whose area vector opposes its vertices' mean normal is folded
+            if m.min_fold <= 0.0:
                 self._fail(f"capsule {i} has inverted (folded) elements (a time-step instability, "
                        f"or membrane buckling under compression at high Ca that the mesh "
                        f"cannot resolve)", dt, i)
-            q = M.element_quality(x, c.faces).min()
+            q = m.min_quality
             if q < ck.min_quality:
                 self._fail(f"capsule {i} element quality fell to {q:.3f} "
                            f"(< {ck.min_quality:g})", dt, i)

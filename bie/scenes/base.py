@@ -25,7 +25,7 @@ import numpy as np
 
 from ..capsule import Capsule
 from ..greens import Green, free_space
-from ..mesh import node_areas
+from ..mesh import measures
 from ..quadrature import QuadratureOptions, SingleLayer
 
 #: default gap (in a) beyond which partners interact through point forces
@@ -64,7 +64,7 @@ class Scene:
         fn, _ = capsule.membrane.forces(x)
         if extra is not None:
             fn = fn + extra
-        return fn, fn / node_areas(x, capsule.faces)[:, None]
+        return fn, fn / measures(x, capsule.faces).node_areas[:, None]
 
     def _repulsion(self, xs, capsules):
         """The repulsion's nodal forces on each of ``xs`` (None each without one)."""

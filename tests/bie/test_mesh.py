@@ -87,3 +87,35 @@ def test_pvd_series(tmp_path):
     assert text.count("<DataSet") == 2 and 'timestep="0.5"' in text
     back = mesh.read_mesh(tmp_path / "run" / "00001.vtu")
     assert np.allclose(back.x, 1.5 * m.x)
+
+
+@pytest.mark.parametrize("nsub", [1, 3])
+def test_measures_kernel_matches_the_numpy_references(nsub):
+    m0 = mesh.icosphere(nsub)
+    rng = np.random.default_rng(nsub)
+    x = m0.x * [1.3, 0.8, 1.0] + [0.3, 4.0, -2.0] + rng.normal(scale=0.02, size=m0.x.shape)
+    f = m0.faces
+    m = mesh.measures(x, f)
+    assert m.volume == pytest.approx(mesh.volume(x, f), rel=1e-13)
+    assert m.area == pytest.approx(mesh.area(x, f), rel=1e-13)
+    np.testing.assert_allclose(m.centroid, mesh.centroid(x, f), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(m.volume_gradient, mesh.volume_gradient(x, f), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(m.node_areas, mesh.node_areas(x, f), rtol=1e-13)
+    np.testing.assert_allclose(m.node_normals, mesh.node_normals(x, f), rtol=0, atol=1e-14)
+    assert m.min_quality == pytest.approx(mesh.element_quality(x, f).min(), rel=1e-13)
+    av, nn = mesh.area_vectors(x, f), mesh.node_normals(x, f)
+    assert m.min_fold == pytest.approx(np.einsum("ij,ij->i", av, nn[f].sum(axis=1)).min(),
+                                       rel=1e-12)
+    assert m.min_fold > 0
+
+
+def test_measures_see_a_folded_element():
+    m0 = mesh.icosphere(2)
+    f = m0.faces
+    x = m0.x.copy()
+    a, b = f[0, 0], f[0, 1]
+    x[[a, b]] = x[[b, a]]          # two neighbours swapped: the elements between them fold
+    av, nn = mesh.area_vectors(x, f), mesh.node_normals(x, f)
+    ref = np.einsum("ij,ij->i", av, nn[f].sum(axis=1)).min()
+    assert ref <= 0
+    assert mesh.measures(x, f).min_fold == pytest.approx(ref, rel=1e-12)
