@@ -70,7 +70,7 @@ def accuracy():
     ref = PeriodicSlit(L, H, L, tol=1e-9).point_forces(x, x, f, target_sources=me)
     scale = np.abs(ref).max()
     rows = []
-    for tol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+    for tol in (1e-3, 5e-4, 2e-4, 1e-4, 1e-5, 1e-6, 1e-7):
         base = SlitSettings.for_tolerance(L, H, L, tol)
         for alpha in sorted({base.alpha, 0.8 * base.alpha, 1.25 * base.alpha}):
             s = SlitSettings.for_tolerance(L, H, L, tol, alpha=alpha)

@@ -1,7 +1,7 @@
 """Speed of the suspension run (issue 13): strain units per hour, where the time goes, memory.
 
     python benchmarks/suspension_speed.py [--n 24] [--nsub 1 2] [--dt-factor 0.5 1.0]
-        [--strain 1.0] [--threads 2] [--out results/benchmarks/suspension_speed.csv]
+        [--strain 1.0] [--threads 2] [--slit-tol 1e-4] [--out results/benchmarks/suspension_speed.csv]
 
 For each (nsub, dt factor) a φ_v = 0.12, X_f = 0.5 suspension (Ca 0.2/0.5, 2a/H = 0.197,
 seed 1) runs ``--strain`` strain units after a short warm-up run (JIT compilation and the
@@ -34,13 +34,15 @@ from bie.scenes.suspension import run_suspension
 from margio.files import source_commit
 
 
-def one(n, nsub, f, strain, tmp):
+def one(n, nsub, f, strain, tmp, slit_tol=1e-4):
     run_suspension((0.2, 0.5), 0.5, 0.12, n, 0.02, Path(tmp) / f"warm{nsub}_{f}", nsub=nsub,
-                   dt_factor=f)
+                   dt_factor=f, slit_tol=slit_tol)
     t = time.perf_counter()
     s = run_suspension((0.2, 0.5), 0.5, 0.12, n, strain, Path(tmp) / f"run{nsub}_{f}", nsub=nsub,
-                       dt_factor=f, record=0.5, checkpoint_every=strain)
-    return _row(s, time.perf_counter() - t, s["strain"], s["steps"], "uniform start")
+                       dt_factor=f, record=0.5, checkpoint_every=strain, slit_tol=slit_tol)
+    row = _row(s, time.perf_counter() - t, s["strain"], s["steps"], "uniform start")
+    row["slit_tol"] = slit_tol
+    return row
 
 
 def resumed(run, f, strain, tmp):
@@ -70,6 +72,8 @@ def main():
     p.add_argument("--dt-factor", type=float, nargs="+", default=[0.5, 1.0])
     p.add_argument("--strain", type=float, default=1.0)
     p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--slit-tol", type=float, default=1e-4,
+                   help="GGEM tolerance of a uniform start (a resumed run keeps its own)")
     p.add_argument("--from", dest="run", type=Path, default=None,
                    help="resume a copy of this run folder instead of a uniform start")
     p.add_argument("--out", type=Path, default=Path("results/benchmarks/suspension_speed.csv"))
@@ -83,7 +87,8 @@ def main():
                  else [(nsub, f) for nsub in a.nsub for f in a.dt_factor])
         for nsub, f in cases:
             with tempfile.TemporaryDirectory(dir=tmp) as sub:
-                r = resumed(a.run, f, a.strain, sub) if a.run else one(a.n, nsub, f, a.strain, sub)
+                r = resumed(a.run, f, a.strain, sub) if a.run else one(a.n, nsub, f, a.strain, sub,
+                                                                      a.slit_tol)
                 r["commit"] = commit
                 rows.append(r)
                 print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()},

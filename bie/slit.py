@@ -106,6 +106,12 @@ def screening_width(tol: float, image: bool = False) -> float:
     return math.sqrt(math.log(1.0 / tol)) + (1.5 if image else 0.5)
 
 
+#: sources within the local cutoff that :meth:`SlitSettings.for_tolerance` aims at when it
+#: knows the source density: the count at the measured optimum, r_c = 2a for 24 capsules of
+#: nsub 2 at φ_v 0.12 (4.64 nodes per a³ × 4π/3 × 2³)
+NEIGHBOURS = 155.0
+
+
 @dataclasses.dataclass(frozen=True)
 class SlitSettings:
     """Numerical settings of the GGEM slit kernel (see the module docstring)."""
@@ -124,8 +130,20 @@ class SlitSettings:
 
     @classmethod
     def for_tolerance(cls, lx: float, h: float, lz: float, tol: float = 1e-4,
-                      alpha: float | None = None, order: int | None = None) -> "SlitSettings":
+                      alpha: float | None = None, order: int | None = None,
+                      density: float | None = None) -> "SlitSettings":
         """Settings aimed at relative error ``tol`` for the box lx × h × lz.
+
+        α (unless given): the local cutoff r_c = β/α at a quarter of the smaller period,
+        at least 1.2a and, without ``density``, at most 2a.  With ``density`` (point
+        forces per unit volume, e.g. the capsules' nodes over the box volume), r_c is
+        instead the radius holding :data:`NEIGHBOURS` sources, (K / (4π/3 · density))^{1/3}:
+        the local sum costs ∝ density·r_c³ per target and the grid ∝ 1/r_c³ per volume,
+        so the cost is least at a fixed neighbour count.  Measured (24 capsules, nsub 2,
+        tol 1e-4, after JIT): at φ_v 0.12 (2a/H 0.197) the optimum lies at r_c ≈ 2 (203 ms;
+        1.6: 197 ms, 2.5: 227 ms), 155 nodes within r_c; at φ_v 0.04 the rule's r_c 2.9
+        takes 229 ms against 316 ms at 2 and 314 ms at 3.5; one capsule in a 2H box, r_c
+        5.1 (the quarter period): 23 ms against 173 ms at 2, the error unchanged (~2e-6).
 
         The density is spread and the Stokes problem solved on an x–z grid just
         above the Nyquist spacing of the density (1.1×); the velocity is then
@@ -141,9 +159,13 @@ class SlitSettings:
         if not (0 < tol < 0.1):
             raise ValueError(f"slit tolerance must be in (0, 0.1), got {tol!r}")
         beta = screening_width(tol)
+        if density is not None and not (np.isfinite(density) and density > 0):
+            raise ValueError(f"slit source density must be > 0, got {density!r}")
         if alpha is None:
             # the local cutoff at about a quarter of the smaller period, not below 1.2a
-            alpha = beta / max(1.2, min(0.25 * min(lx, lz), 2.0))
+            reach = (2.0 if density is None
+                     else (NEIGHBOURS / (4.0 * math.pi / 3.0 * density)) ** (1.0 / 3.0))
+            alpha = beta / max(1.2, min(0.25 * min(lx, lz), reach))
             # and the images' reach within half the period in a small box
             alpha = max(alpha, screening_width(tol, image=True) / (0.45 * min(lx, lz)))
         km = _kmax(alpha, tol)
@@ -192,13 +214,15 @@ class PeriodicSlit(Green):
     workers : threads of the FFTs
     wall_gap : a surface nearer a wall than this gets that wall's image by the
         one-wall quadrature (:meth:`induced`); default: every surface, both walls
+    density : point forces per unit volume the scene will have (its capsules' nodes over
+        the box volume); chooses α for speed (:meth:`SlitSettings.for_tolerance`)
     """
 
     name = "slit"
 
     def __init__(self, lx: float, h: float, lz: float, tol: float | None = None,
                  settings: SlitSettings | None = None, workers: int = 1,
-                 wall_gap: float = np.inf):
+                 wall_gap: float = np.inf, density: float | None = None):
         for name, v in (("lx", lx), ("h", h), ("lz", lz)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"slit {name} must be > 0, got {v!r}")
@@ -209,7 +233,7 @@ class PeriodicSlit(Green):
         if settings is not None and tol is not None:
             settings.check_tolerance(lx, h, lz, tol)
         tol = 1e-4 if tol is None else tol
-        s = settings or SlitSettings.for_tolerance(lx, h, lz, tol)
+        s = settings or SlitSettings.for_tolerance(lx, h, lz, tol, density=density)
         if s.images and s.image_cutoff < s.cutoff:
             s = dataclasses.replace(s, image_cutoff=s.cutoff)
         if s.images and s.image_support < s.support:

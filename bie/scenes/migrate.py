@@ -35,7 +35,7 @@ from ..capsule import Capsule
 from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..greens import blake
-from ..slit import PeriodicSlit, SlitSettings, screening_width
+from ..slit import PeriodicSlit
 from ..mesh import element_quality, icosphere_level
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
@@ -56,8 +56,9 @@ def _windows(hist, t_now, window):
     return last.mean(), prev.mean()
 
 
-def _geometry(geometry, y0, confinement, box, slit_tol):
-    """(Green's function, start centre, upper wall height) of the migrate scene."""
+def _geometry(geometry, y0, confinement, box, slit_tol, nodes):
+    """(Green's function, start centre, upper wall height) of the migrate scene
+    (``nodes``: the capsule's, which set the slit's α through their density)."""
     if geometry == "wall":
         return blake(0.0), (0.0, y0, 0.0), np.inf
     if geometry != "slit":
@@ -71,10 +72,9 @@ def _geometry(geometry, y0, confinement, box, slit_tol):
     box = 2.0 * height if box is None else float(box)
     if not box > 2.0 + 2 * START_MARGIN:
         raise ValueError(f"slit box {box:g} is smaller than the capsule: need > {2 + 2 * START_MARGIN:g}")
-    # a cutoff of ~3a: one capsule has few sources, so a small α (a coarse grid) is cheap
-    alpha = screening_width(slit_tol) / min(3.0, 0.45 * box)
-    green = PeriodicSlit(box, height, box,
-                         settings=SlitSettings.for_tolerance(box, height, box, slit_tol, alpha))
+    # one capsule has few sources: a long cutoff and a coarse grid are cheapest (measured,
+    # nsub 2 in the 2H box: cutoff 5.1 (a quarter period) 23 ms an evaluation, 3a 88 ms)
+    green = PeriodicSlit(box, height, box, tol=slit_tol, density=nodes / (box * box * height))
     return green, (box / 2, y0, box / 2), height
 
 
@@ -102,7 +102,8 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
                          f"y0 > {1.0 + START_MARGIN:g}")
     if window <= 0 or transient < 0 or max_strain < transient + 2 * window:
         raise ValueError("need window > 0, transient ≥ 0 and max_strain ≥ transient + 2·window")
-    green, center, height = _geometry(geometry, y0, confinement, box, slit_tol)
+    green, center, height = _geometry(geometry, y0, confinement, box, slit_tol,
+                                      10 * 4 ** nsub + 2)
     t_start = time.perf_counter()
     cap = (Capsule.from_shape(shape, ca, center, bending, nsub) if shape is not None
            else Capsule.sphere(nsub, ca, center, bending))

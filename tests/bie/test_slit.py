@@ -469,3 +469,40 @@ def test_gather_grid_size_is_even_and_fft_friendly():
     assert fft_size(72.7) == 80
     g = PeriodicSlit(9.08, 10.15, 9.08, tol=1e-4)
     assert g._fine_shape == (80, 80) and (g.settings.nx, g.settings.nz) == (40, 40)
+
+
+def test_density_sets_the_cutoff_at_a_fixed_neighbour_count():
+    from bie.slit import NEIGHBOURS, screening_width
+
+    beta = screening_width(1e-4)
+    L, hh = 30.0, 10.0
+    for rho, expect in ((1.0, (NEIGHBOURS / (4 * np.pi / 3)) ** (1 / 3)),  # within the bounds
+                        (1e-3, 0.25 * L),                                # capped: quarter period
+                        (1e3, 1.2)):                                     # floored at 1.2a
+        s = SlitSettings.for_tolerance(L, hh, L, 1e-4, density=rho)
+        assert s.cutoff == pytest.approx(expect, rel=1e-12)
+        assert s.alpha == pytest.approx(beta / expect, rel=1e-12)
+    # without a density: the old rule (cutoff 2a at most)
+    assert SlitSettings.for_tolerance(L, hh, L, 1e-4).cutoff == pytest.approx(2.0)
+    for bad in (0.0, -1.0, np.nan):
+        with pytest.raises(ValueError, match="density"):
+            SlitSettings.for_tolerance(L, hh, L, 1e-4, density=bad)
+
+
+def test_one_capsule_with_the_density_cutoff_keeps_the_tolerance():
+    """One nsub-1 capsule near a wall: the density rule picks a long cutoff (a quarter
+    period) and a coarse grid; the velocities stay within the tolerance of a tight solve."""
+    from bie.capsule import Capsule
+    from bie.flows import SimpleShear
+    from bie.scenes.base import Scene
+
+    L, hh = 12.0, 2 / 0.197
+    cap = Capsule.sphere(1, 0.2, (L / 2, 1.3, L / 2))
+    c = cap.x.mean(axis=0)
+    x = [c + (cap.x - c) * [1.1, 0.9, 1.0]]       # deformed: membrane forces ≠ 0
+    g = PeriodicSlit(L, hh, L, tol=1e-4, density=cap.x.shape[0] / (L * L * hh))
+    assert g.settings.cutoff == pytest.approx(0.25 * L)
+    u = Scene([cap], SimpleShear(), g).velocities(x)[0]
+    ref = Scene([cap], SimpleShear(), PeriodicSlit(L, hh, L, tol=1e-8)).velocities(x)[0]
+    scale = np.abs(ref - SimpleShear().velocity(x[0])).max()
+    assert np.abs(u - ref).max() <= 1e-4 * scale
