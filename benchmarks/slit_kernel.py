@@ -9,7 +9,8 @@ the nodes (each node's own term its regular part) for several tolerances and α,
 settings of tol 1e-9; max error over max velocity, time per evaluation (after JIT), grid and
 cutoff; then the default's Chebyshev degree in y scaled by 1.25, 0.9 and 0.8 (``ny_factor``).  ``speed``: one velocity evaluation of the scene (membrane forces, GGEM sum, near
 corrections) for N = 24, 48, 96 capsules at fixed φ_v, and one capsule in the slit against
-the same capsule in free space; the share of the GGEM parts (local, spreading, grid solve,
+the same capsule in free space (α from the density of its nodes, as the migrate scene
+chooses it, and the default the suspension keeps); the share of the GGEM parts (local, spreading, grid solve,
 gather) and of the near corrections.
 """
 from __future__ import annotations
@@ -131,7 +132,7 @@ def speed():
         caps = [Capsule.sphere(2, 0.2, tuple(c)) for c in centres(n, L)]
         xs = [c.x + 0.02 * np.random.default_rng(i).normal(size=c.x.shape)
               for i, c in enumerate(caps)]
-        g = PeriodicSlit(L, H, L, tol=1e-4)
+        g = PeriodicSlit(L, H, L, tol=1e-4)         # α as the suspension scene chooses it
         sc = Scene(caps, SimpleShear(), g)
         _, dt = timed(lambda: sc.velocities(xs), repeat=2)
         x = np.concatenate(xs)
@@ -145,7 +146,10 @@ def speed():
     L = 2 * H
     cap = Capsule.sphere(2, 0.2, (L / 2, H / 2, L / 2))
     x = [cap.x + 0.02 * np.random.default_rng(0).normal(size=cap.x.shape)]
-    for name, green in (("one capsule, slit box 2H", PeriodicSlit(L, H, L, tol=1e-4)),
+    for name, green in (("one capsule, slit box 2H, alpha from its density (migrate's)",
+                         PeriodicSlit(L, H, L, tol=1e-4, density=cap.x.shape[0] / (L * L * H))),
+                        ("one capsule, slit box 2H, the dense default alpha",
+                         PeriodicSlit(L, H, L, tol=1e-4)),
                         ("one capsule, free space", free_space())):
         sc = Scene([cap], SimpleShear(), green)
         _, dt = timed(lambda sc=sc: sc.velocities(x), repeat=5)

@@ -136,15 +136,16 @@ class SlitSettings:
 
         α (unless given): the local cutoff r_c = β/α at a quarter of the smaller period,
         at least 1.2a and, without ``density``, at most 2a.  With ``density`` (point
-        forces per unit volume, e.g. the capsules' nodes over the box volume), r_c is
-        instead the radius holding :data:`NEIGHBOURS` sources, (K / (4π/3 · density))^{1/3}:
-        the local sum costs ∝ density·r_c³ per target and the grid ∝ 1/r_c³ per volume,
-        so the cost is least at a fixed neighbour count.  Measured (24 capsules, nsub 2,
-        tol 1e-4, after JIT): at φ_v 0.12 (2a/H 0.197) the optimum lies at r_c ≈ 2 (203 ms;
-        1.6: 197 ms, 2.5: 227 ms), 155 nodes within r_c; at φ_v 0.04 the rule's r_c 2.9
-        takes 229 ms against 316 ms at 2 and 314 ms at 3.5; one capsule in a 2H box, r_c
-        5.1 (the quarter period): 23 ms against 173 ms at 2, the error unchanged (~2e-6).
-
+        forces per unit volume, e.g. a capsule's nodes over the box volume), r_c is
+        instead the radius holding :data:`NEIGHBOURS` sources on average,
+        (K / (4π/3 · density))^{1/3}: the local sum costs ∝ density·r_c³ per target and
+        the grid ∝ 1/r_c³ per volume.  That is what a sparse scene wants: one nsub-2
+        capsule in a 2H box, r_c 5.1 (the quarter period), 20–23 ms an evaluation against
+        173 ms at 2a, the error unchanged (~2e-6).  A suspension keeps the default: its
+        capsules cluster and crowd the walls, whose images reach (β + 1.5)/α, so the mean
+        density misjudges the local work (measured, the developed φ_v 0.04 state of 24
+        capsules: r_c 2.9 283 ms, 2a 284 ms an evaluation, though 229 against 316 ms at
+        a uniform start).
         The density is spread and the Stokes problem solved on an x–z grid just
         above the Nyquist spacing of the density (1.1×); the velocity is then
         refined spectrally (``upsample``: to 2× Nyquist, 3× for tol < 1e-5, rounded

@@ -147,12 +147,10 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
     caps = [Capsule.sphere(nsub, cas[s], tuple(c), bending) for s, c in zip(species, centres)]
     import numba
 
-    # the FFTs of the grid solve and the gather on as many threads as the kernels; α from
-    # the density of the nodes (at φ_v 0.04 a cutoff of 2.85a instead of 2a: −28 % a step)
-    nodes = sum(c.x.shape[0] for c in caps)
+    # the FFTs of the grid solve and the gather on as many threads as the kernels; α by the
+    # default rule (from the mean density it would gain nothing: SlitSettings.for_tolerance)
     green = PeriodicSlit(box.length, box.height, box.length, tol=slit_tol,
-                         workers=numba.get_num_threads(),
-                         density=nodes / (box.length * box.height * box.length))
+                         workers=numba.get_num_threads())
     rep = None
     if repulsion is not None:
         from ..repulsion import Repulsion
