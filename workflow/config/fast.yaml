@@ -15,8 +15,8 @@ bie:                          # solver settings shared by all scenes
   bending: 0                  # reduced bending modulus E_b = κ_B/(G a²) (bie.bending)
 shape:
   strain: 10
-migrate:                      # single-wall runs, capsule held at centre height y0 (units of a)
-  geometry: superposed           # one-wall runs, two walls superposed: 5-10x cheaper than slit runs
+migrate:                      # one capsule held at centre height y0 (units of a)
+  geometry: slit                 # runs in the periodic slit (GGEM): v_m +4 to +16 % over the two-wall superposition; 10-27 s a run (nsub 2, 1 thread)
   heights: [1.25, 1.5, 2, 2.5, 3, 4, 5]   # 1.25: the fit must not extrapolate far towards the wall
   tol: 0.01                   # stop when two windows of v_m agree to 1 %
   window: 2
