@@ -15,7 +15,7 @@ bie:                          # solver settings shared by all scenes
   bending: 1.0e-4             # E_b = κ_B/(G a²): keeps low-Ca shapes steady at nsub 3; moves D, v_m, Δ at Ca 0.2/0.5 by ≤ 0.35 % (README "Bending rigidity")
 shape:
   strain: 20
-migrate:                      # single-wall runs, capsule held at centre height y0 (units of a)
+migrate:                      # one capsule held at centre height y0 (units of a)
   geometry: slit           # runs in the periodic slit (GGEM): both walls and their interaction
   heights: [1.25, 1.5, 1.75, 2, 2.5, 3, 3.5, 4, 5]
   tol: 0.005
