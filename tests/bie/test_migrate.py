@@ -95,6 +95,19 @@ def test_slit_migration_is_odd_about_the_midplane():
     assert abs(mid["vm"]) <= 2e-3 * lo["vm"]
 
 
+def test_slit_migrate_takes_alpha_from_its_capsule():
+    """One capsule in the 2H box: the cutoff of its node density (capped at a quarter
+    period), a coarse grid, where the box rule would take 2a and an 88-point grid."""
+    from bie.scenes.migrate import _geometry
+    from bie.slit import SlitSettings
+
+    h = 2 / 0.197
+    green, centre, height = _geometry("slit", 2.0, 0.197, None, 1e-4, 162)
+    assert green.settings.cutoff == pytest.approx(0.25 * 2 * h)
+    box_rule = SlitSettings.for_tolerance(2 * h, h, 2 * h, 1e-4)
+    assert green.settings.nx < box_rule.nx / 2 and green.settings.ny < box_rule.ny / 2
+
+
 def test_slit_start_overlapping_upper_wall_is_error():
     from bie.scenes.migrate import run_migrate
 
