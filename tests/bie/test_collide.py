@@ -110,7 +110,8 @@ def test_close_pair_displacement_falls_with_stiffness():
     "open (issue 10 item 3): a Ca = 0.005 pair at δ = 1 should approach the rigid-sphere "
     "limit Δ → 0, but Δ = 0.102 at nsub 2 (dt and near-field quadrature converged to 0.2 %) "
     "and 0.135 at nsub 3 (E_b = 1e-4; 0.139 with E_b = 0): it rises with the mesh while the "
-    "film thickens (min node gap 0.065 -> 0.093), so nsub 2-3 do not resolve the near-contact "
+    "film thickens (min node gap 0.065 -> 0.093), more so the smaller Ca (nsub 2 -> 3: "
+    "+11, +16, +33 % at Ca 0.02, 0.01, 0.005), so nsub 2-3 do not resolve the near-contact "
     "film; not yet known whether the converged Δ is soft lubrication (the membrane flattens by "
     "O(Ca) × the lubrication load) or tends to 0"))
 def test_nearly_rigid_pair_close_pass_is_reversible():
