@@ -43,13 +43,13 @@ master:
   cells: 512                  # d̂ grid error ≤ 4e-4 (128 cells: up to 7e-3 for a dilute species), ~1 s a solve
   finite_np: false            # continuum master equation (N_p -> infinity)
 systems:                      # the paper's two suspensions (2a/H = 0.197)
-  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C], parameters: paper, calibration: joint}   # joint: n0 and xi from the X_f 0.5 B run alone (no pure stiff run at phi_v 0.04 yet)
+  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C], parameters: paper}
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.01, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 1]
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
   source: data                 # data: the committed statistics (data/suspension/stats); run: simulate here (hours per run)
   data: data/suspension/stats
-  runs: {phi04: [0.5], phi12: [0, 0.5, 1]}   # system -> X_f simulated; phi_v from systems.<name>.phi_v
+  runs: {phi04: [0, 0.5], phi12: [0, 0.5, 1]}   # system -> X_f simulated; phi_v from systems.<name>.phi_v
   seeds: [1]
   n: 24
   nsub: 2

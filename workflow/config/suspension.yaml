@@ -47,7 +47,7 @@ master:
   cells: 512                  # d̂ grid error ≤ 4e-4 (128 cells: up to 7e-3 for a dilute species), ~1 s a solve
   finite_np: false            # continuum master equation (N_p -> infinity)
 systems:                      # the paper's two suspensions (2a/H = 0.197)
-  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C], parameters: paper, calibration: joint}   # joint: n0 and xi from the X_f 0.5 B run alone (no pure stiff run at phi_v 0.04 yet)
+  phi04: {n0: 0.026, xi: 0.23, phi_v: 0.04, cases: [A, B, C], parameters: paper}
   phi12: {n0: 0.093, xi: 0.63, phi_v: 0.12, cases: [A], parameters: paper}
 xf: [0, 0.01, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 1]
 suspension:                   # the B method: N capsules in the periodic slit (python -m bie suspension)
