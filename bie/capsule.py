@@ -99,7 +99,7 @@ def check_shape(path, rest: M.Mesh, ca: float | None = None, nsub: int | None = 
     (``<shape>.json``) says, of capillary number ``ca``.  Returns the summary's Ca (or None)."""
     n = rest.n_nodes
     level = M.icosphere_level(n)
-    if 10 * 4 ** level + 2 != n:
+    if M.icosphere_nodes(level) != n:
         raise ValueError(f"{what} {path}: {n} vertices is not an icosphere mesh")
     if nsub is not None and level != nsub:
         raise ValueError(f"{what} {path} is a level-{level} mesh but the run asks for nsub {nsub}: "

@@ -77,8 +77,13 @@ def icosphere(nsub: int, radius: float = 1.0, center=(0.0, 0.0, 0.0)) -> Mesh:
     return Mesh(radius * x + np.asarray(center, dtype=float), faces)
 
 
+def icosphere_nodes(nsub: int) -> int:
+    """Vertices of the icosphere of level ``nsub``: 10·4^nsub + 2."""
+    return 10 * 4 ** int(nsub) + 2
+
+
 def icosphere_level(n_nodes: int) -> int:
-    """The nsub of an icosphere with ``n_nodes`` vertices (n = 10·4^nsub + 2)."""
+    """The nsub of an icosphere with ``n_nodes`` vertices (:func:`icosphere_nodes` inverted)."""
     return int(round(np.log((n_nodes - 2) / 10) / np.log(4)))
 
 

@@ -116,6 +116,7 @@ import numbers
 import numba
 import numpy as np
 import scipy.fft
+from threadpoolctl import threadpool_limits
 
 __all__ = ["SlitStokes", "cheb_points", "cheb_diff", "cheb_barycentric_weights", "cheb_barycentric_matrix",
            "clenshaw_curtis_weights"]
@@ -280,23 +281,6 @@ def cheb_barycentric_matrix(y_nodes, y_targets) -> np.ndarray:
     return p
 
 
-_BLAS = []
-
-
-def _one_blas_thread():
-    """A context with one BLAS thread (``threadpoolctl``; its controller made once, 12 µs a
-    call).  The matrix products of a solve gain nothing from a second BLAS thread, and a
-    multithreaded OpenBLAS keeps its workers spinning for a while after each call, which
-    took the second core from the numba kernels that follow: measured, 24 capsules at
-    nsub 2 in the φ_v 0.12 box, one scene evaluation on 2 threads 258 → 205 ms, the
-    own-surface corrections 25 → 13 ms."""
-    if not _BLAS:
-        from threadpoolctl import ThreadpoolController
-
-        _BLAS.append(ThreadpoolController())
-    return _BLAS[0].limit(limits=1, user_api="blas")
-
-
 def _rmatmul(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Real matrix a (m, n) times C-contiguous complex x (n, M): one real GEMM."""
     return (a @ x.view(np.float64)).view(np.complex128)
@@ -412,7 +396,7 @@ class SlitStokes:
         Chebyshev degree in y (≥ 8); ny + 1 points.
     workers : int, optional
         Threads for ``scipy.fft``.  The matrix products run on one BLAS thread
-        (:func:`_one_blas_thread`).
+        (``threadpoolctl.threadpool_limits``, see :meth:`solve`).
 
     Attributes
     ----------
@@ -639,7 +623,11 @@ class SlitStokes:
             Wrong shape, non-finite or complex input, or unequal mean
             wall-normal wall velocities.
         """
-        with _one_blas_thread():
+        # one BLAS thread, as hmc.master's dense solves: the products gain nothing from a
+        # second one, and a multithreaded OpenBLAS keeps its workers spinning after each call,
+        # which took the second core from the numba kernels that follow (24 capsules, nsub 2,
+        # φ_v 0.12: one scene evaluation on 2 threads 258 → ~210 ms)
+        with threadpool_limits(1, "blas"):
             uh, ph = self._spectral(f, u_bot, u_top, return_pressure)
             u = self._to_real(uh, refine)
         if not return_pressure:

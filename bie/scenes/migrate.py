@@ -36,7 +36,7 @@ from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..greens import blake
 from ..slit import PeriodicSlit
-from ..mesh import element_quality, icosphere_level
+from ..mesh import element_quality, icosphere_level, icosphere_nodes
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
 from .base import Scene
@@ -103,7 +103,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
     if window <= 0 or transient < 0 or max_strain < transient + 2 * window:
         raise ValueError("need window > 0, transient ≥ 0 and max_strain ≥ transient + 2·window")
     green, center, height = _geometry(geometry, y0, confinement, box, slit_tol,
-                                      10 * 4 ** nsub + 2)
+                                      icosphere_nodes(nsub))
     t_start = time.perf_counter()
     cap = (Capsule.from_shape(shape, ca, center, bending, nsub) if shape is not None
            else Capsule.sphere(nsub, ca, center, bending))
