@@ -120,12 +120,13 @@ def batch_means(x, n_batches: int = N_BATCHES):
 MIN_REPLICAS_FOR_SCATTER = 4
 
 
-def combine(means, errs, weights=None):
+def combine(means, errs, weights=None, min_replicas: int = MIN_REPLICAS_FOR_SCATTER):
     """Combine independent estimates (replicas): weighted mean and its standard error.
 
     The error is sqrt(sum w_i^2 err_i^2) from the replicas' own (batch-means)
-    errors; with at least ``MIN_REPLICAS_FOR_SCATTER`` replicas it is at least the
-    error seen in their scatter, sqrt(R/(R-1) sum w_i^2 (m_i - m)^2).  The
+    errors; with at least ``min_replicas`` replicas (default
+    ``MIN_REPLICAS_FOR_SCATTER``) it is at least the error seen in their
+    scatter, sqrt(R/(R-1) sum w_i^2 (m_i - m)^2).  The
     batch-means error relies on an estimated tau_int, which a single-particle
     series underestimates (a species of one particle at N_p = 100: replica
     scatter 1.65x the reported errors over 8 replicas of 5e5 strain); the
@@ -141,10 +142,22 @@ def combine(means, errs, weights=None):
     mean = (w * means).sum(axis=0)
     err = np.sqrt((w**2 * errs**2).sum(axis=0))
     r = means.shape[0]
-    if r >= MIN_REPLICAS_FOR_SCATTER:
-        scatter = np.sqrt(r / (r - 1.0) * (w**2 * (means - mean) ** 2).sum(axis=0))
-        err = np.maximum(err, scatter)
+    if r >= max(2, min_replicas):
+        err = np.maximum(err, scatter_error(means, weights))
     return mean, err
+
+
+def scatter_error(means, weights=None):
+    """The standard error of the weighted mean seen in the replicas' scatter,
+    sqrt(R/(R-1) sum w_i^2 (m_i - m)^2) (w normalised; needs R >= 2)."""
+    means = _finite("scatter_error", means)
+    r = means.shape[0]
+    if r < 2:
+        raise ValueError(f"scatter_error: {r} replica, at least 2 needed")
+    w = np.ones(r) if weights is None else np.asarray(weights, float)
+    w = (w / w.sum()).reshape((-1,) + (1,) * (means.ndim - 1))
+    mean = (w * means).sum(axis=0)
+    return np.sqrt(r / (r - 1.0) * (w**2 * (means - mean) ** 2).sum(axis=0))
 
 
 def dhat_from_dsum(dsum, counts, H):
@@ -447,13 +460,20 @@ def _run_record(run):
     return None, {}
 
 
+#: seeds from which their scatter bounds a BI suspension's errors from below (see suspension_statistics)
+BI_MIN_SEEDS_FOR_SCATTER = 2
+
+
 def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
     """d-hat and n-hat of one suspension (one system and X_f) from all its seeds.
 
     Each run folder's ``series.csv`` goes through :func:`trajectory_statistics`
     (MSER-5 burn-in unless ``burn_in`` strain is given, tau_int, batch means, the
     paper's n-hat); the seeds are combined by :func:`combine`, weighted by their
-    stationary strain, as HMC replicas are.  ``error_reliable`` is true only when
+    stationary strain, as HMC replicas are, except that the seed scatter bounds
+    the error from below already at ``BI_MIN_SEEDS_FOR_SCATTER`` (2) seeds: a
+    seed's capsules keep their layers, so its batch-means error is too small
+    (:func:`capsule_memory`), and few seeds are all a BI series has.  ``error_reliable`` is true only when
     every seed's window holds >= 40 tau_int and its capsules do not keep their layers
     (:func:`capsule_memory`).
 
@@ -467,7 +487,9 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
     Returns
     -------
     dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``dhat``,
-    ``dhat_err``, ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
+    ``dhat_err``, its two parts ``dhat_err_batch`` (from the seeds' batch-means
+    errors) and ``dhat_err_scatter`` (from their scatter; None for one seed),
+    ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
     per seed ``strain`` (last record), ``burn_strain``, ``tau_strain``,
     ``window_over_tau``, ``capsule_memory``, ``memory_limit``, and ``provenance`` (each run's provenance or summary).
     """
@@ -507,16 +529,20 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
            "capsule_memory": [st["capsule_memory"] for st in per],
            "memory_limit": [st["memory_limit"] for st in per],
            "error_reliable": all(st["error_reliable"] for st in per),
-           "dhat": {}, "dhat_err": {}, "dhat_seeds": {},
+           "dhat": {}, "dhat_err": {}, "dhat_err_batch": {}, "dhat_err_scatter": {}, "dhat_seeds": {},
            "nhat": {"y": bin_centres(H, n_bins).tolist()},
            "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
            "provenance": prov}
     for i, k in enumerate(kinds):
         a = SPECIES_KEYS[k]
-        m, e = combine([st["dhat"][i] for st in per], [st["dhat_err"][i] for st in per], weights)
+        ms, es = [st["dhat"][i] for st in per], [st["dhat_err"][i] for st in per]
+        m, e = combine(ms, es, weights, min_replicas=BI_MIN_SEEDS_FOR_SCATTER)
         out["dhat"][a], out["dhat_err"][a] = float(m), float(e)
-        out["dhat_seeds"][a] = [float(st["dhat"][i]) for st in per]
+        out["dhat_err_batch"][a] = float(combine(ms, es, weights, min_replicas=len(ms) + 1)[1])
+        out["dhat_err_scatter"][a] = float(scatter_error(ms, weights)) if len(ms) > 1 else None
+        out["dhat_seeds"][a] = [float(x) for x in ms]
         nm, ne = combine(np.array([st["nhat"][i] for st in per]),
-                         np.array([st["nhat_err"][i] for st in per]), weights)
+                         np.array([st["nhat_err"][i] for st in per]), weights,
+                         min_replicas=BI_MIN_SEEDS_FOR_SCATTER)
         out["nhat"][a], out["nhat"][a + "_err"] = nm.tolist(), ne.tolist()
     return out

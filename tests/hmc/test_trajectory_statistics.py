@@ -190,8 +190,12 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
     for i, a in enumerate("sf"):
         assert out["dhat_seeds"][a] == [st["dhat"][i] for st in one]
         assert out["dhat"][a] == pytest.approx(sum(wk * st["dhat"][i] for wk, st in zip(w, one)), rel=1e-12)
-        assert out["dhat_err"][a] == pytest.approx(np.sqrt(sum((wk * st["dhat_err"][i]) ** 2
-                                                               for wk, st in zip(w, one))), rel=1e-12)
+        batch = np.sqrt(sum((wk * st["dhat_err"][i]) ** 2 for wk, st in zip(w, one)))
+        m = [st["dhat"][i] for st in one]
+        scatter = np.sqrt(2 * sum((wk * (mk - out["dhat"][a])) ** 2 for wk, mk in zip(w, m)))
+        assert out["dhat_err_batch"][a] == pytest.approx(batch, rel=1e-12)
+        assert out["dhat_err_scatter"][a] == pytest.approx(scatter, rel=1e-12)
+        assert out["dhat_err"][a] == pytest.approx(max(batch, scatter), rel=1e-12)
         assert abs(out["dhat"][a] - (H - 2) / (2 * H)) <= 4 * out["dhat_err"][a]
     assert out["species"] == ["s", "f"] and out["seeds"] == 2 and out["n"] == N and out["nsub"] == 2
     assert out["xf"] == 0.5 and [p["seed"] for p in out["provenance"]] == [1, 2]
@@ -205,6 +209,28 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
     assert out["repulsion"] == [0.1, 1.0]
     with pytest.raises(ValueError, match="no runs"):
         obs.suspension_statistics([], H)
+
+
+def test_two_seeds_that_disagree_carry_their_scatter_as_the_error(tmp_path):
+    """Two seeds whose capsules sit in different fixed layers (each seed's batch-means error tiny,
+    as a BI seed whose capsules keep their layers): the combined error is the seeds' scatter,
+    |d1 - d2|/2 for equal weights, not the batch-means error; one seed has no scatter (None)."""
+    T, N = 800, 4
+    sp = np.array([0, 1, 0, 1])
+    t = np.arange(T) * 0.5
+    rng = np.random.default_rng(5)
+    runs = []
+    for seed, y0 in ((1, [2.0, 4.0, 3.0, 5.0]), (2, [3.0, 4.5, 2.5, 4.8])):
+        y = np.array(y0)[None, :] + 1e-3 * rng.standard_normal((T, N))
+        _write_run(tmp_path / f"s{seed}", t, y, sp, seed=seed)
+        runs.append(str(tmp_path / f"s{seed}"))
+    out = obs.suspension_statistics(runs, H, n_bins=4, burn_in=0.0)
+    for a in "sf":
+        d1, d2 = out["dhat_seeds"][a]
+        assert out["dhat_err_batch"][a] < 0.01 * abs(d1 - d2)
+        assert out["dhat_err"][a] == pytest.approx(abs(d1 - d2) / 2, rel=1e-9)
+    one = obs.suspension_statistics(runs[:1], H, n_bins=4, burn_in=0.0)
+    assert one["dhat_err_scatter"]["s"] is None and one["dhat_err"]["s"] == one["dhat_err_batch"]["s"]
 
 
 def test_bi_stats_cli_writes_the_statistics_or_one_line(tmp_path, capsys):
