@@ -81,6 +81,26 @@ def test_overrides_set_one_run_s_repulsion(project):
     assert r.returncode != 0 and "suspension.overrides.phi12" in r.stdout + r.stderr
 
 
+def test_overrides_set_one_run_s_seeds(project):
+    """suspension.overrides.<system>.<X_f>.seeds: that X_f runs (and its statistics combine)
+    those seeds, the others suspension.seeds."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"].update(source="run", runs={"phi12": [0, 0.5]}, seeds=[1],
+                             overrides={"phi12": {"0": {"seeds": [1, 2, 5]}}})
+    name = project.write_config("ov.yaml", cfg)
+    r = project.snakemake("-n", "-p", "results/suspension/phi12/xf0.json", "results/suspension/phi12/xf0.5.json",
+                          "--configfile", name)
+    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+    seeds = {xf: {int(j.split("--seed ")[1].split()[0]) for j in jobs if f"--xf {xf} " in j}
+             for xf in ("0.0", "0.5")}
+    assert seeds == {"0.0": {1, 2, 5}, "0.5": {1}}
+    assert len(jobs) == 4 * _segments(cfg["suspension"])
+    cfg["suspension"]["overrides"] = {"phi12": {"0": {"seeds": []}}}
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    assert r.returncode != 0 and "seeds" in r.stdout + r.stderr
+
+
 @pytest.mark.parametrize("edit, named", [
     (lambda u: u["runs"].__setitem__("phi99", [0]), "suspension.runs.phi99"),
     (lambda u: u["runs"].__setitem__("phi04", [0, 0.3]), "not a whole number"),

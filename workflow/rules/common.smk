@@ -435,9 +435,10 @@ def suspension_runtime(w):
 
 
 def suspension_runs(system, xf):
-    """The final markers of every seed of one (system, X_f)."""
+    """The final markers of every seed of one (system, X_f) (suspension.seeds or its override)."""
     last = suspension_segments()[-1]
-    return [f"results/suspension/{system}/xf{xf}/s{s}/upto{last}.json" for s in SUSPENSION["seeds"]]
+    return [f"results/suspension/{system}/xf{xf}/s{s}/upto{last}.json"
+            for s in suspension_setting(system, xf, "seeds")]
 
 
 # ---- figures: the points each figure draws ----
