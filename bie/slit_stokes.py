@@ -116,7 +116,7 @@ import numbers
 import numba
 import numpy as np
 import scipy.fft
-from threadpoolctl import threadpool_limits
+from margio.threads import one_blas_thread
 
 __all__ = ["SlitStokes", "cheb_points", "cheb_diff", "cheb_barycentric_weights", "cheb_barycentric_matrix",
            "clenshaw_curtis_weights"]
@@ -396,7 +396,7 @@ class SlitStokes:
         Chebyshev degree in y (≥ 8); ny + 1 points.
     workers : int, optional
         Threads for ``scipy.fft``.  The matrix products run on one BLAS thread
-        (``threadpoolctl.threadpool_limits``, see :meth:`solve`).
+        (:func:`margio.threads.one_blas_thread`, see :meth:`solve`).
 
     Attributes
     ----------
@@ -627,7 +627,7 @@ class SlitStokes:
         # second one, and a multithreaded OpenBLAS keeps its workers spinning after each call,
         # which took the second core from the numba kernels that follow (24 capsules, nsub 2,
         # φ_v 0.12: one scene evaluation on 2 threads 258 → ~210 ms)
-        with threadpool_limits(1, "blas"):
+        with one_blas_thread():
             uh, ph = self._spectral(f, u_bot, u_top, return_pressure)
             u = self._to_real(uh, refine)
         if not return_pressure:

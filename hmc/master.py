@@ -99,7 +99,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from threadpoolctl import threadpool_limits
+from margio.threads import one_blas_thread
 
 from . import _kernels as K
 from . import observables as obs
@@ -385,7 +385,7 @@ def stability(J, M, ns, k=6):
     n = R.shape[0]
     k = int(min(k, n - 2))
     method = "arpack shift-invert, sigma = 0"
-    with threadpool_limits(1, "blas"), warnings.catch_warnings():
+    with one_blas_thread(), warnings.catch_warnings():
         warnings.simplefilter("error", sla.LinAlgWarning)  # a singular R: the LU is useless
         try:
             # a fixed start vector: without one ARPACK draws it from a process-wide random
@@ -554,7 +554,7 @@ def _march(op, model, N, scale, tol, max_steps, dt0, dt_cap=None, cap_until=1e-3
             raise NotConverged(f"master equation not converged after {steps} steps (residual {res:.3g})")
         # the step in the zero-sum subspace (reduced_jacobian): each species' number is
         # conserved to rounding whatever dt, and the matrix stays regular as dt -> inf
-        with threadpool_limits(1, "blas"):
+        with one_blas_thread():
             x = sla.solve(eye / dt - reduced_jacobian(J, M, ns), F[keep], check_finite=True)
         N = N + lift(x, M, ns)
         t_pseudo += dt
