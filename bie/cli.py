@@ -147,6 +147,10 @@ def build_parser() -> argparse.ArgumentParser:
     su.add_argument("--confinement", type=_positive("confinement"), default=0.197, help="2a/H")
     su.add_argument("--strain", type=_positive("strain"), required=True)
     su.add_argument("--seed", type=int, default=1, help="seed of the random start")
+    su.add_argument("--start", choices=("random", "stratified"), default="random",
+                    help="random: centres and species at random; stratified: one capsule per "
+                         "height stratum and the species dealt evenly along |y - H/2| (the "
+                         "species start with the same profile; default random)")
     su.add_argument("--record", type=_positive("record"), default=0.5,
                     help="strain between rows of series.csv (default 0.5)")
     su.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=10.0,
@@ -479,7 +483,8 @@ def _cmd_suspension(args):
                        resume=args.resume, dt=args.dt, dt_factor=args.dt_factor,
                        scheme=args.scheme, bending=args.bending, slit_tol=args.slit_tol,
                        repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
-                       snapshot_every=args.snapshots, progress=_progress(args))
+                       snapshot_every=args.snapshots, progress=_progress(args),
+                       start=args.start)
     _print(json.dumps({k: v for k, v in s.items() if k != "species"}, indent=1))
 
 

@@ -436,7 +436,7 @@ def read_series(path):
 
 SPECIES_KEYS = {0: "s", 1: "f"}
 #: a suspension run's options that the statistics of several seeds must share (and the seed)
-RUN_KEYS = ("ca", "xf", "phi", "n", "confinement", "nsub", "bending", "repulsion", "seed")
+RUN_KEYS = ("ca", "xf", "phi", "n", "confinement", "nsub", "bending", "repulsion", "start", "seed")
 
 
 def _run_record(run):
@@ -509,7 +509,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
         last.append(float(t[-1]))
         src, rec = _run_record(run)
         cfg = rec.get("config", rec)  # a copied run keeps its options under "config"
-        opts = {k: cfg[k] for k in RUN_KEYS if k in cfg}
+        opts = {"start": "random",   # runs from before the stratified start had no "start"
+                **{k: cfg[k] for k in RUN_KEYS if k in cfg}}
         if isinstance(opts.get("repulsion"), dict):     # summary.json: {gap, strength}
             opts["repulsion"] = [opts["repulsion"]["gap"], opts["repulsion"]["strength"]]
         prov.append(dict(run=run, source=src, **{k: rec[k] for k in

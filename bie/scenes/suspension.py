@@ -15,6 +15,20 @@ least 2 + gap from every kept centre (minimum image in x and z); rest spheres,
 species assigned at random among the capsules.  A box too full to place N
 capsules so is refused (one line, with the φ_v reached).
 
+Stratified start (``start="stratified"``).  A species' mean distance from the
+centreline at strain 0 is a mean of a dozen uniform draws (±0.07 in d̂ for 12
+capsules) and the capsules keep their layers for hundreds of strain units
+(:func:`hmc.observables.capsule_memory`), so with the random start a run's d̂ of
+each species long carries the luck of its start.  The stratified start removes
+that (stratified sampling, e.g. Glasserman, *Monte Carlo Methods in Financial
+Engineering*, 2003, sec. 4.3): capsule k's height is drawn uniformly in the k-th of
+N equal strata of the accessible region (x and z uniform, the same non-overlap
+rule, strata placed in random order), and the species are dealt along the
+capsules sorted by |y − H/2|: with X_f = p/q in lowest terms, each run of q
+consecutive capsules holds p floppy ones at random places in it.  Both species
+then start with the same profile to within a block of q strata, and each is
+still a random (unbiased) start.
+
 Run (:func:`run_suspension`).  The scene is advanced by :class:`bie.solver.Solver`
 (automatic dt); every ``record`` strain units the centroid and Taylor D of every
 capsule are appended to ``series.csv`` (strain, capsule, species, x, y, z, D; x and z
@@ -97,9 +111,14 @@ def species_counts(n: int, xf: float) -> tuple[int, int]:
     return n - int(round(nf)), int(round(nf))
 
 
+#: the starts of a suspension run (see the module)
+STARTS = ("random", "stratified")
+
+
 def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
-                  max_draws: int = 200_000) -> np.ndarray:
-    """Random non-overlapping centres (N, 3), uniform in the accessible region (see module)."""
+                  max_draws: int = 200_000, stratified: bool = False) -> np.ndarray:
+    """Random non-overlapping centres (N, 3), uniform in the accessible region (see module);
+    ``stratified``: capsule k's height in the k-th of N equal strata of it."""
     if gap < 0:
         raise ValueError(f"placement gap must be ≥ 0, got {gap!r}")
     lo, hi = 1.0 + gap, box.height - 1.0 - gap
@@ -110,8 +129,16 @@ def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
     k = 0
     dmin2 = (2.0 + gap) ** 2
     L = box.length
+    # stratified: the strata in a random order (the first capsules, placed in an empty box,
+    # would otherwise always be the lowest), capsule k in stratum order[k]
+    order = rng.permutation(box.n) if stratified else None
+    width = (hi - lo) / box.n
     for _ in range(max_draws):
-        c = rng.uniform([0.0, lo, 0.0], [L, hi, L])
+        if stratified:
+            y0 = lo + order[k] * width
+            c = rng.uniform([0.0, y0, 0.0], [L, y0 + width, L])
+        else:
+            c = rng.uniform([0.0, lo, 0.0], [L, hi, L])
         if k:
             d = kept[:k] - c
             d[:, 0] -= L * np.round(d[:, 0] / L)
@@ -123,27 +150,51 @@ def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
         if k == box.n:
             return kept
     reached = k * VOLUME / (L * box.height * L)
-    raise ValueError(f"φ_v = {box.phi:g} is too large to place N = {box.n} capsules at random "
+    how = "in height strata" if stratified else "at random"
+    raise ValueError(f"φ_v = {box.phi:g} is too large to place N = {box.n} capsules {how} "
                      f"(placed {k}, φ_v {reached:.3g}, after {max_draws} draws): lower φ_v or "
                      f"the gap")
+
+
+def deal_species(centres: np.ndarray, height: float, nf: int, rng) -> np.ndarray:
+    """Species (0 stiff, 1 floppy) dealt evenly along |y − H/2| (the stratified start).
+
+    With nf/N = p/q in lowest terms, each run of q consecutive capsules in the order of
+    |y − H/2| gets p floppy ones at places drawn from ``rng``.
+    """
+    n = centres.shape[0]
+    g = math.gcd(n, nf)
+    p, q = nf // g, n // g
+    rank = np.argsort(np.abs(centres[:, 1] - 0.5 * height), kind="stable")
+    species = np.zeros(n, dtype=int)
+    for b in range(g):
+        pick = rng.choice(q, size=p, replace=False)
+        species[rank[b * q + pick]] = 1
+    return species
 
 
 def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
                      confinement: float = 0.197, nsub: int = 2, seed: int = 1,
                      gap: float = 0.1, bending: float = 0.0, slit_tol: float = 1e-4,
-                     quadrature=None, repulsion: tuple[float, float] | None = None):
+                     quadrature=None, repulsion: tuple[float, float] | None = None,
+                     start: str = "random"):
     """The suspension at its start: (scene, box, species) with species 0 stiff, 1 floppy.
 
-    ``cas`` = (Ca_s, Ca_f).  Walls y = 0 at rest and y = H moving at γ̇H, so the
+    ``cas`` = (Ca_s, Ca_f).  ``start``: "random" or "stratified" (see the module).  Walls y = 0 at rest and y = H moving at γ̇H, so the
     undisturbed flow is u∞ = y x̂ (:class:`bie.flows.SimpleShear`).  ``repulsion``:
     (range d0, strength ε) of :class:`bie.repulsion.Repulsion` between capsules and
     with both walls, or None.
     """
     box = suspension_box(n, phi, confinement)
     ns, nf = species_counts(n, xf)
-    centres = place_centres(box, seed, gap)
-    species = np.array([0] * ns + [1] * nf)
-    np.random.default_rng(seed + 1).shuffle(species)
+    if start not in STARTS:
+        raise ValueError(f"start must be one of {', '.join(STARTS)}, got {start!r}")
+    centres = place_centres(box, seed, gap, stratified=start == "stratified")
+    if start == "stratified":
+        species = deal_species(centres, box.height, nf, np.random.default_rng(seed + 1))
+    else:
+        species = np.array([0] * ns + [1] * nf)
+        np.random.default_rng(seed + 1).shuffle(species)
     caps = [Capsule.sphere(nsub, cas[s], tuple(c), bending) for s, c in zip(species, centres)]
     import numba
 
@@ -220,8 +271,11 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
                    dt: float | None = None, dt_factor: float = DT_FACTOR, scheme: str = "rk2",
                    bending: float = 0.0, slit_tol: float = 1e-4, overlap_gap: float = 0.02,
                    repulsion: tuple[float, float] | None = (0.1, 1.0),
-                   snapshot_every: float | None = None, progress=None) -> dict:
+                   snapshot_every: float | None = None, progress=None,
+                   start: str = "random") -> dict:
     """Run (or, with ``resume``, continue) a suspension to ``strain``; see the module.
+
+    ``start``: "random" or "stratified" (the start; see the module).
 
     ``snapshot_every``: strain between ParaView snapshots of all surfaces
     (``DIR/snapshots.pvd`` + one VTU each, point data ``capsule`` and ``species``);
@@ -247,7 +301,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
                          f"or choose another --out")
     scene, box, species = suspension_scene(cas, xf, phi, n, confinement, nsub, seed,
                                            bending=bending, slit_tol=slit_tol,
-                                           repulsion=repulsion)
+                                           repulsion=repulsion, start=start)
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
     state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
              "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
@@ -255,8 +309,10 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     if resume:
         z = np.load(ckpt)
         meta = json.loads(str(z["meta"]))
-        if meta["config"] != _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol,
-                                     repulsion):
+        # a checkpoint from before the stratified start had no "start": it was random
+        if {"start": "random", **meta["config"]} != _config(cas, xf, phi, n, confinement, nsub,
+                                                            seed, bending, slit_tol, repulsion,
+                                                            start):
             raise ValueError(f"--resume: {ckpt} was written by another run configuration")
         solver.state = z["state"].copy()
         solver.volume_removed = z["volume_removed"].copy()
@@ -307,7 +363,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         meta = {"t": s.t, "steps": s.steps, "last_dt": s.last_dt,
                 "wall_s": s.wall_s, "state": state, "history": history,
                 "config": _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol,
-                                  repulsion)}
+                                  repulsion, start)}
         state["t_ckpt"] = s.t
         with atomic_path(ckpt, suffix=".npz") as tmp:
             with open(tmp, "wb") as f:
@@ -365,7 +421,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         session.update(strain_end=solver.t, wall_s=time.perf_counter() - t_start)
         _write_summary(summ, solver, scene, box, state, species, dict(
             n=n, ca=list(cas), xf=xf, phi=phi, confinement=confinement, nsub=nsub, seed=seed,
-            repulsion=repulsion, resume=resume, t_start=t_start, history=history), failure,
+            start=start, repulsion=repulsion, resume=resume, t_start=t_start, history=history), failure,
             stopped)
     return json.loads(summ.read_text())
 
@@ -422,6 +478,7 @@ def _write_summary(path, solver, scene, box, state, species, run, failure, stopp
         "failure": failure, "n": run["n"], "ca": run["ca"], "xf": run["xf"], "phi": run["phi"],
         "phi_box": box.volume_fraction, "confinement": run["confinement"],
         "box": [box.length, box.height, box.length], "nsub": run["nsub"], "seed": run["seed"],
+        "start": run["start"],
         "species": species.tolist(), **solver.stats(),
         "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
         "closest_pair": state["closest_pair"],
@@ -467,8 +524,9 @@ def _snapshots(path, capsules, species, resume_t):
     return writer
 
 
-def _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion):
+def _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion, start="random"):
     return {"ca": [float(c) for c in cas], "xf": float(xf), "phi": float(phi), "n": int(n),
             "confinement": float(confinement), "nsub": int(nsub), "seed": int(seed),
+            "start": str(start),
             "bending": float(bending), "slit_tol": float(slit_tol),
             "repulsion": None if repulsion is None else [float(v) for v in repulsion]}

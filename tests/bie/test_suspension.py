@@ -68,6 +68,71 @@ def test_start_is_uniform_in_the_accessible_region():
     assert chi2 < 24.3          # 99.9 % point of χ² with 7 degrees of freedom
 
 
+def _species_dhat(centres, species, height):
+    d = np.abs(centres[:, 1] - height / 2) * 2 / height
+    return d[species == 0].mean(), d[species == 1].mean()
+
+
+def test_stratified_start_puts_one_capsule_in_each_height_stratum():
+    """start="stratified": the k-th lowest centre lies in the k-th of N equal strata of
+    1.1 ≤ y ≤ H − 1.1, the same non-overlap rule holds, the start is reproducible."""
+    box = S.suspension_box(24, 0.12, 0.197)
+    for seed in range(5):
+        a = S.place_centres(box, seed=seed, stratified=True)
+        assert np.array_equal(a, S.place_centres(box, seed=seed, stratified=True))
+        width = (box.height - 2.2) / 24
+        k = np.floor((np.sort(a[:, 1]) - 1.1) / width)
+        assert k.tolist() == list(range(24))
+        d = a[:, None, :] - a[None, :, :]
+        d[..., 0] -= box.length * np.round(d[..., 0] / box.length)
+        d[..., 2] -= box.length * np.round(d[..., 2] / box.length)
+        assert (np.linalg.norm(d, axis=-1) + np.eye(24) * 1e9).min() >= 2.1
+
+
+@pytest.mark.parametrize("xf", [0.25, 0.5, 0.75])
+def test_stratified_start_deals_the_species_evenly_and_without_bias(xf):
+    """Each block of q capsules along |y − H/2| (X_f = p/q) holds p floppy ones; the species'
+    start d̂ then differ by far less than with the random start (whose spread for 24 capsules
+    is ~0.05 at X_f 0.5), and on average by nothing (no species is dealt outward)."""
+    from fractions import Fraction
+
+    box = S.suspension_box(24, 0.12, 0.197)
+    fr = Fraction(xf).limit_denominator(24)
+    diff = {"random": [], "stratified": []}
+    for seed in range(60):
+        for start in diff:
+            _, _, sp = S.suspension_scene((0.2, 0.5), xf, 0.12, 24, nsub=1, seed=seed, start=start)
+            c = S.place_centres(box, seed, stratified=start == "stratified")
+            ds, dfl = _species_dhat(c, sp, box.height)
+            diff[start].append(ds - dfl)
+            if start == "stratified":
+                rank = np.argsort(np.abs(c[:, 1] - box.height / 2), kind="stable")
+                blocks = sp[rank].reshape(-1, fr.denominator).sum(axis=1)
+                assert blocks.tolist() == [fr.numerator] * (24 // fr.denominator)
+    r, st = np.array(diff["random"]), np.array(diff["stratified"])
+    assert st.std() < 0.25 * r.std()
+    assert abs(st.mean()) < 3 * st.std() / np.sqrt(st.size)
+
+
+def test_the_start_is_checked_and_kept_in_the_checkpoint(tmp_path):
+    """A bad start is refused; --resume refuses another start; a checkpoint without "start"
+    (written before the stratified start existed) resumes as the random start it was."""
+    with pytest.raises(ValueError, match="start must be one of random, stratified"):
+        S.suspension_scene((0.2, 0.5), 0.5, 0.05, 2, nsub=1, start="sorted")
+    kw = dict(cas=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=1, record=0.1, checkpoint_every=0.1)
+    a = S.run_suspension(strain=0.1, out_dir=tmp_path / "r", **kw)
+    assert a["start"] == "random"
+    with pytest.raises(ValueError, match="another run configuration"):
+        S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True, start="stratified", **kw)
+    ck = tmp_path / "r" / "checkpoint.npz"
+    z = dict(np.load(ck))
+    meta = json.loads(str(z["meta"]))
+    del meta["config"]["start"]
+    z["meta"] = np.array(json.dumps(meta))
+    np.savez(ck, **z)
+    assert S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True, **kw)["status"] == "finished"
+
+
 def test_too_full_a_box_is_refused():
     box = S.suspension_box(24, 0.45, 0.197)
     with pytest.raises(ValueError, match="too large to place N = 24"):

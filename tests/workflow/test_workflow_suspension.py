@@ -60,6 +60,7 @@ def test_segment_jobs_continue_the_checkpoint_with_the_configured_options(projec
     for j in jobs:
         assert "--resume" in j and "checkpoint.npz" in j          # picks up a checkpoint if any
         assert f"--n {u['n']} " in j and f"--dt-factor {u['dt_factor']} " in j
+        assert f"--start {u['start']} " in j
         assert "--phi 0.12 " in j and "--xf 0.5 " in j
 
 
@@ -110,6 +111,7 @@ def test_overrides_set_one_run_s_seeds(project):
     (lambda u: u.__setitem__("repulsion", [0.1]), "repulsion"),
     (lambda u: u.pop("minutes_per_strain"), "minutes_per_strain"),
     (lambda u: u.__setitem__("source", "both"), "source"),
+    (lambda u: u.__setitem__("start", "sorted"), "start"),
     (lambda u: u.__setitem__("nsub", 2), "suspension.nsub"),           # smoke tables: nsub 1
     (lambda u: u.update(source="data", runs={"phi12": [0.25]}), "suspension.runs.phi12"),  # no such data
 ])

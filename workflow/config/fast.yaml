@@ -51,6 +51,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   data: data/suspension/stats
   runs: {phi04: [0, 0.5], phi12: [0, 0.5, 1]}   # system -> X_f simulated; phi_v from systems.<name>.phi_v
   seeds: [1]
+  start: random              # the committed data's start (data/suspension/README.md)
   n: 24
   nsub: 2
   dt_factor: 1.0              # trajectories as at 0.5 to 1e-4 over 5 strain; stability margin 2.2-2.5 (nsub 2)

@@ -51,6 +51,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   data: data/suspension/stats
   runs: {phi04: [0, 0.5]}     # tiny: a check of the job chain and the statistics, not physics
   seeds: [1]
+  start: random              # a check of the job chain
   n: 4
   nsub: 1
   dt_factor: 1.0

@@ -233,9 +233,11 @@ def _check_suspension(c):
                 want = dict(nsub=c["bie"]["nsub"], phi=c["systems"][sysname]["phi_v"], xf=float(x),
                             ca=[c["species"]["s"]["ca"], c["species"]["f"]["ca"]],
                             confinement=c["confinement"], bending=c["bie"]["bending"],
-                            repulsion=list(suspension_setting(sysname, x, "repulsion", c)))
+                            repulsion=list(suspension_setting(sysname, x, "repulsion", c)),
+                            start=u["start"])
                 for k, v in want.items():
-                    if d.get(k) != v:
+                    # statistics from before the stratified start have no "start": random
+                    if d.get(k, "random" if k == "start" else None) != v:
                         config_error(f"suspension.runs.{sysname}", f"{f} was made at {k} {d.get(k)}, this "
                                      f"preset has {v}: not like with like (use source: run)")
 
@@ -420,6 +422,7 @@ def suspension_options(w):
     return (
         f"--ca {CA['s']} {CA['f']} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
         f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {w.seed} "
+        f"--start {u['start']} "
         f"--dt-factor {suspension_setting(w.system, w.xf, 'dt_factor')} --scheme {config['bie']['scheme']} "
         f"--order {config['bie']['order']} --bending {config['bie']['bending']} --record {u['record']} "
         f"--checkpoint-every {u['checkpoint_every']} --repulsion {rep[0]} {rep[1]} "

@@ -241,7 +241,7 @@ properties:
   suspension:
     type: object
     additionalProperties: false
-    required: [source, data, runs, seeds, n, nsub, dt_factor, strain, segment, record, checkpoint_every, repulsion, slit_tol, burn_in, bins, minutes_per_strain]
+    required: [source, data, runs, seeds, start, n, nsub, dt_factor, strain, segment, record, checkpoint_every, repulsion, slit_tol, burn_in, bins, minutes_per_strain]
     description: "direct boundary-integral simulation of the suspension (the paper's B method; python -m bie suspension); targets results/suspension/<system>/xf<X_f>.json"
     properties:
       source:
@@ -254,6 +254,9 @@ properties:
         propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
         additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fraction"}}
       seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}, description: "independent starts per (system, X_f); combined by suspension_stats"}
+      start:
+        enum: [random, stratified]
+        description: "the runs' start (python -m bie suspension --start): random centres and species, or stratified (one capsule per height stratum, the species dealt evenly along |y - H/2|: both species start with the same profile, which the capsules keep for hundreds of strain)"
       n: {type: integer, minimum: 1, maximum: 10000, description: "capsules N per run; X_f N must be whole"}
       nsub: {$ref: "#/$defs/nsub"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
