@@ -60,7 +60,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
-  overrides: {}               # per system and X_f: {repulsion, dt_factor} of those runs
+  overrides: {}               # per system and X_f: {repulsion, dt_factor, seeds} of those runs (nsub 3: the folds in contact seen at nsub 2 are not known here)
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
