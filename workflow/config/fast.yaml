@@ -60,7 +60,8 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
-  overrides: {phi12: {"1": {repulsion: [0.25, 1.0]}}}   # pure floppy at phi_v 0.12: range 0.1 folds a capsule in contact (strain 61, nsub 2)
+  overrides:                  # the committed runs: pure floppy at phi_v 0.12 at range 0.25 (0.1 folds a capsule in contact, strain 61, nsub 2); two seeds of pure stiff phi_v 0.12
+    phi12: {"1": {repulsion: [0.25, 1.0]}, "0": {seeds: [1, 2]}}
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
@@ -73,7 +74,7 @@ figures:
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)
     system: phi12
     calibrated: true            # and the model calibrated to the B statistics
-    runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_s1],
+    runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1, data/suspension/phi12_xf0_n24_nsub2_s2], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_s1],
            "1": [data/suspension/phi12_xf1_n24_nsub2_r0.25_s1]}
 checks:
   allow_unreliable: false     # an HMC point flagged error_reliable: false fails check_outputs.py

@@ -115,7 +115,8 @@ def bi_note(stats, tables_nsub):
                      f"{'/'.join(f'{s:g}' for s in b['strain'])}, burn-in {'/'.join(f'{s:g}' for s in b['burn_strain'])}, "
                      f"window {win} $\\tau_{{int}}${mem}")
     text = ("Squares (B): direct boundary-integral simulation of the suspension (python -m bie suspension; "
-            "statistics: python -m hmc bi-stats), error bars from batch means, open where the window is "
+            "statistics: python -m hmc bi-stats), error bars from batch means or, where larger, the "
+            "seeds' scatter (2 or more seeds), open where the window is "
             "shorter than 40 $\\tau_{int}$ or the capsules keep their layers (capsule memory, the correlation "
             "of each capsule's distance from the centreline over the window's two halves, above 3/$\\sqrt{N}$): " + "; ".join(parts) + ".")
     other = sorted({b["nsub"] for b in stats} - {tables_nsub})
