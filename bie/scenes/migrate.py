@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time
 
+import numba
 import numpy as np
 
 from ..capsule import Capsule
@@ -74,7 +75,9 @@ def _geometry(geometry, y0, confinement, box, slit_tol, nodes):
         raise ValueError(f"slit box {box:g} is smaller than the capsule: need > {2 + 2 * START_MARGIN:g}")
     # one capsule has few sources: a long cutoff and a coarse grid are cheapest (measured,
     # nsub 2 in the 2H box: cutoff 5.1 (a quarter period) 23 ms an evaluation, 3a 88 ms)
-    green = PeriodicSlit(box, height, box, tol=slit_tol, density=nodes / (box * box * height))
+    # the FFTs on as many threads as the kernels, as in the suspension scene
+    green = PeriodicSlit(box, height, box, tol=slit_tol, density=nodes / (box * box * height),
+                         workers=numba.get_num_threads())
     return green, (box / 2, y0, box / 2), height
 
 

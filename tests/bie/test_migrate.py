@@ -106,6 +106,9 @@ def test_slit_migrate_takes_alpha_from_its_capsule():
     assert green.settings.cutoff == pytest.approx(0.25 * 2 * h)
     box_rule = SlitSettings.for_tolerance(2 * h, h, 2 * h, 1e-4)
     assert green.settings.nx < box_rule.nx / 2 and green.settings.ny < box_rule.ny / 2
+    import numba
+
+    assert green.stokes.workers == numba.get_num_threads()  # FFTs on the kernels' threads
 
 
 def test_slit_start_overlapping_upper_wall_is_error():

@@ -281,6 +281,18 @@ def test_supercell_invariance():
     assert np.abs(four - one).max() <= 1e-6 * np.abs(one).max()
 
 
+def test_fft_threads_do_not_change_the_velocity():
+    """The FFTs on two threads (the scenes pass numba's thread count) give the one-thread
+    velocities to rounding."""
+    rng = np.random.default_rng(8)
+    src = rng.uniform([0, 0.6, 0], [LX, H - 0.6, LZ], (7, 3))
+    f = rng.normal(size=(7, 3))
+    tg = rng.uniform([0, 0.3, 0], [LX, H - 0.3, LZ], (25, 3))
+    one = PeriodicSlit(LX, H, LZ, tol=1e-6).point_forces(tg, src, f)
+    two = PeriodicSlit(LX, H, LZ, tol=1e-6, workers=2).point_forces(tg, src, f)
+    assert np.abs(two - one).max() <= 1e-13 * np.abs(one).max()
+
+
 def _wide(hh, lx, alpha=1.0):
     return PeriodicSlit(lx, hh, lx, settings=SlitSettings.for_tolerance(lx, hh, lx, 1e-5,
                                                                           alpha=alpha))

@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from .conftest import PRESETS, load_preset
+from .conftest import PRESETS, ROOT, load_preset
 
 STAGES = ["shape", "migrate", "migration_table", "collide", "collide_render", "collision_table", "hmc",
           "hmc_point", "master", "fig1", "fig2", "fig3", "fig4", "all"]
@@ -279,3 +279,23 @@ def test_second_run_in_the_same_directory_is_refused_before_any_job(project):
     # the lock goes with its holder: the same command then runs
     project.snakemake("-c1", out, "--configfile", name)
     assert (project.path / out).exists()
+
+
+def test_editing_the_figure_helpers_redraws_every_figure_and_nothing_else(tmp_path):
+    """_figs.py is imported by the figure scripts, not named as their script, so Snakemake's code
+    trigger cannot see it: it is an input of each figure rule, and an edit (style, captions)
+    redraws the figures and reruns no simulation.  (Snakemake >= 9.18 compares checksums: a
+    touch alone reruns nothing, an edit does.)"""
+    import shutil
+
+    from .conftest import Project
+
+    project = Project(tmp_path)
+    (tmp_path / "workflow").unlink()  # a copy, so that the test may edit it
+    shutil.copytree(ROOT / "workflow", tmp_path / "workflow")
+    base = project.write_config("base.yaml", load_preset("smoke"))
+    project.fake_complete(base)
+    with open(tmp_path / "workflow" / "scripts" / "_figs.py", "a") as f:
+        f.write("# an edit\n")
+    counts = project.job_counts("all", "--configfile", base)
+    assert set(counts) == {"fig1", "fig2", "fig3", "fig4", "all"}, counts

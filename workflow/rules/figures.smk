@@ -19,6 +19,9 @@ FIG2_BI = [dict(system=s, xf=fmt(x), stats=bi_stats(s, fmt(x)))
 # and, with figures.fig2.calibrated, the calibration of each drawn system whose B runs allow one
 FIG2_CAL = {s: f"results/suspension/{s}/calibration.json" for s in config["figures"]["fig2"]["systems"]
             if FIG2_BI and config["figures"]["fig2"]["calibrated"] and can_calibrate(s)}
+# the figure scripts' shared helpers as inputs: Snakemake's code trigger sees only a rule's own
+# script, so an edit to _figs.py (style, captions) or _wf.py would not redraw the figures
+FIG_HELPERS = [f"{workflow.basedir}/workflow/scripts/{h}" for h in ("_figs.py", "_wf.py")]
 RENDER = f"results/bie/collide/sf/d{fmt(config['figures']['fig1']['render_offset'])}"
 RENDER_JSON = f"{RENDER}.json"
 RENDER_SNAPSHOTS = f"{RENDER}_snapshots"
@@ -31,6 +34,7 @@ rule fig1:
         migrate=[] if EXTERNAL else expand("results/bie/migrate/{sp}/y{y}.json", sp=SPECIES, y=HEIGHTS),
         render=RENDER_JSON,
         snapshots=RENDER_SNAPSHOTS,
+        helpers=FIG_HELPERS,
     output:
         pdf=report("results/fig1.pdf", caption="../report/fig1.rst", category="Figures"),
         csv=report("results/fig1.csv", caption="../report/csv.rst", category="Figure data"),
@@ -58,6 +62,7 @@ rule fig2:
         bi=[r["stats"] for r in FIG2_BI],
         calibration=list(FIG2_CAL.values()),
         tables=all_tables() if FIG2_CAL else [],
+        helpers=FIG_HELPERS,
     output:
         pdf=report("results/fig2.pdf", caption="../report/fig2.rst", category="Figures"),
         csv=report("results/fig2.csv", caption="../report/csv.rst", category="Figure data"),
@@ -84,6 +89,7 @@ rule fig3:
     """n̂ of stiff and floppy at X_f = 0.01, 0.99 (config), cases A, B, C."""
     input:
         record_files(FIG3),
+        helpers=FIG_HELPERS,
     output:
         pdf=report("results/fig3.pdf", caption="../report/fig3.rst", category="Figures"),
         csv=report("results/fig3.csv", caption="../report/csv.rst", category="Figure data"),
@@ -106,6 +112,7 @@ rule fig4:
     """Δd̂ of stiff and floppy vs X_f, cases A, B, C."""
     input:
         record_files(FIG4),
+        helpers=FIG_HELPERS,
     output:
         pdf=report("results/fig4.pdf", caption="../report/fig4.rst", category="Figures"),
         csv=report("results/fig4.csv", caption="../report/csv.rst", category="Figure data"),
@@ -137,6 +144,7 @@ rule fig5:
         calibration=FIG5_CALIBRATION,
         extra_calibration=[f"results/suspension/{FIG5['system']}/calibration.json"]
         if FIG5["calibrated"] and not FIG5_CALIBRATION else [],
+        helpers=FIG_HELPERS,
     output:
         pdf=report("results/fig5.pdf", caption="../report/fig5.rst", category="Figures"),
         csv=report("results/fig5.csv", caption="../report/csv.rst", category="Figure data"),
