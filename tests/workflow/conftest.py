@@ -33,8 +33,8 @@ class Project:
         p.write_text(yaml.safe_dump(cfg, sort_keys=False))
         return name
 
-    def snakemake(self, *args, check=True, timeout=600):
-        env = dict(os.environ)
+    def snakemake(self, *args, check=True, timeout=600, env=None):
+        env = dict(os.environ, **(env or {}))
         env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
         r = subprocess.run([sys.executable, "-m", "snakemake", *map(str, args)], cwd=self.path, env=env,
                            capture_output=True, text=True, timeout=timeout)

@@ -127,14 +127,17 @@ def test_suspension_config_errors_are_named(project, edit, named):
 
 def test_smoke_chain_runs_resumes_and_gives_statistics(project):
     """Two segment jobs (the second with --resume), then the statistics of the run; a lost
-    marker reruns only its segment, which finds the run already there."""
+    marker reruns only its segment, which finds the run already there.  NUMBA_NUM_THREADS=1 in
+    the caller's environment does not refuse the jobs' two threads: each job sets its own."""
     target = "results/suspension/phi04/xf0.5.json"
-    project.snakemake("-c2", target, "--configfile", "workflow/config/smoke.yaml", timeout=900)
+    project.snakemake("-c2", target, "--configfile", "workflow/config/smoke.yaml", timeout=900,
+                      env={"NUMBA_NUM_THREADS": "1"})
     base = project.path / "results/suspension/phi04/xf0.5/s1"
     assert (base / "upto3.json").exists() and (base / "upto6.json").exists()
     assert "--resume" in (project.path / "logs/suspension/phi04/xf0.5/s1/upto6.log").read_text()
     s = json.loads((base / "upto6.json").read_text())
     assert s["status"] == "finished" and s["strain"] == 6 and s["resumed"]
+    assert [x["threads"] for x in s["sessions"]] == [2, 2]  # the job's threads, not the caller's 1
     st = json.loads((project.path / target).read_text())
     assert st["method"] == "BI" and set(st["dhat"]) == {"s", "f"} and st["n"] == 4
     assert all(0 < st["dhat"][a] < 1 and st["dhat_err"][a] > 0 for a in "sf")

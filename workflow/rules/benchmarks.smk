@@ -40,5 +40,5 @@ rule hmc_accuracy_vs_cost:
         mem_mb=2000,
         runtime=30,
     shell:
-        "python {params.script} --threads {threads} "
+        "NUMBA_NUM_THREADS={threads} python {params.script} --threads {threads} "
         "--out {output.pdf} > {log} 2>&1"

@@ -26,8 +26,9 @@ rule suspension:
         runtime=suspension_runtime,
     shell:
         # no checkpoint yet: start afresh (a first job that died before its first checkpoint
-        # leaves only a partial series, which a fresh start replaces)
-        "(set -x; if [ -f {params.run}/checkpoint.npz ]; then R=--resume; else rm -rf {params.run}; R=; fi; "
+        # leaves only a partial series, which a fresh start replaces); numba may use the job's
+        # threads whatever the caller's NUMBA_NUM_THREADS (bie refuses --threads above it)
+        "(set -x; export NUMBA_NUM_THREADS={threads}; if [ -f {params.run}/checkpoint.npz ]; then R=--resume; else rm -rf {params.run}; R=; fi; "
         "python -m bie suspension {params.opts} --strain {wildcards.upto} --out {params.run} $R "
         "--threads {threads} && cp {params.run}/summary.json {output}) > {log} 2>&1"
 
