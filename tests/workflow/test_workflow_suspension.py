@@ -102,6 +102,35 @@ def test_overrides_set_one_run_s_seeds(project):
     assert r.returncode != 0 and "seeds" in r.stdout + r.stderr
 
 
+def test_overrides_set_one_run_s_start(project):
+    """suspension.overrides.<system>.<X_f>.start: that X_f's jobs start so, the others as
+    suspension.start; a start that is neither random nor stratified is named."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"].update(source="run", runs={"phi12": [0, 0.5]}, start="random",
+                             overrides={"phi12": {"0.5": {"start": "stratified"}}})
+    name = project.write_config("ov.yaml", cfg)
+    r = project.snakemake("-n", "-p", "results/suspension/phi12/xf0.json", "results/suspension/phi12/xf0.5.json",
+                          "--configfile", name)
+    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+    assert jobs and all(("--start stratified " in j) == ("--xf 0.5 " in j) for j in jobs)
+    assert any("--xf 0.0 " in j and "--start random " in j for j in jobs)
+    cfg["suspension"]["overrides"] = {"phi12": {"0.5": {"start": "sorted"}}}
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    assert r.returncode != 0 and "sorted" in r.stdout + r.stderr
+
+
+def test_committed_statistics_of_other_seeds_are_named(project):
+    """source: data: the committed statistics must combine exactly the preset's seeds of that
+    X_f (phi12 X_f 0: seeds 1 and 2 in fast); asking for others is named, not silently read."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"]["overrides"]["phi12"]["0"]["seeds"] = [1, 2, 3]
+    name = project.write_config("bad.yaml", cfg)
+    r = project.snakemake("-n", "all", "--configfile", name, check=False)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and "suspension.runs.phi12" in out and "seeds [1, 2]" in out, out[-2000:]
+
+
 @pytest.mark.parametrize("edit, named", [
     (lambda u: u["runs"].__setitem__("phi99", [0]), "suspension.runs.phi99"),
     (lambda u: u["runs"].__setitem__("phi04", [0, 0.3]), "not a whole number"),

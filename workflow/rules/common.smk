@@ -234,12 +234,17 @@ def _check_suspension(c):
                             ca=[c["species"]["s"]["ca"], c["species"]["f"]["ca"]],
                             confinement=c["confinement"], bending=c["bie"]["bending"],
                             repulsion=list(suspension_setting(sysname, x, "repulsion", c)),
-                            start=u["start"])
+                            start=suspension_setting(sysname, x, "start", c))
                 for k, v in want.items():
                     # statistics from before the stratified start have no "start": random
                     if d.get(k, "random" if k == "start" else None) != v:
                         config_error(f"suspension.runs.{sysname}", f"{f} was made at {k} {d.get(k)}, this "
                                      f"preset has {v}: not like with like (use source: run)")
+                seeds = sorted(int(r["seed"]) for r in d.get("provenance", []))
+                if seeds != sorted(suspension_setting(sysname, x, "seeds", c)):
+                    config_error(f"suspension.runs.{sysname}", f"{f} combines seeds {seeds}, this preset "
+                                 f"has {sorted(suspension_setting(sysname, x, 'seeds', c))} for X_f {fmt(x)} "
+                                 "(suspension.seeds or its override)")
 
 
 _check_config(config)
@@ -422,7 +427,7 @@ def suspension_options(w):
     return (
         f"--ca {CA['s']} {CA['f']} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
         f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {w.seed} "
-        f"--start {u['start']} "
+        f"--start {suspension_setting(w.system, w.xf, 'start')} "
         f"--dt-factor {suspension_setting(w.system, w.xf, 'dt_factor')} --scheme {config['bie']['scheme']} "
         f"--order {config['bie']['order']} --bending {config['bie']['bending']} --record {u['record']} "
         f"--checkpoint-every {u['checkpoint_every']} --repulsion {rep[0]} {rep[1]} "

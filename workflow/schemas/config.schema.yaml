@@ -273,7 +273,7 @@ properties:
       overrides:
         type: object
         default: {}
-        description: "per system and X_f, the repulsion, dt_factor or seeds of its runs, e.g. {phi12: {\"1\": {repulsion: [0.25, 1.0]}, \"0\": {seeds: [1, 2]}}} (a pure floppy suspension at phi_v 0.12, nsub 2 folds a capsule in contact at range 0.1)"
+        description: "per system and X_f, the repulsion, dt_factor, seeds or start of its runs, e.g. {phi12: {\"1\": {repulsion: [0.25, 1.0]}, \"0\": {seeds: [1, 2]}}} (a pure floppy suspension at phi_v 0.12, nsub 2 folds a capsule in contact at range 0.1)"
         additionalProperties:
           type: object
           additionalProperties:
@@ -283,6 +283,7 @@ properties:
               repulsion: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 0, maximum: 100}}
               dt_factor: {$ref: "#/$defs/dt_factor"}
               seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+              start: {enum: [random, stratified]}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
       burn_in: {type: [number, "null"], minimum: 0, description: "strain discarded by the statistics (null: MSER-5)"}
       bins: {type: integer, minimum: 2, maximum: 1000, description: "n-hat bins of the statistics"}
