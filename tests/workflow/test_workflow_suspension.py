@@ -64,16 +64,19 @@ def test_segment_jobs_continue_the_checkpoint_with_the_configured_options(projec
         assert "--phi 0.12 " in j and "--xf 0.5 " in j
 
 
+def _suspension_jobs(project, cfg, *targets):
+    """The `python -m bie suspension` command lines of a dry run of cfg for the targets."""
+    r = project.snakemake("-n", "-p", *targets, "--configfile", project.write_config("ov.yaml", cfg))
+    return [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+
+
 def test_overrides_set_one_run_s_repulsion(project):
     """suspension.overrides.<system>.<X_f>.repulsion reaches that X_f's jobs only; an override of
     an X_f that is not run is named."""
     cfg = copy.deepcopy(load_preset("fast"))
     cfg["suspension"].update(source="run", runs={"phi12": [0.5, 1]},
                              overrides={"phi12": {"1": {"repulsion": [0.25, 1.0]}}})
-    name = project.write_config("ov.yaml", cfg)
-    r = project.snakemake("-n", "-p", "results/suspension/phi12/xf1.json", "results/suspension/phi12/xf0.5.json",
-                          "--configfile", name)
-    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+    jobs = _suspension_jobs(project, cfg, "results/suspension/phi12/xf1.json", "results/suspension/phi12/xf0.5.json")
     assert jobs and all(("--repulsion 0.25 1.0 " in j) == ("--xf 1.0 " in j) for j in jobs)
     assert any("--xf 0.5 " in j and "--repulsion 0.1 1.0 " in j for j in jobs)
     cfg["suspension"]["overrides"] = {"phi12": {"0.25": {"repulsion": [0.25, 1.0]}}}
@@ -88,10 +91,7 @@ def test_overrides_set_one_run_s_seeds(project):
     cfg = copy.deepcopy(load_preset("fast"))
     cfg["suspension"].update(source="run", runs={"phi12": [0, 0.5]}, seeds=[1],
                              overrides={"phi12": {"0": {"seeds": [1, 2, 5]}}})
-    name = project.write_config("ov.yaml", cfg)
-    r = project.snakemake("-n", "-p", "results/suspension/phi12/xf0.json", "results/suspension/phi12/xf0.5.json",
-                          "--configfile", name)
-    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+    jobs = _suspension_jobs(project, cfg, "results/suspension/phi12/xf0.json", "results/suspension/phi12/xf0.5.json")
     seeds = {xf: {int(j.split("--seed ")[1].split()[0]) for j in jobs if f"--xf {xf} " in j}
              for xf in ("0.0", "0.5")}
     assert seeds == {"0.0": {1, 2, 5}, "0.5": {1}}
@@ -108,10 +108,7 @@ def test_overrides_set_one_run_s_start(project):
     cfg = copy.deepcopy(load_preset("fast"))
     cfg["suspension"].update(source="run", runs={"phi12": [0, 0.5]}, start="random",
                              overrides={"phi12": {"0.5": {"start": "stratified"}}})
-    name = project.write_config("ov.yaml", cfg)
-    r = project.snakemake("-n", "-p", "results/suspension/phi12/xf0.json", "results/suspension/phi12/xf0.5.json",
-                          "--configfile", name)
-    jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
+    jobs = _suspension_jobs(project, cfg, "results/suspension/phi12/xf0.json", "results/suspension/phi12/xf0.5.json")
     assert jobs and all(("--start stratified " in j) == ("--xf 0.5 " in j) for j in jobs)
     assert any("--xf 0.0 " in j and "--start random " in j for j in jobs)
     cfg["suspension"]["overrides"] = {"phi12": {"0.5": {"start": "sorted"}}}
