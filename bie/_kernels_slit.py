@@ -1,7 +1,8 @@
 """Numba kernels of the periodic-slit Green's function (GGEM), flat functions on plain arrays.
 
-The equations are in :mod:`bie.slit`; each kernel has a plain-NumPy reference
-there (``*_np``) that the tests compare it with.  Point forces F_s at x_s,
+The equations are in :mod:`bie.slit`; each kernel has a plain-NumPy (or scipy)
+reference in ``tests/bie/test_slit.py`` (``*_np``, the brute-force local sum) that
+the tests compare it with.  Point forces F_s at x_s,
 targets x_t; the box is periodic in x (length ``lx``) and z (``lz``); the
 walls are y = 0 and y = ``h``.  Kernels return 8πμ u, the normalisation of
 :mod:`bie.greens`.

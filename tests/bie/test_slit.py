@@ -106,6 +106,129 @@ def _without_images(g):
     return PeriodicSlit(g.lx, g.h, g.lz, settings=dataclasses.replace(g.settings, images=False))
 
 
+def _grid_offsets(g, src):
+    """Offsets of every grid point of the slit g from src, minimum image in x and z."""
+    s = g.settings
+    x, z = np.arange(s.nx) * g.lx / s.nx, np.arange(s.nz) * g.lz / s.nz
+    d = np.stack(np.meshgrid(x - src[0], g.ygrid - src[1], z - src[2], indexing="ij"), axis=-1)
+    d[..., 0] -= g.lx * np.round(d[..., 0] / g.lx)
+    d[..., 2] -= g.lz * np.round(d[..., 2] / g.lz)
+    return d
+
+
+def _gauss_np(u, alpha):
+    """The modified Gaussian g(r) = N e^{−α²r²}(5/2 − α²r²) at u = α²r², its gradient factor
+    (∇g = G(u) r) and its Laplacian, N = α³π^{−3/2} (module docstrings of bie.slit)."""
+    n = alpha**3 / np.pi**1.5
+    e = n * np.exp(-u)
+    return e * (2.5 - u), -2 * alpha**2 * e * (3.5 - u), alpha**2 * e * (-21 + 24 * u - 4 * u**2)
+
+
+def test_modified_gaussian_derivatives_match_finite_differences():
+    """∇g and ∇²g of the reference below, against central differences of g."""
+    alpha, h = 1.7, 1e-4
+    x = np.array([0.31, -0.52, 0.44])
+    g = lambda p: _gauss_np(alpha**2 * (p @ p), alpha)[0]  # noqa: E731
+    grad = np.array([(g(x + h * e) - g(x - h * e)) / (2 * h) for e in np.eye(3)])
+    lap = sum((g(x + h * e) - 2 * g(x) + g(x - h * e)) / h**2 for e in np.eye(3))
+    _, gf, lp = _gauss_np(alpha**2 * (x @ x), alpha)
+    assert np.allclose(grad, gf * x, rtol=1e-7) and lap == pytest.approx(lp, rel=1e-5)
+
+
+def _spread_np(g, sources, forces):
+    """Σ_s F_s g(x − x_s) at the grid points within the support ball (bie.slit)."""
+    s = g.settings
+    out = np.zeros(g.stokes.shape)
+    for src, f in zip(sources, forces):
+        d = _grid_offsets(g, src)
+        r2 = np.sum(d * d, axis=-1)
+        w = np.where(r2 <= s.support**2, _gauss_np(s.alpha**2 * r2, s.alpha)[0], 0.0)
+        out += f[:, None, None, None] * w
+    return out
+
+
+def _spread_images_np(g, sources, forces):
+    """The smoothed Blake images (bie._kernels_slit.spread_images) of the sources within the
+    image cutoff of a wall, in each wall's primed frame (y' = σ(y − wall), σ = ±1):
+    d' = −F' g(r) + hh² g' ∇²g(r) − 2 hh e_y (g'·∇g(r)), r = x' − (x_s, −hh, z_s), g' = M F',
+    on the cube |r_x|, |r_z| ≤ support, 0 < r_y ≤ support."""
+    s = g.settings
+    sup, out = s.image_support, np.zeros(g.stokes.shape)
+    for src, f in zip(sources, forces):
+        for sigma, wall in ((1.0, 0.0), (-1.0, g.h)):
+            hh = sigma * (src[1] - wall)
+            if hh >= s.image_cutoff:
+                continue
+            d = _grid_offsets(g, src)
+            d[..., 1] = sigma * (g.ygrid[None, :, None] - wall) + hh
+            fp = np.array([f[0], sigma * f[1], f[2]])
+            gp = fp * [1, -1, 1]
+            u = s.alpha**2 * np.sum(d * d, axis=-1)
+            g0, gf, lap = _gauss_np(u, s.alpha)
+            dp = (-fp * g0[..., None] + hh**2 * gp * lap[..., None]
+                  - 2 * hh * np.array([0, 1, 0]) * (gf * (d @ gp))[..., None])
+            inside = (np.abs(d[..., 0]) <= sup) & (np.abs(d[..., 2]) <= sup) & (d[..., 1] <= sup)
+            dp = np.where(inside[..., None], dp, 0.0)
+            dp[..., 1] *= sigma                              # back to the slit's y
+            out += np.moveaxis(dp, -1, 0)
+    return out
+
+
+def test_spreading_kernels_match_numpy():
+    """spread and spread_images (one chunk and two) against the NumPy references, sources
+    anywhere in the slit, near both walls among them."""
+    g = PeriodicSlit(LX, H, LZ, tol=1e-4)
+    s = g.settings
+    rng = np.random.default_rng(11)
+    src = rng.uniform([0, 0.05, 0], [LX, H - 0.05, LZ], (40, 3))
+    src[:4, 1] = [0.1, 0.7, H - 0.3, H - 1.2]
+    f = rng.normal(size=src.shape)
+    ref = _spread_np(g, src, f)
+    got = np.zeros(g.stokes.shape)
+    KS.spread(src, f, s.alpha, LX, LZ, s.nx, s.nz, g.ygrid, s.support, got)
+    assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()
+    ref_i = _spread_images_np(g, src, f)
+    got_i = np.zeros(g.stokes.shape)
+    KS.spread_images(src, f, s.alpha, LX, LZ, s.nx, s.nz, g.ygrid, s.image_support, H,
+                     s.image_cutoff, got_i)
+    assert np.abs(ref_i).max() > 0.05 * np.abs(ref).max()   # the images do reach the slit
+    assert np.abs(got_i - ref_i).max() <= 1e-13 * np.abs(ref_i).max()
+    for chunks in (1, 2):
+        grids = np.zeros((chunks,) + g.stokes.shape)
+        KS.spread_chunks(src, f, s.alpha, LX, LZ, s.nx, s.nz, g.ygrid, s.support, H, s.image_cutoff,
+                         s.image_support, True, grids)
+        assert np.abs(grids.sum(axis=0) - ref - ref_i).max() <= 1e-13 * np.abs(ref).max()
+
+
+def test_gather_kernel_matches_scipy_interpolants():
+    """gather: p-point Lagrange in x and z on the stencil around the target (periodic) and
+    Chebyshev–Lobatto interpolation in y, against scipy's BarycentricInterpolator and an exact
+    polynomial fit, on a random field (a target on a y node takes that node's value)."""
+    from scipy.interpolate import BarycentricInterpolator
+
+    from bie.slit_stokes import cheb_barycentric_weights, cheb_points
+
+    nx, nz, ny, p, lx, lz, hh = 12, 10, 9, 6, 5.0, 4.0, 3.0
+    yg = cheb_points(ny - 1, hh)
+    rng = np.random.default_rng(12)
+    u = rng.normal(size=(3, nx, nz, ny))
+    tg = rng.uniform([0, 0, 0], [lx, hh, lz], (30, 3))
+    tg[0, 1] = yg[3]
+    got = np.empty_like(tg)
+    KS.gather(u, tg, lx, lz, yg, cheb_barycentric_weights(ny - 1), p, got)
+    for t, (x, y, z) in enumerate(tg):
+        fx, fz = x * nx / lx, z * nz / lz
+        i0, k0 = int(np.floor(fx)) - (p // 2 - 1), int(np.floor(fz)) - (p // 2 - 1)
+        ii, kk = np.arange(i0, i0 + p), np.arange(k0, k0 + p)
+        line = u[:, ii[:, None] % nx, kk[None, :] % nz, :]            # (3, p, p, ny)
+        at_y = BarycentricInterpolator(yg, np.moveaxis(line, -1, 0).reshape(ny, -1))(y)
+        at_y = np.asarray(at_y).reshape(3, p, p)
+        lag = lambda nodes, t0: np.array([np.polynomial.polynomial.polyval(  # noqa: E731
+            t0, np.polynomial.polynomial.polyfit(nodes, np.eye(p)[a], p - 1)) for a in range(p)])
+        ref = np.einsum("a,b,dab->d", lag(ii, fx), lag(kk, fz), at_y)
+        assert np.abs(got[t] - ref).max() <= 1e-10 * np.abs(u).max(), t
+
+
 def test_screened_table_matches_the_kernel():
     """The local sum's Hermite table of S_l agrees with the closed form to 1e-13 of the
     Stokeslet (the velocity scale) over (0, r_c), and to 1e-9 of S_l itself; a table of
