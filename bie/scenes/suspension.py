@@ -421,7 +421,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         session.update(strain_end=solver.t, wall_s=time.perf_counter() - t_start)
         _write_summary(summ, solver, scene, box, state, species, dict(
             n=n, ca=list(cas), xf=xf, phi=phi, confinement=confinement, nsub=nsub, seed=seed,
-            start=start, repulsion=repulsion, resume=resume, t_start=t_start, history=history), failure,
+            start=start, repulsion=repulsion, bending=bending, slit_tol=slit_tol, resume=resume,
+            t_start=t_start, history=history), failure,
             stopped)
     return json.loads(summ.read_text())
 
@@ -478,7 +479,7 @@ def _write_summary(path, solver, scene, box, state, species, run, failure, stopp
         "failure": failure, "n": run["n"], "ca": run["ca"], "xf": run["xf"], "phi": run["phi"],
         "phi_box": box.volume_fraction, "confinement": run["confinement"],
         "box": [box.length, box.height, box.length], "nsub": run["nsub"], "seed": run["seed"],
-        "start": run["start"],
+        "start": run["start"], "bending": run["bending"], "slit_tol": run["slit_tol"],
         "species": species.tolist(), **solver.stats(),
         "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
         "closest_pair": state["closest_pair"],

@@ -121,7 +121,7 @@ def test_the_start_is_checked_and_kept_in_the_checkpoint(tmp_path):
         S.suspension_scene((0.2, 0.5), 0.5, 0.05, 2, nsub=1, start="sorted")
     kw = dict(cas=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=1, record=0.1, checkpoint_every=0.1)
     a = S.run_suspension(strain=0.1, out_dir=tmp_path / "r", **kw)
-    assert a["start"] == "random"
+    assert a["start"] == "random" and a["bending"] == 0.0 and a["slit_tol"] == 1e-4  # the summary says
     with pytest.raises(ValueError, match="another run configuration"):
         S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True, start="stratified", **kw)
     ck = tmp_path / "r" / "checkpoint.npz"
