@@ -56,11 +56,13 @@ def test_segment_jobs_continue_the_checkpoint_with_the_configured_options(projec
                           "--configfile", "workflow/config/fast.yaml")
     jobs = [ln for ln in (r.stdout + r.stderr).splitlines() if "python -m bie suspension " in ln]
     u = load_preset("fast")["suspension"]
-    assert len(jobs) == _segments(u)
+    point = {**u, **u["overrides"].get("phi12", {}).get("0.5", {})}   # this X_f's settings
+    assert len(jobs) == len(point["seeds"]) * _segments(u)
     for j in jobs:
         assert "--resume" in j and "checkpoint.npz" in j          # picks up a checkpoint if any
         assert f"--n {u['n']} " in j and f"--dt-factor {u['dt_factor']} " in j
-        assert f"--start {u['start']} " in j
+        assert f"--start {point['start']} " in j
+        assert "--repulsion {} {} ".format(*point["repulsion"]) in j
         assert "--phi 0.12 " in j and "--xf 0.5 " in j
 
 

@@ -51,7 +51,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   data: data/suspension/stats
   runs: {phi04: [0, 0.5], phi12: [0, 0.5, 1]}   # system -> X_f simulated; phi_v from systems.<name>.phi_v
   seeds: [1]
-  start: random              # the committed data's start (data/suspension/README.md)
+  start: random              # the committed data's start (data/suspension/README.md), but phi_v 0.12 X_f 0.5: stratified (overrides)
   n: 24
   nsub: 2
   dt_factor: 1.0              # trajectories as at 0.5 to 1e-4 over 5 strain; stability margin 2.2-2.5 (nsub 2)
@@ -60,8 +60,8 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
-  overrides:                  # the committed runs: pure floppy at phi_v 0.12 at range 0.25 (0.1 folds a capsule in contact, strain 61, nsub 2); two seeds of pure stiff phi_v 0.12
-    phi12: {"1": {repulsion: [0.25, 1.0]}, "0": {seeds: [1, 2]}}
+  overrides:                  # the committed runs: phi_v 0.12 with floppy capsules at range 0.25 (0.1 folds one in contact at nsub 2: X_f 1 at strain 61, X_f 0.5 seeds 2 and 3 at 18 and 59); two seeds of pure stiff phi_v 0.12; X_f 0.5 from the stratified start (seed 1's random start: stats/phi12_xf0.5_random_r0.1.json)
+    phi12: {"1": {repulsion: [0.25, 1.0]}, "0": {seeds: [1, 2]}, "0.5": {repulsion: [0.25, 1.0], start: stratified, seeds: [2, 3]}}
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
@@ -74,7 +74,7 @@ figures:
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)
     system: phi12
     calibrated: true            # and the model calibrated to the B statistics
-    runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1, data/suspension/phi12_xf0_n24_nsub2_s2], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_s1],
+    runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1, data/suspension/phi12_xf0_n24_nsub2_s2], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2, data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s3],
            "1": [data/suspension/phi12_xf1_n24_nsub2_r0.25_s1]}
 checks:
   allow_unreliable: false     # an HMC point flagged error_reliable: false fails check_outputs.py

@@ -60,7 +60,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
-  overrides: {}               # per system and X_f: {repulsion, dt_factor, seeds} of those runs (nsub 3: the folds in contact seen at nsub 2 are not known here)
+  overrides: {}               # per system and X_f: {repulsion, dt_factor, seeds, start} of those runs (nsub 3: the folds in contact seen at nsub 2 are not known here)
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
@@ -73,6 +73,6 @@ figures:
   fig5:                       # BI d-hat(t) against the model in time (snakemake -c2 results/fig5.pdf)
     system: phi12
     calibrated: false           # the committed runs are nsub 2, these tables nsub 3
-    runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_s1]}
+    runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2, data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s3]}
 checks:
   allow_unreliable: false     # an HMC point flagged error_reliable: false fails check_outputs.py
