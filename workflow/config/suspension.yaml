@@ -64,7 +64,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
-  overrides:                  # phi_v 0.12 with floppy capsules: range 0.1 folds one in contact at nsub 2 (X_f 1: strain 61; X_f 0.5: 2 of 3 seeds, strain 18 and 59)
+  overrides:                  # phi_v 0.12 with floppy capsules: range 0.1 folds one in contact at nsub 2 (X_f 1: strain 61; X_f 0.5: 2 of 3 seeds, strain 18 and 59); range 0.25 folded one of two X_f 0.5 seeds at strain 395
     phi12: {"0.25": {repulsion: [0.25, 1.0]}, "0.5": {repulsion: [0.25, 1.0]}, "0.75": {repulsion: [0.25, 1.0]}, "1": {repulsion: [0.25, 1.0]}}
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
