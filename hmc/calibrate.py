@@ -25,6 +25,12 @@ d_k^B) / sigma_k at the minimum (J by central differences); the two d-hat of one
 determine both parameters.  Where the minimum lies on a xi bound, n0's error is
 1/|dr/dn0| and xi's the one-sided distance at which chi^2 (n0 held) rises by 1.
 
+A steady-state calibration does not look at the approach to the steady state; that test is
+:func:`transient_misfit`: the master equation in time (:func:`hmc.master.transient`) from the
+measured start, against the measured d-hat_alpha(t), rms_alpha = <(d_alpha(t_k) -
+d_alpha^B(t_k))^2>_k^(1/2) and the mean of ((d_alpha(t_k) - d_alpha^B(t_k)) / sigma_alpha(t_k))^2
+over every stride-th record k (a shape measure: the records are correlated).
+
 The errors are those of the fit to the given d-hat errors (the BI batch-means
 errors); the model's own discretisation error (master cells) is far below them
 (``cells`` sets it).
@@ -251,6 +257,62 @@ def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
             "points": [list(p) for p in pts], "fit_xf": xfs, "dof": len(pts) - 2,
             "solves": count[0],
             "cells": cells, "wall_time_s": time.perf_counter() - t0}
+
+
+def transient_misfit(tables, xf, n0, xi, strain, dhat, err=None, nhat_init=None, cells: int = 128,
+                     stride: int = 10, case: str = "A") -> dict:
+    """How far the master equation in time misses a measured d-hat_alpha(t) from the same start.
+
+    The model is :func:`hmc.master.transient` of the suspension at ``xf`` with (n0, xi), from
+    ``nhat_init`` (as there; None: uniform) to ``strain[-1]``, recorded at the measurement's
+    interval and interpolated to its strains.  It is compared at every ``stride``-th record:
+    a suspension's records are correlated over tau_int, so the mean chi^2 per compared point
+    is a measure of the shape's misfit, not a likelihood.  This tests the parameters a
+    steady-state calibration gives where that calibration did not look: the approach to the
+    steady state (and it shows whether the measured window was stationary).
+
+    Parameters
+    ----------
+    tables : hmc.tables.Tables
+    xf, n0, xi, case : the model (:func:`hmc.tables.suspension`, :func:`hmc.master.transient`)
+    strain : (T,) measured strains, increasing from the start
+    dhat : {species: (T,)} measured d-hat; err : the same with their errors (> 0), or None
+    cells : master-equation cells
+    stride : compare every stride-th record
+
+    Returns
+    -------
+    dict with ``rms`` {species: rms of model - measured}, ``chi2_per_point`` (mean over the
+    compared records and species of ((model - measured) / err)^2; None without ``err``),
+    ``points`` (compared records), ``model`` {species: (T,)} and ``mass_error``.
+    """
+    t = np.asarray(strain, float)
+    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
+        raise ValueError("transient_misfit: strain must be an increasing series of >= 2 records")
+    if not stride >= 1:
+        raise ValueError(f"transient_misfit: stride must be >= 1, got {stride}")
+    species = sorted(dhat)
+    for a in species:
+        if np.shape(dhat[a]) != t.shape or not np.all(np.isfinite(dhat[a])):
+            raise ValueError(f"transient_misfit: d-hat of {a} must be {t.size} finite values")
+        if err is not None and (np.shape(err[a]) != t.shape or not np.all(np.asarray(err[a]) > 0)):
+            raise ValueError(f"transient_misfit: the errors of {a} must be {t.size} values > 0")
+    model = tb.suspension(tables, xf, xi, case)
+    if sorted(model.species) != species:
+        raise ValueError(f"transient_misfit: measured species {species}, the model at X_f {xf:g} "
+                         f"has {sorted(model.species)}")
+    span = float(t[-1] - t[0])
+    r = master.transient(model, n0, span, every=span / (t.size - 1), cells=cells,
+                         nhat_init=nhat_init)
+    m = {a: np.interp(t - t[0], r["strain"], r["dhat"][a]) for a in species}
+    sel = np.arange(0, t.size, int(stride))
+    rms = {a: float(np.sqrt(np.mean((m[a][sel] - np.asarray(dhat[a])[sel]) ** 2))) for a in species}
+    chi2 = None
+    if err is not None:
+        chi2 = float(np.mean([((m[a][sel] - np.asarray(dhat[a])[sel]) / np.asarray(err[a])[sel]) ** 2
+                              for a in species]))
+    return {"rms": rms, "chi2_per_point": chi2, "points": int(sel.size), "model": m,
+            "mass_error": r["mass_error"]}
 
 
 def parameters(calibration: dict) -> tuple[float, float]:

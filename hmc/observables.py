@@ -408,6 +408,44 @@ def kernel_profile(centres, H, width: float = 0.25, points: int = 201):
     return y, np.exp(-0.5 * ((y[:, None] - src[None, :]) / width) ** 2).sum(axis=1)
 
 
+def seed_dhat_series(series, H):
+    """d-hat_alpha(t) of several seeds of one suspension, averaged on their common records.
+
+    Parameters
+    ----------
+    series : list of (strain (T_i,), y (T_i, N), species (N,)), as :func:`read_series` gives
+    H : slit width (units of a)
+
+    Returns
+    -------
+    (strain (T,), kinds (S,), mean (T, S), err (T, S) or None): T is the shortest run's
+    record count; err is the standard error over seeds, sd / sqrt(seeds) (None for one seed).
+    """
+    series = list(series)
+    if not series:
+        raise ValueError("seed_dhat_series: no runs")
+    n_rec = min(s[0].size for s in series)
+    t = np.asarray(series[0][0][:n_rec], float)
+    kinds = np.unique(series[0][2])
+    for s in series[1:]:
+        if not np.allclose(s[0][:n_rec], t):
+            raise ValueError("seed_dhat_series: the runs were recorded at different strains")
+        if not np.array_equal(np.unique(s[2]), kinds):
+            raise ValueError("seed_dhat_series: the runs hold different species")
+    per = np.stack([dhat_series(y[:n_rec], sp, H)[1] for _, y, sp in series])  # seeds x T x S
+    err = per.std(axis=0, ddof=1) / np.sqrt(per.shape[0]) if per.shape[0] > 1 else None
+    return t, kinds, per.mean(axis=0), err
+
+
+def start_profile(series, H, width: float = 0.25):
+    """The seeds' common start as master-equation initial profiles: {"s"/"f": (y, density)},
+    the :func:`kernel_profile` of all seeds' first-record centres of each species."""
+    series = list(series)
+    kinds = np.unique(series[0][2])
+    return {SPECIES_KEYS[int(q)]: kernel_profile(np.concatenate([y[0, sp == q] for _, y, sp in series]),
+                                                 H, width) for q in kinds}
+
+
 SERIES_COLUMNS = ("strain", "capsule", "species", "x", "y", "z", "D")
 
 

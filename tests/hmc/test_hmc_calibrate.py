@@ -3,6 +3,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from hmc import calibrate as cal
@@ -185,3 +186,58 @@ def test_pulls_test_the_calibration_only_where_it_was_not_fitted():
     got = cal.pulls(c, stats, model)
     assert [(x, a) for x, a, _ in got] == [(0.75, "s"), (0.75, "f"), (1.0, "f")]
     assert [p for *_, p in got] == pytest.approx([2.0, -0.5, -2.0])
+
+
+@pytest.fixture(scope="module")
+def measured_transient(syn_tables):
+    """d-hat(t) that the master equation in time itself gives at the known (n0, xi), from a
+    start with the stiff capsules near the walls and the floppy ones at the centre."""
+    from hmc import master
+    from hmc import tables as tb
+    from hmc.observables import kernel_profile
+    from margio.tables import slit_width
+
+    H = slit_width(0.197)
+    init = {"s": kernel_profile(np.array([1.5, 2.0, H - 2.0, H - 1.5]), H, 0.5),
+            "f": kernel_profile(np.array([H / 2 - 0.5, H / 2 + 0.5]), H, 0.5)}
+    r = master.transient(tb.suspension(syn_tables, XF, XI), N0, 400.0, every=10.0, cells=CELLS,
+                         nhat_init=init)
+    err = {a: np.full(r["strain"].size, ERR) for a in "sf"}
+    return r["strain"], r["dhat"], err, init
+
+
+def test_transient_misfit_vanishes_at_the_parameters_that_made_the_data(syn_tables, measured_transient):
+    t, d, e, init = measured_transient
+    at = cal.transient_misfit(syn_tables, XF, N0, XI, t, d, e, init, cells=CELLS, stride=1)
+    assert max(at["rms"].values()) < 1e-9 and at["chi2_per_point"] < 1e-12
+    assert at["points"] == t.size and at["mass_error"] < 1e-10
+    # the misfit grows on either side of the true xi, and with a wrong n0
+    side = [cal.transient_misfit(syn_tables, XF, N0, xi, t, d, e, init, cells=CELLS)
+            for xi in (0.0, 0.6)]
+    assert all(s["chi2_per_point"] > 1 for s in side)   # 2.0 and 5.4 when written
+    off = cal.transient_misfit(syn_tables, XF, 1.5 * N0, XI, t, d, e, init, cells=CELLS)
+    assert off["chi2_per_point"] > 1, off["chi2_per_point"]
+    # and its minimum over xi is the true xi
+    from scipy.optimize import minimize_scalar
+
+    best = minimize_scalar(lambda x: cal.transient_misfit(syn_tables, XF, N0, x, t, d, e, init,
+                                                          cells=CELLS)["chi2_per_point"],
+                           bounds=(0, 1), method="bounded", options={"xatol": 1e-5})
+    assert abs(best.x - XI) < 1e-3
+    # without errors: the rms only
+    assert cal.transient_misfit(syn_tables, XF, N0, XI, t, d, None, init, cells=CELLS)[
+        "chi2_per_point"] is None
+
+
+def test_transient_misfit_refuses_what_it_cannot_compare(syn_tables, measured_transient):
+    t, d, e, init = measured_transient
+    with pytest.raises(ValueError, match="increasing"):
+        cal.transient_misfit(syn_tables, XF, N0, XI, t[::-1], d, e, init, cells=CELLS)
+    with pytest.raises(ValueError, match="species"):
+        cal.transient_misfit(syn_tables, 0.0, N0, XI, t, d, e, None, cells=CELLS)
+    with pytest.raises(ValueError, match="errors of"):
+        cal.transient_misfit(syn_tables, XF, N0, XI, t, d, {a: 0 * v for a, v in e.items()}, init,
+                             cells=CELLS)
+    bad = {**d, "s": np.where(np.arange(t.size) == 3, np.nan, d["s"])}
+    with pytest.raises(ValueError, match="finite"):
+        cal.transient_misfit(syn_tables, XF, N0, XI, t, bad, e, init, cells=CELLS)

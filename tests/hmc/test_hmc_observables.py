@@ -98,3 +98,43 @@ def test_combine_error_never_below_replica_scatter():
     # arrays of bins combine element-wise
     m, e = obs.combine(np.array([[0.0, 1.0]] * 2 + [[2.0, 1.0]] * 2), np.full((4, 2), 0.01))
     assert e[0] > 0.5 and e[1] == pytest.approx(0.005)
+
+
+def _fake_series(rng, T, n, H, every=0.5):
+    t = every * np.arange(T)
+    species = np.arange(n) % 2
+    return t, rng.uniform(1.0, H - 1.0, size=(T, n)), species
+
+
+def test_seed_dhat_series_averages_the_seeds_on_their_common_records():
+    H = 2 / 0.197
+    rng = np.random.default_rng(3)
+    runs = [_fake_series(rng, T, 6, H) for T in (12, 10, 11)]
+    t, kinds, mean, err = obs.seed_dhat_series(runs, H)
+    assert t.size == 10 and list(kinds) == [0, 1]
+    per = np.array([[[np.mean(np.abs(y[j, sp == k] - H / 2)) * 2 / H for k in (0, 1)]
+                     for j in range(10)] for _, y, sp in runs])
+    assert np.allclose(mean, per.mean(axis=0), rtol=0, atol=1e-14)
+    assert np.allclose(err, per.std(axis=0, ddof=1) / np.sqrt(3), rtol=0, atol=1e-14)
+    assert obs.seed_dhat_series(runs[:1], H)[3] is None
+    shifted = (runs[1][0] + 0.25, *runs[1][1:])
+    with pytest.raises(ValueError, match="different strains"):
+        obs.seed_dhat_series([runs[0], shifted], H)
+    pure = (runs[1][0], runs[1][1], np.zeros(6, int))
+    with pytest.raises(ValueError, match="different species"):
+        obs.seed_dhat_series([runs[0], pure], H)
+
+
+def test_start_profile_is_the_kernel_density_of_every_seeds_first_record():
+    H = 2 / 0.197
+    rng = np.random.default_rng(4)
+    runs = [_fake_series(rng, 5, 6, H) for _ in range(2)]
+    prof = obs.start_profile(runs, H, 0.25)
+    assert sorted(prof) == ["f", "s"]
+    for k, a in ((0, "s"), (1, "f")):
+        first = np.concatenate([y[0, sp == k] for _, y, sp in runs])
+        y, dens = obs.kernel_profile(first, H, 0.25)
+        assert np.array_equal(prof[a][0], y) and np.array_equal(prof[a][1], dens)
+    # later records do not enter
+    moved = [(t, np.vstack([y[:1], y[1:] + 0.3]), sp) for t, y, sp in runs]
+    assert np.array_equal(obs.start_profile(moved, H)["s"][1], prof["s"][1])

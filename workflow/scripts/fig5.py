@@ -50,25 +50,21 @@ fig, axes = plt.subplots(1, len(runs), figsize=(3.6 * len(runs), 3.2), squeeze=F
 for k, (xf, dirs) in enumerate(sorted(runs.items())):
     ax = axes[0, k]
     series = [obs.read_series(f"{d}/series.csv") for d in dirs]
-    n_rec = min(s[0].size for s in series)
-    t = series[0][0][:n_rec]
-    for s in series[1:]:
-        if not np.allclose(s[0][:n_rec], t):
-            raise ValueError(f"fig5: the runs of X_f = {xf:g} were recorded at different strains")
-    kinds = [int(q) for q in np.unique(series[0][2])]
-    per = np.stack([obs.dhat_series(y[:n_rec], spc, H)[1] for _, y, spc in series])  # seeds × records × species
-    mean = per.mean(axis=0)
-    err = per.std(axis=0, ddof=1) / np.sqrt(per.shape[0]) if per.shape[0] > 1 else None
-    init = {"sf"[q]: obs.kernel_profile(np.concatenate([y[0, spc == q] for _, y, spc in series]), H,
-                                         KDE_WIDTH) for q in kinds}
+    try:
+        t, kinds, mean, err = obs.seed_dhat_series(series, H)
+    except ValueError as e:
+        raise ValueError(f"fig5, X_f = {xf:g}: {e}") from None
+    kinds = [int(q) for q in kinds]
+    n_seeds = len(series)
+    init = obs.start_profile(series, H, KDE_WIDTH)
     T = tb.load_tables(sm.params.tables, meta["confinement"], species=tb.present_species(xf))
     res = [me.transient(tb.suspension(T, xf, xi), n0, float(t[-1]), every=float(np.mean(np.diff(t))),
                         cells=sm.params.cells, nhat_init=init) for _, n0, xi, _ in models]
     for i, q in enumerate(kinds):
         a = "sf"[q]
         lab = F.species_label(meta, a)
-        ax.plot(t, mean[:, i], "-", color=F.COLOR[a], lw=1.2, label=f"{lab}, BI ({per.shape[0]} seed"
-                f"{'s' if per.shape[0] > 1 else ''})")
+        ax.plot(t, mean[:, i], "-", color=F.COLOR[a], lw=1.2, label=f"{lab}, BI ({n_seeds} seed"
+                f"{'s' if n_seeds > 1 else ''})")
         if err is not None:
             ax.fill_between(t, mean[:, i] - err[:, i], mean[:, i] + err[:, i], color=F.COLOR[a], alpha=0.2)
         for (name, n0, xi, ls), r in zip(models, res):
@@ -86,7 +82,7 @@ for k, (xf, dirs) in enumerate(sorted(runs.items())):
     ax.set_ylabel(r"$\hat d = 2\bar d/H$ (–)")
     ax.set_title(f"({'abcd'[k]}) $X_f$ = {xf:g}", fontsize=8)
     ax.legend(fontsize=6)
-    log(f"X_f {xf:g}: {per.shape[0]} runs to strain {t[-1]:g}; model mass error "
+    log(f"X_f {xf:g}: {n_seeds} runs to strain {t[-1]:g}; model mass error "
         f"{max(r['mass_error'] for r in res):.2g}")
 fig.suptitle(f"Approach to the steady state, {system}: BI against the master equation in time from the "
              "same start", fontsize=7)
