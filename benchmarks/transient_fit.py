@@ -13,8 +13,7 @@ standard error over seeds; the model starts from the seeds' first-record centres
 (hmc.calibrate.transient_misfit).  Per (n0, ξ) the CSV row holds the rms misfit per species,
 the mean χ² per compared point (a shape measure: the records are correlated), and both d̂
 averaged over ``--late`` to the end, model and B, the model's d̂ at the end and its steady
-state.  A JSON beside it records the command,
-commit, runs and wall time.
+state.  A JSON beside it records the command, commit, runs and wall time.
 """
 from __future__ import annotations
 

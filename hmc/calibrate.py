@@ -292,6 +292,8 @@ def transient_misfit(tables, xf, n0, xi, strain, dhat, err=None, nhat_init=None,
     if not stride >= 1:
         raise ValueError(f"transient_misfit: stride must be >= 1, got {stride}")
     species = sorted(dhat)
+    if err is not None and sorted(err) != species:
+        raise ValueError(f"transient_misfit: errors for {sorted(err)}, d-hat for {species}")
     for a in species:
         if np.shape(dhat[a]) != t.shape or not np.all(np.isfinite(dhat[a])):
             raise ValueError(f"transient_misfit: d-hat of {a} must be {t.size} finite values")

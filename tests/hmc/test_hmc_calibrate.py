@@ -238,6 +238,8 @@ def test_transient_misfit_refuses_what_it_cannot_compare(syn_tables, measured_tr
     with pytest.raises(ValueError, match="errors of"):
         cal.transient_misfit(syn_tables, XF, N0, XI, t, d, {a: 0 * v for a, v in e.items()}, init,
                              cells=CELLS)
+    with pytest.raises(ValueError, match="errors for"):
+        cal.transient_misfit(syn_tables, XF, N0, XI, t, d, {"s": e["s"]}, init, cells=CELLS)
     bad = {**d, "s": np.where(np.arange(t.size) == 3, np.nan, d["s"])}
     with pytest.raises(ValueError, match="finite"):
         cal.transient_misfit(syn_tables, XF, N0, XI, t, bad, e, init, cells=CELLS)
