@@ -141,7 +141,7 @@ def test_committed_statistics_of_other_seeds_are_named(project):
     (lambda u: u.__setitem__("source", "both"), "source"),
     (lambda u: u.__setitem__("start", "sorted"), "start"),
     (lambda u: u.__setitem__("nsub", 2), "suspension.nsub"),           # smoke tables: nsub 1
-    (lambda u: u.update(source="data", runs={"phi12": [0.25]}), "suspension.runs.phi12"),  # no such data
+    (lambda u: u.update(source="data", runs={"phi04": [0.25]}), "suspension.runs.phi04"),  # no such data
 ])
 def test_suspension_config_errors_are_named(project, edit, named):
     cfg = copy.deepcopy(load_preset("smoke"))
