@@ -19,17 +19,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 from _common import write_csv
 from hmc import calibrate as cal
 from hmc import observables as obs
 from hmc import tables as tb
+from margio.files import source_commit
 from margio.tables import slit_width
 
 
@@ -46,11 +45,12 @@ def main():
     a = p.parse_args()
     t0 = time.perf_counter()
     series = [obs.read_series(Path(r) / "series.csv") for r in a.runs]
-    prov = [json.loads((Path(r) / "provenance.json").read_text()) for r in a.runs
-            if (Path(r) / "provenance.json").exists()]
-    cfg = prov[0]["config"] if prov else {}
+    rec = obs._run_record(a.runs[0])[1]     # provenance.json, summary.json or the checkpoint
+    cfg = rec.get("config", rec)
+    if "xf" not in cfg:
+        sys.exit(f"transient_fit: {a.runs[0]} does not record its X_f (no provenance, summary or checkpoint)")
     conf = float(cfg.get("confinement", 0.197))
-    xf = float(cfg["xf"]) if "xf" in cfg else float(np.mean(series[0][2]))
+    xf = float(cfg["xf"])
     H = slit_width(conf)
     t, kinds, mean, err = obs.seed_dhat_series(series, H)
     if err is None:
@@ -80,11 +80,9 @@ def main():
                   + ", ".join(f"{k} {m['rms'][k]:.4f}" for k in keys)
                   + f" [{time.perf_counter() - s:.1f} s]", flush=True)
     write_csv(a.out, rows)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
     Path(a.out).with_suffix(".json").write_text(json.dumps({
         "command": "python benchmarks/transient_fit.py " + " ".join(sys.argv[1:]),
-        "commit": commit, "runs": a.runs, "records": int(t.size), "strain_end": float(t[-1]),
+        "commit": source_commit(), "runs": a.runs, "records": int(t.size), "strain_end": float(t[-1]),
         "xf": xf, "cells": a.cells, "stride": a.stride, "late": a.late,
         "wall_s": time.perf_counter() - t0}, indent=1) + "\n")
 
