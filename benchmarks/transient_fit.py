@@ -23,7 +23,6 @@ import sys
 import time
 from pathlib import Path
 
-
 from _common import write_csv
 from hmc import calibrate as cal
 from hmc import observables as obs
