@@ -118,6 +118,9 @@ def parser():
     b.add_argument("--bins", type=int, default=12, help="n-hat bins over [a, H-a] (default 12)")
     b.add_argument("--burn-in", type=float, default=None,
                    help="strain discarded from every run's start (default: MSER-5 per run)")
+    b.add_argument("--until", type=float, default=None,
+                   help="leave out the records after this strain (default: all; e.g. the seeds "
+                        "over a common length when one ran on)")
     b.add_argument("--system", default=None, help="a name stored in the JSON (e.g. phi12)")
     b.add_argument("--out", required=True, help="output JSON")
     b.add_argument("--debug", action="store_true", help="show the traceback of an error")
@@ -435,12 +438,15 @@ def _bi_stats(a):
         raise InputError(f"--bins must be in 1..{MAX_BINS}, got {a.bins}")
     if a.burn_in is not None and not (_finite(a.burn_in) and a.burn_in >= 0):
         raise InputError(f"--burn-in must be a strain >= 0, got {a.burn_in}")
+    if a.until is not None and not (_finite(a.until) and a.until > 0):
+        raise InputError(f"--until must be a strain > 0, got {a.until}")
     series = [Path(r) / "series.csv" for r in a.runs]
     for r, f in zip(a.runs, series):
         if not f.is_file():
             raise InputError(f"{r}: no series.csv (not a `python -m bie suspension` run folder)")
     check_outputs({"--out": a.out}, inputs=series)
-    out = obs.suspension_statistics(a.runs, slit_width(a.confinement), n_bins=a.bins, burn_in=a.burn_in)
+    out = obs.suspension_statistics(a.runs, slit_width(a.confinement), n_bins=a.bins,
+                                    burn_in=a.burn_in, until=a.until)
     if a.confinement != out.get("confinement", a.confinement):
         raise InputError(f"--confinement {a.confinement}: the runs were made at {out['confinement']}")
     out.update(system=a.system, bins=a.bins, burn_in=a.burn_in,

@@ -502,7 +502,7 @@ def _run_record(run):
 BI_MIN_SEEDS_FOR_SCATTER = 2
 
 
-def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
+def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     """d-hat and n-hat of one suspension (one system and X_f) from all its seeds.
 
     Each run folder's ``series.csv`` goes through :func:`trajectory_statistics`
@@ -521,6 +521,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
     H : slit width (units of a)
     n_bins : bins of the accessible region for n-hat
     burn_in : strain discarded from the start of every run (None: MSER-5 per run)
+    until : strain after which every run's records are left out (None: all of them), e.g. to
+        take the seeds of a point over a common length when one of them ran on
 
     Returns
     -------
@@ -528,7 +530,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
     ``dhat_err``, its two parts ``dhat_err_batch`` (from the seeds' batch-means
     errors) and ``dhat_err_scatter`` (from their scatter; None for one seed),
     ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
-    per seed ``strain`` (last record), ``burn_strain``, ``tau_strain``,
+    ``until``, per seed ``strain`` (last record used), ``burn_strain``, ``tau_strain``,
     ``window_over_tau``, ``capsule_memory``, ``memory_limit``, and ``provenance`` (each run's provenance or summary).
     """
     import os
@@ -539,6 +541,11 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
     per, weights, prov, last = [], [], [], []
     for run in runs:
         t, y, species = read_series(os.path.join(run, "series.csv"))
+        if until is not None:
+            keep = t <= until + 1e-9
+            if keep.sum() < 2:
+                raise ValueError(f"{run}: no records up to strain {until:g} (its first is at {t[0]:g})")
+            t, y = t[keep], y[keep]
         st = trajectory_statistics(t, y, species, H, n_bins=n_bins, burn_in=burn_in)
         if per and st["species"] != per[0]["species"]:
             raise ValueError(f"{run}: species {st['species']}, the first run has {per[0]['species']}")
@@ -560,7 +567,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None):
             raise ValueError(f"suspension_statistics: the runs differ in {k}: {sorted(vals)}")
     kinds = per[0]["species"]
     out = {"method": "BI", "H": float(H), **{k: prov[0].get(k) for k in RUN_KEYS[:-1]}, "species": [SPECIES_KEYS[k] for k in kinds],
-           "seeds": len(per), "strain": last,
+           "seeds": len(per), "strain": last, "until": until,
            "burn_strain": [st["burn_strain"] for st in per],
            "tau_strain": [st["tau"] for st in per],
            "window_over_tau": [w / st["tau"] if st["tau"] > 0 else float("inf")

@@ -254,3 +254,36 @@ def test_bi_stats_cli_writes_the_statistics_or_one_line(tmp_path, capsys):
         assert main(["bi-stats", *args, "--out", str(bad)]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and msg in err and not bad.exists()
+
+
+def test_until_takes_the_runs_up_to_a_strain(tmp_path, capsys):
+    """until=S: the statistics of the records up to S, as of a run that ended there; a run
+    shorter than S is taken whole; S before a run's second record is refused (one line, exit 2)."""
+    import json
+
+    from hmc.cli import main
+
+    T, N = 800, 4
+    sp = np.array([0, 1, 0, 1])
+    t = np.arange(T) * 0.5
+    y = _uniform(T, N, seed=21)
+    _write_run(tmp_path / "long", t, y, sp)
+    _write_run(tmp_path / "cut", t[:401], y[:401], sp)
+    cut = obs.suspension_statistics([str(tmp_path / "cut")], H, n_bins=4)
+    got = obs.suspension_statistics([str(tmp_path / "long")], H, n_bins=4, until=200.0)
+    whole = obs.suspension_statistics([str(tmp_path / "long")], H, n_bins=4)
+    assert got["until"] == 200.0 and got["strain"] == [200.0]
+    for k in ("dhat", "dhat_err", "burn_strain", "tau_strain", "nhat"):
+        assert got[k] == cut[k]
+    assert got["dhat"] != whole["dhat"]
+    assert obs.suspension_statistics([str(tmp_path / "cut")], H, n_bins=4, until=1e4)["dhat"] == cut["dhat"]
+    with pytest.raises(ValueError, match="no records up to strain 0.2"):
+        obs.suspension_statistics([str(tmp_path / "long")], H, until=0.2)
+    out = tmp_path / "st.json"
+    assert main(["bi-stats", str(tmp_path / "long"), "--until", "200", "--bins", "4", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["dhat"] == cut["dhat"]
+    for bad_until in ("0", "nan", "0.2"):
+        bad = tmp_path / "bad.json"
+        assert main(["bi-stats", str(tmp_path / "long"), "--until", bad_until, "--out", str(bad)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and ("--until" in err or "no records" in err) and not bad.exists()
