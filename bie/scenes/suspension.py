@@ -307,18 +307,13 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
              "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
     out.mkdir(parents=True, exist_ok=True)
     if resume:
-        z = np.load(ckpt)
-        meta = json.loads(str(z["meta"]))
+        from margio.files import checkpoint_meta
+
         # a checkpoint from before the stratified start had no "start": it was random
-        if {"start": "random", **meta["config"]} != _config(cas, xf, phi, n, confinement, nsub,
-                                                            seed, bending, slit_tol, repulsion,
-                                                            start):
+        if {"start": "random", **checkpoint_meta(ckpt)["config"]} != _config(
+                cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion, start):
             raise ValueError(f"--resume: {ckpt} was written by another run configuration")
-        solver.state = z["state"].copy()
-        solver.volume_removed = z["volume_removed"].copy()
-        solver._area = z["area"].copy()
-        solver.t, solver.steps = float(meta["t"]), int(meta["steps"])
-        solver.last_dt, solver.wall_s = meta["last_dt"], float(meta["wall_s"])
+        meta = restore_checkpoint(solver, ckpt)
         state.update(meta["state"])
         history = list(meta.get("history", []))
         # drop the rows recorded after the checkpoint (the run is repeated from there)
@@ -425,6 +420,30 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             t_start=t_start, history=history), failure,
             stopped)
     return json.loads(summ.read_text())
+
+
+def restore_checkpoint(solver: Solver, ckpt) -> dict:
+    """Put the state of a run's ``checkpoint.npz`` into ``solver`` (positions, volume
+    corrections, rest areas, strain, steps, last dt, wall time); returns its meta record.
+
+    The solver's scene must have the run's capsules (count, mesh level, order); its
+    other settings (repulsion, bending, quadrature, time step) may differ, which is
+    how a diagnosis continues a run with another remedy (``benchmarks/fold_remedies.py``).
+    """
+    import json
+
+    with np.load(ckpt) as z:
+        meta = json.loads(str(z["meta"]))
+        state = z["state"].copy()
+        if state.shape != solver.state.shape:
+            raise ValueError(f"{ckpt}: state of shape {state.shape}, the scene's is "
+                             f"{solver.state.shape} (other capsules or mesh)")
+        solver.state = state
+        solver.volume_removed = z["volume_removed"].copy()
+        solver._area = z["area"].copy()
+    solver.t, solver.steps = float(meta["t"]), int(meta["steps"])
+    solver.last_dt, solver.wall_s = meta["last_dt"], float(meta["wall_s"])
+    return meta
 
 
 def _session(solver, dt, dt_factor, scheme) -> dict:
