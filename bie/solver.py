@@ -61,6 +61,7 @@ class Checks:
     area_jump: float = 0.05         # |ΔA/A| in one step
     area_max: float = 4.0           # A/A0
     min_quality: float = 0.02       # element shape quality 4√3A/Σl²
+    fold: bool = True               # stop at an inverted element (off only to diagnose one)
 
 
 # ------------------------------------------------------------------ dt policies
@@ -294,7 +295,7 @@ class Solver:
                 self._fail(f"capsule {i} area grew to {a / c.area0:.2f} × rest area", dt, i)
             self._area[i] = a
             # an element whose area vector opposes its vertices' mean normal is folded
-            if m.min_fold <= 0.0:
+            if ck.fold and m.min_fold <= 0.0:
                 self._fail(f"capsule {i} has inverted (folded) elements (a time-step instability, "
                        f"or membrane buckling under compression at high Ca that the mesh "
                        f"cannot resolve)", dt, i)

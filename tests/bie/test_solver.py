@@ -77,3 +77,20 @@ def test_progress_of_a_resumed_run_uses_this_sessions_pace(monkeypatch):
     p = S.Progress(lines.append, "run", 100.0, start=0.5)
     p(types.SimpleNamespace(t=75.0))
     assert lines and "remaining ~10s" in lines[0], lines
+
+
+def test_a_folded_element_stops_the_step_unless_the_fold_check_is_off():
+    """Two neighbouring nodes swapped fold the elements between them: the step is refused
+    (BlowUp naming the capsule) by default; Checks(fold=False), for a diagnosis, lets it pass."""
+    from bie.errors import BlowUp
+    from bie.solver import Checks
+
+    loose = dict(volume_tol=0.5, area_jump=1.0)   # the swap moves the volume by 2 %
+    s = _solver(checks=Checks(**loose))
+    x = s.positions()[0].copy()
+    a, b = s.capsules[0].faces[0, :2]
+    x[[a, b]] = x[[b, a]]
+    with pytest.raises(BlowUp, match="capsule 0 has inverted") as e:
+        s._check(x.ravel(), 0.01)
+    assert e.value.capsule == 0
+    _solver(checks=Checks(fold=False, **loose))._check(x.ravel(), 0.01)
