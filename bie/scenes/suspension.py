@@ -243,7 +243,10 @@ def contact_advice(xs, i: int, length: float) -> str:
     """Advice to append to a failure of capsule ``i``: where it was within CONTACT_GAP of
     another capsule, the failure is a fold in contact, which a smaller time step does not
     cure at a coarse mesh (measured: a pure floppy suspension at phi_v 0.12, nsub 2, range
-    0.1, failed at the same strain with dt halved); else ""."""
+    0.1, failed at the same strain with dt halved; an X_f 0.5 one at range 0.25 folded within
+    one strain of the same place with dt halved, the near-field quadrature refined, the
+    repulsion's range 0.35 or strength 4, or bending 3e-4 and 1e-3: ``benchmarks/fold_remedies.py``);
+    else ""."""
     if len(xs) < 2 or not 0 <= i < len(xs):
         return ""
     best = (math.inf, -1)
@@ -255,8 +258,10 @@ def contact_advice(xs, i: int, length: float) -> str:
     if gap > CONTACT_GAP:
         return ""
     return (f"; capsule {i} was {gap:.3g} from capsule {j}: a fold in contact, which a smaller time "
-            f"step does not cure at this mesh; use a longer-range --repulsion (range 0.25: "
-            f"data/suspension/README.md) or a finer --nsub")
+            f"step does not cure at this mesh; a longer-range --repulsion makes it rarer (range "
+            f"0.25 against 0.1: data/suspension/README.md) but does not prevent it, nor do a finer "
+            f"near-field quadrature or a bending modulus up to 1e-3 "
+            f"(data/benchmarks/fold_remedies_s5.csv); a finer --nsub is the remedy")
 
 
 def _wall_gap(xs, height):
