@@ -261,7 +261,8 @@ def contact_advice(xs, i: int, length: float) -> str:
             f"step does not cure at this mesh; a longer-range --repulsion makes it rarer (range "
             f"0.25 against 0.1: data/suspension/README.md) but does not prevent it, nor do a finer "
             f"near-field quadrature or a bending modulus up to 1e-3 "
-            f"(data/benchmarks/fold_remedies_s5.csv); a finer --nsub is the remedy")
+            f"(data/benchmarks/fold_remedies_s5.csv); a finer --nsub is the usual remedy (not yet "
+            f"measured here: nsub 3 costs ~30×)")
 
 
 def _wall_gap(xs, height):
