@@ -8,7 +8,7 @@ whose continuation folded floppy capsule 3 at strain 314.9) is continued to STRA
 run's own settings changed by one remedy at a time:
 
 * ``base``: unchanged (it must meet the fold again: the run is deterministic on one thread);
-* ``dtF``: time-step factor F (the run's is 1);
+* ``dtF``: time-step factor F in place of the run's (its last session's, 1 for the committed runs);
 * ``near``: finer near-field quadrature (Dunavant degree 4, nearly singular below 3
   circumradii, 6 subdivision levels, against 2, 2 and 4);
 * ``rangeD``, ``strengthE``: repulsion range d0 or strength ε (:mod:`bie.repulsion`);
@@ -45,15 +45,26 @@ FINE_NEAR = QuadratureOptions(order=4, near=3.0, max_level=6)
 PATTERN = re.compile(r"^(base|near|nofold|dt|range|strength|bending)([0-9.eE+-]*)$")
 
 
-def parse_variant(name: str, cfg: dict) -> dict:
-    """The settings of one variant: the run's (``cfg``, a checkpoint config) with one change."""
+def run_dt_factor(meta: dict) -> float:
+    """The dt factor of the run's last session (its checkpoint's history)."""
+    from bie.solver import DT_FACTOR
+
+    history = meta.get("history") or [{}]
+    if history[-1].get("dt") is not None:
+        raise SystemExit("fold_remedies: the run used a fixed dt; only automatic dt runs are continued")
+    return float(history[-1].get("dt_factor") or DT_FACTOR)
+
+
+def parse_variant(name: str, cfg: dict, dt_factor: float = 1.0) -> dict:
+    """The settings of one variant: the run's (``cfg``, a checkpoint config, and its
+    ``dt_factor``) with one change (``dtF``: factor F in place of the run's)."""
     m = PATTERN.match(name)
     if not m or (m.group(1) in ("base", "near", "nofold")) != (m.group(2) == ""):
         raise SystemExit(f"fold_remedies: unknown variant {name!r} (base, near, nofold, dtF, "
                          f"rangeD, strengthE, bendingB)")
     kind, val = m.group(1), (float(m.group(2)) if m.group(2) else None)
     rep = list(cfg["repulsion"]) if cfg["repulsion"] else [0.1, 0.0]
-    out = {"dt_factor": 1.0, "quadrature": None, "repulsion": rep, "bending": cfg["bending"],
+    out = {"dt_factor": dt_factor, "quadrature": None, "repulsion": rep, "bending": cfg["bending"],
            "fold_check": kind != "nofold"}
     if kind == "dt":
         out["dt_factor"] = val
@@ -104,8 +115,8 @@ def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
         if trace is not None:
             xs = s.positions()
             faces = scene.capsules[trace].faces
-            others = np.concatenate([x for k, x in enumerate(xs) if k != trace])
-            d = xs[trace][:, None, :] - others[None, :, :]
+            others = [x for k, x in enumerate(xs) if k != trace] or [np.full((1, 3), np.inf)]
+            d = xs[trace][:, None, :] - np.concatenate(others)[None, :, :]
             d[..., [0, 2]] -= box.length * np.round(d[..., [0, 2]] / box.length)
             trace_rows.append({"strain": s.t, "capsule": trace,
                                "sharpest_fold_deg": sharpest_fold_deg(xs[trace], faces),
@@ -143,12 +154,13 @@ def main():
     a = p.parse_args()
     numba.set_num_threads(a.threads)
     ckpt = a.run / "checkpoint.npz"
-    cfg = checkpoint_meta(ckpt)["config"]
+    meta = checkpoint_meta(ckpt)
+    cfg, factor = meta["config"], run_dt_factor(meta)
     # a rerun adds its variants to the CSV (replacing the rows of the same run, variant and end)
     rows = list(csv.DictReader(a.out.open())) if a.out.exists() else []
     for name in a.variants:
         rows = [r for r in rows if (r["run"], r["variant"], float(r["to"])) != (str(a.run), name, a.to)]
-        v = parse_variant(name, cfg)
+        v = parse_variant(name, cfg, factor)
         trace_rows = []
         row = {"run": str(a.run), "variant": name, "dt_factor": v["dt_factor"],
                "repulsion": "/".join(f"{x:g}" for x in v["repulsion"]), "bending": v["bending"],
@@ -158,7 +170,7 @@ def main():
         rows.append(row)
         print({k: (f"{x:.4g}" if isinstance(x, float) else x) for k, x in row.items()}, flush=True)
         write_csv(a.out, rows)
-        if a.trace is not None:
+        if a.trace is not None and trace_rows:
             tr = a.out.with_name(a.out.stem + "_trace.csv")
             old = list(csv.DictReader(tr.open())) if tr.exists() else []
             old = [r for r in old if (r["variant"], float(r["to"])) != (name, a.to)]
