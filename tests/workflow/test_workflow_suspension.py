@@ -179,6 +179,28 @@ def test_smoke_chain_runs_resumes_and_gives_statistics(project):
     assert again["resumed"] and again["steps"] == s["steps"]     # nothing left to integrate
 
 
+def test_a_run_a_fold_ended_runs_no_more_segments(project):
+    """suspension.on_fold: end_run.  A segment whose marker says the run was ended by a fold
+    (as workflow/scripts/suspension_fold.py writes it after bie's fold check stopped the run)
+    ends the chain: the next segment copies that marker and runs no bie job, and the
+    statistics take the run as far as it got."""
+    cfg = load_preset("smoke")
+    cfg["suspension"]["on_fold"] = "end_run"
+    name = project.write_config("fold.yaml", cfg)
+    base = project.path / "results/suspension/phi04/xf0.5/s1"
+    project.snakemake("-c2", "results/suspension/phi04/xf0.5/s1/upto3.json", "--configfile", name,
+                      timeout=900)
+    m = json.loads((base / "upto3.json").read_text())
+    (base / "upto3.json").write_text(json.dumps({**m, "ended_by_fold": True}))
+    target = "results/suspension/phi04/xf0.5.json"
+    project.snakemake("-c2", target, "--configfile", name, timeout=900)
+    last = json.loads((base / "upto6.json").read_text())
+    assert last["ended_by_fold"] and last["strain"] == 3
+    log = (project.path / "logs/suspension/phi04/xf0.5/s1/upto6.log").read_text()
+    assert "suspension_fold.py ended" in log and "bie suspension" not in log
+    assert json.loads((project.path / target).read_text())["strain"] == [3.0]
+
+
 def test_calibrated_parameters_make_the_model_wait_for_the_b_runs(project):
     """systems.phi12.parameters: calibrated: the phi12 model jobs read the calibration of the
     B statistics (--calibration, no --n0/--xi): the committed ones (suspension.source: data, no

@@ -66,6 +66,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
   minutes_per_strain: 1.5     # job runtime per strain (~1 measured at N 24, nsub 2, 1 thread)
+  on_fold: stop               # a folded element fails the run's job (end_run: the run ends there; the suspension and paper presets)
 figures:
   fig1: {render_offset: 0.5}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true, calibrated: true}

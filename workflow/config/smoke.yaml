@@ -65,6 +65,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   burn_in: 0
   bins: 4
   minutes_per_strain: 1.5
+  on_fold: stop               # a folded element fails the run's job (end_run: the run ends there; the suspension and paper presets)
 figures:
   fig1: {render_offset: 1}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false, calibrated: false}   # B points: the fast preset draws the committed ones

@@ -16,6 +16,7 @@ rule suspension:
     params:
         run=lambda w: f"{suspension_dir(w)}/run",
         opts=suspension_options,
+        on_fold=SUSPENSION.get("on_fold", "stop"),
     log:
         "logs/suspension/{system}/xf{xf}/s{seed}/upto{upto}.log",
     benchmark:
@@ -27,10 +28,14 @@ rule suspension:
     shell:
         # no checkpoint yet: start afresh (a first job that died before its first checkpoint
         # leaves only a partial series, which a fresh start replaces); numba may use the job's
-        # threads whatever the caller's NUMBA_NUM_THREADS (bie refuses --threads above it)
-        "(set -x; export NUMBA_NUM_THREADS={threads}; if [ -f {params.run}/checkpoint.npz ]; then R=--resume; else rm -rf {params.run}; R=; fi; "
-        "python -m bie suspension {params.opts} --strain {wildcards.upto} --out {params.run} $R "
-        "--threads {threads} && cp {params.run}/summary.json {output}) > {log} 2>&1"
+        # threads whatever the caller's NUMBA_NUM_THREADS (bie refuses --threads above it);
+        # a run ended by a fold (suspension.on_fold: end_run) runs no more segments
+        "(set -x; export NUMBA_NUM_THREADS={threads}; "
+        "if [ -n '{input}' ] && python workflow/scripts/suspension_fold.py ended {input}; then cp {input} {output}; exit 0; fi; "
+        "if [ -f {params.run}/checkpoint.npz ]; then R=--resume; else rm -rf {params.run}; R=; fi; "
+        "if python -m bie suspension {params.opts} --strain {wildcards.upto} --out {params.run} $R "
+        "--threads {threads}; then cp {params.run}/summary.json {output}; "
+        "else python workflow/scripts/suspension_fold.py end {params.run} {output} {params.on_fold}; fi) > {log} 2>&1"
 
 
 rule suspension_stats:

@@ -288,6 +288,10 @@ properties:
       burn_in: {type: [number, "null"], minimum: 0, description: "strain discarded by the statistics (null: MSER-5)"}
       bins: {type: integer, minimum: 2, maximum: 1000, description: "n-hat bins of the statistics"}
       minutes_per_strain: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "job runtime per strain unit (resources.runtime of a segment; measured ~1 at N 24, nsub 2, dt_factor 1, 1 thread)"}
+      on_fold:
+        enum: [stop, end_run]
+        default: stop
+        description: "a run whose capsule folds an element (bie's inverted-element check): stop (the job fails, and everything downstream with it) or end_run (the run ends there, its later segments run nothing, the statistics take it up to the fold and the figure captions name it; workflow/scripts/suspension_fold.py)"
   checks:
     type: object
     additionalProperties: false

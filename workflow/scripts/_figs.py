@@ -110,9 +110,13 @@ def bi_note(stats, tables_nsub):
         win = ", ".join(f"{w:.0f}" for w in b["window_over_tau"])
         mem = "".join(f", capsule memory {m:.2f} (limit {lim:.2f})" for m, lim in
                       zip(b.get("capsule_memory", []), b.get("memory_limit", [])))
+        # runs that ended on a failure (a folded element: suspension.on_fold) before their strain
+        ended = "".join(f", seed {p.get('seed', k + 1)} ended by a {'fold' if 'fold' in p['status'] else 'failure'}"
+                        f" at {s:g}" for k, (p, s) in enumerate(zip(b.get("provenance", []), b["strain"]))
+                        if str(p.get("status") or "").startswith("failed"))
         parts.append(f"{b.get('system') or '?'} $X_f$ = {b['xf']:g}: N = {b['n']}, nsub {b['nsub']}, "
                      f"{b['seeds']} seed{'s' if b['seeds'] > 1 else ''} to strain "
-                     f"{'/'.join(f'{s:g}' for s in b['strain'])}, burn-in {'/'.join(f'{s:g}' for s in b['burn_strain'])}, "
+                     f"{'/'.join(f'{s:g}' for s in b['strain'])}{ended}, burn-in {'/'.join(f'{s:g}' for s in b['burn_strain'])}, "
                      f"window {win} $\\tau_{{int}}${mem}")
     text = ("Squares (B): direct boundary-integral simulation of the suspension (python -m bie suspension; "
             "statistics: python -m hmc bi-stats), error bars from batch means or, where larger, the "
