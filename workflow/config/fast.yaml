@@ -61,7 +61,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
   overrides:                  # the committed runs: phi_v 0.12 with floppy capsules at range 0.25 (0.1 folds one in contact at nsub 2: X_f 1 at strain 61, X_f 0.5 seeds 2 and 3 at 18 and 59); two seeds of pure stiff phi_v 0.12; X_f 0.25, 0.5 and 0.75 from the stratified start (X_f 0.5 seed 1's random start: stats/phi12_xf0.5_random_r0.1.json)
-    phi12: {"1": {repulsion: [0.25, 1.0]}, "0": {seeds: [1, 2]}, "0.5": {repulsion: [0.25, 1.0], start: stratified, seeds: [2, 3, 4, 5]}, "0.25": {repulsion: [0.25, 1.0], start: stratified}, "0.75": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}}
+    phi12: {"1": {repulsion: [0.25, 1.0]}, "0": {seeds: [1, 2]}, "0.5": {repulsion: [0.25, 1.0], start: stratified, seeds: [2, 3, 4, 5]}, "0.25": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}, "0.75": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}}
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
