@@ -65,7 +65,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
   minutes_per_strain: 28      # measured 27.6 (N 24, nsub 3, dt_factor 0.5, 1 thread beside a 2-thread run; benchmarks/suspension_speed.py)
-  on_fold: end_run            # a floppy capsule's fold ends its run there (measured at nsub 2: ~1 per 850 strain at phi_v 0.12, data/suspension/README.md; nsub 3 not measured); the statistics take the run up to it, the captions name it
+  on_fold: end_run            # a floppy capsule's fold ends its run there (measured at nsub 2: ~1 per 1000 strain at phi_v 0.12, data/suspension/README.md; nsub 3 not measured); the statistics take the run up to it, the captions name it
 figures:
   fig1: {render_offset: 0.5}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: false, calibrated: false}   # no B at nsub 3 (cost); suspension.yaml draws them at nsub 2

@@ -70,7 +70,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
   minutes_per_strain: 1.5     # measured 0.22 (2 threads, alone, 2026-12-15; 0.4 before) to 0.97 (1 thread, beside another run, before)
-  on_fold: end_run            # a floppy capsule's fold ends its run there (nsub 2: ~1 per 850 strain at phi_v 0.12, data/suspension/README.md); the statistics take the run up to it, the captions name it
+  on_fold: end_run            # a floppy capsule's fold ends its run there (nsub 2: ~1 per 1000 strain at phi_v 0.12, data/suspension/README.md); the statistics take the run up to it, the captions name it
 figures:
   fig1: {render_offset: 0.5}
   fig2: {systems: [phi04, phi12], nhat_system: phi04, nhat_xf: 0.5, bi: true, calibrated: true}    # the B series above

@@ -10,7 +10,7 @@
         flagged in the figure's caption; otherwise (MODE stop, or another failure) exit 1.
 
 At nsub 2 a floppy capsule pressed by another folds an element over within a few strain at a
-rate of ~1 per 850 strain at phi_v 0.12 (data/suspension/README.md), which neither the time
+rate of ~1 per 1000 strain at phi_v 0.12 (data/suspension/README.md), which neither the time
 step, the near-field quadrature nor the repulsion cures; a 1000-strain run then fails more
 often than not, and with it every figure downstream.  Thin glue: no physics here.
 """
