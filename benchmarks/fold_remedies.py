@@ -38,7 +38,7 @@ from bie import mesh as M
 from bie.errors import BlowUp
 from bie.quadrature import QuadratureOptions
 from bie.scenes.suspension import closest_approach, restore_checkpoint, suspension_scene
-from bie.solver import Checks, Solver, dt_policy
+from bie.solver import DT_FACTOR, Checks, Solver, dt_policy
 from margio.files import checkpoint_meta, source_commit
 
 FINE_NEAR = QuadratureOptions(order=4, near=3.0, max_level=6)
@@ -47,8 +47,6 @@ PATTERN = re.compile(r"^(base|near|nofold|dt|range|strength|bending)([0-9.eE+-]*
 
 def run_dt_factor(meta: dict) -> float:
     """The dt factor of the run's last session (its checkpoint's history)."""
-    from bie.solver import DT_FACTOR
-
     history = meta.get("history") or [{}]
     if history[-1].get("dt") is not None:
         raise SystemExit("fold_remedies: the run used a fixed dt; only automatic dt runs are continued")
@@ -79,15 +77,16 @@ def parse_variant(name: str, cfg: dict, dt_factor: float = 1.0) -> dict:
     return out
 
 
-def sharpest_fold_deg(x, faces) -> float:
-    """The largest angle (degrees) between an element's normal and the mean of its vertices'
-    unit normals: 90 is where the solver's fold check (:class:`bie.mesh.SurfaceMeasures`
-    ``min_fold`` ≤ 0) stops a run."""
-    nn = M.measures(x, faces).node_normals
-    a = np.cross(x[faces[:, 1]] - x[faces[:, 0]], x[faces[:, 2]] - x[faces[:, 0]])
-    m = nn[faces].sum(axis=1)
-    c = (a * m).sum(axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(m, axis=1))
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
+def fold_measures(x, faces) -> dict:
+    """``sharpest_fold_deg``: the largest angle (degrees) between an element's normal and the
+    sum of its vertices' unit normals, 90 where the solver's fold check
+    (:class:`bie.mesh.SurfaceMeasures` ``min_fold`` ≤ 0) stops a run; ``min_quality``."""
+    m = M.measures(x, faces)
+    a = M.area_vectors(x, faces)
+    n = m.node_normals[faces].sum(axis=1)
+    c = (a * n).sum(axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(n, axis=1))
+    return {"sharpest_fold_deg": float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max()),
+            "min_quality": m.min_quality}
 
 
 def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
@@ -109,19 +108,16 @@ def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
     seen = {"closest": math.inf, "at": t0}
 
     def watch(s):
-        gap = closest_approach(s.positions(), box.length)[0]
+        xs = s.positions()
+        gap = closest_approach(xs, box.length)[0]
         if gap < seen["closest"]:
             seen.update(closest=gap, at=s.t)
         if trace is not None:
-            xs = s.positions()
-            faces = scene.capsules[trace].faces
-            others = [x for k, x in enumerate(xs) if k != trace] or [np.full((1, 3), np.inf)]
-            d = xs[trace][:, None, :] - np.concatenate(others)[None, :, :]
-            d[..., [0, 2]] -= box.length * np.round(d[..., [0, 2]] / box.length)
-            trace_rows.append({"strain": s.t, "capsule": trace,
-                               "sharpest_fold_deg": sharpest_fold_deg(xs[trace], faces),
-                               "min_quality": M.measures(xs[trace], faces).min_quality,
-                               "nearest_other": float(np.sqrt((d ** 2).sum(-1)).min())})
+            x, faces = xs[trace], scene.capsules[trace].faces
+            others = [o for k, o in enumerate(xs) if k != trace]
+            near = closest_approach([x, np.concatenate(others)], box.length)[0] if others else math.inf
+            trace_rows.append({"strain": s.t, "capsule": trace, **fold_measures(x, faces),
+                               "nearest_other": near})
 
     solver.add_task(watch, 0.5)
     solver.tasks[-1].next = (math.floor(t0 / 0.5 + 1e-9) + 1) * 0.5

@@ -45,6 +45,8 @@ import time
 
 import numpy as np
 
+from margio.files import FOLD_FAILURE
+
 from . import mesh as M
 from . import schemes
 from .errors import BlowUp
@@ -296,7 +298,7 @@ class Solver:
             self._area[i] = a
             # an element whose area vector opposes its vertices' mean normal is folded
             if ck.fold and m.min_fold <= 0.0:
-                self._fail(f"capsule {i} has inverted (folded) elements (a time-step instability, "
+                self._fail(f"capsule {i} has {FOLD_FAILURE} (a time-step instability, "
                        f"or membrane buckling under compression at high Ca that the mesh "
                        f"cannot resolve)", dt, i)
             q = m.min_quality

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from margio.files import run_status
 from margio.tables import accessible
 
 N_BATCHES = 20
@@ -498,24 +499,6 @@ def _run_record(run):
     return None, {}
 
 
-def _run_status(run):
-    """How a run folder's run ended, from its ``summary.json``: "finished", "stopped"
-    (SIGTERM, to be resumed), "failed" (a blow-up, e.g. a folded element) or "failed: fold"
-    for that; None while it runs (no summary)."""
-    import json
-    import os
-
-    p = os.path.join(run, "summary.json")
-    if not os.path.exists(p):
-        return None
-    with open(p) as fh:
-        s = json.load(fh)
-    status = s.get("status")
-    if status == "failed" and "inverted (folded) elements" in (s.get("failure") or ""):
-        return "failed: fold"
-    return status
-
-
 #: seeds from which their scatter bounds a BI suspension's errors from below (see suspension_statistics)
 BI_MIN_SEEDS_FOR_SCATTER = 2
 
@@ -550,7 +533,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
     ``until``, per seed ``strain`` (last record used), ``burn_strain``, ``tau_strain``,
     ``window_over_tau``, ``capsule_memory``, ``memory_limit``, and ``provenance`` (each run's provenance or summary,
-    and its ``status`` from its summary: see :func:`_run_status`).
+    and its ``status`` from its summary: :func:`margio.files.run_status`).
     """
     import os
 
@@ -577,7 +560,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
                 **{k: cfg[k] for k in RUN_KEYS if k in cfg}}
         if isinstance(opts.get("repulsion"), dict):     # summary.json: {gap, strength}
             opts["repulsion"] = [opts["repulsion"]["gap"], opts["repulsion"]["strength"]]
-        prov.append(dict(run=run, source=src, status=_run_status(run), **{k: rec[k] for k in
+        prov.append(dict(run=run, source=src, status=run_status(run), **{k: rec[k] for k in
                     ("sessions", "records_to_strain", "copied_at_commit", "wall_s") if k in rec},
                     **opts))
     for k in RUN_KEYS[:-1]:  # all but the seed must agree

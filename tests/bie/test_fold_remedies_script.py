@@ -38,12 +38,12 @@ def test_each_variant_changes_one_setting():
 
 def test_sharpest_fold_angle_is_small_on_a_sphere_and_past_90_on_a_fold():
     m = M.icosphere(2)
-    assert FR.sharpest_fold_deg(m.x, m.faces) < 20.0
+    assert FR.fold_measures(m.x, m.faces)["sharpest_fold_deg"] < 20.0
     x = m.x.copy()
     a, b = m.faces[0, :2]
     x[[a, b]] = x[[b, a]]                     # the solver's fold check trips here
     assert M.measures(x, m.faces).min_fold <= 0
-    assert FR.sharpest_fold_deg(x, m.faces) > 90.0
+    assert FR.fold_measures(x, m.faces)["sharpest_fold_deg"] > 90.0
 
 
 def test_the_base_variant_retakes_the_runs_steps(tmp_path):

@@ -82,15 +82,18 @@ def test_progress_of_a_resumed_run_uses_this_sessions_pace(monkeypatch):
 def test_a_folded_element_stops_the_step_unless_the_fold_check_is_off():
     """Two neighbouring nodes swapped fold the elements between them: the step is refused
     (BlowUp naming the capsule) by default; Checks(fold=False), for a diagnosis, lets it pass."""
+    import re
+
     from bie.errors import BlowUp
     from bie.solver import Checks
+    from margio.files import FOLD_FAILURE
 
     loose = dict(volume_tol=0.5, area_jump=1.0)   # the swap moves the volume by 2 %
     s = _solver(checks=Checks(**loose))
     x = s.positions()[0].copy()
     a, b = s.capsules[0].faces[0, :2]
     x[[a, b]] = x[[b, a]]
-    with pytest.raises(BlowUp, match="capsule 0 has inverted") as e:
+    with pytest.raises(BlowUp, match=f"capsule 0 has {re.escape(FOLD_FAILURE)}") as e:
         s._check(x.ravel(), 0.01)
     assert e.value.capsule == 0
     _solver(checks=Checks(fold=False, **loose))._check(x.ravel(), 0.01)

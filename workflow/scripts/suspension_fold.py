@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-FOLD = "inverted (folded) elements"
+from margio.files import run_status, write_text
 
 
 def ended(marker) -> bool:
@@ -32,17 +32,11 @@ def end(run, marker, mode) -> int:
     if mode not in ("stop", "end_run"):
         print(f"suspension_fold: on_fold must be stop or end_run, got {mode!r}", file=sys.stderr)
         return 2
-    summary = Path(run) / "summary.json"
-    try:
-        s = json.loads(summary.read_text())
-    except (OSError, ValueError):
-        return 1                      # no summary: not a run that ended, a job that died
-    if mode != "end_run" or s.get("status") != "failed" or FOLD not in (s.get("failure") or ""):
+    # no summary is a job that died, not a run that ended: the job fails as before
+    if mode != "end_run" or run_status(run) != "failed: fold":
         return 1
-    s["ended_by_fold"] = True
-    tmp = Path(str(marker) + ".tmp")
-    tmp.write_text(json.dumps(s, indent=1) + "\n")
-    tmp.replace(marker)
+    s = json.loads((Path(run) / "summary.json").read_text())
+    write_text(marker, json.dumps({**s, "ended_by_fold": True}, indent=1) + "\n")
     print(f"suspension_fold: {run} ended by a fold at strain {s.get('strain')}: {marker} "
           f"(suspension.on_fold: end_run)")
     return 0
