@@ -73,7 +73,7 @@ def resume_copy(run, dest, strain: float, **options):
     cfg = meta["config"]
     args = dict(cas=tuple(cfg["ca"]), xf=cfg["xf"], phi=cfg["phi"], n=cfg["n"],
                 confinement=cfg["confinement"], nsub=cfg["nsub"], seed=cfg["seed"],
-                bending=cfg["bending"], slit_tol=cfg["slit_tol"],
+                bending=cfg["bending"], slit_tol=cfg["slit_tol"], start=cfg.get("start", "random"),
                 repulsion=tuple(cfg["repulsion"]) if cfg["repulsion"] else None)
     t = time.perf_counter()
     s = run_suspension(strain=meta["t"] + strain, out_dir=dest, resume=True,

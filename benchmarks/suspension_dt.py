@@ -1,13 +1,14 @@
 """Time step against error in a developed suspension (issue 13): dt factor, cost, trajectories.
 
-    python benchmarks/suspension_dt.py RUN [--dt-factor 1.0 1.5 2.0] [--strain 5] [--threads 1]
-        [--out results/benchmarks/suspension_dt.csv]
+    python benchmarks/suspension_dt.py RUN [--dt-factor 1.0 1.5 2.0] [--variants rk2:0.5 rkc4:0.5]
+        [--strain 5] [--threads 1] [--out results/benchmarks/suspension_dt.csv]
 
 A copy of the run folder RUN (e.g. ``data/suspension/phi12_xf0.5_n24_nsub2_s1``) is resumed
-from its checkpoint for ``--strain`` at each dt factor (rk2).  Reported per factor: the time
-step, steps, wall time, the largest volume error of any capsule at the end, and the largest
-difference of the capsule centres (x, y) and of Taylor D from the run at the first factor at
-their last common record.  The suspension is chaotic: the differences grow with strain for any
+from its checkpoint for ``--strain`` at each dt factor with rk2, or at each ``--variants``
+SCHEME:FACTOR (the automatic dt scales with the scheme's stability interval,
+:data:`bie.schemes.STEP_SCALE`).  Reported per run, in the order given: the time step, steps, evaluations of the velocity (steps × stages), wall time, the
+largest volume error of any capsule at the end, and the largest difference of the capsule
+centres (x, y) and of Taylor D from the first run at their last common record.  The suspension is chaotic: the differences grow with strain for any
 two factors, so compare them with each other and with the first factor's against half of it.
 """
 from __future__ import annotations
@@ -20,13 +21,32 @@ import numba
 from _common import resume_copy, write_csv
 from compare_series import load
 
+from bie import schemes
 from margio.files import source_commit
+
+
+def _variant(text):
+    """SCHEME:FACTOR, e.g. rkc4:0.5."""
+    scheme, _, f = text.partition(":")
+    if scheme not in schemes.SCHEMES:
+        raise argparse.ArgumentTypeError(f"unknown scheme {scheme!r} in {text!r}; choose from "
+                                         f"{sorted(schemes.SCHEMES)}")
+    try:
+        factor = float(f)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"variant {text!r}: the factor after ':' must be a "
+                                         f"number") from None
+    if not factor > 0:
+        raise argparse.ArgumentTypeError(f"variant {text!r}: the factor must be > 0")
+    return scheme, factor
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("run", type=Path)
     p.add_argument("--dt-factor", type=float, nargs="+", default=[1.0, 1.5, 2.0])
+    p.add_argument("--variants", nargs="+", type=_variant, default=None,
+                   help="SCHEME:FACTOR pairs (instead of --dt-factor, which is rk2's)")
     p.add_argument("--strain", type=float, default=5.0)
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--out", type=Path, default=Path("results/benchmarks/suspension_dt.csv"))
@@ -35,13 +55,17 @@ def main():
         numba.set_num_threads(a.threads)
     rows, ref = [], None
     with tempfile.TemporaryDirectory() as tmp:
-        for f in a.dt_factor:
-            s, meta, wall = resume_copy(a.run, Path(tmp) / f"f{f}", a.strain, dt_factor=f)
-            series = load(Path(tmp) / f"f{f}")
+        for scheme, f in a.variants or [("rk2", f) for f in a.dt_factor]:
+            name = f"f{f}_{scheme}"
+            s, meta, wall = resume_copy(a.run, Path(tmp) / name, a.strain, dt_factor=f,
+                                        scheme=scheme)
+            series = load(Path(tmp) / name)
             last = series[-1]
+            steps = s["steps"] - meta["steps"]
             row = {"run": str(a.run), "from_strain": meta["t"], "strain": a.strain,
-                   "dt_factor": f, "dt_last": s["dt"], "steps": s["steps"] - meta["steps"],
-                   "wall_s": wall, "max_volume_error": max(abs(v) for v in s["volume_error"])}
+                   "dt_factor": f, "scheme": scheme, "dt_last": s["dt"], "steps": steps,
+                   "evaluations": steps * schemes.STAGES[scheme], "wall_s": wall,
+                   "max_volume_error": max(abs(v) for v in s["volume_error"])}
             if ref is None:
                 ref = last
             row.update({"max_dx_vs_first": abs(last[:, 3] - ref[:, 3]).max(),

@@ -66,6 +66,7 @@ def _nsub(s):
 
 
 def _add_common(p):
+    from . import schemes
     from .quadrature import QuadratureOptions
     from .solver import DT_FACTOR
 
@@ -75,7 +76,9 @@ def _add_common(p):
                    help="fixed time step (default: automatic)")
     p.add_argument("--dt-factor", type=_positive("dt-factor"), default=DT_FACTOR,
                    help=f"safety factor of the automatic dt = f·min(Ca,1)·h_min (default {DT_FACTOR})")
-    p.add_argument("--scheme", choices=["euler", "rk2", "rk3"], default="rk2")
+    p.add_argument("--scheme", choices=sorted(schemes.SCHEMES), default="rk2",
+                   help="time integrator (default rk2; rkc3/4/5: Runge–Kutta–Chebyshev, whose "
+                        "automatic dt is longer by their stability interval)")
     p.add_argument("--order", type=int, choices=[1, 2, 4, 5], default=q.order,
                    help=f"Dunavant degree of the regular rule (default {q.order})")
     p.add_argument("--bending", type=_nonneg("bending"), default=0.0,

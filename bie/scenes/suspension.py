@@ -316,9 +316,13 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         from margio.files import checkpoint_meta
 
         # a checkpoint from before the stratified start had no "start": it was random
-        if {"start": "random", **checkpoint_meta(ckpt)["config"]} != _config(
-                cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion, start):
-            raise ValueError(f"--resume: {ckpt} was written by another run configuration")
+        had = {"start": "random", **checkpoint_meta(ckpt)["config"]}
+        asked = _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion,
+                        start)
+        if had != asked:
+            diff = ", ".join(f"{k} {had.get(k)!r} (asked {asked.get(k)!r})"
+                             for k in sorted(set(had) | set(asked)) if had.get(k) != asked.get(k))
+            raise ValueError(f"--resume: {ckpt} was written by another run configuration: {diff}")
         meta = restore_checkpoint(solver, ckpt)
         state.update(meta["state"])
         history = list(meta.get("history", []))

@@ -56,6 +56,28 @@ def test_auto_dt_is_factor_times_stable_time():
         AutoDt(-1.0)
 
 
+def test_auto_dt_scales_with_the_schemes_stability_interval():
+    from bie import schemes
+
+    for name in ("rk3", "rkc4"):
+        s = _solver(dt_policy=AutoDt(0.25), scheme=name)
+        want = 0.25 * schemes.STEP_SCALE[name] * s.capsules[0].stable_time()
+        assert s.dt_policy(s) == pytest.approx(want)
+    assert schemes.STEP_SCALE["rkc4"] > 4.8
+
+
+def test_rkc4_at_its_longer_step_keeps_the_shape_of_heun_at_a_short_one():
+    """A Ca 0.2 capsule in shear to strain 2 (nsub 2, still deforming): rkc4 at dt factor
+    0.5 (a step 4.9× Heun's at 0.5, 2.45× per evaluation) against rk2 at 0.125."""
+    from bie.scenes.shear import run_shear
+
+    ref = run_shear(0.2, 2, 2.0, dt_factor=0.125, every=2.0)
+    got = run_shear(0.2, 2, 2.0, dt_factor=0.5, every=2.0, scheme="rkc4")
+    assert 15 * got["steps"] < ref["steps"]        # ("dt" is the last, shortened step)
+    assert got["D"] == pytest.approx(ref["D"], rel=1e-3)
+    assert got["theta_deg"] == pytest.approx(ref["theta_deg"], abs=0.1)
+
+
 def test_scheme_sees_no_solver_state():
     """Two identical steps from the same state give the same result (no state set in rhs)."""
     a, b = _solver(), _solver()

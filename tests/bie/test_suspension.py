@@ -122,7 +122,8 @@ def test_the_start_is_checked_and_kept_in_the_checkpoint(tmp_path):
     kw = dict(cas=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=1, record=0.1, checkpoint_every=0.1)
     a = S.run_suspension(strain=0.1, out_dir=tmp_path / "r", **kw)
     assert a["start"] == "random" and a["bending"] == 0.0 and a["slit_tol"] == 1e-4  # the summary says
-    with pytest.raises(ValueError, match="another run configuration"):
+    with pytest.raises(ValueError, match="another run configuration: start 'random' "
+                                         r"\(asked 'stratified'\)"):
         S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True, start="stratified", **kw)
     ck = tmp_path / "r" / "checkpoint.npz"
     z = dict(np.load(ck))
@@ -264,7 +265,7 @@ def test_run_refuses_to_overwrite_and_a_bad_resume(tmp_path):
     S.run_suspension(strain=0.1, out_dir=tmp_path / "r", **kw)
     with pytest.raises(ValueError, match="not empty: pass --resume"):
         S.run_suspension(strain=0.2, out_dir=tmp_path / "r", **kw)
-    with pytest.raises(ValueError, match="another run configuration"):
+    with pytest.raises(ValueError, match=r"another run configuration: seed 1 \(asked 2\)$"):
         S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True,
                          **{**kw, "seed": 2})
     with pytest.raises(ValueError, match="no checkpoint"):

@@ -101,7 +101,7 @@ properties:
       nsub: {$ref: "#/$defs/nsub"}
       bending: {type: number, minimum: 0, maximum: 1, description: "reduced bending modulus E_b = kappa_B/(G a^2) of every membrane (0: none)"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
-      scheme: {type: string, enum: [euler, rk2, rk3]}
+      scheme: {type: string, enum: [euler, rk2, rk3, rkc3, rkc4, rkc5]}
       order: {type: integer, enum: [1, 2, 4, 5], description: "Dunavant degree of the regular rule"}
   shape:
     type: object
