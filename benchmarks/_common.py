@@ -79,3 +79,23 @@ def resume_copy(run, dest, strain: float, **options):
     s = run_suspension(strain=meta["t"] + strain, out_dir=dest, resume=True,
                        checkpoint_every=strain, **args, **options)
     return s, meta, time.perf_counter() - t
+
+
+def scheme_factor(text):
+    """An argparse type: SCHEME:FACTOR (e.g. rkc4:0.5) as (scheme, dt factor)."""
+    import argparse
+
+    from bie import schemes
+
+    scheme, _, f = text.partition(":")
+    if scheme not in schemes.SCHEMES:
+        raise argparse.ArgumentTypeError(f"unknown scheme {scheme!r} in {text!r}; choose from "
+                                         f"{sorted(schemes.SCHEMES)}")
+    try:
+        factor = float(f)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"variant {text!r}: the factor after ':' must be a "
+                                         f"number") from None
+    if not factor > 0:
+        raise argparse.ArgumentTypeError(f"variant {text!r}: the factor must be > 0")
+    return scheme, factor

@@ -8,16 +8,17 @@ For each (scheme, nsub, Ca) the safety factor f of dt = f·scale·min(Ca, 1)·h_
 when it reaches the strain without a blow-up error and its final Taylor D agrees
 with the reference run of the same scheme (f = DT_FACTOR/4) within 2 %.  Prints
 and writes ``results/benchmarks/dt_sweep.csv`` with the largest stable f, the
-default DT_FACTOR, the margin f_max / DT_FACTOR, and the largest stable step per
-evaluation of the right-hand side relative to rk2's at the same f
-(``step_per_evaluation`` = scale · 2 / stages): if the real-axis stability interval
-is what limits the step, f_max is the same for every scheme.
+default DT_FACTOR, the margin f_max / DT_FACTOR, the largest stable step of the
+rest sphere ``dt_max`` and ``dt_max_per_evaluation`` (over the scheme's stages, the
+number that decides the cost): if the real-axis stability interval is what limits
+the step, f_max is the same for every scheme.
 """
 import argparse
 from pathlib import Path
 
 from _common import write_csv
 
+from bie.capsule import Capsule
 from bie.errors import BlowUp
 from bie.scenes.shear import run_shear
 from bie import schemes
@@ -58,14 +59,16 @@ def main():
     a = p.parse_args()
     rows = []
     for scheme in a.scheme:
-        per_eval = schemes.STEP_SCALE[scheme] * 2 / schemes.STAGES[scheme]
         for nsub in a.nsub:
             for ca in a.ca:
                 fmax = largest_stable(ca, nsub, a.strain, scheme=scheme)
                 margin = None if fmax is None else fmax / DT_FACTOR
+                t = Capsule.sphere(nsub, ca).stable_time(scale=schemes.STEP_SCALE[scheme])
+                dt_max = None if fmax is None else fmax * t
                 rows.append({"scheme": scheme, "nsub": nsub, "ca": ca, "f_max_stable": fmax,
-                             "dt_factor": DT_FACTOR, "margin": margin,
-                             "step_per_evaluation": per_eval})
+                             "dt_factor": DT_FACTOR, "margin": margin, "dt_max": dt_max,
+                             "dt_max_per_evaluation": None if dt_max is None
+                             else dt_max / schemes.STAGES[scheme]})
                 print(rows[-1], flush=True)
     write_csv(a.out, rows)
 

@@ -18,34 +18,18 @@ import tempfile
 from pathlib import Path
 
 import numba
-from _common import resume_copy, write_csv
+from _common import resume_copy, scheme_factor, write_csv
 from compare_series import load
 
 from bie import schemes
 from margio.files import source_commit
 
 
-def _variant(text):
-    """SCHEME:FACTOR, e.g. rkc4:0.5."""
-    scheme, _, f = text.partition(":")
-    if scheme not in schemes.SCHEMES:
-        raise argparse.ArgumentTypeError(f"unknown scheme {scheme!r} in {text!r}; choose from "
-                                         f"{sorted(schemes.SCHEMES)}")
-    try:
-        factor = float(f)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"variant {text!r}: the factor after ':' must be a "
-                                         f"number") from None
-    if not factor > 0:
-        raise argparse.ArgumentTypeError(f"variant {text!r}: the factor must be > 0")
-    return scheme, factor
-
-
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("run", type=Path)
     p.add_argument("--dt-factor", type=float, nargs="+", default=[1.0, 1.5, 2.0])
-    p.add_argument("--variants", nargs="+", type=_variant, default=None,
+    p.add_argument("--variants", nargs="+", type=scheme_factor, default=None,
                    help="SCHEME:FACTOR pairs (instead of --dt-factor, which is rk2's)")
     p.add_argument("--strain", type=float, default=5.0)
     p.add_argument("--threads", type=int, default=None)
@@ -55,8 +39,8 @@ def main():
         numba.set_num_threads(a.threads)
     rows, ref = [], None
     with tempfile.TemporaryDirectory() as tmp:
-        for scheme, f in a.variants or [("rk2", f) for f in a.dt_factor]:
-            name = f"f{f}_{scheme}"
+        for i, (scheme, f) in enumerate(a.variants or [("rk2", f) for f in a.dt_factor]):
+            name = f"{i}_f{f}_{scheme}"         # a variant may be given twice (a repeat)
             s, meta, wall = resume_copy(a.run, Path(tmp) / name, a.strain, dt_factor=f,
                                         scheme=scheme)
             series = load(Path(tmp) / name)

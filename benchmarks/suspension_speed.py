@@ -14,6 +14,9 @@ The trajectories of dt factor 1.0 agree with 0.5 to 1e-4 in the centres over 5 s
 (docs/design.md, section 3.7); its stability margin at nsub 2 is 2.2–2.5
 (``data/benchmarks/dt_sweep.csv``).
 
+``--variants SCHEME:FACTOR ...`` (with ``--from``) measures those schemes and dt factors
+instead of rk2 at ``--dt-factor``; ms per evaluation counts each scheme's stages.
+
 ``--from RUN`` (a run folder with a checkpoint, e.g. ``data/suspension/phi12_xf0.5_n24_nsub2_s1``)
 measures instead a copy of that run resumed for ``--strain`` more: a developed suspension,
 whose capsules have about three times the near partners of the uniform start (176 against
@@ -28,8 +31,9 @@ import time
 from pathlib import Path
 
 import numba
-from _common import resume_copy, write_csv
+from _common import resume_copy, scheme_factor, write_csv
 
+from bie import schemes
 from bie.scenes.suspension import run_suspension
 from margio.files import source_commit
 
@@ -45,10 +49,11 @@ def one(n, nsub, f, strain, tmp, slit_tol=1e-4):
     return row
 
 
-def resumed(run, f, strain, tmp):
+def resumed(run, f, strain, tmp, scheme="rk2"):
     """A copy of ``run`` resumed for ``strain`` more (after a warm-up of its scene)."""
-    resume_copy(run, Path(tmp) / "warm", 0.02, dt_factor=f)
-    s, meta, wall = resume_copy(run, Path(tmp) / f"resumed_{f}", strain, dt_factor=f)
+    resume_copy(run, Path(tmp) / "warm", 0.02, dt_factor=f, scheme=scheme)
+    s, meta, wall = resume_copy(run, Path(tmp) / f"resumed_{f}", strain, dt_factor=f,
+                                scheme=scheme)
     return _row(s, wall, s["strain"] - meta["t"], s["steps"] - meta["steps"],
                 f"from {run} at strain {meta['t']:g}")
 
@@ -58,7 +63,9 @@ def _row(s, wall, strain, steps, start):
     total = sum(parts.values())
     row = {"start": start, "n": s["n"], "nsub": s["nsub"], "dt_factor": s["dt_factor"],
            "strain": strain, "steps": steps, "dt": s["dt"], "wall_s": wall,
-           "strain_per_hour": strain / wall * 3600, "ms_per_eval": 1000 * wall / (2 * steps),
+           "scheme": s["scheme"], "evaluations": schemes.STAGES[s["scheme"]] * steps,
+           "strain_per_hour": strain / wall * 3600,
+           "ms_per_eval": 1000 * wall / (schemes.STAGES[s["scheme"]] * steps),
            **{f"share_{k}": v / total for k, v in parts.items()},
            "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
            "threads": numba.get_num_threads()}
@@ -76,6 +83,8 @@ def main():
                    help="GGEM tolerance of a uniform start (a resumed run keeps its own)")
     p.add_argument("--from", dest="run", type=Path, default=None,
                    help="resume a copy of this run folder instead of a uniform start")
+    p.add_argument("--variants", nargs="+", type=scheme_factor, default=None,
+                   help="with --from: SCHEME:FACTOR pairs instead of --dt-factor (rk2's)")
     p.add_argument("--out", type=Path, default=Path("results/benchmarks/suspension_speed.csv"))
     a = p.parse_args()
     if a.threads:
@@ -83,12 +92,14 @@ def main():
     commit = source_commit()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        cases = ([(None, f) for f in a.dt_factor] if a.run
-                 else [(nsub, f) for nsub in a.nsub for f in a.dt_factor])
-        for nsub, f in cases:
+        if a.variants and not a.run:
+            p.error("--variants needs --from")
+        cases = ([(None, sc, f) for sc, f in a.variants or [("rk2", f) for f in a.dt_factor]]
+                 if a.run else [(nsub, "rk2", f) for nsub in a.nsub for f in a.dt_factor])
+        for nsub, scheme, f in cases:
             with tempfile.TemporaryDirectory(dir=tmp) as sub:
-                r = resumed(a.run, f, a.strain, sub) if a.run else one(a.n, nsub, f, a.strain, sub,
-                                                                      a.slit_tol)
+                r = (resumed(a.run, f, a.strain, sub, scheme) if a.run
+                     else one(a.n, nsub, f, a.strain, sub, a.slit_tol))
                 r["commit"] = commit
                 rows.append(r)
                 print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()},

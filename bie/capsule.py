@@ -69,15 +69,18 @@ class Capsule:
     def taylor(self, x=None):
         return M.taylor_deformation(self.x if x is None else x, self.faces)
 
-    def stable_time(self, x=None) -> float:
+    def stable_time(self, x=None, scale: float = 1.0) -> float:
         """Time scale of the explicit stability limit of this membrane at ``x``.
 
         Shear/area elasticity relaxes a mode of wavelength h on μh/G = Ca·h
         (capped at the advective h/γ̇ for Ca > 1); bending relaxes it on
         μh³/κ_B = Ca·h³/E_b, which is shorter when E_b > h²/BEND_DT.
+        ``scale`` stretches the relaxation limit (a scheme with a longer real
+        stability interval, :data:`bie.schemes.STEP_SCALE`), not the advective
+        cap: min(scale·Ca, 1)·h.
         """
         h = M.min_edge(self.x if x is None else x, self.faces)
-        t = min(self.ca, 1.0) * h
+        t = min(scale * self.ca, 1.0) * h
         if self.bending > 0:
             t *= min(1.0, BEND_DT * h * h / self.bending)
         return t

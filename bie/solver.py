@@ -5,7 +5,7 @@ are advanced by an explicit scheme of :mod:`bie.schemes`.
 
 *Time step.*  The membrane relaxes on the time μh/G, so the explicit stability
 limit scales as dt ∝ Ca·h_min (h_min the smallest edge, time in 1/γ̇).  The
-automatic step is ``dt = dt_factor · scale · min_capsules(min(Ca, 1) · h_min)``,
+automatic step is ``dt = dt_factor · min_capsules(min(scale · Ca, 1) · h_min)``,
 ``scale`` the scheme's stability interval relative to Heun's
 (:data:`bie.schemes.STEP_SCALE`), re-evaluated every step: for Ca > 1 the advective limit (nodes moving with
 |u| ~ γ̇a travel at most a fraction of an edge per step) takes over.  With a
@@ -86,8 +86,10 @@ class AutoDt:
     """dt = factor · scale · min over capsules of their stability time (Capsule.stable_time).
 
     ``scale`` is the scheme's real stability interval over Heun's
-    (:data:`bie.schemes.STEP_SCALE`: 1 for euler and rk2, 1.26 for rk3, 2.7, 4.9 and 7.8
-    for rkc3, rkc4 and rkc5), so a factor is the same fraction of the limit for every scheme.
+    (:data:`bie.schemes.STEP_SCALE`: 1 for euler and rk2, 1.26 for rk3, 2.6, 4.9 and 7.8
+    for rkc3, rkc4 and rkc5), so a factor is the same fraction of the membrane's relaxation
+    limit for every scheme; the advective cap (a node crossing at most ~an edge a step,
+    which the shear flow's rotation sets, not a real eigenvalue) is not scaled.
     """
 
     name = "auto"
@@ -98,8 +100,9 @@ class AutoDt:
         self.factor = float(factor)
 
     def __call__(self, solver: "Solver") -> float:
-        return (self.factor * schemes.STEP_SCALE[solver.scheme_name]
-                * min(c.stable_time(x) for c, x in zip(solver.capsules, solver.positions())))
+        scale = schemes.STEP_SCALE[solver.scheme_name]
+        return self.factor * min(c.stable_time(x, scale)
+                                 for c, x in zip(solver.capsules, solver.positions()))
 
 
 def dt_policy(dt: float | None = None, dt_factor: float = DT_FACTOR):

@@ -60,10 +60,14 @@ def test_auto_dt_scales_with_the_schemes_stability_interval():
     from bie import schemes
 
     for name in ("rk3", "rkc4"):
-        s = _solver(dt_policy=AutoDt(0.25), scheme=name)
-        want = 0.25 * schemes.STEP_SCALE[name] * s.capsules[0].stable_time()
+        s = _solver(dt_policy=AutoDt(0.25), scheme=name)           # Ca 0.3
+        want = 0.25 * min(schemes.STEP_SCALE[name] * 0.3, 1.0) * s.capsules[0].stable_time() / 0.3
         assert s.dt_policy(s) == pytest.approx(want)
     assert schemes.STEP_SCALE["rkc4"] > 4.8
+    # the advective cap h_min is not stretched: rkc4 at Ca 0.3 is at it (4.9 · 0.3 > 1)
+    s = _solver(dt_policy=AutoDt(1.0), scheme="rkc4")
+    from bie import mesh as M
+    assert s.dt_policy(s) == pytest.approx(M.min_edge(s.capsules[0].x, s.capsules[0].faces))
 
 
 def test_rkc4_at_its_longer_step_keeps_the_shape_of_heun_at_a_short_one():
