@@ -6,10 +6,13 @@
 A copy of the run folder RUN (e.g. ``data/suspension/phi12_xf0.5_n24_nsub2_s1``) is resumed
 from its checkpoint for ``--strain`` at each dt factor with rk2, or at each ``--variants``
 SCHEME:FACTOR (the automatic dt scales with the scheme's stability interval,
-:data:`bie.schemes.STEP_SCALE`).  Reported per run, in the order given: the time step, steps, evaluations of the velocity (steps × stages), wall time, the
-largest volume error of any capsule at the end, and the largest difference of the capsule
-centres (x, y) and of Taylor D from the first run at their last common record.  The suspension is chaotic: the differences grow with strain for any
-two factors, so compare them with each other and with the first factor's against half of it.
+:data:`bie.schemes.STEP_SCALE`).  Reported per run, in the order given: the time step,
+steps, evaluations of the velocity (steps × stages), wall time, the largest volume error
+of any capsule at the end and over the run (``volume_error_max``; a checkpoint from before
+that field counts from its own state), and the largest difference of the capsule centres
+(x, y) and of Taylor D from the first run at their last common record.  The suspension is
+chaotic: the differences grow with strain for any two runs, so compare them with each
+other and with the first factor's against half of it.
 """
 from __future__ import annotations
 
@@ -49,7 +52,9 @@ def main():
             row = {"run": str(a.run), "from_strain": meta["t"], "strain": a.strain,
                    "dt_factor": f, "scheme": scheme, "dt_last": s["dt"], "steps": steps,
                    "evaluations": steps * schemes.STAGES[scheme], "wall_s": wall,
-                   "max_volume_error": max(abs(v) for v in s["volume_error"])}
+                   "max_volume_error": max(abs(v) for v in s["volume_error"]),
+                   # over the whole run (before this field existed, the checkpoint's start)
+                   "max_volume_error_run": max(s["volume_error_max"])}
             if ref is None:
                 ref = last
             row.update({"max_dx_vs_first": abs(last[:, 3] - ref[:, 3]).max(),

@@ -150,6 +150,8 @@ class Solver:
         self.steps = 0
         self.last_dt = None
         self.volume_removed = np.zeros(len(self.capsules))
+        # the largest |V/V0 − 1| after any step so far (the end value alone hides a contact)
+        self.volume_error_max = np.zeros(len(self.capsules))
         self.wall_s = 0.0
         self.tasks: list[Task] = []
         self.stops = []
@@ -185,6 +187,7 @@ class Solver:
             "dt_factor": getattr(self.dt_policy, "factor", None),
             "scheme": self.scheme_name,
             "volume_removed": [float(v) for v in self.volume_removed],
+            "volume_error_max": [float(v) for v in self.volume_error_max],
             "volume_error": [float(c.volume(x) / c.volume0 - 1.0)
                              for c, x in zip(self.capsules, self.positions())],
         }
@@ -295,6 +298,7 @@ class Solver:
         for i, (c, x) in enumerate(zip(self.capsules, self.positions(new))):
             m = M.measures(x, c.faces)
             v = m.volume
+            self.volume_error_max[i] = max(self.volume_error_max[i], abs(v / c.volume0 - 1.0))
             if abs(v / c.volume0 - 1.0) > ck.volume_tol:
                 self._fail(f"capsule {i} volume error {v / c.volume0 - 1:.2e} exceeds "
                            f"{ck.volume_tol:g}", dt, i)

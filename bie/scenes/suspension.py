@@ -373,7 +373,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         with atomic_path(ckpt, suffix=".npz") as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, state=s.state, volume_removed=s.volume_removed, area=s._area,
-                         meta=np.array(json.dumps(meta)))
+                         volume_error_max=s.volume_error_max, meta=np.array(json.dumps(meta)))
 
     writer = None
     if snapshot_every is not None:
@@ -434,7 +434,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
 
 def restore_checkpoint(solver: Solver, ckpt) -> dict:
     """Put the state of a run's ``checkpoint.npz`` into ``solver`` (positions, volume
-    corrections, rest areas, strain, steps, last dt, wall time); returns its meta record.
+    corrections and the largest volume error so far, rest areas, strain, steps, last dt,
+    wall time); returns its meta record.
 
     The solver's scene must have the run's capsules (count, mesh level, order); its
     other settings (repulsion, bending, quadrature, time step) may differ, which is
@@ -451,6 +452,12 @@ def restore_checkpoint(solver: Solver, ckpt) -> dict:
         solver.state = state
         solver.volume_removed = z["volume_removed"].copy()
         solver._area = z["area"].copy()
+        # a checkpoint from before the running maximum was kept: it starts from the state's
+        if "volume_error_max" in z.files:
+            solver.volume_error_max = z["volume_error_max"].copy()
+        else:
+            solver.volume_error_max = np.abs([c.volume(x) / c.volume0 - 1.0 for c, x in
+                                              zip(solver.capsules, solver.positions())])
     solver.t, solver.steps = float(meta["t"]), int(meta["steps"])
     solver.last_dt, solver.wall_s = meta["last_dt"], float(meta["wall_s"])
     return meta

@@ -82,6 +82,18 @@ def test_rkc4_at_its_longer_step_keeps_the_shape_of_heun_at_a_short_one():
     assert got["theta_deg"] == pytest.approx(ref["theta_deg"], abs=0.1)
 
 
+def test_the_largest_volume_error_of_the_run_is_kept():
+    s = _solver(dt_policy=AutoDt(1.0))
+    seen = []
+    for _ in range(6):
+        s.step()
+        c = s.capsules[0]
+        seen.append(abs(c.volume(s.positions()[0]) / c.volume0 - 1.0))
+    st = s.stats()
+    assert st["volume_error_max"] == [pytest.approx(max(seen), rel=1e-12)]
+    assert st["volume_error_max"][0] >= abs(st["volume_error"][0]) * (1 - 1e-12) and max(seen) > 0
+
+
 def test_scheme_sees_no_solver_state():
     """Two identical steps from the same state give the same result (no state set in rhs)."""
     a, b = _solver(), _solver()

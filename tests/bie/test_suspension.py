@@ -242,6 +242,8 @@ def test_restart_reproduces_the_uninterrupted_run(tmp_path):
     zb = np.load(tmp_path / "b" / "checkpoint.npz")
     assert np.abs(za["state"] - zb["state"]).max() <= 1e-10
     assert a["volume_error"] == pytest.approx(b["volume_error"], abs=1e-12)
+    # the running maximum crosses the restart (kept in the checkpoint)
+    assert a["volume_error_max"] == pytest.approx(b["volume_error_max"], abs=1e-12)
     # the ParaView series continues across the restart: the same times, readable frames
     import xml.etree.ElementTree as ET
 
