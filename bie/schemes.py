@@ -4,7 +4,8 @@
 * ``rk2``: Heun's method (explicit trapezoid), second order;
 * ``rk3``: Shu & Osher (1988) strong-stability-preserving RK3;
 * ``rkc3``, ``rkc4``, ``rkc5``: the damped second-order Runge–Kutta–Chebyshev methods of
-  s = 3, 4, 5 stages (van der Houwen & Sommeijer 1980; Sommeijer, Shampine & Verwer 1997).
+  s = 3, 4, 5 stages (van der Houwen & Sommeijer 1980; Sommeijer, Shampine & Verwer 1997;
+  Verwer 1996 for the damping).
 
 Each scheme is ``scheme(rhs, x, dt) -> x_new`` on a flat state array.
 
@@ -27,8 +28,12 @@ with the stability polynomial P_s(z) = a_s + b_s T_s(w0 + w1 z) and β_s = (1 + 
 evaluations).
 
 :data:`STABILITY` is each scheme's real stability interval; the automatic time step
-(:class:`bie.solver.AutoDt`) scales with it relative to Heun's (:data:`STEP_SCALE`), so a
-dt factor means the same distance from the real-axis limit for every scheme.
+(:class:`bie.solver.AutoDt`) stretches the membrane's relaxation limit by its ratio to
+Heun's (:data:`STEP_SCALE`), not the advective cap.  Measured (docs/design.md, section 3.6):
+in a φ_v 0.12 suspension the step is set by accuracy well before that limit, and rkc4 at dt
+factor 0.75 makes 520 strain/h against rk2's 292–316 at 1.0 and 462 at 1.5 (2 threads), with
+a collision Δ within 1.3e-3 of the converged one (rk2 at 1.5: 2.8e-4) and 20× less volume
+drift.
 """
 from __future__ import annotations
 
