@@ -87,6 +87,25 @@ def test_overrides_set_one_run_s_repulsion(project):
     assert r.returncode != 0 and "suspension.overrides.phi12" in r.stdout + r.stderr
 
 
+def test_the_runs_scheme_is_the_sections_or_bie_s_and_an_override_s(project):
+    """suspension.scheme (default bie.scheme) and suspension.overrides.<system>.<X_f>.scheme reach
+    the jobs; a scheme that bie does not have is named."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"].update(source="run", runs={"phi12": [0.5, 1]}, overrides={})
+    cfg["suspension"].pop("scheme", None)
+    targets = ("results/suspension/phi12/xf1.json", "results/suspension/phi12/xf0.5.json")
+    jobs = _suspension_jobs(project, cfg, *targets)
+    assert jobs and all(f"--scheme {cfg['bie']['scheme']} " in j for j in jobs)
+    cfg["suspension"].update(scheme="rkc4", overrides={"phi12": {"1": {"scheme": "rk3"}}})
+    jobs = _suspension_jobs(project, cfg, *targets)
+    assert jobs and all(("--scheme rk3 " in j) == ("--xf 1.0 " in j) for j in jobs)
+    assert any("--xf 0.5 " in j and "--scheme rkc4 " in j for j in jobs)
+    cfg["suspension"]["scheme"] = "rk9"
+    r = project.snakemake("-n", "all", "--configfile", project.write_config("bad.yaml", cfg),
+                          check=False)
+    assert r.returncode != 0 and "suspension" in r.stdout + r.stderr and "rk9" in r.stdout + r.stderr
+
+
 def test_overrides_set_one_run_s_seeds(project):
     """suspension.overrides.<system>.<X_f>.seeds: that X_f runs (and its statistics combine)
     those seeds, the others suspension.seeds."""

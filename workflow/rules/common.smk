@@ -167,9 +167,12 @@ def can_calibrate(name, c=None):
 
 
 def suspension_setting(system, xf, key, c=None):
-    """suspension.<key> of the runs of one (system, X_f): its suspension.overrides entry if any."""
-    u = (c or config)["suspension"]
-    return u.get("overrides", {}).get(system, {}).get(fmt(float(xf)), {}).get(key, u[key])
+    """suspension.<key> of the runs of one (system, X_f): its suspension.overrides entry if any
+    (the scheme, when the section names none: bie.scheme)."""
+    c = c or config
+    u = c["suspension"]
+    default = u[key] if key != "scheme" else u.get("scheme", c["bie"]["scheme"])
+    return u.get("overrides", {}).get(system, {}).get(fmt(float(xf)), {}).get(key, default)
 
 
 def bi_stats(system, xf, c=None):
@@ -428,7 +431,8 @@ def suspension_options(w):
         f"--ca {CA['s']} {CA['f']} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
         f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {w.seed} "
         f"--start {suspension_setting(w.system, w.xf, 'start')} "
-        f"--dt-factor {suspension_setting(w.system, w.xf, 'dt_factor')} --scheme {config['bie']['scheme']} "
+        f"--dt-factor {suspension_setting(w.system, w.xf, 'dt_factor')} "
+        f"--scheme {suspension_setting(w.system, w.xf, 'scheme')} "
         f"--order {config['bie']['order']} --bending {config['bie']['bending']} --record {u['record']} "
         f"--checkpoint-every {u['checkpoint_every']} --repulsion {rep[0]} {rep[1]} "
         f"--slit-tol {u['slit_tol']}"

@@ -11,6 +11,7 @@ required: [preset, confinement, species, tables, bie, shape, migrate, collide, h
 $defs:
   nsub: {type: integer, minimum: 1, maximum: 5, description: "icosphere level of the capsule mesh"}
   dt_factor: {type: number, exclusiveMinimum: 0, maximum: 2, description: "safety factor of the automatic dt = f·Ca·h_min"}
+  scheme: {type: string, enum: [euler, rk2, rk3, rkc3, rkc4, rkc5], description: "time integrator (bie.schemes; rkc*: Runge-Kutta-Chebyshev, whose automatic dt is stretched by its stability interval)"}
   strain: {type: number, exclusiveMinimum: 0, maximum: 1.0e+9, description: "strain γ̇t to run (finite: inf is refused)"}
   threads: {type: integer, minimum: 1, maximum: 256}
   case: {type: string, enum: [A, B, C]}
@@ -101,7 +102,7 @@ properties:
       nsub: {$ref: "#/$defs/nsub"}
       bending: {type: number, minimum: 0, maximum: 1, description: "reduced bending modulus E_b = kappa_B/(G a^2) of every membrane (0: none)"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
-      scheme: {type: string, enum: [euler, rk2, rk3, rkc3, rkc4, rkc5]}
+      scheme: {$ref: "#/$defs/scheme"}
       order: {type: integer, enum: [1, 2, 4, 5], description: "Dunavant degree of the regular rule"}
   shape:
     type: object
@@ -260,6 +261,7 @@ properties:
       n: {type: integer, minimum: 1, maximum: 10000, description: "capsules N per run; X_f N must be whole"}
       nsub: {$ref: "#/$defs/nsub"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
+      scheme: {$ref: "#/$defs/scheme", description: "the runs' time integrator (default: bie.scheme); rkc4 at dt_factor 0.75 makes ~1.7x the strain per hour of rk2 at 1.0 (docs/design.md, section 3.6)"}
       strain: {$ref: "#/$defs/strain"}
       segment: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6, description: "strain per job; each job continues the run from its checkpoint (--resume)"}
       record: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "strain between rows of series.csv"}
@@ -273,7 +275,7 @@ properties:
       overrides:
         type: object
         default: {}
-        description: "per system and X_f, the repulsion, dt_factor, seeds or start of its runs, e.g. {phi12: {\"1\": {repulsion: [0.25, 1.0]}, \"0\": {seeds: [1, 2]}}} (a pure floppy suspension at phi_v 0.12, nsub 2 folds a capsule in contact at range 0.1)"
+        description: "per system and X_f, the repulsion, dt_factor, scheme, seeds or start of its runs, e.g. {phi12: {\"1\": {repulsion: [0.25, 1.0]}, \"0\": {seeds: [1, 2]}}} (a pure floppy suspension at phi_v 0.12, nsub 2 folds a capsule in contact at range 0.1)"
         additionalProperties:
           type: object
           additionalProperties:
@@ -282,6 +284,7 @@ properties:
             properties:
               repulsion: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 0, maximum: 100}}
               dt_factor: {$ref: "#/$defs/dt_factor"}
+              scheme: {$ref: "#/$defs/scheme"}
               seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
               start: {enum: [random, stratified]}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
