@@ -82,6 +82,13 @@ class FixedDt:
         return self.dt
 
 
+#: strain over which a stretched step (a scheme with STEP_SCALE > 1) grows from Heun's: a capsule
+#: leaving its rest shape deforms fastest in its first strain, where one long step leaves a
+#: volume error (measured: rkc4 at factor 0.75, 24 spheres at φ_v 0.12, 2.2e-3 after the first
+#: step, ≤ 3e-4 from the second on)
+START_RAMP = 1.0
+
+
 class AutoDt:
     """dt = factor · scale · min over capsules of their stability time (Capsule.stable_time).
 
@@ -89,18 +96,25 @@ class AutoDt:
     (:data:`bie.schemes.STEP_SCALE`: 1 for euler and rk2, 1.26 for rk3, 2.6, 4.9 and 7.8
     for rkc3, rkc4 and rkc5), so a factor is the same fraction of the membrane's relaxation
     limit for every scheme; the advective cap (a node crossing at most ~an edge a step,
-    which the shear flow's rotation sets, not a real eigenvalue) is not scaled.
+    which the shear flow's rotation sets, not a real eigenvalue) is not scaled.  Over the
+    first ``ramp`` strain of a run the scale grows linearly from 1 (:data:`START_RAMP`).
     """
 
     name = "auto"
 
-    def __init__(self, factor: float = DT_FACTOR):
+    def __init__(self, factor: float = DT_FACTOR, ramp: float = START_RAMP):
         if not (np.isfinite(factor) and factor > 0):
             raise ValueError(f"dt_factor must be > 0, got {factor}")
+        if not (np.isfinite(ramp) and ramp >= 0):
+            raise ValueError(f"dt ramp must be >= 0, got {ramp}")
         self.factor = float(factor)
+        self.ramp = float(ramp)
 
     def __call__(self, solver: "Solver") -> float:
         scale = schemes.STEP_SCALE[solver.scheme_name]
+        if solver.t < self.ramp:
+            # from Heun's step at strain 0 to the scheme's at ``ramp`` (a resumed run is past it)
+            scale = 1.0 + (scale - 1.0) * solver.t / self.ramp
         return self.factor * min(c.stable_time(x, scale)
                                  for c, x in zip(solver.capsules, solver.positions()))
 

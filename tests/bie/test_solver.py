@@ -60,24 +60,46 @@ def test_auto_dt_scales_with_the_schemes_stability_interval():
     from bie import schemes
 
     for name in ("rk3", "rkc4"):
-        s = _solver(dt_policy=AutoDt(0.25), scheme=name)           # Ca 0.3
+        s = _solver(dt_policy=AutoDt(0.25, ramp=0.0), scheme=name)   # Ca 0.3
         want = 0.25 * min(schemes.STEP_SCALE[name] * 0.3, 1.0) * s.capsules[0].stable_time() / 0.3
         assert s.dt_policy(s) == pytest.approx(want)
     assert schemes.STEP_SCALE["rkc4"] > 4.8
     # the advective cap h_min is not stretched: rkc4 at Ca 0.3 is at it (4.9 · 0.3 > 1)
-    s = _solver(dt_policy=AutoDt(1.0), scheme="rkc4")
+    s = _solver(dt_policy=AutoDt(1.0, ramp=0.0), scheme="rkc4")
     from bie import mesh as M
     assert s.dt_policy(s) == pytest.approx(M.min_edge(s.capsules[0].x, s.capsules[0].faces))
 
 
+def test_a_stretched_step_ramps_up_over_the_first_strain():
+    """rkc4's step starts at Heun's and reaches its own at the ramp's end; Heun's never changes;
+    a negative ramp is refused."""
+    from bie import schemes
+
+    s = _solver(dt_policy=AutoDt(0.25, ramp=2.0), scheme="rkc4")
+    base = s.capsules[0].stable_time()                       # Ca 0.3: min(Ca, 1)·h
+    h = base / 0.3
+    assert s.dt_policy(s) == pytest.approx(0.25 * base)
+    s.t = 1.0                                                 # halfway: scale (1 + 4.9)/2
+    half = 1.0 + (schemes.STEP_SCALE["rkc4"] - 1.0) / 2
+    assert s.dt_policy(s) == pytest.approx(0.25 * min(half * 0.3, 1.0) * h)
+    s.t = 2.5
+    assert s.dt_policy(s) == pytest.approx(0.25 * h)          # the advective cap, 4.9·0.3 > 1
+    r = _solver(dt_policy=AutoDt(0.25, ramp=2.0))
+    r.t = 1.0
+    assert r.dt_policy(r) == pytest.approx(0.25 * base)
+    with pytest.raises(ValueError, match="ramp"):
+        AutoDt(0.5, ramp=-1.0)
+
+
 def test_rkc4_at_its_longer_step_keeps_the_shape_of_heun_at_a_short_one():
     """A Ca 0.2 capsule in shear to strain 2 (nsub 2, still deforming): rkc4 at dt factor
-    0.5 (a step 4.9× Heun's at 0.5, 2.45× per evaluation) against rk2 at 0.125."""
+    0.5 (after the ramp a step 4.9× Heun's at 0.5, 2.45× per evaluation) against rk2 at 0.125."""
     from bie.scenes.shear import run_shear
 
     ref = run_shear(0.2, 2, 2.0, dt_factor=0.125, every=2.0)
     got = run_shear(0.2, 2, 2.0, dt_factor=0.5, every=2.0, scheme="rkc4")
-    assert 15 * got["steps"] < ref["steps"]        # ("dt" is the last, shortened step)
+    # ("dt" is the last, shortened step; the first strain ramps up from Heun's step)
+    assert 10 * got["steps"] < ref["steps"]
     assert got["D"] == pytest.approx(ref["D"], rel=1e-3)
     assert got["theta_deg"] == pytest.approx(ref["theta_deg"], abs=0.1)
 
