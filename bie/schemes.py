@@ -32,7 +32,7 @@ evaluations).
 Heun's (:data:`STEP_SCALE`), not the advective cap.  Measured (docs/design.md, section 3.6):
 in a φ_v 0.12 suspension the step is set by accuracy well before that limit, and rkc4 at dt
 factor 0.75 makes 520 strain/h against rk2's 292–316 at 1.0 and 462 at 1.5 (2 threads), with
-a collision Δ within 1.3e-3 of the converged one (rk2 at 1.5: 2.8e-4) and 20× less volume
+a collision Δ within 1.2e-3 of the converged one (rk2 at 1.5: 2.8e-4) and 20× less volume
 drift.
 """
 from __future__ import annotations

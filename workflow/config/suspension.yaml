@@ -59,7 +59,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   n: 24
   nsub: 2                     # = bie.nsub
   dt_factor: 1.0              # trajectories as at 0.5 to 1e-4 over 5 strain; stability margin 2.2-2.5 (nsub 2)
-  # scheme: rkc4              # with dt_factor 0.75: 520 against 292-316 strain/h (2 threads), collision Delta within 1.3e-3 (docs/design.md 3.6); default bie.scheme
+  # scheme: rkc4              # with dt_factor 0.75: 520 against 292-316 strain/h (2 threads), collision Delta within 1.2e-3 (docs/design.md 3.6); default bie.scheme
   strain: 1000
   segment: 100                # strain per job, each continuing the last checkpoint
   record: 0.5
