@@ -61,7 +61,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
   overrides:                  # the committed runs: phi_v 0.12 with floppy capsules at range 0.25 (0.1 folds one in contact at nsub 2: X_f 1 at strain 61, X_f 0.5 seeds 2 and 3 at 18 and 59); two seeds of pure stiff phi_v 0.12; X_f 0.25, 0.5 and 0.75 from the stratified start (X_f 0.5 seed 1's random start: stats/phi12_xf0.5_random_r0.1.json)
-    phi12: {"1": {repulsion: [0.25, 1.0]}, "0": {seeds: [1, 2]}, "0.5": {repulsion: [0.25, 1.0], start: stratified, seeds: [2, 3, 4, 5]}, "0.25": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}, "0.75": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}}
+    phi12: {"1": {repulsion: [0.25, 1.0], seeds: [1, 2]}, "0": {seeds: [1, 2]}, "0.5": {repulsion: [0.25, 1.0], start: stratified, seeds: [2, 3, 4, 5]}, "0.25": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}, "0.75": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}}
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
@@ -76,6 +76,6 @@ figures:
     system: phi12
     calibrated: true            # and the model calibrated to the B statistics
     runs: {"0": [data/suspension/phi12_xf0_n24_nsub2_s1, data/suspension/phi12_xf0_n24_nsub2_s2], "0.5": [data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2, data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s3, data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s4, data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s5],
-           "1": [data/suspension/phi12_xf1_n24_nsub2_r0.25_s1]}
+           "1": [data/suspension/phi12_xf1_n24_nsub2_r0.25_s1, data/suspension/phi12_xf1_n24_nsub2_r0.25_s2]}
 checks:
   allow_unreliable: false     # an HMC point flagged error_reliable: false fails check_outputs.py
