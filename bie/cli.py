@@ -75,7 +75,8 @@ def _add_common(p):
     p.add_argument("--dt", type=_positive("dt"), default=None,
                    help="fixed time step (default: automatic)")
     p.add_argument("--dt-factor", type=_positive("dt-factor"), default=DT_FACTOR,
-                   help=f"safety factor of the automatic dt = f·min(Ca,1)·h_min (default {DT_FACTOR})")
+                   help=f"safety factor of the automatic dt = f·min(scale·Ca,1)·h_min, scale the "
+                        f"scheme's stability interval over rk2's (default {DT_FACTOR})")
     p.add_argument("--scheme", choices=sorted(schemes.SCHEMES), default="rk2",
                    help="time integrator (default rk2; rkc3/4/5: Runge–Kutta–Chebyshev, whose "
                         "automatic dt is longer by their stability interval)")

@@ -58,19 +58,20 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   start: stratified          # both species start with one profile: the random start's luck (d-hat_s - d-hat_f sd 0.09 at X_f 0.5) would stay for hundreds of strain
   n: 24
   nsub: 2                     # = bie.nsub
-  dt_factor: 1.0              # trajectories as at 0.5 to 1e-4 over 5 strain; stability margin 2.2-2.5 (nsub 2)
-  # scheme: rkc4              # with dt_factor 0.75: 520 against 292-316 strain/h (2 threads), collision Delta within 1.2e-3 (docs/design.md 3.6); default bie.scheme
+  dt_factor: 0.75             # with rkc4 (its step is stretched 4.9x from the first strain on): still stable at 1.25 over 5 strain of a developed phi_v 0.12 mixture
+  scheme: rkc4                # 520 strain/h against rk2's 292-316 at dt_factor 1 (2 threads), collision Delta within 1.2e-3, volume drift 20x smaller (docs/design.md 3.6); the committed runs were rk2 at 1 (fast.yaml)
   strain: 1000
   segment: 100                # strain per job, each continuing the last checkpoint
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
   overrides:                  # phi_v 0.12 with floppy capsules: range 0.1 folds one in contact at nsub 2 (X_f 1: strain 61; X_f 0.5: 2 of 3 seeds, strain 18 and 59); range 0.25 folded one of two X_f 0.5 seeds at strain 395
-    phi12: {"0.25": {repulsion: [0.25, 1.0]}, "0.5": {repulsion: [0.25, 1.0]}, "0.75": {repulsion: [0.25, 1.0]}, "1": {repulsion: [0.25, 1.0]}}
+    phi12: {"0.25": {repulsion: [0.25, 1.0]}, "0.5": {repulsion: [0.25, 1.0]}, "0.75": {repulsion: [0.25, 1.0]}, "1": {repulsion: [0.25, 1.0], scheme: rkc3}}
+    phi04: {"1": {scheme: rkc3}}  # pure floppy: the advective cap binds, so rkc4's stages cost 1.45x rk2's evaluations; rkc3 at 0.75 about rk2's at 1 (72 against 66 per 3 strain), with volume error 1.4e-4 against rk2's 1.5e-3 (data/benchmarks/suspension_dt_schemes_xf1.csv)
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
-  minutes_per_strain: 1.5     # measured 0.22 (2 threads, alone, 2026-12-15; 0.4 before) to 0.97 (1 thread, beside another run, before)
+  minutes_per_strain: 1.5     # measured for rk2 at dt_factor 1: 0.22 (2 threads, alone, 2026-12-15; 0.4 before) to 0.97 (1 thread, beside another run, before); rkc4 at 0.75 makes 1.7x the strain per hour
   on_fold: end_run            # a floppy capsule's fold ends its run there (nsub 2: ~1 per 1000 strain at phi_v 0.12, data/suspension/README.md); the statistics take the run up to it, the captions name it
 figures:
   fig1: {render_offset: 0.5}
