@@ -55,6 +55,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   n: 24
   nsub: 3                     # = bie.nsub: B beside H on one mesh
   dt_factor: 0.5              # the stability margin of 1.0 is measured at nsub 1 and 2 only
+  scheme: rk2                 # rkc4 at 0.75 is measured at nsub 2 only
   strain: 1000
   segment: 25                 # strain per job, each continuing the last checkpoint
   record: 0.5

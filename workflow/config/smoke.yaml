@@ -55,6 +55,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   n: 4
   nsub: 1
   dt_factor: 1.0
+  scheme: rk2
   strain: 6
   segment: 3                  # two jobs: the second continues the first's checkpoint
   record: 0.25
