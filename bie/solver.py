@@ -84,8 +84,8 @@ class FixedDt:
 
 #: strain over which a stretched step (a scheme with STEP_SCALE > 1) grows from Heun's: a capsule
 #: leaving its rest shape deforms fastest in its first strain, where one long step leaves a
-#: volume error (measured: rkc4 at factor 0.75, 24 spheres at φ_v 0.12, 2.2e-3 after the first
-#: step, ≤ 3e-4 from the second on)
+#: volume error (measured, ``benchmarks/start_volume.py``: rkc4 at factor 0.75, 24 spheres at
+#: φ_v 0.12, 2.2e-3 after the first step; with the ramp 2.7e-4 at most over 5 strain)
 START_RAMP = 1.0
 
 
