@@ -3,7 +3,7 @@
     python benchmarks/dt_sweep.py [--nsub 2 3] [--ca 0.05 0.2 0.5 1.0] [--strain 3]
         [--scheme rk2 rkc4]
 
-For each (scheme, nsub, Ca) the safety factor f of dt = f·scale·min(Ca, 1)·h_min
+For each (scheme, nsub, Ca) the safety factor f of dt = f·min(scale·Ca, 1)·h_min
 (scale: the scheme's :data:`bie.schemes.STEP_SCALE`) is bisected: a run is *stable*
 when it reaches the strain without a blow-up error and its final Taylor D agrees
 with the reference run of the same scheme (f = DT_FACTOR/4) within 2 %.  Prints
@@ -18,10 +18,10 @@ from pathlib import Path
 
 from _common import write_csv
 
+from bie import schemes
 from bie.capsule import Capsule
 from bie.errors import BlowUp
 from bie.scenes.shear import run_shear
-from bie import schemes
 from bie.solver import DT_FACTOR
 
 

@@ -11,8 +11,7 @@ Each scheme is ``scheme(rhs, x, dt) -> x_new`` on a flat state array.
 
 *Why RKC.*  The membrane's stiff modes relax: the Jacobian of the node velocity
 (a symmetric mobility times the Hessian of the membrane energy) has eigenvalues close
-to the negative real axis, and the step is limited by stability, not by accuracy
-(docs/design.md, section 3.6).  An s-stage RKC method is built on the Chebyshev
+to the negative real axis, and they bound an explicit step (docs/design.md, section 3.6).  An s-stage RKC method is built on the Chebyshev
 polynomial T_s, whose stability interval [−β_s, 0] grows as s²:
 
     w0 = 1 + ε/s²,  w1 = T_s'(w0)/T_s''(w0),  ε = 2/13 (the damping),
@@ -30,8 +29,8 @@ evaluations).
 :data:`STABILITY` is each scheme's real stability interval; the automatic time step
 (:class:`bie.solver.AutoDt`) stretches the membrane's relaxation limit by its ratio to
 Heun's (:data:`STEP_SCALE`), not the advective cap.  Measured (docs/design.md, section 3.6):
-in a φ_v 0.12 suspension the step is set by accuracy well before that limit, and rkc4 at dt
-factor 0.75 makes 520 strain/h against rk2's 292–316 at 1.0 and 462 at 1.5 (2 threads), with
+in a φ_v 0.12 suspension rk2's longer steps break the volume bound before its stability
+limit, and rkc4 at dt factor 0.75 makes 520 strain/h against rk2's 292–316 at 1.0 and 462 at 1.5 (2 threads), with
 a collision Δ within 1.2e-3 of the converged one (rk2 at 1.5: 2.8e-4) and 20× less volume
 drift.
 """

@@ -7,8 +7,9 @@ are advanced by an explicit scheme of :mod:`bie.schemes`.
 limit scales as dt ∝ Ca·h_min (h_min the smallest edge, time in 1/γ̇).  The
 automatic step is ``dt = dt_factor · min_capsules(min(scale · Ca, 1) · h_min)``,
 ``scale`` the scheme's stability interval relative to Heun's
-(:data:`bie.schemes.STEP_SCALE`), re-evaluated every step: for Ca > 1 the advective limit (nodes moving with
-|u| ~ γ̇a travel at most a fraction of an edge per step) takes over.  With a
+(:data:`bie.schemes.STEP_SCALE`), re-evaluated every step: where scale·Ca > 1
+the advective limit (nodes moving with |u| ~ γ̇a travel at most a fraction of an
+edge per step) takes over.  With a
 bending modulus E_b the membrane's stiffest modes relax on Ca·h³/E_b, and the
 step is further multiplied by min(1, BEND_DT·h²/E_b)
 (:meth:`bie.capsule.Capsule.stable_time`).
@@ -90,7 +91,7 @@ START_RAMP = 1.0
 
 
 class AutoDt:
-    """dt = factor · scale · min over capsules of their stability time (Capsule.stable_time).
+    """dt = factor · min over capsules of min(scale·Ca, 1)·h_min (Capsule.stable_time).
 
     ``scale`` is the scheme's real stability interval over Heun's
     (:data:`bie.schemes.STEP_SCALE`: 1 for euler and rk2, 1.26 for rk3, 2.6, 4.9 and 7.8
@@ -311,10 +312,10 @@ class Solver:
         ck = self.checks
         for i, (c, x) in enumerate(zip(self.capsules, self.positions(new))):
             m = M.measures(x, c.faces)
-            v = m.volume
-            self.volume_error_max[i] = max(self.volume_error_max[i], abs(v / c.volume0 - 1.0))
-            if abs(v / c.volume0 - 1.0) > ck.volume_tol:
-                self._fail(f"capsule {i} volume error {v / c.volume0 - 1:.2e} exceeds "
+            dv = m.volume / c.volume0 - 1.0
+            self.volume_error_max[i] = max(self.volume_error_max[i], abs(dv))
+            if abs(dv) > ck.volume_tol:
+                self._fail(f"capsule {i} volume error {dv:.2e} exceeds "
                            f"{ck.volume_tol:g}", dt, i)
             a = m.area
             if abs(a / self._area[i] - 1.0) > ck.area_jump:
