@@ -29,6 +29,7 @@ jit_parallel = numba.njit(cache=True, fastmath=False, error_model="numpy", paral
 #: LLVM reassociate the sums (and fuse multiply-adds), which is what vectorises those
 #: loops (4-7× on AVX2, measured); results move at the level of rounding (~1e-15 relative)
 _SUM_MATH = {"reassoc", "contract"}
+jit_sum = numba.njit(cache=True, fastmath=_SUM_MATH, error_model="numpy")
 jit_sum_inline = numba.njit(cache=True, fastmath=_SUM_MATH, error_model="numpy",
                             inline="always")
 jit_sum_parallel = numba.njit(cache=True, fastmath=_SUM_MATH, error_model="numpy",

@@ -14,7 +14,7 @@ import math
 import numba
 import numpy as np
 
-from ._kernels import jit, jit_inline, jit_parallel, jit_sum_parallel
+from ._kernels import jit, jit_inline, jit_parallel, jit_sum, jit_sum_inline, jit_sum_parallel
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -541,3 +541,96 @@ def gather(u, targets, lx, lz, ygrid, ybw, p, out):
         out[t, 1] = ay
         out[t, 2] = az
 
+
+
+# ------------------------------------------- the remainder table of one capsule (bie.slit_table)
+@jit
+def cheb_basis(x, nodes, weights, out):
+    """out[n, a] = ℓ_a(x_n): the Lagrange polynomials of the points ``nodes`` at x, in the
+    barycentric form with ``weights`` (for first-kind Chebyshev points (−1)^a sin((2a+1)π/2p),
+    Berrut & Trefethen 2004); exact at a node."""
+    p = nodes.shape[0]
+    for n in range(x.shape[0]):
+        hit = -1
+        den = 0.0
+        for a in range(p):
+            d = x[n] - nodes[a]
+            if d == 0.0:
+                hit = a
+                break
+            w = weights[a] / d
+            out[n, a] = w
+            den += w
+        if hit >= 0:
+            for a in range(p):
+                out[n, a] = 0.0
+            out[n, hit] = 1.0
+        else:
+            for a in range(p):
+                out[n, a] /= den
+
+
+@jit_sum_inline
+def table_moments(bx, by, bz, f, out):
+    """out[((d p + e) p + g) 3 + j] = Σ_n bx[n, d] by[n, e] bz[n, g] F[n, j] (the sources'
+    moments, flat)."""
+    p = bx.shape[1]
+    out[:] = 0.0
+    for n in range(f.shape[0]):
+        f0 = f[n, 0]
+        f1 = f[n, 1]
+        f2 = f[n, 2]
+        for d in range(p):
+            for e in range(p):
+                w = bx[n, d] * by[n, e]
+                k = 3 * p * (d * p + e)
+                for g in range(p):
+                    v = w * bz[n, g]
+                    out[k + 3 * g] += v * f0
+                    out[k + 3 * g + 1] += v * f1
+                    out[k + 3 * g + 2] += v * f2
+
+
+@jit_sum_inline
+def table_evaluate(bx, by, bz, v, out):
+    """out[n, i] = Σ_abc bx[n, a] by[n, b] bz[n, c] v[((a p + b) p + c) 3 + i] (the targets'
+    values)."""
+    p = bx.shape[1]
+    for n in range(out.shape[0]):
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for a in range(p):
+            for b in range(p):
+                w = bx[n, a] * by[n, b]
+                k = 3 * p * (a * p + b)
+                for c in range(p):
+                    q = w * bz[n, c]
+                    s0 += q * v[k + 3 * c]
+                    s1 += q * v[k + 3 * c + 1]
+                    s2 += q * v[k + 3 * c + 2]
+        out[n, 0] = s0
+        out[n, 1] = s1
+        out[n, 2] = s2
+
+
+@jit_sum_inline
+def matvec(m, x, out):
+    """out = m @ x (a dense product without BLAS, whose threads would spin, see bie.slit_stokes)."""
+    for i in range(m.shape[0]):
+        s = 0.0
+        for j in range(m.shape[1]):
+            s += m[i, j] * x[j]
+        out[i] = s
+
+
+@jit_sum
+def table_apply(bx, by, bz, f, m, tx, ty, tz, out):
+    """Σ_s T(x_t, x_s)·F_s through the table: moments of the sources (basis bx, by, bz),
+    the table's matrix, the targets' basis tx, ty, tz (the sums' setting: the kernels it
+    inlines keep their vectorised reductions only under it)."""
+    mom = np.empty(m.shape[1])
+    table_moments(bx, by, bz, f, mom)
+    v = np.empty(m.shape[0])
+    matvec(m, mom, v)
+    table_evaluate(tx, ty, tz, v, out)

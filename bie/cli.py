@@ -125,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="slit period Lx = Lz (default 2H)")
     m.add_argument("--slit-tol", type=_positive("slit-tol"), default=1e-4,
                    help="relative accuracy of the slit Green's function (default 1e-4)")
+    m.add_argument("--slit-method", choices=("table", "ggem"), default="table",
+                   help="table: the slit's smooth remainder tabulated about the capsule "
+                        "(~20x faster); ggem: summed by GGEM every evaluation")
     m.add_argument("--out", type=Path, required=True, help="summary JSON")
     _add_common(m)
 
@@ -314,7 +317,7 @@ def _cmd_migrate(args):
                     transient=args.transient, window=args.window, tol=args.tol,
                     max_strain=args.max_strain, progress=_progress(args), bending=args.bending,
                     geometry=args.geometry, confinement=args.confinement, box=args.box,
-                    slit_tol=args.slit_tol)
+                    slit_tol=args.slit_tol, slit_method=args.slit_method)
     s["shape"] = None if args.shape is None else str(args.shape)
     s["shape_ca"] = shape_ca
     _report_dt(args, s)

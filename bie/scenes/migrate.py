@@ -23,7 +23,9 @@ The slit table v_m(y) built from these runs is :func:`bie.tables.migration_table
 at rest and y = H = 2/confinement moving at γ̇H, so u∞ = y x̂ is the same;
 box L × H × L, Green's function :class:`bie.slit.PeriodicSlit`): the measured
 velocity is then v_m(y0) itself, with both walls and their interaction, and no
-superposition is needed.
+superposition is needed.  ``slit_method="table"`` (the default) takes the smooth
+remainder of that Green's function from a Chebyshev table about the capsule
+(:class:`bie.slit_table.TabulatedSlit`), "ggem" sums it by GGEM every evaluation.
 """
 from __future__ import annotations
 
@@ -37,6 +39,7 @@ from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..greens import blake
 from ..slit import PeriodicSlit
+from ..slit_table import TabulatedSlit
 from ..mesh import element_quality, icosphere_level, icosphere_nodes
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
@@ -57,7 +60,12 @@ def _windows(hist, t_now, window):
     return last.mean(), prev.mean()
 
 
-def _geometry(geometry, y0, confinement, box, slit_tol, nodes):
+#: how the slit's Green's function is summed for the one capsule: the remainder
+#: G_slit − S − I_0 − I_H tabulated about it (:mod:`bie.slit_table`), or the GGEM sum
+SLIT_METHODS = ("table", "ggem")
+
+
+def _geometry(geometry, y0, confinement, box, slit_tol, nodes, slit_method="table"):
     """(Green's function, start centre, upper wall height) of the migrate scene
     (``nodes``: the capsule's, which set the slit's α through their density)."""
     if geometry == "wall":
@@ -73,11 +81,15 @@ def _geometry(geometry, y0, confinement, box, slit_tol, nodes):
     box = 2.0 * height if box is None else float(box)
     if not box > 2.0 + 2 * START_MARGIN:
         raise ValueError(f"slit box {box:g} is smaller than the capsule: need > {2 + 2 * START_MARGIN:g}")
+    if slit_method not in SLIT_METHODS:
+        raise ValueError(f"slit method must be one of {', '.join(SLIT_METHODS)}, got {slit_method!r}")
     # one capsule has few sources: a long cutoff and a coarse grid are cheapest (measured,
-    # nsub 2 in the 2H box: cutoff 5.1 (a quarter period) 23 ms an evaluation, 3a 88 ms)
+    # nsub 2 in the 2H box: cutoff 5.1 (a quarter period) 23 ms an evaluation, 3a 88 ms);
+    # the table then needs the GGEM only to build itself (~1 ms an evaluation)
     # the FFTs on as many threads as the kernels, as in the suspension scene
-    green = PeriodicSlit(box, height, box, tol=slit_tol, density=nodes / (box * box * height),
-                         workers=numba.get_num_threads())
+    kind = TabulatedSlit if slit_method == "table" else PeriodicSlit
+    green = kind(box, height, box, tol=slit_tol, density=nodes / (box * box * height),
+                 workers=numba.get_num_threads())
     return green, (box / 2, y0, box / 2), height
 
 
@@ -87,7 +99,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
                 window: float = 2.0, tol: float = 0.01, max_strain: float = 30.0,
                 every: float = 0.1, progress=None, bending: float = 0.0,
                 geometry: str = "wall", confinement: float = 0.197, box: float | None = None,
-                slit_tol: float = 1e-4, repulsion=None) -> dict:
+                slit_tol: float = 1e-4, repulsion=None, slit_method: str = "table") -> dict:
     """Migration velocity of a capsule of capillary number ``ca`` started at height ``y0``.
 
     ``shape``: steady unbounded shape (VTU from the shear scene); default a
@@ -106,7 +118,7 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
     if window <= 0 or transient < 0 or max_strain < transient + 2 * window:
         raise ValueError("need window > 0, transient ≥ 0 and max_strain ≥ transient + 2·window")
     green, center, height = _geometry(geometry, y0, confinement, box, slit_tol,
-                                      icosphere_nodes(nsub))
+                                      icosphere_nodes(nsub), slit_method)
     t_start = time.perf_counter()
     cap = (Capsule.from_shape(shape, ca, center, bending, nsub) if shape is not None
            else Capsule.sphere(nsub, ca, center, bending))
@@ -164,7 +176,8 @@ def run_migrate(ca: float, y0: float, nsub: int = 2, shape=None, dt: float | Non
         "bending": bending,
         "y0": y0,
         "geometry": geometry,
-        **({"H": height, "box": [green.lx, height, green.lz], "slit": repr(green)}
+        **({"H": height, "box": [green.lx, height, green.lz], "slit": repr(green),
+            "slit_method": slit_method, "slit_table_builds": getattr(green, "builds", 0)}
            if geometry == "slit" else {}),
         "y_mean": float(np.mean(np.array(hist["y"])[sel])),
         "vm": float(vv.mean()),

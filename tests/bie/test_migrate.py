@@ -132,3 +132,19 @@ def test_slit_table_from_slit_runs_is_odd_and_passes_the_points():
     assert np.allclose(np.interp(y, yy, vm), v, rtol=2e-3)
     with pytest.raises(ValueError, match="must lie in"):
         slit_migration_table(np.array([2.0, 6.0]), np.array([0.01, -0.01]), -0.5, 0.197)
+
+
+def test_slit_table_and_ggem_give_the_same_migration():
+    """The tabulated remainder (the default; built at tol 1e-6) against the GGEM sum every
+    evaluation at that tolerance: one table for the whole run (the box moves with the
+    capsule), the same v_m (a residue: 1 % of the capsule's speed) to 2e-5."""
+    from bie.scenes.migrate import run_migrate
+
+    kw = dict(nsub=1, transient=0.5, window=0.5, max_strain=1.5, geometry="slit", box=12.0)
+    tab = run_migrate(0.2, 1.6, **kw)
+    ggem = run_migrate(0.2, 1.6, slit_method="ggem", slit_tol=1e-6, **kw)
+    assert tab["slit_method"] == "table" and tab["slit_table_builds"] == 1
+    assert ggem["slit_table_builds"] == 0 and tab["steps"] == ggem["steps"]
+    assert tab["vm"] == pytest.approx(ggem["vm"], rel=2e-5)
+    with pytest.raises(ValueError, match="slit method"):
+        run_migrate(0.2, 1.6, slit_method="fmm", **kw)

@@ -17,6 +17,7 @@ shape:
   strain: 20
 migrate:                      # one capsule held at centre height y0 (units of a)
   geometry: slit           # runs in the periodic slit (GGEM): both walls and their interaction
+  slit_method: table            # as fast
   heights: [1.25, 1.5, 1.75, 2, 2.5, 3, 3.5, 4, 5]
   tol: 0.005
   window: 2

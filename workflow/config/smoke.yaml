@@ -17,6 +17,7 @@ shape:
   strain: 2
 migrate:
   geometry: superposed           # one-wall runs (cheapest)
+  slit_method: table            # (geometry slit only)
   heights: [1.75, 3]
   tol: 0.05
   window: 1

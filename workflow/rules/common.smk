@@ -327,9 +327,10 @@ def all_tables():
 
 # ---- bie rules: options of one job ----
 def migrate_geometry_options():
-    """--geometry/--confinement of `python -m bie migrate` for migrate.geometry."""
+    """--geometry/--confinement/--slit-method of `python -m bie migrate` for migrate.geometry."""
     if config["migrate"]["geometry"] == "slit":
-        return f"--geometry slit --confinement {config['confinement']}"
+        return (f"--geometry slit --confinement {config['confinement']} "
+                f"--slit-method {config['migrate']['slit_method']}")
     return "--geometry wall"
 
 

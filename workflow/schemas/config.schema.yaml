@@ -113,12 +113,16 @@ properties:
   migrate:
     type: object
     additionalProperties: false
-    required: [geometry, heights, tol, window, transient, max_strain, table_points, overrides]
+    required: [geometry, slit_method, heights, tol, window, transient, max_strain, table_points, overrides]
     properties:
       geometry:
         type: string
         enum: [superposed, slit]
         description: "superposed: one-wall (Blake) runs, v_m(y) = v_w(y) − v_w(H − y); slit: runs in the periodic slit (GGEM), v_m(y) measured with both walls (heights ≤ H/2)"
+      slit_method:
+        type: string
+        enum: [table, ggem]
+        description: "geometry slit: table = the slit's smooth remainder G_slit − S − I_0 − I_H tabulated about the capsule (bie.slit_table, ~1 ms an evaluation at nsub 2), ggem = summed by GGEM every evaluation (~24 ms)"
       heights:
         type: array
         minItems: 2
