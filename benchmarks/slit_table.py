@@ -116,7 +116,7 @@ def main():
     sub = p.add_subparsers(dest="what", required=True)
     s = sub.add_parser("speed")
     s.add_argument("--y0", type=float, nargs="+", default=[1.25, 2.0, 5.0])
-    s.add_argument("--degree", type=int, nargs="+", default=[4, 5, 6])
+    s.add_argument("--degree", type=int, nargs="+", default=[5, 6, 8])
     s.add_argument("--reps", type=int, default=40)
     m = sub.add_parser("migrate")
     m.add_argument("--ca", type=float, nargs="+", default=[0.2, 0.5])

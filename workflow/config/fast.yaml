@@ -16,8 +16,8 @@ bie:                          # solver settings shared by all scenes
 shape:
   strain: 10
 migrate:                      # one capsule held at centre height y0 (units of a)
-  geometry: slit                 # runs in the periodic slit (GGEM): v_m +4 to +16 % over the two-wall superposition; 10-27 s a run (nsub 2, 1 thread)
-  slit_method: table            # the slit's smooth remainder tabulated about the capsule: v_m within 2e-5 of the GGEM's, ~10x faster (data/benchmarks/slit_table_migrate.csv)
+  geometry: slit                 # runs in the periodic slit (GGEM): v_m +4 to +16 % over the two-wall superposition; 2-3 s a run with the table (nsub 2, 1 thread)
+  slit_method: table            # the slit's smooth remainder tabulated about the capsule: v_m within 4.4e-6 of a tol-1e-6 GGEM run (ggem at 1e-4: 3.5e-4), 2-3 s a run instead of 6-28 (data/benchmarks/slit_table_migrate.csv)
   heights: [1.25, 1.5, 2, 2.5, 3, 4, 5]   # 1.25: the fit must not extrapolate far towards the wall
   tol: 0.01                   # stop when two windows of v_m agree to 1 %
   window: 2

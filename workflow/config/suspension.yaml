@@ -20,7 +20,7 @@ bie:                          # solver settings shared by all scenes
 shape:
   strain: 10
 migrate:                      # one capsule held at centre height y0 (units of a)
-  geometry: slit                 # runs in the periodic slit (GGEM): v_m +4 to +16 % over the two-wall superposition; 10-27 s a run (nsub 2, 1 thread)
+  geometry: slit                 # runs in the periodic slit (GGEM): v_m +4 to +16 % over the two-wall superposition; 2-3 s a run with the table (nsub 2, 1 thread)
   slit_method: table            # as fast
   heights: [1.25, 1.5, 2, 2.5, 3, 4, 5]   # 1.25: the fit must not extrapolate far towards the wall
   tol: 0.01                   # stop when two windows of v_m agree to 1 %
