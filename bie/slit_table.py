@@ -102,7 +102,8 @@ class RemainderTable:
         if degree < 2:
             raise ValueError(f"table degree must be ≥ 2, got {degree}")
         if not (0 < half < 0.5 * min(slit.lx, slit.lz)):
-            raise ValueError(f"table half-width {half:.3g} must be in (0, half the period)")
+            raise ValueError(f"table half-width {half:.3g} must be in (0, half the period "
+                             f"{0.5 * min(slit.lx, slit.lz):.3g}): enlarge the box or use the GGEM sum")
         if not (0 < ylo < yhi < slit.h):
             raise ValueError(f"table heights [{ylo:.3g}, {yhi:.3g}] must lie inside the slit")
         self.half, self.ylo, self.yhi, self.degree = float(half), float(ylo), float(yhi), degree
