@@ -64,6 +64,8 @@ DEGREE = 5
 def degree_for(tol: float) -> int:
     """The table degree for a GGEM tolerance (:data:`DEGREE`, or 8 below 1e-7)."""
     return DEGREE if tol >= 1e-7 else 8
+
+
 #: the box: the nodes' bounding box widened by this on every side (units of a)
 MARGIN = 0.3
 #: the loosest GGEM tolerance a table is built at: its ~20 solves are made once, and the
