@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from _common import write_csv
 
+from bie.errors import GeometryError
 from bie.scenes import collide as C
 from bie.scenes import migrate as MG
 from bie.scenes.shear import run_shear
@@ -126,15 +127,29 @@ def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out
         if key(row) in have:
             print(f"skip {row}: in {path}")
             continue
-        r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0, quadrature=q,
-                          bending=bending, dt_factor=dt_factor,
-                          progress=lambda m: print(m, flush=True))
-        tr = r["trajectory"]
-        t, gap, d1 = (np.asarray(tr[k]) for k in ("strain", "gap", "D1"))
-        k = int(np.argmin(gap))
-        row.update(Delta=r["Delta"][0], min_gap=r["min_gap"], strain_at_min_gap=float(t[k]),
-                   D_before=float(d1[np.searchsorted(t, 1.0)]), D_max=float(d1.max()),
-                   D_at_min_gap=float(d1[k]), steps=r["steps"], wall_s=round(r["wall_s"], 1))
+        seen = {"gap": np.inf}
+
+        def progress(m):
+            # the gap of the last progress line: what a run that fails in contact reached
+            if "gap=" in m:
+                seen["gap"] = min(seen["gap"], float(m.split("gap=")[1].split()[0]))
+            print(m, flush=True)
+
+        t0 = time.perf_counter()
+        try:
+            r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0, quadrature=q,
+                              bending=bending, dt_factor=dt_factor, progress=progress)
+        except GeometryError as e:     # a contact the mesh cannot hold: a row, not a crash
+            row.update(Delta="", min_gap=seen["gap"], failure=str(e),
+                       wall_s=round(time.perf_counter() - t0, 1))
+        else:
+            tr = r["trajectory"]
+            t, gap, d1 = (np.asarray(tr[k]) for k in ("strain", "gap", "D1"))
+            k = int(np.argmin(gap))
+            row.update(Delta=r["Delta"][0], min_gap=r["min_gap"], strain_at_min_gap=float(t[k]),
+                       D_before=float(d1[np.searchsorted(t, 1.0)]), D_max=float(d1.max()),
+                       D_at_min_gap=float(d1[k]), steps=r["steps"], wall_s=round(r["wall_s"], 1),
+                       failure="")
         print(row, flush=True)
         old = []
         if path.is_file():

@@ -113,7 +113,10 @@ def test_close_pair_displacement_falls_with_stiffness():
     "film thickens (min node gap 0.065 -> 0.093), more so the smaller Ca (nsub 2 -> 3: "
     "+11, +16, +33 % at Ca 0.02, 0.01, 0.005), so nsub 2-3 do not resolve the near-contact "
     "film; not yet known whether the converged Δ is soft lubrication (the membrane flattens by "
-    "O(Ca) × the lubrication load) or tends to 0"))
+    "O(Ca) × the lubrication load) or tends to 0. Below Ca 0.005 nsub 2 holds no film at all: "
+    "at Ca 0.0025 and 0.00125 the surfaces interpenetrate during the pass (gap 0.024 before; "
+    "the same step with Dunavant 4, near 3, 6 levels: data/benchmarks/rigid_pair_lowca.csv), "
+    "while rigid spheres at such offsets pass within < 1e-4 a (Da Cunha & Hinch, JFM 309, 1996)"))
 def test_nearly_rigid_pair_close_pass_is_reversible():
     s = C.run_collide(0.005, 0.005, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
     assert abs(s["Delta"][0]) <= 0.02
