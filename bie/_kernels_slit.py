@@ -542,7 +542,6 @@ def gather(u, targets, lx, lz, ygrid, ybw, p, out):
         out[t, 2] = az
 
 
-
 # ------------------------------------------- the remainder table of one capsule (bie.slit_table)
 @jit
 def cheb_basis(x, nodes, weights, out):

@@ -11,8 +11,9 @@ Each scheme is ``scheme(rhs, x, dt) -> x_new`` on a flat state array.
 
 *Why RKC.*  The membrane's stiff modes relax: the Jacobian of the node velocity
 (a symmetric mobility times the Hessian of the membrane energy) has eigenvalues close
-to the negative real axis, and they bound an explicit step (docs/design.md, section 3.6).  An s-stage RKC method is built on the Chebyshev
-polynomial T_s, whose stability interval [−β_s, 0] grows as s²:
+to the negative real axis, and they bound an explicit step (docs/design.md, section 3.6).
+An s-stage RKC method is built on the Chebyshev polynomial T_s, whose stability interval
+[−β_s, 0] grows as s²:
 
     w0 = 1 + ε/s²,  w1 = T_s'(w0)/T_s''(w0),  ε = 2/13 (the damping),
     b_j = T_j''(w0)/T_j'(w0)² (j ≥ 2),  b_0 = b_1 = b_2,  a_j = 1 − b_j T_j(w0),
@@ -30,9 +31,9 @@ evaluations).
 (:class:`bie.solver.AutoDt`) stretches the membrane's relaxation limit by its ratio to
 Heun's (:data:`STEP_SCALE`), not the advective cap.  Measured (docs/design.md, section 3.6):
 in a φ_v 0.12 suspension rk2's longer steps break the volume bound before its stability
-limit, and rkc4 at dt factor 0.75 makes 520 strain/h against rk2's 292–316 at 1.0 and 462 at 1.5 (2 threads), with
-a collision Δ within 1.2e-3 of the converged one (rk2 at 1.5: 2.8e-4) and 20× less volume
-drift.
+limit, and rkc4 at dt factor 0.75 makes 520 strain/h against rk2's 292–316 at 1.0 and 462
+at 1.5 (2 threads), with a collision Δ within 1.2e-3 of the converged one (rk2 at 1.5:
+2.8e-4) and 20× less volume drift.
 """
 from __future__ import annotations
 

@@ -109,15 +109,15 @@ class RemainderTable:
         if not (0 < ylo < yhi < slit.h):
             raise ValueError(f"table heights [{ylo:.3g}, {yhi:.3g}] must lie inside the slit")
         self.half, self.ylo, self.yhi, self.degree = float(half), float(ylo), float(yhi), degree
-        self.matrix = self._build(slit)
+        # the nodes in x (relative to the centre), y and z (as x)
         self._nodes = (cheb_nodes(degree, -half, half), cheb_nodes(degree, ylo, yhi),
                        cheb_nodes(degree, -half, half))
         self._weights = cheb_weights(degree)
+        self.matrix = self._build(slit)
 
     def _build(self, slit: PeriodicSlit) -> np.ndarray:
-        p, h = self.degree, self.half
-        xn = cheb_nodes(p, -h, h)
-        yn = cheb_nodes(p, self.ylo, self.yhi)
+        p = self.degree
+        xn, yn, _ = self._nodes
         diff = np.round(xn[:, None] - xn[None, :], 13)      # x_a − x_d (= z_c − z_f)
         dset = np.unique(diff)
         idx = np.searchsorted(dset, diff)
@@ -203,8 +203,8 @@ class TabulatedSlit(PeriodicSlit):
             raise ValueError(f"table degree {degree} is too coarse for tol {self.build_tol:g}: "
                              f"need ≥ {need}")
         self.degree, self.margin = int(degree or need), float(margin)
-        self._builder_args = (lx, h, lz, density, workers)
-        self._builder = None
+        self._density = density
+        self._builder = None        # the GGEM at build_tol (self when that is tol)
         self.table: RemainderTable | None = None
         #: how many tables were built (the first, and one each time a node left the box)
         self.builds = 0
@@ -228,10 +228,9 @@ class TabulatedSlit(PeriodicSlit):
         yhi = min(hi[1] + self.margin, self.h - 0.5 * (self.h - hi[1]))
         self.builds += 1
         if self._builder is None:
-            lx, h, lz, density, workers = self._builder_args
             self._builder = (self if self.build_tol == self.tol else
-                             PeriodicSlit(lx, h, lz, tol=self.build_tol, density=density,
-                                          workers=workers))
+                             PeriodicSlit(self.lx, self.h, self.lz, tol=self.build_tol,
+                                          density=self._density, workers=self._workers))
         return RemainderTable(self._builder, half, ylo, yhi, self.degree)
 
     def induced(self, single_layer, surfaces, far_gap: float):

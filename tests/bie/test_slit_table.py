@@ -156,8 +156,8 @@ def test_the_table_is_rebuilt_when_a_node_leaves_it(tight):
 def test_several_capsules_take_the_ggem_sum():
     a = Capsule.sphere(1, 0.2, (L / 2, 2.0, L / 2))
     b = Capsule.sphere(1, 0.2, (L / 2 + 3.0, 5.0, L / 2))
-    xs = [a.x, b.x * [1.0, 1.0, 1.0] + [0.0, 0.0, 0.0]]
-    xs[1] = b.x.mean(axis=0) + (b.x - b.x.mean(axis=0)) * [1.1, 0.9, 1.0]
+    cb = b.x.mean(axis=0)
+    xs = [a.x, cb + (b.x - cb) * [1.1, 0.9, 1.0]]
     tab = TabulatedSlit(L, HH, L, tol=1e-5)
     plain = PeriodicSlit(L, HH, L, tol=1e-5)
     u = Scene([a, b], SimpleShear(), tab).velocities(xs)
