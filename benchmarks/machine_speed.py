@@ -18,22 +18,29 @@ import numpy as np
 from bie import _kernels as K
 
 
-def main():
+def fixed_kernel_ms(threads: int, repeat: int = 10) -> float:
+    """The least time (ms) of ``repeat`` calls of the fixed kernel on ``threads`` threads."""
     rng = np.random.default_rng(0)
     x = 3.0 * rng.normal(size=(3888, 3))
     f = rng.normal(size=x.shape)
     out = np.empty_like(x)
     me = np.arange(x.shape[0])
     K.stokeslet_point_forces(x, me, x, f, out)
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        K.stokeslet_point_forces(x, me, x, f, out)
+        best = min(best, time.perf_counter() - t)
+    numba.set_num_threads(before)
+    return 1e3 * best
+
+
+def main():
     for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
-        numba.set_num_threads(threads)
-        best = np.inf
-        for _ in range(10):
-            t = time.perf_counter()
-            K.stokeslet_point_forces(x, me, x, f, out)
-            best = min(best, time.perf_counter() - t)
         print(f"machine speed: all-pairs point forces of 3888 nodes, {threads} thread(s): "
-              f"{1e3 * best:.1f} ms (least of 10)")
+              f"{fixed_kernel_ms(threads):.1f} ms (least of 10)")
 
 
 if __name__ == "__main__":

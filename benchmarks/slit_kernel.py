@@ -2,6 +2,7 @@
 
     python benchmarks/slit_kernel.py accuracy        # → results/benchmarks/slit_accuracy.csv
     python benchmarks/slit_kernel.py speed           # → results/benchmarks/slit_speed.csv
+    python benchmarks/slit_kernel.py floor           # → results/benchmarks/slit_floor.csv
 
 ``accuracy``: the nodes of 24 rest spheres (nsub 2, 3888 nodes) at φ_v = 0.12 in the box
 Lx = Lz = 9.08, H = 10.152 (2a/H = 0.197), random unit-variance nodal forces; velocities at
@@ -11,7 +12,11 @@ cutoff; then the default's Chebyshev degree in y scaled by 1.25, 0.9 and 0.8 (``
 corrections) for N = 24, 48, 96 capsules at fixed φ_v, and one capsule in the slit against
 the same capsule in free space (α from the density of its nodes, as the migrate scene
 chooses it, and the default the suspension keeps); the share of the GGEM parts (local, spreading, grid solve,
-gather) and of the near corrections.
+gather) and of the near corrections.  ``floor``: what bounds the N = 24 evaluation from below
+on this machine: the grid points each source is spread to (for α at 0.8, 1 and 1.25 of its
+default: the count is set by the tolerance, not by α), the spreading's time per point update
+(one and two threads), every part of one scene evaluation on one and two threads, and the
+machine's fixed kernel (``benchmarks/machine_speed.py``) in the same batch.
 """
 from __future__ import annotations
 
@@ -159,14 +164,81 @@ def speed():
     return rows
 
 
+def spread_points(g, x) -> int:
+    """Grid points within the spreading ball of each source, summed (what the kernel visits)."""
+    s = g.settings
+    gx = np.arange(s.nx) * g.lx / s.nx
+    gz = np.arange(s.nz) * g.lz / s.nz
+    total = 0
+    for xs in x:
+        dx = gx - xs[0]
+        dx -= g.lx * np.round(dx / g.lx)
+        dz = gz - xs[2]
+        dz -= g.lz * np.round(dz / g.lz)
+        dy = g.ygrid - xs[1]
+        r2 = dx[:, None, None] ** 2 + dy[None, :, None] ** 2 + dz[None, None, :] ** 2
+        total += int(np.count_nonzero(r2 <= s.support ** 2))
+    return total
+
+
+def floor():
+    from machine_speed import fixed_kernel_ms
+
+    n = 24
+    L = box_for(n)
+    caps = [Capsule.sphere(2, 0.2, tuple(c)) for c in centres(n, L)]
+    xs = [c.x + 0.02 * np.random.default_rng(i).normal(size=c.x.shape) for i, c in enumerate(caps)]
+    x = np.concatenate(xs)
+    f = np.random.default_rng(3).normal(size=x.shape)
+    rows = []
+    base = SlitSettings.for_tolerance(L, H, L, 1e-4)
+    for factor in (0.8, 1.0, 1.25):
+        s = SlitSettings.for_tolerance(L, H, L, 1e-4, alpha=factor * base.alpha)
+        g = PeriodicSlit(L, H, L, settings=s)
+        pts = spread_points(g, x)
+        rows.append({"case": f"spreading points, alpha x{factor:g}", "nodes": x.shape[0],
+                     "slit": repr(g), "points_per_source": pts / x.shape[0],
+                     "grid_points": s.nx * (s.ny + 1) * s.nz})
+        print(rows[-1], flush=True)
+    g = PeriodicSlit(L, H, L, tol=1e-4)
+    sc = Scene(caps, SimpleShear(), g)
+    pts = spread_points(g, x)
+    top = numba.get_num_threads()
+    for threads in sorted({1, min(2, top)}):
+        numba.set_num_threads(threads)
+        _, t_spread = timed(lambda: g._spread(x, f), repeat=5)
+        sc.velocities(xs)
+        times = []
+        parts = []
+        for _ in range(5):
+            g.timings.update(dict.fromkeys(g.timings, 0.0))
+            t = time.perf_counter()
+            sc.velocities(xs)
+            times.append(time.perf_counter() - t)
+            parts.append(dict(g.timings))
+        k = int(np.argsort(times)[len(times) // 2])
+        part = {f"{p}_ms": 1e3 * v for p, v in parts[k].items()}
+        corrections = sum(part[f"{p}_ms"] for p in ("self", "wall_images", "near"))
+        rows.append({"case": f"N=24 nsub 2 phi 0.12, {threads} thread(s)", "nodes": x.shape[0],
+                     "slit": repr(g), "threads": threads, "ms_per_eval": 1e3 * times[k],
+                     **part, "corrections_ms": corrections,
+                     "spread_alone_ms": 1e3 * t_spread,
+                     "ns_per_point_update": 1e9 * t_spread / pts,
+                     "machine_kernel_ms": fixed_kernel_ms(threads)})
+        print(rows[-1], flush=True)
+    numba.set_num_threads(top)
+    return rows
+
+
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=("accuracy", "speed"))
+    p.add_argument("what", choices=("accuracy", "speed", "floor"))
     a = p.parse_args()
-    rows = accuracy() if a.what == "accuracy" else speed()
+    rows = {"accuracy": accuracy, "speed": speed, "floor": floor}[a.what]()
     commit = source_commit()
     for r in rows:
-        r.update(threads=numba.get_num_threads(), commit=commit, machine=platform.node())
+        r.setdefault("threads", numba.get_num_threads())
+        r.update(commit=commit, machine=platform.node())
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / f"slit_{a.what}.csv"
     keys = list(dict.fromkeys(k for r in rows for k in r))
