@@ -96,14 +96,16 @@ def timing():
 
 
 def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out=None,
-          dt_factor=None):
+          dt_factor=None, checkpoints=None):
     """A nearly rigid symmetric pair (x0 = x_end = 3): Δ, closest approach, contact deformation.
 
     Rows are appended to ``out`` (default rigid_pair_n<nsub>.csv) as each run ends, and
     a rerun skips the (Ca, δ, nsub, E_b, quadrature) rows already there.  Recorded:
     Δ, the smallest node gap (film thickness, an upper bound on the surface gap) and the
     strain at which it occurs, Taylor D before contact (strain 1) and its maximum during
-    the collision (the flattening), steps, wall time.
+    the collision (the flattening), steps, wall time.  ``checkpoints``: a folder for each
+    run's solver state (every strain unit); a run whose checkpoint is there continues from
+    it (an nsub-4 pass takes hours), and its wall time is then the sum over the sessions.
     """
     import csv
 
@@ -136,9 +138,16 @@ def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out
             print(m, flush=True)
 
         t0 = time.perf_counter()
+        ckpt = None
+        if checkpoints is not None:
+            ckpt = Path(checkpoints) / (f"ca{ca:g}_d{delta:g}_n{nsub}_eb{bending:g}_o{q.order}"
+                                        f"_near{q.near:g}_l{q.max_level}_f{dt_factor:g}.npz")
+            if ckpt.is_file():
+                print(f"continuing from {ckpt}", flush=True)
         try:
             r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0, quadrature=q,
-                              bending=bending, dt_factor=dt_factor, progress=progress)
+                              bending=bending, dt_factor=dt_factor, progress=progress,
+                              checkpoint=ckpt, resume=ckpt is not None and ckpt.is_file())
         except GeometryError as e:     # a contact the mesh cannot hold: a row, not a crash
             row.update(Delta="", min_gap=seen["gap"], failure=str(e),
                        wall_s=round(time.perf_counter() - t0, 1))
@@ -204,6 +213,8 @@ if __name__ == "__main__":
     p.add_argument("--max-level", type=int, default=4, help="rigid: subdivision levels")
     p.add_argument("--out", default=None, help="rigid: CSV name under results/benchmarks")
     p.add_argument("--dt-factor", type=float, default=None, help="rigid: automatic-dt factor")
+    p.add_argument("--checkpoints", type=Path, default=None,
+                   help="rigid: folder of the runs' checkpoints (a rerun continues them)")
     a = p.parse_args()
     if a.part == "resolution":
         kw = {k: tuple(v) for k, v in (("coarse", a.coarse), ("probes", a.probes)) if v}
@@ -213,6 +224,6 @@ if __name__ == "__main__":
 
         q = QuadratureOptions(order=a.order, near=a.near, max_level=a.max_level)
         for ca in a.ca:
-            rigid(a.nsub, a.deltas, ca, a.bending, q, a.out, a.dt_factor)
+            rigid(a.nsub, a.deltas, ca, a.bending, q, a.out, a.dt_factor, a.checkpoints)
     else:
         globals()[a.part]()

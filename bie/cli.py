@@ -186,6 +186,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--full", action="store_true",
                    help="solve both capsules even for a homogeneous pair")
     c.add_argument("--snapshots", type=Path, default=None, help="ParaView series (.pvd)")
+    c.add_argument("--checkpoint", type=Path, default=None,
+                   help="solver state and trajectory (.npz), written every --checkpoint-every "
+                        "strain, at Ctrl-C and at the end: what --resume continues")
+    c.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=1.0,
+                   help="strain between checkpoints (default 1)")
+    c.add_argument("--resume", action="store_true",
+                   help="continue the collision of --checkpoint (same options)")
     c.add_argument("--out", type=Path, required=True, help="summary JSON")
     _add_common(c)
 
@@ -381,7 +388,18 @@ def _cmd_collide(args):
     if args.snapshots is not None and args.snapshots.suffix != ".pvd":
         raise ValueError(f"--snapshots must end in .pvd, got {args.snapshots}")
     shapes_in = list(args.shapes) if args.shapes else []
-    outs = {"--out": args.out, "--snapshots": args.snapshots}
+    if args.checkpoint is not None and args.checkpoint.suffix != ".npz":
+        raise ValueError(f"--checkpoint must end in .npz, got {args.checkpoint}")
+    if args.resume and args.checkpoint is None:
+        raise ValueError("--resume needs --checkpoint (the state to continue)")
+    if args.resume and not args.checkpoint.is_file():
+        raise ValueError(f"--resume: no checkpoint {args.checkpoint}")
+    if not args.resume and args.checkpoint is not None and args.checkpoint.exists():
+        raise ValueError(f"--checkpoint {args.checkpoint} exists: pass --resume to continue its "
+                         f"collision, or choose another path")
+    if args.resume and args.snapshots is not None:
+        raise ValueError("--snapshots cannot be continued by --resume: leave it out")
+    outs = {"--out": args.out, "--snapshots": args.snapshots, "--checkpoint": args.checkpoint}
     if args.snapshots is not None:
         outs["--snapshots frames"] = args.snapshots.with_suffix("")
         if outs["--snapshots frames"].exists() and not outs["--snapshots frames"].is_dir():
@@ -409,7 +427,9 @@ def _cmd_collide(args):
         s = C.run_collide(args.ca[0], args.ca[1], args.offset, nsub=args.nsub, shapes=shapes,
                           dt=args.dt, dt_factor=args.dt_factor, scheme=args.scheme,
                           quadrature=_quadrature(args), snapshots=snapshots,
-                          progress=_progress(args), bending=args.bending, **kw)
+                          progress=_progress(args), bending=args.bending,
+                          checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every,
+                          resume=args.resume, **kw)
         s["shapes"] = [str(p) for p in shapes_in] or None
         s["shape_ca"] = shape_ca or None
         _report_dt(args, s)

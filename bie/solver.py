@@ -213,6 +213,56 @@ class Solver:
                        dt_shortened=bool(mean < self.dt_policy.dt * (1 - 1e-9)))
         return out
 
+    # ---------------------------------------------------------------- checkpoints
+    def save(self, path, meta: dict) -> None:
+        """Write the solver state to ``path`` (``.npz``, atomically) with a JSON ``meta`` record.
+
+        The arrays: positions, the removed volume rates, the rest areas and the largest
+        volume errors; the record: strain ``t``, ``steps``, ``last_dt`` and ``wall_s``, then
+        the caller's keys (configuration, history, the scene's own counters).
+        """
+        import json
+
+        from margio.files import atomic_path
+
+        record = {"t": self.t, "steps": self.steps, "last_dt": self.last_dt,
+                  "wall_s": self.wall_s, **meta}
+        with atomic_path(path, suffix=".npz") as tmp:
+            with open(tmp, "wb") as f:
+                np.savez(f, state=self.state, volume_removed=self.volume_removed, area=self._area,
+                         volume_error_max=self.volume_error_max,
+                         meta=np.array(json.dumps(record)))
+
+    def restore(self, path) -> dict:
+        """Put the state of a checkpoint written by :meth:`save` into this solver (positions,
+        volume corrections and the largest volume error so far, rest areas, strain, steps,
+        last dt, wall time); returns its meta record.
+
+        The scene must have the run's capsules (count, mesh level, order); its other
+        settings (repulsion, bending, quadrature, time step) may differ, which is how a
+        diagnosis continues a run with another remedy (``benchmarks/fold_remedies.py``).
+        """
+        import json
+
+        with np.load(path) as z:
+            meta = json.loads(str(z["meta"]))
+            state = z["state"].copy()
+            if state.shape != self.state.shape:
+                raise ValueError(f"{path}: state of shape {state.shape}, the scene's is "
+                                 f"{self.state.shape} (other capsules or mesh)")
+            self.state = state
+            self.volume_removed = z["volume_removed"].copy()
+            self._area = z["area"].copy()
+            # a checkpoint from before the running maximum was kept: it starts from the state's
+            if "volume_error_max" in z.files:
+                self.volume_error_max = z["volume_error_max"].copy()
+            else:
+                self.volume_error_max = np.abs([c.volume(x) / c.volume0 - 1.0 for c, x in
+                                                zip(self.capsules, self.positions())])
+        self.t, self.steps = float(meta["t"]), int(meta["steps"])
+        self.last_dt, self.wall_s = meta["last_dt"], float(meta["wall_s"])
+        return meta
+
     # ---------------------------------------------------------------- physics
     def velocity(self, state: np.ndarray, dt: float, removed=None) -> np.ndarray:
         """dx/dt of every node, with the volume correction over a step ``dt``.

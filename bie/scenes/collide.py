@@ -18,12 +18,20 @@ through nodal point forces; nearer, through the full nearly-singular
 quadrature.  The surfaces are checked at every output time: a node of one
 capsule inside the other (winding number, Van Oosterom & Strackee 1983) is a
 :class:`bie.errors.GeometryError`, never a silent result.
+
+A long collision (a fine mesh at small Ca: hours) can write its solver state and
+trajectory to a ``checkpoint`` every ``checkpoint_every`` strain units and at a
+stop; ``resume=True`` continues it from there, refusing a checkpoint of another
+configuration.  The record cadence is restored with the state, so a resumed run
+takes the same steps as one that was never stopped.
 """
 from __future__ import annotations
 
 import dataclasses
-
+import json
+import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -83,7 +91,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                 quadrature: QuadratureOptions | None = None, every: float = 0.1,
                 max_strain: float | None = None, snapshots=None, progress=None,
                 bending: float = 0.0, repulsion=None, green=None,
-                y_center: float = 0.0) -> dict:
+                y_center: float = 0.0, checkpoint=None, checkpoint_every: float = 1.0,
+                resume: bool = False) -> dict:
     """Collide capsules of Ca ``ca1`` (upper, moving +x) and ``ca2`` at offset δ = ``offset``.
 
     ``shapes``: steady unbounded shapes (VTU) of the two capsules, or None
@@ -93,6 +102,10 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
     (default free space), e.g. a :class:`bie.slit.PeriodicSlit` with the pair at
     height ``y_center`` (the shear u∞ = (y − y_center) x̂ then has its zero
     there, as in free space; a wall-bounded pair is solved in full).
+    ``checkpoint``: an ``.npz`` path for the solver state and trajectory, written every
+    ``checkpoint_every`` strain (at the first record time past it), at Ctrl-C and at the
+    end; ``resume``: continue from it (it must exist and have been written with the same
+    configuration).
 
     Returns ``Delta`` [Δ₁, Δ₂], ``min_gap`` (smallest node gap), ``strain``,
     ``steps``, ``wall_s``, ``symmetric``, the counts of far- and near-field
@@ -106,6 +119,14 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
     if x0 <= 1.5 or x_end <= 1.5:
         raise ValueError(f"x0 and x_end must exceed 1.5 (capsules must start apart): "
                          f"{x0}, {x_end}")
+    if resume and checkpoint is None:
+        raise ValueError("resume needs a checkpoint path")
+    if resume and not Path(checkpoint).is_file():
+        raise ValueError(f"resume: no checkpoint {checkpoint}")
+    if resume and snapshots is not None:
+        raise ValueError("snapshots cannot be continued by a resumed collision: leave them out")
+    if not (np.isfinite(checkpoint_every) and checkpoint_every > 0):
+        raise ValueError(f"checkpoint_every must be > 0, got {checkpoint_every!r}")
     t_start = time.perf_counter()
     if green is not None and symmetric:
         raise ValueError("the symmetric pair is a free-space solution: pass symmetric=False "
@@ -172,15 +193,72 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                 f"Delta=({traj['c1'][-1][1] - y_start[0]:+.4f},"
                 f"{-(traj['c2'][-1][1] - y_start[1]):+.4f})")
 
+    config = None
+    if checkpoint is not None:
+        # what a resumed run must share with the checkpoint's (the trajectory depends on it)
+        config = json.loads(json.dumps({
+            "ca": [ca1, ca2], "offset": offset, "nsub": nsub, "shapes": [str(p) if p is not None
+                                                                           else None for p in shapes],
+            "x0": x0, "x_end": x_end, "symmetric": bool(symmetric), "far_gap": far_gap,
+            "dt": dt, "dt_factor": dt_factor, "scheme": scheme, "every": every,
+            "quadrature": dataclasses.asdict(quadrature or QuadratureOptions()),
+            "bending": bending, "repulsion": None if repulsion is None
+            else dataclasses.asdict(repulsion), "green": repr(green), "y_center": y_center}))
+    counters = ("far_evaluations", "near_evaluations", "repulsion_events")
+    wall_before = 0.0                  # the wall time of the sessions before a resume
     solver.add_task(record, every)
+    if resume:
+        meta = solver.restore(checkpoint)
+        if meta.get("config") != config:
+            had = meta.get("config") or {}
+            diff = ", ".join(f"{k} {had.get(k)!r} (asked {config.get(k)!r})"
+                             for k in sorted(set(had) | set(config)) if had.get(k) != config.get(k))
+            raise ValueError(f"resume: {checkpoint} was written by another collision: {diff}")
+        traj.update(meta["trajectory"])
+        for name in counters:
+            setattr(scene, name, meta["scene"][name])
+        solver.tasks[0].next = meta["next_record"]
+        wall_before = meta["wall_total"]
+    ckpt_next = [(math.floor(solver.t / checkpoint_every + 1e-9) + 1) * checkpoint_every]
+
+    def save(s: Solver):
+        s.save(checkpoint, {"config": config, "trajectory": traj,
+                            "next_record": s.tasks[0].next,
+                            "wall_total": wall_before + time.perf_counter() - t_start,
+                            "scene": {name: getattr(scene, name) for name in counters}})
+
+    def record_and_save(s: Solver):
+        # the checkpoint rides on the record task: no task of its own, so the steps a run
+        # takes do not depend on whether it is checkpointed
+        record(s)
+        if checkpoint is not None and s.t >= ckpt_next[0] - 1e-9:
+            save(s)
+            ckpt_next[0] = (math.floor(s.t / checkpoint_every + 1e-9) + 1) * checkpoint_every
+
+    solver.tasks[0].fn = record_and_save
     if progress is not None:
         solver.add_task(Progress(progress, f"collide Ca=({ca1:g},{ca2:g}) delta={offset:g}",
                                  max_strain, fields,
-                                 lambda s: (separation() + 2 * x0) / (2 * x0 + 2 * x_end)), every)
+                                 lambda s: (separation() + 2 * x0) / (2 * x0 + 2 * x_end)),
+                        every)
+        solver.tasks[-1].next = solver.tasks[0].next
     solver.add_stop(lambda s: "separated" if separation() >= 2.0 * x_end else None)
-    solver.evolve(max_strain)
-    if writer is not None:
-        writer.close()
+    try:
+        if resume and traj["strain"] and separation() >= 2.0 * x_end:
+            solver.stop_reason = "separated"        # the checkpoint of a finished run
+        else:
+            solver.evolve(max_strain)
+    except KeyboardInterrupt:
+        # Ctrl-C between or within steps: the state of the last whole step is kept. A contact
+        # or a blow-up is not saved: the last periodic checkpoint stays what a resume sees
+        if checkpoint is not None:
+            save(solver)
+        raise
+    finally:
+        if writer is not None:
+            writer.close()
+    if checkpoint is not None:
+        save(solver)
     if solver.stop_reason != "separated":
         raise GeometryError(f"the capsules had not separated to {2 * x_end:g} after strain "
                             f"{solver.t:.1f}; raise max_strain")
@@ -203,7 +281,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         "far_evaluations": scene.far_evaluations,
         "near_evaluations": scene.near_evaluations,
         **solver.stats(),
-        "wall_s": time.perf_counter() - t_start,
+        "wall_s": wall_before + time.perf_counter() - t_start,      # all sessions of the run
         "trajectory": traj,
     }
     if progress is not None:

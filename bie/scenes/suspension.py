@@ -365,15 +365,11 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
 
     def checkpoint(s: Solver):
         session.update(strain_end=s.t, wall_s=time.perf_counter() - t_start)
-        meta = {"t": s.t, "steps": s.steps, "last_dt": s.last_dt,
-                "wall_s": s.wall_s, "state": state, "history": history,
+        meta = {"state": state, "history": history,
                 "config": _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol,
                                   repulsion, start)}
         state["t_ckpt"] = s.t
-        with atomic_path(ckpt, suffix=".npz") as tmp:
-            with open(tmp, "wb") as f:
-                np.savez(f, state=s.state, volume_removed=s.volume_removed, area=s._area,
-                         volume_error_max=s.volume_error_max, meta=np.array(json.dumps(meta)))
+        s.save(ckpt, meta)
 
     writer = None
     if snapshot_every is not None:
@@ -433,34 +429,9 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
 
 
 def restore_checkpoint(solver: Solver, ckpt) -> dict:
-    """Put the state of a run's ``checkpoint.npz`` into ``solver`` (positions, volume
-    corrections and the largest volume error so far, rest areas, strain, steps, last dt,
-    wall time); returns its meta record.
-
-    The solver's scene must have the run's capsules (count, mesh level, order); its
-    other settings (repulsion, bending, quadrature, time step) may differ, which is
-    how a diagnosis continues a run with another remedy (``benchmarks/fold_remedies.py``).
-    """
-    import json
-
-    with np.load(ckpt) as z:
-        meta = json.loads(str(z["meta"]))
-        state = z["state"].copy()
-        if state.shape != solver.state.shape:
-            raise ValueError(f"{ckpt}: state of shape {state.shape}, the scene's is "
-                             f"{solver.state.shape} (other capsules or mesh)")
-        solver.state = state
-        solver.volume_removed = z["volume_removed"].copy()
-        solver._area = z["area"].copy()
-        # a checkpoint from before the running maximum was kept: it starts from the state's
-        if "volume_error_max" in z.files:
-            solver.volume_error_max = z["volume_error_max"].copy()
-        else:
-            solver.volume_error_max = np.abs([c.volume(x) / c.volume0 - 1.0 for c, x in
-                                              zip(solver.capsules, solver.positions())])
-    solver.t, solver.steps = float(meta["t"]), int(meta["steps"])
-    solver.last_dt, solver.wall_s = meta["last_dt"], float(meta["wall_s"])
-    return meta
+    """Put the state of a run's ``checkpoint.npz`` into ``solver``; returns its meta record
+    (:meth:`bie.solver.Solver.restore`)."""
+    return solver.restore(ckpt)
 
 
 def _session(solver, dt, dt_factor, scheme) -> dict:

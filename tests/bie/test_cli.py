@@ -30,6 +30,14 @@ def _run(*args, cwd=None):
     (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--x0", "1", "--out", "o.json"], "x0"),
     (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--shapes", "bad.vtu", "bad.vtu",
       "--out", "o.json"], "not a readable"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--resume", "--out", "o.json"],
+     "needs --checkpoint"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--checkpoint", "c.npz", "--resume",
+      "--out", "o.json"], "no checkpoint"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--checkpoint", "bad.vtu",
+      "--out", "o.json"], ".npz"),
+    (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--checkpoint-every", "0",
+      "--out", "o.json"], "checkpoint-every"),
     (["migrate", "--ca", "0.2", "--y0", "9.5", "--geometry", "slit", "--out", "o.json"],
      "upper wall"),
     (["migrate", "--ca", "0.2", "--y0", "2", "--geometry", "slit", "--box", "1.5",
@@ -206,6 +214,22 @@ def test_collide_shapes_of_two_levels_one_line(tmp_path):
              "--quiet", "--out", str(tmp_path / "c.json"))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "level-2" in r.stderr, r.stderr
     assert not (tmp_path / "c.json").exists()
+
+
+def test_collide_checkpoint_and_resume(tmp_path):
+    """--checkpoint keeps the state; an existing one is refused without --resume; --resume of
+    a finished collision writes its summary again, the same Δ."""
+    ckpt, a, b = tmp_path / "c.npz", tmp_path / "a.json", tmp_path / "b.json"
+    args = ["collide", "--ca", "0.2", "0.2", "--offset", "1", "--nsub", "1", "--x0", "2",
+            "--x-end", "2", "--quiet", "--checkpoint", str(ckpt)]
+    r = _run(*args, "--out", str(a))
+    assert r.returncode == 0 and ckpt.is_file(), r.stderr
+    r = _run(*args, "--out", str(b))
+    assert r.returncode == 2 and "pass --resume" in r.stderr and not b.exists()
+    r = _run(*args, "--resume", "--out", str(b))
+    assert r.returncode == 0, r.stderr
+    da, db = (json.loads(p.read_text()) for p in (a, b))
+    assert da["Delta"] == db["Delta"] and da["steps"] == db["steps"]
 
 
 @pytest.mark.parametrize("args,word", [

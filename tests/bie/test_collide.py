@@ -66,6 +66,62 @@ def test_bad_input():
         C.run_collide(0.2, -1.0, 0.5, nsub=1)
 
 
+def test_resumed_collision_takes_the_same_steps(tmp_path, monkeypatch):
+    """Stopped by Ctrl-C within a step and resumed from its checkpoint, a collision gives
+    the trajectory and Δ of one never stopped, bit for bit."""
+    from bie.scenes.base import SymmetricPair
+
+    kw = dict(nsub=1, x0=2.0, x_end=2.0)
+    ref = C.run_collide(0.2, 0.2, 1.0, **kw)
+    ckpt = tmp_path / "pair.npz"
+    velocities = SymmetricPair.velocities
+    calls = [0]
+
+    def interrupted(self, xs):
+        calls[0] += 1
+        if calls[0] == 151:                       # the first stage of a step past strain 2.5
+            raise KeyboardInterrupt
+        return velocities(self, xs)
+
+    monkeypatch.setattr(SymmetricPair, "velocities", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, checkpoint_every=0.5, **kw)
+    monkeypatch.setattr(SymmetricPair, "velocities", velocities)
+    with np.load(ckpt) as z:
+        import json
+        meta = json.loads(str(z["meta"]))
+    assert 2.0 < meta["t"] < ref["strain"] - 1.0 and 0 < meta["steps"] < ref["steps"]
+    out = C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+    assert out["steps"] == ref["steps"] and out["trajectory"] == ref["trajectory"]
+    assert out["Delta"] == ref["Delta"] and out["near_evaluations"] == ref["near_evaluations"]
+    # the checkpoint of the finished run resumes to the same result without a step
+    again = C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+    assert again["steps"] == ref["steps"] and again["Delta"] == ref["Delta"]
+
+
+def test_resume_refuses_what_it_cannot_continue(tmp_path):
+    ckpt = tmp_path / "pair.npz"
+    kw = dict(nsub=1, x0=2.0, x_end=2.0)
+    with pytest.raises(ValueError, match="needs a checkpoint"):
+        C.run_collide(0.2, 0.2, 1.0, resume=True, **kw)
+    with pytest.raises(ValueError, match="no checkpoint"):
+        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+    with pytest.raises(ValueError, match="checkpoint_every"):
+        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, checkpoint_every=0.0, **kw)
+    with pytest.raises(GeometryError, match="not separated"):
+        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, max_strain=1.0, **kw)
+    with pytest.raises(ValueError, match=r"another collision: ca \[0.2, 0.2\] \(asked \[0.3, 0.3\]\)"):
+        C.run_collide(0.3, 0.3, 1.0, checkpoint=ckpt, resume=True, **kw)
+    with pytest.raises(ValueError, match="dt_factor"):
+        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, dt_factor=0.25, **kw)
+    with pytest.raises(ValueError, match="snapshots"):
+        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True,
+                      snapshots=tmp_path / "s.pvd", **kw)
+    # a run stopped at max_strain continues to the end from its checkpoint
+    out = C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+    assert out["strain"] > 1.0 and out["Delta"][0] > 0
+
+
 @pytest.mark.slow
 def test_start_and_end_distance_independence(shapes):
     path = shapes[0.2][0]
