@@ -150,13 +150,16 @@ def checkpoint_meta(path) -> dict:
         return json.loads(str(z["meta"]))
 
 
-def source_commit() -> str | None:
+def source_commit(where=None) -> str | None:
     """The short commit of this source checkout (None for an installed copy or without git):
-    the provenance that runs, data and benchmarks record."""
+    the provenance that runs, data and benchmarks record.  ``+dirty`` is appended when a
+    tracked file differs from that commit: the code that ran was not the commit's.
+    ``where``: a folder of another checkout (default: this package's)."""
     import subprocess
 
     try:
-        out = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse", "--short", "HEAD"],
+        out = subprocess.run(["git", "-C", str(where or Path(__file__).parent), "describe", "--always",
+                              "--abbrev=7", "--dirty=+dirty", "--match=NO-TAGS-USED"],
                              capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return None
