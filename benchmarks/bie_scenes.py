@@ -16,6 +16,7 @@ import numpy as np
 from _common import write_csv
 
 from bie.errors import GeometryError
+from margio.files import source_commit
 from bie.scenes import collide as C
 from bie.scenes import migrate as MG
 from bie.scenes.shear import run_shear
@@ -125,7 +126,8 @@ def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out
             have = {key(r) for r in csv.DictReader(fh)}
     for delta in deltas:
         row = {"ca": ca, "delta": delta, "nsub": nsub, "bending": bending, "order": q.order,
-               "near": q.near, "max_level": q.max_level, "dt_factor": dt_factor}
+               "near": q.near, "max_level": q.max_level, "dt_factor": dt_factor,
+               "commit": source_commit()}
         if key(row) in have:
             print(f"skip {row}: in {path}")
             continue
