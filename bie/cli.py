@@ -188,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--snapshots", type=Path, default=None, help="ParaView series (.pvd)")
     c.add_argument("--checkpoint", type=Path, default=None,
                    help="solver state and trajectory (.npz), written every --checkpoint-every "
-                        "strain, at Ctrl-C and at the end: what --resume continues")
+                        "strain, at Ctrl-C or SIGTERM and at the end: what --resume continues")
     c.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=1.0,
                    help="strain between checkpoints (default 1)")
     c.add_argument("--resume", action="store_true",
@@ -541,7 +541,7 @@ def main(argv=None) -> int:
         if args.debug or isinstance(e, (SystemExit, KeyboardInterrupt)):
             raise
         msg = " ".join(str(e).split()) or type(e).__name__
-        if type(e).__name__ == "Terminated":      # SIGTERM during a suspension run
+        if type(e).__name__ == "Terminated":      # SIGTERM during a checkpointed run
             print(f"python -m bie {args.command}: stopped: {msg}", file=sys.stderr)
             return 143
         if isinstance(e, BieError):

@@ -57,6 +57,27 @@ from .errors import BlowUp
 DT_FACTOR = 0.5
 
 
+class Terminated(BaseException):
+    """SIGTERM (a batch system's time limit, ``kill``) arrived during a run."""
+
+
+def terminate_raises():
+    """Make SIGTERM raise :class:`Terminated`, so that a killed run still saves its state
+    and summary (what a resume continues); returns the previous handler for the caller to
+    put back, or None where signals cannot be set (not the main thread)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise Terminated(f"terminated by signal {signum}; a resume continues from the last "
+                         f"checkpoint")
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
 @dataclasses.dataclass(frozen=True)
 class Checks:
     """Tolerances of the blow-up detection."""

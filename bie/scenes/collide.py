@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import signal
 import time
 from pathlib import Path
 
@@ -40,7 +41,7 @@ from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..mesh import Mesh, SeriesWriter, icosphere_level
 from ..quadrature import QuadratureOptions
-from ..solver import DT_FACTOR, Progress, Solver, dt_policy
+from ..solver import DT_FACTOR, Progress, Solver, Terminated, dt_policy, terminate_raises
 from .base import FAR_GAP, Scene, SymmetricPair
 
 #: default start half-separation x0 and end half-separation x_end (units of a)
@@ -103,8 +104,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
     height ``y_center`` (the shear u∞ = (y − y_center) x̂ then has its zero
     there, as in free space; a wall-bounded pair is solved in full).
     ``checkpoint``: an ``.npz`` path for the solver state and trajectory, written every
-    ``checkpoint_every`` strain (at the first record time past it), at Ctrl-C and at the
-    end; ``resume``: continue from it (it must exist and have been written with the same
+    ``checkpoint_every`` strain (at the first record time past it), at Ctrl-C or SIGTERM
+    and at the end; ``resume``: continue from it (it must exist and have been written with the same
     configuration).
 
     Returns ``Delta`` [Δ₁, Δ₂], ``min_gap`` (smallest node gap), ``strain``,
@@ -243,18 +244,21 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                         every)
         solver.tasks[-1].next = solver.tasks[0].next
     solver.add_stop(lambda s: "separated" if separation() >= 2.0 * x_end else None)
+    previous = terminate_raises() if checkpoint is not None else None
     try:
         if resume and traj["strain"] and separation() >= 2.0 * x_end:
             solver.stop_reason = "separated"        # the checkpoint of a finished run
         else:
             solver.evolve(max_strain)
-    except KeyboardInterrupt:
-        # Ctrl-C between or within steps: the state of the last whole step is kept. A contact
-        # or a blow-up is not saved: the last periodic checkpoint stays what a resume sees
+    except (KeyboardInterrupt, Terminated):
+        # Ctrl-C or SIGTERM between or within steps: the state of the last whole step is kept.
+        # A contact or a blow-up is not saved: the last periodic checkpoint is what a resume sees
         if checkpoint is not None:
             save(solver)
         raise
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         if writer is not None:
             writer.close()
     if checkpoint is not None:

@@ -57,7 +57,7 @@ from ..capsule import Capsule
 from ..errors import BieError, BlowUp, GeometryError
 from ..flows import SimpleShear
 from ..slit import PeriodicSlit
-from ..solver import DT_FACTOR, Progress, Solver, dt_policy
+from ..solver import DT_FACTOR, Progress, Solver, Terminated, dt_policy, terminate_raises
 from .base import Scene
 
 SERIES_HEADER = ["strain", "capsule", "species", "x", "y", "z", "D"]
@@ -381,7 +381,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
 
     failure = None
     stopped = False
-    previous = _terminate_raises()
+    previous = terminate_raises()
     try:
         if not resume:
             rec(solver)
@@ -450,26 +450,6 @@ def _session(solver, dt, dt_factor, scheme) -> dict:
             "threads": numba.get_num_threads(), "version": __version__, "commit": commit or None,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "wall_s": 0.0}
-
-
-class Terminated(BaseException):
-    """SIGTERM (a batch system's time limit, ``kill``) arrived during a run."""
-
-
-def _terminate_raises():
-    """Make SIGTERM raise :class:`Terminated`, so that a killed run still writes its summary
-    (the last checkpoint is what ``--resume`` continues); the previous handler, or None
-    where signals cannot be set (not the main thread)."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-
-    def handler(signum, frame):
-        raise Terminated(f"terminated by signal {signum}; --resume continues from the last "
-                         f"checkpoint")
-
-    return signal.signal(signal.SIGTERM, handler)
 
 
 def _write_summary(path, solver, scene, box, state, species, run, failure, stopped=False):

@@ -232,6 +232,32 @@ def test_collide_checkpoint_and_resume(tmp_path):
     assert da["Delta"] == db["Delta"] and da["steps"] == db["steps"]
 
 
+def test_collide_sigterm_keeps_the_state(tmp_path):
+    """SIGTERM mid-collision (a batch system's time limit): exit 143 with one line, the state
+    of the last whole step in --checkpoint, and --resume ends the pass with the Δ of a
+    collision never stopped."""
+    import numpy as np
+
+    from bie.scenes import collide as C
+    from tests.bie._signals import terminate_after_checkpoint
+
+    ckpt, out = tmp_path / "c.npz", tmp_path / "c.json"
+    args = ["collide", "--ca", "0.2", "0.2", "--offset", "1", "--nsub", "1", "--x0", "5",
+            "--x-end", "5", "--threads", "1", "--checkpoint-every", "0.2", "--checkpoint", str(ckpt)]
+    terminate_after_checkpoint(args + ["--out", str(out)], ckpt)
+    assert not out.exists()
+    with np.load(ckpt) as z:
+        stopped_at = json.loads(str(z["meta"]))["t"]
+    kw = dict(nsub=1, x0=5.0, x_end=5.0)
+    ref = C.run_collide(0.2, 0.2, 1.0, **kw)
+    assert 0.2 <= stopped_at < ref["strain"]
+    r = _run(*args, "--resume", "--quiet", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    done = json.loads(out.read_text())
+    assert done["steps"] == ref["steps"]
+    assert done["Delta"][0] == pytest.approx(ref["Delta"][0], rel=1e-9)
+
+
 @pytest.mark.parametrize("args,word", [
     (["migrate", "--ca", "0.2", "--y0", "1e300", "--out", "o.json"], "y0 must be"),
     (["shear", "--ca", "1e-9", "--out", "s.vtu"], "steps"),                   # hours without a line

@@ -346,27 +346,13 @@ def test_closest_approach_is_the_brute_force_minimum():
 def test_sigterm_stops_the_run_with_its_summary(tmp_path):
     """SIGTERM (a batch system's time limit) mid-run: exit 143 with one line, summary.json
     says stopped/terminated with the strain reached, and --resume continues the run."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
+    from tests.bie._signals import terminate_after_checkpoint
 
     out = tmp_path / "r"
-    cmd = [sys.executable, "-m", "bie", "suspension", "--ca", "0.2", "0.5", "--xf", "0",
-           "--phi", "0.05", "--n", "2", "--nsub", "1", "--strain", "50", "--seed", "1",
-           "--record", "0.1", "--checkpoint-every", "0.2", "--threads", "1", "--out", str(out)]
-    env = dict(os.environ, NUMBA_NUM_THREADS="1")
-    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env)
-    ckpt = out / "checkpoint.npz"
-    t0 = time.time()
-    while not ckpt.exists() and time.time() - t0 < 120 and p.poll() is None:
-        time.sleep(0.2)
-    assert ckpt.exists(), p.stderr.read() if p.poll() is not None else "no checkpoint in 120 s"
-    p.send_signal(signal.SIGTERM)
-    err = p.communicate(timeout=60)[1]
-    assert p.returncode == 143, err
-    assert "stopped: terminated by signal" in err.strip().splitlines()[-1]
+    terminate_after_checkpoint(["suspension", "--ca", "0.2", "0.5", "--xf", "0", "--phi", "0.05",
+                                "--n", "2", "--nsub", "1", "--strain", "50", "--seed", "1",
+                                "--record", "0.1", "--checkpoint-every", "0.2", "--threads", "1",
+                                "--out", str(out)], out / "checkpoint.npz")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "stopped" and "terminated" in summary["failure"]
     assert 0 < summary["strain"] < 50
