@@ -169,7 +169,7 @@ def test_close_pair_displacement_falls_with_stiffness():
     "film thickens (min node gap 0.065 -> 0.093), more so the smaller Ca (nsub 2 -> 3: "
     "+11, +16, +33 % at Ca 0.02, 0.01, 0.005), so nsub 2-3 do not resolve the near-contact "
     "film; at Ca 0.02 nsub 4 gives 0.175 (film 0.160): convergence from below at order 2.1 to "
-    "0.176 (Richardson), a physical Δ there, but the Ca 0.005 pair has no nsub-4 pass yet, so "
+    "0.176 (Richardson), a physical Δ there, and Ca 0.01 to 0.163 (nsub 4: 0.161), but the Ca 0.005 pair has no nsub-4 pass yet, so "
     "it is not yet known whether its converged Δ is soft lubrication (the membrane flattens by "
     "O(Ca) × the lubrication load) or tends to 0. Below Ca 0.005 nsub 2 holds no film at all: "
     "at Ca 0.0025 and 0.00125 the surfaces interpenetrate during the pass (gap 0.024 before; "
