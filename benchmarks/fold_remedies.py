@@ -37,7 +37,7 @@ from _common import write_csv
 from bie import mesh as M
 from bie.errors import BlowUp
 from bie.quadrature import QuadratureOptions
-from bie.scenes.suspension import closest_approach, restore_checkpoint, suspension_scene
+from bie.scenes.suspension import closest_approach, suspension_scene
 from bie.solver import DT_FACTOR, Checks, Solver, dt_policy
 from margio.files import checkpoint_meta, source_commit
 
@@ -103,7 +103,7 @@ def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
         start=cfg.get("start", "random"))
     solver = Solver(scene, scheme="rk2", dt_policy=dt_policy(None, variant["dt_factor"]),
                     checks=Checks(fold=variant["fold_check"]))
-    restore_checkpoint(solver, ckpt)
+    solver.restore(ckpt)
     t0, steps0 = solver.t, solver.steps
     seen = {"closest": math.inf, "at": t0}
 

@@ -323,7 +323,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             diff = ", ".join(f"{k} {had.get(k)!r} (asked {asked.get(k)!r})"
                              for k in sorted(set(had) | set(asked)) if had.get(k) != asked.get(k))
             raise ValueError(f"--resume: {ckpt} was written by another run configuration: {diff}")
-        meta = restore_checkpoint(solver, ckpt)
+        meta = solver.restore(ckpt)
         state.update(meta["state"])
         history = list(meta.get("history", []))
         # drop the rows recorded after the checkpoint (the run is repeated from there)
@@ -426,12 +426,6 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             t_start=t_start, history=history), failure,
             stopped)
     return json.loads(summ.read_text())
-
-
-def restore_checkpoint(solver: Solver, ckpt) -> dict:
-    """Put the state of a run's ``checkpoint.npz`` into ``solver``; returns its meta record
-    (:meth:`bie.solver.Solver.restore`)."""
-    return solver.restore(ckpt)
 
 
 def _session(solver, dt, dt_factor, scheme) -> dict:
