@@ -411,7 +411,8 @@ class Progress:
 
     ``label: strain t/until <fields(solver)> elapsed …s remaining ~…s``, and always at
     the end time.  ``fraction(solver)``: the share of the run done, for scenes whose end
-    is not a strain (default t/until).  ``start``: the share already done when this
+    is not a strain (default t/until); their line reads ``strain t (limit until)``, since
+    ``until`` is then only a bound.  ``start``: the share already done when this
     process began (a resumed run); the remaining time is estimated from this session's pace.
     """
 
@@ -419,6 +420,8 @@ class Progress:
                  interval: float = 2.0, start: float | None = None):
         self.emit, self.label, self.until = emit, label, float(until)
         self.fields = fields or (lambda s: "")
+        # a scene that ends on its own (a separation, a height) has a strain limit, not an end
+        self.strain_is_end = fraction is None
         self.fraction = fraction or (lambda s: s.t / self.until if self.until > 0 else 1.0)
         self.interval = interval
         self.t0 = self.last = time.perf_counter()
@@ -437,6 +440,8 @@ class Progress:
         frac = max((done - self.start) / max(1.0 - self.start, 1e-12), 1e-3)
         frac = min(frac, 1.0)
         extra = self.fields(solver)
-        self.emit(f"{self.label}: strain {solver.t:.2f}/{self.until:g}{' ' + extra if extra else ''} "
+        strain = (f"{solver.t:.2f}/{self.until:g}" if self.strain_is_end
+                  else f"{solver.t:.2f} (limit {self.until:g})")
+        self.emit(f"{self.label}: strain {strain}{' ' + extra if extra else ''} "
                   f"elapsed {el:.1f}s remaining ~{el * (1 - frac) / frac:.0f}s")
         self.last = now

@@ -139,6 +139,19 @@ def test_progress_of_a_resumed_run_uses_this_sessions_pace(monkeypatch):
     assert lines and "remaining ~10s" in lines[0], lines
 
 
+def test_progress_of_a_scene_with_its_own_end_names_the_strain_as_a_limit():
+    """A collision ends at a separation: its strain bound (44) is printed as a limit."""
+    import types
+
+    from bie import solver as S
+
+    lines = []
+    S.Progress(lines.append, "collide", 44.0, fraction=lambda s: 0.5, interval=-1)(types.SimpleNamespace(t=5.0))
+    S.Progress(lines.append, "shear", 10.0)(types.SimpleNamespace(t=10.0))
+    assert "strain 5.00 (limit 44)" in lines[0] and "/44" not in lines[0], lines
+    assert "strain 10.00/10" in lines[1], lines
+
+
 def test_a_folded_element_stops_the_step_unless_the_fold_check_is_off():
     """Two neighbouring nodes swapped fold the elements between them: the step is refused
     (BlowUp naming the capsule) by default; Checks(fold=False), for a diagnosis, lets it pass."""
