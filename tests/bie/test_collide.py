@@ -161,6 +161,48 @@ def test_close_pair_displacement_falls_with_stiffness():
     assert 0.5 < ratio < 1.25
 
 
+def _rigid_pair_row(ca, nsub):
+    """The stored δ = 1, E_b = 1e-4 pass (benchmarks/bie_scenes.py rigid; provenance in
+    data/benchmarks/README.md): an nsub-4 pass takes hours, so a test reads it."""
+    import csv
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "data" / "benchmarks" / "rigid_pair.csv"
+    with open(path) as fh:
+        rows = [r for r in csv.DictReader(fh) if float(r["ca"]) == ca and int(r["nsub"]) == nsub
+                and float(r["delta"]) == 1.0 and float(r["bending"]) == 1e-4
+                and float(r["dt_factor"] or 0.5) == 0.5 and not r["failure"]]
+    assert len(rows) == 1, (ca, nsub, rows)
+    return rows[0]
+
+
+@pytest.mark.slow
+def test_close_pair_displacement_converges_to_a_physical_value():
+    """Ca 0.02, δ = 1: Δ rises with the mesh because it converges from below, at second order,
+    to Δ ≈ 0.176 — a physical displacement, not one that tends to the rigid-sphere 0.
+
+    nsub 2 and 3 are run here; the nsub-4 pass (18401 steps, 1.5 h) is the stored row.
+    Measured: Δ 0.1536, 0.1707, 0.1748; order 2.05; Richardson 0.1761; min node gap 0.146,
+    0.156, 0.160.
+    """
+    r = {n: C.run_collide(0.02, 0.02, 1.0, nsub=n, x0=3.0, x_end=3.0, bending=1e-4)
+         for n in (2, 3)}
+    d = {n: v["Delta"][0] for n, v in r.items()}
+    row = _rigid_pair_row(0.02, 4)
+    d[4] = float(row["Delta"])
+    for n in (2, 3):                                   # the stored rows are what this code gives
+        assert abs(d[n] - float(_rigid_pair_row(0.02, n)["Delta"])) <= 1e-3, (n, d[n])
+    inc = d[3] - d[2], d[4] - d[3]
+    assert inc[0] > 0 and inc[1] > 0                   # from below, monotonically
+    order = np.log2(inc[0] / inc[1])                   # the edge halves with each level
+    assert 1.7 <= order <= 2.4, order
+    limit = d[4] + inc[1] / (2 ** order - 1)            # Richardson
+    assert limit > 0.15 and limit - d[4] < 0.02 * limit
+    # the film converges with Δ and stays open
+    gaps = [r[2]["min_gap"], r[3]["min_gap"], float(row["min_gap"])]
+    assert gaps[0] < gaps[1] < gaps[2] and gaps[2] - gaps[1] < 0.5 * (gaps[1] - gaps[0])
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "open (issue 10 item 3): a Ca = 0.005 pair at δ = 1 should approach the rigid-sphere "
