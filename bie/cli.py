@@ -20,6 +20,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from margio.files import source_commit
+
 from .mesh import NSUB_RANGE
 
 #: most time steps a run may plan (a tiny Ca or dt would otherwise run for hours silently)
@@ -208,6 +210,11 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _commits(runs) -> dict:
+    """A table's provenance: the commit that made it and those of its runs (older runs have none)."""
+    return {"commit": source_commit(), "run_commits": sorted({r["commit"] for r in runs if r.get("commit")})}
+
+
 def write_json(path: Path, data) -> None:
     """Write JSON atomically (temp file, then rename)."""
     from margio.files import write_json as _write
@@ -234,6 +241,7 @@ def _cmd_shear(args):
                         scheme=args.scheme, quadrature=QuadratureOptions(order=args.order),
                         out=args.out, progress=_progress(args), bending=args.bending)
     _report_dt(args, summary)
+    summary["commit"] = source_commit()
     if js is not None:
         try:
             write_json(js, summary)
@@ -328,6 +336,7 @@ def _cmd_migrate(args):
     s["shape"] = None if args.shape is None else str(args.shape)
     s["shape_ca"] = shape_ca
     _report_dt(args, s)
+    s["commit"] = source_commit()
     write_json(args.out, s)
     _print(json.dumps({k: v for k, v in s.items() if k != "history"}, indent=1))
 
@@ -377,7 +386,7 @@ def _cmd_migration_table(args):
             "confinement": args.confinement, "points": args.points, "geometry": geometry,
             "heights": [r["y_mean"] for r in runs],
             "runs": [str(p) for p in args.runs], "shape_summary": str(args.shape_summary),
-            "not_converged": bad}
+            "not_converged": bad, **_commits(runs)}
     contract.write(args.out, contract.MIGRATION, y, vm, H=contract.slit_width(args.confinement), provenance=prov)
     _print(json.dumps({"rows": len(y), "fit": coeffs, "out": str(args.out)}))
 
@@ -433,6 +442,7 @@ def _cmd_collide(args):
         s["shapes"] = [str(p) for p in shapes_in] or None
         s["shape_ca"] = shape_ca or None
         _report_dt(args, s)
+        s["commit"] = source_commit()
         write_json(args.out, s)
     _print(json.dumps({k: v for k, v in s.items() if k != "trajectory"}, indent=1))
 
@@ -493,7 +503,8 @@ def _cmd_collision_table(args):
     which = 1 if args.pair == "fs" else 0
     d, v = collision_table(runs, which)
     prov = {"command": "python -m bie collision-table", "pair": args.pair, "ca": [ca1, ca2],
-            "nsub": nsubs.pop(), "offsets": [float(x) for x in d], "runs": [str(p) for p in args.runs]}
+            "nsub": nsubs.pop(), "offsets": [float(x) for x in d], "runs": [str(p) for p in args.runs],
+            **_commits(runs)}
     contract.write(args.out, contract.COLLISION, d, v, provenance=prov)
     _print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
 

@@ -93,6 +93,8 @@ def test_shear_writes_shape_and_summary(tmp_path):
         assert key in summary
     assert out.exists() and out.with_suffix(".json").exists()
     assert "strain 1.00/1" in r.stderr           # progress line
+    from margio.files import source_commit
+    assert summary["commit"] == source_commit() and summary["commit"]   # the code that ran
     from bie.capsule import read_shape
     shape, rest = read_shape(out)
     assert shape.x.shape == rest.x.shape == (42, 3)
@@ -167,6 +169,8 @@ def test_table_sidecar_provenance_and_truncation_refused(tmp_path):
     meta = json.loads(T.meta_path(out).read_text())
     assert meta["command"] == "python -m bie collision-table" and meta["ca"] == [0.2, 0.5]
     assert meta["nsub"] == 2 and meta["rows"] == 5 and meta["sha256"] == T.sha256_file(out)
+    from margio.files import source_commit
+    assert meta["commit"] == source_commit() and meta["run_commits"] == []  # the fake runs carry none
     T.read(out, "collision")
     with open(out, "r+b") as fh:
         fh.truncate(30)
