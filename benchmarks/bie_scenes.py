@@ -4,6 +4,7 @@
     python benchmarks/bie_scenes.py collision   # Δ^{ss,ff,sf,fs} at δ = 0.25..1, nsub 2 vs 3
     python benchmarks/bie_scenes.py timing      # one migration point, one homogeneous collision
     python benchmarks/bie_scenes.py rigid       # nearly rigid pair: --ca 0.005 0.01 --nsub 3 --bending E_b
+    python benchmarks/bie_scenes.py rigid-summary  # its mesh convergence per Ca (+ figure)
     python benchmarks/bie_scenes.py resolution  # table δ grid vs its refinement (linear interp.)
 
 Results are printed and written as CSV under results/benchmarks/.
@@ -13,7 +14,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _common import write_csv
+from _common import richardson, write_csv
 
 from bie.errors import GeometryError
 from margio.files import source_commit
@@ -200,9 +201,99 @@ def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
     write("collision_resolution.csv", rows)
 
 
+def rigid_summary(path=Path("data/benchmarks/rigid_pair.csv"), bending=1e-4, delta=1.0, figure=True):
+    """The mesh convergence of the nearly rigid pair, per Ca, from its stored rows.
+
+    For each Ca with passes at nsub 2, 3 and 4 (default quadrature, dt factor 0.5, no
+    failure): Δ and the smallest node gap at each level, the observed order p and the
+    Richardson limit (:func:`_common.richardson`: the edge halves with each level), and
+    over the converged Ca the power law Δ∞ ∝ Ca^q (least squares in log-log).  Ca with
+    fewer levels are listed with their levels only.  Writes rigid_pair_summary.csv and
+    (``figure``) rigid_pair_convergence.png under results/benchmarks/; returns the rows.
+    """
+    import csv
+
+    from bie.quadrature import QuadratureOptions
+    from bie.solver import DT_FACTOR
+
+    q = QuadratureOptions()
+    with open(path) as fh:
+        rows = [r for r in csv.DictReader(fh)
+                if float(r["bending"]) == bending and float(r["delta"]) == delta and not r["failure"]
+                and int(r["order"]) == q.order and float(r["near"]) == q.near
+                and int(r["max_level"]) == q.max_level
+                and float(r["dt_factor"] or DT_FACTOR) == DT_FACTOR]
+    levels = {}
+    for r in rows:
+        key = (float(r["ca"]), int(r["nsub"]))
+        if key in levels:
+            raise ValueError(f"{path}: two rows for Ca {key[0]:g} at nsub {key[1]}")
+        levels[key] = (float(r["Delta"]), float(r["min_gap"]))
+    out = []
+    for ca in sorted({c for c, _ in levels}, reverse=True):
+        have = sorted(n for c, n in levels if c == ca)
+        row = {"ca": ca, "levels": " ".join(map(str, have))}
+        for n in (2, 3, 4):
+            row[f"Delta_n{n}"], row[f"gap_n{n}"] = levels.get((ca, n), (float("nan"),) * 2)
+        if {2, 3, 4} <= set(have):
+            dl, p, err = richardson([row[f"Delta_n{n}"] for n in (2, 3, 4)])
+            gl, pg, _ = richardson([row[f"gap_n{n}"] for n in (2, 3, 4)])
+            row.update(Delta_limit=dl, order=p, Delta_error=err, gap_limit=gl, gap_order=pg)
+        else:
+            row.update(Delta_limit=float("nan"), order=float("nan"), Delta_error=float("nan"),
+                       gap_limit=float("nan"), gap_order=float("nan"))
+        out.append(row)
+        print(", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()))
+    conv = [r for r in out if np.isfinite(r["Delta_limit"])]
+    if len(conv) >= 2:
+        slope = np.polyfit(np.log([r["ca"] for r in conv]), np.log([r["Delta_limit"] for r in conv]), 1)[0]
+        gslope = np.polyfit(np.log([r["ca"] for r in conv]), np.log([r["gap_limit"] for r in conv]), 1)[0]
+        print(f"converged Ca {[r['ca'] for r in conv]}: Delta_limit ~ Ca^{slope:.3f}, "
+              f"gap_limit ~ Ca^{gslope:.3f}")
+    write("rigid_pair_summary.csv", out)
+    if figure:
+        _rigid_figure(out, OUT / "rigid_pair_convergence.png")
+    return out
+
+
+def _rigid_figure(rows, png):
+    """Δ and the film against the edge length squared (per Ca), and the limits against Ca."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(12, 3.6), constrained_layout=True)
+    h2 = {n: 4.0 ** (2 - n) for n in (2, 3, 4)}          # (edge / edge at nsub 2)^2
+    for r in rows:
+        for a, key in ((ax[0], "Delta"), (ax[1], "gap")):
+            x = [h2[n] for n in (2, 3, 4) if np.isfinite(r[f"{key}_n{n}"])]
+            y = [r[f"{key}_n{n}"] for n in (2, 3, 4) if np.isfinite(r[f"{key}_n{n}"])]
+            line, = a.plot(x, y, "o-", label=f"Ca {r['ca']:g}")
+            if np.isfinite(r[f"{key}_limit"]):
+                a.plot([0.0], [r[f"{key}_limit"]], "*", ms=10, color=line.get_color())
+    ax[0].set(xlabel="(edge / edge at nsub 2)²", ylabel="Δ(δ = 1) / a",
+              title="Δ against the mesh (★ Richardson)")
+    ax[1].set(xlabel="(edge / edge at nsub 2)²", ylabel="min node gap / a", title="the film")
+    ax[0].legend(fontsize=8)
+    conv = [r for r in rows if np.isfinite(r["Delta_limit"])]
+    ca = [r["ca"] for r in rows]
+    ax[2].loglog(ca, [r["Delta_n3"] for r in rows], "s--", mfc="none", label="Δ nsub 3")
+    ax[2].loglog(ca, [r["gap_n3"] for r in rows], "^--", mfc="none", label="gap nsub 3")
+    if conv:
+        ax[2].loglog([r["ca"] for r in conv], [r["Delta_limit"] for r in conv], "*-", ms=10, label="Δ limit")
+        ax[2].loglog([r["ca"] for r in conv], [r["gap_limit"] for r in conv], "*-", ms=10, label="gap limit")
+    ax[2].set(xlabel="Ca", ylabel="/ a", title="against Ca")
+    ax[2].legend(fontsize=8)
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    print(f"wrote {png}")
+
+
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
-    p.add_argument("part", choices=["migration", "collision", "timing", "rigid", "resolution"])
+    p.add_argument("part", choices=["migration", "collision", "timing", "rigid", "rigid-summary",
+                                    "resolution"])
     p.add_argument("--coarse-runs", default=None, help="resolution: reuse a workflow's collide runs")
     p.add_argument("--coarse", type=float, nargs="+", default=None, help="resolution: the table's offsets")
     p.add_argument("--probes", type=float, nargs="+", default=None, help="resolution: offsets to check")
@@ -227,5 +318,7 @@ if __name__ == "__main__":
         q = QuadratureOptions(order=a.order, near=a.near, max_level=a.max_level)
         for ca in a.ca:
             rigid(a.nsub, a.deltas, ca, a.bending, q, a.out, a.dt_factor, a.checkpoints)
+    elif a.part == "rigid-summary":
+        rigid_summary(bending=a.bending or 1e-4)
     else:
         globals()[a.part]()
