@@ -237,11 +237,12 @@ def _cmd_shear(args):
     js = args.json or (args.out.with_suffix(".json") if args.out else None)
     _check_outputs({"--out": args.out, "--json": js})
     _plan_steps(args, args.ca, args.strain, "--strain")
+    commit = source_commit()            # the code as it starts (a run may outlast an edit)
     summary = run_shear(args.ca, args.nsub, args.strain, dt=args.dt, dt_factor=args.dt_factor,
                         scheme=args.scheme, quadrature=QuadratureOptions(order=args.order),
                         out=args.out, progress=_progress(args), bending=args.bending)
     _report_dt(args, summary)
-    summary["commit"] = source_commit()
+    summary["commit"] = commit
     if js is not None:
         try:
             write_json(js, summary)
@@ -327,6 +328,7 @@ def _cmd_migrate(args):
     _check_outputs({"--out": args.out}, inputs=[args.shape] if args.shape else [])
     shape_ca = _check_shape(args.shape, args.ca, args.nsub, "--shape")
     _plan_steps(args, args.ca, args.max_strain, "--max-strain")
+    commit = source_commit()            # the code as it starts (a run may outlast an edit)
     s = run_migrate(args.ca, args.y0, nsub=args.nsub, shape=args.shape, dt=args.dt,
                     dt_factor=args.dt_factor, scheme=args.scheme, quadrature=_quadrature(args),
                     transient=args.transient, window=args.window, tol=args.tol,
@@ -336,7 +338,7 @@ def _cmd_migrate(args):
     s["shape"] = None if args.shape is None else str(args.shape)
     s["shape_ca"] = shape_ca
     _report_dt(args, s)
-    s["commit"] = source_commit()
+    s["commit"] = commit
     write_json(args.out, s)
     _print(json.dumps({k: v for k, v in s.items() if k != "history"}, indent=1))
 
@@ -432,6 +434,7 @@ def _cmd_collide(args):
     if args.full:
         kw["symmetric"] = False
     shapes = tuple(args.shapes) if args.shapes else (None, None)
+    commit = source_commit()            # the code as it starts (a run may outlast an edit)
     with _staged_series(args.snapshots) as snapshots:
         s = C.run_collide(args.ca[0], args.ca[1], args.offset, nsub=args.nsub, shapes=shapes,
                           dt=args.dt, dt_factor=args.dt_factor, scheme=args.scheme,
@@ -442,7 +445,7 @@ def _cmd_collide(args):
         s["shapes"] = [str(p) for p in shapes_in] or None
         s["shape_ca"] = shape_ca or None
         _report_dt(args, s)
-        s["commit"] = source_commit()
+        s["commit"] = commit
         write_json(args.out, s)
     _print(json.dumps({k: v for k, v in s.items() if k != "trajectory"}, indent=1))
 
