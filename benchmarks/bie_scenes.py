@@ -201,6 +201,30 @@ def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
     write("collision_resolution.csv", rows)
 
 
+def rigid_levels(path=Path("data/benchmarks/rigid_pair.csv"), bending=1e-4, delta=1.0) -> dict:
+    """The nearly rigid pair's passes that finished with the default quadrature and dt factor,
+    as {(Ca, nsub): CSV row}; two rows for one (Ca, nsub) are refused."""
+    import csv
+
+    from bie.quadrature import QuadratureOptions
+    from bie.solver import DT_FACTOR
+
+    q = QuadratureOptions()
+    levels = {}
+    with open(path) as fh:
+        for r in csv.DictReader(fh):
+            if (float(r["bending"]) != bending or float(r["delta"]) != delta or r["failure"]
+                    or int(r["order"]) != q.order or float(r["near"]) != q.near
+                    or int(r["max_level"]) != q.max_level
+                    or float(r["dt_factor"] or DT_FACTOR) != DT_FACTOR):
+                continue
+            key = (float(r["ca"]), int(r["nsub"]))
+            if key in levels:
+                raise ValueError(f"{path}: two rows for Ca {key[0]:g} at nsub {key[1]}")
+            levels[key] = r
+    return levels
+
+
 def rigid_summary(path=Path("data/benchmarks/rigid_pair.csv"), bending=1e-4, delta=1.0, figure=True):
     """The mesh convergence of the nearly rigid pair, per Ca, from its stored rows.
 
@@ -211,24 +235,8 @@ def rigid_summary(path=Path("data/benchmarks/rigid_pair.csv"), bending=1e-4, del
     fewer levels are listed with their levels only.  Writes rigid_pair_summary.csv and
     (``figure``) rigid_pair_convergence.png under results/benchmarks/; returns the rows.
     """
-    import csv
-
-    from bie.quadrature import QuadratureOptions
-    from bie.solver import DT_FACTOR
-
-    q = QuadratureOptions()
-    with open(path) as fh:
-        rows = [r for r in csv.DictReader(fh)
-                if float(r["bending"]) == bending and float(r["delta"]) == delta and not r["failure"]
-                and int(r["order"]) == q.order and float(r["near"]) == q.near
-                and int(r["max_level"]) == q.max_level
-                and float(r["dt_factor"] or DT_FACTOR) == DT_FACTOR]
-    levels = {}
-    for r in rows:
-        key = (float(r["ca"]), int(r["nsub"]))
-        if key in levels:
-            raise ValueError(f"{path}: two rows for Ca {key[0]:g} at nsub {key[1]}")
-        levels[key] = (float(r["Delta"]), float(r["min_gap"]))
+    levels = {k: (float(r["Delta"]), float(r["min_gap"]))
+              for k, r in rigid_levels(path, bending, delta).items()}
     out = []
     for ca in sorted({c for c, _ in levels}, reverse=True):
         have = sorted(n for c, n in levels if c == ca)

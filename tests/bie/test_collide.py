@@ -164,16 +164,14 @@ def test_close_pair_displacement_falls_with_stiffness():
 def _rigid_pair_row(ca, nsub):
     """The stored δ = 1, E_b = 1e-4 pass (benchmarks/bie_scenes.py rigid; provenance in
     data/benchmarks/README.md): an nsub-4 pass takes hours, so a test reads it."""
-    import csv
+    import sys
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[2] / "data" / "benchmarks" / "rigid_pair.csv"
-    with open(path) as fh:
-        rows = [r for r in csv.DictReader(fh) if float(r["ca"]) == ca and int(r["nsub"]) == nsub
-                and float(r["delta"]) == 1.0 and float(r["bending"]) == 1e-4
-                and float(r["dt_factor"] or 0.5) == 0.5 and not r["failure"]]
-    assert len(rows) == 1, (ca, nsub, rows)
-    return rows[0]
+    root = Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(root / "benchmarks"))
+    import bie_scenes
+
+    return bie_scenes.rigid_levels(root / "data" / "benchmarks" / "rigid_pair.csv")[(ca, nsub)]
 
 
 @pytest.mark.slow
@@ -192,11 +190,11 @@ def test_close_pair_displacement_converges_to_a_physical_value():
     d[4] = float(row["Delta"])
     for n in (2, 3):                                   # the stored rows are what this code gives
         assert abs(d[n] - float(_rigid_pair_row(0.02, n)["Delta"])) <= 1e-3, (n, d[n])
-    inc = d[3] - d[2], d[4] - d[3]
-    assert inc[0] > 0 and inc[1] > 0                   # from below, monotonically
-    order = np.log2(inc[0] / inc[1])                   # the edge halves with each level
+    assert d[2] < d[3] < d[4]                          # from below, monotonically
+    from _common import richardson                     # the edge halves with each level
+
+    limit, order, _ = richardson([d[2], d[3], d[4]])
     assert 1.7 <= order <= 2.4, order
-    limit = d[4] + inc[1] / (2 ** order - 1)            # Richardson
     assert limit > 0.15 and limit - d[4] < 0.02 * limit
     # the film converges with Δ and stays open
     gaps = [r[2]["min_gap"], r[3]["min_gap"], float(row["min_gap"])]
