@@ -202,22 +202,37 @@ def test_close_pair_displacement_converges_to_a_physical_value():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "open (issue 10 item 3): a Ca = 0.005 pair at δ = 1 should approach the rigid-sphere "
-    "limit Δ → 0, but Δ = 0.102 at nsub 2 (dt and near-field quadrature converged to 0.2 %) "
-    "and 0.135 at nsub 3 (E_b = 1e-4; 0.139 with E_b = 0): it rises with the mesh while the "
-    "film thickens (min node gap 0.065 -> 0.093), more so the smaller Ca (nsub 2 -> 3: "
-    "+11, +16, +33 % at Ca 0.02, 0.01, 0.005), so nsub 2-3 do not resolve the near-contact "
-    "film; at Ca 0.02 nsub 4 gives 0.175 (film 0.160): convergence from below at order 2.1 to "
-    "0.176 (Richardson), a physical Δ there, and Ca 0.01 to 0.163 (nsub 4: 0.161), but the Ca 0.005 pair has no nsub-4 pass yet, so "
-    "it is not yet known whether its converged Δ is soft lubrication (the membrane flattens by "
-    "O(Ca) × the lubrication load) or tends to 0. Below Ca 0.005 nsub 2 holds no film at all: "
-    "at Ca 0.0025 and 0.00125 the surfaces interpenetrate during the pass (gap 0.024 before; "
-    "the same step with Dunavant 4, near 3, 6 levels: data/benchmarks/rigid_pair_lowca.csv), "
-    "while rigid spheres at such offsets pass within < 1e-4 a (Da Cunha & Hinch, JFM 309, 1996)"))
-def test_nearly_rigid_pair_close_pass_is_reversible():
-    s = C.run_collide(0.005, 0.005, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
-    assert abs(s["Delta"][0]) <= 0.02
+def test_nearly_rigid_pair_converges_to_a_soft_lubrication_displacement():
+    """Ca 0.005, δ = 1 — the pair the issue expected to approach the rigid-sphere Δ → 0.
+
+    It does not: like Ca 0.02 and 0.01, Δ rises with the mesh because it converges from
+    below, to a displacement that is not 0, through a lubrication film that opens with the
+    mesh; over the three Ca the limit falls only weakly with Ca (a small power).
+    nsub 2 is run here (17366 steps); nsub 3 and 4 (36116 and 73850 steps, the
+    nsub-4 pass 3.6 h on two threads) are the stored rows.
+    Measured: Δ 0.1019, 0.1352, 0.1413 (order 2.47, Richardson 0.1426); min node gap 0.065,
+    0.093, 0.097; the limits 0.176, 0.163, 0.143 at Ca 0.02, 0.01, 0.005 go as Ca^0.15.
+    """
+    ca = 0.005
+    rows = {n: _rigid_pair_row(ca, n) for n in (2, 3, 4)}
+    from _common import richardson                     # (benchmarks/); the edge halves with each level
+
+    s = C.run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
+    assert abs(s["Delta"][0] - float(rows[2]["Delta"])) <= 1e-3, s["Delta"][0]
+    assert abs(s["min_gap"] - float(rows[2]["min_gap"])) <= 1e-3, s["min_gap"]
+    d = [float(rows[n]["Delta"]) for n in (2, 3, 4)]
+    assert d[0] < d[1] < d[2]                          # from below, monotonically
+    assert d[2] - d[1] < 0.5 * (d[1] - d[0])           # converging: observed order > 1
+    limit, order, _ = richardson(d)
+    assert limit > 0.1 and limit - d[2] < 0.05 * limit, (limit, order)
+    gaps = [float(rows[n]["min_gap"]) for n in (2, 3, 4)]
+    assert gaps[0] < gaps[1] < gaps[2] and gaps[2] - gaps[1] < 0.5 * (gaps[1] - gaps[0])
+    # the limit over Ca 0.02, 0.01, 0.005: it falls with Ca, but as a small power
+    lim = {c: richardson([float(_rigid_pair_row(c, n)["Delta"]) for n in (2, 3, 4)])[0]
+           for c in (0.02, 0.01, 0.005)}
+    assert lim[0.02] > lim[0.01] > lim[0.005]
+    q = np.polyfit(np.log(list(lim)), np.log(list(lim.values())), 1)[0]
+    assert 0.0 < q < 0.5, q
 
 
 def test_partners_of_different_mesh_levels():

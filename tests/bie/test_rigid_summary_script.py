@@ -57,10 +57,18 @@ def test_two_rows_of_one_level_are_refused(tmp_path, monkeypatch):
         BS.rigid_summary(src, figure=False)
 
 
-def test_the_stored_rows_converge_at_the_two_larger_ca(tmp_path, monkeypatch):
-    """The committed rows (data/benchmarks/rigid_pair.csv): Ca 0.02 and 0.01 converge from
-    below at second order to a displacement that is not the rigid-sphere 0."""
+def test_the_stored_rows_converge_at_every_ca(tmp_path, monkeypatch):
+    """The committed rows (data/benchmarks/rigid_pair.csv): every Ca converges from below to a
+    displacement that is not the rigid-sphere 0 — Ca 0.02 and 0.01 at second order, Ca 0.005
+    (whose nsub-2 level lags the most) at an observed order above 1 — and the limit falls with
+    Ca as a small power."""
     monkeypatch.setattr(BS, "OUT", tmp_path)
     out = {r["ca"]: r for r in BS.rigid_summary(ROOT / "data/benchmarks/rigid_pair.csv", figure=False)}
     for ca in (0.02, 0.01):
         assert 1.8 <= out[ca]["order"] <= 2.3 and out[ca]["Delta_limit"] > 0.15
+    r = out[0.005]
+    assert r["Delta_n2"] < r["Delta_n3"] < r["Delta_n4"] and r["order"] > 1.0
+    assert r["Delta_limit"] > 0.1 and r["Delta_limit"] - r["Delta_n4"] < 0.05 * r["Delta_limit"]
+    ca = np.array([0.02, 0.01, 0.005])
+    q = np.polyfit(np.log(ca), np.log([out[c]["Delta_limit"] for c in ca]), 1)[0]
+    assert 0.0 < q < 0.5, q
