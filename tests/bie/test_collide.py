@@ -161,17 +161,28 @@ def test_close_pair_displacement_falls_with_stiffness():
     assert 0.5 < ratio < 1.25
 
 
-def _rigid_pair_row(ca, nsub):
-    """The stored δ = 1, E_b = 1e-4 pass (benchmarks/bie_scenes.py rigid; provenance in
-    data/benchmarks/README.md): an nsub-4 pass takes hours, so a test reads it."""
+def _benchmarks():
+    """benchmarks/ on the path once: its stored-row loader and its Richardson helper."""
     import sys
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[2]
-    sys.path.insert(0, str(root / "benchmarks"))
+    here = str(Path(__file__).resolve().parents[2] / "benchmarks")
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    import _common
     import bie_scenes
 
-    return bie_scenes.rigid_levels(root / "data" / "benchmarks" / "rigid_pair.csv")[(ca, nsub)]
+    return bie_scenes, _common
+
+
+def _rigid_pair_row(ca, nsub):
+    """The stored δ = 1, E_b = 1e-4 pass (benchmarks/bie_scenes.py rigid; provenance in
+    data/benchmarks/README.md): an nsub-4 pass takes hours, so a test reads it."""
+    from pathlib import Path
+
+    bie_scenes, _ = _benchmarks()
+    path = Path(__file__).resolve().parents[2] / "data" / "benchmarks" / "rigid_pair.csv"
+    return bie_scenes.rigid_levels(path)[(ca, nsub)]
 
 
 @pytest.mark.slow
@@ -191,9 +202,7 @@ def test_close_pair_displacement_converges_to_a_physical_value():
     for n in (2, 3):                                   # the stored rows are what this code gives
         assert abs(d[n] - float(_rigid_pair_row(0.02, n)["Delta"])) <= 1e-3, (n, d[n])
     assert d[2] < d[3] < d[4]                          # from below, monotonically
-    from _common import richardson                     # the edge halves with each level
-
-    limit, order, _ = richardson([d[2], d[3], d[4]])
+    limit, order, _ = _benchmarks()[1].richardson([d[2], d[3], d[4]])   # the edge halves each level
     assert 1.7 <= order <= 2.4, order
     assert limit > 0.15 and limit - d[4] < 0.02 * limit
     # the film converges with Δ and stays open
@@ -207,32 +216,23 @@ def test_nearly_rigid_pair_converges_to_a_soft_lubrication_displacement():
 
     It does not: like Ca 0.02 and 0.01, Δ rises with the mesh because it converges from
     below, to a displacement that is not 0, through a lubrication film that opens with the
-    mesh; over the three Ca the limit falls only weakly with Ca (a small power).
-    nsub 2 is run here (17366 steps); nsub 3 and 4 (36116 and 73850 steps, the
-    nsub-4 pass 3.6 h on two threads) are the stored rows.
+    mesh.  nsub 2 is run here (17366 steps): this code gives the stored nsub-2 row, and
+    lies below the stored nsub 3 and 4 (36116 and 73850 steps, the nsub-4 pass 3.6 h on
+    two threads).  The convergence of the stored rows — order, Richardson limit, film, the
+    Ca power law — is asserted by tests/bie/test_rigid_summary_script.py, through the
+    summary that computes it.
     Measured: Δ 0.1019, 0.1352, 0.1413 (order 2.47, Richardson 0.1426); min node gap 0.065,
     0.093, 0.097; the limits 0.176, 0.163, 0.143 at Ca 0.02, 0.01, 0.005 go as Ca^0.15.
     """
     ca = 0.005
     rows = {n: _rigid_pair_row(ca, n) for n in (2, 3, 4)}
-    from _common import richardson                     # (benchmarks/); the edge halves with each level
-
     s = C.run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
     assert abs(s["Delta"][0] - float(rows[2]["Delta"])) <= 1e-3, s["Delta"][0]
     assert abs(s["min_gap"] - float(rows[2]["min_gap"])) <= 1e-3, s["min_gap"]
-    d = [float(rows[n]["Delta"]) for n in (2, 3, 4)]
+    d = [s["Delta"][0], float(rows[3]["Delta"]), float(rows[4]["Delta"])]
     assert d[0] < d[1] < d[2]                          # from below, monotonically
-    assert d[2] - d[1] < 0.5 * (d[1] - d[0])           # converging: observed order > 1
-    limit, order, _ = richardson(d)
-    assert limit > 0.1 and limit - d[2] < 0.05 * limit, (limit, order)
-    gaps = [float(rows[n]["min_gap"]) for n in (2, 3, 4)]
-    assert gaps[0] < gaps[1] < gaps[2] and gaps[2] - gaps[1] < 0.5 * (gaps[1] - gaps[0])
-    # the limit over Ca 0.02, 0.01, 0.005: it falls with Ca, but as a small power
-    lim = {c: richardson([float(_rigid_pair_row(c, n)["Delta"]) for n in (2, 3, 4)])[0]
-           for c in (0.02, 0.01, 0.005)}
-    assert lim[0.02] > lim[0.01] > lim[0.005]
-    q = np.polyfit(np.log(list(lim)), np.log(list(lim.values())), 1)[0]
-    assert 0.0 < q < 0.5, q
+    gaps = [s["min_gap"], float(rows[3]["min_gap"]), float(rows[4]["min_gap"])]
+    assert gaps[0] < gaps[1] < gaps[2]                 # the film opens with the mesh
 
 
 def test_partners_of_different_mesh_levels():

@@ -67,8 +67,14 @@ def test_the_stored_rows_converge_at_every_ca(tmp_path, monkeypatch):
     for ca in (0.02, 0.01):
         assert 1.8 <= out[ca]["order"] <= 2.3 and out[ca]["Delta_limit"] > 0.15
     r = out[0.005]
-    assert r["Delta_n2"] < r["Delta_n3"] < r["Delta_n4"] and r["order"] > 1.0
+    d = [r[f"Delta_n{n}"] for n in (2, 3, 4)]
+    assert d[0] < d[1] < d[2] and d[2] - d[1] < 0.5 * (d[1] - d[0])    # observed order > 1
+    assert r["order"] > 1.0
     assert r["Delta_limit"] > 0.1 and r["Delta_limit"] - r["Delta_n4"] < 0.05 * r["Delta_limit"]
+    g = [r[f"gap_n{n}"] for n in (2, 3, 4)]             # the film opens, converging
+    assert g[0] < g[1] < g[2] and g[2] - g[1] < 0.5 * (g[1] - g[0])
     ca = np.array([0.02, 0.01, 0.005])
-    q = np.polyfit(np.log(ca), np.log([out[c]["Delta_limit"] for c in ca]), 1)[0]
-    assert 0.0 < q < 0.5, q
+    lim = [out[c]["Delta_limit"] for c in ca]
+    assert lim[0] > lim[1] > lim[2]                     # falls with Ca ...
+    q = np.polyfit(np.log(ca), np.log(lim), 1)[0]
+    assert 0.0 < q < 0.5, q                             # ... as a small power
