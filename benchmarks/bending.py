@@ -1,6 +1,7 @@
 """Low-Ca capsules in shear with and without bending rigidity: is the steady shape steady?
 
     python benchmarks/bending.py --ca 0.02 --nsub 3 --bending 0 1e-3 --strain 20 [--threads 1]
+                                 [--checkpoints results/benchmarks/bending_checkpoints]
     python benchmarks/bending.py --effect --bending 1e-4 1e-3 [--nsub 2]
 
 ``--effect``: what E_b does at the paper's Ca (0.2 stiff, 0.5 floppy): D (shear, strain
@@ -16,7 +17,9 @@ settled long before: the relaxation time is ~Ca), the relative error of the
 mean D against the small-deformation limit (25/12) Ca (Barthès-Biesel &
 Rallison 1981), the steps and the wall time, or the blow-up message.  Rows are appended to
 ``results/benchmarks/bending.csv`` as each run ends (a rerun skips rows already
-there), so a killed sweep keeps what it finished.
+there), so a killed sweep keeps what it finished.  ``--checkpoints DIR``: each run keeps
+its solver state there (every strain unit, and at Ctrl-C or SIGTERM); a rerun continues
+a run whose checkpoint is there (``wall_s`` is then the sum over the sessions).
 """
 import argparse
 import csv
@@ -53,12 +56,20 @@ def append(path, row):
         fh.flush()
 
 
-def one(ca, nsub, eb, strain, settle, threads):
+def one(ca, nsub, eb, strain, settle, threads, checkpoints=None):
     row = {"ca": ca, "nsub": nsub, "bending": eb, "strain": strain, "threads": threads}
     t0 = time.perf_counter()
+    ckpt = None
+    if checkpoints is not None:
+        # one per run; not the strain: a longer run continues a shorter one's state
+        ckpt = Path(checkpoints) / f"ca{ca:g}_n{nsub}_eb{eb:g}.npz"
+        ckpt.parent.mkdir(parents=True, exist_ok=True)
+        if ckpt.is_file():
+            print(f"continuing from {ckpt}", flush=True)
     try:
         s = run_shear(ca, nsub, strain, bending=eb, every=0.25,
-                      progress=lambda m: print(m, flush=True))
+                      progress=lambda m: print(m, flush=True), checkpoint=ckpt,
+                      resume=ckpt is not None and ckpt.is_file())
     except BieError as e:
         row.update(status=f"failed: {e}", wall_s=round(time.perf_counter() - t0, 1))
         return row
@@ -118,6 +129,8 @@ def main():
     p.add_argument("--settle", type=float, default=2.0, help="strain after which D must be steady")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--checkpoints", type=Path, default=None,
+                   help="folder of the runs' solver states (a rerun continues them)")
     p.add_argument("--effect", action="store_true", help="effect of E_b at Ca 0.2 / 0.5 (nsub 2)")
     a = p.parse_args()
     import numba
@@ -135,7 +148,7 @@ def main():
                 if (ca, nsub, eb, a.strain) in have:
                     print(f"skip Ca {ca} nsub {nsub} E_b {eb} strain {a.strain}: in {a.out}")
                     continue
-                row = one(ca, nsub, eb, a.strain, a.settle, a.threads)
+                row = one(ca, nsub, eb, a.strain, a.settle, a.threads, a.checkpoints)
                 append(a.out, row)
                 print({k: row.get(k) for k in FIELDS}, flush=True)
 

@@ -95,6 +95,30 @@ def _add_debug(p):
     p.add_argument("--debug", action="store_true", help="show the traceback of an error")
 
 
+def _add_checkpoint(p, what):
+    p.add_argument("--checkpoint", type=Path, default=None,
+                   help="solver state and record (.npz), written every --checkpoint-every "
+                        "strain, at Ctrl-C or SIGTERM and at the end: what --resume continues")
+    p.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=1.0,
+                   help="strain between checkpoints (default 1)")
+    p.add_argument("--resume", action="store_true",
+                   help=f"continue the {what} of --checkpoint (same options)")
+
+
+def _check_checkpoint(args, what):
+    """The checkpoint options: an .npz; --resume continues one that is there, a fresh run
+    does not overwrite one."""
+    if args.checkpoint is not None and args.checkpoint.suffix != ".npz":
+        raise ValueError(f"--checkpoint must end in .npz, got {args.checkpoint}")
+    if args.resume and args.checkpoint is None:
+        raise ValueError("--resume needs --checkpoint (the state to continue)")
+    if args.resume and not args.checkpoint.is_file():
+        raise ValueError(f"--resume: no checkpoint {args.checkpoint}")
+    if not args.resume and args.checkpoint is not None and args.checkpoint.exists():
+        raise ValueError(f"--checkpoint {args.checkpoint} exists: pass --resume to continue its "
+                         f"{what}, or choose another path")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m bie", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -104,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", type=Path, default=None, help="steady shape (.vtu)")
     s.add_argument("--json", type=Path, default=None,
                    help="summary JSON (default: --out with suffix .json)")
+    _add_checkpoint(s, "shear run (also to a longer --strain)")
     _add_common(s)
 
     m = sub.add_parser("migrate", help="one capsule above a wall (or in the periodic slit) in "
@@ -188,13 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--full", action="store_true",
                    help="solve both capsules even for a homogeneous pair")
     c.add_argument("--snapshots", type=Path, default=None, help="ParaView series (.pvd)")
-    c.add_argument("--checkpoint", type=Path, default=None,
-                   help="solver state and trajectory (.npz), written every --checkpoint-every "
-                        "strain, at Ctrl-C or SIGTERM and at the end: what --resume continues")
-    c.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=1.0,
-                   help="strain between checkpoints (default 1)")
-    c.add_argument("--resume", action="store_true",
-                   help="continue the collision of --checkpoint (same options)")
+    _add_checkpoint(c, "collision")
     c.add_argument("--out", type=Path, required=True, help="summary JSON")
     _add_common(c)
 
@@ -235,12 +254,15 @@ def _cmd_shear(args):
     if args.out is not None and args.out.suffix != ".vtu":
         raise ValueError(f"--out must end in .vtu, got {args.out}")
     js = args.json or (args.out.with_suffix(".json") if args.out else None)
-    _check_outputs({"--out": args.out, "--json": js})
+    _check_checkpoint(args, "shear run")
+    _check_outputs({"--out": args.out, "--json": js, "--checkpoint": args.checkpoint})
     _plan_steps(args, args.ca, args.strain, "--strain")
     commit = source_commit()            # the code as it starts (a run may outlast an edit)
     summary = run_shear(args.ca, args.nsub, args.strain, dt=args.dt, dt_factor=args.dt_factor,
                         scheme=args.scheme, quadrature=QuadratureOptions(order=args.order),
-                        out=args.out, progress=_progress(args), bending=args.bending)
+                        out=args.out, progress=_progress(args), bending=args.bending,
+                        checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every,
+                        resume=args.resume)
     _report_dt(args, summary)
     summary["commit"] = commit
     if js is not None:
@@ -399,15 +421,7 @@ def _cmd_collide(args):
     if args.snapshots is not None and args.snapshots.suffix != ".pvd":
         raise ValueError(f"--snapshots must end in .pvd, got {args.snapshots}")
     shapes_in = list(args.shapes) if args.shapes else []
-    if args.checkpoint is not None and args.checkpoint.suffix != ".npz":
-        raise ValueError(f"--checkpoint must end in .npz, got {args.checkpoint}")
-    if args.resume and args.checkpoint is None:
-        raise ValueError("--resume needs --checkpoint (the state to continue)")
-    if args.resume and not args.checkpoint.is_file():
-        raise ValueError(f"--resume: no checkpoint {args.checkpoint}")
-    if not args.resume and args.checkpoint is not None and args.checkpoint.exists():
-        raise ValueError(f"--checkpoint {args.checkpoint} exists: pass --resume to continue its "
-                         f"collision, or choose another path")
+    _check_checkpoint(args, "collision")
     if args.resume and args.snapshots is not None:
         raise ValueError("--snapshots cannot be continued by --resume: leave it out")
     outs = {"--out": args.out, "--snapshots": args.snapshots, "--checkpoint": args.checkpoint}

@@ -28,20 +28,16 @@ takes the same steps as one that was never stopped.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
-import signal
-import time
-from pathlib import Path
 
 import numpy as np
 
 from ..capsule import Capsule
+from ..checkpoint import Checkpoint
 from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..mesh import Mesh, SeriesWriter, icosphere_level
 from ..quadrature import QuadratureOptions
-from ..solver import DT_FACTOR, Progress, Solver, Terminated, dt_policy, terminate_raises
+from ..solver import DT_FACTOR, Progress, Solver, dt_policy
 from .base import FAR_GAP, Scene, SymmetricPair
 
 #: default start half-separation x0 and end half-separation x_end (units of a)
@@ -120,15 +116,8 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
     if x0 <= 1.5 or x_end <= 1.5:
         raise ValueError(f"x0 and x_end must exceed 1.5 (capsules must start apart): "
                          f"{x0}, {x_end}")
-    if resume and checkpoint is None:
-        raise ValueError("resume needs a checkpoint path")
-    if resume and not Path(checkpoint).is_file():
-        raise ValueError(f"resume: no checkpoint {checkpoint}")
     if resume and snapshots is not None:
         raise ValueError("snapshots cannot be continued by a resumed collision: leave them out")
-    if not (np.isfinite(checkpoint_every) and checkpoint_every > 0):
-        raise ValueError(f"checkpoint_every must be > 0, got {checkpoint_every!r}")
-    t_start = time.perf_counter()
     if green is not None and symmetric:
         raise ValueError("the symmetric pair is a free-space solution: pass symmetric=False "
                          "with a Green's function")
@@ -141,6 +130,16 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         symmetric = same and green is None
     if symmetric and not same:
         raise ValueError("symmetric solution needs the same Ca and shape for both capsules")
+    # what a resumed run must share with the checkpoint's (the trajectory depends on it)
+    ck = Checkpoint(checkpoint, checkpoint_every, {
+        "ca": [ca1, ca2], "offset": offset, "nsub": nsub,
+        "shapes": [str(p) if p is not None else None for p in shapes],
+        "x0": x0, "x_end": x_end, "symmetric": bool(symmetric), "far_gap": far_gap,
+        "dt": dt, "dt_factor": dt_factor, "scheme": scheme, "every": every,
+        "quadrature": dataclasses.asdict(quadrature or QuadratureOptions()),
+        "bending": bending, "repulsion": None if repulsion is None
+        else dataclasses.asdict(repulsion), "green": repr(green), "y_center": y_center},
+        resume, what="collision")
     flow = SimpleShear(y0=y_center)
     if symmetric:
         scene = SymmetricPair(cap1, flow, quadrature, far_gap, center=(0.0, y_center, 0.0),
@@ -194,47 +193,25 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                 f"Delta=({traj['c1'][-1][1] - y_start[0]:+.4f},"
                 f"{-(traj['c2'][-1][1] - y_start[1]):+.4f})")
 
-    config = None
-    if checkpoint is not None:
-        # what a resumed run must share with the checkpoint's (the trajectory depends on it)
-        config = json.loads(json.dumps({
-            "ca": [ca1, ca2], "offset": offset, "nsub": nsub, "shapes": [str(p) if p is not None
-                                                                           else None for p in shapes],
-            "x0": x0, "x_end": x_end, "symmetric": bool(symmetric), "far_gap": far_gap,
-            "dt": dt, "dt_factor": dt_factor, "scheme": scheme, "every": every,
-            "quadrature": dataclasses.asdict(quadrature or QuadratureOptions()),
-            "bending": bending, "repulsion": None if repulsion is None
-            else dataclasses.asdict(repulsion), "green": repr(green), "y_center": y_center}))
     counters = ("far_evaluations", "near_evaluations", "repulsion_events")
-    wall_before = 0.0                  # the wall time of the sessions before a resume
     solver.add_task(record, every)
-    if resume:
-        meta = solver.restore(checkpoint)
-        if meta.get("config") != config:
-            had = meta.get("config") or {}
-            diff = ", ".join(f"{k} {had.get(k)!r} (asked {config.get(k)!r})"
-                             for k in sorted(set(had) | set(config)) if had.get(k) != config.get(k))
-            raise ValueError(f"resume: {checkpoint} was written by another collision: {diff}")
+    meta = ck.restore(solver)
+    if meta:
         traj.update(meta["trajectory"])
         for name in counters:
             setattr(scene, name, meta["scene"][name])
         solver.tasks[0].next = meta["next_record"]
-        wall_before = meta["wall_total"]
-    ckpt_next = [(math.floor(solver.t / checkpoint_every + 1e-9) + 1) * checkpoint_every]
 
-    def save(s: Solver):
-        s.save(checkpoint, {"config": config, "trajectory": traj,
-                            "next_record": s.tasks[0].next,
-                            "wall_total": wall_before + time.perf_counter() - t_start,
-                            "scene": {name: getattr(scene, name) for name in counters}})
+    def saved(s: Solver) -> dict:
+        return {"trajectory": traj, "next_record": s.tasks[0].next,
+                "scene": {name: getattr(scene, name) for name in counters}}
 
     def record_and_save(s: Solver):
         # the checkpoint rides on the record task: no task of its own, so the steps a run
         # takes do not depend on whether it is checkpointed
         record(s)
-        if checkpoint is not None and s.t >= ckpt_next[0] - 1e-9:
-            save(s)
-            ckpt_next[0] = (math.floor(s.t / checkpoint_every + 1e-9) + 1) * checkpoint_every
+        if ck.due(s):
+            ck.save(s, saved(s))
 
     solver.tasks[0].fn = record_and_save
     if progress is not None:
@@ -244,25 +221,16 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
                         every)
         solver.tasks[-1].next = solver.tasks[0].next
     solver.add_stop(lambda s: "separated" if separation() >= 2.0 * x_end else None)
-    previous = terminate_raises() if checkpoint is not None else None
     try:
-        if resume and traj["strain"] and separation() >= 2.0 * x_end:
-            solver.stop_reason = "separated"        # the checkpoint of a finished run
-        else:
-            solver.evolve(max_strain)
-    except (KeyboardInterrupt, Terminated):
-        # Ctrl-C or SIGTERM between or within steps: the state of the last whole step is kept.
-        # A contact or a blow-up is not saved: the last periodic checkpoint is what a resume sees
-        if checkpoint is not None:
-            save(solver)
-        raise
+        with ck.guard(solver, lambda: saved(solver)):
+            if resume and traj["strain"] and separation() >= 2.0 * x_end:
+                solver.stop_reason = "separated"        # the checkpoint of a finished run
+            else:
+                solver.evolve(max_strain)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
         if writer is not None:
             writer.close()
-    if checkpoint is not None:
-        save(solver)
+    ck.save(solver, saved(solver))
     if solver.stop_reason != "separated":
         raise GeometryError(f"the capsules had not separated to {2 * x_end:g} after strain "
                             f"{solver.t:.1f}; raise max_strain")
@@ -285,7 +253,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         "far_evaluations": scene.far_evaluations,
         "near_evaluations": scene.near_evaluations,
         **solver.stats(),
-        "wall_s": wall_before + time.perf_counter() - t_start,      # all sessions of the run
+        "wall_s": ck.wall_total(),      # all sessions of the run
         "trajectory": traj,
     }
     if progress is not None:

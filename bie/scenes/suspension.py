@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from ..capsule import Capsule
+from ..checkpoint import config_diff
 from ..errors import BieError, BlowUp, GeometryError
 from ..flows import SimpleShear
 from ..slit import PeriodicSlit
@@ -320,9 +321,8 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         asked = _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion,
                         start)
         if had != asked:
-            diff = ", ".join(f"{k} {had.get(k)!r} (asked {asked.get(k)!r})"
-                             for k in sorted(set(had) | set(asked)) if had.get(k) != asked.get(k))
-            raise ValueError(f"--resume: {ckpt} was written by another run configuration: {diff}")
+            raise ValueError(f"--resume: {ckpt} was written by another run configuration: "
+                             f"{config_diff(had, asked)}")
         meta = solver.restore(ckpt)
         state.update(meta["state"])
         history = list(meta.get("history", []))

@@ -38,6 +38,10 @@ def _run(*args, cwd=None):
       "--out", "o.json"], ".npz"),
     (["collide", "--ca", "0.2", "0.5", "--offset", "0.5", "--checkpoint-every", "0",
       "--out", "o.json"], "checkpoint-every"),
+    (["shear", "--ca", "0.2", "--resume"], "needs --checkpoint"),
+    (["shear", "--ca", "0.2", "--checkpoint", "c.npz", "--resume"], "no checkpoint"),
+    (["shear", "--ca", "0.2", "--checkpoint", "bad.vtu"], ".npz"),
+    (["shear", "--ca", "0.2", "--checkpoint-every", "-1"], "checkpoint-every"),
     (["migrate", "--ca", "0.2", "--y0", "9.5", "--geometry", "slit", "--out", "o.json"],
      "upper wall"),
     (["migrate", "--ca", "0.2", "--y0", "2", "--geometry", "slit", "--box", "1.5",
@@ -260,6 +264,34 @@ def test_collide_sigterm_keeps_the_state(tmp_path):
     done = json.loads(out.read_text())
     assert done["steps"] == ref["steps"]
     assert done["Delta"][0] == pytest.approx(ref["Delta"][0], rel=1e-9)
+
+
+def test_shear_sigterm_keeps_the_state(tmp_path):
+    """SIGTERM mid-shear: exit 143 with one line, no shape or summary, the state of the last
+    whole step in --checkpoint; a fresh run refuses to overwrite it, and --resume ends the
+    run with the steps and D of one never stopped."""
+    import numpy as np
+
+    from bie.scenes.shear import run_shear
+    from tests.bie._signals import terminate_after_checkpoint
+
+    ckpt, vtu = tmp_path / "s.npz", tmp_path / "s.vtu"
+    args = ["shear", "--ca", "0.2", "--nsub", "1", "--strain", "30", "--threads", "1",
+            "--checkpoint-every", "0.2", "--checkpoint", str(ckpt), "--out", str(vtu)]
+    terminate_after_checkpoint(args, ckpt)
+    assert not vtu.exists() and not vtu.with_suffix(".json").exists()
+    with np.load(ckpt) as z:
+        stopped_at = json.loads(str(z["meta"]))["t"]
+    assert 0.2 <= stopped_at < 30.0
+    r = _run(*args, "--quiet")
+    assert r.returncode == 2 and "pass --resume" in r.stderr and not vtu.exists(), r.stderr
+    r = _run(*args, "--resume", "--quiet")
+    assert r.returncode == 0, r.stderr
+    done = json.loads(vtu.with_suffix(".json").read_text())
+    ref = run_shear(0.2, nsub=1, strain=30.0)
+    assert done["steps"] == ref["steps"]
+    assert done["D"] == pytest.approx(ref["D"], rel=1e-9)
+    assert done["history"]["strain"][0] == 0.0 and done["history"]["strain"][-1] == 30.0
 
 
 @pytest.mark.parametrize("args,word", [

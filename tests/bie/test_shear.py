@@ -92,3 +92,62 @@ def test_mesh_agreement_and_volume(ca):
     for s in (s2, s3):
         assert abs(s["volume_error"]) <= 1e-3
         assert s["D_drift"] < 1e-2
+
+
+def test_resumed_shear_takes_the_same_steps(tmp_path, monkeypatch):
+    """Stopped by Ctrl-C within a step and resumed from its checkpoint, a shear run gives
+    the history and shape of one never stopped, bit for bit; a finished run's checkpoint
+    continues to a longer strain as a run started for it."""
+    from bie.scenes.base import Scene
+
+    ref = run_shear(0.2, nsub=1, strain=3.0)
+    longer = run_shear(0.2, nsub=1, strain=4.0)
+    ckpt = tmp_path / "shear.npz"
+    velocities = Scene.velocities
+    calls = [0]
+
+    def interrupted(self, xs):
+        calls[0] += 1
+        if calls[0] == 101:                       # the first stage of step 51 (of 82)
+            raise KeyboardInterrupt
+        return velocities(self, xs)
+
+    monkeypatch.setattr(Scene, "velocities", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5)
+    monkeypatch.setattr(Scene, "velocities", velocities)
+    with np.load(ckpt) as z:
+        import json
+        meta = json.loads(str(z["meta"]))
+    assert 1.0 < meta["t"] < 2.5 and meta["steps"] == 50
+    out = run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5, resume=True)
+    assert out["steps"] == ref["steps"] and out["history"] == ref["history"]
+    assert out["D"] == ref["D"] and out["stresslet"] == ref["stresslet"]
+    assert out["wall_s"] >= meta["wall_total"]
+    # the finished run's checkpoint: the same summary without a step, or on to strain 4
+    again = run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5, resume=True)
+    assert again["steps"] == ref["steps"] and again["D"] == ref["D"]
+    on = run_shear(0.2, nsub=1, strain=4.0, checkpoint=ckpt, checkpoint_every=0.5, resume=True)
+    # not bit for bit: the strain-3 run's last step lands on 3.0 exactly, the strain-4 run's
+    # on its record time 0.1 + 0.1 + … (one rounding apart); the steps are the same
+    assert on["steps"] == longer["steps"]
+    for key in ("strain", "D", "theta_deg"):
+        assert np.allclose(on["history"][key], longer["history"][key], rtol=1e-12, atol=1e-12)
+    assert abs(on["D"] - longer["D"]) <= 1e-12
+
+
+def test_shear_resume_refuses_what_it_cannot_continue(tmp_path):
+    ckpt = tmp_path / "shear.npz"
+    with pytest.raises(ValueError, match="needs a checkpoint"):
+        run_shear(0.2, nsub=1, strain=1.0, resume=True)
+    with pytest.raises(ValueError, match="no checkpoint"):
+        run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt, resume=True)
+    with pytest.raises(ValueError, match="checkpoint_every"):
+        run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt, checkpoint_every=float("nan"))
+    run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt)
+    with pytest.raises(ValueError, match=r"another shear run: ca 0.2 \(asked 0.3\)"):
+        run_shear(0.3, nsub=1, strain=1.0, checkpoint=ckpt, resume=True)
+    with pytest.raises(ValueError, match="bending 0.0 \\(asked 0.001\\)"):
+        run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt, resume=True, bending=1e-3)
+    with pytest.raises(ValueError, match="past the strain 0.5"):
+        run_shear(0.2, nsub=1, strain=0.5, checkpoint=ckpt, resume=True)
