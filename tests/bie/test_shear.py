@@ -75,7 +75,9 @@ def test_low_ca_with_bending_fine_mesh():
     """nsub 4 (2562 nodes), Ca 0.02, E_b = 1e-4: steady over strain 1–3.
 
     The 20-strain run (66 min on two threads, data/benchmarks/bending_long.csv) measured
-    D 0.041624, range 5.1e-6 relative over strain 2–20, θ 42.69°, −0.10 % from (25/12) Ca.
+    D 0.041624, range 5.1e-6 relative over strain 2–20, θ 42.69°, −0.10 % from (25/12) Ca;
+    at Ca 0.01 (150 min on two threads) D 0.020794, range 2.4e-6, θ 43.84°,
+    −0.19 % from (25/12) Ca.
     """
     d, d_range, th_range, _ = _steady(0.02, 4, 3.0, EB, settle=1.0)
     assert abs(d / (25.0 / 12.0 * 0.02) - 1) <= 0.03
