@@ -142,8 +142,9 @@ def run_status(run) -> str | None:
 
 
 def checkpoint_meta(path) -> dict:
-    """The JSON ``meta`` record of a suspension run's ``checkpoint.npz`` (strain, steps,
-    configuration, session history), without loading its state arrays."""
+    """The JSON ``meta`` record of a checkpoint written by ``bie.solver.Solver.save`` (a
+    suspension's ``checkpoint.npz``, a collision's or a shear run's ``--checkpoint``: strain,
+    steps, configuration, the scene's record), without loading its state arrays."""
     import numpy as np
 
     with np.load(path) as z:

@@ -270,9 +270,8 @@ def test_shear_sigterm_keeps_the_state(tmp_path):
     """SIGTERM mid-shear: exit 143 with one line, no shape or summary, the state of the last
     whole step in --checkpoint; a fresh run refuses to overwrite it, and --resume ends the
     run with the steps and D of one never stopped."""
-    import numpy as np
-
     from bie.scenes.shear import run_shear
+    from margio.files import checkpoint_meta
     from tests.bie._signals import terminate_after_checkpoint
 
     ckpt, vtu = tmp_path / "s.npz", tmp_path / "s.vtu"
@@ -280,8 +279,7 @@ def test_shear_sigterm_keeps_the_state(tmp_path):
             "--checkpoint-every", "0.2", "--checkpoint", str(ckpt), "--out", str(vtu)]
     terminate_after_checkpoint(args, ckpt)
     assert not vtu.exists() and not vtu.with_suffix(".json").exists()
-    with np.load(ckpt) as z:
-        stopped_at = json.loads(str(z["meta"]))["t"]
+    stopped_at = checkpoint_meta(ckpt)["t"]
     assert 0.2 <= stopped_at < 30.0
     r = _run(*args, "--quiet")
     assert r.returncode == 2 and "pass --resume" in r.stderr and not vtu.exists(), r.stderr

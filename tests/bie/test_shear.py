@@ -118,9 +118,9 @@ def test_resumed_shear_takes_the_same_steps(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5)
     monkeypatch.setattr(Scene, "velocities", velocities)
-    with np.load(ckpt) as z:
-        import json
-        meta = json.loads(str(z["meta"]))
+    from margio.files import checkpoint_meta
+
+    meta = checkpoint_meta(ckpt)
     assert 1.0 < meta["t"] < 2.5 and meta["steps"] == 50
     out = run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5, resume=True)
     assert out["steps"] == ref["steps"] and out["history"] == ref["history"]
