@@ -31,6 +31,11 @@ measured start, against the measured d-hat_alpha(t), rms_alpha = <(d_alpha(t_k) 
 d_alpha^B(t_k))^2>_k^(1/2) and the mean of ((d_alpha(t_k) - d_alpha^B(t_k)) / sigma_alpha(t_k))^2
 over every stride-th record k (a shape measure: the records are correlated).
 
+A model solve that fails inside a fit (:class:`hmc.master.NotConverged`, a non-finite
+state) ends the fit with :class:`CalibrationError`, one line naming the trial point
+(X_f, xi, n0, cells) and the solver's reason: a fit does not step around a point it
+cannot solve, since the minimum or root may lie there.
+
 The errors are those of the fit to the given d-hat errors (the BI batch-means
 errors); the model's own discretisation error (master cells) is far below them
 (``cells`` sets it).
@@ -46,11 +51,24 @@ from . import master
 from . import tables as tb
 
 
+class CalibrationError(RuntimeError):
+    """A model solve failed at a trial point of a fit (a failed run, not bad input: exit code 1)."""
+
+    exit_code = 1
+
+
 def model_dhat(tables, xf, xi, n0, cells, case="A") -> dict:
     """The steady master equation's d-hat per species of the suspension at ``xf`` (the model a
-    calibration fits, and what a calibrated model predicts)."""
+    calibration fits, and what a calibrated model predicts).
+
+    Raises :class:`CalibrationError` naming the point when the solve fails.
+    """
     model = tb.suspension(tables, xf, xi, case)
-    r = master.solve(model, n0, cells, stability_check=True)
+    try:
+        r = master.solve(model, n0, cells, stability_check=True)
+    except (master.NotConverged, FloatingPointError) as e:
+        raise CalibrationError(f"the model solve at X_f {xf:g}, xi {xi:.10g}, n0 {n0:.10g} ({cells} cells, "
+                               f"case {case}) failed: {e}") from e
     return r.dhat
 
 

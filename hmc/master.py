@@ -20,7 +20,11 @@ Discretisation (conservative):
   reconstruction, N_face = N_k + s_k/2 for v > 0 and N_{k+1} - s_{k+1}/2 for
   v < 0, from Fromm's (1968) centred slope c_k = (N_{k+1} - N_{k-1})/2
   (one-sided in the two end cells) smoothly clipped to |s| <= 2 N_k:
-  s_k = 2 c_k N_k / sqrt(4 N_k^2 + c_k^2) (:func:`positive_slope`).  Both face
+  s_k = 2 c_k N_k / sqrt(4 N_k^2 + c_k^2 + eps^2) (:func:`positive_slope`), with a
+  density floor eps = 1e-8 of the species' mean cell number (``DENSITY_FLOOR``): in
+  the cells the migration empties, where N and c are round-off of either sign, the
+  flux is first-order upwind and its Jacobian stable, instead of a ratio of round-off
+  numbers whose eigenvalues may have Re > 0.  Both face
   values of a cell lie in [0, 2 N_k], so the outflow of an empty cell is zero
   and the semi-discrete equation keeps n >= 0 (the collision loss is
   proportional to N_k and the gains are >= 0).  Where the density is resolved
@@ -79,6 +83,14 @@ step, instead of jumping back to the root as Newton would) until the residual
 has fallen 1e3 below its peak, then lets dt grow; the state it reaches is
 analysed again and returned, with the symmetric one reported beside it.
 
+A claimed instability changes what is returned only when the dynamics confirm it
+(:func:`confirm_instability`): the state perturbed along the mode and the state itself
+are advanced by four implicit Euler steps of dt = 1/(2 lambda) in time, each solved by
+Newton on F to round-off, and the perturbation must grow at no less than half the
+claimed rate.  An unconfirmed eigenvalue is reported (``unconfirmed_max_eig``, with
+the check) beside a state returned as stable; a march that ends on a state whose
+instability is confirmed too has no stable steady state to return (``NotConverged``).
+
 Grid error (:func:`grid_error`): the same solve on M/2 cells, started from the
 fine solution summed over pairs of cells (so it lands on the same branch where
 the coarse grid has it; ``same_branch`` says whether it did), Richardson for a
@@ -87,7 +99,8 @@ second-order scheme: err = |d_M - d_{M/2}| / 3.
 Cost at 512 cells (2-core machine, one thread; ``python benchmarks/master_stability.py``):
 the eigen-analysis takes 0.04-0.08 s beside a 0.5-0.8 s solve (smooth and
 phi_v = 0.04 tables) and the grid error 0.1-0.2 s, so both are on by default;
-the dense case's march to the stable state makes its solve 2.7 s (16 s at 1024).
+the dense case's march to the stable state, after the check of its mode by the dynamics
+(2.4 s), makes its solve 6 s.
 """
 
 from __future__ import annotations
@@ -112,6 +125,10 @@ from .tables import Model, accessible
 DEFAULT_CELLS = 512
 FLUXES = ("positive", "central")
 DEFAULT_FLUX = "positive"
+#: the positive flux's density floor eps over a species' mean cell number (:func:`positive_slope`):
+#: far above the round-off left in an emptied cell (seen: 5e-14 of the peak), far below any
+#: resolved density (the flux moves by O(eps^2 / N^2) there)
+DENSITY_FLOOR = 1e-8
 #: eigenvalues with Re below this (per strain) count as zero (e-folding strain > 1e10)
 ZERO_EIG = 1e-10
 #: advised HMC strain per replica in units of the slowest relaxation strain (see module docstring)
@@ -240,12 +257,20 @@ def build_operator(model: Model, cells: int = DEFAULT_CELLS, flux: str = DEFAULT
     return Operator(M=M, h=h, centres=c, faces=faces, A=A, pairs=pairs, vf=vfs, flux=flux)
 
 
-def positive_slope(N):
-    """Cell slopes s_k = 2 c N_k / sqrt(4 N_k^2 + c^2) of the "positive" flux and ds_k/dN_{k-1, k, k+1}.
+def positive_slope(N, floor=0.0):
+    """Cell slopes s_k = 2 c N_k / sqrt(4 N_k^2 + c^2 + eps^2) of the "positive" flux and ds_k/dN_{k-1, k, k+1}.
 
     c = (N_{k+1} - N_{k-1})/2 (Fromm 1968), one-sided in the end cells; s is a
     smooth clip of c to |s| <= 2 N_k (s = c (1 - c^2/(8 N_k^2) + ...) where the
     density is resolved), so both face values N_k +- s/2 are >= 0.
+
+    ``floor`` = eps (>= 0), a density scale far below any resolved one: where N_k
+    and c are both below it (a region the migration has emptied, holding only
+    round-off of either sign) s -> 2 c N_k / eps -> 0, the first-order upwind
+    flux, whose linearisation is stable.  Without it s and its Jacobian there are
+    ratios of round-off (ds/dN_k = 2 (c/R)^3 takes any value in [-2, 2]), and the
+    Jacobian's eigenvalues at such a state are those of a random
+    upwind/downwind mix, some with Re > 0 that the dynamics never shows.
     """
     M = N.size
     c = np.empty(M)
@@ -254,12 +279,14 @@ def positive_slope(N):
     dc[1:-1, 0], dc[1:-1, 2] = -0.5, 0.5
     c[0], c[-1] = N[1] - N[0], N[-1] - N[-2]
     dc[0, 1], dc[0, 2], dc[-1, 0], dc[-1, 1] = -1.0, 1.0, -1.0, 1.0
-    R = np.hypot(2.0 * N, c)  # no underflow for tiny densities
+    R = np.hypot(np.hypot(2.0 * N, c), floor)  # no underflow for tiny densities
     on = R > 0
     Rs = np.where(on, R, 1.0)
     s = np.where(on, 2.0 * c * N / Rs, 0.0)
-    ds_dc = np.where(on, 8.0 * (N / Rs) ** 3, 0.0)
-    ds_dN = np.where(on, 2.0 * (c / Rs) ** 3, 0.0)
+    # ds/dc = 2 N (4 N^2 + eps^2) / R^3, ds/dN = 2 c (c^2 + eps^2) / R^3
+    u, w, e = N / Rs, c / Rs, floor / Rs
+    ds_dc = np.where(on, 2.0 * u * (4.0 * u * u + e * e), 0.0)
+    ds_dN = np.where(on, 2.0 * w * (w * w + e * e), 0.0)
     ds = ds_dc[:, None] * dc
     ds[:, 1] += ds_dN
     return s, ds
@@ -268,7 +295,9 @@ def positive_slope(N):
 def _upwind_migration(vf, h, N, F, J, o, with_jacobian):
     """Add the upwind-reconstructed migration term of one species (cells o..o+M-1) to F and J."""
     M = N.size
-    s, ds = positive_slope(N)
+    # the floor scales with the species' mean cell number, a constant of the motion, so
+    # within the zero-sum subspace (the march, the stability analysis) J is exact
+    s, ds = positive_slope(N, DENSITY_FLOOR * abs(N.sum()) / M)
     k = np.arange(M - 1)  # face k+1/2 between cells k and k+1
     up = vf > 0
     # face value and the cells it depends on
@@ -420,6 +449,82 @@ def stability(J, M, ns, k=6):
     }
 
 
+def confirm_instability(op, model, N, scale, st, steps: int = 4, amplitude: float = 1e-4) -> dict:
+    """Whether the dynamics dN/dt = F(N) grow along a mode that the eigen-analysis calls unstable.
+
+    The eigenvalues are those of the Jacobian; the dynamics are those of F.  Where the two part
+    (a Jacobian taken at round-off densities), a positive eigenvalue is no instability of the
+    master equation.  Test: the state N* perturbed along the mode, N* + d0, and N* itself are
+    both advanced by ``steps`` implicit Euler steps of dt = 1/(2 lambda) in time (each step
+    solved by Newton on F to round-off, so it follows F, not the Jacobian); a mode of the
+    dynamics with rate mu grows by g = 1/(1 - mu dt) a step (2 for mu = lambda; below 1 for
+    every stable mode, the scheme being A-stable).  The measured rate is mu = (1 - 1/g)/dt with
+    g = (|N_p - N_u|_1 / |d0|_1)^(1/steps) (the unperturbed run takes out the drift of a state
+    that is a root only to the solve tolerance); confirmed when mu >= lambda / 2.
+
+    d0 is the mode restricted to admissible perturbations: zero in the cells whose density is
+    below the flux's floor (a density cannot go negative there), each species' sum restored
+    in proportion to N, scaled so that N* + d0 >= N*/2 and |d0| <= ``amplitude`` max N*.
+
+    Returns
+    -------
+    dict ``claimed`` (lambda, per strain), ``measured`` (mu, per strain), ``strain`` (of the
+    runs), ``growth`` (|N_p - N_u| / |d0| at the end), ``confirmed``, ``wall_time_s``.
+    """
+    t0 = time.perf_counter()
+    lam = float(st["max_eig"])
+    M, ns = op.M, len(model.species)
+    d = np.array(st["unstable_mode"], float)
+    for q in range(ns):
+        sl = slice(q * M, (q + 1) * M)
+        Nq, dq = N[sl], d[sl]
+        empty = Nq < DENSITY_FLOOR * abs(Nq.sum()) / M
+        dq[empty] = 0.0
+        full = np.where(empty, 0.0, Nq)
+        dq -= full * dq.sum() / full.sum()
+    dt = 0.5 / lam
+    out = dict(claimed=lam, measured=-math.inf, strain=steps * dt, growth=0.0, confirmed=False)
+    if not np.any(d):
+        return dict(out, wall_time_s=time.perf_counter() - t0)
+    neg = d < 0
+    room = np.min(0.5 * N[neg] / -d[neg]) if np.any(neg) else math.inf
+    d *= min(amplitude * np.abs(N).max() / np.abs(d).max(), room)
+    # each step resolved to 1e-4 of the perturbation
+    ends = [_implicit_euler(op, model, x, scale, dt, steps, 1e-4 * np.abs(d).sum()) for x in (N, N + d)]
+    growth = float(np.abs(ends[1] - ends[0]).sum() / np.abs(d).sum())
+    measured = (1.0 - growth ** (-1.0 / steps)) / dt if growth > 0 else -math.inf
+    return dict(out, measured=float(measured), growth=growth, confirmed=bool(measured >= 0.5 * lam),
+                wall_time_s=time.perf_counter() - t0)
+
+
+def _implicit_euler(op, model, N, scale, dt, steps, tol, newton=40):
+    """``steps`` implicit Euler steps N_{n+1} = N_n + dt F(N_{n+1}), each by Newton until its update
+    is below ``tol`` in the 1-norm (G = y - N_n - dt F(y) itself stalls at dt times F's round-off,
+    amplified along a slow mode by 1/(1 - lambda dt))."""
+    M, ns = op.M, len(model.species)
+    keep = np.concatenate([np.arange(q * M, (q + 1) * M - 1) for q in range(ns)])
+    eye = np.eye(keep.size)
+    x = np.array(N, float)
+    norm = np.abs(x).sum()
+    for _ in range(steps):
+        y = x.copy()
+        dy = x
+        for _ in range(newton):
+            F, J = residual(op, model, y, scale)
+            G = y - x - dt * F
+            with one_blas_thread():
+                dy = lift(sla.solve(eye / dt - reduced_jacobian(J, M, ns), G[keep] / dt), M, ns)
+            y = y - dy
+            if np.abs(dy).sum() < tol:
+                break
+        else:
+            raise NotConverged(f"master equation: an implicit Euler step (dt {dt:.3g}) of the check of an "
+                               f"unstable mode did not converge (last update {np.abs(dy).sum() / norm:.3g} "
+                               f"of |N|)")
+        x = y
+    return x
+
+
 # ------------------------------------------------------------------ solver
 
 
@@ -530,8 +635,10 @@ def _stability_json(st):
         "advised_strain": float(STRAIN_PER_TAU * tau) if math.isfinite(tau) else None,
         "method": st["method"],
         "wall_time_s": float(st["wall_time_s"]),
-        # a positive eigenvalue at the symmetric state that the march along its mode did not confirm
+        # a positive eigenvalue that the dynamics did not confirm (confirm_instability), and the check
         "unconfirmed_max_eig": _finite_or_none(st.get("unconfirmed_max_eig", float("nan"))),
+        "confirmation": None if st.get("confirmation") is None else
+        {k: (_finite_or_none(v) if isinstance(v, float) else v) for k, v in st["confirmation"].items()},
     }
 
 
@@ -602,6 +709,12 @@ def _orient(mode, op, model):
     return mode if mode[np.argmax(np.abs(mode))] > 0 else -mode
 
 
+def _unconfirmed(st, lam, check):
+    """The stability of a state whose positive eigenvalue ``lam`` the dynamics did not confirm:
+    stable, with the eigenvalue and the check beside it."""
+    return dict(st, stable=True, unconfirmed_max_eig=float(lam), confirmation=check)
+
+
 def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None, tol: float = 1e-11,
           max_steps: int = 400, dt0: float = 20.0, N_init=None, flux: str = DEFAULT_FLUX,
           stability_check: bool = True, follow_unstable: bool = True, n_eigs: int = 6) -> MasterResult:
@@ -641,7 +754,8 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
     Raises
     ------
     NotConverged if not converged in ``max_steps`` (also when the march from an
-    unstable state ends on another unstable one); FloatingPointError on NaN;
+    unstable state ends on another one whose instability the dynamics confirm);
+    FloatingPointError on NaN;
     ValueError on bad input.
     """
     if not (n0 > 0 and math.isfinite(n0)):
@@ -664,25 +778,31 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
     if stability_check:
         st = stability(J, M, ns, n_eigs)
         if not st["stable"] and follow_unstable:
-            _, dsym = _observables(op, model, N)
-            sym = {"dhat": dsym, "stability": st, "N": N}
-            mode = _orient(st["unstable_mode"], op, model)
-            N1 = N + 1e-3 * np.abs(N).max() / np.abs(mode).max() * mode
-            N, F, J, res, s2, t2 = _march(op, model, N1, scale, tol, max_steps, dt0=0.5 / st["max_eig"],
-                                          dt_cap=0.5 / st["max_eig"])
-            steps, t_pseudo = steps + s2, t_pseudo + t2
-            st = stability(J, M, ns, n_eigs)
-            if asymmetry(N, M, ns) <= ASYMMETRIC:
-                # the march from the perturbed symmetric state came back to it: the positive
-                # eigenvalue is not confirmed.  Seen on the fast preset's tables (phi_v 0.12,
-                # X_f 0): +0.043 at the symmetric state, -0.013 at the same state (asymmetry
-                # 8e-11) after the march, i.e. the upwind flux's Jacobian is only piecewise
-                # smooth there.  Report it, return the symmetric state as stable.
-                st = dict(st, unconfirmed_max_eig=sym["stability"]["max_eig"])
-                sym = None
-            if not st["stable"]:
-                raise NotConverged(f"master equation: the march from the unstable symmetric state ended on "
-                                   f"another unstable state (max Re lambda {st['max_eig']:.3g} per strain)")
+            check = confirm_instability(op, model, N, scale, st)
+            if not check["confirmed"]:
+                # the Jacobian's positive eigenvalue is not the dynamics': the symmetric state stays
+                st = _unconfirmed(st, st["max_eig"], check)
+            else:
+                _, dsym = _observables(op, model, N)
+                sym = {"dhat": dsym, "stability": dict(st, confirmation=check), "N": N}
+                mode = _orient(st["unstable_mode"], op, model)
+                N1 = N + 1e-3 * np.abs(N).max() / np.abs(mode).max() * mode
+                N, F, J, res, s2, t2 = _march(op, model, N1, scale, tol, max_steps, dt0=0.5 / st["max_eig"],
+                                              dt_cap=0.5 / st["max_eig"])
+                steps, t_pseudo = steps + s2, t_pseudo + t2
+                st = stability(J, M, ns, n_eigs)
+                if asymmetry(N, M, ns) <= ASYMMETRIC:
+                    # the march along the mode came back to the symmetric state
+                    st = _unconfirmed(st, sym["stability"]["max_eig"], check)
+                    sym = None
+                elif not st["stable"]:
+                    again = confirm_instability(op, model, N, scale, st)
+                    if again["confirmed"]:
+                        raise NotConverged(
+                            f"master equation: no stable steady state: the march from the unstable "
+                            f"symmetric state ended on another state whose mode grows in time too "
+                            f"(eigenvalue {st['max_eig']:.3g}, measured {again['measured']:.3g} per strain)")
+                    st = _unconfirmed(st, st["max_eig"], again)
     nhat, dhat = _observables(op, model, N)
     return MasterResult(y=op.centres, nhat=nhat, dhat=dhat, N=N, converged=True, residual=float(res), steps=steps,
                         pseudo_time=t_pseudo, wall_time_s=time.perf_counter() - t_start, cells=M,

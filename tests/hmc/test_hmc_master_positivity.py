@@ -43,11 +43,13 @@ def test_face_values_bounded_by_the_cell():
         assert np.all(s[N == 0] == 0)
 
 
-def test_positive_slope_derivatives_and_smooth_limit():
+@pytest.mark.parametrize("floor, power", [(0.0, 1), (1e-3, 4)])
+def test_positive_slope_derivatives_and_smooth_limit(floor, power):
+    # power 4: densities down to ~1e-8, below the floor (the emptied cells' regime)
     rng = np.random.default_rng(11)
-    N = rng.uniform(0.1, 1.0, 40)
-    s, ds = master.positive_slope(N)
-    eps = 1e-7
+    N = rng.uniform(0.1 ** (1 / power) if floor == 0 else 0.0, 1.0, 40) ** power
+    s, ds = master.positive_slope(N, floor)
+    eps = 1e-7 if floor == 0 else 1e-8
     for k in (0, 1, 17, 39):  # end cells (one-sided) and interior
         for off in (-1, 0, 1):
             j = k + off
@@ -55,8 +57,8 @@ def test_positive_slope_derivatives_and_smooth_limit():
                 continue
             e = np.zeros(40)
             e[j] = eps
-            fd = (master.positive_slope(N + e)[0][k] - master.positive_slope(N - e)[0][k]) / (2 * eps)
-            assert ds[k, off + 1] == pytest.approx(fd, rel=1e-6, abs=1e-9)
+            fd = (master.positive_slope(N + e, floor)[0][k] - master.positive_slope(N - e, floor)[0][k]) / (2 * eps)
+            assert ds[k, off + 1] == pytest.approx(fd, rel=1e-6 if floor == 0 else 1e-5, abs=1e-9 if floor == 0 else 1e-8)
     # a resolved profile: the slope is Fromm's centred one to O(c^3/N^2)
     y = np.linspace(0, 1, 200)
     N = 1 + 0.5 * np.sin(3 * y)

@@ -189,30 +189,65 @@ def test_phi04_symmetric_state_is_stable(dense_dir, syn_tables):
     assert 2 * r.stability["relaxation_strain"] > 3600
 
 
-def test_unconfirmed_instability_returns_the_symmetric_state(syn_tables, monkeypatch):
-    """A positive eigenvalue at the symmetric state that the march along its mode does not confirm
-    (the march comes back to the symmetric state) is reported as ``unconfirmed_max_eig``, not as a
-    broken symmetry.  Seen on the fast preset's tables (phi_v 0.12, X_f 0): +0.043 at the symmetric
-    state, -0.013 at the same state after the march (the upwind Jacobian is piecewise smooth)."""
-    model = tb.suspension(syn_tables, 0.0, 0.23, "A")
+def _fake_unstable_first(monkeypatch, calls):
+    """master.stability that reports the first state it sees as unstable along an antisymmetric mode."""
     real = master.stability
-    calls = []
 
     def first_one_unstable(J, M, ns, k=6):
         st = real(J, M, ns, k)
         calls.append(st)
-        if len(calls) == 1:  # pretend the symmetric state had an antisymmetric unstable mode
+        if len(calls) == 1:
             mode = np.concatenate([np.linspace(-1.0, 1.0, M) for _ in range(ns)])
             st = dict(st, max_eig=0.05, stable=False, unstable_mode=mode)
         return st
 
     monkeypatch.setattr(master, "stability", first_one_unstable)
+
+
+def test_instability_the_dynamics_do_not_show_returns_the_symmetric_state(syn_tables, monkeypatch):
+    """A positive eigenvalue that the dynamics do not confirm (:func:`hmc.master.confirm_instability`)
+    does not change what is returned: the symmetric state, stable, with the claim and the check
+    beside it.  Here the claim is planted on a stable state: the perturbation along the claimed
+    mode decays in time."""
+    model = tb.suspension(syn_tables, 0.0, 0.23, "A")
+    calls = []
+    _fake_unstable_first(monkeypatch, calls)
+    r = master.solve(model, 0.026, 128)
+    assert len(calls) == 1  # no march along the mode
+    assert not r.symmetry_broken and r.stability["stable"]
+    assert r.stability["unconfirmed_max_eig"] == 0.05
+    check = r.stability["confirmation"]
+    assert not check["confirmed"] and check["claimed"] == 0.05
+    assert check["measured"] < 0 and check["growth"] < 1
+    assert master.asymmetry(r.N, 128, 1) <= master.ASYMMETRIC
+    js = master._stability_json(r.stability)
+    assert js["unconfirmed_max_eig"] == 0.05 and js["confirmation"]["confirmed"] is False
+
+
+def test_march_that_comes_back_to_the_symmetric_state_does_not_break_it(syn_tables, monkeypatch):
+    """A claim that the check passes but the march along the mode does not bear out (it returns
+    to the symmetric state) is reported as unconfirmed, the symmetric state returned."""
+    model = tb.suspension(syn_tables, 0.0, 0.23, "A")
+    calls = []
+    _fake_unstable_first(monkeypatch, calls)
+    monkeypatch.setattr(master, "confirm_instability",
+                        lambda *a, **k: dict(claimed=0.05, measured=0.05, strain=40.0, growth=16.0, confirmed=True))
     r = master.solve(model, 0.026, 128)
     assert len(calls) == 2
     assert not r.symmetry_broken and r.stability["stable"]
     assert r.stability["unconfirmed_max_eig"] == 0.05
     assert master.asymmetry(r.N, 128, 1) <= master.ASYMMETRIC
-    assert master._stability_json(r.stability)["unconfirmed_max_eig"] == 0.05
+
+
+def test_genuine_instability_is_confirmed_by_the_dynamics(stable512):
+    """The dense case's symmetric root: the implicit-Euler runs along its mode grow at the
+    eigenvalue's rate (measured 3.1905e-7 against 3.1911e-7 per strain at 512 cells), so the
+    march to the broken state goes ahead."""
+    check = stable512.symmetric["stability"]["confirmation"]
+    assert check["confirmed"]
+    assert check["measured"] == pytest.approx(check["claimed"], rel=0.01)
+    assert check["growth"] == pytest.approx(16.0, rel=0.02)  # 2 per step over 4 steps of 1/(2 lambda)
+    assert check["claimed"] == stable512.symmetric["stability"]["max_eig"]
 
 
 def test_stability_does_not_depend_on_earlier_eigensolves(dense):

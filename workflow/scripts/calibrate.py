@@ -16,10 +16,15 @@ pure = stats.get(0.0)
 T = tb.load_tables(sm.params.tables, sm.params.confinement, species=("s", "f"))
 p = None if pure is None else (pure["dhat"]["s"], pure["dhat_err"]["s"])
 m = (mix["xf"], mix["dhat"]["s"], mix["dhat_err"]["s"], mix["dhat"]["f"], mix["dhat_err"]["f"])
-if sm.params.method == "joint":
-    out = cal.fit_joint(T, cal.points(p, m), cells=sm.params.cells)
-else:
-    out = cal.calibrate(T, p, m, cells=sm.params.cells)
+try:
+    if sm.params.method == "joint":
+        out = cal.fit_joint(T, cal.points(p, m), cells=sm.params.cells)
+    else:
+        out = cal.calibrate(T, p, m, cells=sm.params.cells)
+except cal.CalibrationError as e:
+    # one line naming the system and the trial point; no calibration, so no figure of this system
+    log(f"failed: {e}")
+    raise SystemExit(1) from None
 out.update(system=sm.wildcards.system, stats=list(sm.input.stats),
            bi_error_reliable=all(s["error_reliable"] for s in stats.values()))
 write_json(sm.output[0], out)
