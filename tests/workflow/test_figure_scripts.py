@@ -17,6 +17,7 @@ import pytest
 import yaml
 
 from .conftest import ROOT, load_preset
+from hmc.tables import present_species
 
 SCRIPTS = ROOT / "workflow" / "scripts"
 H = 2 / 0.197
@@ -322,6 +323,11 @@ def _fake_results(res: Path, cfg: dict, unreliable=()):
                 for x in f["fig3"]["xf"]:
                     add(3, "nhat", m, f["fig3"]["system"], case, sp, fmt(x), fl)
                 add(4, "delta_dhat", m, f["fig4"]["system"], case, sp, "0.5", fl)
+        if f["fig2"].get("bi"):  # the B points fig2 draws
+            for system in f["fig2"]["systems"]:
+                for x in cfg["suspension"]["runs"].get(system, []):
+                    if sp in present_species(float(x)):
+                        add(2, "dhat", "BI", system, "", sp, fmt(x), ["", ""])
     for n, rr in rows.items():
         (res / f"fig{n}.pdf").write_bytes(b"%PDF-" + b"x" * 6000)
         with open(res / f"fig{n}.csv", "w", newline="") as fh:
@@ -360,6 +366,32 @@ def test_check_outputs_names_an_unreliable_point_and_fails_unless_allowed(tmp_pa
     cfgfile = tmp_path / "c.yaml"
     cfgfile.write_text(yaml.safe_dump(cfg))
     assert co.main(["--results", str(res), "--configfile", str(cfgfile)]) == (0 if allow else 1)
+
+
+def test_check_outputs_of_the_main_command_checks_fig2_and_its_points(tmp_path):
+    """--figures 2 (after `snakemake -c2 results/fig2.pdf`): fig2 alone, and only the HMC points it
+    draws (case A of its systems); the other figures' absence and their points are not problems."""
+    co = _check_outputs()
+    cfg = load_preset("fast")
+    res = tmp_path / "results"
+    x = cfg["xf"][1]
+    _fake_results(res, cfg, unreliable={("phi04", "B", x)})
+    for n in (1, 3, 4):
+        (res / f"fig{n}.pdf").unlink()
+        (res / f"fig{n}.csv").unlink()
+    assert co.check(res, cfg, figures=(2,)) == []
+    everything = co.check(res, cfg)
+    assert any("fig3.pdf: missing" in b for b in everything)
+    assert any("phi04 case B" in b for b in everything)
+    # a point fig2 draws is still checked
+    _fake_results(res, cfg, unreliable={("phi12", "A", x)})
+    bad = co.check(res, cfg, figures=(2,))
+    assert len(bad) == 1 and f"HMC point phi12 case A X_f = {x:g}" in bad[0]
+    (res / "fig2.csv").unlink()
+    assert any("fig2.csv: missing" in b for b in co.check(res, cfg, figures=(2,)))
+    cfgfile = tmp_path / "c.yaml"
+    cfgfile.write_text(yaml.safe_dump(cfg))
+    assert co.main(["--results", str(res), "--configfile", str(cfgfile), "--figures", "2"]) == 1
 
 
 def test_check_outputs_refuses_old_csv_and_missing_flags(tmp_path):

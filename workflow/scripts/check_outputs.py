@@ -1,6 +1,7 @@
 """Check that a finished workflow run left non-trivial figures and figure data.
 
     python workflow/scripts/check_outputs.py [--results results] [--configfile workflow/config/smoke.yaml]
+                                             [--figures 2]
 
 For fig1..fig4: the PDF exists and is a PDF of some size; the CSV has the long-format
 header, only finite numbers, and the rows the figure must draw: v_m of both species and
@@ -12,6 +13,8 @@ point of the preset whose error bar is not reliable (``error_reliable: false`` i
 results/hmc/<system>/<case>/xf<X_f>.json: a stationary window shorter than 40 τ_int) fails the
 check, naming the point, unless the preset sets ``checks.allow_unreliable: true`` (the smoke
 preset, whose runs are tiny by design), in which case each such point is still listed as a note.
+``--figures`` checks only the figures named (``--figures 2`` after the main command,
+``snakemake -c2 results/fig2.pdf``) and the HMC points they draw.
 Exit 0 when all hold, 1 with one line per failure otherwise.
 """
 from __future__ import annotations
@@ -42,13 +45,25 @@ def _number(v):
         return float("nan")
 
 
-def hmc_points(results: Path, cfg: dict):
-    """(system, case, X_f, path) of every HMC point of the preset (systems x cases x xf)."""
+FIGURES = (1, 2, 3, 4)
+
+
+def hmc_points(results: Path, cfg: dict, figures=FIGURES):
+    """(system, case, X_f, path) of every HMC point of the preset (systems x cases x xf) that the
+    ``figures`` draw: fig2 case A of its systems, fig3 and fig4 every case of their system."""
+    f = cfg["figures"]
+    drawn = set()
+    if 2 in figures:
+        drawn |= {(s, "A") for s in f["fig2"]["systems"]}
+    for n in (3, 4):
+        if n in figures:
+            drawn |= {(f[f"fig{n}"]["system"], c) for c in cfg["systems"][f[f"fig{n}"]["system"]]["cases"]}
     return [(system, case, fmt(x), results / "hmc" / system / case / f"xf{fmt(x)}.json")
-            for system, sysm in cfg["systems"].items() for case in sysm["cases"] for x in cfg["xf"]]
+            for system, sysm in cfg["systems"].items() for case in sysm["cases"] for x in cfg["xf"]
+            if (system, case) in drawn]
 
 
-def unreliable_points(results: Path, cfg: dict):
+def unreliable_points(results: Path, cfg: dict, figures=FIGURES):
     """The preset's HMC points flagged ``error_reliable: false``, and problems reading them.
 
     Returns
@@ -58,7 +73,7 @@ def unreliable_points(results: Path, cfg: dict):
         replicas and burn-in fraction), and one per missing or unreadable point.
     """
     flagged, bad = [], []
-    for system, case, xf, path in hmc_points(results, cfg):
+    for system, case, xf, path in hmc_points(results, cfg, figures):
         try:
             h = json.loads(path.read_text())
             ok, burn = h["error_reliable"], float(h["burn_in_fraction"])
@@ -72,11 +87,12 @@ def unreliable_points(results: Path, cfg: dict):
     return flagged, bad
 
 
-def check(results: Path, cfg: dict, notes: list | None = None) -> list[str]:
-    """Problems of a finished run (one line each); notes (allowed unreliable points) go to ``notes``."""
+def check(results: Path, cfg: dict, notes: list | None = None, figures=FIGURES) -> list[str]:
+    """Problems of a finished run (one line each) in the ``figures``; notes (allowed unreliable
+    points) go to ``notes``."""
     bad = []
     rows = {}
-    for n in (1, 2, 3, 4):
+    for n in figures:
         pdf, csvf = results / f"fig{n}.pdf", results / f"fig{n}.csv"
         if not pdf.is_file():
             bad.append(f"{pdf}: missing")
@@ -108,6 +124,8 @@ def check(results: Path, cfg: dict, notes: list | None = None) -> list[str]:
                 bad.append(f"{csvf}: line {i}: HMC row with reliable = {x['reliable']!r} (want true or false)")
 
     def need(n, what, **sel):
+        if n not in figures:
+            return
         got = [x for x in rows.get(n, []) if all(x[k] == v for k, v in sel.items())]
         if not got:
             bad.append(f"results/fig{n}.csv: no rows for {what} ({', '.join(f'{k}={v}' for k, v in sel.items())})")
@@ -118,7 +136,8 @@ def check(results: Path, cfg: dict, notes: list | None = None) -> list[str]:
         need(1, f"v_m of {sp}", quantity="vm", species=sp)
     for p in ("ss", "ff", "sf", "fs"):
         need(1, f"Delta^{p}", quantity="Delta", species=p)
-    if not (results / "fig1_collision.png").is_file() or (results / "fig1_collision.png").stat().st_size < 2000:
+    if 1 in figures and (not (results / "fig1_collision.png").is_file()
+                         or (results / "fig1_collision.png").stat().st_size < 2000):
         bad.append(f"{results / 'fig1_collision.png'}: missing or empty rendering")
     f = cfg["figures"]
     for system in f["fig2"]["systems"]:
@@ -144,7 +163,7 @@ def check(results: Path, cfg: dict, notes: list | None = None) -> list[str]:
                 need(4, f"delta_dhat of {sp}, case {case}, {m}", quantity="delta_dhat", case=case, species=sp,
                      method=m)
     allow = bool(cfg.get("checks", {}).get("allow_unreliable", False))
-    flagged, unread = unreliable_points(results, cfg)
+    flagged, unread = unreliable_points(results, cfg, figures)
     bad += unread
     for line in flagged:
         if allow:
@@ -159,16 +178,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--results", type=Path, default=Path("results"))
     ap.add_argument("--configfile", type=Path, default=Path("workflow/config/fast.yaml"))
+    ap.add_argument("--figures", type=int, nargs="+", choices=FIGURES, default=list(FIGURES),
+                    help="check only these figures (default: 1 2 3 4)")
     a = ap.parse_args(argv)
     cfg = yaml.safe_load(a.configfile.read_text())
     notes = []
-    bad = check(a.results, cfg, notes)
+    figures = tuple(sorted(set(a.figures)))
+    bad = check(a.results, cfg, notes, figures)
     for b in notes:
         print(f"check_outputs: note: {b}")
     for b in bad:
         print(f"check_outputs: {b}")
-    n = sum(1 for k in (1, 2, 3, 4) if (a.results / f"fig{k}.csv").is_file())
-    print(f"check_outputs: {a.results}: {n}/4 figure CSVs, {len(bad)} problem(s)")
+    n = sum(1 for k in figures if (a.results / f"fig{k}.csv").is_file())
+    print(f"check_outputs: {a.results}: {n}/{len(figures)} figure CSVs, {len(bad)} problem(s)")
     return 1 if bad else 0
 
 
