@@ -302,10 +302,12 @@ def reflect(y, lo, hi):
     return y, 0
 
 
-@kernel
 def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
              seed, migrate, displace, record_cap):
-    """Run the exact HMC process from configuration ``y`` (modified in place).
+    """Run the exact HMC process from configuration ``y`` (modified in place) in one call.
+
+    :class:`Simulation` with a single :meth:`Simulation.advance` to ``n_obs``: the same process,
+    bit for bit, as any split of the run into chunks.
 
     Parameters
     ----------
@@ -333,17 +335,82 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     counts : int64[6]              see the C_* constants
     times : float64[record_cap]
     """
-    state = np.uint64(seed)
+    run = Simulation(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+                     seed, migrate, displace, record_cap)
+    run.advance(n_obs)
+    return run.dsum, run.hist, run.counts, run.times
+
+
+class Simulation:
+    """The HMC process as a resumable state: :meth:`advance` runs it up to an observation.
+
+    The compiled kernel (:func:`simulate_chunk`) returns to Python at the observation asked
+    for, so a long run can be cut into chunks that a Ctrl-C or a stop request falls between;
+    everything the process carries from one candidate to the next (positions, the lazy
+    clocks, the random state, the pending candidate time) is kept here, so the chunks
+    together are the one-call run bit for bit.  Arguments as :func:`simulate`.
+    """
+
+    def __init__(self, y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+                 seed, migrate, displace, record_cap):
+        self.y, self.sp = y, sp
+        self.model = (ns, vx, vv, vn, dx, dv, dn, float(H), float(delta_cut), float(L))
+        self.n_obs, self.obs_every, self.n_bins, self.block = int(n_obs), float(obs_every), int(n_bins), int(block)
+        self.flags = (bool(migrate), bool(displace), int(record_cap))
+        n_blocks = (self.n_obs + self.block - 1) // self.block
+        self.dsum = np.zeros((self.n_obs, ns))
+        self.hist = np.zeros((n_blocks, ns, self.n_bins), dtype=np.int64)
+        self.counts = np.zeros(6, dtype=np.int64)
+        self.times = np.zeros(int(record_cap))
+        self.tlast = np.zeros(y.shape[0])
+        self.kseg = start_segments(y, sp, vx, vn)
+        self.rng = np.array([seed], dtype=np.uint64)
+        self.clock = np.zeros(1)                     # time of the last candidate drawn
+        self.marks = np.zeros(3, dtype=np.int64)     # observations made, collisions recorded, pending
+
+    @property
+    def observations(self) -> int:
+        return int(self.marks[0])
+
+    def advance(self, obs_stop: int) -> None:
+        """Run until ``obs_stop`` observations are made (at most ``n_obs``)."""
+        ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L = self.model
+        migrate, displace, record_cap = self.flags
+        simulate_chunk(self.y, self.sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, self.n_obs, self.obs_every,
+                       self.n_bins, self.block, migrate, displace, record_cap, int(min(obs_stop, self.n_obs)),
+                       self.rng, self.clock, self.marks, self.tlast, self.kseg, self.dsum, self.hist, self.counts,
+                       self.times)
+
+
+@kernel
+def start_segments(y, sp, vx, vn):
+    """The velocity table segment of each particle (the kernel's lazy-update hint)."""
+    N = y.shape[0]
+    kseg = np.empty(N, dtype=np.int64)
+    for p in range(N):
+        kseg[p] = segment(vx[sp[p]], vn[sp[p]], y[p])
+    return kseg
+
+
+@kernel
+def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+                   migrate, displace, record_cap, obs_stop, rng, clock, marks, tlast, kseg, dsum, hist, counts,
+                   times):
+    """Advance the HMC process (the state in ``y``, ``rng``, ``clock``, ``marks``, ``tlast``,
+    ``kseg`` and the accumulators, all modified in place) until ``obs_stop`` observations are made.
+
+    A chunk that ends at an observation before the last keeps the candidate time already
+    drawn as pending (``marks[2]``), so the next chunk goes on exactly where this one stopped.
+    """
+    state = rng[0]
+    t = clock[0]
+    iobs = marks[0]
+    n_rec = marks[1]
+    pending = marks[2] != 0
     N = y.shape[0]
     lo, hi = accessible_jit(H)
     half = 0.5 * H
     bw = (hi - lo) / n_bins
-    n_blocks = (n_obs + block - 1) // block
-    dsum = np.zeros((n_obs, ns))
-    hist = np.zeros((n_blocks, ns, n_bins), dtype=np.int64)
-    counts = np.zeros(6, dtype=np.int64)
-    times = np.zeros(record_cap)
-    tlast = np.zeros(N)
     vb = np.zeros(vx.shape)
     for a in range(ns):
         vb[a, : max(vn[a] - 1, 1)] = slopes(vx[a], vv[a], vn[a])
@@ -352,9 +419,6 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     for p in range(dx.shape[0]):
         db[p, : max(dn[p] - 1, 1)] = slopes(dx[p], dv[p], dn[p])
         dinv[p] = (dn[p] - 1) / (dx[p, dn[p] - 1] - dx[p, 0])
-    kseg = np.empty(N, dtype=np.int64)
-    for p in range(N):
-        kseg[p] = segment(vx[sp[p]], vn[sp[p]], y[p])
     vmax = 0.0
     for a in range(ns):
         for k in range(vn[a]):
@@ -364,13 +428,13 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     lam = 0.5 * N * (N - 1) * delta_cut / L
     inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
     ke, we, fe = zig_tables()
-    t = 0.0
-    iobs = 0
-    next_obs = obs_every
-    n_rec = 0
+    next_obs = (iobs + 1) * obs_every
     while iobs < n_obs:
-        state, e = exponential(state, ke, we, fe)
-        t += e * inv_lam
+        if pending:
+            pending = False
+        else:
+            state, e = exponential(state, ke, we, fe)
+            t += e * inv_lam
         while t >= next_obs and iobs < n_obs:
             # observation: bring everybody to next_obs
             for p in range(N):
@@ -389,7 +453,10 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             iobs += 1
             counts[C_OBS] += 1
             next_obs = (iobs + 1) * obs_every
-        if iobs >= n_obs:
+            if iobs >= obs_stop and iobs < n_obs:
+                pending = True
+                break
+        if pending or iobs >= n_obs:
             break
         state, i, j = pair(state, N)
         state, u = uniform(state)
@@ -443,7 +510,13 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
             counts[C_WALL_COLLISION] += h
             kseg[i] = locate(vx[ai], vn[ai], y[i], kseg[i])
             kseg[j] = locate(vx[aj], vn[aj], y[j], kseg[j])
-    return dsum, hist, counts, times
+    rng[0] = state
+    clock[0] = t
+    marks[0] = iobs
+    marks[1] = n_rec
+    marks[2] = 1 if pending else 0
+
+
 
 
 # --------------------------------------------------------------------------- master

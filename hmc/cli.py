@@ -9,7 +9,9 @@
 Bad input (including ``--threads`` outside 1..NUMBA_NUM_THREADS, the rule of
 ``python -m bie``) gives one line on stderr and exit code 2; a run that fails
 (a master equation that does not converge, memory exhausted) one line and exit
-code 1, as ``python -m bie`` does; ``--debug`` shows the traceback instead.
+code 1, as ``python -m bie`` does; ``--debug`` shows the traceback instead.  Ctrl-C
+stops a command within about ``hmc.sampler.CHUNK_SECONDS`` (the sampler's kernel works in
+chunks), with one line and exit code 130.
 Every option is range-checked (nothing is silently replaced by a default) and
 the output paths are checked before the work starts; the JSON and the n-hat CSV
 are written atomically after the run, so a failed run leaves no output.  The
@@ -467,7 +469,7 @@ def _write_outputs(a, text, csv):
 
 
 def main(argv=None) -> int:
-    """Parse, run, write; return the exit code (0 done, 1 failed run, 2 bad input)."""
+    """Parse, run, write; return the exit code (0 done, 1 failed run, 2 bad input, 130 Ctrl-C)."""
     a = parser().parse_args(argv)
     a.argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -475,8 +477,13 @@ def main(argv=None) -> int:
         text = json.dumps(out, indent=1, allow_nan=False)
         _write_outputs(a, text + "\n", csv)
     except BaseException as e:  # one line; --debug for the traceback
-        if a.debug or isinstance(e, (SystemExit, KeyboardInterrupt)):
+        if a.debug or isinstance(e, SystemExit):
             raise
+        if isinstance(e, KeyboardInterrupt):
+            # Ctrl-C: the sampler's kernel returns to Python between chunks (hmc.sampler.CHUNK_SECONDS);
+            # the outputs are written only at the end, atomically, so nothing is left behind
+            sys.stderr.write(f"python -m hmc {a.cmd}: interrupted (Ctrl-C); nothing was written\n")
+            return 130
         msg = " ".join(str(e).split()) or type(e).__name__
         if isinstance(e, MemoryError):
             msg = f"out of memory ({msg}); use fewer cells, particles or observations"

@@ -26,11 +26,16 @@ errors by batch means over the stationary window with batches of >= 10 integrate
 autocorrelation times (``error_reliable`` is false when the window is shorter than
 40 tau_int), independent replicas combined (:mod:`hmc.observables`; with >= 4
 replicas the error is at least their scatter, which a one-particle species needs).
+
+A replica runs its compiled kernel in chunks of observations (:class:`hmc._kernels.Simulation`,
+bit-equal to one call) of about ``CHUNK_SECONDS`` each, so that Ctrl-C (KeyboardInterrupt)
+or a stop request from another thread is acted on between chunks.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -51,6 +56,12 @@ MAX_OBSERVATIONS = 10_000_000
 MIN_OBSERVATIONS = 40
 #: most particles per replica
 MAX_PARTICLES = 100_000
+#: wall time of one kernel chunk (s): how long a Ctrl-C may wait; a return to Python costs ~1e-5 s
+CHUNK_SECONDS = 0.2
+
+
+class Stopped(KeyboardInterrupt):
+    """A replica stopped between chunks because another replica's thread was interrupted."""
 
 
 def species_numbers(xf: float, n_particles: int, species) -> dict:
@@ -128,11 +139,12 @@ def _check(model, n0, n_particles, strain, obs_every):
 
 
 def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_every=DEFAULT_OBS_EVERY,
-            n_bins=DEFAULT_BINS, block=None, migrate=True, displace=True, record_cap=0, y0=None):
+            n_bins=DEFAULT_BINS, block=None, migrate=True, displace=True, record_cap=0, y0=None, stop=None):
     """One raw HMC trajectory (no statistics); returns a dict of arrays.
 
     ``seed`` is an int or a ``np.random.SeedSequence``; it fixes both the initial
-    configuration and the kernel's random stream.
+    configuration and the kernel's random stream.  ``stop``: a ``threading.Event``
+    whose setting ends the run between kernel chunks (:class:`Stopped`).
     """
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(int(seed))
     k_seed = np.uint64(ss.generate_state(1, dtype=np.uint64)[0])
@@ -148,9 +160,20 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
     n_obs = int(round(strain / obs_every))
     block = block or max(1, n_obs // 400)
     ns, vx, vv, vn, dx, dv, dn = pack_model(model)
-    dsum, hist, counts, times = K.simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, model.delta_cut, L, n_obs,
-                                           float(obs_every), int(n_bins), int(block), k_seed, bool(migrate),
-                                           bool(displace), int(record_cap))
+    sim = K.Simulation(y, sp, ns, vx, vv, vn, dx, dv, dn, H, model.delta_cut, L, n_obs, float(obs_every),
+                       int(n_bins), int(block), k_seed, bool(migrate), bool(displace), int(record_cap))
+    chunk = 16
+    while sim.observations < n_obs:
+        if stop is not None and stop.is_set():
+            raise Stopped("stopped between kernel chunks")
+        t = time.perf_counter()
+        done = sim.observations
+        sim.advance(done + chunk)
+        dt = time.perf_counter() - t
+        # the next chunk sized to CHUNK_SECONDS from this one's pace (at most x8 at a time)
+        per = dt / max(sim.observations - done, 1)
+        chunk = int(min(max(CHUNK_SECONDS / max(per, 1e-9), 1), 8 * chunk))
+    dsum, hist, counts, times = sim.dsum, sim.hist, sim.counts, sim.times
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(dsum))):
         raise FloatingPointError("HMC produced non-finite positions")
     n_a = np.array([nums[a] for a in model.species], dtype=float)
@@ -230,13 +253,24 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
     t0 = time.perf_counter()
     seeds = np.random.SeedSequence(int(seed)).spawn(int(replicas))
 
+    stop = threading.Event()
+
     def one(s):
-        raw = replica(model, n0, n_particles, strain, s, obs_every, n_bins, migrate=migrate, displace=displace)
+        raw = replica(model, n0, n_particles, strain, s, obs_every, n_bins, migrate=migrate, displace=displace,
+                      stop=stop)
         return raw, _stationary(raw, burn_in, symmetrize)
 
     if threads > 1 and replicas > 1:
         with ThreadPoolExecutor(max_workers=int(threads)) as ex:
-            res = list(ex.map(one, seeds))
+            futures = [ex.submit(one, s) for s in seeds]
+            try:
+                res = [f.result() for f in futures]
+            except BaseException:
+                # Ctrl-C reaches this (main) thread: the workers stop at their next chunk
+                stop.set()
+                for f in futures:
+                    f.cancel()
+                raise
     else:
         res = [one(s) for s in seeds]
     wall = time.perf_counter() - t0

@@ -129,6 +129,39 @@ def test_simulate_matches_eager_reference(syn_tables, migrate):
     np.testing.assert_array_equal(hist, hist2)
 
 
+@pytest.mark.parametrize("migrate", [True, False])
+def test_simulation_in_chunks_is_the_one_call_run_bit_for_bit(syn_tables, migrate):
+    """The resumable kernel (Ctrl-C falls between its chunks): any split into chunks, including
+    chunks of one observation and chunks that end while observations are still due before the
+    pending candidate, gives the one-call run's positions, series, histograms and counters."""
+    m = tb.suspension(syn_tables, 0.5, 0.23)
+    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(m)
+    rng = np.random.default_rng(4)
+    N = 40
+    y0 = rng.uniform(1, H - 1, N)
+    sp = rng.integers(0, 2, N).astype(np.int64)
+    L = N / (0.093 * H)
+    n_obs = 3000
+    args = (sp, ns, vx, vv, vn, dx, dv, dn, H, 2.5, L, n_obs, 0.005, 10, 7, np.uint64(5), migrate, True, 50)
+    y1 = y0.copy()
+    ds, hist, c, times = K.simulate(y1, *args)
+    sim = K.Simulation(y0.copy(), *args)
+    stops = np.cumsum(rng.integers(1, 40, n_obs))
+    for stop in [1, 2, 3] + [int(x) + 3 for x in stops if x + 3 < n_obs]:
+        sim.advance(stop)
+        assert sim.observations == stop
+    sim.advance(10**9)  # past the end: stops at n_obs
+    assert sim.observations == n_obs
+    # fewer candidates than observations: most chunks ended with observations still due before
+    # the pending candidate
+    assert c[K.C_CANDIDATES] < n_obs and c[K.C_ACCEPTED] > 20
+    np.testing.assert_array_equal(sim.y, y1)
+    np.testing.assert_array_equal(sim.dsum, ds)
+    np.testing.assert_array_equal(sim.hist, hist)
+    np.testing.assert_array_equal(sim.counts, c)
+    np.testing.assert_array_equal(sim.times, times)
+
+
 def test_collision_assemble_matches_reference(syn_tables):
     m = tb.suspension(syn_tables, 0.4, 0.23)
     op = master.build_operator(m, 24)
