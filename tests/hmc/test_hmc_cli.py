@@ -191,29 +191,17 @@ def test_issue15_json_records_table_checksums_and_refuses_edited_table(syn_dir, 
 def test_ctrl_c_stops_a_long_run_with_one_line_and_no_output(syn_dir, tmp_path):
     """SIGINT to `python -m hmc run` of 2e9 strain while its kernel runs: it stops between two
     kernel chunks (hmc.sampler.CHUNK_SECONDS) with exit 130, one line, and no JSON."""
-    import signal
-    import time
-
     from hmc import sampler, tables as tb
+
+    from ._signals import interrupt_while_running
 
     # compile (and cache) the kernel here, so the child is in it soon after it starts
     sampler.replica(tb.suspension(tb.load_tables(syn_dir, 0.197), 0.5, 0.23), 0.026, 10, 50.0, 1, obs_every=1.0)
     out = tmp_path / "h.json"
-    p = subprocess.Popen([sys.executable, "-m", "hmc", "run", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026",
-                          "--xi", "0.23", "--confinement", "0.197", "--np", "100", "--strain", "2e9",
-                          "--obs-every", "1000", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
-    time.sleep(8)
-    assert p.poll() is None  # still running: inside the 2e9-strain run
-    sent = time.monotonic()
-    p.send_signal(signal.SIGINT)
-    try:
-        _, err = p.communicate(timeout=30)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        pytest.fail("python -m hmc run did not stop within 30 s of SIGINT")
-    waited = time.monotonic() - sent
-    assert p.returncode == 130, err
+    code, err, waited = interrupt_while_running(
+        ["run", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--confinement", "0.197",
+         "--np", "100", "--strain", "2e9", "--obs-every", "1000", "--out", str(out)])
+    assert code == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "interrupted" in lines[0] and "nothing was written" in lines[0], err
     assert not out.exists() and list(tmp_path.iterdir()) == []

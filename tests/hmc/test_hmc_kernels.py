@@ -106,15 +106,18 @@ def test_ziggurat_exponential_stream_and_distribution():
     assert tail.size > 30 and stats.kstest(tail, "expon").pvalue > 1e-3
 
 
-@pytest.mark.parametrize("migrate", [True, False])
-def test_simulate_matches_eager_reference(syn_tables, migrate):
-    m = tb.suspension(syn_tables, 0.5, 0.23)
-    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(m)
-    rng = np.random.default_rng(0)
-    N = 16
+def _kernel_inputs(syn_tables, seed, N):
+    """The packed X_f 0.5 model, N random heights and species, the rng that drew them and L at n0 0.093."""
+    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(tb.suspension(syn_tables, 0.5, 0.23))
+    rng = np.random.default_rng(seed)
     y0 = rng.uniform(1, H - 1, N)
     sp = rng.integers(0, 2, N).astype(np.int64)
-    L = N / (0.093 * H)
+    return (ns, vx, vv, vn, dx, dv, dn), y0, sp, rng, N / (0.093 * H)
+
+
+@pytest.mark.parametrize("migrate", [True, False])
+def test_simulate_matches_eager_reference(syn_tables, migrate):
+    (ns, vx, vv, vn, dx, dv, dn), y0, sp, _, L = _kernel_inputs(syn_tables, 0, 16)
     y = y0.copy()
     ds, hist, c, _ = K.simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, 2.5, L, 60, 1.0, 10, 4, np.uint64(99),
                                 migrate, True, 0)
@@ -134,13 +137,7 @@ def test_simulation_in_chunks_is_the_one_call_run_bit_for_bit(syn_tables, migrat
     """The resumable kernel (Ctrl-C falls between its chunks): any split into chunks, including
     chunks of one observation and chunks that end while observations are still due before the
     pending candidate, gives the one-call run's positions, series, histograms and counters."""
-    m = tb.suspension(syn_tables, 0.5, 0.23)
-    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(m)
-    rng = np.random.default_rng(4)
-    N = 40
-    y0 = rng.uniform(1, H - 1, N)
-    sp = rng.integers(0, 2, N).astype(np.int64)
-    L = N / (0.093 * H)
+    (ns, vx, vv, vn, dx, dv, dn), y0, sp, rng, L = _kernel_inputs(syn_tables, 4, 40)
     n_obs = 3000
     args = (sp, ns, vx, vv, vn, dx, dv, dn, H, 2.5, L, n_obs, 0.005, 10, 7, np.uint64(5), migrate, True, 50)
     y1 = y0.copy()

@@ -87,22 +87,11 @@ def test_master_cli_dense_case_reports_both_states(tmp_path):
 def test_ctrl_c_stops_the_transient_with_one_line_and_no_output(syn_dir, tmp_path):
     """SIGINT to `python -m hmc master --transient` on 2048 cells (a minute or more of BDF steps,
     each with a dense 4096 x 4096 Jacobian): exit 130, one line, no JSON."""
-    import signal
-    import time
+    from ._signals import interrupt_while_running
 
     out = tmp_path / "m.json"
-    p = subprocess.Popen([sys.executable, "-m", "hmc", *_args(syn_dir, out, "--cells", "2048", "--transient", "1e5",
-                                                             "--every", "100")],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(8)
-    assert p.poll() is None
-    p.send_signal(signal.SIGINT)
-    try:
-        _, err = p.communicate(timeout=30)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        pytest.fail("python -m hmc master --transient did not stop within 30 s of SIGINT")
-    assert p.returncode == 130, err
+    code, err, _ = interrupt_while_running(_args(syn_dir, out, "--cells", "2048", "--transient", "1e5", "--every", "100"))
+    assert code == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "interrupted" in lines[0], err
     assert not out.exists()
