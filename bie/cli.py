@@ -548,8 +548,20 @@ COMMANDS = {"shear": _cmd_shear, "migrate": _cmd_migrate, "suspension": _cmd_sus
             "collision-table": _cmd_collision_table}
 
 
+def _kept_at_interrupt(args) -> str:
+    """What a run interrupted by Ctrl-C leaves: the suspension's run folder (series, checkpoint and a
+    summary saying it stopped), a checkpointed run's state of its last whole step, else nothing
+    (every output is written whole at the end)."""
+    if args.command == "suspension":
+        return f"the run folder {args.out} keeps its series, checkpoint and summary; --resume continues"
+    if getattr(args, "checkpoint", None) is not None:
+        return f"the state of the last whole step is in {args.checkpoint}; --resume continues"
+    return "nothing was written"
+
+
 def main(argv=None) -> int:
-    """Parse and run one command; return the exit code (0 done, 1 failed run, 2 bad input)."""
+    """Parse and run one command; return the exit code (0 done, 1 failed run, 2 bad input,
+    130 Ctrl-C, 143 SIGTERM)."""
     from margio.tables import TableError
 
     from .errors import BieError
@@ -566,8 +578,12 @@ def main(argv=None) -> int:
     try:
         COMMANDS[args.command](args)
     except BaseException as e:  # one line; --debug for the traceback
-        if args.debug or isinstance(e, (SystemExit, KeyboardInterrupt)):
+        if args.debug or isinstance(e, SystemExit):
             raise
+        if isinstance(e, KeyboardInterrupt):
+            print(f"python -m bie {args.command}: interrupted (Ctrl-C); {_kept_at_interrupt(args)}",
+                  file=sys.stderr)
+            return 130
         msg = " ".join(str(e).split()) or type(e).__name__
         if type(e).__name__ == "Terminated":      # SIGTERM during a checkpointed run
             print(f"python -m bie {args.command}: stopped: {msg}", file=sys.stderr)

@@ -363,3 +363,48 @@ def test_broken_pipe_and_debug(tmp_path):
     assert p.wait() == 0 and "Traceback" not in err and "BrokenPipe" not in err, err
     r = _run("collision-table", *col, "--pair", "ss", "--debug", "--out", str(tmp_path / "d.csv"))
     assert r.returncode != 0 and "Traceback" in r.stderr
+
+
+@pytest.mark.parametrize("scene", ["shear", "migrate"])
+def test_ctrl_c_without_a_checkpoint_writes_nothing(tmp_path, scene):
+    """Ctrl-C (SIGINT) mid-run of a scene without --checkpoint: exit 130, one line saying that
+    nothing was written, and no output (every output is written whole at the end)."""
+    from tests.bie._signals import interrupt
+
+    out = tmp_path / ("s.vtu" if scene == "shear" else "m.json")
+    args = (["shear", "--ca", "0.2", "--nsub", "1", "--strain", "300"] if scene == "shear" else
+            ["migrate", "--ca", "0.2", "--y0", "2", "--nsub", "1", "--max-strain", "300", "--tol", "1e-9"])
+    line = interrupt(args + ["--threads", "1", "--out", str(out)], after=12.0)
+    assert line == f"python -m bie {scene}: interrupted (Ctrl-C); nothing was written"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_keeps_a_collision_checkpoint(tmp_path):
+    """Ctrl-C mid-collision with --checkpoint: exit 130 and one line naming the checkpoint, which
+    holds the state of the last whole step (a strain past the first save); no summary."""
+    from margio.files import checkpoint_meta
+    from tests.bie._signals import interrupt
+
+    ckpt, out = tmp_path / "c.npz", tmp_path / "c.json"
+    line = interrupt(["collide", "--ca", "0.2", "0.2", "--offset", "1", "--nsub", "1", "--x0", "5", "--x-end", "5",
+                      "--threads", "1", "--checkpoint-every", "0.2", "--checkpoint", str(ckpt), "--out", str(out)],
+                     checkpoint=ckpt)
+    assert line == (f"python -m bie collide: interrupted (Ctrl-C); the state of the last whole step is in "
+                    f"{ckpt}; --resume continues")
+    assert not out.exists() and checkpoint_meta(ckpt)["t"] >= 0.2
+
+
+def test_ctrl_c_stops_a_suspension_with_its_summary(tmp_path):
+    """Ctrl-C mid-suspension: exit 130, one line naming the run folder, whose summary says the run
+    stopped (a KeyboardInterrupt) at the strain reached."""
+    from tests.bie._signals import interrupt
+
+    out = tmp_path / "r"
+    line = interrupt(["suspension", "--ca", "0.2", "0.5", "--xf", "0", "--phi", "0.05", "--n", "2", "--nsub", "1",
+                      "--strain", "50", "--seed", "1", "--record", "0.1", "--checkpoint-every", "0.2",
+                      "--threads", "1", "--out", str(out)], checkpoint=out / "checkpoint.npz")
+    assert line == (f"python -m bie suspension: interrupted (Ctrl-C); the run folder {out} keeps its series, "
+                    f"checkpoint and summary; --resume continues")
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "stopped" and "KeyboardInterrupt" in summary["failure"]
+    assert 0 < summary["strain"] < 50
