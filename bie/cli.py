@@ -562,6 +562,7 @@ def _kept_at_interrupt(args) -> str:
 def main(argv=None) -> int:
     """Parse and run one command; return the exit code (0 done, 1 failed run, 2 bad input,
     130 Ctrl-C, 143 SIGTERM)."""
+    from margio.files import WriteFault
     from margio.tables import TableError
 
     from .errors import BieError
@@ -588,7 +589,7 @@ def main(argv=None) -> int:
         if type(e).__name__ == "Terminated":      # SIGTERM during a checkpointed run
             print(f"python -m bie {args.command}: stopped: {msg}", file=sys.stderr)
             return 143
-        if isinstance(e, BieError):
+        if isinstance(e, (BieError, WriteFault)):
             print(f"python -m bie {args.command}: failed: {msg}", file=sys.stderr)
             return 1
         if isinstance(e, (ValueError, FileNotFoundError, TableError)):

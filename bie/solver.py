@@ -265,21 +265,23 @@ class Solver:
         """
         import json
 
-        with np.load(path) as z:
-            meta = json.loads(str(z["meta"]))
-            state = z["state"].copy()
-            if state.shape != self.state.shape:
-                raise ValueError(f"{path}: state of shape {state.shape}, the scene's is "
-                                 f"{self.state.shape} (other capsules or mesh)")
-            self.state = state
-            self.volume_removed = z["volume_removed"].copy()
-            self._area = z["area"].copy()
-            # a checkpoint from before the running maximum was kept: it starts from the state's
-            if "volume_error_max" in z.files:
-                self.volume_error_max = z["volume_error_max"].copy()
-            else:
-                self.volume_error_max = np.abs([c.volume(x) / c.volume0 - 1.0 for c, x in
-                                                zip(self.capsules, self.positions())])
+        from margio.files import read_checkpoint
+
+        z = read_checkpoint(path)
+        meta = json.loads(str(z["meta"]))
+        state = z["state"].copy()
+        if state.shape != self.state.shape:
+            raise ValueError(f"{path}: state of shape {state.shape}, the scene's is "
+                             f"{self.state.shape} (other capsules or mesh)")
+        self.state = state
+        self.volume_removed = z["volume_removed"].copy()
+        self._area = z["area"].copy()
+        # a checkpoint from before the running maximum was kept: it starts from the state's
+        if "volume_error_max" in z:
+            self.volume_error_max = z["volume_error_max"].copy()
+        else:
+            self.volume_error_max = np.abs([c.volume(x) / c.volume0 - 1.0 for c, x in
+                                            zip(self.capsules, self.positions())])
         self.t, self.steps = float(meta["t"]), int(meta["steps"])
         self.last_dt, self.wall_s = meta["last_dt"], float(meta["wall_s"])
         return meta

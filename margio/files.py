@@ -3,18 +3,71 @@
 Every output is written to a temporary file in its own folder and renamed over
 the target only once complete (``os.replace`` is atomic on POSIX), so a run that
 fails or is killed leaves either the old file or none — never a partial one.
+
+Faults of the file system are named with the file: a write that fails for want of
+space or permission is :class:`WriteFault` ("no space left on device writing PATH"),
+a checkpoint that cannot be read is :class:`DamagedFile` ("PATH is damaged ...").
 """
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 #: number format of every CSV the project writes (tables, figure data)
 CSV_FORMAT = "%.10g"
+
+
+#: what a write fault means to the user, by errno
+_WRITE_FAULTS = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
+                 errno.EACCES: "permission denied", errno.EPERM: "permission denied",
+                 errno.EROFS: "read-only file system"}
+
+
+class WriteFault(OSError):
+    """An output could not be written (no space, no permission): a failed run, exit code 1."""
+
+    exit_code = 1
+
+
+class DamagedFile(ValueError):
+    """An input file (a checkpoint) exists but cannot be read as what it should be."""
+
+
+def write_fault(e: OSError, path) -> WriteFault | None:
+    """The :class:`WriteFault` naming ``path`` for a write's OSError, or None for another error."""
+    what = _WRITE_FAULTS.get(e.errno)
+    if what is None:
+        return None
+    fault = WriteFault(f"{what} writing {path}")
+    fault.errno = e.errno
+    return fault
+
+
+def read_checkpoint(path, keys=None) -> dict:
+    """The arrays of a checkpoint (.npz; all, or those of ``keys`` it has), read whole; a damaged
+    one (truncated, not a zip file, no ``meta`` record) is :class:`DamagedFile` naming the file
+    and what to do."""
+    import zlib
+
+    import numpy as np
+
+    advice = ("restore it from a copy, or delete it (and the run's outputs) to start afresh; "
+              "--resume needs an intact checkpoint")
+    try:
+        with np.load(path) as z:
+            if "meta" not in z.files:
+                raise DamagedFile(f"{path} is damaged (no meta record: not a checkpoint): {advice}")
+            return {k: z[k] for k in (z.files if keys is None else [k for k in keys if k in z.files])}
+    except (DamagedFile, FileNotFoundError):
+        raise
+    except (zipfile.BadZipFile, EOFError, ValueError, OSError, zlib.error) as e:
+        raise DamagedFile(f"{path} is damaged ({type(e).__name__}: {e}): {advice}") from None
 
 
 @contextlib.contextmanager
@@ -26,9 +79,12 @@ def atomic_path(path, suffix: str | None = None):
     On an exception the temporary file is removed and the target left as it was.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
-                               suffix=path.suffix if suffix is None else suffix)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
+                                   suffix=path.suffix if suffix is None else suffix)
+    except OSError as e:
+        raise (write_fault(e, path) or e) from e
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
@@ -36,9 +92,12 @@ def atomic_path(path, suffix: str | None = None):
     try:
         yield Path(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        fault = write_fault(e, path) if isinstance(e, OSError) and not isinstance(e, WriteFault) else None
+        if fault is not None:
+            raise fault from e
         raise
 
 
@@ -145,10 +204,7 @@ def checkpoint_meta(path) -> dict:
     """The JSON ``meta`` record of a checkpoint written by ``bie.solver.Solver.save`` (a
     suspension's ``checkpoint.npz``, a collision's or a shear run's ``--checkpoint``: strain,
     steps, configuration, the scene's record), without loading its state arrays."""
-    import numpy as np
-
-    with np.load(path) as z:
-        return json.loads(str(z["meta"]))
+    return json.loads(str(read_checkpoint(path, ["meta"])["meta"]))
 
 
 def source_commit(where=None) -> str | None:

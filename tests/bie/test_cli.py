@@ -408,3 +408,42 @@ def test_ctrl_c_stops_a_suspension_with_its_summary(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "stopped" and "KeyboardInterrupt" in summary["failure"]
     assert 0 < summary["strain"] < 50
+
+
+def test_resume_from_a_damaged_checkpoint_names_it(tmp_path):
+    """`bie suspension --resume` on a checkpoint cut to half its size: exit 2, one line naming the
+    file as damaged and what to do, no traceback; the run's series is left as it was."""
+    out = tmp_path / "r"
+    args = ["suspension", "--ca", "0.2", "0.5", "--xf", "0", "--phi", "0.05", "--n", "2", "--nsub", "1",
+            "--strain", "0.4", "--seed", "1", "--record", "0.1", "--checkpoint-every", "0.2", "--threads", "1",
+            "--quiet", "--out", str(out)]
+    assert _run(*args).returncode == 0
+    ckpt = out / "checkpoint.npz"
+    ckpt.write_bytes(ckpt.read_bytes()[: ckpt.stat().st_size // 2])
+    series = (out / "series.csv").read_text()
+    r = _run(*[a if a != "0.4" else "0.8" for a in args], "--resume")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"{ckpt} is damaged" in lines[0] and "internal error" not in lines[0], r.stderr
+    assert (out / "series.csv").read_text() == series
+
+
+def test_full_disk_under_shear_out_names_the_file(tmp_path, monkeypatch, capsys):
+    """No space left while `bie shear --out` writes its shape: exit 1, one line naming the file
+    (not an internal error), and neither the shape nor a temporary file left."""
+    import errno
+
+    import meshio
+
+    from bie import cli
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(meshio, "write", full)
+    out = tmp_path / "s.vtu"
+    code = cli.main(["shear", "--ca", "0.2", "--nsub", "1", "--strain", "0.2", "--threads", "1", "--quiet",
+                     "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and err == [f"python -m bie shear: failed: no space left on device writing {out}"], err
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,75 @@
+"""Faults of the file system named with the file: a damaged checkpoint, a full disk, no permission."""
+import errno
+import os
+
+import numpy as np
+import pytest
+
+from margio import files
+
+
+def _checkpoint(path):
+    np.savez(path, state=np.arange(1000.0), meta=np.array('{"t": 1.0}'))
+    return path
+
+
+@pytest.mark.parametrize("damage", ["truncated", "not_zip", "no_meta", "empty"])
+def test_damaged_checkpoint_is_named_with_what_to_do(tmp_path, damage):
+    p = _checkpoint(tmp_path / "run.npz")
+    if damage == "truncated":
+        p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
+    elif damage == "not_zip":
+        p.write_text("hello")
+    elif damage == "no_meta":
+        np.savez(p, state=np.zeros(3))
+    else:
+        p.write_bytes(b"")
+    for read in (files.read_checkpoint, files.checkpoint_meta):
+        with pytest.raises(files.DamagedFile) as e:
+            read(p)
+        msg = str(e.value)
+        assert msg.startswith(f"{p} is damaged (") and "--resume needs an intact checkpoint" in msg
+        assert "\n" not in msg
+
+
+def test_intact_checkpoint_and_a_missing_one(tmp_path):
+    p = _checkpoint(tmp_path / "run.npz")
+    assert files.checkpoint_meta(p) == {"t": 1.0}
+    assert set(files.read_checkpoint(p)) == {"state", "meta"}
+    assert set(files.read_checkpoint(p, ["meta", "absent"])) == {"meta"}
+    with pytest.raises(FileNotFoundError):  # not damage: there is no file
+        files.read_checkpoint(tmp_path / "none.npz")
+
+
+@pytest.mark.parametrize("code, words", [(errno.ENOSPC, "no space left on device"),
+                                         (errno.EACCES, "permission denied"),
+                                         (errno.EROFS, "read-only file system")])
+@pytest.mark.parametrize("where", ["write", "create"])
+def test_write_fault_names_the_file_and_keeps_the_old_one(tmp_path, monkeypatch, code, words, where):
+    target = tmp_path / "out.json"
+    target.write_text("old")
+
+    def fault(*a, **k):
+        raise OSError(code, os.strerror(code))
+
+    if where == "create":  # the temporary file cannot be made
+        monkeypatch.setattr(files.tempfile, "mkstemp", fault)
+        with pytest.raises(files.WriteFault) as e:
+            files.write_text(target, "new")
+    else:  # the write itself fails half way
+        with pytest.raises(files.WriteFault) as e:
+            with files.atomic_path(target) as tmp:
+                tmp.write_text("partial")
+                fault()
+    assert str(e.value) == f"{words} writing {target}" and e.value.errno == code
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]
+
+
+def test_other_errors_pass_unchanged(tmp_path):
+    with pytest.raises(OSError) as e:
+        with files.atomic_path(tmp_path / "x.txt"):
+            raise OSError(errno.EIO, "Input/output error")
+    assert not isinstance(e.value, files.WriteFault) and e.value.errno == errno.EIO
+    with pytest.raises(KeyError):
+        with files.atomic_path(tmp_path / "y.txt"):
+            raise KeyError("k")
