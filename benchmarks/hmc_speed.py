@@ -1,6 +1,7 @@
 """Speed of the HMC sampler and of the master-equation solver (prints figures).
 
     python benchmarks/hmc_speed.py [--tables DIR] [--threads 2] [--target 0.005]
+    python benchmarks/hmc_speed.py --chunks [--repeat 5]
 
 Without --tables it writes and uses the synthetic tables of the tests
 (v_m = A (1/y^2 - 1/(H-y)^2), smooth Delta).  Figures printed:
@@ -11,6 +12,10 @@ Without --tables it writes and uses the synthetic tables of the tests
    the strain is grown until the error target is met with a reliable
    (>= 40 tau_int) batch-means window;
 3. master-equation steady state at the default grid and the Richardson pair.
+
+``--chunks`` prints only the cost of running the kernel in chunks (what lets Ctrl-C stop a
+run, ``hmc.sampler.CHUNK_SECONDS``): one replica through ``sampler.replica`` against one
+``K.simulate`` call of the same run (bit-equal), alternated ``--repeat`` times, on one core.
 """
 
 from __future__ import annotations
@@ -49,13 +54,48 @@ def point(model, n0, threads, target, strain=4e4, max_iter=6):
     return r, strain
 
 
+def chunk_cost(model, n0, repeat, strain=2e6, obs_every=10.0):
+    """Wall time of a chunked replica and of the one-call kernel for the same run, alternated."""
+    import numpy as np
+
+    sampler.replica(model, n0, 100, 2e3, 0, obs_every=obs_every)  # compile / load cache
+    chunked, whole = [], []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        raw = sampler.replica(model, n0, 100, strain, 1, obs_every=obs_every)
+        chunked.append(time.perf_counter() - t)
+        # the same replica in one kernel call: the start replica() draws, then K.simulate
+        ss = np.random.SeedSequence(1)
+        k_seed = np.uint64(ss.generate_state(1, dtype=np.uint64)[0])
+        rng = np.random.default_rng(ss)
+        nums = sampler.species_numbers(model.xf, 100, model.species)
+        sp = np.concatenate([np.full(nums[a], q, dtype=np.int64) for q, a in enumerate(model.species)])
+        rng.shuffle(sp)
+        y = rng.uniform(1.0, model.H - 1.0, 100)
+        n_obs = int(round(strain / obs_every))
+        t = time.perf_counter()
+        dsum, *_ = K.simulate(y, sp, *sampler.pack_model(model), model.H, model.delta_cut, 100 / (n0 * model.H),
+                              n_obs, obs_every, sampler.DEFAULT_BINS, max(1, n_obs // 400), k_seed, True, True, 0)
+        whole.append(time.perf_counter() - t)
+        assert np.array_equal(raw["y"], y), "the chunked run differs from the one-call run"
+    return np.median(chunked), np.median(whole), n_obs
+
+
 def main():
     p = argparse.ArgumentParser()
     add_hmc_arguments(p)
     p.add_argument("--target", type=float, default=0.005)
+    p.add_argument("--chunks", action="store_true", help="only the cost of the chunked kernel")
+    p.add_argument("--repeat", type=int, default=5)
     a = p.parse_args()
     folder, T = hmc_tables(a)
     print(f"tables: {folder}  n0={a.n0} xi={a.xi}")
+    if a.chunks:
+        print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+        ch, wh, n_obs = chunk_cost(tb.suspension(T, 0.5, a.xi, "A"), a.n0, a.repeat)
+        print(f"[chunks] X_f=0.5, N_p=100, 2e6 strain ({n_obs} observations): chunked replica {ch:.3f} s, "
+              f"one kernel call {wh:.3f} s (medians of {a.repeat}); cost of the chunks {100 * (ch / wh - 1):+.2f} %")
+        return
 
     m = tb.suspension(T, 0.5, a.xi, "A")
     print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")

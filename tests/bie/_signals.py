@@ -6,13 +6,16 @@ import subprocess
 import sys
 import time
 
+from tests.hmc._signals import ctrl_c_as_at_a_terminal
+
 
 def signal_run(args, sig, checkpoint=None, after: float = 0.0, wait: float = 120.0) -> tuple[int, str]:
     """Run ``python -m bie ARGS`` on one thread and send ``sig`` once ``checkpoint`` exists (or
     ``after`` seconds in, while it still runs); return its exit code and stderr."""
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     p = subprocess.Popen([sys.executable, "-m", "bie", *args], stdout=subprocess.DEVNULL,
-                         stderr=subprocess.PIPE, text=True, env=env)
+                         stderr=subprocess.PIPE, text=True, env=env,
+                         preexec_fn=ctrl_c_as_at_a_terminal if sig == signal.SIGINT else None)
     t0 = time.time()
     if checkpoint is not None:
         while not checkpoint.exists() and time.time() - t0 < wait and p.poll() is None:

@@ -372,8 +372,8 @@ def test_ctrl_c_without_a_checkpoint_writes_nothing(tmp_path, scene):
     from tests.bie._signals import interrupt
 
     out = tmp_path / ("s.vtu" if scene == "shear" else "m.json")
-    args = (["shear", "--ca", "0.2", "--nsub", "1", "--strain", "300"] if scene == "shear" else
-            ["migrate", "--ca", "0.2", "--y0", "2", "--nsub", "1", "--max-strain", "300", "--tol", "1e-9"])
+    args = (["shear", "--ca", "0.2", "--nsub", "1", "--strain", "3000"] if scene == "shear" else
+            ["migrate", "--ca", "0.2", "--y0", "2", "--nsub", "1", "--max-strain", "3000", "--tol", "1e-9"])
     line = interrupt(args + ["--threads", "1", "--out", str(out)], after=12.0)
     assert line == f"python -m bie {scene}: interrupted (Ctrl-C); nothing was written"
     assert list(tmp_path.iterdir()) == []

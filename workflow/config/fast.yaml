@@ -34,7 +34,7 @@ collide:
   overrides: {}               # per pair and offset, e.g. {sf: {"0.25": {x0: 6}}}
 hmc:
   np: 100                     # N_p per replica (the paper's)
-  strain: 100000              # every replica's window >= 40 tau_int (tau_int up to ~1.2e3 strain at N_p 100)
+  strain: 100000              # every replica's window >= 40 tau_int (data/benchmarks/README.md#workflow-wall-times)
   replicas: 4
   seed: 1
   obs_every: 2
