@@ -318,8 +318,10 @@ def execute(a):
         from . import sampler
 
         replicas = a.replicas or a.threads
+        line = sampler.ProgressLine(lambda s: print(s, file=sys.stderr, flush=True), "python -m hmc run",
+                                    a.strain, replicas)
         out = sampler.run(model, a.n0, a.np_, strain=a.strain, seed=a.seed, replicas=replicas, threads=a.threads,
-                          obs_every=a.obs_every, n_bins=a.bins, burn_in=a.burn_in)
+                          obs_every=a.obs_every, n_bins=a.bins, burn_in=a.burn_in, progress=line)
     elif a.transient is not None:
         out = _transient(a, model)
     else:

@@ -139,12 +139,14 @@ def _check(model, n0, n_particles, strain, obs_every):
 
 
 def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_every=DEFAULT_OBS_EVERY,
-            n_bins=DEFAULT_BINS, block=None, migrate=True, displace=True, record_cap=0, y0=None, stop=None):
+            n_bins=DEFAULT_BINS, block=None, migrate=True, displace=True, record_cap=0, y0=None, stop=None,
+            on_chunk=None):
     """One raw HMC trajectory (no statistics); returns a dict of arrays.
 
     ``seed`` is an int or a ``np.random.SeedSequence``; it fixes both the initial
     configuration and the kernel's random stream.  ``stop``: a ``threading.Event``
-    whose setting ends the run between kernel chunks (:class:`Stopped`).
+    whose setting ends the run between kernel chunks (:class:`Stopped`).  ``on_chunk``:
+    called with the observations made so far after every chunk (progress).
     """
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(int(seed))
     k_seed = np.uint64(ss.generate_state(1, dtype=np.uint64)[0])
@@ -170,6 +172,8 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
         done = sim.observations
         sim.advance(done + chunk)
         dt = time.perf_counter() - t
+        if on_chunk is not None:
+            on_chunk(sim.observations)
         # the next chunk sized to CHUNK_SECONDS from this one's pace (at most x8 at a time)
         per = dt / max(sim.observations - done, 1)
         chunk = int(min(max(CHUNK_SECONDS / max(per, 1e-9), 1), 8 * chunk))
@@ -215,7 +219,7 @@ def _stationary(raw, burn_in=None, symmetrize=True):
 
 def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, seed: int = 1, replicas: int = 1,
         threads: int = 1, obs_every: float = DEFAULT_OBS_EVERY, n_bins: int = DEFAULT_BINS, burn_in=None,
-        migrate=True, displace=True, symmetrize=True) -> dict:
+        migrate=True, displace=True, symmetrize=True, progress=None) -> dict:
     """Run ``replicas`` independent HMC replicas and combine them.
 
     Parameters
@@ -240,6 +244,9 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         Strain to discard; None detects it (MSER-5) per replica.
     symmetrize : bool
         Report n-hat averaged over y and H - y (the model is symmetric).
+    progress : callable or None
+        ``progress(fraction, elapsed_s)``, called after kernel chunks (from the replicas'
+        threads, one at a time) with the share of all replicas' observations made.
 
     Returns
     -------
@@ -254,15 +261,25 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
     seeds = np.random.SeedSequence(int(seed)).spawn(int(replicas))
 
     stop = threading.Event()
+    n_obs = int(round(strain / obs_every))
+    made = [0] * len(seeds)
+    lock = threading.Lock()
 
-    def one(s):
-        raw = replica(model, n0, n_particles, strain, s, obs_every, n_bins, migrate=migrate, displace=displace,
-                      stop=stop)
+    def chunk_done(r):
+        def report(observations):
+            with lock:
+                made[r] = observations
+                progress(sum(made) / (n_obs * len(made)), time.perf_counter() - t0)
+        return report if progress is not None else None
+
+    def one(r):
+        raw = replica(model, n0, n_particles, strain, seeds[r], obs_every, n_bins, migrate=migrate,
+                      displace=displace, stop=stop, on_chunk=chunk_done(r))
         return raw, _stationary(raw, burn_in, symmetrize)
 
     if threads > 1 and replicas > 1:
         with ThreadPoolExecutor(max_workers=int(threads)) as ex:
-            futures = [ex.submit(one, s) for s in seeds]
+            futures = [ex.submit(one, r) for r in range(len(seeds))]
             try:
                 res = [f.result() for f in futures]
             except BaseException:
@@ -272,7 +289,7 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
                     f.cancel()
                 raise
     else:
-        res = [one(s) for s in seeds]
+        res = [one(r) for r in range(len(seeds))]
     wall = time.perf_counter() - t0
     w = np.array([st["n_stat"] for _, st in res], dtype=float)
     dh, dh_err = obs.combine([st["dhat"] for _, st in res], [st["dhat_err"] for _, st in res], w)
@@ -338,4 +355,26 @@ def _check_finite(d, where="result"):
         raise FloatingPointError(f"non-finite value in {where}")
 
 
-__all__ = ["run", "replica", "species_numbers", "pack_model", "present_species"]
+class ProgressLine:
+    """A ``progress`` for :func:`run`: ``label: P % of STRAIN strain x R replicas, elapsed …s,
+    remaining ~…s`` through ``emit`` at most every ``interval`` s of wall time, and at the end
+    of a run that printed any line before."""
+
+    def __init__(self, emit, label: str, strain: float, replicas: int, interval: float = 10.0):
+        self.emit, self.label, self.interval = emit, label, float(interval)
+        self.what = f"of {strain:.6g} strain x {int(replicas)} replica{'s' if replicas > 1 else ''}"
+        self.last = 0.0
+        self.printed = False
+
+    def __call__(self, fraction: float, elapsed: float) -> None:
+        done = fraction >= 1.0
+        if elapsed - self.last < self.interval and not (done and self.printed):
+            return
+        self.last = elapsed
+        self.printed = True
+        rest = elapsed * (1.0 - fraction) / fraction if fraction > 0 else float("nan")
+        eta = f", remaining ~{rest:.0f} s" if fraction > 0 and not done else ""
+        self.emit(f"{self.label}: {100 * fraction:.0f} % {self.what}, elapsed {elapsed:.0f} s{eta}")
+
+
+__all__ = ["run", "ProgressLine", "replica", "species_numbers", "pack_model", "present_species"]

@@ -5,13 +5,17 @@ the target only once complete (``os.replace`` is atomic on POSIX), so a run that
 fails or is killed leaves either the old file or none — never a partial one.
 
 Faults of the file system are named with the file: a write that fails for want of
-space or permission is :class:`WriteFault` ("no space left on device writing PATH"),
-a checkpoint that cannot be read is :class:`DamagedFile` ("PATH is damaged ...").
+space or permission, or because its folder was removed, is :class:`WriteFault` ("no space
+left on device writing PATH"); a file a run appends to that is deleted or replaced under it
+is :class:`VanishedFile`; a checkpoint that cannot be read is :class:`DamagedFile` ("PATH is
+damaged ...").  A write killed before its rename leaves a hidden temporary beside the target
+(``.STEM.XXXXXXXX.SUFFIX``), which :func:`remove_stale_temporaries` clears when a run resumes.
 """
 from __future__ import annotations
 
 import contextlib
 import errno
+import glob
 import json
 import math
 import os
@@ -26,13 +30,18 @@ CSV_FORMAT = "%.10g"
 #: what a write fault means to the user, by errno
 _WRITE_FAULTS = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
                  errno.EACCES: "permission denied", errno.EPERM: "permission denied",
-                 errno.EROFS: "read-only file system"}
+                 errno.EROFS: "read-only file system",
+                 errno.ENOENT: "its folder vanished (removed during the run?)"}
 
 
 class WriteFault(OSError):
     """An output could not be written (no space, no permission): a failed run, exit code 1."""
 
     exit_code = 1
+
+
+class VanishedFile(WriteFault):
+    """A file a run appends to was deleted or replaced under it: what it held is lost to the run."""
 
 
 class DamagedFile(ValueError):
@@ -70,6 +79,60 @@ def read_checkpoint(path, keys=None) -> dict:
         raise DamagedFile(f"{path} is damaged ({type(e).__name__}: {e}): {advice}") from None
 
 
+class AppendFile:
+    """A text file a long run appends to (a series), flushed after every write, that notices
+    when it is deleted or replaced under the run (the rows written so far would be lost
+    silently: the run would go on writing to the unlinked file): :class:`VanishedFile`."""
+
+    def __init__(self, path, what: str = "the rows recorded so far are lost"):
+        self.path, self.what = Path(path), what
+        self.fh = open(self.path, "a")
+        st = os.fstat(self.fh.fileno())
+        self._id = (st.st_dev, st.st_ino)
+
+    def check(self) -> None:
+        """Raise :class:`VanishedFile` if the path no longer names the file opened."""
+        try:
+            st = os.stat(self.path)
+        except FileNotFoundError:
+            how = "was deleted"
+        else:
+            if (st.st_dev, st.st_ino) == self._id:
+                return
+            how = "was replaced by another file"
+        raise VanishedFile(f"{self.path} {how} under the run: {self.what}")
+
+    def write(self, text: str) -> None:
+        self.check()
+        try:
+            self.fh.write(text)
+            self.fh.flush()
+        except OSError as e:
+            raise (write_fault(e, self.path) or e) from e
+
+    def close(self) -> None:
+        self.fh.close()
+
+
+def temporaries(path) -> list[Path]:
+    """The hidden temporaries of :func:`atomic_path` for ``path`` present in its folder."""
+    path = Path(path)
+    if not path.parent.is_dir():
+        return []
+    pattern = f".{glob.escape(path.stem)}.*{glob.escape(path.suffix)}"
+    return sorted(p for p in path.parent.glob(pattern) if len(p.name) > len(path.name) + 2)
+
+
+def remove_stale_temporaries(path) -> list[Path]:
+    """Remove what killed writes of ``path`` left (call only where no other process writes it,
+    e.g. when a run resumes); returns the files removed."""
+    gone = temporaries(path)
+    for p in gone:
+        with contextlib.suppress(FileNotFoundError):
+            p.unlink()
+    return gone
+
+
 @contextlib.contextmanager
 def atomic_path(path, suffix: str | None = None):
     """Yield a temporary path beside ``path``; on success rename it to ``path``.
@@ -88,8 +151,8 @@ def atomic_path(path, suffix: str | None = None):
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # the mode of a file opened normally (mkstemp's is 0600)
     try:
+        os.chmod(tmp, 0o666 & ~umask)  # the mode of a file opened normally (mkstemp's is 0600)
         yield Path(tmp)
         os.replace(tmp, path)
     except BaseException as e:

@@ -291,7 +291,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     import json
     import time
 
-    from margio.files import atomic_path, format_number, write_json
+    from margio.files import AppendFile, atomic_path, format_number, remove_stale_temporaries, write_text
 
     if not (np.isfinite(strain) and strain > 0):
         raise ValueError(f"strain must be > 0, got {strain!r}")
@@ -326,19 +326,19 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         meta = solver.restore(ckpt)
         state.update(meta["state"])
         history = list(meta.get("history", []))
-        # drop the rows recorded after the checkpoint (the run is repeated from there)
-        rows = series.read_text().splitlines() if series.exists() else [",".join(SERIES_HEADER)]
-        keep = [rows[0]] + [r for r in rows[1:] if float(r.split(",")[0]) <= solver.t + 1e-9]
+        remove_stale_temporaries(ckpt)
+        remove_stale_temporaries(series)
         with atomic_path(series) as tmp:
-            tmp.write_text("\n".join(keep) + "\n")
+            tmp.write_text(_series_to(series, solver.t))
     else:
-        series.write_text(",".join(SERIES_HEADER) + "\n")
+        write_text(series, ",".join(SERIES_HEADER) + "\n")
         history = []
     t_start = time.perf_counter()
     # provenance of this session (a long run spans several, perhaps several versions of the code)
     session = _session(solver, dt, dt_factor, scheme)
     history.append(session)
-    fh = series.open("a")
+    fh = AppendFile(series, f"the rows recorded so far are lost (the state is in {ckpt}: restore "
+                            f"the series from a copy and --resume, or start afresh)")
 
     def rec(s: Solver):
         xs = s.positions()
@@ -356,12 +356,10 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             raise GeometryError(f"strain {s.t:.4g}: capsule {k} came within {wall:.3g} of a wall "
                                 f"(limit {overlap_gap:g}); use a finer mesh or a smaller "
                                 f"--dt-factor")
-        for c, (cap, x) in enumerate(zip(s.capsules, xs)):
-            cen = cap.centroid(x)
-            fh.write(",".join(format_number(v) for v in
-                              (float(s.t), c, int(species[c]), *map(float, cen),
-                               float(cap.taylor(x)[0]))) + "\n")
-        fh.flush()
+        fh.write("".join(",".join(format_number(v) for v in
+                                  (float(s.t), c, int(species[c]), *map(float, cap.centroid(x)),
+                                   float(cap.taylor(x)[0]))) + "\n"
+                         for c, (cap, x) in enumerate(zip(s.capsules, xs))))
 
     def checkpoint(s: Solver):
         session.update(strain_end=s.t, wall_s=time.perf_counter() - t_start)
@@ -426,6 +424,26 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             t_start=t_start, history=history), failure,
             stopped)
     return json.loads(summ.read_text())
+
+
+def _series_to(series: Path, t: float) -> str:
+    """The text of ``series`` up to strain ``t``: the rows a resumed run keeps.
+
+    The rows recorded after the checkpoint are dropped (the run repeats them), and so is a
+    last row a kill cut short (no newline, or fewer fields): all of its strain is after the
+    checkpoint, since every row up to it was flushed before the checkpoint was written.
+    """
+    if not series.exists():
+        raise ValueError(f"--resume: {series} is missing: the rows recorded before the checkpoint are "
+                         f"lost; restore it from a copy, or start the run afresh")
+    text = series.read_text()
+    lines = text.split("\n")
+    header, body = lines[0], lines[1:-1]   # the part after the last newline is an unfinished row
+    if header.split(",") != SERIES_HEADER:
+        raise ValueError(f"--resume: {series} does not start with the header {','.join(SERIES_HEADER)}")
+    keep = [header] + [r for r in body
+                       if r.count(",") == len(SERIES_HEADER) - 1 and float(r.split(",")[0]) <= t + 1e-9]
+    return "\n".join(keep) + "\n"
 
 
 def _session(solver, dt, dt_factor, scheme) -> dict:

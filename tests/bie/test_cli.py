@@ -1,5 +1,7 @@
 """The bie command line: one-line errors, outputs, no partial files on failure."""
+import errno
 import json
+import os
 import subprocess
 import sys
 
@@ -447,3 +449,33 @@ def test_full_disk_under_shear_out_names_the_file(tmp_path, monkeypatch, capsys)
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and err == [f"python -m bie shear: failed: no space left on device writing {out}"], err
     assert list(tmp_path.iterdir()) == []
+
+
+FAULTS = [(errno.ENOSPC, "no space left on device"), (errno.EACCES, "permission denied"),
+          (errno.ENOENT, "its folder vanished (removed during the run?)")]
+
+
+@pytest.mark.parametrize("code, words", FAULTS, ids=["full_disk", "no_permission", "folder_vanished"])
+@pytest.mark.parametrize("cmd", ["shear", "migrate", "collide", "suspension"])
+def test_every_scene_names_a_write_fault_with_its_file(tmp_path, monkeypatch, capsys, cmd, code, words):
+    """Every output of every scene goes through margio.files.atomic_path: a fault of the file
+    system there is one line 'failed: WORDS writing PATH', exit 1, never an internal error."""
+    import margio.files as mf
+
+    def fault(*a, **k):
+        raise OSError(code, os.strerror(code))
+
+    args = {"shear": ["shear", "--ca", "0.2", "--nsub", "1", "--strain", "0.2", "--out", str(tmp_path / "s.vtu")],
+            "migrate": ["migrate", "--ca", "0.2", "--y0", "2", "--nsub", "1", "--window", "0.2", "--transient", "0",
+                        "--max-strain", "0.4", "--out", str(tmp_path / "m.json")],
+            "collide": ["collide", "--ca", "0.2", "0.2", "--offset", "1.0", "--nsub", "1", "--x0", "2",
+                        "--x-end", "2", "--out", str(tmp_path / "c.json")],
+            "suspension": ["suspension", "--ca", "0.2", "0.5", "--xf", "0", "--phi", "0.05", "--n", "1", "--nsub",
+                           "1", "--strain", "0.1", "--record", "0.1", "--out", str(tmp_path / "run")]}[cmd]
+    monkeypatch.setattr(mf.tempfile, "mkstemp", fault)
+    from bie.cli import main
+
+    assert main([*args, "--quiet"]) == 1
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith(f"python -m bie {cmd}: failed: {words} writing {tmp_path}"), last
+    assert "internal error" not in last

@@ -274,6 +274,47 @@ def test_run_refuses_to_overwrite_and_a_bad_resume(tmp_path):
         S.run_suspension(strain=0.2, out_dir=tmp_path / "none", resume=True, **kw)
 
 
+def test_resume_drops_a_row_cut_short_and_refuses_a_missing_series(tmp_path):
+    """A kill inside a record leaves a last row without its newline, which may even read as a
+    strain before the checkpoint ("0.1"): the resume drops it.  A series deleted while the run
+    was stopped cannot be rebuilt from the checkpoint: the resume says so."""
+    kw = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1, checkpoint_every=0.2)
+    run = tmp_path / "r"
+    S.run_suspension(strain=0.2, out_dir=run, **kw)
+    whole = (run / "series.csv").read_text()
+    for cut in ("0.1", "0.3,0,0,1.5", "0.2,0,0,1,2,3,0.0"):
+        (run / "series.csv").write_text(whole + cut)
+        S.run_suspension(strain=0.2, out_dir=run, resume=True, **kw)
+        assert (run / "series.csv").read_text() == whole
+    (run / "series.csv").unlink()
+    with pytest.raises(ValueError, match=r"series.csv is missing: the rows recorded before the checkpoint are lost"):
+        S.run_suspension(strain=0.4, out_dir=run, resume=True, **kw)
+
+
+def test_a_series_deleted_under_the_run_fails_it_naming_the_file(tmp_path, monkeypatch):
+    """Deleted while the run appends to it, the series would go on into the unlinked file and be
+    lost unseen: the next record fails the run with a VanishedFile naming it (exit 1), and the
+    summary says why."""
+    from margio.files import VanishedFile
+
+    closest = S.closest_approach
+    calls = [0]
+
+    def deleting(xs, length):
+        calls[0] += 1
+        if calls[0] == 3:
+            (tmp_path / "r" / "series.csv").unlink()
+        return closest(xs, length)
+
+    monkeypatch.setattr(S, "closest_approach", deleting)
+    with pytest.raises(VanishedFile, match=r"series.csv was deleted under the run: the rows recorded so far "
+                                           r"are lost \(the state is in .*checkpoint.npz"):
+        S.run_suspension(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1, strain=0.5,
+                         out_dir=tmp_path / "r")
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert summary["status"] == "failed" and "was deleted under the run" in summary["failure"]
+
+
 def test_closest_approach_uses_the_minimum_image():
     a = np.array([[0.1, 5.0, 1.0], [0.3, 5.0, 1.0]])
     b = np.array([[9.0, 5.0, 1.0]])          # 1.1 from a[0] across x = 10

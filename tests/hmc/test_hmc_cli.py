@@ -1,5 +1,6 @@
 """``python -m hmc run|master``: output fields, one-line errors, exit code 2, no partial output."""
 
+import errno
 import json
 import os
 import shutil
@@ -202,8 +203,9 @@ def test_ctrl_c_stops_a_long_run_with_one_line_and_no_output(syn_dir, tmp_path):
         ["run", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--confinement", "0.197",
          "--np", "100", "--strain", "2e9", "--obs-every", "1000", "--out", str(out)])
     assert code == 130, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "interrupted" in lines[0] and "nothing was written" in lines[0], err
+    *progress, last = err.strip().splitlines()
+    assert "interrupted" in last and "nothing was written" in last, err
+    assert all(x.startswith("python -m hmc run: ") and " % of 2e+09 strain" in x for x in progress), err
     assert not out.exists() and list(tmp_path.iterdir()) == []
     # a chunk is ~0.2 s: the stop took well under the 30 s allowed (the record, not the test)
     print(f"stopped {waited:.2f} s after SIGINT")
@@ -222,3 +224,27 @@ def test_ctrl_c_stops_the_replica_threads(syn_dir):
     stop.set()
     with pytest.raises(sampler.Stopped):
         sampler.replica(m, 0.026, 100, 2e9, 1, obs_every=1000.0, stop=stop)
+
+
+@pytest.mark.parametrize("code, words", [(errno.ENOSPC, "no space left on device"),
+                                         (errno.EACCES, "permission denied"),
+                                         (errno.ENOENT, "its folder vanished (removed during the run?)")],
+                         ids=["full_disk", "no_permission", "folder_vanished"])
+@pytest.mark.parametrize("cmd", ["run", "master"])
+def test_a_write_fault_is_named_with_its_file(syn_dir, tmp_path, monkeypatch, capsys, cmd, code, words):
+    """The outputs of every command are written by one function (atomically, margio.files):
+    a fault of the file system is 'error: WORDS writing PATH', exit 1 (a failed run), and no
+    output is left."""
+    import margio.files as mf
+
+    def fault(*a, **k):
+        raise OSError(code, os.strerror(code))
+
+    out = tmp_path / "o.json"
+    args = [cmd, "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--out", str(out),
+            *(["--np", "20", "--strain", "400"] if cmd == "run" else ["--cells", "32"])]
+    monkeypatch.setattr(mf.tempfile, "mkstemp", fault)
+    assert cli.main(args) == 1
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err == f"python -m hmc {cmd}: error: {words} writing {out}"
+    assert list(tmp_path.iterdir()) == []

@@ -135,3 +135,26 @@ def test_bad_input_raises(syn_tables, kw):
     args.update(kw)
     with pytest.raises(ValueError):
         sampler.run(m, **args)
+
+
+def test_progress_reports_the_share_done_in_order_up_to_all(syn_tables):
+    """Threaded replicas report their chunks through one ``progress``: shares that never go back,
+    the last one 1; the printed line says the share, the strain, the replicas and the times."""
+    from hmc import sampler
+
+    m = tb.suspension(syn_tables, 0.5, 0.23)
+    seen = []
+    r = sampler.run(m, 0.026, 40, strain=2e5, seed=2, replicas=2, threads=2, obs_every=5.0,
+                    progress=lambda f, el: seen.append((f, el)))
+    shares = [f for f, _ in seen]
+    assert len(seen) >= 4 and shares == sorted(shares) and shares[-1] == 1.0
+    assert all(0 < f <= 1 for f in shares) and r["error_reliable"] in (True, False)
+    lines = []
+    line = sampler.ProgressLine(lines.append, "python -m hmc run", 2e5, 2, interval=0.0)
+    for f, el in seen:
+        line(f, el)
+    assert lines[-1].startswith("python -m hmc run: 100 % of 200000 strain x 2 replicas, elapsed")
+    assert "remaining ~" in lines[0] and "remaining" not in lines[-1]
+    quiet = []
+    sampler.ProgressLine(quiet.append, "x", 1.0, 1, interval=60.0)(1.0, 0.5)
+    assert quiet == []                       # a short run prints no line at all

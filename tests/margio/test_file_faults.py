@@ -73,3 +73,59 @@ def test_other_errors_pass_unchanged(tmp_path):
     with pytest.raises(KeyError):
         with files.atomic_path(tmp_path / "y.txt"):
             raise KeyError("k")
+
+
+def test_a_folder_removed_under_a_write_is_named(tmp_path, monkeypatch):
+    target = tmp_path / "gone" / "out.json"
+    target.parent.mkdir()
+    real = files.tempfile.mkstemp
+
+    def vanish(*a, **k):
+        fd, tmp = real(*a, **k)
+        os.close(fd)
+        os.unlink(tmp)
+        os.rmdir(target.parent)               # the folder goes while the run writes
+        return os.open(os.devnull, os.O_RDONLY), tmp
+
+    monkeypatch.setattr(files.tempfile, "mkstemp", vanish)
+    with pytest.raises(files.WriteFault) as e:
+        files.write_text(target, "new")
+    assert str(e.value) == f"its folder vanished (removed during the run?) writing {target}"
+
+
+@pytest.mark.parametrize("how", ["deleted", "replaced"])
+def test_an_appended_file_that_vanishes_under_the_run_is_noticed(tmp_path, how):
+    p = tmp_path / "series.csv"
+    p.write_text("strain\n")
+    f = files.AppendFile(p, "the rows so far are lost")
+    f.write("0.5\n")
+    assert p.read_text() == "strain\n0.5\n"
+    if how == "deleted":
+        p.unlink()
+    else:
+        p.rename(tmp_path / "old.csv")
+        p.write_text("strain\n")
+    with pytest.raises(files.VanishedFile) as e:
+        f.write("1.0\n")
+    f.close()
+    assert str(e.value) == f"{p} was {'deleted' if how == 'deleted' else 'replaced by another file'} under the " \
+                           f"run: the rows so far are lost"
+    assert isinstance(e.value, files.WriteFault) and e.value.exit_code == 1
+
+
+def test_a_killed_write_leaves_a_temporary_that_a_resume_clears(tmp_path):
+    target = tmp_path / "checkpoint.npz"
+    other = tmp_path / "checkpoint.npz.bak"
+    other.write_text("kept")
+    (tmp_path / "series.csv").write_text("kept")
+    with pytest.raises(RuntimeError):
+        with files.atomic_path(target) as tmp:
+            tmp.write_bytes(b"half")
+            left = tmp
+            os.link(tmp, tmp_path / "copy")          # what a kill before the rename leaves
+            raise RuntimeError
+    os.rename(tmp_path / "copy", left)
+    assert files.temporaries(target) == [left] and left.name.startswith(".checkpoint.")
+    assert files.remove_stale_temporaries(target) == [left]
+    assert files.temporaries(target) == [] and other.read_text() == "kept"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.npz.bak", "series.csv"]
