@@ -26,7 +26,7 @@ include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/suspension.smk"
 
 
-# One run executing jobs per working directory (common.smk hold_run_lock; issue 15.10).
+# One run executing jobs per working directory (common.smk hold_run_lock).
 onstart:
     hold_run_lock()
 

@@ -1,4 +1,4 @@
-"""Time step against the error of a pair collision (issue 13): Δ by scheme and dt factor.
+"""Time step against the error of a pair collision: Δ by scheme and dt factor.
 
     python benchmarks/collide_dt.py [--pairs 0.2:0.2:0.25 0.2:0.5:0.125]
         [--variants rk2:0.25 rk2:1.0 rk2:1.5 rkc4:0.75] [--nsub 2]

@@ -1,4 +1,4 @@
-"""Contact folds of floppy capsules at nsub 2 (issue 14): which remedy carries a run past one.
+"""Contact folds of floppy capsules at nsub 2: which remedy carries a run past one.
 
     python benchmarks/fold_remedies.py RUN --to STRAIN [--variants base dt0.5 near range0.35 ...]
         [--threads 1] [--out results/benchmarks/fold_remedies.csv]   (a rerun adds its rows)

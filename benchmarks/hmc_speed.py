@@ -15,7 +15,9 @@ Without --tables it writes and uses the synthetic tables of the tests
 
 ``--chunks`` prints only the cost of running the kernel in chunks (what lets Ctrl-C stop a
 run, ``hmc.sampler.CHUNK_SECONDS``): one replica through ``sampler.replica`` against one
-``K.simulate`` call of the same run (bit-equal), alternated ``--repeat`` times, on one core.
+``K.simulate`` call of the same run (bit-equal), alternated ``--repeat`` times, on one core;
+and the cost of one return to Python, from the same run cut into 4000 kernel calls against one
+(a difference far above the timing noise of a whole run).
 """
 
 from __future__ import annotations
@@ -81,6 +83,37 @@ def chunk_cost(model, n0, repeat, strain=2e6, obs_every=10.0):
     return np.median(chunked), np.median(whole), n_obs
 
 
+def per_chunk_cost(model, n0, chunks=4000, strain=4e5, obs_every=10.0, repeat=3):
+    """Seconds one return to Python costs: the same run in ``chunks`` kernel calls against one
+    (bit-equal), medians of ``repeat``; a run cut every ``CHUNK_SECONDS`` pays this share."""
+    import numpy as np
+
+    n_obs = int(round(strain / obs_every))
+
+    def timed(n_chunks):
+        rng = np.random.default_rng(3)
+        y = rng.uniform(1.0, model.H - 1.0, 100)
+        sp = rng.permutation(np.arange(100) % 2).astype(np.int64)
+        sim = K.Simulation(y, sp, *sampler.pack_model(model), model.H, model.delta_cut, 100 / (n0 * model.H), n_obs,
+                           obs_every, sampler.DEFAULT_BINS, max(1, n_obs // 400), np.uint64(7), True, True, 0)
+        stops = np.linspace(0, n_obs, n_chunks + 1).round().astype(int)[1:]
+        t = time.perf_counter()
+        for stop in stops:
+            sim.advance(int(stop))
+        return time.perf_counter() - t, sim.y.copy()
+
+    timed(2)  # compile / load cache
+    many, one = [], []
+    for _ in range(repeat):
+        dt, y_many = timed(chunks)
+        many.append(dt)
+        dt, y_one = timed(1)
+        one.append(dt)
+        assert np.array_equal(y_many, y_one), "the chunked run differs from the one-call run"
+    m, o = np.median(many), np.median(one)
+    return (m - o) / (chunks - 1), m, o
+
+
 def main():
     p = argparse.ArgumentParser()
     add_hmc_arguments(p)
@@ -95,6 +128,10 @@ def main():
         ch, wh, n_obs = chunk_cost(tb.suspension(T, 0.5, a.xi, "A"), a.n0, a.repeat)
         print(f"[chunks] X_f=0.5, N_p=100, 2e6 strain ({n_obs} observations): chunked replica {ch:.3f} s, "
               f"one kernel call {wh:.3f} s (medians of {a.repeat}); cost of the chunks {100 * (ch / wh - 1):+.2f} %")
+        per, many, one = per_chunk_cost(tb.suspension(T, 0.5, a.xi, "A"), a.n0)
+        print(f"[chunk return] 4000 kernel calls {many:.3f} s against one {one:.3f} s: {per * 1e6:.1f} us a return; "
+              f"at one return every CHUNK_SECONDS = {sampler.CHUNK_SECONDS:g} s: "
+              f"{100 * per / sampler.CHUNK_SECONDS:.3f} %")
         return
 
     m = tb.suspension(T, 0.5, a.xi, "A")

@@ -2,7 +2,7 @@
 
     python benchmarks/master_stability.py [--cells 512 1024] [--tables DIR --n0 .. --xi ..]
 
-Without --tables it uses the dense synthetic tables of issue 16
+Without --tables it uses the dense synthetic tables
 (tests/hmc/test_hmc_master_stability.py: v_w = U/y^2, U_s 0.156, U_f 0.212;
 Delta = A delta e^(-delta/0.7)), X_f = 0.5, case A, and prints
 

@@ -1,4 +1,4 @@
-"""Effect of the short-range repulsion where it can be checked (issue 13).
+"""Effect of the short-range repulsion where it can be checked.
 
     NUMBA_NUM_THREADS=1 python benchmarks/repulsion_effect.py [--nsub 2] [--strength 1] [--gap 0.1]
 

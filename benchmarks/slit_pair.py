@@ -1,4 +1,4 @@
-"""A capsule pair in a large periodic slit against free space (issue 13: near-pair corrections).
+"""A capsule pair in a large periodic slit against free space (near-pair corrections).
 
     python benchmarks/slit_pair.py velocities     # static pair, pair-induced lateral velocity
     python benchmarks/slit_pair.py collision      # Δ of a Ca 0.5 pair collision, δ = 1, nsub 1

@@ -1,4 +1,4 @@
-"""The volume error of a suspension leaving its rest spheres (issue 13): the start ramp.
+"""The volume error of a suspension leaving its rest spheres: the start ramp.
 
     python benchmarks/start_volume.py [--variants rk2:1.0 rkc4:0.75] [--seed 3] [--xf 0]
         [--phi 0.12] [--strain 5] [--ramp 1.0] [--out results/benchmarks/start_volume.csv]

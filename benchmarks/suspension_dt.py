@@ -1,4 +1,4 @@
-"""Time step against error in a developed suspension (issue 13): dt factor, cost, trajectories.
+"""Time step against error in a developed suspension: dt factor, cost, trajectories.
 
     python benchmarks/suspension_dt.py RUN [--dt-factor 1.0 1.5 2.0] [--variants rk2:0.5 rkc4:0.5]
         [--strain 5] [--threads 1] [--out results/benchmarks/suspension_dt.csv]

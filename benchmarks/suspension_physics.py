@@ -1,4 +1,4 @@
-"""Physics of suspension runs (issue 13): d̂_α(t), n̂_α(y) as it forms, relaxation, wall layer.
+"""Physics of suspension runs: d̂_α(t), n̂_α(y) as it forms, relaxation, wall layer.
 
     python benchmarks/suspension_physics.py RUN_DIR [RUN_DIR ...] \
         [--windows 0 25 50 100 200 300] [--bins 12] [--out results/benchmarks/suspension_physics]

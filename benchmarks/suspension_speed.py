@@ -1,4 +1,4 @@
-"""Speed of the suspension run (issue 13): strain units per hour, where the time goes, memory.
+"""Speed of the suspension run: strain units per hour, where the time goes, memory.
 
     python benchmarks/suspension_speed.py [--n 24] [--nsub 1 2] [--dt-factor 0.5 1.0]
         [--strain 1.0] [--threads 2] [--slit-tol 1e-4] [--out results/benchmarks/suspension_speed.csv]

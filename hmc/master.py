@@ -121,7 +121,7 @@ from .tables import Model, accessible
 
 #: default grid: the fast preset's (512 cells: d̂ grid error ≲ 2e-4 on smooth tables, 1e-4 on the
 #: symmetry-broken dense state, below the HMC errors it is compared with; 256 cells were 0.011 off
-#: for the dense floppy species, issue 10.6); ~1 s a solve
+#: for the dense floppy species); ~1 s a solve
 DEFAULT_CELLS = 512
 FLUXES = ("positive", "central")
 DEFAULT_FLUX = "positive"

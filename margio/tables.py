@@ -17,7 +17,7 @@ file, the line and the rule that failed; :func:`write` applies the same
 :func:`check` before anything is written, so the writer (bie) cannot produce a
 table that the reader (hmc) refuses.
 
-Completeness (issue 15 item 1; a truncated table must not pass):
+Completeness:
 
 * a collision table reaches δ_cut: its last offset is δ_cut (to :data:`TOL`);
 * a migration table spans the accessible region: its first row lies within
@@ -25,7 +25,7 @@ Completeness (issue 15 item 1; a truncated table must not pass):
   y = H − a (:data:`SPAN_TOL` = 0.25 a; the bie writer's grid ends one spacing
   inside each wall-contact plane).
 
-Plausibility (issue 15 item 4; values no capsule suspension can produce):
+Plausibility:
 
 * Δ ≥ −:data:`DELTA_NEG_TOL` (a collision moves each capsule away from its
   partner) and Δ ≤ H − 2a (no displacement exceeds the accessible region;

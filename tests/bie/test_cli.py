@@ -157,7 +157,7 @@ def test_table_commands(tmp_path):
     assert r.returncode == 2 and "collide" in r.stderr
 
 
-# ---- issue 15: report the truth or refuse; outputs checked before the run; nothing left on failure ----
+# ---- report the truth or refuse; outputs checked before the run; nothing left on failure ----
 def _shape(tmp_path, ca, nsub, name):
     out = tmp_path / name
     r = _run("shear", "--ca", str(ca), "--nsub", str(nsub), "--strain", "0.2", "--quiet", "--out", str(out))
@@ -166,7 +166,7 @@ def _shape(tmp_path, ca, nsub, name):
 
 
 def test_table_sidecar_provenance_and_truncation_refused(tmp_path):
-    """Issue 15 item 1: a table carries what made it; a truncated one is refused by hmc's reader."""
+    """A table carries what made it; a truncated one is refused by hmc's reader."""
     from margio import tables as T
     col = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.5], "nsub": 2, "offset": d,
                                             "Delta": [0.3 / d, 0.2 / d]} for d in (0.5, 1.0, 1.5, 2.0, 2.5)])
@@ -208,7 +208,7 @@ def test_collision_table_sf_needs_heterogeneous_runs(tmp_path):
 
 
 def test_migrate_refuses_shape_of_other_ca_or_level(tmp_path):
-    """Issue 15 item 6: --shape of another Ca or mesh level than --ca/--nsub."""
+    """--shape of another Ca or mesh level than --ca/--nsub."""
     shp = _shape(tmp_path, 0.5, 1, "Ca0.5.vtu")
     for args, word in ((["--ca", "0.2", "--nsub", "1"], "Ca 0.5"),
                        (["--ca", "0.5", "--nsub", "2"], "level-1")):
@@ -311,7 +311,7 @@ def test_shear_sigterm_keeps_the_state(tmp_path):
       "0", "f"], "--points"),
 ])
 def test_outputs_and_ranges_checked_before_the_run(tmp_path, args, word):
-    """Issue 15 item 7 and the traceback list: refused at once, one line, exit 2, nothing written."""
+    """Refused at once, one line, exit 2, nothing written."""
     (tmp_path / "d.vtu").mkdir()
     (tmp_path / "d").mkdir()
     (tmp_path / "f").write_text("x")
@@ -325,7 +325,7 @@ def test_outputs_and_ranges_checked_before_the_run(tmp_path, args, word):
 
 
 def test_failed_collide_leaves_no_snapshots(tmp_path):
-    """Issue 15 item 7: a collide that fails (blow-up) leaves neither the summary nor a series."""
+    """A collide that fails (blow-up) leaves neither the summary nor a series."""
     out, snaps = tmp_path / "c.json", tmp_path / "snap" / "c.pvd"
     r = _run("collide", "--ca", "0.001", "0.002", "--offset", "0.5", "--nsub", "1", "--dt", "0.1", "--quiet",
              "--x0", "2", "--x-end", "2", "--out", str(out), "--snapshots", str(snaps))
@@ -343,7 +343,7 @@ def test_failed_collide_leaves_no_snapshots(tmp_path):
 
 
 def test_shortened_fixed_dt_is_reported(tmp_path):
-    """Issue 15 item 6: a fixed --dt the solver shortened is reported as such."""
+    """A fixed --dt the solver shortened is reported as such."""
     out = tmp_path / "s.vtu"
     r = _run("shear", "--ca", "0.2", "--nsub", "1", "--strain", "0.5", "--dt", "0.3", "--out", str(out))
     assert r.returncode == 0, r.stderr
@@ -479,3 +479,25 @@ def test_every_scene_names_a_write_fault_with_its_file(tmp_path, monkeypatch, ca
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert last.startswith(f"python -m bie {cmd}: failed: {words} writing {tmp_path}"), last
     assert "internal error" not in last
+
+
+@pytest.mark.parametrize("cmd", ["shear", "collide"])
+@pytest.mark.parametrize("damage", ["truncated", "not_zip"])
+def test_resume_of_a_damaged_checkpoint_names_it_for_every_checkpointed_scene(tmp_path, capsys, cmd, damage):
+    """`--resume` on a checkpoint cut short or replaced by other bytes: exit 2, one line naming
+    it as damaged and what to do, and the file left as it was (the user may still recover it)."""
+    from bie.cli import main
+
+    ckpt = tmp_path / "c.npz"
+    args = {"shear": ["shear", "--ca", "0.2", "--nsub", "1", "--strain", "0.3", "--out", str(tmp_path / "s.vtu")],
+            "collide": ["collide", "--ca", "0.2", "0.2", "--offset", "1.0", "--nsub", "1", "--x0", "2",
+                        "--x-end", "2", "--out", str(tmp_path / "c.json")]}[cmd]
+    args += ["--checkpoint", str(ckpt), "--checkpoint-every", "0.1", "--quiet"]
+    assert main(args) == 0
+    bad = ckpt.read_bytes()[: ckpt.stat().st_size // 2] if damage == "truncated" else b"not a checkpoint"
+    ckpt.write_bytes(bad)
+    capsys.readouterr()
+    assert main([*args, "--resume"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and f"{ckpt} is damaged (" in lines[0] and "--resume needs an intact checkpoint" in lines[0]
+    assert ckpt.read_bytes() == bad

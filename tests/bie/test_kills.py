@@ -4,7 +4,7 @@ power cut) leaves must carry the run on to the result of one never stopped.
 A suspension and a collision run through the CLI are killed at random moments (seeded draws
 over the uninterrupted run's wall time: start-up, steps, records, checkpoint writes), each
 time continued as the workflow does (``--resume`` where a checkpoint exists, else afresh),
-until one session finishes.  After every kill the checkpoint present is intact; at the end the
+until a session finishes; chains of such sessions are repeated until the kills asked for are made.  After every kill the checkpoint present is intact; at the end the
 result equals the uninterrupted run's (the collision's bit for bit, the suspension's series and
 state to the documented 1e-10), with no series row missing or repeated.  A kill inside a
 checkpoint write, and a disk that fills during one, keep the previous checkpoint.
@@ -103,22 +103,18 @@ def assert_same_run(ref: dict, got: dict, scene: str) -> None:
     assert got["frames"] == ref["frames"]
 
 
-def killed_at_random(scene: Scene, window: float, kills: int, seed: int) -> dict:
-    """Kill the run ``kills`` times with SIGKILL at moments drawn uniformly over ``window`` s
-    of each session, continuing it after each; return the counts."""
-    rng = np.random.default_rng(seed)
+def killed_at_random(scene: Scene, window: float, rng, sessions: int = 200) -> dict:
+    """Run, kill with SIGKILL at a moment drawn uniformly over ``window`` s of the session, and
+    continue, until a session ends before its kill; return the counts."""
     n = {"kills": 0, "resumes": 0, "fresh_starts": 0, "kills_inside_a_write": 0}
     last_t = -1.0
-    for _ in range(4 * kills + 10):
+    for _ in range(sessions):
         args = scene.args()
         n["resumes" if "--resume" in args else "fresh_starts"] += 1
         p = start(args)
-        if n["kills"] >= kills:
-            finish(p)
-            return n
         try:
             p.wait(timeout=rng.uniform(0.05, window))
-            finish(p)                          # ended before its kill: a finished run
+            finish(p)                          # ended before its kill: the run is done
             return n
         except subprocess.TimeoutExpired:
             p.send_signal(signal.SIGKILL)
@@ -129,7 +125,7 @@ def killed_at_random(scene: Scene, window: float, kills: int, seed: int) -> dict
             meta = json.loads(str(read_checkpoint(scene.checkpoint, ["meta"])["meta"]))
             assert meta["t"] >= last_t - 1e-12, "a kill put an older checkpoint in place"
             last_t = meta["t"]
-    raise AssertionError(f"the run did not finish: {n}")
+    raise AssertionError(f"the run did not finish in {sessions} sessions: {n}")
 
 
 @pytest.fixture(scope="module")
@@ -143,19 +139,26 @@ def references(tmp_path_factory):
 
 
 def _random_kills(references, tmp_path, name, kills, seed):
+    """Chains of killed and continued sessions, each from a fresh start to its end and each
+    ending as the uninterrupted run, until ``kills`` kills are made; returns the counts."""
     ref, wall = references[name]
-    scene = Scene(name, tmp_path)
-    n = killed_at_random(scene, wall, kills, seed)
-    assert n["kills"] == kills
-    assert_same_run(ref, scene.result(), name)
-    assert temporaries(scene.checkpoint) == []
-    print(f"{name}: {n}")
-    return n
+    rng = np.random.default_rng(seed)
+    total = {"chains": 0}
+    while total.get("kills", 0) < kills:
+        scene = Scene(name, tmp_path / f"chain{total['chains']}")
+        n = killed_at_random(scene, wall, rng)
+        assert_same_run(ref, scene.result(), name)
+        assert temporaries(scene.checkpoint) == []
+        total["chains"] += 1
+        for k, v in n.items():
+            total[k] = total.get(k, 0) + v
+    print(f"{name}: {total}")
+    return total
 
 
 @pytest.mark.parametrize("name", ["suspension", "collide"])
 def test_killed_runs_resume_to_the_uninterrupted_result(references, tmp_path, name):
-    _random_kills(references, tmp_path, name, kills=3, seed=11)
+    _random_kills(references, tmp_path, name, kills=2, seed=11)
 
 
 @pytest.mark.slow

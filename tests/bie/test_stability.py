@@ -1,6 +1,6 @@
 """Numerical-stability stress tests: time-step limits, long runs, hard scenes.
 
-Every hard scene below runs to its end today, and each asserts that it does (a
+Every hard scene below runs to its end, and each asserts that it does (a
 regression to a blow-up fails it); the blow-up error's format is tested on a
 forced case.
 """
@@ -33,7 +33,7 @@ def test_very_stiff_capsule_runs():
     assert np.isfinite(s["D"]) and 0 < s["D"] < 0.05
 
 
-# The hard scenes below run to the end today; a regression to a blow-up fails them.
+# The hard scenes below run to the end; a regression to a blow-up fails them.
 def test_very_floppy_capsule_runs():
     s = run_shear(2.0, nsub=1, strain=6.0)
     assert np.isfinite(s["D"]) and 0.5 < s["D"] < 1 and abs(s["volume_error"]) <= 1e-3

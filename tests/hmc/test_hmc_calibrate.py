@@ -243,3 +243,24 @@ def test_transient_misfit_refuses_what_it_cannot_compare(syn_tables, measured_tr
     bad = {**d, "s": np.where(np.arange(t.size) == 3, np.nan, d["s"])}
     with pytest.raises(ValueError, match="finite"):
         cal.transient_misfit(syn_tables, XF, N0, XI, t, bad, e, init, cells=CELLS)
+
+
+def test_a_full_disk_at_the_end_of_a_calibration_is_named(syn_dir, truth, tmp_path, monkeypatch, capsys):
+    """The fit is done, its JSON cannot be written: one line naming the file, exit 1, no file."""
+    import errno
+    import os
+
+    import margio.files as mf
+    from hmc.cli import main
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    pure, mix = truth
+    out = tmp_path / "c.json"
+    monkeypatch.setattr(mf.tempfile, "mkstemp", full)
+    assert main(["calibrate", "--tables", str(syn_dir), "--cells", str(CELLS), "--out", str(out), "--pure",
+                 str(pure), str(ERR), "--mixture", str(XF), str(mix["s"]), str(ERR), str(mix["f"]), str(ERR)]) == 1
+    assert capsys.readouterr().err.strip().splitlines()[-1] == \
+        f"python -m hmc calibrate: error: no space left on device writing {out}"
+    assert not out.exists()

@@ -78,7 +78,7 @@ def test_missing_table_one_line(syn_dir, tmp_path):
 @pytest.mark.parametrize("cmd", ["run", "master"])
 @pytest.mark.parametrize("threads", ["0", "3", "64"])
 def test_threads_out_of_range_rejected_like_bie(syn_dir, tmp_path, cmd, threads):
-    """Issue 10.5: --threads outside 1..NUMBA_NUM_THREADS is refused (one line, exit 2, no output),
+    """--threads outside 1..NUMBA_NUM_THREADS is refused (one line, exit 2, no output),
     never clamped, exactly as ``python -m bie`` refuses it."""
     env = dict(os.environ, NUMBA_NUM_THREADS="2")
     out = tmp_path / "o.json"
@@ -94,8 +94,8 @@ def test_threads_out_of_range_rejected_like_bie(syn_dir, tmp_path, cmd, threads)
     assert b.returncode == 2 and "--threads must be in 1..2" in b.stderr  # one rule for both packages
 
 
-# ---- issue 15: every option range-checked, outputs checked first, nothing left on failure ----
-_ISSUE15_BAD = [
+# ---- every option range-checked, outputs checked first, nothing left on failure ----
+_BAD_OPTIONS = [
     ("run", ["--xf", "0.5", "--np", "3"], "X_f = 0.6667"),            # 1 stiff + 2 floppy
     ("run", ["--xf", "0.01", "--np", "40"], "X_f = 0.025"),           # the old smoke preset
     ("run", ["--xf", "0.01", "--np", "20"], "N_f = 1"),               # round(0.2) = 0 floppy
@@ -120,8 +120,8 @@ _ISSUE15_BAD = [
 ]
 
 
-@pytest.mark.parametrize("cmd,bad,needle", _ISSUE15_BAD)
-def test_issue15_every_option_checked(syn_dir, tmp_path, cmd, bad, needle):
+@pytest.mark.parametrize("cmd,bad,needle", _BAD_OPTIONS)
+def test_every_option_checked(syn_dir, tmp_path, cmd, bad, needle):
     args = {"--tables": str(syn_dir), "--xf": "0.5", "--n0": "0.026", "--xi": "0.23"}
     if cmd == "run":
         args.update({"--np": "50", "--strain": "1e3"})
@@ -135,7 +135,7 @@ def test_issue15_every_option_checked(syn_dir, tmp_path, cmd, bad, needle):
 
 
 @pytest.mark.parametrize("which", ["dir", "same", "input", "under_file"])
-def test_issue15_output_paths_checked_before_the_run(syn_dir, tmp_path, which):
+def test_output_paths_checked_before_the_run(syn_dir, tmp_path, which):
     (tmp_path / "d").mkdir()
     (tmp_path / "f").write_text("x")
     out, csv = {"dir": (tmp_path / "d", None), "same": (tmp_path / "o.json", tmp_path / "o.json"),
@@ -150,7 +150,7 @@ def test_issue15_output_paths_checked_before_the_run(syn_dir, tmp_path, which):
     assert (syn_dir / "migration_s.csv").read_bytes() == t0
 
 
-def test_issue15_failed_run_leaves_neither_json_nor_csv(syn_dir, tmp_path):
+def test_failed_run_leaves_neither_json_nor_csv(syn_dir, tmp_path):
     out, csv = tmp_path / "o.json", tmp_path / "n.csv"
     r = _run(["master", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--cells", "64",
               "--max-steps", "1", "--out", str(out), "--nhat-csv", str(csv)])
@@ -158,13 +158,13 @@ def test_issue15_failed_run_leaves_neither_json_nor_csv(syn_dir, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_issue15_debug_shows_traceback(syn_dir, tmp_path):
+def test_debug_shows_traceback(syn_dir, tmp_path):
     r = _run(["master", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--cells", "64",
               "--max-steps", "1", "--debug", "--out", str(tmp_path / "o.json")])
     assert r.returncode != 0 and "Traceback" in r.stderr and "NotConverged" in r.stderr
 
 
-def test_issue15_json_records_table_checksums_and_refuses_edited_table(syn_dir, tmp_path):
+def test_json_records_table_checksums_and_refuses_edited_table(syn_dir, tmp_path):
     import hashlib
 
     from margio import tables as contract
@@ -181,7 +181,7 @@ def test_issue15_json_records_table_checksums_and_refuses_edited_table(syn_dir, 
     for name, r in rec.items():
         assert r["sha256"] == hashlib.sha256((d / name).read_bytes()).hexdigest()
     assert rec["collision_sf.csv"]["made_by"]["command"] == "test" and rec["collision_ss.csv"]["made_by"] is None
-    with open(d / "collision_sf.csv", "r+b") as fh:  # issue 15 item 1: `truncate -s 60`
+    with open(d / "collision_sf.csv", "r+b") as fh:  # `truncate -s 60`
         fh.truncate(60)
     out2 = tmp_path / "me2.json"
     r = _run([*base, "--out", str(out2)])

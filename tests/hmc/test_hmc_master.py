@@ -65,7 +65,7 @@ def test_steady_state_properties(model):
 @pytest.mark.parametrize("cells,bins", [(64, 16), (60, 16)])  # bins dividing the cells and not
 def test_uniform_accessible_density_gives_slit_factor(tmp_path, cells, bins):
     # no migration and no collisions: the uniform start is the steady state; a uniform
-    # density over [a, H - a] is n = N/(H - 2a) = n0 H/(H - 2a) (issue 10 item 1)
+    # density over [a, H - a] is n = N/(H - 2a) = n0 H/(H - 2a)
     d = tb.synthetic_tables(tmp_path, amp=(0.0, 0.0), coef={p: 0.0 for p in tb.PAIRS})
     m = tb.suspension(tb.load_tables(d, 0.197), 0.5, 0.23, "A")
     r = master.solve(m, 0.026, cells)

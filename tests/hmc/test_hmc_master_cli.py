@@ -24,7 +24,7 @@ def _args(tables, out, *extra, n0="0.026", xi="0.23"):
 
 
 def test_not_converged_exits_1(syn_dir, tmp_path):
-    # issue 10 item 5: a run that fails is exit 1, bad input exit 2
+    # a run that fails is exit 1, bad input exit 2
     out = tmp_path / "m.json"
     r = _run(_args(syn_dir, out, "--cells", "32", "--max-steps", "1"))
     assert r.returncode == 1, r.stderr

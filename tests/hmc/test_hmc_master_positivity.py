@@ -1,7 +1,7 @@
-"""The master equation keeps n >= 0 (issue 10 item 4): the upwind "positive" migration flux.
+"""The master equation keeps n >= 0: the upwind "positive" migration flux.
 
 The central face flux of the former scheme oscillates where the density is peaked
-against the migration; on the dense synthetic tables of issue 16 (sharp stiff
+against the migration; on the dense synthetic tables (sharp stiff
 sheets and a floppy core) it reaches min n = -1.05e-2 of the peak at 256 cells.
 """
 

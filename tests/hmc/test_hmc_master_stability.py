@@ -1,4 +1,4 @@
-"""Stability of the master equation's steady state and the march to the stable one (issue 16).
+"""Stability of the master equation's steady state and the march to the stable one.
 
 Dense synthetic tables of the issue: v_w = U/y^2 per wall (U_s = 0.156, U_f = 0.212,
 superposed in the slit, i.e. :func:`hmc.tables.synthetic_tables` with these
@@ -24,7 +24,7 @@ DENSE_U = (0.156, 0.212)
 DENSE_A = {"ss": 0.50, "ff": 0.40, "sf": 0.62, "fs": 0.28}
 N0_DENSE, XI_DENSE = 0.093, 0.63
 N0_PHI04, XI_PHI04 = 0.026, 0.23
-ISSUE_STABLE_DHAT_F = 0.1024  # issue 16: the stable state at 1024-4096 cells (independent solver)
+STABLE_DHAT_F = 0.1024  # the stable state at 1024-4096 cells (independent solver)
 
 
 def dense_tables(folder, n_delta=50):
@@ -140,7 +140,7 @@ def test_march_to_the_stable_state(stable512, symmetric512, dense):
     assert np.abs(r.nhat["f"] - r.nhat["f"][::-1]).max() > 1.0  # n-hat reported unsymmetrised
     # d-hat: the floppy core off the centreline; the issue's stable value, not the symmetric one
     assert r.dhat["f"] - r.symmetric["dhat"]["f"] > 0.004
-    assert abs(r.dhat["f"] - ISSUE_STABLE_DHAT_F) < 2e-3
+    assert abs(r.dhat["f"] - STABLE_DHAT_F) < 2e-3
     assert abs(r.dhat["s"] - r.symmetric["dhat"]["s"]) < 1e-3
     # the sign convention: the suspension's centroid moved to +y
     y = r.y - H / 2
@@ -167,7 +167,7 @@ def test_dense_case_grid_independent(dense, stable512):
     assert 1e-7 < lam1024 < 1e-6
     assert abs(lam1024 / lam512 - 1) < 0.2  # measured 3.19e-7, 3.10e-7
     assert abs(r.dhat["f"] - stable512.dhat["f"]) < 1e-3 and abs(r.dhat["s"] - stable512.dhat["s"]) < 1e-3
-    assert abs(r.dhat["f"] - ISSUE_STABLE_DHAT_F) < 1e-3
+    assert abs(r.dhat["f"] - STABLE_DHAT_F) < 1e-3
 
 
 def test_phi04_symmetric_state_is_stable(dense_dir, syn_tables):

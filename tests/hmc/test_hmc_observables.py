@@ -65,7 +65,7 @@ def test_nhat_and_dhat_normalisation():
 
 @pytest.mark.parametrize("confinement", [0.197, 0.5])
 def test_nhat_of_uniform_accessible_distribution_is_H_over_H_minus_2a(confinement):
-    """Issue 10.1: a distribution uniform over a <= y <= H - a has n-hat = H/(H - 2a) in every bin
+    """A distribution uniform over a <= y <= H - a has n-hat = H/(H - 2a) in every bin
     (1.2453 at the paper's 2a/H = 0.197), not 1."""
     H = 2.0 / confinement
     rng = np.random.default_rng(4)

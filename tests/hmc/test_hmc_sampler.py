@@ -101,7 +101,7 @@ def test_result_fields_and_counts(syn_tables):
 
 @pytest.mark.parametrize("xf", [0.0, 0.5])
 def test_nhat_of_uniform_frozen_configuration(syn_tables, xf):
-    """Issue 10.1 through the sampler: centres frozen (no migration, no displacement) on a uniform
+    """Through the sampler: centres frozen (no migration, no displacement) on a uniform
     grid over [a, H - a], 4 per bin, give n-hat = H/(H - 2a) = 1.2453 in every bin (pure
     suspension), and X_s n-hat_s + X_f n-hat_f does in a mixture; each species' n-hat integrates
     to 1 over the whole slit [0, H]."""

@@ -287,3 +287,22 @@ def test_until_takes_the_runs_up_to_a_strain(tmp_path, capsys):
         assert main(["bi-stats", str(tmp_path / "long"), "--until", bad_until, "--out", str(bad)]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and ("--until" in err or "no records" in err) and not bad.exists()
+
+
+def test_bi_stats_names_a_write_fault(tmp_path, monkeypatch, capsys):
+    import errno
+    import os
+
+    import margio.files as mf
+    from hmc.cli import main
+
+    def denied(*a, **k):
+        raise OSError(errno.EACCES, os.strerror(errno.EACCES))
+
+    _write_run(tmp_path / "r", np.arange(400) * 0.5, _uniform(400, 4, seed=7), np.array([0, 1, 0, 1]))
+    out = tmp_path / "st.json"
+    monkeypatch.setattr(mf.tempfile, "mkstemp", denied)
+    assert main(["bi-stats", str(tmp_path / "r"), "--bins", "5", "--out", str(out)]) == 1
+    assert capsys.readouterr().err.strip().splitlines()[-1] == \
+        f"python -m hmc bi-stats: error: permission denied writing {out}"
+    assert not out.exists()

@@ -1,4 +1,4 @@
-"""Issue 15 items 1, 4 and 7: incomplete, implausible or edited tables are refused; output paths
+"""Incomplete, implausible or edited tables are refused; output paths
 are checked before any work."""
 import json
 import os
@@ -35,7 +35,7 @@ def test_full_tables_pass():
 
 @pytest.mark.parametrize("kind", ["migration", "collision"])
 def test_truncated_table_refused_with_and_without_sidecar(tmp_path, kind):
-    """Issue 15 item 1: `truncate -s 60` of a cached table no longer passes."""
+    """`truncate -s 60` of a cached table no longer passes."""
     x, v = _mig() if kind == "migration" else _col(40)
     path = tmp_path / f"{kind}_x.csv"
     T.write(path, kind, x, v, H=H, provenance={"command": "test", "ca": 0.2, "nsub": 2})
@@ -110,7 +110,7 @@ def test_unreadable_sidecar_refused(tmp_path):
     ("migration", lambda x, v: (x, v * 1000), "faster than the shear velocity"),
 ])
 def test_implausible_values_refused_naming_the_rule(tmp_path, kind, change, rule):
-    """Issue 15 item 4: negative Δ, wall-ward v_m, values orders of magnitude off."""
+    """Negative Δ, wall-ward v_m, values orders of magnitude off."""
     x, v = change(*(_mig() if kind == "migration" else _col()))
     with pytest.raises(T.TableError, match=rule):
         T.check(kind, x, v, H=H)
@@ -121,7 +121,7 @@ def test_implausible_values_refused_naming_the_rule(tmp_path, kind, change, rule
 
 
 def test_check_outputs_before_work(tmp_path):
-    """Issue 15 item 7: a directory, a duplicate, an input or an impossible folder is refused."""
+    """A directory, a duplicate, an input or an impossible folder is refused."""
     (tmp_path / "d").mkdir()
     (tmp_path / "f").write_text("x")
     ok = {"--out": tmp_path / "new" / "deeper" / "o.json"}

@@ -72,7 +72,7 @@ def _species(xf):
 
 
 def test_hmc_point_keeps_the_replicas_flags_and_nhat(scripts, tmp_path, syn_tables_dir):
-    """Issue 10.6: the combined point carries error_reliable (false if any replica is), the
+    """The combined point carries error_reliable (false if any replica is), the
     unreliable replicas and the largest burn-in fraction; n̂ is combined without renormalising."""
     from hmc import sampler
     from hmc import tables as tb
@@ -209,7 +209,7 @@ def test_fig2_draws_the_calibrated_model_and_tests_it_where_it_was_not_fitted(sc
 
 
 def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_path):
-    """Issue 10.6: the point flagged error_reliable false is drawn open (unfilled marker) and named
+    """The point flagged error_reliable false is drawn open (unfilled marker) and named
     in the note; the CSV has its flag and burn-in fraction, and the master grid error where known."""
     meta, records = _fig2_inputs(tmp_path)
     out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
@@ -240,7 +240,7 @@ def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_p
 
 
 def test_fig2_marks_a_master_point_whose_symmetric_state_was_unstable(scripts, tmp_path):
-    """Issue 16: a master JSON with symmetry_broken true is drawn with a cross, named in the note, and
+    """A master JSON with symmetry_broken true is drawn with a cross, named in the note, and
     its CSV rows say so (``reliable`` = symmetry_broken) with the symmetric state's d̂ beside."""
     meta, records = _fig2_inputs(tmp_path, unreliable=None)
     rec = next(r for r in records if (r["system"], r["xf"]) == ("phi12", 0.5))
@@ -275,7 +275,7 @@ def test_fig2_with_reliable_points_has_no_open_marker_and_no_note(scripts, tmp_p
 
 
 def test_figures_refuse_an_nhat_that_is_not_n_over_n0(scripts, tmp_path):
-    """Issue 10.1: the figures draw n̂ as the JSONs carry it; one renormalised to mean 1 over the
+    """The figures draw n̂ as the JSONs carry it; one renormalised to mean 1 over the
     accessible region (the old convention) stops the figure, naming the file."""
     import _figs
 
@@ -347,7 +347,7 @@ def _fake_results(res: Path, cfg: dict, unreliable=()):
 
 @pytest.mark.parametrize("allow", [False, True])
 def test_check_outputs_names_an_unreliable_point_and_fails_unless_allowed(tmp_path, allow):
-    """Issue 10.6: one HMC point flagged error_reliable false fails the check with one line naming it
+    """One HMC point flagged error_reliable false fails the check with one line naming it
     (system, case, X_f, file, burn-in); checks.allow_unreliable (smoke) turns it into a note."""
     co = _check_outputs()
     cfg = load_preset("smoke")
@@ -436,7 +436,7 @@ def _fig34_inputs(tmp_path, system, sysm, edit=lambda case, x, h, m: None):
 
 
 def test_fig3_fig4_flag_what_they_draw(scripts, tmp_path):
-    """Issue 10.6: Δd̂ (fig4) is unreliable when its mixture or its pure-suspension point is; fig3
+    """Δd̂ (fig4) is unreliable when its mixture or its pure-suspension point is; fig3
     flags only the points it draws, and its master rows carry no error."""
     def bad_pure_stiff_b(case, x, h, m):  # the pure stiff suspension of case B
         if (case, x) == ("B", 0.0):
@@ -465,7 +465,7 @@ def test_fig3_fig4_flag_what_they_draw(scripts, tmp_path):
 
 
 def test_fig3_fig4_mark_master_points_whose_symmetric_state_was_unstable(scripts, tmp_path):
-    """Issue 16: fig4's Δd̂ of a master point made from a symmetry-broken solution (mixture or pure)
+    """Fig4's Δd̂ of a master point made from a symmetry-broken solution (mixture or pure)
     is drawn with a cross and flagged in the CSV; fig3's master profile says so in its legend/CSV."""
     def broken_a(case, x, h, m):
         if (case, x) == ("A", 0.01):

@@ -153,9 +153,9 @@ def test_presets_share_every_key():
     (lambda c: c["migrate"]["overrides"].__setitem__("2.25", {"tol": 0.1}), "migrate.overrides.2.25"),
     (lambda c: c["checks"].__setitem__("allow_unreliable", "yes"), "allow_unreliable"),  # not a boolean
     (lambda c: c.pop("checks"), "checks"),                                    # the switch must be explicit
-    (lambda c: c["tables"].__setitem__("external", "no/such/folder"), "tables.external"),  # issue 15.2
+    (lambda c: c["tables"].__setitem__("external", "no/such/folder"), "tables.external"),
     (lambda c: c["tables"].__setitem__("external", "workflow"), "lacks migration_s.csv"),  # a folder, no tables
-    # issue 15.8: what the schema lets through and a job would fail on, refused before any job
+    # what the schema lets through and a job would fail on, refused before any job
     (lambda c: c["systems"]["phi04"].__setitem__("n0", float("nan")), "systems.phi04.n0"),
     (lambda c: c["migrate"].__setitem__("heights", [1.5, 2, 2.0000001]), "migrate.heights"),
     (lambda c: c["hmc"].__setitem__("obs_every", c["hmc"]["strain"]), "hmc.obs_every"),
@@ -257,7 +257,7 @@ def test_default_profile_is_loaded_and_resumes(project):
 def test_second_run_in_the_same_directory_is_refused_before_any_job(project):
     """While one run executes jobs (it holds .snakemake/margination.run.lock), another run in the
     directory stops before its first job, naming the holder: Snakemake >= 9.17 removes every run's
-    lock files when any run ends, so its own lock does not keep a third run out (issue 15.10)."""
+    lock files when any run ends, so its own lock does not keep a third run out."""
     from hmc.tables import synthetic_tables
 
     synthetic_tables(project.path / "synth")

@@ -59,8 +59,7 @@ def test_smoke_preset_end_to_end(project):
 def test_killed_run_resumes_after_unlock(project):
     """kill -9 of the whole run (Snakemake and its job, as a power cut would) mid-job: the plain rerun
     stops on the stale lock and names --unlock; after `snakemake --unlock` the same command reruns
-    the job and finishes (issue 15.9; the job's output is written atomically, so nothing partial is
-    left to be taken for done)."""
+    the job and finishes."""
     from hmc.tables import synthetic_tables
 
     (project.path / "profiles").symlink_to(ROOT / "profiles")

@@ -467,7 +467,7 @@ def record_files(records):
     return [r[k] for r in records for k in ("hmc", "master")]
 
 
-# ---- one executing Snakemake per working directory (issue 15.10) ----
+# ---- one executing Snakemake per working directory ----
 RUN_LOCK = ".snakemake/margination.run.lock"
 _run_lock = []
 

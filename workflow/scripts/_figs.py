@@ -148,7 +148,7 @@ def calibration_note(system, c, pulls):
 
 def master_flags(*masters):
     """CSV flags of a master row: ``reliable`` = "symmetry_broken" where any of the master
-    solutions it is made of had an unstable symmetric state (issue 16), else empty."""
+    solutions it is made of had an unstable symmetric state, else empty."""
     return ["symmetry_broken" if any(m.get("symmetry_broken") for m in masters) else "", ""]
 
 
