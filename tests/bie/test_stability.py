@@ -29,26 +29,35 @@ def test_blow_up_message_is_one_line_with_the_remedy():
 
 
 def test_very_stiff_capsule_runs():
+    """Ca 0.01 settles within 0.5 strain: measured D 0.01914, 8 % below the small-deformation
+    (25/12) Ca = 0.0208, the nsub-1 mesh's error (nsub 4 is within 0.2 %, docs/design.md).  2 %
+    holds the number against changes of the time step or round-off, not against a wrong force."""
     s = run_shear(0.01, nsub=1, strain=0.5)
-    assert np.isfinite(s["D"]) and 0 < s["D"] < 0.05
+    assert s["D"] == pytest.approx(0.01914, rel=0.02)
+    assert s["D"] == pytest.approx(25 / 12 * 0.01, rel=0.1) and abs(s["volume_error"]) <= 1e-5
 
 
 # The hard scenes below run to the end; a regression to a blow-up fails them.
 def test_very_floppy_capsule_runs():
     s = run_shear(2.0, nsub=1, strain=6.0)
-    assert np.isfinite(s["D"]) and 0.5 < s["D"] < 1 and abs(s["volume_error"]) <= 1e-3
+    # measured D 0.7597 at strain 6 (nsub 1); 2 % as above
+    assert s["D"] == pytest.approx(0.7597, rel=0.02) and abs(s["volume_error"]) <= 1e-3
 
 
 def test_near_contact_collision_runs():
     s = run_collide(0.2, 0.2, 0.02, nsub=1, x0=2.5, x_end=2.5, max_strain=80.0)
     assert np.all(np.isfinite(s["Delta"])) and s["min_gap"] > 0.05
-    assert 0 < s["Delta"][0] < 1 and abs(s["volume_error"][0]) <= 1e-3
+    # measured Δ 0.3673 (both capsules, the symmetric pair) and closest gap 0.130 at nsub 1: 3 %
+    # for a displacement made in the near-contact passage, where the step matters most
+    assert s["Delta"][0] == pytest.approx(0.3673, rel=0.03) and s["Delta"][1] == pytest.approx(s["Delta"][0])
+    assert s["min_gap"] == pytest.approx(0.130, rel=0.1) and abs(s["volume_error"][0]) <= 1e-3
 
 
 def test_capsule_near_wall_runs():
     s = run_migrate(0.2, 1.2, nsub=1, transient=1.0, window=1.0, max_strain=4.0)
-    assert np.isfinite(s["vm"]) and s["vm"] > 0 and s["min_wall_gap"] > 0.1
-    assert abs(s["volume_error"][0]) <= 1e-3
+    assert np.isfinite(s["vm"]) and s["min_wall_gap"] > 0.1
+    # measured v_m 0.0501 away from the wall at y 1.2 (nsub 1, one window): 3 %
+    assert s["vm"] == pytest.approx(0.0501, rel=0.03) and abs(s["volume_error"][0]) <= 1e-3
 
 
 @pytest.mark.slow

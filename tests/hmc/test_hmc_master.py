@@ -89,9 +89,19 @@ def test_grid_convergence_second_order(model):
 
 
 def test_cases_and_pure(syn_tables):
-    for case in "BC":
+    """The control cases change the model and so the steady state: B (one mean migration: the
+    heterogeneous collisions alone) and C (one mean collision table: the migration alone) each
+    segregate the species the same way as A, and less (on these tables d_s - d_f is 0.236 in A,
+    0.167 in B and 0.098 in C); each solve ends below its residual tolerance (a solve that does
+    not is NotConverged, not a result)."""
+    seg = {}
+    for case in "ABC":
         r = master.solve(tb.suspension(syn_tables, 0.5, 0.23, case), 0.026, 64)
-        assert r.converged
+        assert r.residual < 1e-11
+        seg[case] = r.dhat["s"] - r.dhat["f"]
+    assert seg["A"] - seg["B"] > 0.03 and seg["B"] - seg["C"] > 0.03 and seg["C"] > 0.05
+    with pytest.raises(master.NotConverged):
+        master.solve(tb.suspension(syn_tables, 0.5, 0.23, "A"), 0.026, 64, max_steps=1)
     r = master.solve(tb.suspension(syn_tables, 0.0, 0.23, "A"), 0.026, 64)
     assert r.model.species == ("s",)
 
