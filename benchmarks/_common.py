@@ -6,6 +6,8 @@ import csv
 
 import numpy as np
 
+from hmc import synthetic as syn
+
 
 def richardson(values):
     """Extrapolate the last three values of a sequence whose step halves each time.
@@ -48,7 +50,7 @@ def hmc_tables(args, confinement: float = 0.197):
 
     from hmc import tables as tb
 
-    folder = args.tables or tb.synthetic_tables(tempfile.mkdtemp(prefix="hmc_bench_"))
+    folder = args.tables or syn.synthetic_tables(tempfile.mkdtemp(prefix="hmc_bench_"))
     return folder, tb.load_tables(folder, confinement)
 
 

@@ -14,6 +14,7 @@ import argparse
 import tempfile
 
 from hmc import master, sampler
+from hmc import synthetic as syn
 from hmc import tables as tb
 
 
@@ -25,7 +26,7 @@ def main():
     p.add_argument("--strain", type=float, default=1e5)
     p.add_argument("--threads", type=int, default=2)
     a = p.parse_args()
-    T = tb.load_tables(tb.synthetic_tables(tempfile.mkdtemp(prefix="hmc_agree_")), 0.197)
+    T = tb.load_tables(syn.synthetic_tables(tempfile.mkdtemp(prefix="hmc_agree_")), 0.197)
     print("case  X_f   N_p  species  dhat_HMC   err      dhat_ME   z      reliable")
     for case in a.cases:
         for xf in a.xf:

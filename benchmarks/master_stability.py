@@ -20,18 +20,15 @@ Writes results/benchmarks/master_stability.csv.
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
-from pathlib import Path
 
 from _common import write_csv
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hmc import master  # noqa: E402
-from hmc import tables as tb  # noqa: E402
-from tests.hmc.test_hmc_master_stability import dense_tables  # noqa: E402
+from hmc import master
+from hmc import synthetic as syn
+from hmc import tables as tb
+from hmc.synthetic import dense_tables
 
 
 def timed(f, *a, **k):
@@ -82,7 +79,7 @@ def main():
     for cells in a.cells:
         one(tb.suspension(T, 0.5, a.xi, "A"), a.n0, cells, "dense", rows)
     one(tb.suspension(T, 0.5, 0.23, "A"), 0.026, 512, "phi04", rows)
-    smooth = tb.load_tables(tb.synthetic_tables(tempfile.mkdtemp(prefix="syn_")), 0.197)
+    smooth = tb.load_tables(syn.synthetic_tables(tempfile.mkdtemp(prefix="syn_")), 0.197)
     one(tb.suspension(smooth, 0.5, 0.23, "A"), 0.026, 512, "smooth_phi04", rows)
     write_csv("results/benchmarks/master_stability.csv", rows)
 

@@ -317,33 +317,3 @@ def suspension(tables: Tables, xf: float, xi: float, case: str = "A") -> Model:
     vel = mix_migration(mig, float(xf), float(xi))
     return Model(H=tables.H, delta_cut=tables.delta_cut, species=species, xf=float(xf), xi=float(xi),
                  case=case, velocity=vel, displacement=col)
-
-
-def write_table(path, columns, x, v):
-    """Write a two-column table (used for synthetic tables in tests/benchmarks)."""
-    path = Path(path)
-    with open(path, "w") as fh:
-        fh.write(",".join(columns) + "\n")
-        for a, b in zip(x, v):
-            fh.write(f"{a:.17g},{b:.17g}\n")
-
-
-def synthetic_tables(folder, confinement=0.197, amp=(0.02, 0.05), coef=None, n_y=81, n_delta=26,
-                     delta_cut=DELTA_CUT):
-    """Write synthetic tables: v_m = A (1/y^2 - 1/(H - y)^2) and a smooth Delta.
-
-    Delta^{ab}(delta) = c_ab (1 - (delta/delta_cut)^2)^2, with default
-    c = {ss: 0.3, ff: 0.25, sf: 0.4, fs: 0.15} (the paper's ordering
-    Delta^fs < Delta^ff, Delta^ss < Delta^sf).  Returns the folder.
-    """
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    H = slit_width(confinement)
-    coef = coef or {"ss": 0.3, "ff": 0.25, "sf": 0.4, "fs": 0.15}
-    y = np.linspace(*accessible(H), n_y)
-    for sp, A in zip(SPECIES, amp):
-        write_table(folder / f"migration_{sp}.csv", ("y", "vm"), y, A * (1 / y**2 - 1 / (H - y) ** 2))
-    d = np.linspace(delta_cut / n_delta, delta_cut, n_delta)
-    for p in PAIRS:
-        write_table(folder / f"collision_{p}.csv", ("delta", "Delta"), d, coef[p] * (1 - (d / delta_cut) ** 2) ** 2)
-    return folder

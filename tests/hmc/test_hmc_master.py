@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hmc import master
+from hmc import synthetic as syn
 from hmc import tables as tb
 
 H = 2 / 0.197
@@ -66,7 +67,7 @@ def test_steady_state_properties(model):
 def test_uniform_accessible_density_gives_slit_factor(tmp_path, cells, bins):
     # no migration and no collisions: the uniform start is the steady state; a uniform
     # density over [a, H - a] is n = N/(H - 2a) = n0 H/(H - 2a)
-    d = tb.synthetic_tables(tmp_path, amp=(0.0, 0.0), coef={p: 0.0 for p in tb.PAIRS})
+    d = syn.synthetic_tables(tmp_path, amp=(0.0, 0.0), coef={p: 0.0 for p in tb.PAIRS})
     m = tb.suspension(tb.load_tables(d, 0.197), 0.5, 0.23, "A")
     r = master.solve(m, 0.026, cells)
     assert r.steps == 0 and r.residual < 1e-14  # Delta = 0: only rounding in the cloud-in-cell deposit

@@ -10,7 +10,7 @@ import pytest
 from hmc import cli, master
 from hmc import tables as tb
 
-from .test_hmc_master_stability import N0_DENSE, XI_DENSE, dense_tables
+from hmc.synthetic import N0_DENSE, XI_DENSE, dense_tables
 
 H = 2 / 0.197
 

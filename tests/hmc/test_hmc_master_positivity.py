@@ -11,7 +11,7 @@ import pytest
 from hmc import master
 from hmc import tables as tb
 
-from .test_hmc_master_stability import N0_DENSE, XI_DENSE, dense_tables
+from hmc.synthetic import N0_DENSE, XI_DENSE, dense_tables
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """Stability of the master equation's steady state and the march to the stable one.
 
 Dense synthetic tables of the issue: v_w = U/y^2 per wall (U_s = 0.156, U_f = 0.212,
-superposed in the slit, i.e. :func:`hmc.tables.synthetic_tables` with these
+superposed in the slit, i.e. :func:`hmc.synthetic.dense_tables`, with these
 amplitudes) and Delta^{ab}(delta) = A_ab delta exp(-delta/0.7) (A_ss 0.50, A_ff
 0.40, A_sf 0.62, A_fs 0.28); X_f = 0.5, case A.  At n0 = 0.093, xi = 0.63 the
 symmetric root is unstable (issue: lambda ~ +3e-7 per strain at 1024-4096 cells
@@ -18,22 +18,11 @@ import scipy.linalg as sla
 
 from hmc import master
 from hmc import tables as tb
+from hmc.synthetic import N0_DENSE, XI_DENSE, dense_tables
 
 H = 2 / 0.197
-DENSE_U = (0.156, 0.212)
-DENSE_A = {"ss": 0.50, "ff": 0.40, "sf": 0.62, "fs": 0.28}
-N0_DENSE, XI_DENSE = 0.093, 0.63
 N0_PHI04, XI_PHI04 = 0.026, 0.23
 STABLE_DHAT_F = 0.1024  # the stable state at 1024-4096 cells (independent solver)
-
-
-def dense_tables(folder, n_delta=50):
-    """The issue's tables: conftest's migration law with the issue's amplitudes, Delta = A delta e^(-delta/0.7)."""
-    folder = tb.synthetic_tables(folder, amp=DENSE_U)
-    d = np.linspace(tb.DELTA_CUT / n_delta, tb.DELTA_CUT, n_delta)
-    for p, a in DENSE_A.items():
-        tb.write_table(Path(folder) / f"collision_{p}.csv", ("delta", "Delta"), d, a * d * np.exp(-d / 0.7))
-    return folder
 
 
 @pytest.fixture(scope="module")

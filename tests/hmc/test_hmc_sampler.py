@@ -8,6 +8,7 @@ from scipy.integrate import solve_ivp
 from hmc import _kernels as K
 from hmc import observables as obs
 from hmc import sampler
+from hmc import synthetic as syn
 from hmc import tables as tb
 
 H = 2 / 0.197
@@ -120,7 +121,7 @@ def test_nhat_of_uniform_frozen_configuration(syn_tables, xf):
 
 def test_wall_rule_mirrors_and_counts(tmp_path):
     # huge displacements force wall crossings: they are mirrored and counted
-    d = tb.synthetic_tables(tmp_path, coef={"ss": 3.0, "ff": 3.0, "sf": 3.0, "fs": 3.0})
+    d = syn.synthetic_tables(tmp_path, coef={"ss": 3.0, "ff": 3.0, "sf": 3.0, "fs": 3.0})
     m = tb.suspension(tb.load_tables(d, 0.197), 0.5, 0.23)
     r = sampler.run(m, 0.093, 60, strain=2e3, seed=2, obs_every=5.0)
     assert r["wall_events"]["collision"] > 0

@@ -86,7 +86,7 @@ def completed(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def syn_tables_dir(tmp_path_factory):
-    """Synthetic hmc tables (hmc.tables.synthetic_tables) for scripts that run the model."""
-    from hmc import tables
+    """Synthetic hmc tables (hmc.synthetic.synthetic_tables) for scripts that run the model."""
+    from hmc import synthetic
 
-    return tables.synthetic_tables(tmp_path_factory.mktemp("syn_tables"))
+    return synthetic.synthetic_tables(tmp_path_factory.mktemp("syn_tables"))

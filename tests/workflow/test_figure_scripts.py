@@ -18,6 +18,7 @@ import yaml
 
 from .conftest import ROOT, load_preset
 from hmc.tables import present_species
+from hmc import synthetic as syn
 
 SCRIPTS = ROOT / "workflow" / "scripts"
 H = 2 / 0.197
@@ -101,7 +102,7 @@ def test_hmc_point_keeps_the_replicas_flags_and_nhat(scripts, tmp_path, syn_tabl
 def syn_tables_dir(tmp_path_factory):
     from hmc import tables as tb
 
-    return tb.synthetic_tables(tmp_path_factory.mktemp("syn"))
+    return syn.synthetic_tables(tmp_path_factory.mktemp("syn"))
 
 
 def _fig2_inputs(tmp_path, unreliable=("phi04", 0.5), grid_err={"phi04": 2e-4}):

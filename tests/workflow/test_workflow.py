@@ -96,7 +96,7 @@ def test_every_job_has_a_log_a_benchmark_and_threads(project):
 
 def test_failed_job_leaves_no_output(project):
     """A job that fails (here: a table with NaN) leaves no output file, and its log names the problem."""
-    from hmc.tables import synthetic_tables
+    from hmc.synthetic import synthetic_tables
 
     synthetic_tables(project.path / "synth")
     t = project.path / "synth" / "migration_s.csv"
@@ -258,7 +258,7 @@ def test_second_run_in_the_same_directory_is_refused_before_any_job(project):
     """While one run executes jobs (it holds .snakemake/margination.run.lock), another run in the
     directory stops before its first job, naming the holder: Snakemake >= 9.17 removes every run's
     lock files when any run ends, so its own lock does not keep a third run out."""
-    from hmc.tables import synthetic_tables
+    from hmc.synthetic import synthetic_tables
 
     synthetic_tables(project.path / "synth")
     cfg = copy.deepcopy(load_preset("smoke"))

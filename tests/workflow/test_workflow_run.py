@@ -20,8 +20,8 @@ pytestmark = pytest.mark.slow
 
 def test_downstream_on_synthetic_tables(project):
     """hmc, master and fig2-4 from tables a fixture writes (docs/design.md "Tables" format):
-    v_m ∝ 1/y² − 1/(H − y)², smooth Δ with Δsf > Δss, Δff > Δfs (hmc.tables.synthetic_tables)."""
-    from hmc.tables import synthetic_tables
+    v_m ∝ 1/y² − 1/(H − y)², smooth Δ with Δsf > Δss, Δff > Δfs (hmc.synthetic.synthetic_tables)."""
+    from hmc.synthetic import synthetic_tables
 
     synthetic_tables(project.path / "synth")
     cfg = copy.deepcopy(load_preset("smoke"))
@@ -60,7 +60,7 @@ def test_killed_run_resumes_after_unlock(project):
     """kill -9 of the whole run (Snakemake and its job, as a power cut would) mid-job: the plain rerun
     stops on the stale lock and names --unlock; after `snakemake --unlock` the same command reruns
     the job and finishes."""
-    from hmc.tables import synthetic_tables
+    from hmc.synthetic import synthetic_tables
 
     (project.path / "profiles").symlink_to(ROOT / "profiles")
     synthetic_tables(project.path / "synth")
