@@ -6,7 +6,7 @@
 Runs the command after ``--`` and every ``--every`` s reads from /proc its resident memory
 (VmRSS), open file descriptors and threads.  Writes ``OUT/samples.csv`` (t_s, rss_mib, fds,
 threads), ``OUT/stderr.log`` (the command's stderr: its progress lines) and ``OUT/summary.json``:
-the command, exit code, wall time, the samples' RSS at the end of the first quarter, its maximum
+the command, the commit, exit code, wall time, the samples' RSS at the end of the first quarter, its maximum
 and last value, and its growth over the last three quarters (MiB and %), the fds' range, the
 number of progress lines and the first and last of them.  A flat run has a growth near 0 and
 one fd count throughout (files opened and closed by the run come and go between samples).
@@ -42,8 +42,10 @@ def summarise(rows, lines, command, code, wall) -> dict:
     q = max(len(rss) // 4, 1)
     base = max(rss[:q]) if rss else float("nan")
     tail = rss[q:] or rss
+    from margio.files import source_commit
+
     return {
-        "command": command, "exit_code": code, "wall_s": round(wall, 1), "samples": len(rows),
+        "command": command, "commit": source_commit(), "exit_code": code, "wall_s": round(wall, 1), "samples": len(rows),
         "rss_mib_first_quarter_max": round(base, 1), "rss_mib_max": round(max(rss), 1) if rss else None,
         "rss_mib_last": round(rss[-1], 1) if rss else None,
         "rss_growth_after_first_quarter_mib": round(max(tail) - base, 1) if rss else None,
