@@ -12,7 +12,7 @@ bie:                          # solver settings shared by all scenes
   dt_factor: 0.5
   scheme: rk2
   order: 2
-  bending: 1.0e-4             # E_b = κ_B/(G a²): keeps low-Ca shapes steady at nsub 3; moves D, v_m, Δ at Ca 0.2/0.5 by ≤ 0.35 % (README "Bending rigidity")
+  bending: 1.0e-4             # E_b = κ_B/(G a²): keeps low-Ca shapes steady at nsub 3; moves D, v_m, Δ at Ca 0.2/0.5 by ≤ 0.35 % (docs/cli.md "Bending rigidity")
 shape:
   strain: 20
 migrate:                      # one capsule held at centre height y0 (units of a)
