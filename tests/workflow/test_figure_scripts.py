@@ -44,6 +44,17 @@ class _Output(list):
         self.__dict__.update(named)
 
 
+def _notes(out, g):
+    """The figure's notes file, unwrapped; and the caption under the figure checked to be short
+    (at most three lines) and to name that file where there are notes."""
+    text = " ".join(Path(out.notes).read_text().split())
+    caption = [line for t in g["fig"].texts if t is not g["fig"]._suptitle for line in t.get_text().split("\n")]
+    assert len(caption) <= 3, caption
+    if text != "no notes":
+        assert " ".join(caption).endswith(f"Details: {Path(out.notes).name}."), caption
+    return text
+
+
 def _run(name, **sm):
     return runpy.run_path(str(SCRIPTS / name), init_globals={"snakemake": SimpleNamespace(**sm)})
 
@@ -158,7 +169,7 @@ def test_fig2_draws_the_b_points_with_their_flags_and_how_they_were_made(scripts
     method BI with flag and burn-in fraction, and the note says N, nsub, strain and a mesh that
     differs from the tables'."""
     meta, records = _fig2_inputs(tmp_path, unreliable=None)
-    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"), notes=str(tmp_path / "fig2.notes.txt"))
     bi = [("phi12", "0", _bi_stats(0.0, True)), ("phi12", "0.5", _bi_stats(0.5, False))]
     g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=3)
     with open(out.csv, newline="") as fh:
@@ -171,11 +182,11 @@ def test_fig2_draws_the_b_points_with_their_flags_and_how_they_were_made(scripts
     assert sorted(x for ln in squares for x in ln.get_xdata()) == [0.0, 0.5, 0.5]
     assert sorted(x for ln in squares if ln.get_markerfacecolor() == "white" for x in ln.get_xdata()) == [0.5, 0.5]
     assert not [c for c in g["axes"][0, 0].containers if c.lines[0].get_marker() == "s"]  # phi04: no B
-    note = " ".join(" ".join(t.get_text() for t in g["fig"].texts).split())  # the note is wrapped
+    note = _notes(out, g)
     assert "N = 24, nsub 2" in note and "to strain 300" in note
     assert "Not like with like: B at nsub 2, the model's tables at nsub 3" in note
     g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
-    assert "like with like" not in " ".join(t.get_text() for t in g["fig"].texts)
+    assert "like with like" not in _notes(out, g)
 
 
 def test_fig2_draws_the_calibrated_model_and_tests_it_where_it_was_not_fitted(scripts, tmp_path,
@@ -188,7 +199,7 @@ def test_fig2_draws_the_calibrated_model_and_tests_it_where_it_was_not_fitted(sc
     from hmc import tables as tb
 
     meta, records = _fig2_inputs(tmp_path, unreliable=None)
-    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"), notes=str(tmp_path / "fig2.notes.txt"))
     T = tb.load_tables(syn_tables_dir, 0.197)
     c = {"method": "two_step", "n0": {"n0": 0.09, "n0_err": 0.001}, "fit_xf": [0.0, 0.5],
          "xi": {"xi": 0.4, "xi_err": 0.05, "chi2": 1.5, "on_bound": False}}
@@ -204,7 +215,7 @@ def test_fig2_draws_the_calibrated_model_and_tests_it_where_it_was_not_fitted(sc
     assert {r["species"]: float(r["value"]) for r in rows if r["xf"] == "0.5"} == pytest.approx(want, rel=1e-9)
     dotted = [ln for ln in g["axes"][0, 1].get_lines() if ln.get_linestyle() == ":"]
     assert len(dotted) == 2 and not [ln for ln in g["axes"][0, 0].get_lines() if ln.get_linestyle() == ":"]
-    note = " ".join(" ".join(t.get_text() for t in g["fig"].texts).split())
+    note = _notes(out, g)
     assert "calibrated to the B points (two-step fit to $X_f$ = 0, 0.5)" in note
     assert "$X_f$ 1 f +2.0" in note and "$X_f$ 0.5" not in note.split("not fitted")[1]
 
@@ -213,7 +224,7 @@ def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_p
     """The point flagged error_reliable false is drawn open (unfilled marker) and named
     in the note; the CSV has its flag and burn-in fraction, and the master grid error where known."""
     meta, records = _fig2_inputs(tmp_path)
-    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"), notes=str(tmp_path / "fig2.notes.txt"))
     g = _fig2(meta, records, out, tmp_path)
     with open(out.csv, newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -236,7 +247,7 @@ def test_fig2_draws_an_unreliable_point_open_and_writes_its_flags(scripts, tmp_p
     assert [list(line.get_xdata()) for line in open_] == [[0.5], [0.5]]  # stiff and floppy at X_f = 0.5
     assert all(0.5 not in list(line.get_xdata()) for line in filled)
     assert all(c.lines[0].get_markerfacecolor() != "white" for c in g["axes"][0, 1].containers)  # phi12
-    note = " ".join(t.get_text() for t in g["fig"].texts)
+    note = _notes(out, g)
     assert "phi04 case A: $X_f$ = 0.5 (40 %)" in note and "phi12" not in note
 
 
@@ -249,7 +260,7 @@ def test_fig2_marks_a_master_point_whose_symmetric_state_was_unstable(scripts, t
     sym = {a: v + 0.01 for a, v in m["dhat"].items()}
     m.update(symmetry_broken=True, symmetric={"dhat": sym, "stable": False, "max_eig": 3e-7})
     Path(rec["master"]).write_text(json.dumps(m))
-    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"), notes=str(tmp_path / "fig2.notes.txt"))
     g = _fig2(meta, records, out, tmp_path)
     with open(out.csv, newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -262,17 +273,18 @@ def test_fig2_marks_a_master_point_whose_symmetric_state_was_unstable(scripts, t
     crosses = [ln for ln in g["axes"][0, 1].lines if ln.get_marker() == "x"]
     assert sorted(x for ln in crosses for x in ln.get_xdata()) == [0.5, 0.5]
     assert not [ln for ln in g["axes"][0, 0].lines if ln.get_marker() == "x"]
-    note = " ".join(t.get_text() for t in g["fig"].texts)
+    note = _notes(out, g)
     assert "symmetric steady state is unstable" in note and "phi12 $X_f$ = 0.5" in note
 
 
 def test_fig2_with_reliable_points_has_no_open_marker_and_no_note(scripts, tmp_path):
     meta, records = _fig2_inputs(tmp_path, unreliable=None)
-    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"))
+    out = _Output(pdf=str(tmp_path / "fig2.pdf"), csv=str(tmp_path / "fig2.csv"), notes=str(tmp_path / "fig2.notes.txt"))
     g = _fig2(meta, records, out, tmp_path)
     for ax in g["axes"].flat:
         assert all(c.lines[0].get_markerfacecolor() != "white" for c in ax.containers)
     assert not [t for t in g["fig"].texts if "Open markers" in t.get_text()]
+    assert "Open markers" not in _notes(out, g)
 
 
 def test_figures_refuse_an_nhat_that_is_not_n_over_n0(scripts, tmp_path):

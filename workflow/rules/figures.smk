@@ -66,6 +66,7 @@ rule fig2:
     output:
         pdf=report("results/fig2.pdf", caption="../report/fig2.rst", category="Figures"),
         csv=report("results/fig2.csv", caption="../report/csv.rst", category="Figure data"),
+        notes=report("results/fig2.notes.txt", caption="../report/notes.rst", category="Figure data"),
     params:
         meta=META,
         records=FIG2,
@@ -93,6 +94,7 @@ rule fig3:
     output:
         pdf=report("results/fig3.pdf", caption="../report/fig3.rst", category="Figures"),
         csv=report("results/fig3.csv", caption="../report/csv.rst", category="Figure data"),
+        notes=report("results/fig3.notes.txt", caption="../report/notes.rst", category="Figure data"),
     params:
         meta=META,
         records=FIG3,
@@ -116,6 +118,7 @@ rule fig4:
     output:
         pdf=report("results/fig4.pdf", caption="../report/fig4.rst", category="Figures"),
         csv=report("results/fig4.csv", caption="../report/csv.rst", category="Figure data"),
+        notes=report("results/fig4.notes.txt", caption="../report/notes.rst", category="Figure data"),
     params:
         meta=META,
         records=FIG4,
@@ -148,6 +151,7 @@ rule fig5:
     output:
         pdf=report("results/fig5.pdf", caption="../report/fig5.rst", category="Figures"),
         csv=report("results/fig5.csv", caption="../report/csv.rst", category="Figure data"),
+        notes=report("results/fig5.notes.txt", caption="../report/notes.rst", category="Figure data"),
     params:
         meta=META,
         runs=FIG5["runs"],

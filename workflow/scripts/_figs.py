@@ -1,6 +1,8 @@
 """Plotting helpers shared by the figure scripts (matplotlib, vector PDF, long-format CSV)."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -130,6 +132,20 @@ def bi_note(stats, tables_nsub):
     return text
 
 
+def bi_caption(stats):
+    """The caption's sentence on the B points: how many capsules, the mesh, seeds per point."""
+    if not stats:
+        return ""
+
+    def span(values):
+        v = sorted(set(values))
+        return f"{v[0]}" if len(v) == 1 else f"{v[0]}–{v[-1]}"
+
+    seeds = [b["seeds"] for b in stats]
+    return (f"Squares: direct simulation of the suspension (B), N = {span(b['n'] for b in stats)}, nsub "
+            f"{span(b['nsub'] for b in stats)}, {span(seeds)} seed{'s' if max(seeds) > 1 else ''} a point.")
+
+
 def calibration_note(system, c, pulls):
     """Caption note on a system's calibrated model (dotted): its n0 and xi with errors, the fit,
     and ``pulls`` [(X_f, species, (B - model) / B error)] at the X_f not used in the fit."""
@@ -228,9 +244,7 @@ def unreliable_note(points):
 def add_note(fig, text, width=150):
     """Write ``text`` (wrapped) under the figure; no-op for an empty note."""
     if text:
-        import textwrap
-
-        fig.text(0.01, -0.01, "\n".join(textwrap.wrap(text, width)), ha="left", va="top", fontsize=6,
+        fig.text(0.01, -0.01, "\n".join(caption_lines(text, width)), ha="left", va="top", fontsize=6,
                  color="0.25")
 
 
@@ -238,15 +252,40 @@ def y_over_H(y, H):
     return [v / H for v in y]
 
 
-def finish(fig, sm, rows, drawn, log, extra_note=""):
-    """Lay out, add the note on unreliable points (and ``extra_note``), write PDF + CSV, log."""
+#: the caption's words for open markers (the figure keeps a short caption; the notes file names them)
+OPEN_CAPTION = "Open markers: error bars not reliable (stationary window < 40 $\\tau_{int}$)."
+
+
+def caption_lines(text, width=150) -> list[str]:
+    """The caption as it is set under a figure: ``text`` wrapped at ``width`` characters."""
+    import textwrap
+
+    return textwrap.wrap(text, width) if text else []
+
+
+def finish(fig, sm, rows, drawn, log, extra_note="", caption=None):
+    """Lay out; write PDF, CSV and the notes; log.
+
+    Under the figure goes a short ``caption`` (what the markers and curves are, at most three
+    lines; default: the open markers' meaning where there are any) and the name of the notes
+    file; the notes (output ``notes``: the unreliable points with their burn-in, then
+    ``extra_note``: B runs, calibration) go to that file and the log.
+    """
     from _wf import atomic_savefig, write_rows
+    from margio.files import write_text
 
     fig.tight_layout()
     note = unreliable_note((s, c, x, p) for (s, c, x), p in drawn.items())
     if extra_note:
         note = (note + " " if note else "") + extra_note
-    add_note(fig, note)
+    if caption is None:
+        caption = OPEN_CAPTION if any(not p["error_reliable"] for p in drawn.values()) else ""
+    notes = getattr(sm.output, "notes", None)
+    if note and notes:
+        caption = (caption + " " if caption else "") + f"Details: {Path(notes).name}."
+    add_note(fig, caption)
     atomic_savefig(fig, sm.output.pdf)
     write_rows(sm.output.csv, HEADER, rows)
+    if notes:
+        write_text(notes, "\n".join(caption_lines(note, 100)) + "\n" if note else "no notes\n")
     log(f"wrote {sm.output.pdf} and {len(rows)} rows" + (f"; {note}" if note else ""))

@@ -2,16 +2,17 @@
 direct BI simulation, hmc bi-stats JSONs, squares, open where their error is unreliable) for each system;
 n̂ = n/n0 of stiff and floppy at one X_f (n0 the species' mean density over the whole slit, as
 the JSONs carry it: mean H/(H − 2a) over the accessible region).  Reads hmc_point / master JSON,
-draws, writes PDF + CSV.  HMC points flagged ``error_reliable: false`` are drawn open and named
-in the note under the figure; the CSV carries the flag, the burn-in fraction and, where the
+draws, writes PDF, CSV and notes: under the figure a caption of what the marks are, in the notes
+file (``results/fig2.notes.txt``) the rest.  HMC points flagged ``error_reliable: false`` are drawn
+open and named in the notes; the CSV carries the flag, the burn-in fraction and, where the
 master JSON has it, the master equation's grid error (``dhat_grid_err``) as its ``err``.  A
-master-equation point whose symmetric steady state was unstable (``symmetry_broken: true``, issue
-16: the stable, symmetry-broken state is drawn) is marked with a cross and named in the note, and
+master-equation point whose symmetric steady state was unstable (``symmetry_broken: true``: the
+stable, symmetry-broken state is drawn) is marked with a cross and named in the notes, and
 its CSV rows carry ``symmetry_broken`` in the ``reliable`` column (empty otherwise) and the
 symmetric state's d̂ as an extra row (method ``master_symmetric``).  With figures.fig2.calibrated,
 each drawn system with a calibration to its B statistics (rule calibrate) also gets the master
-equation with the calibrated n0 and xi (dotted; CSV method ``master_calibrated``), and the note
-gives, for every B point at an X_f not used in the fit, its distance from that curve in B errors
+equation with the calibrated n0 and xi (dotted; CSV method ``master_calibrated``), and the notes
+give, for every B point at an X_f not used in the fit, its distance from that curve in B errors
 (the model's prediction tested)."""
 import os
 
@@ -138,4 +139,11 @@ if broken:
     extra = ("Crosses: the master equation's symmetric steady state is unstable there; the stable, "
              "symmetry-broken state is drawn (" + "; ".join(f"{b} $X_f$ = {x:g}" for b, x in sorted(broken)) + ").")
 extra = " ".join(t for t in (extra, F.bi_note([b for _, b in bi], sm.params.tables_nsub), *cal_notes) if t)
-F.finish(fig, sm, rows, drawn, log, extra)
+# under the figure only what its marks are; the rest goes to the notes file
+unreliable = any(not p["error_reliable"] for p in drawn.values()) or any(not b["error_reliable"] for _, b in bi)
+caption = " ".join(t for t in (
+    F.OPEN_CAPTION if unreliable else "",
+    "Crosses: the symmetric steady state is unstable; the stable state is drawn." if broken else "",
+    F.bi_caption([b for _, b in bi]),
+    "Dotted: the master equation calibrated to the B points." if cal_notes else "") if t)
+F.finish(fig, sm, rows, drawn, log, extra, caption=caption)
