@@ -44,7 +44,7 @@ def main():
     a = p.parse_args()
     t0 = time.perf_counter()
     series = [obs.read_series(Path(r) / "series.csv") for r in a.runs]
-    rec = obs._run_record(a.runs[0])[1]     # provenance.json, summary.json or the checkpoint
+    rec = obs.run_record(a.runs[0])[1]     # provenance.json, summary.json or the checkpoint
     cfg = rec.get("config", rec)
     if "xf" not in cfg:
         sys.exit(f"transient_fit: {a.runs[0]} does not record its X_f (no provenance, summary or checkpoint)")

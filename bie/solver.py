@@ -47,7 +47,7 @@ import time
 
 import numpy as np
 
-from margio.files import FOLD_FAILURE
+from margio.runfolder import FOLD_FAILURE
 
 from . import mesh as M
 from . import schemes

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from margio.files import run_status
+from margio.runfolder import SERIES_COLUMNS, read_series, run_record, run_status  # noqa: F401 (the API)
 from margio.tables import accessible
 
 N_BATCHES = 20
@@ -447,56 +447,9 @@ def start_profile(series, H, width: float = 0.25):
                                                  H, width) for q in kinds}
 
 
-SERIES_COLUMNS = ("strain", "capsule", "species", "x", "y", "z", "D")
-
-
-def read_series(path):
-    """(strain (T,), y (T, N), species (N,)) from a suspension's ``series.csv``.
-
-    Columns strain,capsule,species,x,y,z,D (``python -m bie suspension``), one row
-    per capsule per record; every record must list every capsule once.
-    """
-    import csv
-
-    with open(path) as fh:
-        r = csv.reader(fh)
-        header = tuple(next(r))
-        if header != SERIES_COLUMNS:
-            raise ValueError(f"{path}: columns {header}, expected {SERIES_COLUMNS}")
-        a = np.array([[float(v) for v in row] for row in r])
-    if a.size == 0:
-        raise ValueError(f"{path}: no records")
-    n = int(a[:, 1].max()) + 1
-    if a.shape[0] % n or np.any(a[:, 1].reshape(-1, n) != np.arange(n)):
-        raise ValueError(f"{path}: records do not list capsules 0..{n - 1} once each")
-    rec = a.reshape(-1, n, a.shape[1])
-    return rec[:, 0, 0], rec[:, :, 4], rec[0, :, 2].astype(int)
-
-
 SPECIES_KEYS = {0: "s", 1: "f"}
 #: a suspension run's options that the statistics of several seeds must share (and the seed)
 RUN_KEYS = ("ca", "xf", "phi", "n", "confinement", "nsub", "bending", "repulsion", "start", "seed")
-
-
-def _run_record(run):
-    """What a run folder says about how it was made: ``provenance.json`` (a copied run,
-    benchmarks/copy_runs.py), else ``summary.json`` (a run in place, ended), else the
-    configuration and sessions in ``checkpoint.npz`` (a run still going); {} if none."""
-    import json
-    import os
-
-    for name in ("provenance.json", "summary.json"):
-        p = os.path.join(run, name)
-        if os.path.exists(p):
-            with open(p) as fh:
-                return name, json.load(fh)
-    p = os.path.join(run, "checkpoint.npz")
-    if os.path.exists(p):
-        from margio.files import checkpoint_meta
-
-        meta = checkpoint_meta(p)
-        return "checkpoint.npz", {"config": meta["config"], "sessions": meta.get("history", [])}
-    return None, {}
 
 
 #: seeds from which their scatter bounds a BI suspension's errors from below (see suspension_statistics)
@@ -554,7 +507,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         per.append(st)
         weights.append(float(t[-1] - t[0]) - st["burn_strain"])
         last.append(float(t[-1]))
-        src, rec = _run_record(run)
+        src, rec = run_record(run)
         cfg = rec.get("config", rec)  # a copied run keeps its options under "config"
         opts = {"start": "random",   # runs from before the stratified start had no "start"
                 **{k: cfg[k] for k in RUN_KEYS if k in cfg}}

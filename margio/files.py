@@ -245,24 +245,6 @@ def check_outputs(outputs: dict, inputs=()) -> None:
             raise ValueError(f"{opt}: cannot write in {parent} (permission denied)")
 
 
-#: the words of bie's failure line for an inverted (folded) element (bie.solver), by which a
-#: run's summary tells a fold from other failures (run_status, the workflow's on_fold)
-FOLD_FAILURE = "inverted (folded) elements"
-
-
-def run_status(run) -> str | None:
-    """How a suspension run folder's run ended, from its ``summary.json``: "finished",
-    "stopped" (SIGTERM, to be resumed), "failed: fold" (a folded element,
-    :data:`FOLD_FAILURE`) or "failed" (another blow-up); None while it runs (no summary)."""
-    p = Path(run) / "summary.json"
-    if not p.exists():
-        return None
-    s = json.loads(p.read_text())
-    if s.get("status") == "failed" and FOLD_FAILURE in (s.get("failure") or ""):
-        return "failed: fold"
-    return s.get("status")
-
-
 def checkpoint_meta(path) -> dict:
     """The JSON ``meta`` record of a checkpoint written by ``bie.solver.Solver.save`` (a
     suspension's ``checkpoint.npz``, a collision's or a shear run's ``--checkpoint``: strain,

@@ -32,7 +32,7 @@ still a random (unbiased) start.
 Run (:func:`run_suspension`).  The scene is advanced by :class:`bie.solver.Solver`
 (automatic dt); every ``record`` strain units the centroid and Taylor D of every
 capsule are appended to ``series.csv`` (strain, capsule, species, x, y, z, D; x and z
-unwrapped), every ``checkpoint_every`` strain units (and at the end) the whole
+unwrapped; the run folder's contract is :mod:`margio.runfolder`), every ``checkpoint_every`` strain units (and at the end) the whole
 solver state goes atomically to ``checkpoint.npz``; ``resume=True`` continues from
 it and reproduces the uninterrupted run (the series rows written after the
 checkpoint are dropped first).  At every record the closest approach between
@@ -61,7 +61,6 @@ from ..slit import PeriodicSlit
 from ..solver import DT_FACTOR, Progress, Solver, Terminated, dt_policy, terminate_raises
 from .base import Scene
 
-SERIES_HEADER = ["strain", "capsule", "species", "x", "y", "z", "D"]
 
 #: capsule volume (a = 1)
 VOLUME = 4.0 * math.pi / 3.0
@@ -292,6 +291,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     import time
 
     from margio.files import AppendFile, atomic_path, format_number, remove_stale_temporaries, write_text
+    from margio.runfolder import CHECKPOINT, SERIES, SERIES_COLUMNS, SUMMARY, series_up_to
 
     if not (np.isfinite(strain) and strain > 0):
         raise ValueError(f"strain must be > 0, got {strain!r}")
@@ -300,7 +300,7 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
     if snapshot_every is not None and not snapshot_every > 0:
         raise ValueError(f"snapshot_every must be > 0, got {snapshot_every!r}")
     out = Path(out_dir)
-    series, ckpt, summ = out / "series.csv", out / "checkpoint.npz", out / "summary.json"
+    series, ckpt, summ = out / SERIES, out / CHECKPOINT, out / SUMMARY
     if resume and not ckpt.exists():
         raise ValueError(f"--resume: no checkpoint {ckpt}")
     if not resume and out.exists() and any(out.iterdir()):
@@ -329,9 +329,9 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         remove_stale_temporaries(ckpt)
         remove_stale_temporaries(series)
         with atomic_path(series) as tmp:
-            tmp.write_text(_series_to(series, solver.t))
+            tmp.write_text(series_up_to(series, solver.t))
     else:
-        write_text(series, ",".join(SERIES_HEADER) + "\n")
+        write_text(series, ",".join(SERIES_COLUMNS) + "\n")
         history = []
     t_start = time.perf_counter()
     # provenance of this session (a long run spans several, perhaps several versions of the code)
@@ -424,26 +424,6 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
             t_start=t_start, history=history), failure,
             stopped)
     return json.loads(summ.read_text())
-
-
-def _series_to(series: Path, t: float) -> str:
-    """The text of ``series`` up to strain ``t``: the rows a resumed run keeps.
-
-    The rows recorded after the checkpoint are dropped (the run repeats them), and so is a
-    last row a kill cut short (no newline, or fewer fields): all of its strain is after the
-    checkpoint, since every row up to it was flushed before the checkpoint was written.
-    """
-    if not series.exists():
-        raise ValueError(f"--resume: {series} is missing: the rows recorded before the checkpoint are "
-                         f"lost; restore it from a copy, or start the run afresh")
-    text = series.read_text()
-    lines = text.split("\n")
-    header, body = lines[0], lines[1:-1]   # the part after the last newline is an unfinished row
-    if header.split(",") != SERIES_HEADER:
-        raise ValueError(f"--resume: {series} does not start with the header {','.join(SERIES_HEADER)}")
-    keep = [header] + [r for r in body
-                       if r.count(",") == len(SERIES_HEADER) - 1 and float(r.split(",")[0]) <= t + 1e-9]
-    return "\n".join(keep) + "\n"
 
 
 def _session(solver, dt, dt_factor, scheme) -> dict:

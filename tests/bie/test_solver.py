@@ -159,7 +159,7 @@ def test_a_folded_element_stops_the_step_unless_the_fold_check_is_off():
 
     from bie.errors import BlowUp
     from bie.solver import Checks
-    from margio.files import FOLD_FAILURE
+    from margio.runfolder import FOLD_FAILURE
 
     loose = dict(volume_tol=0.5, area_jump=1.0)   # the swap moves the volume by 2 %
     s = _solver(checks=Checks(**loose))

@@ -1,7 +1,7 @@
-"""margio.files.run_status: how a suspension run ended, from its summary.json."""
+"""margio.runfolder.run_status: how a suspension run ended, from its summary.json."""
 import json
 
-from margio.files import FOLD_FAILURE, run_status
+from margio.runfolder import FOLD_FAILURE, run_status
 
 
 def test_run_status_tells_a_fold_from_other_endings(tmp_path):

@@ -18,7 +18,8 @@ import json
 import sys
 from pathlib import Path
 
-from margio.files import run_status, write_text
+from margio.files import write_text
+from margio.runfolder import read_summary, run_status
 
 
 def ended(marker) -> bool:
@@ -35,7 +36,7 @@ def end(run, marker, mode) -> int:
     # no summary is a job that died, not a run that ended: the job fails as before
     if mode != "end_run" or run_status(run) != "failed: fold":
         return 1
-    s = json.loads((Path(run) / "summary.json").read_text())
+    s = read_summary(run)
     write_text(marker, json.dumps({**s, "ended_by_fold": True}, indent=1) + "\n")
     print(f"suspension_fold: {run} ended by a fold at strain {s.get('strain')}: {marker} "
           f"(suspension.on_fold: end_run)")
