@@ -118,6 +118,45 @@ def batch_means(x, n_batches: int = N_BATCHES):
     return mean, err
 
 
+#: blocks of the slow-mode error: at least this many, each >= SLOW_PER_TAU of the slowest tau_int
+SLOW_MIN_BLOCKS, SLOW_PER_TAU = 8, 10.0
+
+
+def slow_mode_error(members):
+    """Mean of the members' mean series and its standard error, with blocks that outlast the
+    members' own memory.
+
+    ``members`` (T, M): M series whose mean is the observable (e.g. each capsule's
+    |y - H/2|/(H/2), whose mean over a species is its d-hat).  A member that keeps its state
+    (a capsule that stays in its layer) carries a slow mode whose share of the mean's variance is
+    small, so tau_int of the mean (:func:`tau_int`, Sokal's window) misses it while it dominates
+    the error of the mean.  Here the block length is SLOW_PER_TAU times the larger of tau_int of
+    the mean and the median tau_int of the members, the error is the batch-means standard error
+    over those blocks (at most N_BATCHES) times the Student-t factor for one sigma
+    (t_{0.8413, n_b - 1}), and it is ``reliable`` only with >= SLOW_MIN_BLOCKS blocks: a shorter
+    run is flagged rather than given a small error.
+
+    Returns
+    -------
+    dict with ``mean``, ``err``, ``tau`` (samples: the block's measure), ``tau_members``
+    (median of the members'), ``n_blocks`` (the blocks the run holds; at least 2 are used) and
+    ``reliable``.
+    """
+    from scipy import stats
+
+    x = _finite("slow_mode_error", members)
+    if x.ndim != 2 or x.shape[0] < 8:
+        raise ValueError("slow_mode_error needs (T >= 8, M) member series")
+    mean_t = x.mean(axis=1)
+    tau_m = float(np.median([tau_int(x[:, k]) for k in range(x.shape[1])]))
+    tau = max(tau_int(mean_t), tau_m)
+    fits = int(x.shape[0] // (SLOW_PER_TAU * tau))
+    nb = min(max(fits, 2), N_BATCHES)
+    mean, err = batch_means(mean_t, nb)
+    return dict(mean=float(mean), err=float(err * stats.t.ppf(0.8413, nb - 1)), tau=float(tau),
+                tau_members=tau_m, n_blocks=fits, reliable=bool(fits >= SLOW_MIN_BLOCKS))
+
+
 MIN_REPLICAS_FOR_SCATTER = 4
 
 
@@ -279,10 +318,16 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     nh, nh_err = batch_means(nhat_from_counts(hist, H), nb)
     memory = capsule_memory(y[d:], H)
     limit = 3.0 / np.sqrt(sp.size)
+    # the same d-hat with blocks that outlast each capsule's own memory (its layer)
+    layer = [slow_mode_error(2.0 * np.abs(y[d:, sp == k] - H / 2) / H) for k in kinds]
     return dict(species=kinds.tolist(), dhat_t=dhat_t, dhat=dh, dhat_err=dh_err, nhat=nh,
                 nhat_err=nh_err, tau=tau * every, burn_strain=float(t[d] - t[0]),
                 n_batches=nb, capsule_memory=memory, memory_limit=float(limit),
-                error_reliable=bool(reliable and not memory > limit))
+                error_reliable=bool(reliable and not memory > limit),
+                dhat_err_layer=np.array([s["err"] for s in layer]),
+                tau_capsule=np.array([s["tau_members"] * every for s in layer]),
+                layer_blocks=[s["n_blocks"] for s in layer],
+                error_reliable_layer=bool(all(s["reliable"] for s in layer)))
 
 
 def capsule_memory(y, H):
@@ -481,6 +526,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     Returns
     -------
     dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``dhat``,
+    ``dhat_err_layer`` (the same combination of the seeds' :func:`slow_mode_error`, with
+    ``tau_capsule_strain``, ``layer_blocks`` and ``error_reliable_layer`` per seed), and
     ``dhat_err``, its two parts ``dhat_err_batch`` (from the seeds' batch-means
     errors) and ``dhat_err_scatter`` (from their scatter; None for one seed),
     ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
@@ -530,7 +577,11 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
            "capsule_memory": [st["capsule_memory"] for st in per],
            "memory_limit": [st["memory_limit"] for st in per],
            "error_reliable": all(st["error_reliable"] for st in per),
+           "tau_capsule_strain": [st["tau_capsule"].tolist() for st in per],
+           "layer_blocks": [st["layer_blocks"] for st in per],
+           "error_reliable_layer": all(st["error_reliable_layer"] for st in per),
            "dhat": {}, "dhat_err": {}, "dhat_err_batch": {}, "dhat_err_scatter": {}, "dhat_seeds": {},
+           "dhat_err_layer": {},
            "nhat": {"y": bin_centres(H, n_bins).tolist()},
            "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
            "provenance": prov}
@@ -542,6 +593,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         out["dhat_err_batch"][a] = float(combine(ms, es, weights, min_replicas=len(ms) + 1)[1])
         out["dhat_err_scatter"][a] = float(scatter_error(ms, weights)) if len(ms) > 1 else None
         out["dhat_seeds"][a] = [float(x) for x in ms]
+        out["dhat_err_layer"][a] = float(combine(ms, [st["dhat_err_layer"][i] for st in per], weights,
+                                                 min_replicas=BI_MIN_SEEDS_FOR_SCATTER)[1])
         nm, ne = combine(np.array([st["nhat"][i] for st in per]),
                          np.array([st["nhat_err"][i] for st in per]), weights,
                          min_replicas=BI_MIN_SEEDS_FOR_SCATTER)
