@@ -21,7 +21,7 @@ rule shape:
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=30,
+        runtime=60,
     shell:
         "python -m bie shear --ca {params.ca} --strain {params.strain} {params.opts} --threads {threads} "
         "--out {output.vtu} --json {output.summary} > {log} 2>&1"
@@ -46,7 +46,7 @@ rule migrate:
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=120,
+        runtime=240,
     shell:
         "python -m bie migrate --ca {params.ca} --y0 {wildcards.y} {params.geometry} {params.run} {params.opts} "
         "--threads {threads} --shape {input.shape} --out {output} > {log} 2>&1"
@@ -72,7 +72,7 @@ rule migration_table:
     threads: 1
     resources:
         mem_mb=500,
-        runtime=5,
+        runtime=10,
     shell:
         "python -m bie migration-table --ca {params.ca} --confinement {params.confinement} --points {params.points} "
         "--shape-summary {input.summary} {input.runs} --out {output} > {log} 2>&1"
@@ -92,8 +92,8 @@ rule collide:
         "logs/benchmarks/collide/{pair}/d{d}.tsv"
     threads: 1
     resources:
-        mem_mb=1500,
-        runtime=240,
+        mem_mb=1000,
+        runtime=480,
     shell:
         "python -m bie collide {params.opts} --threads {threads} --shapes {input.shapes} "
         "--out {output.json} > {log} 2>&1"
@@ -119,8 +119,8 @@ rule collide_render:
         "logs/benchmarks/collide/{pair}/d{d}.tsv"
     threads: 1
     resources:
-        mem_mb=1500,
-        runtime=240,
+        mem_mb=1000,
+        runtime=480,
     shell:
         "python -m bie collide {params.opts} --threads {threads} --shapes {input.shapes} "
         "--out {output.json} --snapshots {output.snapshots}/series.pvd > {log} 2>&1"
@@ -147,7 +147,7 @@ rule collision_table:
     threads: 1
     resources:
         mem_mb=500,
-        runtime=5,
+        runtime=10,
     shell:
         "(python -m bie collision-table {input} --pair {wildcards.a}{wildcards.b} --out {output.ab} && "
         "if [ {output.ba} != {output.ab} ]; then "

@@ -48,8 +48,8 @@ rule fig1:
         "logs/benchmarks/fig1.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
-        runtime=10,
+        mem_mb=1000,
+        runtime=20,
     script:
         "../scripts/fig1.py"
 
@@ -80,8 +80,8 @@ rule fig2:
         "logs/benchmarks/fig2.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
-        runtime=10,
+        mem_mb=500,
+        runtime=20,
     script:
         "../scripts/fig2.py"
 
@@ -104,8 +104,8 @@ rule fig3:
         "logs/benchmarks/fig3.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
-        runtime=10,
+        mem_mb=500,
+        runtime=20,
     script:
         "../scripts/fig3.py"
 
@@ -128,8 +128,8 @@ rule fig4:
         "logs/benchmarks/fig4.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
-        runtime=10,
+        mem_mb=500,
+        runtime=20,
     script:
         "../scripts/fig4.py"
 

@@ -19,8 +19,8 @@ rule hmc:
         "logs/benchmarks/hmc/{system}/{case}/xf{xf}/r{r}.tsv"
     threads: 1
     resources:
-        mem_mb=500,
-        runtime=60,
+        mem_mb=1000,
+        runtime=20,
     shell:
         "(set -x; python -m hmc run --tables {params.tables} {params.opts} --threads {threads} "
         "--out {output}) > {log} 2>&1"
@@ -40,7 +40,7 @@ rule hmc_point:
     threads: 1
     resources:
         mem_mb=500,
-        runtime=5,
+        runtime=10,
     script:
         "../scripts/hmc_point.py"
 
@@ -60,8 +60,8 @@ rule master:
         "logs/benchmarks/master/{system}/{case}/xf{xf}.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
-        runtime=30,
+        mem_mb=1000,
+        runtime=20,
     shell:
         "(set -x; python -m hmc master --tables {params.tables} {params.opts} --threads {threads} "
         "--out {output}) > {log} 2>&1"

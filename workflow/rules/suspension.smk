@@ -23,7 +23,7 @@ rule suspension:
         "logs/benchmarks/suspension/{system}/xf{xf}/s{seed}/upto{upto}.tsv"
     threads: 2
     resources:
-        mem_mb=2000,
+        mem_mb=1000,
         runtime=suspension_runtime,
     shell:
         # no checkpoint yet: start afresh (a first job that died before its first checkpoint
@@ -56,7 +56,7 @@ rule suspension_stats:
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=10,
+        runtime=20,
     script:
         "../scripts/suspension_stats.py"
 

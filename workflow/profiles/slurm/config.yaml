@@ -1,47 +1,26 @@
 # SLURM profile (snakemake-executor-plugin-slurm: pip install -e ".[slurm]"):
 #   snakemake --workflow-profile workflow/profiles/slurm --configfile workflow/config/paper.yaml all
-# Every job is one sbatch allocation with the resources below (runtime in minutes, memory in MB);
-# threads become --cpus-per-task and the jobs pass them on to numba (--threads {threads}).
-# Set your account/partition here or with --default-resources slurm_account=... slurm_partition=...
+# Every job is one sbatch allocation (sacct lists it) with its rule's resources: mem_mb and
+# runtime (minutes) in workflow/rules/*.smk, threads below (--cpus-per-task; the jobs pass them
+# on to numba as --threads). The figures behind them: data/cluster/README.md; the local
+# single-node SLURM that tries this profile: docs/cluster.md.
 executor: slurm
 jobs: 100                     # jobs queued at once
 latency-wait: 120             # shared file systems are slow to show new files
-retries: 1                    # resubmit a failed job once (node failures, preemption)
+retries: 1                    # resubmit a failed job once (node failure, preemption, a time limit: docs/cluster.md)
 rerun-incomplete: true
 show-failed-logs: true
 max-jobs-per-second: 5
+# Your cluster's account and partition: uncomment both and set them (the plugin otherwise
+# guesses the account and takes the default partition).
 default-resources:
-  mem_mb: 1000
-  runtime: 30
   # slurm_account: "myaccount"
   # slurm_partition: "compute"
+# Two threads for the boundary-integral rules (1.6-1.8x on 2 threads, data/cluster/README.md),
+# one for the rest (the rules' own threads:).
 set-threads:
   shape: 2
-  migrate: 4
-  collide: 4
-  collide_render: 4
-  suspension: 2                 # GGEM kernels scale 1.6x on 2 threads; more seeds beat more threads
-set-resources:
-  shape: {mem_mb: 2000, runtime: 60}
-  migrate: {mem_mb: 4000, runtime: 240}
-  collide: {mem_mb: 4000, runtime: 480}
-  collide_render: {mem_mb: 4000, runtime: 480}
-  # suspension: runtime per segment from config suspension.minutes_per_strain (the rule's own)
-  suspension_stats: {mem_mb: 2000, runtime: 20}
-  calibrate: {mem_mb: 2000, runtime: 60}
-  migration_table: {mem_mb: 1000, runtime: 10}
-  collision_table: {mem_mb: 1000, runtime: 10}
-  hmc: {mem_mb: 1000, runtime: 60}
-  hmc_point: {mem_mb: 1000, runtime: 10}
-  master: {mem_mb: 4000, runtime: 60}
-  fig1: {mem_mb: 4000, runtime: 20}
-  fig2: {mem_mb: 2000, runtime: 20}
-  fig3: {mem_mb: 2000, runtime: 20}
-  fig4: {mem_mb: 2000, runtime: 20}
-# The many short model jobs (seconds each) go to SLURM in bundles of 40 per allocation.
-groups:
-  hmc: model
-  hmc_point: model
-  master: model
-group-components:
-  model: 40
+  migrate: 2
+  collide: 2
+  collide_render: 2
+  suspension: 2
