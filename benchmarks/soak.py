@@ -5,7 +5,8 @@
 
 Runs the command after ``--`` and every ``--every`` s reads from /proc its resident memory
 (VmRSS), open file descriptors and threads.  Writes ``OUT/samples.csv`` (t_s, rss_mib, fds,
-threads), ``OUT/stderr.log`` (the command's stderr: its progress lines) and ``OUT/summary.json``:
+threads; a row at every sample, so a killed soak keeps its samples; SIGTERM or Ctrl-C of the
+soak is passed on to the command, and the summary still written), ``OUT/stderr.log`` (the command's stderr: its progress lines) and ``OUT/summary.json``:
 the command, the commit, exit code, wall time, the samples' RSS at the end of the first quarter, its maximum
 and last value, and its growth over the last three quarters (MiB and %), the fds' range, the
 number of progress lines and the first and last of them.  A flat run has a growth near 0 and
@@ -16,13 +17,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import write_csv  # noqa: E402
 
 
 def sample(pid: int) -> dict | None:
@@ -71,16 +70,24 @@ def main():
     log = a.out / "stderr.log"
     t0 = time.perf_counter()
     rows = []
-    with open(log, "w") as err:
+    with open(log, "w") as err, open(a.out / "samples.csv", "w") as table:
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+
+        def forward(signum, frame):       # a stop of the soak stops the command, which ends cleanly
+            proc.send_signal(signum)
+
+        signal.signal(signal.SIGTERM, forward)
+        signal.signal(signal.SIGINT, forward)
+        table.write("t_s,rss_mib,fds,threads\n")
         while proc.poll() is None:
             s = sample(proc.pid)
             if s is not None:
                 rows.append({"t_s": round(time.perf_counter() - t0, 2), **s})
+                table.write(",".join(str(v) for v in rows[-1].values()) + "\n")
+                table.flush()            # the samples so far survive a kill of the soak
             time.sleep(a.every)
     wall = time.perf_counter() - t0
     lines = [x for x in log.read_text().splitlines() if x.strip()]
-    write_csv(a.out / "samples.csv", rows)
     out = summarise(rows, lines, " ".join(cmd), proc.returncode, wall)
     (a.out / "summary.json").write_text(json.dumps(out, indent=1) + "\n")
     print(json.dumps(out, indent=1))

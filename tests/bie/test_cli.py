@@ -501,3 +501,33 @@ def test_resume_of_a_damaged_checkpoint_names_it_for_every_checkpointed_scene(tm
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and f"{ckpt} is damaged (" in lines[0] and "--resume needs an intact checkpoint" in lines[0]
     assert ckpt.read_bytes() == bad
+
+
+@pytest.mark.parametrize("code, words", FAULTS, ids=["full_disk", "no_permission", "folder_vanished"])
+@pytest.mark.parametrize("cmd", ["migration-table", "collision-table"])
+def test_the_table_commands_name_a_write_fault_with_its_file(tmp_path, monkeypatch, capsys, cmd, code, words):
+    """The tables (and their sidecars) are written atomically too: the fault is one line naming the
+    table, exit 1, and no table is left."""
+    import margio.files as mf
+    from bie.cli import main
+
+    def fault(*a, **k):
+        raise OSError(code, os.strerror(code))
+
+    out = tmp_path / "tables" / "t.csv"
+    if cmd == "migration-table":
+        runs = _fake_runs(tmp_path, "migrate", [
+            {"ca": 0.2, "y0": y, "y_mean": y, "vm": 0.16 / y ** 2 * (1 - 0.6 / y ** 2), "converged": True}
+            for y in (1.5, 2.0, 3.0, 5.0)])
+        shear = tmp_path / "shape.json"
+        shear.write_text(json.dumps({"scene": "shear", "ca": 0.2, "stresslet": [[0, 0, 0], [0, -3.5, 0], [0, 0, 0]]}))
+        args = ["migration-table", "--ca", "0.2", "--confinement", "0.197", "--shape-summary", str(shear), *runs]
+    else:
+        runs = _fake_runs(tmp_path, "collide", [{"ca": [0.2, 0.5], "offset": d, "Delta": [0.3 / d, 0.2 / d]}
+                                                for d in (1.0, 0.5, 2.5)])
+        args = ["collision-table", *runs, "--pair", "sf"]
+    monkeypatch.setattr(mf.tempfile, "mkstemp", fault)
+    assert main([*args, "--out", str(out)]) == 1
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith(f"python -m bie {cmd}: failed: {words} writing {out.parent}"), last
+    assert not out.exists()
