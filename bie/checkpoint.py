@@ -75,9 +75,6 @@ class Checkpoint:
         (the caller's keys of :meth:`save`), or ``{}`` for a fresh run."""
         meta = {}
         if self.resume:
-            from margio.files import remove_stale_temporaries
-
-            remove_stale_temporaries(self.path)      # what a write killed before its rename left
             meta = solver.restore(self.path)
             if meta.get("config") != self.config:
                 raise ValueError(f"resume: {self.path} was written by another {self.what}: "

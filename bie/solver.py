@@ -257,7 +257,8 @@ class Solver:
     def restore(self, path) -> dict:
         """Put the state of a checkpoint written by :meth:`save` into this solver (positions,
         volume corrections and the largest volume error so far, rest areas, strain, steps,
-        last dt, wall time); returns its meta record.
+        last dt, wall time); returns its meta record.  A temporary that a killed save left
+        beside ``path`` is removed.
 
         The scene must have the run's capsules (count, mesh level, order); its other
         settings (repulsion, bending, quadrature, time step) may differ, which is how a
@@ -265,7 +266,9 @@ class Solver:
         """
         import json
 
-        from margio.files import read_checkpoint
+        from margio.files import read_checkpoint, remove_stale_temporaries
+
+        remove_stale_temporaries(path)      # what a save killed before its rename left
 
         z = read_checkpoint(path)
         meta = json.loads(str(z["meta"]))

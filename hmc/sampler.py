@@ -372,8 +372,7 @@ class ProgressLine:
             return
         self.last = elapsed
         self.printed = True
-        rest = elapsed * (1.0 - fraction) / fraction if fraction > 0 else float("nan")
-        eta = f", remaining ~{rest:.0f} s" if fraction > 0 and not done else ""
+        eta = f", remaining ~{elapsed * (1.0 - fraction) / fraction:.0f} s" if 0 < fraction < 1 else ""
         self.emit(f"{self.label}: {100 * fraction:.0f} % {self.what}, elapsed {elapsed:.0f} s{eta}")
 
 

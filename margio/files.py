@@ -51,7 +51,8 @@ class DamagedFile(ValueError):
 def write_fault(e: OSError, path) -> WriteFault | None:
     """The :class:`WriteFault` naming ``path`` for a write's OSError, or None for another error."""
     what = _WRITE_FAULTS.get(e.errno)
-    if what is None:
+    # ENOENT names a vanished folder only where the folder is gone (not a writer's missing input)
+    if what is None or (e.errno == errno.ENOENT and Path(path).parent.is_dir()):
         return None
     fault = WriteFault(f"{what} writing {path}")
     fault.errno = e.errno
@@ -120,7 +121,7 @@ def temporaries(path) -> list[Path]:
     if not path.parent.is_dir():
         return []
     pattern = f".{glob.escape(path.stem)}.*{glob.escape(path.suffix)}"
-    return sorted(p for p in path.parent.glob(pattern) if len(p.name) > len(path.name) + 2)
+    return sorted(path.parent.glob(pattern))
 
 
 def remove_stale_temporaries(path) -> list[Path]:

@@ -326,7 +326,6 @@ def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
         meta = solver.restore(ckpt)
         state.update(meta["state"])
         history = list(meta.get("history", []))
-        remove_stale_temporaries(ckpt)
         remove_stale_temporaries(series)
         with atomic_path(series) as tmp:
             tmp.write_text(series_up_to(series, solver.t))

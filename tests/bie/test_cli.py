@@ -463,6 +463,10 @@ def test_every_scene_names_a_write_fault_with_its_file(tmp_path, monkeypatch, ca
     import margio.files as mf
 
     def fault(*a, **k):
+        if code == errno.ENOENT:                 # the folder really goes
+            import shutil
+
+            shutil.rmtree(k["dir"])
         raise OSError(code, os.strerror(code))
 
     args = {"shear": ["shear", "--ca", "0.2", "--nsub", "1", "--strain", "0.2", "--out", str(tmp_path / "s.vtu")],
@@ -512,6 +516,10 @@ def test_the_table_commands_name_a_write_fault_with_its_file(tmp_path, monkeypat
     from bie.cli import main
 
     def fault(*a, **k):
+        if code == errno.ENOENT:                 # the folder really goes
+            import shutil
+
+            shutil.rmtree(k["dir"])
         raise OSError(code, os.strerror(code))
 
     out = tmp_path / "tables" / "t.csv"

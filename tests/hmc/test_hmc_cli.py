@@ -238,13 +238,17 @@ def test_a_write_fault_is_named_with_its_file(syn_dir, tmp_path, monkeypatch, ca
     import margio.files as mf
 
     def fault(*a, **k):
+        if code == errno.ENOENT:                 # the folder really goes
+            import shutil
+
+            shutil.rmtree(k["dir"])
         raise OSError(code, os.strerror(code))
 
-    out = tmp_path / "o.json"
+    out = tmp_path / "out" / "o.json"
     args = [cmd, "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--out", str(out),
             *(["--np", "20", "--strain", "400"] if cmd == "run" else ["--cells", "32"])]
     monkeypatch.setattr(mf.tempfile, "mkstemp", fault)
     assert cli.main(args) == 1
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err == f"python -m hmc {cmd}: error: {words} writing {out}"
-    assert list(tmp_path.iterdir()) == []
+    assert [f for f in tmp_path.rglob("*") if f.is_file()] == []

@@ -129,3 +129,14 @@ def test_a_killed_write_leaves_a_temporary_that_a_resume_clears(tmp_path):
     assert files.remove_stale_temporaries(target) == [left]
     assert files.temporaries(target) == [] and other.read_text() == "kept"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.npz.bak", "series.csv"]
+
+
+def test_a_missing_input_inside_a_write_is_not_called_a_vanished_folder(tmp_path):
+    """ENOENT names the folder only where the folder is gone; a writer's own missing file stays
+    the FileNotFoundError it is."""
+    target = tmp_path / "out.json"
+    with pytest.raises(FileNotFoundError) as e:
+        with files.atomic_path(target):
+            open(tmp_path / "no_such_input.csv")
+    assert not isinstance(e.value, files.WriteFault) and "no_such_input.csv" in str(e.value)
+    assert list(tmp_path.iterdir()) == []
