@@ -20,7 +20,7 @@ from pathlib import Path
 from _common import add_hmc_arguments, hmc_tables, write_csv
 
 from hmc import master, sampler
-from hmc import tables as tb
+from hmc.model import suspension
 
 
 def main():
@@ -30,7 +30,7 @@ def main():
     ap.add_argument("--out", type=Path, default=Path("results/benchmarks/hmc_accuracy_vs_cost.pdf"))
     a = ap.parse_args()
     _, T = hmc_tables(a)
-    model = tb.suspension(T, a.xf, a.xi, "A")
+    model = suspension(T, a.xf, a.xi, "A")
     rows = []
     sampler.run(model, a.n0, 100, strain=2e3, seed=1, replicas=1, threads=1)   # JIT / cache load
     for strain in (1e4, 2e4, 4e4, 8e4, 1.6e5, 3.2e5):

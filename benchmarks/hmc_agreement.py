@@ -16,6 +16,7 @@ import tempfile
 from hmc import master, sampler
 from hmc import synthetic as syn
 from hmc import tables as tb
+from hmc.model import suspension
 
 
 def main():
@@ -30,7 +31,7 @@ def main():
     print("case  X_f   N_p  species  dhat_HMC   err      dhat_ME   z      reliable")
     for case in a.cases:
         for xf in a.xf:
-            m = tb.suspension(T, xf, 0.23, case)
+            m = suspension(T, xf, 0.23, case)
             me = master.extrapolated(m, 0.026, 320)
             for n in a.np:
                 r = sampler.run(m, 0.026, n, strain=a.strain, seed=3, replicas=a.threads, threads=a.threads,

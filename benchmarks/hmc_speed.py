@@ -30,7 +30,7 @@ from _common import add_hmc_arguments, hmc_tables
 
 from hmc import _kernels as K
 from hmc import master, sampler
-from hmc import tables as tb
+from hmc.model import suspension
 
 
 def cand_rate(model, n0, strain=3e5):
@@ -125,16 +125,16 @@ def main():
     print(f"tables: {folder}  n0={a.n0} xi={a.xi}")
     if a.chunks:
         print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-        ch, wh, n_obs = chunk_cost(tb.suspension(T, 0.5, a.xi, "A"), a.n0, a.repeat)
+        ch, wh, n_obs = chunk_cost(suspension(T, 0.5, a.xi, "A"), a.n0, a.repeat)
         print(f"[chunks] X_f=0.5, N_p=100, 2e6 strain ({n_obs} observations): chunked replica {ch:.3f} s, "
               f"one kernel call {wh:.3f} s (medians of {a.repeat}); cost of the chunks {100 * (ch / wh - 1):+.2f} %")
-        per, many, one = per_chunk_cost(tb.suspension(T, 0.5, a.xi, "A"), a.n0)
+        per, many, one = per_chunk_cost(suspension(T, 0.5, a.xi, "A"), a.n0)
         print(f"[chunk return] 4000 kernel calls {many:.3f} s against one {one:.3f} s: {per * 1e6:.1f} us a return; "
               f"at one return every CHUNK_SECONDS = {sampler.CHUNK_SECONDS:g} s: "
               f"{100 * per / sampler.CHUNK_SECONDS:.3f} %")
         return
 
-    m = tb.suspension(T, 0.5, a.xi, "A")
+    m = suspension(T, 0.5, a.xi, "A")
     print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     rate, c, dt, rate_cpu = cand_rate(m, a.n0)
     print(f"[1] candidates/s (1 core, X_f=0.5, N_p=100): {rate / 1e6:.1f} M/s wall, {rate_cpu / 1e6:.1f} M/s CPU time "
@@ -142,14 +142,14 @@ def main():
           f"decided without moving {c[K.C_QUICK_REJECT] / c[K.C_CANDIDATES]:.3f})")
 
     for xf in (0.5, 0.01, 0.99):
-        m = tb.suspension(T, xf, a.xi, "A")
+        m = suspension(T, xf, a.xi, "A")
         r, strain = point(m, a.n0, a.threads, a.target)
         errs = ", ".join(f"{s}: {r['dhat'][s]:.4f} +- {r['dhat_err'][s]:.4f}" for s in m.species)
         print(f"[2] X_f={xf}: N_p=100, {a.threads} replicas x strain {strain:.3g} on {a.threads} threads: "
               f"{r['wall_time_s']:.2f} s wall / {r['cpu_time_s']:.2f} s CPU (final run), d-hat {errs}, tau_int {max(r['tau_int_strain']):.0f}, "
               f"reliable={r['error_reliable']}, candidates {r['candidates']:.3g}")
 
-    m = tb.suspension(T, 0.5, a.xi, "A")
+    m = suspension(T, 0.5, a.xi, "A")
     master.solve(m, a.n0, 32)  # compile / load cache
     for cells in (master.DEFAULT_CELLS // 2, master.DEFAULT_CELLS, 2 * master.DEFAULT_CELLS):
         t, cpu = time.perf_counter(), time.process_time()

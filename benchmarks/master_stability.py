@@ -28,6 +28,7 @@ from _common import write_csv
 from hmc import master
 from hmc import synthetic as syn
 from hmc import tables as tb
+from hmc.model import suspension
 from hmc.synthetic import dense_tables
 
 
@@ -74,13 +75,13 @@ def main():
     a = p.parse_args()
     folder = a.tables or dense_tables(tempfile.mkdtemp(prefix="dense_"))
     T = tb.load_tables(folder, 0.197)
-    master.solve(tb.suspension(T, 0.5, a.xi, "A"), a.n0, 32)  # numba cache
+    master.solve(suspension(T, 0.5, a.xi, "A"), a.n0, 32)  # numba cache
     rows = []
     for cells in a.cells:
-        one(tb.suspension(T, 0.5, a.xi, "A"), a.n0, cells, "dense", rows)
-    one(tb.suspension(T, 0.5, 0.23, "A"), 0.026, 512, "phi04", rows)
+        one(suspension(T, 0.5, a.xi, "A"), a.n0, cells, "dense", rows)
+    one(suspension(T, 0.5, 0.23, "A"), 0.026, 512, "phi04", rows)
     smooth = tb.load_tables(syn.synthetic_tables(tempfile.mkdtemp(prefix="syn_")), 0.197)
-    one(tb.suspension(smooth, 0.5, 0.23, "A"), 0.026, 512, "smooth_phi04", rows)
+    one(suspension(smooth, 0.5, 0.23, "A"), 0.026, 512, "smooth_phi04", rows)
     write_csv("results/benchmarks/master_stability.csv", rows)
 
 

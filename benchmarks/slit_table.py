@@ -1,4 +1,4 @@
-"""One capsule in the periodic slit: the tabulated remainder (bie.slit_table) against the GGEM.
+"""One capsule in the periodic slit: the tabulated remainder (bie.slit.remainder_table) against the GGEM.
 
     python benchmarks/slit_table.py speed [--y0 1.25 2 5] [--degree 4 5 6] [--reps 40]
     NUMBA_NUM_THREADS=1 python benchmarks/slit_table.py migrate [--ca 0.2 0.5] [--y0 1.5 2 3 4]
@@ -32,7 +32,7 @@ from bie.mesh import icosphere_nodes
 from bie.scenes.base import Scene
 from bie.scenes.migrate import run_migrate
 from bie.slit import PeriodicSlit
-from bie.slit_table import TabulatedSlit
+from bie.slit import TabulatedSlit
 from margio.files import source_commit
 
 H = 2 / 0.197

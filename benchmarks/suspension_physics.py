@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from hmc import observables as obs
+from hmc import suspension_runs as sruns
+from margio import runfolder
 from margio.files import atomic_path, checkpoint_meta, write_json
 from margio.tables import slit_width
 
@@ -39,18 +41,18 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
     if not summary and (run / "checkpoint.npz").exists():
         # a run still going: its configuration from the last checkpoint
         summary = checkpoint_meta(run / "checkpoint.npz")["config"]
-    t, y, sp = obs.read_series(run / "series.csv")
+    t, y, sp = runfolder.read_series(run / "series.csv")
     H = slit_width(summary.get("confinement", 0.197))
     kinds, dhat_t = obs.dhat_series(y, sp, H)
-    fits = {SPECIES[k]: obs.relaxation_fit(t, dhat_t[:, i]) if t.size >= 8 else None
+    fits = {SPECIES[k]: sruns.relaxation_fit(t, dhat_t[:, i]) if t.size >= 8 else None
             for i, k in enumerate(kinds)}
     w = [x for x in windows if x <= t[-1] + 1e-9]
     if len(w) >= 2:
-        edges, nh, rec = obs.nhat_windows(t, y, sp, H, w, bins)
+        edges, nh, rec = sruns.nhat_windows(t, y, sp, H, w, bins)
     else:
         edges, nh, rec = None, None, None
     try:
-        st = obs.trajectory_statistics(t, y, sp, H, n_bins=bins)
+        st = sruns.trajectory_statistics(t, y, sp, H, n_bins=bins)
         stationary = {"dhat": st["dhat"].tolist(), "dhat_err": st["dhat_err"].tolist(),
                       "burn_strain": st["burn_strain"], "tau": st["tau"],
                       "capsule_memory": st["capsule_memory"], "memory_limit": st["memory_limit"],
@@ -68,14 +70,15 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
         # the margination model in time from the same (uniform) start: hmc.master.transient
         from hmc import master as me
         from hmc import tables as tb
+        from hmc.model import present_species, suspension
 
         xf = float(summary.get("xf", 0.0))
         T = tb.load_tables(master["tables"], summary.get("confinement", 0.197),
-                           species=tb.present_species(xf))
+                           species=present_species(xf))
         # from the run's own start: a Gaussian kernel density (width 0.25a, as fig5, mirrored at the
         # wall-contact planes) of each species' initial centres
         init = {"sf"[k]: obs.kernel_profile(y[0, sp == k], H, 0.25) for k in kinds}
-        r = me.transient(tb.suspension(T, xf, master["xi"]), master["n0"], float(t[-1]),
+        r = me.transient(suspension(T, xf, master["xi"]), master["n0"], float(t[-1]),
                          every=float(np.mean(np.diff(t))), cells=master["cells"], nhat_init=init)
         model_t = {"n0": master["n0"], "xi": master["xi"], "tables": str(master["tables"]),
                    "strain": r["strain"].tolist(),

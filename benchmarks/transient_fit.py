@@ -7,9 +7,9 @@
 
 A steady-state calibration (hmc.calibrate.calibrate) fits n0 and ξ to windowed means of
 d̂_α; this asks which (n0, ξ) the approach to the steady state prefers.  The B curve is the
-seeds' mean d̂_α(t) on their common records (hmc.observables.seed_dhat_series) with the
+seeds' mean d̂_α(t) on their common records (hmc.suspension_runs.seed_dhat_series) with the
 standard error over seeds; the model starts from the seeds' first-record centres
-(hmc.observables.start_profile) and is compared every ``--stride`` records
+(hmc.suspension_runs.start_profile) and is compared every ``--stride`` records
 (hmc.calibrate.transient_misfit).  Per (n0, ξ) the CSV row holds the rms misfit per species,
 the mean χ² per compared point (a shape measure: the records are correlated), and both d̂
 averaged over ``--late`` to the end, model and B, the model's d̂ at the end and its steady
@@ -25,8 +25,10 @@ from pathlib import Path
 
 from _common import write_csv
 from hmc import calibrate as cal
-from hmc import observables as obs
+from hmc import suspension_runs as sruns
+from margio import runfolder
 from hmc import tables as tb
+from hmc.model import present_species
 from margio.files import source_commit
 from margio.tables import slit_width
 
@@ -43,22 +45,22 @@ def main():
     p.add_argument("--out", required=True, help="CSV (a .json with the provenance beside it)")
     a = p.parse_args()
     t0 = time.perf_counter()
-    series = [obs.read_series(Path(r) / "series.csv") for r in a.runs]
-    rec = obs.run_record(a.runs[0])[1]     # provenance.json, summary.json or the checkpoint
+    series = [runfolder.read_series(Path(r) / "series.csv") for r in a.runs]
+    rec = runfolder.run_record(a.runs[0])[1]     # provenance.json, summary.json or the checkpoint
     cfg = rec.get("config", rec)
     if "xf" not in cfg:
         sys.exit(f"transient_fit: {a.runs[0]} does not record its X_f (no provenance, summary or checkpoint)")
     conf = float(cfg.get("confinement", 0.197))
     xf = float(cfg["xf"])
     H = slit_width(conf)
-    t, kinds, mean, err = obs.seed_dhat_series(series, H)
+    t, kinds, mean, err = sruns.seed_dhat_series(series, H)
     if err is None:
         sys.exit("transient_fit: needs >= 2 runs for the errors")
-    keys = [obs.SPECIES_KEYS[int(k)] for k in kinds]
+    keys = [sruns.SPECIES_KEYS[int(k)] for k in kinds]
     d = {a_: mean[:, i] for i, a_ in enumerate(keys)}
     e = {a_: err[:, i] for i, a_ in enumerate(keys)}
-    init = obs.start_profile(series, H)
-    T = tb.load_tables(a.tables, conf, species=tb.present_species(xf))
+    init = sruns.start_profile(series, H)
+    T = tb.load_tables(a.tables, conf, species=present_species(xf))
     late = t >= a.late
     rows = []
     for n0 in a.n0:

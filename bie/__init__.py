@@ -2,7 +2,7 @@
 
 Modules by physical concept: ``mesh`` (icosphere surfaces, geometry, I/O),
 ``greens`` (the Green interface: Stokeslet, Blake wall tensor), ``slit`` (the
-periodic slit by GGEM) with ``slit_stokes`` (its grid solver), ``quadrature`` (single-layer
+periodic slit: its GGEM Green's function, grid solver and one-capsule table), ``quadrature`` (single-layer
 operator), ``membrane`` (neo-Hookean forces), ``flows`` (background flows),
 ``capsule``, ``solver`` (state advanced by ``step(dt)``), ``schemes`` (time
 integrators) and ``scenes`` (shear, migrate, collide).

@@ -8,11 +8,17 @@ tables (see :mod:`hmc.tables`).
 
 Modules
 -------
-tables       load/validate the six CSV tables, interpolation, xi mixing, cases A/B/C
-sampler      exact Poisson-process HMC sampler (Koura 1986 null collisions)
-observables  n-hat histograms, d-hat, burn-in (MSER), batch means, replicas
-master       deterministic finite-volume solution of the same master equation
-cli          ``python -m hmc run|master``
+tables           load/validate the six CSV tables, interpolate them as piecewise-linear curves
+model            the suspension model from the tables: species present, cases A/B/C, xi mixing
+sampler          exact Poisson-process HMC sampler (Koura 1986 null collisions)
+master           deterministic finite-volume solution of the same master equation
+observables      d-hat, n-hat and their definitions
+timeseries       burn-in (MSER), tau_int, batch means, slow-mode error, replicas
+suspension_runs  statistics of direct suspension (B) run folders
+calibrate        fit of (n0, xi) to B statistics
+synthetic        synthetic tables (tests, benchmarks, examples)
+cli              ``python -m hmc run|master|calibrate|bi-stats``
 """
 
-__all__ = ["tables", "sampler", "observables", "master"]
+__all__ = ["tables", "model", "sampler", "master", "observables", "timeseries", "suspension_runs",
+           "calibrate", "synthetic"]

@@ -48,7 +48,7 @@ import time
 import numpy as np
 
 from . import master
-from . import tables as tb
+from .model import present_species, suspension
 
 
 class CalibrationError(RuntimeError):
@@ -63,7 +63,7 @@ def model_dhat(tables, xf, xi, n0, cells, case="A") -> dict:
 
     Raises :class:`CalibrationError` naming the point when the solve fails.
     """
-    model = tb.suspension(tables, xf, xi, case)
+    model = suspension(tables, xf, xi, case)
     try:
         r = master.solve(model, n0, cells, stability_check=True)
     except (master.NotConverged, FloatingPointError) as e:
@@ -211,7 +211,7 @@ def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
     for x, a, d, e in pts:
         if not 0 <= x <= 1:
             raise ValueError(f"X_f must be in [0, 1], got {x}")
-        if a not in tb.present_species(x):
+        if a not in present_species(x):
             raise ValueError(f"species {a!r} is absent at X_f = {x:g}")
         if not (math.isfinite(d) and 0 < d < 1):
             raise ValueError(f"d-hat of {a} at X_f = {x:g} must be in (0, 1), got {d}")
@@ -292,7 +292,7 @@ def transient_misfit(tables, xf, n0, xi, strain, dhat, err=None, nhat_init=None,
     Parameters
     ----------
     tables : hmc.tables.Tables
-    xf, n0, xi, case : the model (:func:`hmc.tables.suspension`, :func:`hmc.master.transient`)
+    xf, n0, xi, case : the model (:func:`hmc.model.suspension`, :func:`hmc.master.transient`)
     strain : (T,) measured strains, increasing from the start
     dhat : {species: (T,)} measured d-hat; err : the same with their errors (> 0), or None
     cells : master-equation cells
@@ -317,7 +317,7 @@ def transient_misfit(tables, xf, n0, xi, strain, dhat, err=None, nhat_init=None,
             raise ValueError(f"transient_misfit: d-hat of {a} must be {t.size} finite values")
         if err is not None and (np.shape(err[a]) != t.shape or not np.all(np.asarray(err[a]) > 0)):
             raise ValueError(f"transient_misfit: the errors of {a} must be {t.size} values > 0")
-    model = tb.suspension(tables, xf, xi, case)
+    model = suspension(tables, xf, xi, case)
     if sorted(model.species) != species:
         raise ValueError(f"transient_misfit: measured species {species}, the model at X_f {xf:g} "
                          f"has {sorted(model.species)}")

@@ -4,7 +4,7 @@
 ``master`` deterministic master equation (:func:`hmc.master.solve`) -> JSON.
 ``calibrate`` n0 and xi fitted to measured d-hat (:func:`hmc.calibrate.calibrate`) -> JSON.
 ``bi-stats`` d-hat, n-hat and errors of suspension runs, all seeds of one system and X_f
-(:func:`hmc.observables.suspension_statistics`) -> JSON, the input of ``calibrate``.
+(:func:`hmc.suspension_runs.suspension_statistics`) -> JSON, the input of ``calibrate``.
 
 Bad input (including ``--threads`` outside 1..NUMBA_NUM_THREADS, the rule of
 ``python -m bie``) gives one line on stderr and exit code 2; a run that fails
@@ -32,6 +32,7 @@ from pathlib import Path
 from margio import tables as contract
 
 from . import tables as tb
+from .model import CASES, present_species, required_species, suspension
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,7 +53,7 @@ def _common(p):
     p.add_argument("--calibration", default=None,
                    help="take n0 and xi from a `python -m hmc calibrate` JSON instead of --n0/--xi")
     p.add_argument("--confinement", type=float, default=0.197, help="2a/H (default 0.197)")
-    p.add_argument("--case", choices=tb.CASES, default="A", help="A full, B same migration, C same Delta")
+    p.add_argument("--case", choices=CASES, default="A", help="A full, B same migration, C same Delta")
     p.add_argument("--interp", choices=("linear", "pchip"), default="linear")
     p.add_argument("--delta-cut", type=float, default=tb.DELTA_CUT)
     p.add_argument("--bins", type=int, default=40, help="n-hat bins over [a, H-a]")
@@ -244,7 +245,7 @@ def _validate(a):
             raise InputError(f"--seed must be >= 0, got {a.seed}")
         if a.replicas is not None and not 1 <= a.replicas <= 1000:
             raise InputError(f"--replicas must be in 1..1000, got {a.replicas}")
-        species = tb.present_species(a.xf)
+        species = present_species(a.xf)
         try:
             sampler.check_species_numbers(a.xf, a.np_, species)
         except ValueError as e:
@@ -252,7 +253,7 @@ def _validate(a):
 
 
 def _table_files(a):
-    species = tb.required_species(a.xf, a.case)
+    species = required_species(a.xf, a.case)
     names = [contract.MIGRATION.filename(s) for s in species]
     names += [contract.COLLISION.filename(x + y) for x in species for y in species]
     return [Path(a.tables) / n for n in names]
@@ -309,11 +310,11 @@ def execute(a):
     _set_threads(a.threads)
     t0 = time.perf_counter()
     before = {f.name: contract.provenance(f) for f in files if f.is_file()}
-    T = tb.load_tables(a.tables, a.confinement, species=tb.required_species(a.xf, a.case), interp=a.interp,
+    T = tb.load_tables(a.tables, a.confinement, species=required_species(a.xf, a.case), interp=a.interp,
                        delta_cut=a.delta_cut)
     if {f.name: contract.provenance(f) for f in files} != before:
         raise InputError(f"--tables: a table in {a.tables} changed while it was read; rerun")
-    model = tb.suspension(T, a.xf, a.xi, a.case)
+    model = suspension(T, a.xf, a.xi, a.case)
     if a.cmd == "run":
         from . import sampler
 
@@ -428,13 +429,13 @@ def _calibrate(a):
 
 
 def _bi_stats(a):
-    """``bi-stats``: :func:`hmc.observables.suspension_statistics` of the given run folders."""
+    """``bi-stats``: :func:`hmc.suspension_runs.suspension_statistics` of the given run folders."""
     import shlex
 
     from margio.files import check_outputs, source_commit
     from margio.tables import slit_width
 
-    from . import observables as obs
+    from . import suspension_runs as sruns
 
     if not (0.0 < a.confinement < 1.0):
         raise InputError(f"--confinement must be in (0, 1), got {a.confinement}")
@@ -449,7 +450,7 @@ def _bi_stats(a):
         if not f.is_file():
             raise InputError(f"{r}: no series.csv (not a `python -m bie suspension` run folder)")
     check_outputs({"--out": a.out}, inputs=series)
-    out = obs.suspension_statistics(a.runs, slit_width(a.confinement), n_bins=a.bins,
+    out = sruns.suspension_statistics(a.runs, slit_width(a.confinement), n_bins=a.bins,
                                     burn_in=a.burn_in, until=a.until)
     if a.confinement != out.get("confinement", a.confinement):
         raise InputError(f"--confinement {a.confinement}: the runs were made at {out['confinement']}")

@@ -117,7 +117,8 @@ from margio.threads import one_blas_thread
 from . import _kernels as K
 from . import observables as obs
 from ._kernels import wall_factor
-from .tables import Model, accessible
+from .tables import accessible
+from .model import Model
 
 #: default grid: the fast preset's (512 cells: d̂ grid error ≲ 2e-4 on smooth tables, 1e-4 on the
 #: symmetry-broken dense state, below the HMC errors it is compared with; 256 cells were 0.011 off
@@ -722,7 +723,7 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
 
     Parameters
     ----------
-    model : hmc.tables.Model
+    model : hmc.model.Model
     n0 : float
         Mean area number density (a^-2).
     cells : int

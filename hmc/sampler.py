@@ -43,7 +43,8 @@ import numpy as np
 
 from . import _kernels as K
 from . import observables as obs
-from .tables import Model, present_species
+from . import timeseries as ts
+from .model import Model, present_species
 
 DEFAULT_OBS_EVERY = 5.0  # tau_int is ~1e3 strain: denser observation only costs time
 DEFAULT_BINS = 40
@@ -189,20 +190,20 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
 def _stationary(raw, burn_in=None, symmetrize=True):
     """Burn-in (observations, rounded up to a histogram block) and statistics."""
     block = raw["block"]
-    d = obs.mser(raw["dhat"]) if burn_in is None else int(round(burn_in / raw["obs_every"]))
+    d = ts.mser(raw["dhat"]) if burn_in is None else int(round(burn_in / raw["obs_every"]))
     b0 = -(-d // block)
     n_full = raw["n_obs"] // block  # only complete blocks for histograms
     if n_full - b0 < 4:
         raise ValueError("stationary window too short: increase strain")
     start = b0 * block
     series = raw["dhat"][start: n_full * block]
-    tau = obs.tau_int(series)
+    tau = ts.tau_int(series)
     # batches of >= 10 tau_int (in whole histogram blocks so d-hat and n-hat share them)
-    nb, reliable = obs.n_batches_for(n_full - b0, max(tau / block, 1.0))
+    nb, reliable = ts.n_batches_for(n_full - b0, max(tau / block, 1.0))
     nb = min(nb, n_full - b0)
     per = (n_full - b0) // nb
     stop = start + nb * per * block
-    dh, dh_err = obs.batch_means(raw["dhat"][start:stop], nb)
+    dh, dh_err = ts.batch_means(raw["dhat"][start:stop], nb)
     # n-hat = n / n0^alpha, n0^alpha the mean over the whole slit [0, H] (mean H/(H-2) over the bins)
     nh_blocks = obs.nhat_from_counts(raw["hist"][b0:b0 + nb * per], raw["H"])
     if symmetrize:
@@ -211,7 +212,7 @@ def _stationary(raw, burn_in=None, symmetrize=True):
         # antisymmetric mode (particles hopping between the two walls), the
         # slowest one and the one d-hat (hence tau_int) does not see
         nh_blocks = 0.5 * (nh_blocks + nh_blocks[..., ::-1])
-    nh, nh_err = obs.batch_means(nh_blocks, nb)
+    nh, nh_err = ts.batch_means(nh_blocks, nb)
     return dict(burn_obs=start, burn_strain=start * raw["obs_every"], n_stat=stop - start,
                 dhat=dh, dhat_err=dh_err, nhat=nh, nhat_err=nh_err, tau=tau * raw["obs_every"], n_batches=nb,
                 reliable=bool(reliable))
@@ -224,8 +225,8 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
 
     Parameters
     ----------
-    model : hmc.tables.Model
-        From :func:`hmc.tables.suspension`.
+    model : hmc.model.Model
+        From :func:`hmc.model.suspension`.
     n0 : float
         Mean area number density (a^-2) of all particles.
     n_particles : int
@@ -292,8 +293,8 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         res = [one(r) for r in range(len(seeds))]
     wall = time.perf_counter() - t0
     w = np.array([st["n_stat"] for _, st in res], dtype=float)
-    dh, dh_err = obs.combine([st["dhat"] for _, st in res], [st["dhat_err"] for _, st in res], w)
-    nh, nh_err = obs.combine([st["nhat"] for _, st in res], [st["nhat_err"] for _, st in res], w)
+    dh, dh_err = ts.combine([st["dhat"] for _, st in res], [st["dhat_err"] for _, st in res], w)
+    nh, nh_err = ts.combine([st["nhat"] for _, st in res], [st["nhat_err"] for _, st in res], w)
     counts = sum(raw["counts"] for raw, _ in res)
     sp = model.species
     raw0 = res[0][0]

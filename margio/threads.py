@@ -2,7 +2,7 @@
 
 numpy's and scipy's OpenBLAS start a thread pool whose workers keep spinning after each call;
 beside numba's threads (which own the cores) they take a core from the kernels that follow.
-The slit solve (:mod:`bie.slit_stokes`) and the master equation (:mod:`hmc.master`) run their
+The slit solve (:mod:`bie.slit.grid_stokes`) and the master equation (:mod:`hmc.master`) run their
 products on one BLAS thread.
 
 ``threadpoolctl.threadpool_limits`` finds the loaded libraries anew on each use (it walks the

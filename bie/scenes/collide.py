@@ -96,7 +96,7 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
     for spheres.  ``symmetric``: solve one capsule of a homogeneous pair
     (default: when Ca and shape are the same).  ``snapshots``: a ``.pvd``
     path for a ParaView series of both surfaces.  ``green``: the Green's function
-    (default free space), e.g. a :class:`bie.slit.PeriodicSlit` with the pair at
+    (default free space), e.g. a :class:`bie.slit.green.PeriodicSlit` with the pair at
     height ``y_center`` (the shear u∞ = (y − y_center) x̂ then has its zero
     there, as in free space; a wall-bounded pair is solved in full).
     ``checkpoint``: an ``.npz`` path for the solver state and trajectory, written every

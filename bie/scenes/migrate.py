@@ -21,11 +21,11 @@ The slit table v_m(y) built from these runs is :func:`bie.tables.migration_table
 
 ``geometry="slit"`` puts the capsule in the periodic slit instead (walls y = 0
 at rest and y = H = 2/confinement moving at γ̇H, so u∞ = y x̂ is the same;
-box L × H × L, Green's function :class:`bie.slit.PeriodicSlit`): the measured
+box L × H × L, Green's function :class:`bie.slit.green.PeriodicSlit`): the measured
 velocity is then v_m(y0) itself, with both walls and their interaction, and no
 superposition is needed.  ``slit_method="table"`` (the default) takes the smooth
 remainder of that Green's function from a Chebyshev table about the capsule
-(:class:`bie.slit_table.TabulatedSlit`), "ggem" sums it by GGEM every evaluation.
+(:class:`bie.slit.remainder_table.TabulatedSlit`), "ggem" sums it by GGEM every evaluation.
 """
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ from ..errors import GeometryError
 from ..flows import SimpleShear
 from ..greens import blake
 from ..slit import PeriodicSlit
-from ..slit_table import TabulatedSlit
+from ..slit import TabulatedSlit
 from ..mesh import element_quality, icosphere_level, icosphere_nodes
 from ..quadrature import QuadratureOptions
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
@@ -61,7 +61,7 @@ def _windows(hist, t_now, window):
 
 
 #: how the slit's Green's function is summed for the one capsule: the remainder
-#: G_slit − S − I_0 − I_H tabulated about it (:mod:`bie.slit_table`), or the GGEM sum
+#: G_slit − S − I_0 − I_H tabulated about it (:mod:`bie.slit.remainder_table`), or the GGEM sum
 SLIT_METHODS = ("table", "ggem")
 
 

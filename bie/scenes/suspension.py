@@ -18,7 +18,7 @@ capsules so is refused (one line, with the φ_v reached).
 Stratified start (``start="stratified"``).  A species' mean distance from the
 centreline at strain 0 is a mean of a dozen uniform draws (±0.07 in d̂ for 12
 capsules) and the capsules keep their layers for hundreds of strain units
-(:func:`hmc.observables.capsule_memory`), so with the random start a run's d̂ of
+(:func:`hmc.suspension_runs.capsule_memory`), so with the random start a run's d̂ of
 each species long carries the luck of its start.  The stratified start removes
 that (stratified sampling, e.g. Glasserman, *Monte Carlo Methods in Financial
 Engineering*, 2003, sec. 4.3): capsule k's height is drawn uniformly in the k-th of

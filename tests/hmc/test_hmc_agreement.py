@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from hmc import master, sampler
-from hmc import tables as tb
+from hmc.model import suspension
 
 N0, XI, BINS, CELLS = 0.026, 0.23, 40, 320
 
@@ -73,20 +73,20 @@ def test_hmc_matches_master_fast(syn_tables):
     # 2e5 strain: the estimated tau_int of 1e5-strain replicas ranges over 650-3600
     # strain (16 replicas), so 1e5 would leave < 40 tau_int in some of them; the
     # smaller statistical error then needs the finer master grid
-    check(tb.suspension(syn_tables, 0.5, XI, "A"), seed=21, strain=(2e5, 2e5), cells=640)
+    check(suspension(syn_tables, 0.5, XI, "A"), seed=21, strain=(2e5, 2e5), cells=640)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["A", "B", "C"])
 @pytest.mark.parametrize("xf", [0.1, 0.5, 0.9])
 def test_hmc_matches_master(syn_tables, xf, case):
-    check(tb.suspension(syn_tables, xf, XI, case), seed=int(1000 * xf) + ord(case), strain=(2.5e5, 1.5e5))
+    check(suspension(syn_tables, xf, XI, case), seed=int(1000 * xf) + ord(case), strain=(2.5e5, 1.5e5))
 
 
 @pytest.mark.slow
 def test_finite_np_bias_shrinks(syn_tables):
     """The raw N_p = 400 floppy d-hat is closer to the oracle than N_p = 100 (1/N_p trend)."""
-    model = tb.suspension(syn_tables, 0.9, XI, "A")
+    model = suspension(syn_tables, 0.9, XI, "A")
     me = master.extrapolated(model, N0, CELLS, BINS)
     runs = {n: sampler.run(model, N0, n, strain=s, seed=7, replicas=4, threads=2, obs_every=10.0)
             for n, s in ((100, 2e5), (400, 1e5))}
@@ -104,7 +104,7 @@ def test_large_np_converges_to_master(syn_tables):
     2 errors of this run) is small, and the HMC extrapolated in 1/N_p through N_p = 400 and
     1600 meets the master equation within 3 errors (measured raw biases: -1.1e-3, -2.5e-4
     at N_p = 100, 400; at 1600 -1e-5 and -1.5e-4 with two random streams, +-3e-5)."""
-    model = tb.suspension(syn_tables, 0.0, XI, "A")
+    model = suspension(syn_tables, 0.0, XI, "A")
     me = master.extrapolated(model, N0, 512, BINS)["dhat"]["s"]
     h = {n: sampler.run(model, N0, n, strain=s, seed=1234 + n, replicas=2, threads=2, obs_every=5.0)
          for n, s in ((400, 2e5), (1600, 1e5))}
@@ -124,12 +124,12 @@ def test_single_particle_species_matches_master(syn_tables, xf, tracer):
     estimate misses (8 replicas of 5e5 strain at X_f = 0.99 scattered 1.65x more than
     their errors; with the fast preset's BI tables at phi_v = 0.12 and 4 x 2e4 strain,
     12 seeds gave rms z = 2.3), so the combined error is floored by the replica scatter
-    (hmc.observables.combine) and the test uses 8 replicas.  Like every species it
+    (hmc.timeseries.combine) and the test uses 8 replicas.  Like every species it
     carries the O(1/N_p) bias (one N_p = 100 run: -0.0053, 3.4 errors, at X_f = 0.01), so it is
     compared after the same 1/N_p extrapolation, through N_p = 100 (one tracer) and
     400 (four).
     """
-    model = tb.suspension(syn_tables, xf, XI, "A")
+    model = suspension(syn_tables, xf, XI, "A")
     me = master.extrapolated(model, N0, CELLS, BINS)
     d, e = {}, {}
     for n, strain in ((100, 2.5e5), (400, 1e5)):

@@ -193,14 +193,14 @@ def measured_transient(syn_tables):
     """d-hat(t) that the master equation in time itself gives at the known (n0, xi), from a
     start with the stiff capsules near the walls and the floppy ones at the centre."""
     from hmc import master
-    from hmc import tables as tb
+    from hmc.model import suspension
     from hmc.observables import kernel_profile
     from margio.tables import slit_width
 
     H = slit_width(0.197)
     init = {"s": kernel_profile(np.array([1.5, 2.0, H - 2.0, H - 1.5]), H, 0.5),
             "f": kernel_profile(np.array([H / 2 - 0.5, H / 2 + 0.5]), H, 0.5)}
-    r = master.transient(tb.suspension(syn_tables, XF, XI), N0, 400.0, every=10.0, cells=CELLS,
+    r = master.transient(suspension(syn_tables, XF, XI), N0, 400.0, every=10.0, cells=CELLS,
                          nhat_init=init)
     err = {a: np.full(r["strain"].size, ERR) for a in "sf"}
     return r["strain"], r["dhat"], err, init

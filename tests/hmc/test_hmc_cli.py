@@ -193,11 +193,12 @@ def test_ctrl_c_stops_a_long_run_with_one_line_and_no_output(syn_dir, tmp_path):
     """SIGINT to `python -m hmc run` of 2e9 strain while its kernel runs: it stops between two
     kernel chunks (hmc.sampler.CHUNK_SECONDS) with exit 130, one line, and no JSON."""
     from hmc import sampler, tables as tb
+    from hmc.model import suspension
 
     from ._signals import interrupt_while_running
 
     # compile (and cache) the kernel here, so the child is in it soon after it starts
-    sampler.replica(tb.suspension(tb.load_tables(syn_dir, 0.197), 0.5, 0.23), 0.026, 10, 50.0, 1, obs_every=1.0)
+    sampler.replica(suspension(tb.load_tables(syn_dir, 0.197), 0.5, 0.23), 0.026, 10, 50.0, 1, obs_every=1.0)
     out = tmp_path / "h.json"
     code, err, waited = interrupt_while_running(
         ["run", "--tables", str(syn_dir), "--xf", "0.5", "--n0", "0.026", "--xi", "0.23", "--confinement", "0.197",
@@ -218,8 +219,9 @@ def test_ctrl_c_stops_the_replica_threads(syn_dir):
     import threading
 
     from hmc import sampler, tables as tb
+    from hmc.model import suspension
 
-    m = tb.suspension(tb.load_tables(syn_dir, 0.197), 0.5, 0.23)
+    m = suspension(tb.load_tables(syn_dir, 0.197), 0.5, 0.23)
     stop = threading.Event()
     stop.set()
     with pytest.raises(sampler.Stopped):

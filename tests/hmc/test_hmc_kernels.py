@@ -7,6 +7,7 @@ from scipy.integrate import solve_ivp
 from hmc import _kernels as K
 from hmc import master, sampler
 from hmc import tables as tb
+from hmc.model import suspension
 
 H = 2 / 0.197
 
@@ -22,7 +23,7 @@ def _curve_with_zero():
 @pytest.mark.parametrize("which", ["synthetic", "zeros"])
 def test_flow_matches_ode_and_reference(syn_tables, which):
     if which == "synthetic":
-        c = tb.suspension(syn_tables, 0.5, 0.23).velocity["f"]
+        c = suspension(syn_tables, 0.5, 0.23).velocity["f"]
         x, v = c.x, c.v
     else:
         x, v = _curve_with_zero()
@@ -108,7 +109,7 @@ def test_ziggurat_exponential_stream_and_distribution():
 
 def _kernel_inputs(syn_tables, seed, N):
     """The packed X_f 0.5 model, N random heights and species, the rng that drew them and L at n0 0.093."""
-    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(tb.suspension(syn_tables, 0.5, 0.23))
+    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(suspension(syn_tables, 0.5, 0.23))
     rng = np.random.default_rng(seed)
     y0 = rng.uniform(1, H - 1, N)
     sp = rng.integers(0, 2, N).astype(np.int64)
@@ -160,7 +161,7 @@ def test_simulation_in_chunks_is_the_one_call_run_bit_for_bit(syn_tables, migrat
 
 
 def test_collision_assemble_matches_reference(syn_tables):
-    m = tb.suspension(syn_tables, 0.4, 0.23)
+    m = suspension(syn_tables, 0.4, 0.23)
     op = master.build_operator(m, 24)
     rng = np.random.default_rng(2)
     M = op.M

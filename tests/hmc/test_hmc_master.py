@@ -10,13 +10,14 @@ import pytest
 from hmc import master
 from hmc import synthetic as syn
 from hmc import tables as tb
+from hmc.model import suspension
 
 H = 2 / 0.197
 
 
 @pytest.fixture(scope="module")
 def model(syn_tables):
-    return tb.suspension(syn_tables, 0.5, 0.23, "A")
+    return suspension(syn_tables, 0.5, 0.23, "A")
 
 
 @pytest.mark.parametrize("flux", master.FLUXES)
@@ -68,7 +69,7 @@ def test_uniform_accessible_density_gives_slit_factor(tmp_path, cells, bins):
     # no migration and no collisions: the uniform start is the steady state; a uniform
     # density over [a, H - a] is n = N/(H - 2a) = n0 H/(H - 2a)
     d = syn.synthetic_tables(tmp_path, amp=(0.0, 0.0), coef={p: 0.0 for p in tb.PAIRS})
-    m = tb.suspension(tb.load_tables(d, 0.197), 0.5, 0.23, "A")
+    m = suspension(tb.load_tables(d, 0.197), 0.5, 0.23, "A")
     r = master.solve(m, 0.026, cells)
     assert r.steps == 0 and r.residual < 1e-14  # Delta = 0: only rounding in the cloud-in-cell deposit
     want = H / (H - 2)
@@ -97,13 +98,13 @@ def test_cases_and_pure(syn_tables):
     not is NotConverged, not a result)."""
     seg = {}
     for case in "ABC":
-        r = master.solve(tb.suspension(syn_tables, 0.5, 0.23, case), 0.026, 64)
+        r = master.solve(suspension(syn_tables, 0.5, 0.23, case), 0.026, 64)
         assert r.residual < 1e-11
         seg[case] = r.dhat["s"] - r.dhat["f"]
     assert seg["A"] - seg["B"] > 0.03 and seg["B"] - seg["C"] > 0.03 and seg["C"] > 0.05
     with pytest.raises(master.NotConverged):
-        master.solve(tb.suspension(syn_tables, 0.5, 0.23, "A"), 0.026, 64, max_steps=1)
-    r = master.solve(tb.suspension(syn_tables, 0.0, 0.23, "A"), 0.026, 64)
+        master.solve(suspension(syn_tables, 0.5, 0.23, "A"), 0.026, 64, max_steps=1)
+    r = master.solve(suspension(syn_tables, 0.0, 0.23, "A"), 0.026, 64)
     assert r.model.species == ("s",)
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from hmc import cli, master
 from hmc import tables as tb
+from hmc.model import suspension
 
 from hmc.synthetic import N0_DENSE, XI_DENSE, dense_tables
 
@@ -55,7 +56,7 @@ def test_master_json_stability_and_grid_error(syn_dir, tmp_path):
     g = d["grid_error"]
     assert g["cells"] == [64, 128] and g["same_branch"]
     assert set(d["dhat_grid_err"]) == {"s", "f"}
-    fine = master.solve(tb.suspension(tb.load_tables(syn_dir, 0.197), 0.5, 0.23, "A"), 0.026, 256,
+    fine = master.solve(suspension(tb.load_tables(syn_dir, 0.197), 0.5, 0.23, "A"), 0.026, 256,
                         stability_check=False)
     for s in ("s", "f"):
         assert g["dhat"][s][1] == d["dhat"][s]

@@ -17,6 +17,7 @@ import pytest
 from hmc import calibrate as cal
 from hmc import master
 from hmc import tables as tb
+from hmc.model import suspension
 
 FAST_TABLES = Path(__file__).parent / "data" / "fast_preset_tables"
 #: trial points of the phi_v 0.04 calibration (X_f 0.5) on these tables that stopped the
@@ -55,7 +56,7 @@ def test_slope_in_an_emptied_region_is_first_order_upwind():
 
 @pytest.mark.parametrize("xi, n0", FAILED_POINTS)
 def test_failed_calibration_points_are_stable(fast_tables, xi, n0):
-    model = tb.suspension(fast_tables, 0.5, xi, "A")
+    model = suspension(fast_tables, 0.5, xi, "A")
     r = master.solve(model, n0, 512)
     st = r.stability
     # stable by the Jacobian itself, with no claim left for the dynamics to reject
@@ -73,7 +74,7 @@ def _scan(tables, xis, n0s):
     out = np.empty((len(n0s), len(xis), 2))
     for i, n0 in enumerate(n0s):
         for j, xi in enumerate(xis):
-            r = master.solve(tb.suspension(tables, 0.5, xi, "A"), n0, 512)
+            r = master.solve(suspension(tables, 0.5, xi, "A"), n0, 512)
             assert r.stability["stable"] and "unconfirmed_max_eig" not in r.stability, (xi, n0)
             assert not r.symmetry_broken, (xi, n0)
             out[i, j] = r.dhat["s"], r.dhat["f"]

@@ -10,6 +10,7 @@ import pytest
 
 from hmc import master
 from hmc import tables as tb
+from hmc.model import suspension
 
 from hmc.synthetic import N0_DENSE, XI_DENSE, dense_tables
 
@@ -17,7 +18,7 @@ from hmc.synthetic import N0_DENSE, XI_DENSE, dense_tables
 @pytest.fixture(scope="module")
 def dense(tmp_path_factory):
     d = dense_tables(tmp_path_factory.mktemp("dense"))
-    return tb.suspension(tb.load_tables(d, 0.197), 0.5, XI_DENSE, "A")
+    return suspension(tb.load_tables(d, 0.197), 0.5, XI_DENSE, "A")
 
 
 def test_peaked_case_stays_nonnegative(dense):
@@ -88,7 +89,7 @@ def test_empty_cell_does_not_lose_mass(dense):
 def test_flux_choice_within_grid_error(syn_tables):
     # both fluxes are second order and converge to the same limit: at 256 cells they differ by
     # less than the Richardson grid-error estimate
-    m = tb.suspension(syn_tables, 0.5, 0.23, "A")
+    m = suspension(syn_tables, 0.5, 0.23, "A")
     r = master.solve(m, 0.026, 256)
     master.grid_error(r)
     c = master.solve(m, 0.026, 256, flux="central")

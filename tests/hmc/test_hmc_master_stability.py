@@ -18,6 +18,7 @@ import scipy.linalg as sla
 
 from hmc import master
 from hmc import tables as tb
+from hmc.model import suspension
 from hmc.synthetic import N0_DENSE, XI_DENSE, dense_tables
 
 H = 2 / 0.197
@@ -32,7 +33,7 @@ def dense_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def dense(dense_dir):
-    return tb.suspension(tb.load_tables(dense_dir, 0.197), 0.5, XI_DENSE, "A")
+    return suspension(tb.load_tables(dense_dir, 0.197), 0.5, XI_DENSE, "A")
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +54,7 @@ def _jacobian(r):
 
 def test_reduced_jacobian_is_the_restriction(syn_tables):
     # J restricted to the zero-sum subspace has J's spectrum without the one mass zero per species
-    m = tb.suspension(syn_tables, 0.5, 0.23, "A")
+    m = suspension(syn_tables, 0.5, 0.23, "A")
     r = master.solve(m, 0.026, 64, stability_check=False)
     op, scale, (F, J) = _jacobian(r)
     lam_full = np.sort_complex(sla.eigvals(J))
@@ -160,7 +161,7 @@ def test_dense_case_grid_independent(dense, stable512):
 
 
 def test_phi04_symmetric_state_is_stable(dense_dir, syn_tables):
-    m = tb.suspension(tb.load_tables(dense_dir, 0.197), 0.5, XI_PHI04, "A")
+    m = suspension(tb.load_tables(dense_dir, 0.197), 0.5, XI_PHI04, "A")
     r = master.solve(m, N0_PHI04, 256)
     st = r.stability
     assert st["stable"] and not r.symmetry_broken
@@ -173,7 +174,7 @@ def test_phi04_symmetric_state_is_stable(dense_dir, syn_tables):
     assert js["stability"]["escape_strain"] is None
     # conftest tables (the agreement tests' model): the HMC's tau_int measured there,
     # 650-3600 strain over 16 replicas (tests/hmc/test_hmc_agreement.py), is below 2 tau
-    r = master.solve(tb.suspension(syn_tables, 0.5, XI_PHI04, "A"), N0_PHI04, 256)
+    r = master.solve(suspension(syn_tables, 0.5, XI_PHI04, "A"), N0_PHI04, 256)
     assert r.stability["stable"]
     assert 2 * r.stability["relaxation_strain"] > 3600
 
@@ -198,7 +199,7 @@ def test_instability_the_dynamics_do_not_show_returns_the_symmetric_state(syn_ta
     does not change what is returned: the symmetric state, stable, with the claim and the check
     beside it.  Here the claim is planted on a stable state: the perturbation along the claimed
     mode decays in time."""
-    model = tb.suspension(syn_tables, 0.0, 0.23, "A")
+    model = suspension(syn_tables, 0.0, 0.23, "A")
     calls = []
     _fake_unstable_first(monkeypatch, calls)
     r = master.solve(model, 0.026, 128)
@@ -216,7 +217,7 @@ def test_instability_the_dynamics_do_not_show_returns_the_symmetric_state(syn_ta
 def test_march_that_comes_back_to_the_symmetric_state_does_not_break_it(syn_tables, monkeypatch):
     """A claim that the check passes but the march along the mode does not bear out (it returns
     to the symmetric state) is reported as unconfirmed, the symmetric state returned."""
-    model = tb.suspension(syn_tables, 0.0, 0.23, "A")
+    model = suspension(syn_tables, 0.0, 0.23, "A")
     calls = []
     _fake_unstable_first(monkeypatch, calls)
     monkeypatch.setattr(master, "confirm_instability",

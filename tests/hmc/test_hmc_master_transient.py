@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from hmc import master
-from hmc import tables as tb
+from hmc.model import suspension
 
 
 @pytest.fixture(scope="module")
 def model(syn_tables):
-    return tb.suspension(syn_tables, 0.5, 0.23, "A")
+    return suspension(syn_tables, 0.5, 0.23, "A")
 
 
 @pytest.fixture(scope="module")

@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from hmc import observables as obs
+from hmc import suspension_runs as sruns
+from hmc import timeseries as ts
 
 
 def _ar1(n, phi, rng, sigma=1.0):
@@ -19,9 +21,9 @@ def test_mser_finds_transient():
     rng = np.random.default_rng(0)
     n = 20000
     x = _ar1(n, 0.5, rng, 0.1) + 2.0 * np.exp(-np.arange(n) / 500.0)
-    d = obs.mser(x)
+    d = ts.mser(x)
     assert 1000 < d < 6000  # the transient (2 exp(-t/500)) is below the noise after ~ 3000
-    assert obs.mser(_ar1(n, 0.5, rng, 0.1)) < 2000
+    assert ts.mser(_ar1(n, 0.5, rng, 0.1)) < 2000
 
 
 def test_batch_means_error_matches_theory():
@@ -30,7 +32,7 @@ def test_batch_means_error_matches_theory():
     errs, means = [], []
     for _ in range(20):
         x = _ar1(n, phi, rng)
-        m, e = obs.batch_means(x)
+        m, e = ts.batch_means(x)
         means.append(m)
         errs.append(e)
     # exact standard error of the mean of AR(1): sigma_x sqrt((1+phi)/(1-phi) / n)
@@ -40,12 +42,12 @@ def test_batch_means_error_matches_theory():
 
 
 def test_combine_replicas():
-    m, e = obs.combine(np.array([1.0, 2.0]), np.array([0.1, 0.1]))
+    m, e = ts.combine(np.array([1.0, 2.0]), np.array([0.1, 0.1]))
     assert m == 1.5 and e == pytest.approx(0.1 / np.sqrt(2))
-    m, e = obs.combine(np.array([1.0, 4.0]), np.array([0.1, 0.2]), weights=[3, 1])
+    m, e = ts.combine(np.array([1.0, 4.0]), np.array([0.1, 0.2]), weights=[3, 1])
     assert m == pytest.approx(1.75) and e == pytest.approx(np.sqrt((0.75 * 0.1) ** 2 + (0.25 * 0.2) ** 2))
     with pytest.raises(FloatingPointError):
-        obs.combine(np.array([1.0, np.nan]), np.array([0.1, 0.1]))
+        ts.combine(np.array([1.0, np.nan]), np.array([0.1, 0.1]))
 
 
 def test_nhat_and_dhat_normalisation():
@@ -86,17 +88,17 @@ def test_combine_error_never_below_replica_scatter():
     rng = np.random.default_rng(3)
     # replicas scattered with sd 1 but claiming errors of 0.3: the scatter wins
     means = rng.normal(0.0, 1.0, 8)
-    m, e = obs.combine(means, np.full(8, 0.3))
+    m, e = ts.combine(means, np.full(8, 0.3))
     assert e == pytest.approx(np.sqrt(8 / 7 * np.sum((means - means.mean()) ** 2) / 64))
     assert e > np.sqrt(8) * 0.3 / 8
     # honest errors larger than the scatter are kept
-    m, e = obs.combine(np.array([1.0, 1.01, 0.99, 1.0]), np.full(4, 0.2))
+    m, e = ts.combine(np.array([1.0, 1.01, 0.99, 1.0]), np.full(4, 0.2))
     assert e == pytest.approx(0.1)
     # fewer than 4 replicas: the propagated errors only
-    m, e = obs.combine(np.array([0.0, 10.0, 5.0]), np.full(3, 0.3))
+    m, e = ts.combine(np.array([0.0, 10.0, 5.0]), np.full(3, 0.3))
     assert e == pytest.approx(np.sqrt(3) * 0.3 / 3)
     # arrays of bins combine element-wise
-    m, e = obs.combine(np.array([[0.0, 1.0]] * 2 + [[2.0, 1.0]] * 2), np.full((4, 2), 0.01))
+    m, e = ts.combine(np.array([[0.0, 1.0]] * 2 + [[2.0, 1.0]] * 2), np.full((4, 2), 0.01))
     assert e[0] > 0.5 and e[1] == pytest.approx(0.005)
 
 
@@ -110,26 +112,26 @@ def test_seed_dhat_series_averages_the_seeds_on_their_common_records():
     H = 2 / 0.197
     rng = np.random.default_rng(3)
     runs = [_fake_series(rng, T, 6, H) for T in (12, 10, 11)]
-    t, kinds, mean, err = obs.seed_dhat_series(runs, H)
+    t, kinds, mean, err = sruns.seed_dhat_series(runs, H)
     assert t.size == 10 and list(kinds) == [0, 1]
     per = np.array([[[np.mean(np.abs(y[j, sp == k] - H / 2)) * 2 / H for k in (0, 1)]
                      for j in range(10)] for _, y, sp in runs])
     assert np.allclose(mean, per.mean(axis=0), rtol=0, atol=1e-14)
     assert np.allclose(err, per.std(axis=0, ddof=1) / np.sqrt(3), rtol=0, atol=1e-14)
-    assert obs.seed_dhat_series(runs[:1], H)[3] is None
+    assert sruns.seed_dhat_series(runs[:1], H)[3] is None
     shifted = (runs[1][0] + 0.25, *runs[1][1:])
     with pytest.raises(ValueError, match="different strains"):
-        obs.seed_dhat_series([runs[0], shifted], H)
+        sruns.seed_dhat_series([runs[0], shifted], H)
     pure = (runs[1][0], runs[1][1], np.zeros(6, int))
     with pytest.raises(ValueError, match="different species"):
-        obs.seed_dhat_series([runs[0], pure], H)
+        sruns.seed_dhat_series([runs[0], pure], H)
 
 
 def test_start_profile_is_the_kernel_density_of_every_seeds_first_record():
     H = 2 / 0.197
     rng = np.random.default_rng(4)
     runs = [_fake_series(rng, 5, 6, H) for _ in range(2)]
-    prof = obs.start_profile(runs, H, 0.25)
+    prof = sruns.start_profile(runs, H, 0.25)
     assert sorted(prof) == ["f", "s"]
     for k, a in ((0, "s"), (1, "f")):
         first = np.concatenate([y[0, sp == k] for _, y, sp in runs])
@@ -137,4 +139,4 @@ def test_start_profile_is_the_kernel_density_of_every_seeds_first_record():
         assert np.array_equal(prof[a][0], y) and np.array_equal(prof[a][1], dens)
     # later records do not enter
     moved = [(t, np.vstack([y[:1], y[1:] + 0.3]), sp) for t, y, sp in runs]
-    assert np.array_equal(obs.start_profile(moved, H)["s"][1], prof["s"][1])
+    assert np.array_equal(sruns.start_profile(moved, H)["s"][1], prof["s"][1])

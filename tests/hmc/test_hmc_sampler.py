@@ -10,6 +10,7 @@ from hmc import observables as obs
 from hmc import sampler
 from hmc import synthetic as syn
 from hmc import tables as tb
+from hmc.model import suspension
 
 H = 2 / 0.197
 
@@ -31,7 +32,7 @@ def _fixed_config_run(model, N, n0, T, seed, cap=0):
 
 @pytest.mark.parametrize("seed,N", [(1, 30), (2, 100)])
 def test_collision_rate_matches_sum_of_pair_rates(syn_tables, seed, N):
-    m = tb.suspension(syn_tables, 0.5, 0.23)
+    m = suspension(syn_tables, 0.5, 0.23)
     T = 3e3
     nu, c, _ = _fixed_config_run(m, N, 0.093, T, seed)
     expected = nu * T
@@ -42,7 +43,7 @@ def test_collision_rate_matches_sum_of_pair_rates(syn_tables, seed, N):
 
 
 def test_waiting_times_exponential(syn_tables):
-    m = tb.suspension(syn_tables, 0.5, 0.23)
+    m = suspension(syn_tables, 0.5, 0.23)
     nu, c, times = _fixed_config_run(m, 40, 0.093, 2e3, 3, cap=20000)
     w = np.diff(np.concatenate([[0.0], times]))
     assert w.size > 5000
@@ -53,7 +54,7 @@ def test_waiting_times_exponential(syn_tables):
 
 
 def test_pure_migration_follows_ode(syn_tables):
-    m = tb.suspension(syn_tables, 0.5, 0.23)
+    m = suspension(syn_tables, 0.5, 0.23)
     y0 = np.linspace(1.05, H - 1.05, 20)
     raw = sampler.replica(m, 0.026, 20, 400.0, 5, obs_every=5.0, displace=False, y0=y0)
     for q in range(20):
@@ -65,7 +66,7 @@ def test_pure_migration_follows_ode(syn_tables):
 
 
 def test_same_seed_identical_different_seeds_consistent(syn_tables):
-    m = tb.suspension(syn_tables, 0.5, 0.23)
+    m = suspension(syn_tables, 0.5, 0.23)
     kw = dict(n_particles=100, strain=3e4, obs_every=5.0)
     a = sampler.run(m, 0.026, seed=11, **kw)
     b = sampler.run(m, 0.026, seed=11, **kw)
@@ -79,7 +80,7 @@ def test_same_seed_identical_different_seeds_consistent(syn_tables):
 
 
 def test_replicas_threads_reproducible(syn_tables):
-    m = tb.suspension(syn_tables, 0.9, 0.23)
+    m = suspension(syn_tables, 0.9, 0.23)
     kw = dict(n_particles=50, strain=1e4, obs_every=5.0, replicas=2, seed=3)
     a = sampler.run(m, 0.026, threads=1, **kw)
     b = sampler.run(m, 0.026, threads=2, **kw)
@@ -88,7 +89,7 @@ def test_replicas_threads_reproducible(syn_tables):
 
 
 def test_result_fields_and_counts(syn_tables):
-    m = tb.suspension(syn_tables, 0.5, 0.23)
+    m = suspension(syn_tables, 0.5, 0.23)
     r = sampler.run(m, 0.026, 100, strain=1e4, seed=1, obs_every=5.0)
     assert r["numbers"] == {"s": 50, "f": 50}
     assert r["rejected"] + r["collisions"] == r["candidates"]
@@ -106,7 +107,7 @@ def test_nhat_of_uniform_frozen_configuration(syn_tables, xf):
     grid over [a, H - a], 4 per bin, give n-hat = H/(H - 2a) = 1.2453 in every bin (pure
     suspension), and X_s n-hat_s + X_f n-hat_f does in a mixture; each species' n-hat integrates
     to 1 over the whole slit [0, H]."""
-    m = tb.suspension(syn_tables, xf, 0.23)
+    m = suspension(syn_tables, xf, 0.23)
     bins = 20
     y0 = np.repeat(obs.bin_centres(H, bins), 4)
     raw = sampler.replica(m, 0.026, y0.size, 400.0, 5, obs_every=2.0, n_bins=bins, migrate=False,
@@ -122,7 +123,7 @@ def test_nhat_of_uniform_frozen_configuration(syn_tables, xf):
 def test_wall_rule_mirrors_and_counts(tmp_path):
     # huge displacements force wall crossings: they are mirrored and counted
     d = syn.synthetic_tables(tmp_path, coef={"ss": 3.0, "ff": 3.0, "sf": 3.0, "fs": 3.0})
-    m = tb.suspension(tb.load_tables(d, 0.197), 0.5, 0.23)
+    m = suspension(tb.load_tables(d, 0.197), 0.5, 0.23)
     r = sampler.run(m, 0.093, 60, strain=2e3, seed=2, obs_every=5.0)
     assert r["wall_events"]["collision"] > 0
     raw = sampler.replica(m, 0.093, 60, 2e3, 2, obs_every=5.0)
@@ -131,7 +132,7 @@ def test_wall_rule_mirrors_and_counts(tmp_path):
 
 @pytest.mark.parametrize("kw", [dict(n0=0.0), dict(n0=-1.0), dict(n_particles=1), dict(strain=-5.0)])
 def test_bad_input_raises(syn_tables, kw):
-    m = tb.suspension(syn_tables, 0.5, 0.23)
+    m = suspension(syn_tables, 0.5, 0.23)
     args = dict(n0=0.026, n_particles=100, strain=1e3)
     args.update(kw)
     with pytest.raises(ValueError):
@@ -143,7 +144,7 @@ def test_progress_reports_the_share_done_in_order_up_to_all(syn_tables):
     the last one 1; the printed line says the share, the strain, the replicas and the times."""
     from hmc import sampler
 
-    m = tb.suspension(syn_tables, 0.5, 0.23)
+    m = suspension(syn_tables, 0.5, 0.23)
     seen = []
     r = sampler.run(m, 0.026, 40, strain=2e5, seed=2, replicas=2, threads=2, obs_every=5.0,
                     progress=lambda f, el: seen.append((f, el)))

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from hmc import observables as obs
+from hmc import suspension_runs as sruns
+from hmc import timeseries as ts
 
 
 def synthetic_run(rng, n, members=8, rate=0.005, layer=1.0, collective=1.0, own=0.5, tau_fast=3.0):
@@ -29,9 +30,9 @@ def synthetic_run(rng, n, members=8, rate=0.005, layer=1.0, collective=1.0, own=
 
 def sampler_rule(mean_series):
     """The sampler's rule on the mean series alone: batches of >= 10 tau_int, reliable with 4."""
-    tau = obs.tau_int(mean_series)
-    nb, reliable = obs.n_batches_for(mean_series.size, tau)
-    mean, err = obs.batch_means(mean_series, nb)
+    tau = ts.tau_int(mean_series)
+    nb, reliable = ts.n_batches_for(mean_series.size, tau)
+    mean, err = ts.batch_means(mean_series, nb)
     return mean, err, reliable
 
 
@@ -45,7 +46,7 @@ def coverage(n, runs, seed):
         if rel:
             old_claims += 1
             old += abs(m) <= e
-        s = obs.slow_mode_error(x)
+        s = ts.slow_mode_error(x)
         if s["reliable"]:
             new_claims += 1
             new += abs(s["mean"]) <= s["err"]
@@ -75,11 +76,11 @@ def test_a_long_run_is_reliable_and_its_interval_covers_the_truth_68_percent():
 def test_the_error_counts_the_blocks_the_run_holds():
     rng = np.random.default_rng(1)
     x = rng.normal(size=(4000, 6))            # white: tau_int ~ 1, 400 blocks of 10 fit
-    s = obs.slow_mode_error(x)
+    s = ts.slow_mode_error(x)
     assert s["reliable"] and s["n_blocks"] >= 300 and s["tau"] < 1.5
     assert s["err"] == pytest.approx(1 / np.sqrt(6 * 4000), rel=0.4)
     with pytest.raises(ValueError):
-        obs.slow_mode_error(x[:5])
+        ts.slow_mode_error(x[:5])
 
 
 def test_the_b_statistics_carry_the_layer_error():
@@ -91,10 +92,10 @@ def test_the_b_statistics_carry_the_layer_error():
     sp = np.array([0, 1] * 6)
     x = synthetic_run(rng, 600, members=12)
     y = H / 2 + np.clip(0.25 * H * (0.8 + 0.3 * x), -(H / 2 - 1.1), H / 2 - 1.1) * rng.choice([-1, 1], 12)
-    st = obs.trajectory_statistics(np.arange(600) * 0.5, y, sp, H, burn_in=0.0)
+    st = sruns.trajectory_statistics(np.arange(600) * 0.5, y, sp, H, burn_in=0.0)
     assert not st["error_reliable_layer"] and np.all(st["dhat_err_layer"] > st["dhat_err"])
     assert all(b < 8 for b in st["layer_blocks"]) and np.all(st["tau_capsule"] > 5)
     white = rng.uniform(1.1, H - 1.1, size=(4000, 12))
-    st = obs.trajectory_statistics(np.arange(4000) * 0.5, white, sp, H, burn_in=0.0)
+    st = sruns.trajectory_statistics(np.arange(4000) * 0.5, white, sp, H, burn_in=0.0)
     assert st["error_reliable_layer"] and np.all(st["tau_capsule"] < 1.0)
     assert st["dhat_err_layer"] == pytest.approx(st["dhat_err"], rel=0.5)

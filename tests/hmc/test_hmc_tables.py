@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from hmc import tables as tb
+from hmc.model import case_transform, suspension
 from hmc.tables import TableError
 
 H = 2 / 0.197
@@ -50,12 +51,12 @@ def test_missing_table_and_pure_suspension_needs_own_files_only(syn_dir, tmp_pat
         shutil.copy(syn_dir / f, d / f)
     T = tb.load_tables(d, 0.197, species=("s",))
     assert T.species == ("s",)
-    m = tb.suspension(T, 0.0, 0.23, "A")
+    m = suspension(T, 0.0, 0.23, "A")
     assert m.species == ("s",)
     with pytest.raises(TableError, match="migration_f.csv"):
         tb.load_tables(d, 0.197)
     with pytest.raises(TableError, match="case B needs"):
-        tb.suspension(T, 0.0, 0.23, "B")
+        suspension(T, 0.0, 0.23, "B")
 
 
 def test_antisymmetrised_and_linear_exact(syn_tables):
@@ -72,7 +73,7 @@ def test_no_rounding_sized_segments(syn_tables):
     # x ∪ (H - x) of a symmetric table gives pairs 1e-15 apart; the sampler would
     # cross each as a segment of its own (slope from rounding noise)
     for case in ("A", "B", "C"):
-        m = tb.suspension(syn_tables, 0.5, 0.23, case)
+        m = suspension(syn_tables, 0.5, 0.23, case)
         for c in m.velocity.values():
             assert np.diff(c.x).min() > 1e-6
             assert c.x[0] == 1.0 and c.x[-1] == H - 1.0
@@ -117,28 +118,28 @@ def test_case_transformations_exact(syn_tables):
     mig, col = syn_tables.migration, syn_tables.collision
     y = np.linspace(1, H - 1, 777)
     dl = np.linspace(0, 2.5, 555)
-    mB, cB = tb.case_transform(mig, col, "B")
+    mB, cB = case_transform(mig, col, "B")
     for s in "sf":
         np.testing.assert_allclose(mB[s](y), 0.5 * (mig["s"](y) + mig["f"](y)), rtol=0, atol=1e-16)
     for p in ("ss", "ff"):
         np.testing.assert_allclose(cB[p](dl), 0.5 * (col["ss"](dl) + col["ff"](dl)), atol=1e-16)
     for p in ("sf", "fs"):
         np.testing.assert_array_equal(cB[p](dl), col[p](dl))
-    mC, cC = tb.case_transform(mig, col, "C")
+    mC, cC = case_transform(mig, col, "C")
     for s in "sf":
         np.testing.assert_array_equal(mC[s](y), mig[s](y))
     mean4 = sum(col[p](dl) for p in tb.PAIRS) / 4
     for p in tb.PAIRS:
         np.testing.assert_allclose(cC[p](dl), mean4, atol=1e-16)
-    mA, cA = tb.case_transform(mig, col, "A")
+    mA, cA = case_transform(mig, col, "A")
     assert all(mA[s] is mig[s] for s in "sf") and all(cA[p] is col[p] for p in tb.PAIRS)
     with pytest.raises(ValueError):
-        tb.case_transform(mig, col, "D")
+        case_transform(mig, col, "D")
 
 
 @pytest.mark.parametrize("xf,xi", [(0.3, 0.23), (0.5, 0.63), (0.9, 0.0), (0.1, 1.0)])
 def test_xi_mixing_exact(syn_tables, xf, xi):
-    m = tb.suspension(syn_tables, xf, xi, "A")
+    m = suspension(syn_tables, xf, xi, "A")
     y = np.linspace(1, H - 1, 501)
     vs, vf = syn_tables.migration["s"](y), syn_tables.migration["f"](y)
     mean = (1 - xf) * vs + xf * vf
@@ -147,13 +148,13 @@ def test_xi_mixing_exact(syn_tables, xf, xi):
 
 
 def test_pure_suspension_species(syn_tables):
-    assert tb.suspension(syn_tables, 1.0, 0.23).species == ("f",)
-    m = tb.suspension(syn_tables, 0.0, 0.23)
+    assert suspension(syn_tables, 1.0, 0.23).species == ("f",)
+    m = suspension(syn_tables, 0.0, 0.23)
     y = np.linspace(1, H - 1, 11)
     np.testing.assert_array_equal(m.velocity["s"](y), syn_tables.migration["s"](y))
     for bad in ((-0.1, 0.2), (1.1, 0.2), (0.5, -0.1), (0.5, 1.5)):
         with pytest.raises(ValueError):
-            tb.suspension(syn_tables, *bad)
+            suspension(syn_tables, *bad)
 
 
 def test_pchip_option(syn_dir):

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from hmc import calibrate as cal
-from hmc import observables as obs
+from hmc import suspension_runs as sruns
+from margio import runfolder
 from margio.tables import slit_width
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,10 +31,10 @@ def test_transient_fit_script_writes_the_misfits_of_each_grid_point(syn_dir, syn
     assert prov["records"] == 601 and prov["xf"] == 0.5 and "transient_fit.py" in prov["command"]
     # the same misfit through the library
     H = slit_width(0.197)
-    series = [obs.read_series(d / "series.csv") for d in RUNS]
-    t, _, mean, err = obs.seed_dhat_series(series, H)
+    series = [runfolder.read_series(d / "series.csv") for d in RUNS]
+    t, _, mean, err = sruns.seed_dhat_series(series, H)
     m = cal.transient_misfit(syn_tables, 0.5, 0.1, 0.5, t, {"s": mean[:, 0], "f": mean[:, 1]},
-                             {"s": err[:, 0], "f": err[:, 1]}, obs.start_profile(series, H), cells=32)
+                             {"s": err[:, 0], "f": err[:, 1]}, sruns.start_profile(series, H), cells=32)
     assert np.isclose(float(rows[1]["chi2_per_point"]), m["chi2_per_point"], rtol=1e-9)
     assert np.isclose(float(rows[1]["rms_f"]), m["rms"]["f"], rtol=1e-9)
     assert float(rows[0]["chi2_per_point"]) != float(rows[1]["chi2_per_point"])

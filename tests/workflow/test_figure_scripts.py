@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from .conftest import ROOT, load_preset
-from hmc.tables import present_species
+from hmc.model import present_species
 from hmc import synthetic as syn
 
 SCRIPTS = ROOT / "workflow" / "scripts"
@@ -88,8 +88,9 @@ def test_hmc_point_keeps_the_replicas_flags_and_nhat(scripts, tmp_path, syn_tabl
     unreliable replicas and the largest burn-in fraction; n̂ is combined without renormalising."""
     from hmc import sampler
     from hmc import tables as tb
+    from hmc.model import suspension
 
-    m = tb.suspension(tb.load_tables(syn_tables_dir, 0.197), 0.5, 0.23)
+    m = suspension(tb.load_tables(syn_tables_dir, 0.197), 0.5, 0.23)
     reps = []
     for r, (ok, burn) in enumerate(((True, 0.1), (False, 0.3))):
         d = sampler.run(m, 0.026, 20, strain=400, seed=r + 1, obs_every=2.0, n_bins=10)
@@ -111,8 +112,6 @@ def test_hmc_point_keeps_the_replicas_flags_and_nhat(scripts, tmp_path, syn_tabl
 
 @pytest.fixture
 def syn_tables_dir(tmp_path_factory):
-    from hmc import tables as tb
-
     return syn.synthetic_tables(tmp_path_factory.mktemp("syn"))
 
 

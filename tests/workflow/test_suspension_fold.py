@@ -44,7 +44,7 @@ def test_end_writes_the_marker_only_for_a_fold_with_end_run(tmp_path):
 
 
 def test_statistics_and_caption_name_a_run_a_fold_ended(tmp_path):
-    from hmc import observables as obs
+    from hmc import suspension_runs as sruns
     from margio.tables import slit_width
 
     sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
@@ -67,7 +67,7 @@ def test_statistics_and_caption_name_a_run_a_fold_ended(tmp_path):
         status = {"status": "finished"} if seed == 1 else {"status": "failed", "failure": FOLD}
         (d / "summary.json").write_text(json.dumps({**cfg, **status, "strain": end}))
         runs.append(str(d))
-    st = obs.suspension_statistics(runs, H, n_bins=4)
+    st = sruns.suspension_statistics(runs, H, n_bins=4)
     assert [p["status"] for p in st["provenance"]] == ["finished", "failed: fold"]
     st.update(system="phi12")
     note = _figs.bi_note([st], 2)

@@ -122,7 +122,7 @@ properties:
       slit_method:
         type: string
         enum: [table, ggem]
-        description: "geometry slit: table = the slit's smooth remainder G_slit − S − I_0 − I_H tabulated about the capsule (bie.slit_table, ~1 ms an evaluation at nsub 2), ggem = summed by GGEM every evaluation (~24 ms)"
+        description: "geometry slit: table = the slit's smooth remainder G_slit − S − I_0 − I_H tabulated about the capsule (bie.slit.remainder_table, ~1 ms an evaluation at nsub 2), ggem = summed by GGEM every evaluation (~24 ms)"
       heights:
         type: array
         minItems: 2

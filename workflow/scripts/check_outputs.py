@@ -28,7 +28,7 @@ from pathlib import Path
 
 import yaml
 
-from hmc.tables import present_species
+from hmc.model import present_species
 
 HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err", "reliable",
           "burn_in_fraction"]

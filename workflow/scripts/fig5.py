@@ -1,6 +1,6 @@
 """Fig. 5: d̂_α(t) of B runs against the master equation in time from the same start.
 
-Per X_f of figures.fig5.runs: each run's series.csv (hmc.observables.read_series) gives d̂_α(t)
+Per X_f of figures.fig5.runs: each run's series.csv (margio.runfolder.read_series) gives d̂_α(t)
 (hmc.observables.dhat_series); the seeds are averaged on their common records (standard
 error over seeds where there are >= 2).  The model: hmc.master.transient from the runs' start
 (a Gaussian kernel density, width 0.25a, of all seeds' initial centres of each species, mirrored
@@ -20,8 +20,10 @@ import _figs as F  # noqa: E402
 from _figs import plt  # noqa: E402
 import numpy as np  # noqa: E402
 from hmc import master as me  # noqa: E402
-from hmc import observables as obs  # noqa: E402
+from hmc import suspension_runs as sruns  # noqa: E402
+from margio import runfolder  # noqa: E402
 from hmc import tables as tb  # noqa: E402
+from hmc.model import present_species, suspension  # noqa: E402
 from margio.tables import slit_width  # noqa: E402
 
 #: width (a) of the kernel density of the runs' initial centres that starts the model: narrow, so
@@ -49,16 +51,16 @@ rows = []
 fig, axes = plt.subplots(1, len(runs), figsize=(3.6 * len(runs), 3.2), squeeze=False)
 for k, (xf, dirs) in enumerate(sorted(runs.items())):
     ax = axes[0, k]
-    series = [obs.read_series(f"{d}/series.csv") for d in dirs]
+    series = [runfolder.read_series(f"{d}/series.csv") for d in dirs]
     try:
-        t, kinds, mean, err = obs.seed_dhat_series(series, H)
+        t, kinds, mean, err = sruns.seed_dhat_series(series, H)
     except ValueError as e:
         raise ValueError(f"fig5, X_f = {xf:g}: {e}") from None
     kinds = [int(q) for q in kinds]
     n_seeds = len(series)
-    init = obs.start_profile(series, H, KDE_WIDTH)
-    T = tb.load_tables(sm.params.tables, meta["confinement"], species=tb.present_species(xf))
-    res = [me.transient(tb.suspension(T, xf, xi), n0, float(t[-1]), every=float(np.mean(np.diff(t))),
+    init = sruns.start_profile(series, H, KDE_WIDTH)
+    T = tb.load_tables(sm.params.tables, meta["confinement"], species=present_species(xf))
+    res = [me.transient(suspension(T, xf, xi), n0, float(t[-1]), every=float(np.mean(np.diff(t))),
                         cells=sm.params.cells, nhat_init=init) for _, n0, xi, _ in models]
     for i, q in enumerate(kinds):
         a = "sf"[q]

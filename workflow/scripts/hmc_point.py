@@ -1,4 +1,4 @@
-"""Combine the replicas of one HMC point (hmc.observables.combine, weights = stationary strain).
+"""Combine the replicas of one HMC point (hmc.timeseries.combine, weights = stationary strain).
 
 n-hat is combined as the replicas carry it (n/n0^alpha, no renormalisation).  The point keeps
 the replicas' quality flags: ``error_reliable`` (all replicas reliable: stationary window
@@ -13,7 +13,7 @@ limit_threads(sm.threads)
 log = Log(sm.log[0], f"hmc_point {sm.wildcards.system}/{sm.wildcards.case}/xf{sm.wildcards.xf}").redirect_stderr()
 
 import numpy as np  # noqa: E402
-from hmc import observables as obs  # noqa: E402
+from hmc import timeseries as ts  # noqa: E402
 
 runs = [read_json(f) for f in sm.input]
 sp = runs[0]["species"]
@@ -24,10 +24,10 @@ out.update(system=sm.wildcards.system, replicas=len(runs), seeds=[r["seed"] for 
            dhat={}, dhat_err={}, dhat_replicas={}, nhat={"y": runs[0]["nhat"]["y"]},
            nhat_normalisation=runs[0].get("nhat_normalisation"))
 for a in sp:
-    m, e = obs.combine([r["dhat"][a] for r in runs], [r["dhat_err"][a] for r in runs], w)
+    m, e = ts.combine([r["dhat"][a] for r in runs], [r["dhat_err"][a] for r in runs], w)
     out["dhat"][a], out["dhat_err"][a] = float(m), float(e)
     out["dhat_replicas"][a] = [r["dhat"][a] for r in runs]
-    nm, ne = obs.combine(np.array([r["nhat"][a] for r in runs]), np.array([r["nhat"][a + "_err"] for r in runs]), w)
+    nm, ne = ts.combine(np.array([r["nhat"][a] for r in runs]), np.array([r["nhat"][a + "_err"] for r in runs]), w)
     out["nhat"][a], out["nhat"][a + "_err"] = nm.tolist(), ne.tolist()
     log(f"dhat_{a} = {m:.4f} ± {e:.4f} from {len(runs)} replicas {out['dhat_replicas'][a]}")
 bad = [r.get("replica", q) for q, r in enumerate(runs) if not r["error_reliable"]]

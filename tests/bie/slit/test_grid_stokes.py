@@ -1,11 +1,11 @@
-"""Spectral slit Stokes solver: Chebyshev tools, exact flows, manufactured solutions,
+"""Spectral slit Stokes solver: exact flows, manufactured solutions,
 spectral convergence, physics checks and input validation."""
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from bie.slit_stokes import (SlitStokes, cheb_barycentric_matrix, cheb_diff, cheb_points,
-                             clenshaw_curtis_weights)
+from bie.slit.chebyshev import lobatto_interpolation
+from bie.slit.grid_stokes import SlitStokes
 
 
 def _rel(a, b):
@@ -18,50 +18,11 @@ def _walls(u):
 
 
 def _divergence(g, u):
-    """∂x u + ∂y v + ∂z w: spectral in x and z, cheb_diff in y."""
+    """∂x u + ∂y v + ∂z w: spectral in x and z, lobatto_diff in y."""
     kx, kz = g.kx[:, None, None], g.kz[None, None, :]
     dudx = np.fft.irfft2(1j * kx * np.fft.rfft2(u[0], axes=(0, 2)), s=(g.nx, g.nz), axes=(0, 2))
     dwdz = np.fft.irfft2(1j * kz * np.fft.rfft2(u[2], axes=(0, 2)), s=(g.nx, g.nz), axes=(0, 2))
     return dudx + dwdz + np.einsum("ij,xjz->xiz", g.D, u[1])
-
-
-# ------------------------------------------------------------- Chebyshev tools
-@pytest.mark.parametrize("ny", [8, 17, 32, 64])
-def test_cheb_diff_exact_on_polynomials(ny):
-    h = 2.5
-    y = cheb_points(ny, h)
-    assert y[0] == 0.0 and y[-1] == h and np.all(np.diff(y) > 0)
-    assert np.abs(y + y[::-1] - h).max() <= 1e-15 * h
-    p = np.polynomial.Polynomial(np.random.default_rng(ny).normal(size=ny + 1))
-    t = 2.0 * y / h - 1.0                       # degree-ny polynomial of y, O(1) values
-    exact = 2.0 / h * p.deriv()(t)
-    assert _rel(cheb_diff(ny, h) @ p(t), exact) <= 1e-10
-
-
-def test_cheb_diff_not_exact_beyond_degree():
-    # the test above can fail: degree ny + 1 is not differentiated exactly
-    ny, h = 8, 1.0
-    y = cheb_points(ny, h)
-    assert _rel(cheb_diff(ny, h) @ y ** (ny + 1), (ny + 1) * y ** ny) > 1e-6
-
-
-def test_barycentric_spectral_and_exact_at_nodes():
-    h = 3.0
-    y = cheb_points(32, h)
-    assert np.array_equal(cheb_barycentric_matrix(y, y), np.eye(33))
-    t = np.random.default_rng(0).uniform(0.0, h, 200)
-    err = [_rel(cheb_barycentric_matrix(cheb_points(n, h), t) @ np.sin(2 * cheb_points(n, h) + 0.3),
-                np.sin(2 * t + 0.3)) for n in (8, 16, 32)]
-    assert err[0] > 1e-6 and err[1] < 1e-2 * err[0] and err[2] <= 1e-13
-    with pytest.raises(ValueError, match="Chebyshev-Lobatto"):
-        cheb_barycentric_matrix(np.linspace(0.0, h, 33), t)
-
-
-def test_clenshaw_curtis_exact_on_polynomials():
-    for ny in (8, 9, 32):
-        y = cheb_points(ny, 2.0)
-        w = clenshaw_curtis_weights(ny, 2.0)
-        assert abs(w @ y ** ny - 2.0 ** (ny + 1) / (ny + 1)) <= 1e-13 * 2.0 ** (ny + 1)
 
 
 # ---------------------------------------------------------------- exact flows
@@ -224,7 +185,7 @@ def test_spectral_convergence_in_y():
     diff = []
     for ny in (48, 64):
         g = SlitStokes(LX, LZ, H, 24, 24, ny)
-        u = np.einsum("ij,cxjz->cxiz", cheb_barycentric_matrix(g.y, fine.y), g.solve(_blob(g)))
+        u = np.einsum("ij,cxjz->cxiz", lobatto_interpolation(g.y, fine.y), g.solve(_blob(g)))
         diff.append(_rel(u, u_fine))
     assert diff[0] > 1e-6                       # not yet resolved at ny = 48 ...
     assert diff[1] < 1e-2 * diff[0]             # ... then orders of magnitude per step

@@ -1,7 +1,7 @@
 """Numba kernels of the periodic-slit Green's function (GGEM), flat functions on plain arrays.
 
-The equations are in :mod:`bie.slit`; each kernel has a plain-NumPy (or scipy)
-reference in ``tests/bie/test_slit.py`` (``*_np``, the brute-force local sum) that
+The equations are in :mod:`bie.slit.green`; each kernel has a plain-NumPy (or scipy)
+reference in ``tests/bie/slit/test_green.py`` (``*_np``, the brute-force local sum) that
 the tests compare it with.  Point forces F_s at x_s,
 targets x_t; the box is periodic in x (length ``lx``) and z (``lz``); the
 walls are y = 0 and y = ``h``.  Kernels return 8πμ u, the normalisation of
@@ -14,7 +14,7 @@ import math
 import numba
 import numpy as np
 
-from ._kernels import jit, jit_inline, jit_parallel, jit_sum, jit_sum_inline, jit_sum_parallel
+from .._kernels import jit, jit_inline, jit_parallel, jit_sum, jit_sum_inline, jit_sum_parallel
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -37,7 +37,7 @@ def screened_dot(rx, ry, rz, fx, fy, fz, alpha):
 
 @jit_inline
 def screened_dot_table(rx, ry, rz, fx, fy, fz, tab, ih):
-    """S_l(r)·f from the cubic Hermite table of :func:`bie.slit.screened_table` (r > 0).
+    """S_l(r)·f from the cubic Hermite table of :func:`bie.slit.green.screened_table` (r > 0).
 
     S_l·f = (P(r)/r) f + (Q(r)/r³)(r·f) r with P = erfc(αr) − r g, Q = erfc(αr) + r g,
     g = (2α/√π) e^{−α²r²}: row i of ``tab`` holds P, h P', Q, h Q' at r = i h (h = 1/ih).
@@ -542,7 +542,7 @@ def gather(u, targets, lx, lz, ygrid, ybw, p, out):
         out[t, 2] = az
 
 
-# ------------------------------------------- the remainder table of one capsule (bie.slit_table)
+# ------------------------------------------- the remainder table of one capsule (bie.slit.remainder_table)
 @jit
 def cheb_basis(x, nodes, weights, out):
     """out[n, a] = ℓ_a(x_n): the Lagrange polynomials of the points ``nodes`` at x, in the
@@ -615,7 +615,7 @@ def table_evaluate(bx, by, bz, v, out):
 
 @jit_sum_inline
 def matvec(m, x, out):
-    """out = m @ x (a dense product without BLAS, whose threads would spin, see bie.slit_stokes)."""
+    """out = m @ x (a dense product without BLAS, whose threads would spin, see bie.slit.grid_stokes)."""
     for i in range(m.shape[0]):
         s = 0.0
         for j in range(m.shape[1]):

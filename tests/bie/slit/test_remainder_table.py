@@ -1,15 +1,16 @@
-"""The tabulated remainder of the slit's Green's function for one capsule (bie.slit_table)."""
+"""The tabulated remainder of the slit's Green's function for one capsule (bie.slit.remainder_table)."""
 import numpy as np
 import pytest
 
 from bie import _kernels as K
-from bie import _kernels_slit as KS
+from bie.slit import _kernels as KS
 from bie.capsule import Capsule
 from bie.errors import GeometryError
 from bie.flows import SimpleShear
 from bie.scenes.base import Scene
 from bie.slit import PeriodicSlit
-from bie.slit_table import RemainderTable, TabulatedSlit, cheb_nodes, cheb_weights
+from bie.slit.chebyshev import first_kind_points, first_kind_weights
+from bie.slit.remainder_table import RemainderTable, TabulatedSlit
 
 HH = 2 / 0.197          # the paper's slit
 L = 1.5 * HH            # a box wide enough for one capsule's images (smaller than migrate's 2H)
@@ -29,10 +30,10 @@ def _basis_np(x, nodes):
 
 @pytest.mark.parametrize("p", [2, 5, 6])
 def test_cheb_basis_is_the_lagrange_basis(p):
-    nodes = cheb_nodes(p, -1.3, 2.1)
+    nodes = first_kind_points(p, -1.3, 2.1)
     x = np.concatenate([np.random.default_rng(p).uniform(-1.3, 2.1, 20), nodes[[0, -1]]])
     out = np.empty((x.size, p))
-    KS.cheb_basis(x, nodes, cheb_weights(p), out)
+    KS.cheb_basis(x, nodes, first_kind_weights(p), out)
     np.testing.assert_allclose(out, _basis_np(x, nodes), atol=1e-12)
     np.testing.assert_array_equal(out[-2:], np.eye(p)[[0, -1]])     # exact at a node
     # and interpolates a polynomial of degree p − 1 exactly

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from bie import _kernels_slit as KS
+from bie.slit import _kernels as KS
 from bie import greens
 from bie.errors import GeometryError
 from bie.slit import PeriodicSlit, SlitSettings
@@ -118,7 +118,7 @@ def _grid_offsets(g, src):
 
 def _gauss_np(u, alpha):
     """The modified Gaussian g(r) = N e^{−α²r²}(5/2 − α²r²) at u = α²r², its gradient factor
-    (∇g = G(u) r) and its Laplacian, N = α³π^{−3/2} (module docstrings of bie.slit)."""
+    (∇g = G(u) r) and its Laplacian, N = α³π^{−3/2} (module docstrings of bie.slit.green)."""
     n = alpha**3 / np.pi**1.5
     e = n * np.exp(-u)
     return e * (2.5 - u), -2 * alpha**2 * e * (3.5 - u), alpha**2 * e * (-21 + 24 * u - 4 * u**2)
@@ -136,7 +136,7 @@ def test_modified_gaussian_derivatives_match_finite_differences():
 
 
 def _spread_np(g, sources, forces):
-    """Σ_s F_s g(x − x_s) at the grid points within the support ball (bie.slit)."""
+    """Σ_s F_s g(x − x_s) at the grid points within the support ball (bie.slit.green)."""
     s = g.settings
     out = np.zeros(g.stokes.shape)
     for src, f in zip(sources, forces):
@@ -148,7 +148,7 @@ def _spread_np(g, sources, forces):
 
 
 def _spread_images_np(g, sources, forces):
-    """The smoothed Blake images (bie._kernels_slit.spread_images) of the sources within the
+    """The smoothed Blake images (bie.slit._kernels.spread_images) of the sources within the
     image cutoff of a wall, in each wall's primed frame (y' = σ(y − wall), σ = ±1):
     d' = −F' g(r) + hh² g' ∇²g(r) − 2 hh e_y (g'·∇g(r)), r = x' − (x_s, −hh, z_s), g' = M F',
     on the cube |r_x|, |r_z| ≤ support, 0 < r_y ≤ support."""
@@ -206,16 +206,16 @@ def test_gather_kernel_matches_scipy_interpolants():
     polynomial fit, on a random field (a target on a y node takes that node's value)."""
     from scipy.interpolate import BarycentricInterpolator
 
-    from bie.slit_stokes import cheb_barycentric_weights, cheb_points
+    from bie.slit.chebyshev import lobatto_points, lobatto_weights
 
     nx, nz, ny, p, lx, lz, hh = 12, 10, 9, 6, 5.0, 4.0, 3.0
-    yg = cheb_points(ny - 1, hh)
+    yg = lobatto_points(ny - 1, hh)
     rng = np.random.default_rng(12)
     u = rng.normal(size=(3, nx, nz, ny))
     tg = rng.uniform([0, 0, 0], [lx, hh, lz], (30, 3))
     tg[0, 1] = yg[3]
     got = np.empty_like(tg)
-    KS.gather(u, tg, lx, lz, yg, cheb_barycentric_weights(ny - 1), p, got)
+    KS.gather(u, tg, lx, lz, yg, lobatto_weights(ny - 1), p, got)
     for t, (x, y, z) in enumerate(tg):
         fx, fz = x * nx / lx, z * nz / lz
         i0, k0 = int(np.floor(fx)) - (p // 2 - 1), int(np.floor(fz)) - (p // 2 - 1)
@@ -233,7 +233,7 @@ def test_screened_table_matches_the_kernel():
     """The local sum's Hermite table of S_l agrees with the closed form to 1e-13 of the
     Stokeslet (the velocity scale) over (0, r_c), and to 1e-9 of S_l itself; a table of
     64 intervals is far off (the check can fail)."""
-    from bie.slit import screened_table
+    from bie.slit.green import screened_table
 
     alpha, rc = 1.77, 2.0
     rng = np.random.default_rng(3)
@@ -589,7 +589,7 @@ def test_near_wall_image_correction_removes_the_mesh_dependence():
 
 def test_gather_grid_size_is_even_and_fft_friendly():
     """fft_size: the smallest even 5-smooth length ≥ n (74 = 2·37 becomes 80)."""
-    from bie.slit import fft_size
+    from bie.slit.green import fft_size
 
     def smooth(m):
         for p in (2, 3, 5):
@@ -607,7 +607,7 @@ def test_gather_grid_size_is_even_and_fft_friendly():
 
 
 def test_density_sets_the_cutoff_at_a_fixed_neighbour_count():
-    from bie.slit import NEIGHBOURS, screening_width
+    from bie.slit.green import NEIGHBOURS, screening_width
 
     beta = screening_width(1e-4)
     L, hh = 30.0, 10.0

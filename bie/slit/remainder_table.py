@@ -1,6 +1,6 @@
 """The periodic slit for one capsule: the smooth remainder of G_slit tabulated near it.
 
-For a scene of one capsule the GGEM sum of :class:`bie.slit.PeriodicSlit` spends
+For a scene of one capsule the GGEM sum of :class:`bie.slit.green.PeriodicSlit` spends
 almost all its time on the grid (spreading, wall data, solve: 21 of 24 ms an
 evaluation at nsub 2 in the 2H box), a fixed cost that 162 nodes do not need.
 This variant splits the slit's Green's function instead as
@@ -50,9 +50,10 @@ import time
 
 import numpy as np
 
-from . import _kernels as K
-from . import _kernels_slit as KS
-from .slit import PeriodicSlit
+from .. import _kernels as K
+from . import _kernels as KS
+from .chebyshev import first_kind_points, first_kind_weights
+from .green import PeriodicSlit
 
 #: Chebyshev nodes per axis of the table for a GGEM tolerance ≥ 1e-7 (below it: 8).
 #: Measured, one nsub-2 capsule at y0 = 1.25, the table built at tol 1e-8: the capsule's
@@ -73,18 +74,6 @@ MARGIN = 0.3
 #: (measured, nsub 1 at y0 = 1.6, v_m relative to tol 1e-7: table built at 1e-4 +1.9e-4,
 #: GGEM sum at 1e-4 +6.8e-5, table built at 1e-7 −6.7e-6)
 BUILD_TOL = 1e-6
-
-
-def cheb_nodes(p: int, lo: float, hi: float) -> np.ndarray:
-    """The p Chebyshev points of the first kind on [lo, hi]."""
-    k = np.arange(p)
-    return 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (2 * k + 1) / (2 * p))
-
-
-def cheb_weights(p: int) -> np.ndarray:
-    """Their barycentric weights (−1)^k sin((2k+1)π/2p) (Berrut & Trefethen 2004)."""
-    k = np.arange(p)
-    return (-1.0) ** k * np.sin(np.pi * (2 * k + 1) / (2 * p))
 
 
 class RemainderTable:
@@ -110,9 +99,9 @@ class RemainderTable:
             raise ValueError(f"table heights [{ylo:.3g}, {yhi:.3g}] must lie inside the slit")
         self.half, self.ylo, self.yhi, self.degree = float(half), float(ylo), float(yhi), degree
         # the nodes in x (relative to the centre), y and z (as x)
-        self._nodes = (cheb_nodes(degree, -half, half), cheb_nodes(degree, ylo, yhi),
-                       cheb_nodes(degree, -half, half))
-        self._weights = cheb_weights(degree)
+        self._nodes = (first_kind_points(degree, -half, half), first_kind_points(degree, ylo, yhi),
+                       first_kind_points(degree, -half, half))
+        self._weights = first_kind_weights(degree)
         self.matrix = self._build(slit)
 
     def _build(self, slit: PeriodicSlit) -> np.ndarray:
@@ -236,7 +225,7 @@ class TabulatedSlit(PeriodicSlit):
     def induced(self, single_layer, surfaces, far_gap: float):
         if len(surfaces) != 1:
             return super().induced(single_layer, surfaces, far_gap)
-        from .greens import BlakeWall
+        from ..greens import BlakeWall
 
         x, faces, f_n, tr = surfaces[0]
         self.check_inside(x, "capsule 0: a node")

@@ -22,7 +22,7 @@ cut off).
   factors from a cubic Hermite table, :func:`screened_table`);
 * global part: the slit flow of the smooth density Σ_s F_s g(x − x_s) with
   the wall values u = −u_local on y = 0 and y = H, solved on a grid (Fourier
-  in x and z, Chebyshev in y: :class:`bie.slit_stokes.SlitStokes`), the
+  in x and z, Chebyshev in y: :class:`bie.slit.grid_stokes.SlitStokes`), the
   density spread exactly at the grid points, the velocity interpolated back
   (Lagrange of ``order`` points in x and z, barycentric Chebyshev in y).
 
@@ -49,11 +49,12 @@ import time
 
 import numpy as np
 
-from . import _kernels_slit as KS
-from .errors import GeometryError
-from .greens import Green
-from . import _kernels as K
-from .slit_stokes import SlitStokes, cheb_barycentric_weights
+from .. import _kernels as K
+from ..errors import GeometryError
+from ..greens import Green
+from . import _kernels as KS
+from .chebyshev import lobatto_weights
+from .grid_stokes import SlitStokes
 
 
 def _kmax(alpha: float, tol: float) -> float:
@@ -253,7 +254,7 @@ class PeriodicSlit(Green):
             raise ValueError(f"slit upsample must be ≥ 1, got {s.upsample!r}")
         self._fine_shape = tuple(max(n, fft_size(n * s.upsample)) for n in (s.nx, s.nz))
         self.ygrid = self.stokes.y
-        self._ybw = cheb_barycentric_weights(s.ny)
+        self._ybw = lobatto_weights(s.ny)
         self._stokeslet_layers = {}     # the near corrections' free-space layer, per options
         #: wall seconds spent in each part of :meth:`induced`, summed over calls (a profile
         #: that costs nothing: the suspension reports its shares)
@@ -405,15 +406,15 @@ class PeriodicSlit(Green):
         is evaluated on its own (``SingleLayer(slit).velocity``).  A scene of
         capsules goes through :meth:`induced`, which sums all of them at once.
         """
-        from .greens import FREE_SPACE
+        from ..greens import FREE_SPACE
 
         out += (self.point_forces(targets, rule.qx, rule.qf)
                 - FREE_SPACE.point_forces(targets, rule.qx, rule.qf))
 
     def _stokeslet_layer(self, options):
         """The free-space single layer of the near corrections (one per quadrature options)."""
-        from .greens import FREE_SPACE
-        from .quadrature import SingleLayer
+        from ..greens import FREE_SPACE
+        from ..quadrature import SingleLayer
 
         if options not in self._stokeslet_layers:
             self._stokeslet_layers[options] = SingleLayer(FREE_SPACE, options)
@@ -421,7 +422,7 @@ class PeriodicSlit(Green):
 
     @staticmethod
     def _sphere(x, faces):
-        from .mesh import measures
+        from ..mesh import measures
 
         c = measures(x, faces).centroid
         return c, float(np.linalg.norm(x - c, axis=1).max())
@@ -460,7 +461,7 @@ class PeriodicSlit(Green):
         y0 = 3–4 against the one-wall quadrature; migration velocities are small
         residues of the image flow, so they amplify the quadrature's error.
         """
-        from .greens import BlakeWall
+        from ..greens import BlakeWall
 
         xs = np.ascontiguousarray(np.concatenate([s[0] for s in surfaces]), dtype=float)
         fn = np.ascontiguousarray(np.concatenate([s[2] for s in surfaces]), dtype=float)

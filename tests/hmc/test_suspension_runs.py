@@ -1,8 +1,10 @@
-"""hmc.observables.trajectory_statistics: d-hat and n-hat of recorded (BI) trajectories."""
+"""hmc.suspension_runs: d-hat and n-hat of recorded (BI) trajectories and run folders."""
 import numpy as np
 import pytest
 
 from hmc import observables as obs
+from hmc import suspension_runs as sruns
+from margio import runfolder
 
 H = 2 / 0.197
 
@@ -15,7 +17,7 @@ def test_uniform_independent_records():
     """iid uniform centres: d-hat = (H − 2)/(2H), n-hat = H/(H − 2) in every bin, τ ≈ one record."""
     T, N = 4000, 24
     sp = np.array([0, 1] * 12)
-    st = obs.trajectory_statistics(np.arange(T) * 0.5, _uniform(T, N), sp, H, n_bins=10)
+    st = sruns.trajectory_statistics(np.arange(T) * 0.5, _uniform(T, N), sp, H, n_bins=10)
     exact = (H - 2) / (2 * H)
     assert np.all(np.abs(st["dhat"] - exact) <= 4 * st["dhat_err"])
     assert np.all(np.abs(st["nhat"] - H / (H - 2)) <= 5 * st["nhat_err"])
@@ -28,7 +30,7 @@ def test_transient_start_is_discarded():
     T, N = 3000, 12
     y = _uniform(T, N, seed=1)
     y[:500] = H / 2
-    st = obs.trajectory_statistics(np.arange(T) * 1.0, y, np.zeros(N, int), H)
+    st = sruns.trajectory_statistics(np.arange(T) * 1.0, y, np.zeros(N, int), H)
     assert 400 <= st["burn_strain"] <= 1500
     assert abs(st["dhat"][0] - (H - 2) / (2 * H)) <= 4 * st["dhat_err"][0]
 
@@ -38,7 +40,7 @@ def test_short_or_correlated_run_is_flagged():
     T, N = 400, 4
     t = np.arange(T) * 1.0
     y = H / 2 + (H / 2 - 1.5) * np.sin(2 * np.pi * t / 300.0)[:, None] * np.ones((1, N))
-    st = obs.trajectory_statistics(t, y, np.zeros(N, int), H, burn_in=0.0)
+    st = sruns.trajectory_statistics(t, y, np.zeros(N, int), H, burn_in=0.0)
     assert not st["error_reliable"]
 
 
@@ -52,22 +54,22 @@ def test_particles_that_keep_their_layers_make_the_error_unreliable():
     home = rng.uniform(1.5, H - 1.5, N)
     y = home + rng.normal(0, 0.3, (T, N))
     sp = np.array([0, 1] * 12)
-    st = obs.trajectory_statistics(np.arange(T) * 0.5, y, sp, H, burn_in=0.0)
+    st = sruns.trajectory_statistics(np.arange(T) * 0.5, y, sp, H, burn_in=0.0)
     assert st["tau"] <= 1.5 * 0.5                       # d-hat(t) itself decorrelates at once
     assert st["capsule_memory"] > 0.9 and st["memory_limit"] == pytest.approx(3 / np.sqrt(N))
     assert not st["error_reliable"]
-    free = obs.trajectory_statistics(np.arange(T) * 0.5, _uniform(T, N, seed=9), sp, H, burn_in=0.0)
+    free = sruns.trajectory_statistics(np.arange(T) * 0.5, _uniform(T, N, seed=9), sp, H, burn_in=0.0)
     assert abs(free["capsule_memory"]) < free["memory_limit"] and free["error_reliable"]
-    assert np.isnan(obs.capsule_memory(y[:, :2], H))
+    assert np.isnan(sruns.capsule_memory(y[:, :2], H))
 
 
 def test_bad_trajectories_are_refused():
     with pytest.raises(ValueError, match="shapes disagree"):
-        obs.trajectory_statistics(np.arange(10.0), np.ones((10, 3)), [0, 1], H)
+        sruns.trajectory_statistics(np.arange(10.0), np.ones((10, 3)), [0, 1], H)
     with pytest.raises(ValueError, match="increasing strain"):
-        obs.trajectory_statistics(np.zeros(10), np.ones((10, 2)) * 3, [0, 1], H)
+        sruns.trajectory_statistics(np.zeros(10), np.ones((10, 2)) * 3, [0, 1], H)
     with pytest.raises(FloatingPointError):
-        obs.trajectory_statistics(np.arange(10.0), np.full((10, 2), np.nan), [0, 1], H)
+        sruns.trajectory_statistics(np.arange(10.0), np.full((10, 2), np.nan), [0, 1], H)
 
 
 def test_read_series_round_trip(tmp_path):
@@ -77,19 +79,19 @@ def test_read_series_round_trip(tmp_path):
             rows.append(f"{t},{c},{c % 2},0.1,{1.5 + c + k},0.2,0.01")
     p = tmp_path / "series.csv"
     p.write_text("\n".join(rows) + "\n")
-    t, y, sp = obs.read_series(p)
+    t, y, sp = runfolder.read_series(p)
     assert t.tolist() == [0.0, 0.5, 1.0] and sp.tolist() == [0, 1, 0]
     assert y[2].tolist() == [3.5, 4.5, 5.5]
     p.write_text("\n".join(rows[:-1]) + "\n")
     with pytest.raises(ValueError, match="once each"):
-        obs.read_series(p)
+        runfolder.read_series(p)
 
 
 def test_relaxation_fit_recovers_a_known_time():
     """d(t) = 0.45 + 0.2 e^{−t/40} with noise 0.005, 300 strain: τ within 3 σ of 40, resolved."""
     t = np.arange(0.0, 300.0, 0.5)
     d = 0.45 + 0.2 * np.exp(-t / 40.0) + np.random.default_rng(3).normal(0, 0.005, t.size)
-    f = obs.relaxation_fit(t, d)
+    f = sruns.relaxation_fit(t, d)
     assert f["resolved"] and f["reason"] is None
     assert abs(f["tau"] - 40.0) <= 3 * f["tau_err"] and f["tau_err"] < 4.0
     assert abs(f["d_inf"] - 0.45) <= 3 * f["d_inf_err"]
@@ -99,12 +101,12 @@ def test_relaxation_fit_says_when_the_record_is_too_short():
     """τ = 200 seen over 100 strain: numbers kept, resolved false; a flat series is no relaxation."""
     t = np.arange(0.0, 100.0, 0.5)
     rng = np.random.default_rng(4)
-    f = obs.relaxation_fit(t, 0.45 + 0.2 * np.exp(-t / 200.0) + rng.normal(0, 0.002, t.size))
+    f = sruns.relaxation_fit(t, 0.45 + 0.2 * np.exp(-t / 200.0) + rng.normal(0, 0.002, t.size))
     assert not f["resolved"]
-    flat = obs.relaxation_fit(t, 0.45 + rng.normal(0, 0.002, t.size))
+    flat = sruns.relaxation_fit(t, 0.45 + rng.normal(0, 0.002, t.size))
     assert not flat["resolved"]
     with pytest.raises(ValueError, match="increasing strain"):
-        obs.relaxation_fit(t[:5], t[:5])
+        sruns.relaxation_fit(t[:5], t[:5])
 
 
 def test_nhat_windows_of_a_forming_profile():
@@ -116,14 +118,14 @@ def test_nhat_windows_of_a_forming_profile():
     late = t >= 50
     y[late] = np.random.default_rng(6).uniform(H / 2 - 0.8, H / 2 + 0.8, (late.sum(), N))
     sp = np.array([0, 1] * 12)
-    edges, nh, rec = obs.nhat_windows(t, y, sp, H, [0, 50, 100], n_bins=10)
+    edges, nh, rec = sruns.nhat_windows(t, y, sp, H, [0, 50, 100], n_bins=10)
     assert rec.tolist() == [200, 200] and nh.shape == (2, 2, 10)
     assert np.all(np.abs(nh[0] - H / (H - 2)) < 0.25)
     assert np.all(nh[1][:, [0, 1, -2, -1]] == 0) and nh[1][:, 4:6].min() > 3
     with pytest.raises(ValueError, match="holds no records"):
-        obs.nhat_windows(t, y, sp, H, [0, 50, 100, 200])
+        sruns.nhat_windows(t, y, sp, H, [0, 50, 100, 200])
     with pytest.raises(ValueError, match="increasing"):
-        obs.nhat_windows(t, y, sp, H, [50, 0])
+        sruns.nhat_windows(t, y, sp, H, [50, 0])
 
 
 def test_kernel_profile_keeps_the_start():
@@ -165,7 +167,7 @@ def test_a_run_still_going_is_read_from_its_checkpoint(tmp_path):
     (tmp_path / "r" / "provenance.json").unlink()
     meta = {"t": float(t[-1]), "config": cfg, "history": [{"strain_start": 0.0}]}
     np.savez(tmp_path / "r" / "checkpoint.npz", state=np.zeros(3), meta=np.array(json.dumps(meta)))
-    out = obs.suspension_statistics([str(tmp_path / "r")], H, n_bins=4)
+    out = sruns.suspension_statistics([str(tmp_path / "r")], H, n_bins=4)
     assert out["phi"] == 0.04 and out["repulsion"] == [0.1, 1.0] and out["n"] == N
     assert out["provenance"][0]["source"] == "checkpoint.npz"
     assert out["provenance"][0]["sessions"] == [{"strain_start": 0.0}]
@@ -183,8 +185,8 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
         y = _uniform(T, N, seed=10 + seed)
         _write_run(tmp_path / f"s{seed}", t, y, sp, seed=seed)
         runs.append(str(tmp_path / f"s{seed}"))
-    out = obs.suspension_statistics(runs, H, n_bins=6)
-    one = [obs.trajectory_statistics(*obs.read_series(f"{r}/series.csv"), H, n_bins=6) for r in runs]
+    out = sruns.suspension_statistics(runs, H, n_bins=6)
+    one = [sruns.trajectory_statistics(*runfolder.read_series(f"{r}/series.csv"), H, n_bins=6) for r in runs]
     w = np.array([t[-1] - st["burn_strain"] for st in one])
     w /= w.sum()
     for i, a in enumerate("sf"):
@@ -202,13 +204,13 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
     assert len(out["nhat"]["s"]) == 6 and out["error_reliable"]
     _write_run(tmp_path / "other", t, _uniform(T, N, seed=3), sp, nsub=1)
     with pytest.raises(ValueError, match="differ in nsub"):
-        obs.suspension_statistics(runs + [str(tmp_path / "other")], H)
+        sruns.suspension_statistics(runs + [str(tmp_path / "other")], H)
     _write_run(tmp_path / "rep", t, _uniform(T, N, seed=4), sp, repulsion=[0.25, 1.0])
     with pytest.raises(ValueError, match="differ in repulsion"):
-        obs.suspension_statistics(runs + [str(tmp_path / "rep")], H)
+        sruns.suspension_statistics(runs + [str(tmp_path / "rep")], H)
     assert out["repulsion"] == [0.1, 1.0]
     with pytest.raises(ValueError, match="no runs"):
-        obs.suspension_statistics([], H)
+        sruns.suspension_statistics([], H)
 
 
 def test_two_seeds_that_disagree_carry_their_scatter_as_the_error(tmp_path):
@@ -224,12 +226,12 @@ def test_two_seeds_that_disagree_carry_their_scatter_as_the_error(tmp_path):
         y = np.array(y0)[None, :] + 1e-3 * rng.standard_normal((T, N))
         _write_run(tmp_path / f"s{seed}", t, y, sp, seed=seed)
         runs.append(str(tmp_path / f"s{seed}"))
-    out = obs.suspension_statistics(runs, H, n_bins=4, burn_in=0.0)
+    out = sruns.suspension_statistics(runs, H, n_bins=4, burn_in=0.0)
     for a in "sf":
         d1, d2 = out["dhat_seeds"][a]
         assert out["dhat_err_batch"][a] < 0.01 * abs(d1 - d2)
         assert out["dhat_err"][a] == pytest.approx(abs(d1 - d2) / 2, rel=1e-9)
-    one = obs.suspension_statistics(runs[:1], H, n_bins=4, burn_in=0.0)
+    one = sruns.suspension_statistics(runs[:1], H, n_bins=4, burn_in=0.0)
     assert one["dhat_err_scatter"]["s"] is None and one["dhat_err"]["s"] == one["dhat_err_batch"]["s"]
 
 
@@ -246,7 +248,7 @@ def test_bi_stats_cli_writes_the_statistics_or_one_line(tmp_path, capsys):
     assert main(["bi-stats", str(tmp_path / "r"), "--system", "phi12", "--bins", "5", "--out", str(out)]) == 0
     d = json.loads(out.read_text())
     assert d["system"] == "phi12" and d["command"].startswith("python -m hmc bi-stats ") and d["bins"] == 5
-    assert d["dhat"] == obs.suspension_statistics([str(tmp_path / "r")], H, n_bins=5)["dhat"]
+    assert d["dhat"] == sruns.suspension_statistics([str(tmp_path / "r")], H, n_bins=5)["dhat"]
     for args, msg in (([str(tmp_path)], "no series.csv"),
                       ([str(tmp_path / "r"), "--confinement", "0.3"], "the runs were made at 0.197"),
                       ([str(tmp_path / "r"), "--bins", "0"], "--bins")):
@@ -269,16 +271,16 @@ def test_until_takes_the_runs_up_to_a_strain(tmp_path, capsys):
     y = _uniform(T, N, seed=21)
     _write_run(tmp_path / "long", t, y, sp)
     _write_run(tmp_path / "cut", t[:401], y[:401], sp)
-    cut = obs.suspension_statistics([str(tmp_path / "cut")], H, n_bins=4)
-    got = obs.suspension_statistics([str(tmp_path / "long")], H, n_bins=4, until=200.0)
-    whole = obs.suspension_statistics([str(tmp_path / "long")], H, n_bins=4)
+    cut = sruns.suspension_statistics([str(tmp_path / "cut")], H, n_bins=4)
+    got = sruns.suspension_statistics([str(tmp_path / "long")], H, n_bins=4, until=200.0)
+    whole = sruns.suspension_statistics([str(tmp_path / "long")], H, n_bins=4)
     assert got["until"] == 200.0 and got["strain"] == [200.0]
     for k in ("dhat", "dhat_err", "burn_strain", "tau_strain", "nhat"):
         assert got[k] == cut[k]
     assert got["dhat"] != whole["dhat"]
-    assert obs.suspension_statistics([str(tmp_path / "cut")], H, n_bins=4, until=1e4)["dhat"] == cut["dhat"]
+    assert sruns.suspension_statistics([str(tmp_path / "cut")], H, n_bins=4, until=1e4)["dhat"] == cut["dhat"]
     with pytest.raises(ValueError, match="no records up to strain 0.2"):
-        obs.suspension_statistics([str(tmp_path / "long")], H, until=0.2)
+        sruns.suspension_statistics([str(tmp_path / "long")], H, until=0.2)
     out = tmp_path / "st.json"
     assert main(["bi-stats", str(tmp_path / "long"), "--until", "200", "--bins", "4", "--out", str(out)]) == 0
     assert json.loads(out.read_text())["dhat"] == cut["dhat"]
