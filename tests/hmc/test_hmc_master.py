@@ -50,13 +50,18 @@ def test_offset_quadrature_rates():
 
 
 def test_steady_state_properties(model):
+    """Measured at 128 cells: d-hat_s 0.491141, d-hat_f 0.242208 (256 cells: 0.493172, 0.240887;
+    512: 0.493718, 0.240555, second order).  The tolerance 1e-4 is a twentieth of the 128-to-256
+    change, so a change of the scheme as large as its own discretisation error fails it; the
+    solve is deterministic to its residual (~1e-11)."""
     r = master.solve(model, 0.026, 128)
-    assert r.converged and r.residual < 1e-11
+    assert r.residual < 1e-11
+    assert r.dhat["s"] == pytest.approx(0.491141, abs=1e-4)
+    assert r.dhat["f"] == pytest.approx(0.242208, abs=1e-4)
     for s in model.species:
         # n0^a is the mean over the whole slit: mean H/(H - 2a) over the cells of [a, H - a]
         assert r.nhat[s].mean() == pytest.approx(H / (H - 2))
         np.testing.assert_allclose(r.nhat[s], r.nhat[s][::-1], atol=1e-8)  # symmetric model
-        assert 0 < r.dhat[s] < 1
     assert r.dhat["s"] > r.dhat["f"]  # floppy migrates more: nearer the centre
     assert r.min_density > -1e-10  # n >= 0 up to the solve tolerance
     assert r.stability["stable"] and not r.symmetry_broken

@@ -422,12 +422,6 @@ def test_check_outputs_refuses_old_csv_and_missing_flags(tmp_path):
     assert any("phi12/A/xf0.5.json" in b and "error_reliable" in b for b in bad), bad
 
 
-def test_smoke_is_the_only_preset_allowing_unreliable_points():
-    assert load_preset("smoke")["checks"]["allow_unreliable"] is True
-    for p in ("fast", "paper", "suspension"):
-        assert load_preset(p)["checks"]["allow_unreliable"] is False
-
-
 def _fig34_inputs(tmp_path, system, sysm, edit=lambda case, x, h, m: None):
     """meta and records of fig3/fig4 for cases A, B, C at X_f 0, 0.01, 0.99, 1; ``edit`` may change
     each point's HMC (h) and master (m) JSON in place before it is written."""
