@@ -1,7 +1,7 @@
 # Shared helpers: number formatting in file names, config look-ups, input and params functions
 # of every rule (kept here so that the rule files hold rules only).
 # Nothing physical here: the physics is in bie/ and hmc/; the table names and the slit come from
-# the bie -> hmc table contract (margio.tables), the species a point needs from hmc.tables.
+# the bie -> hmc table contract (margio.tables), the species a point needs from hmc.model.
 import fcntl
 import json
 import math
@@ -13,7 +13,7 @@ from pathlib import Path
 from snakemake.exceptions import WorkflowError
 
 from hmc.sampler import check_observations, check_species_numbers
-from hmc.tables import present_species, required_species
+from hmc.model import present_species, required_species
 from margio import tables as contract
 from margio.tables import accessible, slit_width
 
@@ -309,7 +309,7 @@ def setting(stage, key, *path):
 
 
 def tables_for(xf, case):
-    """The tables an (X_f, case) point reads (hmc.tables.required_species)."""
+    """The tables an (X_f, case) point reads (hmc.model.required_species)."""
     sps = required_species(float(xf), case)
     return [f"{TABLES}/{contract.MIGRATION.filename(s)}" for s in sps] + [
         f"{TABLES}/{contract.COLLISION.filename(a + b)}" for a in sps for b in sps

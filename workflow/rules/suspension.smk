@@ -39,7 +39,7 @@ rule suspension:
 
 
 rule suspension_stats:
-    """d-hat, n-hat and their errors of one (system, X_f) from all its seeds (hmc.observables)."""
+    """d-hat, n-hat and their errors of one (system, X_f) from all its seeds (hmc.suspension_runs)."""
     input:
         lambda w: suspension_runs(w.system, w.xf),
     output:
