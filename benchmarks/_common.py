@@ -1,8 +1,7 @@
-"""Helpers shared by the benchmark scripts: Richardson extrapolation, CSV output, hmc tables,
-resumed copies of suspension runs."""
+"""Helpers shared by the benchmark commands: Richardson extrapolation, the hmc options and tables,
+resumed copies of suspension runs, the SCHEME:FACTOR option (CSV output and provenance:
+:mod:`benchmarks._harness`)."""
 from __future__ import annotations
-
-import csv
 
 import numpy as np
 
@@ -23,17 +22,6 @@ def richardson(values):
     p = np.log2(r)
     ext = c + (c - b) / (2.0 ** p - 1.0)
     return ext, p, abs(ext - c)
-
-
-def write_csv(path, rows) -> None:
-    """Write a list of dicts as CSV (columns from the first row), atomically, creating the folder."""
-    from margio.files import atomic_path
-
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {path}")
 
 
 def add_hmc_arguments(parser, threads: int = 2) -> None:

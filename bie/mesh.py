@@ -182,6 +182,17 @@ def measures(x: np.ndarray, faces: np.ndarray) -> SurfaceMeasures:
     return SurfaceMeasures(float(v), float(a), m / v, g, na, nn, float(q), float(fold))
 
 
+def sharpest_fold_deg(x: np.ndarray, faces: np.ndarray) -> float:
+    """The largest angle (degrees) between an element's area vector and the sum of its
+    vertices' unit normals: near 0 on a smooth surface, 90 where :func:`measures`'
+    ``min_fold`` reaches 0 (the solver's fold check), up to 180 for an element folded over."""
+    m = measures(x, faces)
+    a = area_vectors(x, faces)
+    n = m.node_normals[faces].sum(axis=1)
+    c = (a * n).sum(axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(n, axis=1))
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
+
+
 def second_moment(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Central volume second moment ∫_V (x − c)(x − c)ᵀ dV, shape (3, 3)."""
     xc = x - centroid(x, faces)

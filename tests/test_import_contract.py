@@ -6,7 +6,9 @@ inside functions):
   they share is a file format in margio;
 - no package, workflow script or benchmark imports ``tests``, and no package or workflow script
   imports ``benchmarks`` or puts a folder on ``sys.path``;
-- a test imports a benchmark script only where it tests that script (``tests/**/test_*_script.py``).
+- no test imports a benchmark module or puts ``benchmarks/`` on ``sys.path`` (nor loads one by
+  name through importlib or runpy): a test runs a benchmark as a subprocess
+  (``python -m benchmarks ...``), and logic a test needs lives in the packages.
 """
 from __future__ import annotations
 
@@ -16,7 +18,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-BENCHMARK_MODULES = {p.stem for p in (ROOT / "benchmarks").glob("*.py")} | {"benchmarks"}
+#: the names a benchmark module has on ``sys.path``: the package, or its files' own (with
+#: ``benchmarks/`` on the path)
+BENCHMARK_MODULES = {p.stem for p in (ROOT / "benchmarks").glob("*.py")
+                     if not p.stem.startswith("__")} | {"benchmarks"}
+#: calls that change the import path or load a module by name or by file
+LOADERS = {"insert", "append", "extend", "addsitedir", "import_module", "__import__", "run_module",
+           "run_path", "spec_from_file_location", "SourceFileLoader"}
 PACKAGES = ("margio", "bie", "hmc")
 FORBIDDEN = {"margio": {"bie", "hmc"}, "bie": {"hmc"}, "hmc": {"bie"}}
 
@@ -53,10 +61,31 @@ def test_workflow_scripts_and_benchmarks_import_no_tests():
     assert {k: v for k, v in scripts.items() if v} == {}
 
 
-def test_only_the_tests_of_a_benchmark_script_import_it():
-    bad = {str(p.relative_to(ROOT)): sorted(imported(p) & BENCHMARK_MODULES) for p in files("tests")
-           if not p.name.endswith("_script.py")}
+def benchmark_loads(path: Path) -> list[str]:
+    """The calls of a file that put ``benchmarks/`` on ``sys.path`` or load a benchmark module by
+    name or path (importlib, runpy, site), as source text."""
+    text = path.read_text()
+    found = []
+    for node in ast.walk(ast.parse(text, str(path))):
+        if isinstance(node, ast.Call):
+            f = node.func
+            name = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else ""
+            call = ast.get_source_segment(text, node) or ""
+            if name in LOADERS and "benchmarks" in call and (
+                    name not in ("insert", "append", "extend") or "sys.path" in call):
+                found.append(call)
+        elif isinstance(node, (ast.Assign, ast.AugAssign)):
+            seg = ast.get_source_segment(text, node) or ""
+            if "sys.path" in seg.split("=")[0] and "benchmarks" in seg:
+                found.append(seg)
+    return found
+
+
+def test_no_test_imports_a_benchmark():
+    bad = {str(p.relative_to(ROOT)): sorted(imported(p) & BENCHMARK_MODULES) for p in files("tests")}
     assert {k: v for k, v in bad.items() if v} == {}
+    loads = {str(p.relative_to(ROOT)): benchmark_loads(p) for p in files("tests")}
+    assert {k: v for k, v in loads.items() if v} == {}
 
 
 def test_the_contract_sees_a_forbidden_import(tmp_path):
@@ -64,3 +93,19 @@ def test_the_contract_sees_a_forbidden_import(tmp_path):
     f = tmp_path / "m.py"
     f.write_text("import os\n\ndef g():\n    from hmc.tables import load_tables\n    import tests.hmc\n")
     assert imported(f) == {"os", "hmc", "tests"}
+
+
+def test_the_contract_sees_a_benchmark_on_the_path(tmp_path):
+    """Putting benchmarks/ on sys.path, or loading a benchmark by name or file, is seen; a
+    subprocess that runs one (``python -m benchmarks``) is not a load."""
+    f = tmp_path / "test_x.py"
+    f.write_text('import sys\nsys.path.insert(0, str(ROOT / "benchmarks"))\nimport bie_bench\n'
+                 'import importlib, runpy\nimportlib.import_module("benchmarks.hmc_bench")\n'
+                 'runpy.run_path("benchmarks/__main__.py")\nsys.path += ["benchmarks"]\n'
+                 'sys.path.insert(0, "workflow/scripts")\n'
+                 'subprocess.run([sys.executable, "-m", "benchmarks", "--help"])\n')
+    assert imported(f) & BENCHMARK_MODULES == {"bie_bench"}
+    assert sorted(benchmark_loads(f)) == sorted(['sys.path.insert(0, str(ROOT / "benchmarks"))',
+                                                 'importlib.import_module("benchmarks.hmc_bench")',
+                                                 'runpy.run_path("benchmarks/__main__.py")',
+                                                 'sys.path += ["benchmarks"]'])

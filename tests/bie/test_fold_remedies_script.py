@@ -1,67 +1,65 @@
-"""benchmarks/fold_remedies.py: its variants, its fold angle, and a continuation that retakes the
-run's own steps (the base variant is the run itself)."""
+"""``python -m benchmarks suspension fold-remedies``: its variants, and a continuation that retakes
+the run's own steps (the base variant is the run itself)."""
 import csv
 import json
-import os
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bie import mesh as M
 from bie.scenes import suspension as S
+from tests._bench import run_benchmark
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import fold_remedies as FR  # noqa: E402
-
-CFG = {"repulsion": [0.25, 1.0], "bending": 0.0}
+KW = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=2, nsub=1, seed=1, record=0.5)
 
 
-def test_each_variant_changes_one_setting():
-    base = FR.parse_variant("base", CFG)
-    assert base == {"dt_factor": 1.0, "quadrature": None, "repulsion": [0.25, 1.0], "bending": 0.0,
-                    "fold_check": True}
-    for name, key, value in (("dt0.5", "dt_factor", 0.5), ("range0.35", "repulsion", [0.35, 1.0]),
-                             ("strength4", "repulsion", [0.25, 4.0]), ("bending1e-3", "bending", 1e-3),
-                             ("near", "quadrature", FR.FINE_NEAR), ("nofold", "fold_check", False)):
-        v = FR.parse_variant(name, CFG)
-        assert v[key] == value and {k: x for k, x in v.items() if k != key} == \
-            {k: x for k, x in base.items() if k != key}
-    for bad in ("dt", "near2", "stiff", "base1"):
-        with pytest.raises(SystemExit, match="unknown variant"):
-            FR.parse_variant(bad, CFG)
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Run ``a`` to strain 0.5 and its copy ``b``; then ``a`` continued to 1.0 (its steps)."""
+    tmp = tmp_path_factory.mktemp("fold")
+    S.run_suspension(strain=0.5, out_dir=tmp / "a", **KW)
+    shutil.copytree(tmp / "a", tmp / "b")
+    steps_half = json.loads((tmp / "a" / "summary.json").read_text())["steps"]
+    done = S.run_suspension(strain=1.0, out_dir=tmp / "a", resume=True, **KW)
+    return tmp, done["steps"] - steps_half
 
 
-def test_sharpest_fold_angle_is_small_on_a_sphere_and_past_90_on_a_fold():
-    m = M.icosphere(2)
-    assert FR.fold_measures(m.x, m.faces)["sharpest_fold_deg"] < 20.0
-    x = m.x.copy()
-    a, b = m.faces[0, :2]
-    x[[a, b]] = x[[b, a]]                     # the solver's fold check trips here
-    assert M.measures(x, m.faces).min_fold <= 0
-    assert FR.fold_measures(x, m.faces)["sharpest_fold_deg"] > 90.0
+def test_each_variant_changes_one_setting(runs):
+    tmp, _ = runs
+    names = ["base", "dt0.5", "range0.35", "strength4", "bending1e-3", "near", "nofold"]
+    r = run_benchmark("suspension", "fold-remedies", tmp / "b", "--to", "1.0", "--dry-run",
+                      "--variants", *names, cwd=tmp)
+    v = {x["variant"]: {k: y for k, y in x.items() if k != "variant"}
+         for x in map(json.loads, r.stdout.splitlines()) if x}
+    base = v["base"]
+    assert base["quadrature"] is None and base["fold_check"] is True and base["bending"] == 0.0
+    rep = base["repulsion"]
+    for name, key, value in (("dt0.5", "dt_factor", 0.5), ("range0.35", "repulsion", [0.35, rep[1]]),
+                             ("strength4", "repulsion", [rep[0], 4.0]), ("bending1e-3", "bending", 1e-3),
+                             ("near", "quadrature", {"order": 4, "near": 3.0, "max_level": 6}),
+                             ("nofold", "fold_check", False)):
+        assert v[name][key] == value and {k: x for k, x in v[name].items() if k != key} == \
+            {k: x for k, x in base.items() if k != key}, name
 
 
-def test_the_base_variant_retakes_the_runs_steps(tmp_path):
-    kw = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=2, nsub=1, seed=1, record=0.5)
-    S.run_suspension(strain=0.5, out_dir=tmp_path / "a", **kw)
-    shutil.copytree(tmp_path / "a", tmp_path / "b")
-    steps_half = json.loads((tmp_path / "a" / "summary.json").read_text())["steps"]
-    done = S.run_suspension(strain=1.0, out_dir=tmp_path / "a", resume=True, **kw)
-    out = tmp_path / "fr.csv"
-    r = subprocess.run([sys.executable, str(ROOT / "benchmarks/fold_remedies.py"), str(tmp_path / "b"),
-                        "--to", "1.0", "--variants", "base", "dt0.25", "--trace", "0", "--out", str(out)],
-                       capture_output=True, text=True, cwd=ROOT, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
-    assert r.returncode == 0, r.stderr
+@pytest.mark.parametrize("bad", ["dt", "near2", "stiff", "base1"])
+def test_an_unknown_variant_is_refused(runs, bad):
+    tmp, _ = runs
+    r = run_benchmark("suspension", "fold-remedies", tmp / "b", "--to", "1.0", "--dry-run",
+                      "--variants", bad, cwd=tmp, expect=1)
+    assert "unknown variant" in r.stderr
+
+
+def test_the_base_variant_retakes_the_runs_steps(runs):
+    tmp, steps = runs
+    out = tmp / "fr.csv"
+    run_benchmark("suspension", "fold-remedies", tmp / "b", "--to", "1.0", "--variants", "base",
+                  "dt0.25", "--trace", "0", "--out", out, cwd=tmp)
     rows = {x["variant"]: x for x in csv.DictReader(open(out))}
     assert float(rows["base"]["reached"]) == pytest.approx(1.0) and rows["base"]["folded"] == ""
-    assert int(rows["base"]["steps"]) == done["steps"] - steps_half
+    assert int(rows["base"]["steps"]) == steps
     assert int(rows["dt0.25"]["steps"]) > int(rows["base"]["steps"])
     assert 0 < float(rows["base"]["closest"]) < np.inf
-    trace = list(csv.DictReader(open(tmp_path / "fr_trace.csv")))
+    trace = list(csv.DictReader(open(tmp / "fr_trace.csv")))
     assert [(x["variant"], float(x["strain"])) for x in trace] == [("base", 1.0), ("dt0.25", 1.0)]
     assert 0 < float(trace[0]["sharpest_fold_deg"]) < 90 and float(trace[0]["nearest_other"]) > 0

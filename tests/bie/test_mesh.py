@@ -119,3 +119,13 @@ def test_measures_see_a_folded_element():
     ref = np.einsum("ij,ij->i", av, nn[f].sum(axis=1)).min()
     assert ref <= 0
     assert mesh.measures(x, f).min_fold == pytest.approx(ref, rel=1e-12)
+
+
+def test_sharpest_fold_angle_is_small_on_a_sphere_and_past_90_on_a_fold():
+    m = mesh.icosphere(2)
+    assert mesh.sharpest_fold_deg(m.x, m.faces) < 20.0
+    x = m.x.copy()
+    a, b = m.faces[0, :2]
+    x[[a, b]] = x[[b, a]]                     # the solver's fold check trips here
+    assert mesh.measures(x, m.faces).min_fold <= 0
+    assert mesh.sharpest_fold_deg(x, m.faces) > 90.0

@@ -1,34 +1,18 @@
-"""benchmarks/suspension_dt.py and suspension_speed.py: scheme variants on a resumed run."""
-import argparse
+"""``python -m benchmarks suspension dt`` and ``suspension speed``: scheme variants on a resumed run."""
 import csv
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 from bie.scenes import suspension as S
-
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-from _common import scheme_factor  # noqa: E402
+from tests._bench import run_benchmark
 
 
-def test_scheme_factor_parses_and_refuses():
-    assert scheme_factor("rkc4:0.75") == ("rkc4", 0.75)
-    for bad, why in (("rk9:1", "unknown scheme 'rk9'"), ("rk2:x", "must be a number"),
-                     ("rk2:0", "must be > 0"), ("rk2", "must be a number")):
-        with pytest.raises(argparse.ArgumentTypeError, match=why):
-            scheme_factor(bad)
-
-
-def _run(script, *args, tmp):
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
-    r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args],
-                       cwd=tmp, env=env, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-2000:]
-    return r
+@pytest.mark.parametrize("bad,why", [("rk9:1", "unknown scheme 'rk9'"), ("rk2:x", "must be a number"),
+                                     ("rk2:0", "must be > 0"), ("rk2", "must be a number")])
+def test_a_variant_that_is_not_scheme_factor_is_refused(tmp_path, bad, why):
+    r = run_benchmark("suspension", "dt", "RUN", "--variants", "rkc4:0.75", bad, cwd=tmp_path,
+                      expect=2)
+    assert why in r.stderr
 
 
 def test_suspension_dt_compares_schemes_from_one_checkpoint(tmp_path):
@@ -36,8 +20,8 @@ def test_suspension_dt_compares_schemes_from_one_checkpoint(tmp_path):
     S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.1, run, nsub=1, seed=1, record=0.05,
                      checkpoint_every=0.1)
     out = tmp_path / "dt.csv"
-    _run("suspension_dt.py", str(run), "--variants", "rk2:0.5", "rkc3:0.5", "rk2:0.5",
-         "--strain", "0.5", "--out", str(out), tmp=tmp_path)
+    run_benchmark("suspension", "dt", run, "--variants", "rk2:0.5", "rkc3:0.5", "rk2:0.5",
+                  "--strain", "0.5", "--out", out, cwd=tmp_path)
     rows = list(csv.DictReader(out.open()))
     assert [(r["scheme"], float(r["dt_factor"])) for r in rows] == [("rk2", 0.5), ("rkc3", 0.5),
                                                                    ("rk2", 0.5)]
@@ -50,8 +34,6 @@ def test_suspension_dt_compares_schemes_from_one_checkpoint(tmp_path):
 
 
 def test_suspension_speed_refuses_variants_without_a_run(tmp_path):
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
-    r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "suspension_speed.py"),
-                        "--variants", "rkc3:0.5"], cwd=tmp_path, env=env, capture_output=True,
-                       text=True, timeout=120)
-    assert r.returncode == 2 and "--variants needs --from" in r.stderr
+    r = run_benchmark("suspension", "speed", "--variants", "rkc3:0.5", cwd=tmp_path, expect=2,
+                      timeout=120)
+    assert "--variants needs --from" in r.stderr

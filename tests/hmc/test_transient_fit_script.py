@@ -1,33 +1,27 @@
-"""benchmarks/transient_fit.py on two committed B runs and the synthetic tables: it runs, and
-its rows are the misfits that hmc.calibrate.transient_misfit gives."""
+"""``python -m benchmarks hmc transient-fit`` on two committed B runs and the synthetic tables: it
+runs, its sidecar records the runs, and its rows are the misfits that
+hmc.calibrate.transient_misfit gives."""
 import csv
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 
 from hmc import calibrate as cal
 from hmc import observables as obs
 from margio.tables import slit_width
+from tests._bench import ROOT, run_benchmark, sidecar
 
-ROOT = Path(__file__).resolve().parents[2]
 RUNS = [ROOT / f"data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s{s}" for s in (2, 3)]
 
 
 def test_transient_fit_script_writes_the_misfits_of_each_grid_point(syn_dir, syn_tables, tmp_path):
     out = tmp_path / "tf.csv"
-    r = subprocess.run([sys.executable, str(ROOT / "benchmarks/transient_fit.py"), "--runs",
-                        *map(str, RUNS), "--tables", str(syn_dir), "--n0", "0.1", "--xi", "0", "0.5",
-                        "--cells", "32", "--out", str(out)], capture_output=True, text=True,
-                       cwd=ROOT, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
-    assert r.returncode == 0, r.stderr
+    run_benchmark("hmc", "transient-fit", "--runs", *RUNS, "--tables", syn_dir, "--n0", "0.1",
+                  "--xi", "0", "0.5", "--cells", "32", "--out", out, cwd=tmp_path)
     rows = list(csv.DictReader(open(out)))
     assert [(float(x["n0"]), float(x["xi"])) for x in rows] == [(0.1, 0.0), (0.1, 0.5)]
-    prov = json.loads(out.with_suffix(".json").read_text())
-    assert prov["records"] == 601 and prov["xf"] == 0.5 and "transient_fit.py" in prov["command"]
+    run = sidecar(out)["runs"][-1]
+    assert run["details"]["records"] == 601 and run["details"]["xf"] == 0.5
+    assert "hmc transient-fit" in run["command"] and run["status"] == "finished"
     # the same misfit through the library
     H = slit_width(0.197)
     series = [obs.read_series(d / "series.csv") for d in RUNS]

@@ -1,5 +1,6 @@
-# Accuracy against cost (benchmark issue): not part of `all`; long (the BI sweep reaches
-# nsub 4), so it is asked for by name:
+# Accuracy against cost: not part of `all`; long (the BI sweep reaches nsub 4), so it is asked
+# for by name.  Both run an entry point of benchmarks/ (`python -m benchmarks --help`), found
+# through PYTHONPATH from any working directory; each CSV gets its provenance sidecar (.csv.json):
 #   snakemake -c2 results/benchmarks/accuracy_vs_cost.pdf
 #   snakemake -c2 results/benchmarks/hmc_accuracy_vs_cost.pdf
 
@@ -14,14 +15,14 @@ rule accuracy_vs_cost:
     benchmark:
         "logs/benchmarks/accuracy_vs_cost.tsv"
     params:
-        script=f"{workflow.basedir}/benchmarks/accuracy_vs_cost.py",
+        root=workflow.basedir,
     threads: 2
     resources:
         mem_mb=4000,
         runtime=600,
     shell:
-        "NUMBA_NUM_THREADS={threads} python {params.script} "
-        "--out {output.pdf} > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} PYTHONPATH={params.root:q}${{PYTHONPATH:+:$PYTHONPATH}} python -m benchmarks "
+        "bie accuracy-vs-cost --out {output.pdf} > {log} 2>&1"
 
 
 rule hmc_accuracy_vs_cost:
@@ -34,11 +35,11 @@ rule hmc_accuracy_vs_cost:
     benchmark:
         "logs/benchmarks/hmc_accuracy_vs_cost.tsv"
     params:
-        script=f"{workflow.basedir}/benchmarks/hmc_accuracy_vs_cost.py",
+        root=workflow.basedir,
     threads: 2
     resources:
         mem_mb=2000,
         runtime=30,
     shell:
-        "NUMBA_NUM_THREADS={threads} python {params.script} --threads {threads} "
-        "--out {output.pdf} > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} PYTHONPATH={params.root:q}${{PYTHONPATH:+:$PYTHONPATH}} python -m benchmarks "
+        "hmc accuracy-vs-cost --threads {threads} --out {output.pdf} > {log} 2>&1"

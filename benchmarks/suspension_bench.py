@@ -1,0 +1,581 @@
+"""Suspensions in the slit: speed, time step against error, the start, contact folds, physics.
+
+    python -m benchmarks suspension NAME [options]   (python -m benchmarks suspension NAME --help)
+
+* ``speed``: strain units per hour, where the time goes, memory (a uniform start, or a
+  developed run resumed);
+* ``dt``: dt factor and scheme against cost, volume error and trajectories of a resumed run;
+* ``start-volume``: the volume error of rest spheres leaving their start, with the start ramp;
+* ``fold-remedies``: a run's checkpoint continued with one remedy at a time: does a capsule
+  still fold?
+* ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+import resource
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from bie import mesh as M
+from bie import schemes
+from bie.errors import BlowUp
+from bie.quadrature import QuadratureOptions
+from bie.scenes.suspension import closest_approach, run_suspension, suspension_scene
+from bie.solver import DT_FACTOR, START_RAMP, AutoDt, Checks, Solver, dt_policy
+from hmc import observables as obs
+from margio.files import atomic_path, checkpoint_meta, source_commit, write_json
+from margio.tables import slit_width
+
+from ._common import resume_copy, scheme_factor
+from ._harness import describe, write_csv
+from .data_tools import load as load_series
+
+OUT = Path("results/benchmarks")
+
+
+# --- speed ---------------------------------------------------------------------------------------
+
+def one(n, nsub, f, strain, tmp, slit_tol=1e-4):
+    run_suspension((0.2, 0.5), 0.5, 0.12, n, 0.02, Path(tmp) / f"warm{nsub}_{f}", nsub=nsub,
+                   dt_factor=f, slit_tol=slit_tol)
+    t = time.perf_counter()
+    s = run_suspension((0.2, 0.5), 0.5, 0.12, n, strain, Path(tmp) / f"run{nsub}_{f}", nsub=nsub,
+                       dt_factor=f, record=0.5, checkpoint_every=strain, slit_tol=slit_tol)
+    row = _row(s, time.perf_counter() - t, s["strain"], s["steps"], "uniform start")
+    row["slit_tol"] = slit_tol
+    return row
+
+
+def resumed(run, f, strain, tmp, scheme="rk2"):
+    """A copy of ``run`` resumed for ``strain`` more (after a warm-up of its scene)."""
+    resume_copy(run, Path(tmp) / "warm", 0.02, dt_factor=f, scheme=scheme)
+    s, meta, wall = resume_copy(run, Path(tmp) / f"resumed_{f}", strain, dt_factor=f,
+                                scheme=scheme)
+    return _row(s, wall, s["strain"] - meta["t"], s["steps"] - meta["steps"],
+                f"from {run} at strain {meta['t']:g}")
+
+
+def _row(s, wall, strain, steps, start):
+    parts = s["session_time_parts_s"]
+    total = sum(parts.values())
+    row = {"start": start, "n": s["n"], "nsub": s["nsub"], "dt_factor": s["dt_factor"],
+           "strain": strain, "steps": steps, "dt": s["dt"], "wall_s": wall,
+           "scheme": s["scheme"], "evaluations": schemes.STAGES[s["scheme"]] * steps,
+           "strain_per_hour": strain / wall * 3600,
+           "ms_per_eval": 1000 * wall / (schemes.STAGES[s["scheme"]] * steps),
+           **{f"share_{k}": v / total for k, v in parts.items()},
+           "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+           "threads": numba.get_num_threads()}
+    return row
+
+
+def speed_args(p):
+    p.add_argument("--n", type=int, default=24)
+    p.add_argument("--nsub", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--dt-factor", type=float, nargs="+", default=[0.5, 1.0])
+    p.add_argument("--strain", type=float, default=1.0)
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--slit-tol", type=float, default=1e-4,
+                   help="GGEM tolerance of a uniform start (a resumed run keeps its own)")
+    p.add_argument("--from", dest="run", type=Path, default=None,
+                   help="resume a copy of this run folder instead of a uniform start")
+    p.add_argument("--variants", nargs="+", type=scheme_factor, default=None,
+                   help="with --from: SCHEME:FACTOR pairs instead of --dt-factor (rk2's)")
+    p.add_argument("--out", type=Path, default=OUT / "suspension_speed.csv")
+
+
+def speed(a):
+    """Speed of the suspension run: strain units per hour, where the time goes, memory.
+
+    For each (nsub, dt factor) a φ_v = 0.12, X_f = 0.5 suspension (Ca 0.2/0.5, 2a/H = 0.197,
+    seed 1) runs ``--strain`` strain units after a short warm-up run (JIT compilation and the
+    first FFT plans are not counted), through :func:`bie.scenes.suspension.run_suspension`
+    itself (records every 0.5, checkpoint at the end).  Reports strain units per hour, ms per
+    velocity evaluation (two per rk2 step), the shares of the slit's parts
+    (``session_time_parts_s``: local sum, spreading, wall data, grid solve, gather, own-surface,
+    wall-image and near-pair corrections, other) and the process's peak resident memory.
+    The trajectories of dt factor 1.0 agree with 0.5 to 1e-4 in the centres over 5 strain
+    (docs/design.md, section 3.7); its stability margin at nsub 2 is 2.2–2.5
+    (``data/benchmarks/dt_sweep.csv``).
+
+    ``--variants SCHEME:FACTOR ...`` (with ``--from``) measures those schemes and dt factors
+    instead of rk2 at ``--dt-factor``; ms per evaluation counts each scheme's stages.
+
+    ``--from RUN`` (a run folder with a checkpoint, e.g. ``data/suspension/phi12_xf0.5_n24_nsub2_s1``)
+    measures instead a copy of that run resumed for ``--strain`` more: a developed suspension,
+    whose capsules have about three times the near partners of the uniform start (176 against
+    60 ordered pairs at φ_v 0.12), at its own N, nsub and repulsion.
+    """
+    if a.threads:
+        numba.set_num_threads(a.threads)
+    commit = source_commit()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        if a.variants and not a.run:
+            a.parser.error("--variants needs --from")
+        cases = ([(None, sc, f) for sc, f in a.variants or [("rk2", f) for f in a.dt_factor]]
+                 if a.run else [(nsub, "rk2", f) for nsub in a.nsub for f in a.dt_factor])
+        for nsub, scheme, f in cases:
+            with tempfile.TemporaryDirectory(dir=tmp) as sub:
+                r = (resumed(a.run, f, a.strain, sub, scheme) if a.run
+                     else one(a.n, nsub, f, a.strain, sub, a.slit_tol))
+                r["commit"] = commit
+                rows.append(r)
+                print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()},
+                      flush=True)
+    write_csv(a.out, rows)
+
+
+# --- dt ------------------------------------------------------------------------------------------
+
+def dt_args(p):
+    p.add_argument("run", type=Path)
+    p.add_argument("--dt-factor", type=float, nargs="+", default=[1.0, 1.5, 2.0])
+    p.add_argument("--variants", nargs="+", type=scheme_factor, default=None,
+                   help="SCHEME:FACTOR pairs (instead of --dt-factor, which is rk2's)")
+    p.add_argument("--strain", type=float, default=5.0)
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--out", type=Path, default=OUT / "suspension_dt.csv")
+
+
+def dt(a):
+    """Time step against error in a developed suspension: dt factor, cost, trajectories.
+
+    A copy of the run folder RUN (e.g. ``data/suspension/phi12_xf0.5_n24_nsub2_s1``) is resumed
+    from its checkpoint for ``--strain`` at each dt factor with rk2, or at each ``--variants``
+    SCHEME:FACTOR (the automatic dt scales with the scheme's stability interval,
+    :data:`bie.schemes.STEP_SCALE`).  Reported per run, in the order given: the time step,
+    steps, evaluations of the velocity (steps × stages), wall time, the largest volume error
+    of any capsule at the end and over the run (``volume_error_max``; a checkpoint from before
+    that field counts from its own state), and the largest difference of the capsule centres
+    (x, y) and of Taylor D from the first run at their last common record.  The suspension is
+    chaotic: the differences grow with strain for any two runs, so compare them with each
+    other and with the first factor's against half of it.
+    """
+    if a.threads:
+        numba.set_num_threads(a.threads)
+    rows, ref = [], None
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, (scheme, f) in enumerate(a.variants or [("rk2", f) for f in a.dt_factor]):
+            name = f"{i}_f{f}_{scheme}"         # a variant may be given twice (a repeat)
+            s, meta, wall = resume_copy(a.run, Path(tmp) / name, a.strain, dt_factor=f,
+                                        scheme=scheme)
+            series = load_series(Path(tmp) / name)
+            last = series[-1]
+            steps = s["steps"] - meta["steps"]
+            row = {"run": str(a.run), "from_strain": meta["t"], "strain": a.strain,
+                   "dt_factor": f, "scheme": scheme, "dt_last": s["dt"], "steps": steps,
+                   "evaluations": steps * schemes.STAGES[scheme], "wall_s": wall,
+                   "max_volume_error": max(abs(v) for v in s["volume_error"]),
+                   # over the whole run (before this field existed, the checkpoint's start)
+                   "max_volume_error_run": max(s["volume_error_max"])}
+            if ref is None:
+                ref = last
+            row.update({"max_dx_vs_first": abs(last[:, 3] - ref[:, 3]).max(),
+                        "max_dy_vs_first": abs(last[:, 4] - ref[:, 4]).max(),
+                        "max_dD_vs_first": abs(last[:, 6] - ref[:, 6]).max(),
+                        "threads": numba.get_num_threads(), "commit": source_commit()})
+            rows.append(row)
+            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in row.items()},
+                  flush=True)
+    write_csv(a.out, rows)
+
+
+# --- start-volume --------------------------------------------------------------------------------
+
+def start_volume_args(p):
+    p.add_argument("--variants", nargs="+", type=scheme_factor,
+                   default=[("rk2", 1.0), ("rkc4", 0.75)])
+    p.add_argument("--seed", type=int, default=3)
+    p.add_argument("--xf", type=float, default=0.0)
+    p.add_argument("--phi", type=float, default=0.12)
+    p.add_argument("--n", type=int, default=24, help="capsules")
+    p.add_argument("--nsub", type=int, default=2, help="mesh level")
+    p.add_argument("--strain", type=float, default=5.0)
+    p.add_argument("--ramp", type=float, nargs="+", default=[START_RAMP])
+    p.add_argument("--out", type=Path, default=OUT / "start_volume.csv")
+
+
+def start_volume(a):
+    """The volume error of a suspension leaving its rest spheres: the start ramp.
+
+    Capsules leave their rest shapes fastest in their first strain, where one long step of a
+    stretched scheme (rkc*, :data:`bie.schemes.STEP_SCALE`) leaves a volume error the later
+    steps pull back.  Each SCHEME:FACTOR variant steps the suspension scene of ``--seed``
+    (``--n`` capsules, default 24, at ``--nsub``, default 2) from rest with
+    :class:`bie.solver.AutoDt` (``--ramp`` strain of ramp, 0: none) for ``--strain`` and
+    reports the largest |V/V0 − 1| of any capsule after the first step and over the run
+    (``Solver.volume_error_max``), the first and the last step, and the steps taken.
+    """
+    rows, commit = [], source_commit()
+    for scheme, f in a.variants:
+        for ramp in a.ramp:
+            scene, _, _ = suspension_scene((0.2, 0.5), a.xf, a.phi, a.n, 0.197, a.nsub, a.seed,
+                                           repulsion=(0.1, 1.0))
+            s = Solver(scene, scheme=scheme, dt_policy=AutoDt(f, ramp=ramp))
+            first_dt = s.step()
+            first = float(s.volume_error_max.max())
+            last_dt = first_dt
+            while s.t < a.strain - 1e-12:
+                last_dt = s.step()
+            rows.append({"scheme": scheme, "dt_factor": f, "ramp": ramp, "seed": a.seed,
+                         "xf": a.xf, "phi": a.phi, "strain": s.t, "steps": s.steps,
+                         "first_dt": first_dt, "last_dt": last_dt,
+                         "volume_error_first_step": first,
+                         "volume_error_max": float(s.volume_error_max.max()), "commit": commit})
+            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in rows[-1].items()},
+                  flush=True)
+    write_csv(a.out, rows)
+
+
+# --- fold-remedies -------------------------------------------------------------------------------
+
+FINE_NEAR = QuadratureOptions(order=4, near=3.0, max_level=6)
+PATTERN = re.compile(r"^(base|near|nofold|dt|range|strength|bending)([0-9.eE+-]*)$")
+
+
+def run_dt_factor(meta: dict) -> float:
+    """The dt factor of the run's last session (its checkpoint's history)."""
+    history = meta.get("history") or [{}]
+    if history[-1].get("dt") is not None:
+        raise SystemExit("fold_remedies: the run used a fixed dt; only automatic dt runs are continued")
+    return float(history[-1].get("dt_factor") or DT_FACTOR)
+
+
+def parse_variant(name: str, cfg: dict, dt_factor: float = 1.0) -> dict:
+    """The settings of one variant: the run's (``cfg``, a checkpoint config, and its
+    ``dt_factor``) with one change (``dtF``: factor F in place of the run's)."""
+    m = PATTERN.match(name)
+    if not m or (m.group(1) in ("base", "near", "nofold")) != (m.group(2) == ""):
+        raise SystemExit(f"fold_remedies: unknown variant {name!r} (base, near, nofold, dtF, "
+                         f"rangeD, strengthE, bendingB)")
+    kind, val = m.group(1), (float(m.group(2)) if m.group(2) else None)
+    rep = list(cfg["repulsion"]) if cfg["repulsion"] else [0.1, 0.0]
+    out = {"dt_factor": dt_factor, "quadrature": None, "repulsion": rep, "bending": cfg["bending"],
+           "fold_check": kind != "nofold"}
+    if kind == "dt":
+        out["dt_factor"] = val
+    elif kind == "near":
+        out["quadrature"] = FINE_NEAR
+    elif kind == "range":
+        out["repulsion"] = [val, rep[1]]
+    elif kind == "strength":
+        out["repulsion"] = [rep[0], val]
+    elif kind == "bending":
+        out["bending"] = val
+    return out
+
+
+def fold_measures(x, faces) -> dict:
+    """``sharpest_fold_deg`` (:func:`bie.mesh.sharpest_fold_deg`: 90 where the solver's fold
+    check stops a run) and ``min_quality`` of one capsule."""
+    return {"sharpest_fold_deg": M.sharpest_fold_deg(x, faces),
+            "min_quality": M.measures(x, faces).min_quality}
+
+
+def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
+                 trace_rows: list | None = None) -> dict:
+    """Continue the checkpointed suspension to strain ``to`` with the variant's settings;
+    with ``trace`` (a capsule), append to ``trace_rows`` at every record its sharpest fold
+    angle, element quality and nearest node of another capsule."""
+    meta = checkpoint_meta(ckpt)
+    cfg = meta["config"]
+    scene, box, species = suspension_scene(
+        tuple(cfg["ca"]), cfg["xf"], cfg["phi"], cfg["n"], cfg["confinement"], cfg["nsub"],
+        cfg["seed"], bending=variant["bending"], slit_tol=cfg["slit_tol"],
+        quadrature=variant["quadrature"], repulsion=tuple(variant["repulsion"]),
+        start=cfg.get("start", "random"))
+    solver = Solver(scene, scheme="rk2", dt_policy=dt_policy(None, variant["dt_factor"]),
+                    checks=Checks(fold=variant["fold_check"]))
+    solver.restore(ckpt)
+    t0, steps0 = solver.t, solver.steps
+    seen = {"closest": math.inf, "at": t0}
+
+    def watch(s):
+        xs = s.positions()
+        gap = closest_approach(xs, box.length)[0]
+        if gap < seen["closest"]:
+            seen.update(closest=gap, at=s.t)
+        if trace is not None:
+            x, faces = xs[trace], scene.capsules[trace].faces
+            others = [o for k, o in enumerate(xs) if k != trace]
+            near = closest_approach([x, np.concatenate(others)], box.length)[0] if others else math.inf
+            trace_rows.append({"strain": s.t, "capsule": trace, **fold_measures(x, faces),
+                               "nearest_other": near})
+
+    solver.add_task(watch, 0.5)
+    solver.tasks[-1].next = (math.floor(t0 / 0.5 + 1e-9) + 1) * 0.5
+    row = {"from_strain": t0, "to": to, "folded": "", "fold_species": "", "fold_strain": "", "message": ""}
+    wall = time.perf_counter()
+    try:
+        solver.evolve(to)
+    except BlowUp as e:
+        c = e.capsule
+        row.update(folded=c if c is not None else "?", fold_strain=solver.t,
+                   fold_species=int(species[c]) if c is not None else "",
+                   message=" ".join(str(e).split())[:200])
+    row.update(reached=solver.t, closest=seen["closest"], closest_at=seen["at"],
+               steps=solver.steps - steps0, dt_last=solver.last_dt,
+               wall_s=time.perf_counter() - wall,
+               repulsion_events=getattr(scene, "repulsion_events", ""))
+    return row
+
+
+def fold_remedies_args(p):
+    p.add_argument("run", type=Path, help="a suspension run folder with checkpoint.npz")
+    p.add_argument("--to", type=float, required=True, help="strain to continue to")
+    p.add_argument("--variants", nargs="+", default=["base"])
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--trace", type=int, default=None,
+                   help="a capsule whose sharpest fold angle, quality and nearest other capsule "
+                        "are written at every record to <out>_trace.csv")
+    p.add_argument("--out", type=Path, default=OUT / "fold_remedies.csv")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print each variant's settings (JSON, one line each) and run nothing")
+
+
+def fold_remedies(a):
+    """Contact folds of floppy capsules at nsub 2: which remedy carries a run past one.
+
+    RUN's checkpoint (e.g. ``data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s5`` at strain
+    300, whose continuation folded floppy capsule 3 at strain 314.9) is continued to STRAIN
+    with the run's own settings changed by one remedy at a time:
+
+    * ``base``: unchanged (it must meet the fold again: the run is deterministic on one thread);
+    * ``dtF``: time-step factor F in place of the run's (its last session's, 1 for the committed runs);
+    * ``near``: finer near-field quadrature (Dunavant degree 4, nearly singular below 3
+      circumradii, 6 subdivision levels, against 2, 2 and 4);
+    * ``rangeD``, ``strengthE``: repulsion range d0 or strength ε (:mod:`bie.repulsion`);
+    * ``bendingB``: bending modulus B (:mod:`bie.bending`);
+    * ``nofold``: the solver's fold check off (the other checks stay): does the fold heal, or
+      does the capsule fail another way?
+
+    Per variant: the strain reached, the folded capsule (if one folded), its species and its
+    nearest partner's distance, the closest approach between capsules over the continuation,
+    the repulsion events, steps and wall time.  The state is recorded every 0.5 strain, as the
+    run records it, so that the base variant takes the run's own time steps.  A rerun adds its
+    rows to ``--out`` (replacing those of the same run, variant and end).
+    """
+    numba.set_num_threads(a.threads)
+    ckpt = a.run / "checkpoint.npz"
+    meta = checkpoint_meta(ckpt)
+    cfg, factor = meta["config"], run_dt_factor(meta)
+    if a.dry_run:
+        for name in a.variants:
+            v = parse_variant(name, cfg, factor)
+            q = v["quadrature"]
+            print(json.dumps({"variant": name, **v, "quadrature": None if q is None else
+                              {"order": q.order, "near": q.near, "max_level": q.max_level}}))
+        return
+    # a rerun adds its variants to the CSV (replacing the rows of the same run, variant and end)
+    rows = list(csv.DictReader(a.out.open())) if a.out.exists() else []
+    for name in a.variants:
+        rows = [r for r in rows if (r["run"], r["variant"], float(r["to"])) != (str(a.run), name, a.to)]
+        v = parse_variant(name, cfg, factor)
+        trace_rows = []
+        row = {"run": str(a.run), "variant": name, "dt_factor": v["dt_factor"],
+               "repulsion": "/".join(f"{x:g}" for x in v["repulsion"]), "bending": v["bending"],
+               "quadrature": "fine" if v["quadrature"] else "default",
+               **continue_run(ckpt, a.to, v, a.trace, trace_rows), "threads": a.threads,
+               "commit": source_commit()}
+        rows.append(row)
+        print({k: (f"{x:.4g}" if isinstance(x, float) else x) for k, x in row.items()}, flush=True)
+        write_csv(a.out, rows, keeps_rows=True)
+        if a.trace is not None and trace_rows:
+            tr = a.out.with_name(a.out.stem + "_trace.csv")
+            old = list(csv.DictReader(tr.open())) if tr.exists() else []
+            old = [r for r in old if (r["variant"], float(r["to"])) != (name, a.to)]
+            write_csv(tr, old + [{"variant": name, "to": a.to, **r} for r in trace_rows],
+                      keeps_rows=True)
+
+
+# --- physics -------------------------------------------------------------------------------------
+
+SPECIES = ("stiff", "floppy")
+
+
+def analyse(run: Path, windows, bins: int, master=None) -> dict:
+    summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").exists() else {}
+    if not summary and (run / "checkpoint.npz").exists():
+        # a run still going: its configuration from the last checkpoint
+        summary = checkpoint_meta(run / "checkpoint.npz")["config"]
+    t, y, sp = obs.read_series(run / "series.csv")
+    H = slit_width(summary.get("confinement", 0.197))
+    kinds, dhat_t = obs.dhat_series(y, sp, H)
+    fits = {SPECIES[k]: obs.relaxation_fit(t, dhat_t[:, i]) if t.size >= 8 else None
+            for i, k in enumerate(kinds)}
+    w = [x for x in windows if x <= t[-1] + 1e-9]
+    if len(w) >= 2:
+        edges, nh, rec = obs.nhat_windows(t, y, sp, H, w, bins)
+    else:
+        edges, nh, rec = None, None, None
+    try:
+        st = obs.trajectory_statistics(t, y, sp, H, n_bins=bins)
+        stationary = {"dhat": st["dhat"].tolist(), "dhat_err": st["dhat_err"].tolist(),
+                      "burn_strain": st["burn_strain"], "tau": st["tau"],
+                      "capsule_memory": st["capsule_memory"], "memory_limit": st["memory_limit"],
+                      "error_reliable": st["error_reliable"]}
+    except ValueError as e:
+        stationary = {"reason": str(e)}
+    layer = 0.5 * (np.min(y, axis=1) - 1.0 + np.min(H - y, axis=1) - 1.0)
+    # does a capsule forget where it started?  correlation over the capsules of each one's mean
+    # |y − H/2| in the first 10 strain and the last 50 (near 0: mixed; near 1: layers kept)
+    dist = np.abs(y - H / 2)
+    first, last = dist[t <= t[0] + 10].mean(axis=0), dist[t >= t[-1] - 50].mean(axis=0)
+    start_memory = float(np.corrcoef(first, last)[0, 1]) if sp.size >= 3 else None
+    model_t = None
+    if master is not None:
+        # the margination model in time from the same (uniform) start: hmc.master.transient
+        from hmc import master as me
+        from hmc import tables as tb
+
+        xf = float(summary.get("xf", 0.0))
+        T = tb.load_tables(master["tables"], summary.get("confinement", 0.197),
+                           species=tb.present_species(xf))
+        # from the run's own start: a Gaussian kernel density (width 0.25a, as fig5, mirrored at the
+        # wall-contact planes) of each species' initial centres
+        init = {"sf"[k]: obs.kernel_profile(y[0, sp == k], H, 0.25) for k in kinds}
+        r = me.transient(tb.suspension(T, xf, master["xi"]), master["n0"], float(t[-1]),
+                         every=float(np.mean(np.diff(t))), cells=master["cells"], nhat_init=init)
+        model_t = {"n0": master["n0"], "xi": master["xi"], "tables": str(master["tables"]),
+                   "strain": r["strain"].tolist(),
+                   "dhat": {SPECIES["sf".index(a)]: v.tolist() for a, v in r["dhat"].items()}}
+    return {
+        "model_transient": model_t,
+        "run": str(run), "status": summary.get("status", "running"),
+        "failure": summary.get("failure"), "n": int(sp.size), "nsub": summary.get("nsub"),
+        "xf": summary.get("xf"), "phi": summary.get("phi"), "H": H,
+        "strain_reached": float(t[-1]), "records": int(t.size),
+        "species": [SPECIES[k] for k in kinds],
+        "strain": t.tolist(), "dhat_t": dhat_t.tolist(), "wall_layer_t": layer.tolist(),
+        "relaxation": fits,
+        "windows": None if edges is None else {"strain_edges": list(map(float, w)),
+                                               "records": rec.tolist(),
+                                               "y_edges": edges.tolist(), "nhat": nh.tolist()},
+        "stationary": stationary,
+        "start_memory": start_memory,
+        "dhat_first_last_10": [dhat_t[t <= t[0] + 10].mean(axis=0).tolist(),
+                               dhat_t[t >= t[-1] - 10].mean(axis=0).tolist()],
+        "wall_s": summary.get("wall_s"),
+    }
+
+
+def plot(results, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"stiff": "tab:blue", "floppy": "tab:red"}
+    styles = ["-", "--", ":", "-."]
+    fig, ax = plt.subplots(1, 4, figsize=(17, 4.2))
+    for r, ls in zip(results, styles):
+        label = f"N={r['n']} nsub {r['nsub']} X_f={r['xf']}"
+        t = np.array(r["strain"])
+        d = np.array(r["dhat_t"])
+        for i, s in enumerate(r["species"]):
+            ax[0].plot(t, d[:, i], ls, color=colours[s], lw=1, label=f"{s}, {label}")
+            f = r["relaxation"][s]
+            if f and f.get("tau"):
+                tt = t - t[0]
+                ax[0].plot(t, f["d_inf"] + (f["d_0"] - f["d_inf"]) * np.exp(-tt / f["tau"]), ls,
+                           color="k", lw=0.8)
+        m = r.get("model_transient")
+        if m is not None:
+            for s, d in m["dhat"].items():
+                ax[0].plot(m["strain"], d, ls, color=colours[s], lw=2.2, alpha=0.45,
+                           label=f"{s}, master eq. n0={m['n0']:g} ξ={m['xi']:g}")
+        ax[3].plot(t, r["wall_layer_t"], ls, color="k", lw=1, label=label)
+        if r["windows"] is not None:
+            ye = np.array(r["windows"]["y_edges"])
+            yc = 0.5 * (ye[1:] + ye[:-1]) / r["H"]
+            nh = np.array(r["windows"]["nhat"])
+            we = r["windows"]["strain_edges"]
+            cmap = plt.get_cmap("viridis")
+            for k in range(nh.shape[0]):
+                for i, s in enumerate(r["species"]):
+                    a = ax[1] if s == "stiff" else ax[2]
+                    a.plot(yc, nh[k, i], ls, color=cmap(k / max(1, nh.shape[0] - 1)), lw=1,
+                           label=f"{we[k]:g}–{we[k + 1]:g} ({label})")
+    ax[0].set(xlabel="strain γ̇t", ylabel="d̂ = 2 d̄/H", title="d̂_α(t) (black: exponential fit; thick: model)")
+    ax[1].set(xlabel="y/H", ylabel="n̂ = n/n0", title="n̂ stiff, by strain window")
+    ax[2].set(xlabel="y/H", ylabel="n̂ = n/n0", title="n̂ floppy, by strain window")
+    ax[3].set(xlabel="strain γ̇t", ylabel="min(y_c) − a (mean of both walls)",
+              title="wall layer (centroid proxy)")
+    for a in ax:
+        a.legend(fontsize=6)
+    fig.tight_layout()
+    for ext in (".png", ".pdf"):
+        with atomic_path(path.with_suffix(ext), suffix=ext) as tmp:
+            fig.savefig(tmp, dpi=130)
+    plt.close(fig)
+
+
+def physics_args(p):
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--windows", type=float, nargs="+", default=[0, 25, 50, 100, 200, 300])
+    p.add_argument("--bins", type=int, default=12)
+    p.add_argument("--out", type=Path, default=OUT / "suspension_physics")
+    p.add_argument("--master-tables", type=Path, default=None,
+                   help="overlay the master equation in time from the uniform start (hmc tables)")
+    p.add_argument("--n0", type=float, default=0.093, help="model n0 (default: the paper's φ_v 0.12)")
+    p.add_argument("--xi", type=float, default=0.63, help="model ξ (default: the paper's φ_v 0.12)")
+    p.add_argument("--cells", type=int, default=256)
+
+
+def physics(a):
+    """Physics of suspension runs: d̂_α(t), n̂_α(y) as it forms, relaxation, wall layer.
+
+    Each RUN is a ``python -m bie suspension`` folder (series.csv, summary.json; a run still
+    going or one that failed is read up to its last record).  Per run, from
+    :mod:`hmc.observables` (nothing computed twice): d̂_α(t) of each species, the exponential
+    relaxation fit of d̂_α(t) (``relaxation_fit``: τ, d̂_∞, resolved or not), n̂_α(y) over the
+    strain windows (``nhat_windows``; windows beyond the record are dropped), the stationary
+    statistics where the record allows (``trajectory_statistics``), and the wall-layer proxy
+    δ(t) = mean over both walls of the smallest centre-to-wall distance minus a (a sphere's
+    gap; the centroid-based stand-in for the cell-free layer), and whether the capsules keep
+    their layers: ``start_memory`` (correlation over the capsules of each one's mean
+    |y − H/2| in the first 10 and the last 50 strain) and the stationary window's
+    ``capsule_memory``.  With ``--master-tables``, the margination model in time from the
+    run's own start (``hmc.master.transient`` from a Gaussian kernel density, width 0.25a, of
+    each species' initial centres; n0 and ξ given, the paper's φ_v = 0.12 values by default)
+    is drawn beside d̂_α(t).  Writes ``OUT/<run>.json`` and one figure
+    ``OUT/suspension_physics.png`` (+ .pdf) with all runs overlaid.
+    """
+    master = None if a.master_tables is None else {"tables": a.master_tables, "n0": a.n0,
+                                                    "xi": a.xi, "cells": a.cells}
+    a.out.mkdir(parents=True, exist_ok=True)
+    results = []
+    for run in a.runs:
+        r = analyse(run, a.windows, a.bins, master)
+        write_json(a.out / f"{run.name}.json", r)
+        describe(a.out / f"{run.name}.json")
+        results.append(r)
+        fits = {s: (None if f is None else (f.get("tau"), f.get("tau_err"), f.get("resolved")))
+                for s, f in r["relaxation"].items()}
+        print(f"{run.name}: {r['status']}, strain {r['strain_reached']:g}, d̂ first/last 10 "
+              f"{np.round(r['dhat_first_last_10'], 4).tolist()} ({r['species']}), "
+              f"relaxation (τ, err, resolved) {fits}, memory of the start {r['start_memory']:.2f}, "
+              f"capsule memory {r['stationary'].get('capsule_memory', float('nan')):.2f}")
+    plot(results, a.out / "suspension_physics")
+    print(f"wrote {a.out}/suspension_physics.png")
+
+
+#: name → (arguments, command, one line of help)
+COMMANDS = {
+    "speed": (speed_args, speed, "strain per hour, ms per evaluation, shares, memory"),
+    "dt": (dt_args, dt, "a resumed run by dt factor and scheme: cost, volume error, trajectories"),
+    "start-volume": (start_volume_args, start_volume,
+                     "the volume error of rest spheres leaving their start, with the ramp"),
+    "fold-remedies": (fold_remedies_args, fold_remedies,
+                      "a checkpoint continued with one remedy at a time: does a capsule fold?"),
+    "physics": (physics_args, physics, "d̂(t), n̂(y), relaxation, wall layer of runs (+ model, figure)"),
+}
