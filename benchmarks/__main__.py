@@ -18,7 +18,8 @@ from . import _harness, bie_bench, data_tools, hmc_bench, slit_bench, suspension
 DOMAINS = {"bie": bie_bench, "slit": slit_bench, "suspension": suspension_bench, "hmc": hmc_bench,
            "tools": data_tools}
 #: commands that time nothing: no machine speed at their start and end
-UNTIMED = {("tools", "copy-runs"), ("tools", "compare-series"), ("tools", "machine-speed")}
+UNTIMED = {("tools", "copy-runs"), ("tools", "compare-series"), ("tools", "machine-speed"),
+           ("tools", "check-sidecars")}
 
 
 def _first_line(text: str) -> str:
@@ -38,23 +39,39 @@ def index() -> str:
     return "\n".join(lines)
 
 
+class HelpAll(argparse.Action):
+    """``--help-all``: the help of the dispatcher, of every domain and of every command."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, help="print the help of every command and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        for p in parser.every_parser:
+            print(f"{'=' * 100}\n{p.format_help()}")
+        parser.exit()
+
+
 def parser() -> argparse.ArgumentParser:
     raw = argparse.RawDescriptionHelpFormatter
     p = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__, epilog=index(),
                                 formatter_class=raw)
+    p.add_argument("--help-all", action=HelpAll)
     p.add_argument("--no-machine-speed", action="store_true",
                    help="do not time the fixed kernel at the start and the end (the sidecars say so)")
+    p.every_parser = [p]
     domains = p.add_subparsers(dest="domain", required=True, metavar="DOMAIN")
     for domain, module in DOMAINS.items():
         dp = domains.add_parser(domain, help=_first_line(module.__doc__), description=module.__doc__,
                                 formatter_class=raw)
         names = dp.add_subparsers(dest="name", required=True, metavar="NAME")
+        p.every_parser.append(dp)
         for name, (arguments, command, help_text, *description) in module.COMMANDS.items():
             cp = names.add_parser(name, help=help_text, formatter_class=raw,
                                   description=inspect.cleandoc(description[0] if description
                                                                  else command.__doc__ or help_text))
             arguments(cp)
             cp.set_defaults(bench_command=command, parser=cp)
+            p.every_parser.append(cp)
     return p
 
 

@@ -182,6 +182,18 @@ def check(path) -> list[str]:
     return problems
 
 
+def is_sidecar(path) -> bool:
+    """A sidecar is ``FILE.json`` beside the ``FILE`` it describes."""
+    path = Path(path)
+    return path.name.endswith(".json") and (path.parent / path.name[: -len(".json")]).is_file()
+
+
+def outputs(folder) -> list[Path]:
+    """The CSV and JSON results under ``folder`` (every one of them should have a sidecar)."""
+    return sorted(p for p in Path(folder).rglob("*") if p.is_file() and p.suffix in (".csv", ".json")
+                  and not is_sidecar(p))
+
+
 class Session:
     """One benchmark command: its provenance, and the sidecars of the files it writes.
 
@@ -333,18 +345,33 @@ def write_csv(path, rows, fields=None, *, keeps_rows: bool = False, details=None
 
 def append_rows(path, rows, fields) -> None:
     """Append rows to a CSV (the header first where the file is new); then its sidecar.  A
-    killed command keeps the rows appended so far."""
+    killed command keeps the rows appended so far.  Rows with a column the file's header lacks
+    make the file again with both headers' columns (the earlier rows' new cells empty), so that
+    no row stands shifted against the header."""
     path = Path(path)
     s = current()
     s.before_write(path, keeps_rows=True)
     path.parent.mkdir(parents=True, exist_ok=True)
-    new = not path.is_file()
-    with open(path, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(fields))
-        if new:
+    fields = list(fields)
+    header = None
+    if path.is_file():
+        with open(path, newline="") as fh:
+            header = next(csv.reader(fh), None)
+    if header and not set(fields) <= set(header):
+        with open(path, newline="") as fh:
+            old = list(csv.DictReader(fh))
+        union = header + [f for f in fields if f not in header]
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=union)
             w.writeheader()
-        w.writerows(rows)
-        fh.flush()
+            w.writerows(old + list(rows))
+    else:
+        with open(path, "a", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=header or fields)
+            if not header:
+                w.writeheader()
+            w.writerows(rows)
+            fh.flush()
     s.wrote(path)
 
 

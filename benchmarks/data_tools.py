@@ -5,7 +5,8 @@
 * ``copy-runs``: suspension runs into ``data/suspension/<name>/`` with their provenance;
 * ``compare-series``: the differences of two suspension runs of one start (prints);
 * ``soak``: a long command's memory, open files and progress lines sampled to its end;
-* ``machine-speed``: the fixed kernel that the sidecars record, on 1 and 2 threads (prints).
+* ``machine-speed``: the fixed kernel that the sidecars record, on 1 and 2 threads (prints);
+* ``check-sidecars``: every CSV and JSON result in the folders has a sidecar that describes it.
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ from hmc.observables import dhat_series
 from margio.files import checkpoint_meta, source_commit, write_json, write_text
 from margio.tables import slit_width
 
-from ._harness import describe, fixed_kernel_ms
+from ._harness import check, describe, fixed_kernel_ms, outputs
 
 
 # --- copy-runs -----------------------------------------------------------------------------------
@@ -231,6 +232,27 @@ def machine_speed(a):
               f"{fixed_kernel_ms(threads):.1f} ms (least of 10)")
 
 
+# --- check-sidecars ------------------------------------------------------------------------------
+
+def check_sidecars_args(p):
+    p.add_argument("folders", nargs="+", type=Path, help="folders of results (e.g. data/benchmarks)")
+
+
+def check_sidecars(a):
+    """Every CSV and JSON result under the folders has its sidecar ``FILE.json``, and the sidecar
+    describes the file as it is (name, sha256, rows and columns; a format-1 ``runs`` list whose
+    entries name command, commit, start, wall time, threads, machine and versions, "unknown"
+    where not recorded).  Prints each problem; exits 1 if there is one.
+    """
+    files = [f for folder in a.folders for f in outputs(folder)]
+    problems = [p for f in files for p in check(f)]
+    for p in problems:
+        print(p)
+    if problems:
+        raise SystemExit(f"check-sidecars: {len(problems)} problem(s) in {len(files)} files")
+    print(f"check-sidecars: {len(files)} files, each described by its sidecar")
+
+
 def _none(p):
     """A command without options."""
 
@@ -243,4 +265,6 @@ COMMANDS = {
     "soak": (soak_args, soak, "a long command's memory, open files and progress lines to its end"),
     "machine-speed": (_none, machine_speed, "the fixed kernel on 1 and 2 threads, to read timings "
                       "against (prints)"),
+    "check-sidecars": (check_sidecars_args, check_sidecars,
+                       "every CSV/JSON result in the folders has a sidecar that matches it"),
 }

@@ -1,0 +1,237 @@
+"""Every entry point of ``benchmarks/`` runs as a user runs it (``python -m benchmarks ...`` in a
+subprocess): its ``--help``, and each command in its smallest mode, writing its CSV or JSON with a
+provenance sidecar that holds the command, commit, threads, machine speed, versions, start and wall
+time.  Commands of minutes are marked ``slow``; those of hours (``bie accuracy-vs-cost``,
+``migration``, ``collision``, ``resolution``) are run by ``--help`` only (the first by the workflow's
+rule).  The committed data's sidecars are checked by ``tools check-sidecars``."""
+import csv
+import datetime
+import hashlib
+import json
+import re
+import shutil
+
+import pytest
+
+from bie.scenes import suspension as S
+from margio.files import source_commit
+from tests._bench import ROOT, run_benchmark, sidecar
+
+#: what every run entry of a sidecar written by a command holds
+PROVENANCE = {"command", "argv", "cwd", "commit", "dirty", "started", "wall_s", "status", "threads",
+              "machine", "versions"}
+B_RUN = ROOT / "data" / "suspension" / "phi12_xf0.5_n24_nsub2_r0.25_strat_s2"
+B_RUNS = [B_RUN, ROOT / "data" / "suspension" / "phi12_xf0.5_n24_nsub2_r0.25_strat_s3"]
+HOURS = {("bie", "accuracy-vs-cost"), ("bie", "migration"), ("bie", "collision"), ("bie", "resolution")}
+
+
+def check_sidecar(path, words, speed=False, runs=1):
+    """The sidecar of ``path`` describes it, and its last run is this command's, finished."""
+    side = sidecar(path)
+    assert side["format"] == 1 and side["file"] == path.name
+    assert side["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+    if path.suffix == ".csv":
+        with open(path, newline="") as fh:
+            table = list(csv.reader(fh))
+        assert side["rows"] == len(table) - 1 and side["columns"] == table[0]
+    assert len(side["runs"]) == runs, side["runs"]
+    run = side["runs"][-1]
+    assert PROVENANCE <= set(run), PROVENANCE - set(run)
+    assert run["status"] == "finished" and words in run["command"]
+    assert run["command"].startswith("NUMBA_NUM_THREADS=1 python -m benchmarks ")
+    assert run["argv"][:3] == ["python", "-m", "benchmarks"]
+    commit = source_commit()
+    assert run["commit"] == commit.removesuffix("+dirty") and run["dirty"] == commit.endswith("+dirty")
+    assert run["threads"]["numba"] == 1 and run["threads"]["NUMBA_NUM_THREADS"] == "1"
+    assert "OMP_NUM_THREADS" in run["threads"] and run["threads"]["cpus"] >= 1
+    assert set(run["versions"]) == {"python", "numpy", "scipy", "numba"}
+    assert datetime.datetime.fromisoformat(run["started"]).tzinfo is not None
+    assert run["wall_s"] > 0
+    speeds = run["machine"]["speed_ms"]
+    if speed:
+        assert speeds["start"]["1"] > 0 and speeds["end"]["1"] > 0 and "3888" in speeds["kernel"]
+        assert len(run["machine"]["load_average"]["end"]) == 3
+    else:
+        assert speeds.startswith("not measured")
+    return side
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Two short suspension runs of one start (dt factor 0.5 and 0.25)."""
+    tmp = tmp_path_factory.mktemp("runs")
+    for name, f in (("a", 0.5), ("b", 0.25)):
+        S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.3, tmp / name, nsub=1, seed=1, record=0.05,
+                         checkpoint_every=0.1, dt_factor=f)
+    return tmp
+
+
+# --- --help ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("domain", [None, "bie", "slit", "suspension", "hmc", "tools"])
+def test_help(tmp_path, domain):
+    r = run_benchmark(*([domain] if domain else []), "--help", cwd=tmp_path)
+    assert r.stdout.startswith("usage: python -m benchmarks")
+
+
+def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
+    index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
+    commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
+    assert len(commands) == 36 and len(set(commands)) == 36
+    full = run_benchmark("--help-all", cwd=tmp_path).stdout
+    for domain, name in commands:
+        assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
+
+
+# --- each command in its smallest mode -------------------------------------------------------------
+
+#: (arguments, outputs with a sidecar, True: time the machine); paths relative to the run's folder
+SMALL = {
+    "bie shear-convergence": (["--ca", "0.5", "--nsub", "1", "--strain", "0.2", "--out", "sc.csv"],
+                              ["sc.csv"], True),
+    "bie dt-sweep": (["--nsub", "1", "--ca", "0.5", "--strain", "0.1", "--iters", "1", "--out", "dt.csv"],
+                     ["dt.csv"], False),
+    "bie rigid": (["--nsub", "1", "--deltas", "1.0", "--ca", "0.5", "--out-dir", ".", "--out", "rigid.csv"],
+                  ["rigid.csv"], False),
+    "bie rigid-summary": (["--rows", ROOT / "data/benchmarks/rigid_pair.csv", "--out-dir", ".",
+                           "--no-figure"], ["rigid_pair_summary.csv"], False),
+    "bie collide-dt": (["--pairs", "0.5:0.5:1.0", "--variants", "rk2:1.0", "--nsub", "1", "--out",
+                        "cdt.csv"], ["cdt.csv"], False),
+    "bie repulsion": (["--nsub", "1", "--out", "rep.csv"], ["rep.csv"], False),
+    "slit table-speed": (["--y0", "2", "--degree", "5", "--reps", "2"],
+                         ["results/benchmarks/slit_table_speed.csv"], False),
+    "suspension speed": (["--n", "2", "--nsub", "1", "--dt-factor", "1.0", "--strain", "0.05", "--out",
+                          "ss.csv"], ["ss.csv"], False),
+    "suspension start-volume": (["--n", "2", "--nsub", "1", "--strain", "0.05", "--variants", "rk2:1.0",
+                                 "--ramp", "0", "--out", "sv.csv"], ["sv.csv"], False),
+    "suspension physics": ([B_RUN, "--out", "phys"], [f"phys/{B_RUN.name}.json"], False),
+    "hmc master-stability": (["--cells", "64", "--out", "ms.csv"], ["ms.csv"], False),
+    "hmc transient-fit": (["--runs", *B_RUNS, "--tables", ROOT / "tests/hmc/data/fast_preset_tables",
+                           "--n0", "0.1", "--xi", "0.5", "--cells", "32", "--out", "tf.csv"],
+                          ["tf.csv"], False),
+}
+
+
+@pytest.mark.parametrize("command", list(SMALL))
+def test_a_command_writes_its_results_with_their_provenance(tmp_path, command):
+    args, outputs, speed = SMALL[command]
+    run_benchmark(*command.split(), *args, cwd=tmp_path, machine_speed=speed)
+    for out in outputs:
+        check_sidecar(tmp_path / out, command, speed)
+
+
+def test_a_command_that_prints_says_its_provenance_in_its_log(tmp_path):
+    r = run_benchmark("bie", "speed", "--nsub", "1", "--repeat", "2", cwd=tmp_path)
+    assert "membrane forces nsub=1" in r.stdout
+    assert re.search(r"^# benchmark running: commit \S+, numba threads 1", r.stderr, re.M)
+    assert re.search(r"^# benchmark finished: .*wall [0-9.]+ s$", r.stderr, re.M)
+    r = run_benchmark("hmc", "agreement", "--np", "20", "--xf", "0.5", "--cases", "A", "--strain",
+                      "1000", "--threads", "1", cwd=tmp_path)
+    assert "z " in r.stdout.splitlines()[0]
+    r = run_benchmark("tools", "machine-speed", cwd=tmp_path)
+    assert "all-pairs point forces of 3888 nodes, 1 thread(s)" in r.stdout
+
+
+def test_appended_rows_keep_the_earlier_runs_in_the_sidecar(tmp_path):
+    """bending appends a row a run (a rerun skips those there): the sidecar keeps both commands."""
+    base = ["bie", "bending", "--ca", "0.5", "--nsub", "1", "--strain", "0.5", "--settle", "0",
+            "--out", "bend.csv", "--bending"]
+    run_benchmark(*base, "0", cwd=tmp_path)
+    r = run_benchmark(*base, "0", "1e-3", cwd=tmp_path)
+    assert "skip Ca 0.5 nsub 1 E_b 0.0" in r.stdout
+    side = check_sidecar(tmp_path / "bend.csv", "bie bending", runs=2)
+    assert side["rows"] == 2 and side["runs"][0]["command"].endswith("--bending 0")
+
+
+def test_rows_with_new_columns_do_not_stand_shifted(tmp_path):
+    """slit migration appends the slit-only rows' columns, then rows with the one-wall columns: the
+    file is made again with both, the earlier row's new cells empty."""
+    args = ["slit", "migration", "--ca", "0.5", "--y0", "2", "--nsub", "1"]
+    run_benchmark(*args, "--no-wall", cwd=tmp_path)
+    run_benchmark(*args, cwd=tmp_path)
+    out = tmp_path / "results/benchmarks/slit_migration.csv"
+    rows = list(csv.DictReader(out.open()))
+    assert [r["vw_y0"] == "" for r in rows] == [True, False]
+    assert rows[0]["vm_slit"] == rows[1]["vm_slit"] and float(rows[1]["correction"]) > 0
+    check_sidecar(out, "slit migration", runs=2)
+
+
+def test_the_suspension_commands_on_a_run(tmp_path, runs):
+    run_benchmark("suspension", "dt", runs / "a", "--variants", "rk2:1.0", "--strain", "0.05",
+                  "--out", "dt.csv", cwd=tmp_path)
+    check_sidecar(tmp_path / "dt.csv", "suspension dt")
+    run_benchmark("suspension", "fold-remedies", runs / "a", "--to", "0.5", "--variants", "base",
+                  "--trace", "0", "--out", "fr.csv", cwd=tmp_path)
+    check_sidecar(tmp_path / "fr.csv", "suspension fold-remedies")
+    check_sidecar(tmp_path / "fr_trace.csv", "suspension fold-remedies")
+
+
+def test_the_data_tools(tmp_path, runs):
+    r = run_benchmark("tools", "compare-series", runs / "a", runs / "b", "--every", "0.1",
+                      cwd=tmp_path)
+    assert r.stdout.startswith("strain  max|dx|") and len(r.stdout.splitlines()) > 2
+    run_benchmark("tools", "copy-runs", runs / "a", "--to", "copied", cwd=tmp_path)
+    prov = json.loads((tmp_path / "copied/a/provenance.json").read_text())
+    assert prov["records_to_strain"] == pytest.approx(0.3) and prov["copied_at_commit"]
+    r = run_benchmark("tools", "soak", "--out", "soak", "--every", "0.1", "--", "python", "-c",
+                      "import sys, time; print('step', file=sys.stderr); time.sleep(0.3)",
+                      cwd=tmp_path, machine_speed=True)
+    assert json.loads((tmp_path / "soak/summary.json").read_text())["progress_lines"] == 1
+    for out in ("samples.csv", "summary.json"):
+        check_sidecar(tmp_path / "soak" / out, "tools soak", speed=True)
+
+
+def test_the_committed_data_have_sidecars_that_match(tmp_path):
+    """Every CSV and JSON result in data/benchmarks/ has its sidecar; a file changed since (a
+    copy, one byte more) or without one is named."""
+    r = run_benchmark("tools", "check-sidecars", ROOT / "data/benchmarks", cwd=tmp_path)
+    assert "each described by its sidecar" in r.stdout
+    for f in sorted((ROOT / "data/benchmarks").rglob("*.json")):
+        if f.name.endswith((".csv.json", ".json.json")):
+            side = json.loads(f.read_text())
+            assert side["regenerate"] and all("python -m benchmarks" in c for c in side["regenerate"])
+    copy = tmp_path / "data"
+    shutil.copytree(ROOT / "data/benchmarks", copy)
+    with open(copy / "dt_sweep.csv", "a") as fh:
+        fh.write("\n")
+    (copy / "collide_dt.csv.json").unlink()
+    r = run_benchmark("tools", "check-sidecars", copy, cwd=tmp_path, expect=1)
+    assert "dt_sweep.csv.json: sha256" in r.stdout and "collide_dt.csv.json: missing" in r.stdout
+
+
+# --- minutes: slow ---------------------------------------------------------------------------------
+
+SLOW = {
+    "bie timing": (["--out-dir", "."], ["scene_timing.csv"]),
+    "bie bending --effect": (["--bending", "1e-3", "--nsub", "1", "--out", "effect.csv"], ["effect.csv"]),
+    "slit kernel-accuracy": ([], ["results/benchmarks/slit_accuracy.csv"]),
+    "slit kernel-speed": ([], ["results/benchmarks/slit_speed.csv"]),
+    "slit kernel-floor": ([], ["results/benchmarks/slit_floor.csv"]),
+    "slit table-migrate": (["--ca", "0.5", "--y0", "2"], ["results/benchmarks/slit_table_migrate.csv"]),
+    "slit pair-velocities": ([], []),
+    "slit pair-collision": ([], []),
+    "hmc speed": (["--target", "0.05"], []),
+    "hmc accuracy-vs-cost": (["--threads", "1", "--out", "hmc.pdf"], ["hmc.csv"]),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", list(SLOW))
+def test_a_long_command_runs(tmp_path, command):
+    args, outputs = SLOW[command]
+    words = command.split()
+    run_benchmark(*[w for w in words if not w.startswith("--")], *[w for w in words if w.startswith("--")],
+                  *args, cwd=tmp_path, timeout=1800)
+    for out in outputs:
+        check_sidecar(tmp_path / out, " ".join(w for w in words if not w.startswith("--")))
+
+
+def test_every_command_is_run_here_or_named_as_hours_long():
+    """The lists above cover every command of the one --help (so a new one needs its small mode)."""
+    index = run_benchmark("--help", cwd=ROOT).stdout.split("commands:")[1]
+    commands = set(re.findall(r"^    ((?:bie|slit|suspension|hmc|tools) [a-z-]+)", index, re.M))
+    here = {c.removesuffix(" --effect") for c in (*SMALL, *SLOW)} | {
+        "bie speed", "hmc agreement", "tools machine-speed", "bie bending", "slit migration",
+        "suspension dt", "suspension fold-remedies", "tools compare-series", "tools copy-runs",
+        "tools soak", "tools check-sidecars"} | {" ".join(c) for c in HOURS}
+    assert commands == here, commands ^ here
