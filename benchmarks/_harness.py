@@ -7,14 +7,14 @@ A benchmark command (``python -m benchmarks DOMAIN NAME ...``) runs inside one
 ends, so a stopped benchmark leaves sidecars that say so.  The sidecar (format
 :data:`FORMAT`)::
 
-    {"format": 1, "file": "slit_speed.csv", "sha256": "...", "rows": 9, "columns": [...],
+    {"format": 1, "file": "slit_speed.csv", "sha256": "...", "rows": N, "columns": [...],
      "runs": [{"command": "NUMBA_NUM_THREADS=2 python -m benchmarks slit kernel-speed",
-               "argv": [...], "cwd": "...", "commit": "fd27a2d", "dirty": false,
-               "started": "2026-12-18T10:00:00+00:00", "wall_s": 123.4, "status": "finished",
-               "threads": {"numba": 2, "NUMBA_NUM_THREADS": "2", "OMP_NUM_THREADS": null,
-                           "cpus": 2},
+               "argv": [...], "cwd": "...", "commit": "<short hash>", "dirty": false,
+               "started": "<ISO time, UTC>", "wall_s": ..., "status": "finished",
+               "threads": {"numba": ..., "NUMBA_NUM_THREADS": ..., "OMP_NUM_THREADS": ...,
+                           "cpus": ...},
                "machine": {"host": "...", "load_average": {"start": [...], "end": [...]},
-                           "speed_ms": {"start": {"1": 16.6, "2": 11.5}, "end": {...},
+                           "speed_ms": {"start": {"1": ms, "2": ms}, "end": {...},
                                         "kernel": "..."}},
                "versions": {"python": "...", "numpy": "...", "scipy": "...", "numba": "..."},
                "details": {...}}]}
@@ -22,10 +22,15 @@ ends, so a stopped benchmark leaves sidecars that say so.  The sidecar (format
 ``runs`` has one entry for a file the command wrote whole.  A file that keeps the rows of
 earlier commands (an appended or extended CSV: ``keeps_rows``) keeps their entries and adds
 its own; rows from before any sidecar are one entry whose fields are ``"unknown"``
-(:data:`UNKNOWN`), as are the fields of the committed data's sidecars that their
-measurement did not record.  ``sha256`` and ``rows`` (data rows of a CSV) are those of the
-file as the sidecar was written: a file changed since no longer matches (:func:`check`).
+(:data:`UNKNOWN`).  ``sha256`` and ``rows`` (data rows of a CSV) are those of the file as the
+sidecar was written: a file changed since no longer matches (:func:`check`).  The sidecars of
+the committed data (data/benchmarks/) were written from the provenance their README recorded:
+their runs hold what was recorded (free text where it was a range or a remark, ``"unknown"``
+where nothing was; ``rows_made`` where a run made some of the rows), and ``regenerate`` the
+commands that make the file again.
 
+The sidecar is ``FILE.json``, not the workflow tables' ``FILE``-without-suffix ``.json``
+(:func:`margio.tables.meta_path`), because a benchmark's result may itself be JSON.
 The commit is :func:`margio.files.source_commit` (``dirty``: a tracked file differed from
 it) and the hash :func:`margio.tables.sha256_file`, the same that the workflow's table
 sidecars (:func:`margio.tables.meta_path`) record.  The machine's speed is a fixed kernel
@@ -208,6 +213,7 @@ class Session:
     def __init__(self, argv, speed: bool = True):
         commit = source_commit()
         self.argv = [str(a) for a in argv]
+        self.cwd = os.getcwd()
         self.command = command_line(self.argv)
         self.commit = commit.removesuffix("+dirty") if commit else None
         self.dirty = None if commit is None else commit.endswith("+dirty")
@@ -226,7 +232,7 @@ class Session:
         machine = {"host": platform.node(), "load_average": dict(self.load),
                    "speed_ms": {**self.speed_ms, "kernel": SPEED_KERNEL.format(repeat=SESSION_REPEAT)}
                    if self.speed else "not measured (--no-machine-speed)"}
-        entry = {"command": self.command, "argv": self.argv, "cwd": os.getcwd(),
+        entry = {"command": self.command, "argv": self.argv, "cwd": self.cwd,
                  "commit": self.commit, "dirty": self.dirty, "started": self.started,
                  "wall_s": round(self.wall_s if self.wall_s is not None
                                  else time.perf_counter() - self._t0, 3),

@@ -19,7 +19,7 @@ import numpy as np
 from . import mesh as M
 from .membrane import Membrane
 
-#: bending part of the stability time, Ca·h·min(1, BEND_DT·h²/E_b) (benchmarks/dt_sweep.py)
+#: bending part of the stability time, Ca·h·min(1, BEND_DT·h²/E_b) (``python -m benchmarks bie dt-sweep``)
 BEND_DT = 1.0
 
 

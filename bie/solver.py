@@ -14,7 +14,7 @@ bending modulus E_b the membrane's stiffest modes relax on Ca·h³/E_b, and the
 step is further multiplied by min(1, BEND_DT·h²/E_b)
 (:meth:`bie.capsule.Capsule.stable_time`).
 ``DT_FACTOR`` lies below the measured stability limit of every tested Ca and
-mesh (``benchmarks/dt_sweep.py``, ``tests/bie/test_stability.py``).
+mesh (``python -m benchmarks bie dt-sweep``, ``tests/bie/test_stability.py``).
 
 *Volume.*  The single layer of a closed surface conserves volume exactly, but
 its discretisation does not.  At every stage the normal-velocity correction
@@ -106,7 +106,7 @@ class FixedDt:
 
 #: strain over which a stretched step (a scheme with STEP_SCALE > 1) grows from Heun's: a capsule
 #: leaving its rest shape deforms fastest in its first strain, where one long step leaves a
-#: volume error (measured, ``benchmarks/start_volume.py``: rkc4 at factor 0.75, 24 spheres at
+#: volume error (measured, ``python -m benchmarks suspension start-volume``: rkc4 at factor 0.75, 24 spheres at
 #: φ_v 0.12, 2.2e-3 after the first step; with the ramp 2.7e-4 at most over 5 strain)
 START_RAMP = 1.0
 
@@ -262,7 +262,7 @@ class Solver:
 
         The scene must have the run's capsules (count, mesh level, order); its other
         settings (repulsion, bending, quadrature, time step) may differ, which is how a
-        diagnosis continues a run with another remedy (``benchmarks/fold_remedies.py``).
+        diagnosis continues a run with another remedy (``python -m benchmarks suspension fold-remedies``).
         """
         import json
 

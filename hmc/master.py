@@ -96,7 +96,7 @@ fine solution summed over pairs of cells (so it lands on the same branch where
 the coarse grid has it; ``same_branch`` says whether it did), Richardson for a
 second-order scheme: err = |d_M - d_{M/2}| / 3.
 
-Cost at 512 cells (2-core machine, one thread; ``python benchmarks/master_stability.py``):
+Cost at 512 cells (2-core machine, one thread; ``python -m benchmarks hmc master-stability``):
 the eigen-analysis takes 0.04-0.08 s beside a 0.5-0.8 s solve (smooth and
 phi_v = 0.04 tables) and the grid error 0.1-0.2 s, so both are on by default;
 the dense case's march to the stable state, after the check of its mode by the dynamics

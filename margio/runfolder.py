@@ -9,7 +9,7 @@ A run folder holds
 - ``checkpoint.npz``: the solver state and its JSON ``meta`` record (strain, steps, the
   configuration, the sessions' history; :func:`margio.files.checkpoint_meta`);
 - ``summary.json``: written when a session ends, with its ``status`` (:func:`run_status`);
-- ``provenance.json`` in a copy of a run (benchmarks/copy_runs.py) instead of the others'
+- ``provenance.json`` in a copy of a run (``python -m benchmarks tools copy-runs``) instead of the others'
   records of how it was made (:func:`run_record`);
 - ``snapshots.pvd`` and its frames when asked for.
 

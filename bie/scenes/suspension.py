@@ -245,7 +245,7 @@ def contact_advice(xs, i: int, length: float) -> str:
     cure at a coarse mesh (measured: a pure floppy suspension at phi_v 0.12, nsub 2, range
     0.1, failed at the same strain with dt halved; an X_f 0.5 one at range 0.25 folded within
     one strain of the same place with dt halved, the near-field quadrature refined, the
-    repulsion's range 0.35 or strength 4, or bending 3e-4 and 1e-3: ``benchmarks/fold_remedies.py``);
+    repulsion's range 0.35 or strength 4, or bending 3e-4 and 1e-3: ``python -m benchmarks suspension fold-remedies``);
     else ""."""
     if len(xs) < 2 or not 0 <= i < len(xs):
         return ""

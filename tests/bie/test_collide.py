@@ -143,7 +143,7 @@ def test_close_pair_displacement_falls_with_stiffness():
     """At δ = 1, nsub 2, E_b = 1e-4: Δ falls with Ca, the pair comes closer, and the contact
     deformation (max D during the pass − D before it) scales like Ca.
 
-    Measured (benchmarks/bie_scenes.py rigid --nsub 2 --ca 0.02 0.01 0.005 --bending 1e-4):
+    Measured (python -m benchmarks bie rigid --nsub 2 --ca 0.02 0.01 0.005 --bending 1e-4):
     Δ 0.154, 0.135, 0.102; min node gap 0.146, 0.110, 0.065; D_max − D_before 0.029, 0.018,
     0.0092.  Numerically converged at nsub 2: dt/2 changes Δ(Ca 0.005) by < 1e-5 relative,
     Dunavant 4 with near 3 and 6 subdivision levels by −0.21 %.

@@ -36,7 +36,7 @@ def test_small_deformation_nsub3():
     assert abs(s["theta_deg"] - 45.0) <= 2.0
 
 
-#: reduced bending modulus that keeps low-Ca shapes steady (benchmarks/bending.py)
+#: reduced bending modulus that keeps low-Ca shapes steady (``python -m benchmarks bie bending``)
 EB = 1e-4
 
 

@@ -66,7 +66,7 @@ def test_capsule_near_wall_runs():
 def test_automatic_dt_below_stability_limit(ca, nsub):
     """The automatic dt is accurate, and 2× it is still stable: a margin of at least 2.
 
-    Stable as in benchmarks/dt_sweep.py: no blow-up and D within 2 % of the reference
+    Stable as in ``python -m benchmarks bie dt-sweep``: no blow-up and D within 2 % of the reference
     run.  The volume error is an accuracy bound for the automatic dt only: the
     correction removes the flux of one step, so its lag grows with dt (Ca 1, nsub 2:
     8e-4 at the automatic dt, 3.5e-3 at 2×, D the same to 1e-4).

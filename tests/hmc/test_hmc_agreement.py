@@ -14,7 +14,7 @@ Richardson-extrapolated master equation (grid error far below the statistical
 one).  All runs are long enough (>= 40 tau_int) for the batch-means errors to
 be trusted (``error_reliable``); at N_p = 1600 the raw HMC meets the oracle to
 3e-5 (``test_large_np_converges_to_master``).  The raw fixed-N_p comparison is printed by
-``benchmarks/hmc_agreement.py``.
+``python -m benchmarks hmc agreement``.
 """
 
 import numpy as np

@@ -66,7 +66,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
-  minutes_per_strain: 28      # measured 27.6 (N 24, nsub 3, dt_factor 0.5, 1 thread beside a 2-thread run; benchmarks/suspension_speed.py)
+  minutes_per_strain: 28      # measured 27.6 (N 24, nsub 3, dt_factor 0.5, 1 thread beside a 2-thread run; python -m benchmarks suspension speed; data/benchmarks/suspension_speed_nsub3.csv)
   on_fold: end_run            # a floppy capsule's fold ends its run there (measured at nsub 2: ~1 per 1000 strain at phi_v 0.12, data/suspension/README.md; nsub 3 not measured); the statistics take the run up to it, the captions name it
 figures:
   fig1: {render_offset: 0.5}
