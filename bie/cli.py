@@ -248,8 +248,8 @@ def _progress(args):
 
 
 def _cmd_shear(args):
-    from .quadrature import QuadratureOptions
-    from .scenes.shear import run_shear
+    from .scenes.driver import Output, run
+    from .scenes.shear import ShearConfig
 
     if args.out is not None and args.out.suffix != ".vtu":
         raise ValueError(f"--out must end in .vtu, got {args.out}")
@@ -257,23 +257,18 @@ def _cmd_shear(args):
     _check_checkpoint(args, "shear run")
     _check_outputs({"--out": args.out, "--json": js, "--checkpoint": args.checkpoint})
     _plan_steps(args, args.ca, args.strain, "--strain")
-    commit = source_commit()            # the code as it starts (a run may outlast an edit)
-    summary = run_shear(args.ca, args.nsub, args.strain, dt=args.dt, dt_factor=args.dt_factor,
-                        scheme=args.scheme, quadrature=QuadratureOptions(order=args.order),
-                        out=args.out, progress=_progress(args), bending=args.bending,
-                        checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every,
-                        resume=args.resume)
+    config = ShearConfig(ca=args.ca, strain=args.strain, checkpoint_every=args.checkpoint_every,
+                         **_stepping(args))
+    summary = run(config, Output(summary=js, shape=args.out, checkpoint=args.checkpoint,
+                                 resume=args.resume, progress=_progress(args)))
     _report_dt(args, summary)
-    summary["commit"] = commit
-    if js is not None:
-        try:
-            write_json(js, summary)
-        except BaseException:
-            if args.out is not None:  # both files or neither
-                with contextlib.suppress(FileNotFoundError):
-                    args.out.unlink()
-            raise
     _print(json.dumps({k: v for k, v in summary.items() if k != "history"}, indent=1))
+
+
+def _stepping(args) -> dict:
+    """The mesh, membrane and time-stepping options of a scene's configuration."""
+    return dict(nsub=args.nsub, bending=args.bending, dt=args.dt, dt_factor=args.dt_factor,
+                scheme=args.scheme, quadrature=_quadrature(args))
 
 
 def _print(text):
@@ -343,25 +338,21 @@ def _quadrature(args):
 
 
 def _cmd_migrate(args):
-    from .scenes.migrate import run_migrate
+    from .scenes.driver import Output, run
+    from .scenes.migrate import MigrateConfig
 
     if not args.y0 <= MAX_Y0:
         raise ValueError(f"y0 must be ≤ {MAX_Y0:g}, got {args.y0:g}")
     _check_outputs({"--out": args.out}, inputs=[args.shape] if args.shape else [])
-    shape_ca = _check_shape(args.shape, args.ca, args.nsub, "--shape")
+    _check_shape(args.shape, args.ca, args.nsub, "--shape")
     _plan_steps(args, args.ca, args.max_strain, "--max-strain")
-    commit = source_commit()            # the code as it starts (a run may outlast an edit)
-    s = run_migrate(args.ca, args.y0, nsub=args.nsub, shape=args.shape, dt=args.dt,
-                    dt_factor=args.dt_factor, scheme=args.scheme, quadrature=_quadrature(args),
-                    transient=args.transient, window=args.window, tol=args.tol,
-                    max_strain=args.max_strain, progress=_progress(args), bending=args.bending,
-                    geometry=args.geometry, confinement=args.confinement, box=args.box,
-                    slit_tol=args.slit_tol, slit_method=args.slit_method)
-    s["shape"] = None if args.shape is None else str(args.shape)
-    s["shape_ca"] = shape_ca
+    config = MigrateConfig(ca=args.ca, y0=args.y0, shape=args.shape, transient=args.transient,
+                           window=args.window, tol=args.tol, max_strain=args.max_strain,
+                           geometry=args.geometry, confinement=args.confinement, box=args.box,
+                           slit_tol=args.slit_tol, slit_method=args.slit_method,
+                           **_stepping(args))
+    s = run(config, Output(summary=args.out, progress=_progress(args)))
     _report_dt(args, s)
-    s["commit"] = commit
-    write_json(args.out, s)
     _print(json.dumps({k: v for k, v in s.items() if k != "history"}, indent=1))
 
 
@@ -417,6 +408,7 @@ def _cmd_migration_table(args):
 
 def _cmd_collide(args):
     from .scenes import collide as C
+    from .scenes.driver import Output, run
 
     if args.snapshots is not None and args.snapshots.suffix != ".pvd":
         raise ValueError(f"--snapshots must end in .pvd, got {args.snapshots}")
@@ -437,7 +429,8 @@ def _cmd_collide(args):
     else:
         outs_check = outs
     _check_outputs(outs_check, inputs=shapes_in)
-    shape_ca = [_check_shape(p, ca, args.nsub, "--shapes") for p, ca in zip(shapes_in, args.ca)]
+    for p, ca in zip(shapes_in, args.ca):
+        _check_shape(p, ca, args.nsub, "--shapes")
     x0 = args.x0 if args.x0 is not None else C.X0
     x_end = args.x_end if args.x_end is not None else C.X_END
     _plan_steps(args, min(args.ca), 4.0 * (x0 + x_end) / args.offset + 20.0, "the collision's strain")
@@ -448,19 +441,12 @@ def _cmd_collide(args):
     if args.full:
         kw["symmetric"] = False
     shapes = tuple(args.shapes) if args.shapes else (None, None)
-    commit = source_commit()            # the code as it starts (a run may outlast an edit)
     with _staged_series(args.snapshots) as snapshots:
-        s = C.run_collide(args.ca[0], args.ca[1], args.offset, nsub=args.nsub, shapes=shapes,
-                          dt=args.dt, dt_factor=args.dt_factor, scheme=args.scheme,
-                          quadrature=_quadrature(args), snapshots=snapshots,
-                          progress=_progress(args), bending=args.bending,
-                          checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every,
-                          resume=args.resume, **kw)
-        s["shapes"] = [str(p) for p in shapes_in] or None
-        s["shape_ca"] = shape_ca or None
+        config = C.CollideConfig(ca=tuple(args.ca), offset=args.offset, shapes=shapes,
+                                 checkpoint_every=args.checkpoint_every, **kw, **_stepping(args))
+        s = run(config, Output(summary=args.out, snapshots=snapshots, checkpoint=args.checkpoint,
+                               resume=args.resume, progress=_progress(args)))
         _report_dt(args, s)
-        s["commit"] = commit
-        write_json(args.out, s)
     _print(json.dumps({k: v for k, v in s.items() if k != "trajectory"}, indent=1))
 
 
@@ -527,19 +513,23 @@ def _cmd_collision_table(args):
 
 
 def _cmd_suspension(args):
-    from .scenes.suspension import run_suspension
+    from .scenes.driver import Output, run
+    from .scenes.suspension import SuspensionConfig
 
     if args.out.exists() and not args.out.is_dir():
         raise ValueError(f"--out {args.out} is a file: it must be a run folder")
     _plan_steps(args, min(args.ca), args.strain, "--strain")
-    s = run_suspension(tuple(args.ca), args.xf, args.phi, args.n, args.strain, args.out,
-                       confinement=args.confinement, nsub=args.nsub, seed=args.seed,
-                       record=args.record, checkpoint_every=args.checkpoint_every,
-                       resume=args.resume, dt=args.dt, dt_factor=args.dt_factor,
-                       scheme=args.scheme, bending=args.bending, slit_tol=args.slit_tol,
-                       repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
-                       snapshot_every=args.snapshots, progress=_progress(args),
-                       start=args.start)
+    stepping = _stepping(args)
+    # --order does not reach a suspension run (its checkpoint does not keep the quadrature):
+    # it runs the default rule
+    del stepping["quadrature"]
+    config = SuspensionConfig(ca=tuple(args.ca), xf=args.xf, phi=args.phi, n=args.n,
+                              strain=args.strain, confinement=args.confinement, seed=args.seed,
+                              start=args.start, record=args.record,
+                              checkpoint_every=args.checkpoint_every, slit_tol=args.slit_tol,
+                              repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
+                              snapshot_every=args.snapshots, **stepping)
+    s = run(config, Output(folder=args.out, resume=args.resume, progress=_progress(args)))
     _print(json.dumps({k: v for k, v in s.items() if k != "species"}, indent=1))
 
 

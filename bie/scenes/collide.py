@@ -20,25 +20,28 @@ capsule inside the other (winding number, Van Oosterom & Strackee 1983) is a
 :class:`bie.errors.GeometryError`, never a silent result.
 
 A long collision (a fine mesh at small Ca: hours) can write its solver state and
-trajectory to a ``checkpoint`` every ``checkpoint_every`` strain units and at a
-stop; ``resume=True`` continues it from there, refusing a checkpoint of another
+trajectory to a checkpoint every ``checkpoint_every`` strain units and at a
+stop; ``Output(resume=True)`` continues it from there, refusing a checkpoint of another
 configuration.  The record cadence is restored with the state, so a resumed run
-takes the same steps as one that was never stopped.
+takes the same steps as one that was never stopped.  :class:`CollideConfig` is the run;
+:func:`bie.scenes.driver.run` runs it.
 """
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 
-from ..capsule import Capsule
-from ..checkpoint import Checkpoint
+from ..capsule import Capsule, check_shape
 from ..errors import GeometryError
 from ..flows import SimpleShear
+from ..greens import Green
 from ..mesh import Mesh, SeriesWriter, icosphere_level
-from ..quadrature import QuadratureOptions
-from ..solver import DT_FACTOR, Progress, Solver, dt_policy
+from ..repulsion import Repulsion
+from ..solver import Progress, Solver
 from .base import FAR_GAP, Scene, SymmetricPair
+from .driver import Output, RunConfig, SceneRun, check_positive, run
 
 #: default start half-separation x0 and end half-separation x_end (units of a)
 X0 = 5.0
@@ -81,97 +84,205 @@ def _reflected(cap: Capsule, center) -> Capsule:
     return Capsule(rest, cap.ca, c2 - cap.x, cap.bending)
 
 
-def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(None, None),
-                x0: float = X0, x_end: float = X_END, symmetric: bool | None = None,
-                far_gap: float = FAR_GAP, dt: float | None = None,
-                dt_factor: float = DT_FACTOR, scheme: str = "rk2",
-                quadrature: QuadratureOptions | None = None, every: float = 0.1,
-                max_strain: float | None = None, snapshots=None, progress=None,
-                bending: float = 0.0, repulsion=None, green=None,
-                y_center: float = 0.0, checkpoint=None, checkpoint_every: float = 1.0,
-                resume: bool = False) -> dict:
-    """Collide capsules of Ca ``ca1`` (upper, moving +x) and ``ca2`` at offset δ = ``offset``.
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class CollideConfig(RunConfig):
+    """Two capsules brought together by unbounded shear, run until they have passed.
 
-    ``shapes``: steady unbounded shapes (VTU) of the two capsules, or None
-    for spheres.  ``symmetric``: solve one capsule of a homogeneous pair
-    (default: when Ca and shape are the same).  ``snapshots``: a ``.pvd``
-    path for a ParaView series of both surfaces.  ``green``: the Green's function
-    (default free space), e.g. a :class:`bie.slit.PeriodicSlit` with the pair at
-    height ``y_center`` (the shear u∞ = (y − y_center) x̂ then has its zero
-    there, as in free space; a wall-bounded pair is solved in full).
-    ``checkpoint``: an ``.npz`` path for the solver state and trajectory, written every
-    ``checkpoint_every`` strain (at the first record time past it), at Ctrl-C or SIGTERM
-    and at the end; ``resume``: continue from it (it must exist and have been written with the same
-    configuration).
-
-    Returns ``Delta`` [Δ₁, Δ₂], ``min_gap`` (smallest node gap), ``strain``,
-    ``steps``, ``wall_s``, ``symmetric``, the counts of far- and near-field
-    interaction evaluations and the trajectory (strain, centroids, D, gap).
+    Parameters
+    ----------
+    ca : (float, float)
+        Capillary numbers (Ca₁, Ca₂) of the upper capsule (moving +x) and the lower one
+        (> 0). Required.
+    offset : float
+        Initial cross-stream offset δ of the centroids, in units of a (> 0). Required.
+    shapes : (path or None, path or None)
+        Steady unbounded shapes (VTU of the shear scene) of the two capsules; None: a
+        sphere. Default (None, None).
+    x0 : float
+        Start half-separation in x, in units of a (> 1.5). Default :data:`X0` (5).
+    x_end : float
+        The run ends when the centroids are 2·x_end apart in x (> 1.5). Default
+        :data:`X_END` (5).
+    symmetric : bool or None
+        Solve one capsule of a point-symmetric homogeneous pair; None: where both Ca
+        and shapes are the same and the Green's function is free space. Default None.
+    far_gap : float
+        Gap between bounding spheres (in a) beyond which the partners interact through
+        their nodal point forces. Default :data:`bie.scenes.base.FAR_GAP` (1).
+    every : float
+        Strain between records of the trajectory (> 0). Default 0.1.
+    max_strain : float or None
+        Strain limit; None: 4 (x0 + x_end)/δ + 20 (the relative speed is about δ).
+        Default None.
+    repulsion : bie.repulsion.Repulsion or None
+        Short-range repulsion between the capsules. Default None.
+    green : bie.greens.Green or None
+        The Green's function; None: free space.  A :class:`bie.slit.PeriodicSlit` with the
+        pair at height ``y_center`` is solved in full. Default None.
+    y_center : float
+        Height of the pair centre, where u∞ = (y − y_center) x̂ vanishes. Default 0.
+    checkpoint_every : float
+        Strain between checkpoints, written at the first record past each multiple
+        (> 0; the steps do not depend on it). Default 1.
+    nsub, bending, dt, dt_factor, scheme, quadrature
+        The mesh, membrane and time stepping of :class:`bie.scenes.driver.RunConfig`.
     """
-    for name, ca in (("Ca1", ca1), ("Ca2", ca2)):
-        if not (np.isfinite(ca) and ca > 0):
-            raise ValueError(f"{name} must be > 0, got {ca}")
-    if not (np.isfinite(offset) and offset > 0):
-        raise ValueError(f"offset must be > 0, got {offset}")
-    if x0 <= 1.5 or x_end <= 1.5:
-        raise ValueError(f"x0 and x_end must exceed 1.5 (capsules must start apart): "
-                         f"{x0}, {x_end}")
-    if resume and snapshots is not None:
-        raise ValueError("snapshots cannot be continued by a resumed collision: leave them out")
-    if green is not None and symmetric:
-        raise ValueError("the symmetric pair is a free-space solution: pass symmetric=False "
-                         "with a Green's function")
-    c1 = (-x0, y_center + 0.5 * offset, 0.0)
-    c2 = (x0, y_center - 0.5 * offset, 0.0)
-    cap1 = (Capsule.from_shape(shapes[0], ca1, c1, bending, nsub) if shapes[0] is not None
-            else Capsule.sphere(nsub, ca1, c1, bending))
-    same = ca1 == ca2 and (shapes[0] == shapes[1])
-    if symmetric is None:
-        symmetric = same and green is None
-    if symmetric and not same:
-        raise ValueError("symmetric solution needs the same Ca and shape for both capsules")
-    # what a resumed run must share with the checkpoint's (the trajectory depends on it)
-    ck = Checkpoint(checkpoint, checkpoint_every, {
-        "ca": [ca1, ca2], "offset": offset, "nsub": nsub,
-        "shapes": [str(p) if p is not None else None for p in shapes],
-        "x0": x0, "x_end": x_end, "symmetric": bool(symmetric), "far_gap": far_gap,
-        "dt": dt, "dt_factor": dt_factor, "scheme": scheme, "every": every,
-        "quadrature": dataclasses.asdict(quadrature or QuadratureOptions()),
-        "bending": bending, "repulsion": None if repulsion is None
-        else dataclasses.asdict(repulsion), "green": repr(green), "y_center": y_center},
-        resume, what="collision")
-    flow = SimpleShear(y0=y_center)
-    if symmetric:
-        scene = SymmetricPair(cap1, flow, quadrature, far_gap, center=(0.0, y_center, 0.0),
-                              repulsion=repulsion)
-        cap2 = _reflected(cap1, (0.0, y_center, 0.0))
-    else:
-        if same:
-            cap2 = _reflected(cap1, (0.0, y_center, 0.0))
-        else:
-            cap2 = (Capsule.from_shape(shapes[1], ca2, c2, bending, nsub) if shapes[1] is not None
-                    else Capsule.sphere(nsub, ca2, c2, bending))
-        scene = Scene([cap1, cap2], flow, green, quadrature=quadrature, far_gap=far_gap,
-                      repulsion=repulsion)
-    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
-    if max_strain is None:
-        max_strain = 4.0 * (x0 + x_end) / offset + 20.0   # relative speed ≈ δ
-    y_start = np.array([cap1.centroid()[1], cap2.centroid()[1]])
-    writer = None
-    if snapshots is not None:
-        both = Mesh(np.concatenate([cap1.x, cap2.x]),
-                    np.concatenate([cap1.faces, cap2.faces + cap1.x.shape[0]]))
-        writer = SeriesWriter(snapshots, both)
-        writer.write(0.0, both.x)
-    traj = {"strain": [], "c1": [], "c2": [], "D1": [], "D2": [], "gap": []}
 
-    def both_positions(s: Solver):
+    ca: tuple[float, float]
+    offset: float
+    shapes: tuple[Path | None, Path | None] = (None, None)
+    x0: float = X0
+    x_end: float = X_END
+    symmetric: bool | None = None
+    far_gap: float = FAR_GAP
+    every: float = 0.1
+    max_strain: float | None = None
+    repulsion: Repulsion | None = None
+    green: Green | None = None
+    y_center: float = 0.0
+    checkpoint_every: float = 1.0
+
+    def __post_init__(self):
+        self._set(ca=tuple(self.ca),
+                  shapes=tuple(None if p is None else Path(p) for p in self.shapes))
+        if len(self.ca) != 2 or len(self.shapes) != 2:
+            raise ValueError(f"a collision has two capsules: ca {self.ca!r}, shapes {self.shapes!r}")
+        for name, ca in zip(("Ca1", "Ca2"), self.ca):
+            check_positive(name, ca)
+        check_positive("offset", self.offset)
+        if self.x0 <= 1.5 or self.x_end <= 1.5:
+            raise ValueError(f"x0 and x_end must exceed 1.5 (capsules must start apart): "
+                             f"{self.x0}, {self.x_end}")
+        if self.green is not None and self.symmetric:
+            raise ValueError("the symmetric pair is a free-space solution: pass symmetric=False "
+                             "with a Green's function")
+        if self.symmetric and not self.same:
+            raise ValueError("symmetric solution needs the same Ca and shape for both capsules")
+        check_positive("every", self.every)
+        check_positive("checkpoint_every", self.checkpoint_every)
+        if self.max_strain is not None:
+            check_positive("max_strain", self.max_strain)
+        super().__post_init__()
+
+    @property
+    def same(self) -> bool:
+        """Whether the two capsules are alike (same Ca and starting shape)."""
+        return self.ca[0] == self.ca[1] and self.shapes[0] == self.shapes[1]
+
+    @property
+    def solved_symmetric(self) -> bool:
+        """Whether only capsule 1 is solved (``symmetric``, or by default where it can be)."""
+        return (self.same and self.green is None) if self.symmetric is None else self.symmetric
+
+    @property
+    def strain_limit(self) -> float:
+        """``max_strain``, or its default 4 (x0 + x_end)/δ + 20."""
+        if self.max_strain is not None:
+            return self.max_strain
+        return 4.0 * (self.x0 + self.x_end) / self.offset + 20.0   # relative speed ≈ δ
+
+    def checkpoint_config(self) -> dict:
+        return {
+            "ca": list(self.ca), "offset": self.offset, "nsub": self.nsub,
+            "shapes": [str(p) if p is not None else None for p in self.shapes],
+            "x0": self.x0, "x_end": self.x_end, "symmetric": self.solved_symmetric,
+            "far_gap": self.far_gap, **self.stepping(), "every": self.every,
+            "quadrature": dataclasses.asdict(self.quadrature), "bending": self.bending,
+            "repulsion": None if self.repulsion is None else dataclasses.asdict(self.repulsion),
+            "green": repr(self.green), "y_center": self.y_center}
+
+    @classmethod
+    def _decoded(cls, record: dict) -> dict:
+        record = super()._decoded(record)
+        if record.get("repulsion") is not None:
+            rep = record["repulsion"]
+            record["repulsion"] = Repulsion(**{**rep, "walls": tuple(rep["walls"])})
+        # a Green's function is kept by its repr only: one other than free space is passed in
+        if record.pop("green", "None") != "None":
+            raise ValueError("the checkpoint's Green's function is not free space: pass green=")
+        return record
+
+    @classmethod
+    def from_checkpoint(cls, record: dict, /, **fields):
+        if "green" in fields:
+            record = {k: v for k, v in record.items() if k != "green"}
+        return super().from_checkpoint(record, **fields)
+
+    def scene_run(self, out: Output) -> "CollideRun":
+        return CollideRun(self, out)
+
+
+class CollideRun(SceneRun):
+    """The collide scene in :func:`bie.scenes.driver.run`: the trajectory of both capsules
+    until they are 2·x_end apart."""
+
+    name = "collide"
+    what = "collision"
+    writes = frozenset({"summary", "checkpoint", "snapshots"})
+    #: the scene's counters a checkpoint keeps
+    COUNTERS = ("far_evaluations", "near_evaluations", "repulsion_events")
+
+    def check(self) -> None:
+        super().check()
+        if self.out.resume and self.out.snapshots is not None:
+            raise ValueError("snapshots cannot be continued by a resumed collision: leave them out")
+
+    def build(self) -> Solver:
+        c = self.config
+        centre = (0.0, c.y_center, 0.0)
+        c1 = (-c.x0, c.y_center + 0.5 * c.offset, 0.0)
+        c2 = (c.x0, c.y_center - 0.5 * c.offset, 0.0)
+        self.cap1 = self._capsule(0, c1)
+        self.symmetric = c.solved_symmetric
+        flow = SimpleShear(y0=c.y_center)
+        if self.symmetric:
+            self.scene = SymmetricPair(self.cap1, flow, c.quadrature, c.far_gap, center=centre,
+                                       repulsion=c.repulsion)
+            self.cap2 = _reflected(self.cap1, centre)
+        else:
+            self.cap2 = _reflected(self.cap1, centre) if c.same else self._capsule(1, c2)
+            self.scene = Scene([self.cap1, self.cap2], flow, c.green, quadrature=c.quadrature,
+                               far_gap=c.far_gap, repulsion=c.repulsion)
+        self.y_start = np.array([self.cap1.centroid()[1], self.cap2.centroid()[1]])
+        self.traj = {"strain": [], "c1": [], "c2": [], "D1": [], "D2": [], "gap": []}
+        self.writer = None
+        return c.solver(self.scene)
+
+    def _capsule(self, i: int, centre) -> Capsule:
+        c = self.config
+        if c.shapes[i] is None:
+            return Capsule.sphere(c.nsub, c.ca[i], centre, c.bending)
+        return Capsule.from_shape(c.shapes[i], c.ca[i], centre, c.bending, c.nsub)
+
+    def begin(self, solver: Solver, meta: dict) -> None:
+        if meta:
+            self.traj.update(meta["trajectory"])
+            for name in self.COUNTERS:
+                setattr(self.scene, name, meta["scene"][name])
+        if self.out.snapshots is not None:
+            cap1, cap2 = self.cap1, self.cap2
+            both = Mesh(np.concatenate([cap1.x, cap2.x]),
+                        np.concatenate([cap1.faces, cap2.faces + cap1.x.shape[0]]))
+            self.writer = SeriesWriter(self.out.snapshots, both)
+            self.writer.write(0.0, both.x)
+
+    def both_positions(self, s: Solver):
         xs = s.positions()
-        x2 = scene.partner(xs[0]) if symmetric else xs[1]
+        x2 = self.scene.partner(xs[0]) if self.symmetric else xs[1]
         return xs[0], x2
 
-    def record(s: Solver):
-        x1, x2 = both_positions(s)
+    @property
+    def until(self) -> float:
+        return self.config.strain_limit
+
+    @property
+    def label(self) -> str:
+        c = self.config
+        return f"collide Ca=({c.ca[0]:g},{c.ca[1]:g}) delta={c.offset:g}"
+
+    def record(self, s: Solver) -> None:
+        cap1, cap2, traj = self.cap1, self.cap2, self.traj
+        x1, x2 = self.both_positions(s)
         p1, p2 = cap1.centroid(x1), cap2.centroid(x2)
         gap = min_gap(x1, x2)
         if gap < 0.5:
@@ -182,82 +293,85 @@ def run_collide(ca1: float, ca2: float, offset: float, nsub: int = 2, shapes=(No
         traj["D1"].append(cap1.taylor(x1)[0])
         traj["D2"].append(cap2.taylor(x2)[0])
         traj["gap"].append(gap)
-        if writer is not None:
-            writer.write(s.t, np.concatenate([x1, x2]))
+        if self.writer is not None:
+            self.writer.write(s.t, np.concatenate([x1, x2]))
 
-    def separation():
-        return traj["c1"][-1][0] - traj["c2"][-1][0]
+    def separation(self) -> float:
+        return self.traj["c1"][-1][0] - self.traj["c2"][-1][0]
 
-    def fields(s):
-        return (f"x-separation {separation():+.2f} (end {2 * x_end:g}) gap={traj['gap'][-1]:.3f} "
-                f"Delta=({traj['c1'][-1][1] - y_start[0]:+.4f},"
-                f"{-(traj['c2'][-1][1] - y_start[1]):+.4f})")
+    def stops(self) -> list:
+        end = 2.0 * self.config.x_end
+        return [lambda s: "separated" if self.traj["strain"] and self.separation() >= end
+                else None]
 
-    counters = ("far_evaluations", "near_evaluations", "repulsion_events")
-    solver.add_task(record, every)
-    meta = ck.restore(solver)
-    if meta:
-        traj.update(meta["trajectory"])
-        for name in counters:
-            setattr(scene, name, meta["scene"][name])
-        solver.tasks[0].next = meta["next_record"]
+    def saved(self, solver: Solver) -> dict:
+        return {"trajectory": self.traj,
+                "scene": {name: getattr(self.scene, name) for name in self.COUNTERS}}
 
-    def saved(s: Solver) -> dict:
-        return {"trajectory": traj, "next_record": s.tasks[0].next,
-                "scene": {name: getattr(scene, name) for name in counters}}
+    def progress(self, emit, solver: Solver) -> Progress:
+        c, traj, y0 = self.config, self.traj, self.y_start
 
-    def record_and_save(s: Solver):
-        # the checkpoint rides on the record task: no task of its own, so the steps a run
-        # takes do not depend on whether it is checkpointed
-        record(s)
-        if ck.due(s):
-            ck.save(s, saved(s))
+        def fields(s):
+            return (f"x-separation {self.separation():+.2f} (end {2 * c.x_end:g}) "
+                    f"gap={traj['gap'][-1]:.3f} Delta=({traj['c1'][-1][1] - y0[0]:+.4f},"
+                    f"{-(traj['c2'][-1][1] - y0[1]):+.4f})")
 
-    solver.tasks[0].fn = record_and_save
-    if progress is not None:
-        solver.add_task(Progress(progress, f"collide Ca=({ca1:g},{ca2:g}) delta={offset:g}",
-                                 max_strain, fields,
-                                 lambda s: (separation() + 2 * x0) / (2 * x0 + 2 * x_end)),
-                        every)
-        solver.tasks[-1].next = solver.tasks[0].next
-    solver.add_stop(lambda s: "separated" if separation() >= 2.0 * x_end else None)
-    try:
-        with ck.guard(solver, lambda: saved(solver)):
-            if resume and traj["strain"] and separation() >= 2.0 * x_end:
-                solver.stop_reason = "separated"        # the checkpoint of a finished run
-            else:
-                solver.evolve(max_strain)
-    finally:
-        if writer is not None:
-            writer.close()
-    ck.save(solver, saved(solver))
-    if solver.stop_reason != "separated":
-        raise GeometryError(f"the capsules had not separated to {2 * x_end:g} after strain "
-                            f"{solver.t:.1f}; raise max_strain")
-    x1, x2 = both_positions(solver)
-    delta = [float(cap1.centroid(x1)[1] - y_start[0]), float(-(cap2.centroid(x2)[1] - y_start[1]))]
-    summary = {
-        "scene": "collide",
-        "ca": [ca1, ca2],
-        "offset": offset,
-        "nsub": icosphere_level(cap1.rest.n_nodes),
-        "bending": bending,
-        "Delta": delta,
-        "min_gap": float(np.min(traj["gap"])),
-        "x0": x0,
-        "x_end": x_end,
-        "symmetric": bool(symmetric),
-        "far_gap": far_gap,
-        "repulsion": None if repulsion is None else dataclasses.asdict(repulsion),
-        "repulsion_events": scene.repulsion_events,
-        "far_evaluations": scene.far_evaluations,
-        "near_evaluations": scene.near_evaluations,
-        **solver.stats(),
-        "wall_s": ck.wall_total(),      # all sessions of the run
-        "trajectory": traj,
-    }
-    if progress is not None:
-        progress(f"collide Ca=({ca1:g},{ca2:g}) delta={offset:g}: done, "
-                 f"Delta=({delta[0]:.4f},{delta[1]:.4f}) min gap {summary['min_gap']:.3f} "
-                 f"strain {solver.t:.1f} wall {summary['wall_s']:.1f}s")
-    return summary
+        return Progress(emit, self.label, self.until, fields,
+                        lambda s: (self.separation() + 2 * c.x0) / (2 * c.x0 + 2 * c.x_end))
+
+    def close(self, solver: Solver) -> None:
+        if self.writer is not None:
+            self.writer.close()
+
+    def summary(self, solver: Solver, failure=None) -> dict:
+        """``Delta`` [Δ₁, Δ₂], ``min_gap`` (smallest node gap), ``symmetric``, the counts of
+        far- and near-field interaction evaluations, the solver's statistics, ``wall_s``
+        (all sessions of the run), the trajectory (strain, centroids, D, gap) and the
+        starting ``shapes`` with their Ca.  Raises GeometryError where the capsules had not
+        separated by the strain limit."""
+        c, scene = self.config, self.scene
+        if solver.stop_reason != "separated":
+            raise GeometryError(f"the capsules had not separated to {2 * c.x_end:g} after strain "
+                                f"{solver.t:.1f}; raise max_strain")
+        x1, x2 = self.both_positions(solver)
+        delta = [float(self.cap1.centroid(x1)[1] - self.y_start[0]),
+                 float(-(self.cap2.centroid(x2)[1] - self.y_start[1]))]
+        shaped = any(p is not None for p in c.shapes)
+        rests = (self.cap1.rest, self.cap2.rest)
+        return {
+            "scene": "collide",
+            "ca": list(c.ca),
+            "offset": c.offset,
+            "nsub": icosphere_level(self.cap1.rest.n_nodes),
+            "bending": c.bending,
+            "Delta": delta,
+            "min_gap": float(np.min(self.traj["gap"])),
+            "x0": c.x0,
+            "x_end": c.x_end,
+            "symmetric": bool(self.symmetric),
+            "far_gap": c.far_gap,
+            "repulsion": None if c.repulsion is None else dataclasses.asdict(c.repulsion),
+            "repulsion_events": scene.repulsion_events,
+            "far_evaluations": scene.far_evaluations,
+            "near_evaluations": scene.near_evaluations,
+            **solver.stats(),
+            "wall_s": self.kept.wall_total(),      # all sessions of the run
+            "trajectory": self.traj,
+            "shapes": [None if p is None else str(p) for p in c.shapes] if shaped else None,
+            "shape_ca": [None if p is None else check_shape(p, rest)
+                         for p, rest in zip(c.shapes, rests)] if shaped else None,
+            "commit": self.commit,
+        }
+
+    def done(self, summary: dict) -> str:
+        return (f"Delta=({summary['Delta'][0]:.4f},{summary['Delta'][1]:.4f}) min gap "
+                f"{summary['min_gap']:.3f} strain {summary['strain']:.1f} wall "
+                f"{summary['wall_s']:.1f}s")
+
+
+def run_collide(ca1: float, ca2: float, offset: float, *, snapshots=None, progress=None,
+                checkpoint=None, resume: bool = False, **settings) -> dict:
+    """``run(CollideConfig(ca=(ca1, ca2), offset=…, **settings), Output(snapshots=…, …))``."""
+    return run(CollideConfig(ca=(ca1, ca2), offset=offset, **settings),
+               Output(snapshots=snapshots, checkpoint=checkpoint, resume=resume,
+                      progress=progress))

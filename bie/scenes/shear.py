@@ -8,9 +8,10 @@ capsule with Ca = μγ̇a/G has D = (25/12) Ca and θ → 45°
 rest positions) as the starting shape of the ``migrate`` and ``collide``
 scenes.
 
-A long run (a fine mesh at small Ca: hours) can keep its state in a ``checkpoint``
-(:mod:`bie.checkpoint`) and continue it with ``resume=True``, also to a longer strain
-than the one it was started for.
+A long run (a fine mesh at small Ca: hours) can keep its state in a checkpoint
+(:mod:`bie.checkpoint`) and continue it with ``Output(resume=True)``, also to a longer
+strain than the one it was started for.  :class:`ShearConfig` is the run;
+:func:`bie.scenes.driver.run` runs it.
 """
 from __future__ import annotations
 
@@ -19,95 +20,129 @@ import dataclasses
 import numpy as np
 
 from ..capsule import Capsule, write_shape
-from ..checkpoint import Checkpoint
 from ..flows import SimpleShear
 from ..greens import free_space
 from ..mesh import element_quality
-from ..quadrature import QuadratureOptions
-from ..solver import DT_FACTOR, Progress, Solver, dt_policy
+from ..solver import Progress, Solver
 from .base import Scene
+from .driver import Output, RunConfig, SceneRun, check_positive, run
 
 
-def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, dt: float | None = None,
-              dt_factor: float = DT_FACTOR, scheme: str = "rk2",
-              quadrature: QuadratureOptions | None = None, out=None, every: float = 0.1,
-              progress=None, bending: float = 0.0, checkpoint=None,
-              checkpoint_every: float = 1.0, resume: bool = False) -> dict:
-    """Run one capsule of capillary number ``ca`` to the strain ``strain``.
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ShearConfig(RunConfig):
+    """One capsule in unbounded shear, run to the strain ``strain``.
 
-    Returns a JSON-ready summary: ``D``, ``theta_deg``, ``stresslet`` (3 × 3),
-    ``D_drift`` (max − min of D over the last strain unit), ``volume_error``,
-    ``volume_removed``, ``steps``, ``dt`` (the last), ``wall_s``, and the
-    history of (strain, D, θ).  ``progress(message)`` receives progress lines.
-    ``bending``: reduced bending modulus E_b = κ_B/(G a²) (:mod:`bie.bending`).
-    ``checkpoint``: an ``.npz`` path for the solver state and history, written every
-    ``checkpoint_every`` strain (at the first record time past it), at Ctrl-C or SIGTERM
-    and at the end; ``resume``: continue from it (same configuration; ``strain`` may be
-    longer).  ``wall_s`` is then the wall time of all sessions.
+    Parameters
+    ----------
+    ca : float
+        Capillary number Ca = μγ̇a/G (> 0). Required.
+    strain : float
+        Strain γ̇t to run to (≥ 0). Default 10.
+    every : float
+        Strain between records of D and θ (> 0). Default 0.1.
+    checkpoint_every : float
+        Strain between checkpoints, written at the first record past each multiple
+        (> 0; the steps do not depend on it). Default 1.
+    nsub, bending, dt, dt_factor, scheme, quadrature
+        The mesh, membrane and time stepping of :class:`bie.scenes.driver.RunConfig`.
     """
-    if not (np.isfinite(ca) and ca > 0):
-        raise ValueError(f"Ca must be > 0, got {ca}")
-    if not (np.isfinite(strain) and strain >= 0):
-        raise ValueError(f"strain must be ≥ 0, got {strain}")
-    ck = Checkpoint(checkpoint, checkpoint_every, {
-        "ca": ca, "nsub": nsub, "bending": bending, "dt": dt, "dt_factor": dt_factor,
-        "scheme": scheme, "every": every,
-        "quadrature": dataclasses.asdict(quadrature or QuadratureOptions())},
-        resume, what="shear run")
-    cap = Capsule.sphere(nsub, ca, bending=bending)
-    scene = Scene([cap], SimpleShear(), free_space(), quadrature)
-    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
-    hist = [(0.0, 0.0, 45.0)]
 
-    def saved(s: Solver) -> dict:
-        return {"history": hist, "next_record": s.tasks[0].next}
+    ca: float
+    strain: float = 10.0
+    every: float = 0.1
+    checkpoint_every: float = 1.0
 
-    def shape(s: Solver):
-        hist.append((s.t, *cap.taylor(s.positions()[0])))
-        # the checkpoint rides on the record task, so it does not change the steps taken
-        if ck.due(s):
-            ck.save(s, saved(s))
+    def __post_init__(self):
+        check_positive("Ca", self.ca)
+        check_positive("strain", self.strain, strict=False)
+        check_positive("every", self.every)
+        check_positive("checkpoint_every", self.checkpoint_every)
+        super().__post_init__()
 
-    solver.add_task(shape, every)
-    meta = ck.restore(solver)
-    if meta:
-        if solver.t > strain + 1e-9:
-            raise ValueError(f"resume: {checkpoint} is at strain {solver.t:g}, past the strain "
-                             f"{strain:g} asked")
-        hist[:] = [tuple(r) for r in meta["history"]]
-        solver.tasks[0].next = meta["next_record"]
-    if progress is not None:
-        solver.add_task(Progress(progress, f"shear Ca={ca:g} nsub={nsub}", strain,
-                                 lambda s: f"D={hist[-1][1]:.4f} theta={hist[-1][2]:.1f} deg"),
-                        every)
-        solver.tasks[-1].next = solver.tasks[0].next
-    with ck.guard(solver, lambda: saved(solver)):
-        if solver.t < strain:
-            solver.evolve(strain)
-    solver.sync()                   # the capsule's positions (a finished checkpoint takes no step)
-    ck.save(solver, saved(solver))
-    h = np.array(hist)
-    d, th = cap.taylor()
-    tail = h[h[:, 0] >= strain - 1.0 - 1e-9, 1] if strain >= 1.0 else h[:, 1]
-    stats = solver.stats()
-    summary = {
-        "scene": "shear",
-        "ca": ca,
-        "nsub": nsub,
-        "bending": bending,
-        "D": d,
-        "theta_deg": th,
-        "D_drift": float(tail.max() - tail.min()),
-        "stresslet": cap.stresslet().tolist(),
-        **stats,
-        "volume_error": stats["volume_error"][0],
-        "volume_removed": stats["volume_removed"][0],
-        "area_ratio": float(cap.area() / cap.area0),
-        "min_quality": float(element_quality(cap.x, cap.faces).min()),
-        "wall_s": ck.wall_total(),      # all sessions of the run
-        "history": {"strain": h[:, 0].tolist(), "D": h[:, 1].tolist(),
-                    "theta_deg": h[:, 2].tolist()},
-    }
-    if out is not None:
-        write_shape(out, cap)
-    return summary
+    def checkpoint_config(self) -> dict:
+        return {"ca": self.ca, "nsub": self.nsub, "bending": self.bending, **self.stepping(),
+                "every": self.every, "quadrature": dataclasses.asdict(self.quadrature)}
+
+    def scene_run(self, out: Output) -> "ShearRun":
+        return ShearRun(self, out)
+
+
+class ShearRun(SceneRun):
+    """The shear scene in :func:`bie.scenes.driver.run`: the history of (strain, D, θ)."""
+
+    name = "shear"
+    what = "shear run"
+    writes = frozenset({"summary", "checkpoint", "shape"})
+
+    def build(self) -> Solver:
+        c = self.config
+        self.cap = Capsule.sphere(c.nsub, c.ca, bending=c.bending)
+        self.hist = [(0.0, 0.0, 45.0)]
+        return c.solver(Scene([self.cap], SimpleShear(), free_space(), c.quadrature))
+
+    def begin(self, solver: Solver, meta: dict) -> None:
+        if meta:
+            if solver.t > self.config.strain + 1e-9:
+                raise ValueError(f"resume: {self.out.checkpoint} is at strain {solver.t:g}, past "
+                                 f"the strain {self.config.strain:g} asked")
+            self.hist[:] = [tuple(r) for r in meta["history"]]
+
+    @property
+    def until(self) -> float:
+        return self.config.strain
+
+    @property
+    def label(self) -> str:
+        return f"shear Ca={self.config.ca:g} nsub={self.config.nsub}"
+
+    def record(self, solver: Solver) -> None:
+        self.hist.append((solver.t, *self.cap.taylor(solver.positions()[0])))
+
+    def saved(self, solver: Solver) -> dict:
+        return {"history": self.hist}
+
+    def progress(self, emit, solver: Solver) -> Progress:
+        return Progress(emit, self.label, self.until,
+                        lambda s: f"D={self.hist[-1][1]:.4f} theta={self.hist[-1][2]:.1f} deg")
+
+    def summary(self, solver: Solver, failure=None) -> dict:
+        """``D``, ``theta_deg``, ``stresslet`` (3 × 3), ``D_drift`` (max − min of D over the
+        last strain unit), volume and area diagnostics, the solver's statistics, ``wall_s``
+        (all sessions of the run) and the history of (strain, D, θ)."""
+        c, cap = self.config, self.cap
+        h = np.array(self.hist)
+        d, th = cap.taylor()
+        tail = h[h[:, 0] >= c.strain - 1.0 - 1e-9, 1] if c.strain >= 1.0 else h[:, 1]
+        stats = solver.stats()
+        return {
+            "scene": "shear",
+            "ca": c.ca,
+            "nsub": c.nsub,
+            "bending": c.bending,
+            "D": d,
+            "theta_deg": th,
+            "D_drift": float(tail.max() - tail.min()),
+            "stresslet": cap.stresslet().tolist(),
+            **stats,
+            "volume_error": stats["volume_error"][0],
+            "volume_removed": stats["volume_removed"][0],
+            "area_ratio": float(cap.area() / cap.area0),
+            "min_quality": float(element_quality(cap.x, cap.faces).min()),
+            "wall_s": self.kept.wall_total(),      # all sessions of the run
+            "history": {"strain": h[:, 0].tolist(), "D": h[:, 1].tolist(),
+                        "theta_deg": h[:, 2].tolist()},
+            "commit": self.commit,
+        }
+
+    def finish(self, solver: Solver) -> list:
+        if self.out.shape is None:
+            return []
+        write_shape(self.out.shape, self.cap)
+        return [self.out.shape]
+
+
+def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, *, out=None, progress=None,
+              checkpoint=None, resume: bool = False, **settings) -> dict:
+    """``run(ShearConfig(ca=…, nsub=…, strain=…, **settings), Output(shape=out, …))``."""
+    return run(ShearConfig(ca=ca, nsub=nsub, strain=strain, **settings),
+               Output(shape=out, checkpoint=checkpoint, resume=resume, progress=progress))

@@ -29,11 +29,12 @@ consecutive capsules holds p floppy ones at random places in it.  Both species
 then start with the same profile to within a block of q strata, and each is
 still a random (unbiased) start.
 
-Run (:func:`run_suspension`).  The scene is advanced by :class:`bie.solver.Solver`
+Run (:class:`SuspensionConfig`, run by :func:`bie.scenes.driver.run` into a run
+folder).  The scene is advanced by :class:`bie.solver.Solver`
 (automatic dt); every ``record`` strain units the centroid and Taylor D of every
 capsule are appended to ``series.csv`` (strain, capsule, species, x, y, z, D; x and z
 unwrapped; the run folder's contract is :mod:`margio.runfolder`), every ``checkpoint_every`` strain units (and at the end) the whole
-solver state goes atomically to ``checkpoint.npz``; ``resume=True`` continues from
+solver state goes atomically to ``checkpoint.npz``; ``Output(resume=True)`` continues from
 it and reproduces the uninterrupted run (the series rows written after the
 checkpoint are dropped first).  At every record the closest approach between
 capsules (nodes of different capsules, minimum image) and to the walls is
@@ -48,18 +49,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import signal
+import time
 from pathlib import Path
 
 import numpy as np
 
+from margio.runfolder import CHECKPOINT, SERIES, SERIES_COLUMNS, SUMMARY
+
 from ..capsule import Capsule
-from ..checkpoint import config_diff
+from ..checkpoint import PeriodicCheckpoint
 from ..errors import BieError, BlowUp, GeometryError
 from ..flows import SimpleShear
 from ..slit import PeriodicSlit
-from ..solver import DT_FACTOR, Progress, Solver, Terminated, dt_policy, terminate_raises
+from ..solver import Progress, Solver, Terminated
 from .base import Scene
+from .driver import Output, RunConfig, SceneRun, check_positive, run
 
 
 #: capsule volume (a = 1)
@@ -113,6 +117,12 @@ def species_counts(n: int, xf: float) -> tuple[int, int]:
 
 #: the starts of a suspension run (see the module)
 STARTS = ("random", "stratified")
+
+
+def check_start(start: str) -> None:
+    """Refuse a start that is not one of :data:`STARTS`."""
+    if start not in STARTS:
+        raise ValueError(f"start must be one of {', '.join(STARTS)}, got {start!r}")
 
 
 def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
@@ -187,8 +197,7 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
     """
     box = suspension_box(n, phi, confinement)
     ns, nf = species_counts(n, xf)
-    if start not in STARTS:
-        raise ValueError(f"start must be one of {', '.join(STARTS)}, got {start!r}")
+    check_start(start)
     centres = place_centres(box, seed, gap, stratified=start == "stratified")
     if start == "stratified":
         species = deal_species(centres, box.height, nf, np.random.default_rng(seed + 1))
@@ -271,216 +280,308 @@ def _wall_gap(xs, height):
     return gaps[i], i
 
 
-def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir,
-                   confinement: float = 0.197, nsub: int = 2, seed: int = 1,
-                   record: float = 0.5, checkpoint_every: float = 10.0, resume: bool = False,
-                   dt: float | None = None, dt_factor: float = DT_FACTOR, scheme: str = "rk2",
-                   bending: float = 0.0, slit_tol: float = 1e-4, overlap_gap: float = 0.02,
-                   repulsion: tuple[float, float] | None = (0.1, 1.0),
-                   snapshot_every: float | None = None, progress=None,
-                   start: str = "random") -> dict:
-    """Run (or, with ``resume``, continue) a suspension to ``strain``; see the module.
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class SuspensionConfig(RunConfig):
+    """A suspension of two species of capsules in the periodic slit, run to ``strain``.
 
-    ``start``: "random" or "stratified" (the start; see the module).
-
-    ``snapshot_every``: strain between ParaView snapshots of all surfaces
-    (``DIR/snapshots.pvd`` + one VTU each, point data ``capsule`` and ``species``);
-    a resumed run keeps the snapshots up to its checkpoint and continues the series.
+    Parameters
+    ----------
+    ca : (float, float)
+        Capillary numbers (Ca_s, Ca_f) of the stiff and the floppy species (> 0). Required.
+    xf : float
+        Floppy fraction X_f in [0, 1]; X_f·N must be a whole number. Required.
+    phi : float
+        Volume fraction φ_v in (0, 0.5). Required.
+    n : int
+        Number of capsules N (≥ 1). Required.
+    strain : float
+        Strain γ̇t to run to (> 0; a resumed run may go further). Required.
+    confinement : float
+        2a/H, in (0, 1). Default 0.197.
+    seed : int
+        Seed of the start. Default 1.
+    start : str
+        ``"random"`` or ``"stratified"`` (see the module). Default ``"random"``.
+    record : float
+        Strain between rows of the series (> 0). Default 0.5.
+    checkpoint_every : float
+        Strain between checkpoints, a task of its own (> 0). Default 10.
+    slit_tol : float
+        Relative accuracy of the slit's Green's function. Default 1e-4.
+    overlap_gap : float
+        A closest approach between capsules, or to a wall, below this gap (in a) fails
+        the run. Default 0.02.
+    repulsion : (float, float) or None
+        Range d0 (in a) and strength ε of :class:`bie.repulsion.Repulsion` between
+        capsules and with both walls; None: none. Default (0.1, 1.0).
+    snapshot_every : float or None
+        Strain between ParaView snapshots of all surfaces (``snapshots.pvd`` in the run
+        folder, point data ``capsule`` and ``species``); None: none. Default None.
+    nsub, bending, dt, dt_factor, scheme, quadrature
+        The mesh, membrane and time stepping of :class:`bie.scenes.driver.RunConfig`; a
+        resumed run may change the time step and the scheme.
     """
-    import json
-    import time
 
-    from margio.files import AppendFile, atomic_path, format_number, remove_stale_temporaries, write_text
-    from margio.runfolder import CHECKPOINT, SERIES, SERIES_COLUMNS, SUMMARY, series_up_to
+    ca: tuple[float, float]
+    xf: float
+    phi: float
+    n: int
+    strain: float
+    confinement: float = 0.197
+    seed: int = 1
+    start: str = "random"
+    record: float = 0.5
+    checkpoint_every: float = 10.0
+    slit_tol: float = 1e-4
+    overlap_gap: float = 0.02
+    repulsion: tuple[float, float] | None = (0.1, 1.0)
+    snapshot_every: float | None = None
 
-    if not (np.isfinite(strain) and strain > 0):
-        raise ValueError(f"strain must be > 0, got {strain!r}")
-    if not (record > 0 and checkpoint_every > 0):
-        raise ValueError("record and checkpoint_every must be > 0")
-    if snapshot_every is not None and not snapshot_every > 0:
-        raise ValueError(f"snapshot_every must be > 0, got {snapshot_every!r}")
-    out = Path(out_dir)
-    series, ckpt, summ = out / SERIES, out / CHECKPOINT, out / SUMMARY
-    if resume and not ckpt.exists():
-        raise ValueError(f"--resume: no checkpoint {ckpt}")
-    if not resume and out.exists() and any(out.iterdir()):
-        raise ValueError(f"{out} exists and is not empty: pass --resume to continue its run, "
-                         f"or choose another --out")
-    scene, box, species = suspension_scene(cas, xf, phi, n, confinement, nsub, seed,
-                                           bending=bending, slit_tol=slit_tol,
-                                           repulsion=repulsion, start=start)
-    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(dt, dt_factor))
-    state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
-             "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
-    out.mkdir(parents=True, exist_ok=True)
-    if resume:
-        from margio.files import checkpoint_meta
+    def __post_init__(self):
+        self._set(ca=tuple(self.ca),
+                  repulsion=None if self.repulsion is None else tuple(self.repulsion))
+        check_positive("strain", self.strain)
+        if not (self.record > 0 and self.checkpoint_every > 0):
+            raise ValueError("record and checkpoint_every must be > 0")
+        if self.snapshot_every is not None and not self.snapshot_every > 0:
+            raise ValueError(f"snapshot_every must be > 0, got {self.snapshot_every!r}")
+        if len(self.ca) != 2:
+            raise ValueError(f"a suspension has two species: ca {self.ca!r}")
+        for name, ca in zip(("Ca_s", "Ca_f"), self.ca):
+            check_positive(name, ca)
+        suspension_box(self.n, self.phi, self.confinement)
+        species_counts(self.n, self.xf)
+        check_start(self.start)
+        super().__post_init__()
 
-        # a checkpoint from before the stratified start had no "start": it was random
-        had = {"start": "random", **checkpoint_meta(ckpt)["config"]}
-        asked = _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion,
-                        start)
-        if had != asked:
-            raise ValueError(f"--resume: {ckpt} was written by another run configuration: "
-                             f"{config_diff(had, asked)}")
-        meta = solver.restore(ckpt)
-        state.update(meta["state"])
-        history = list(meta.get("history", []))
-        remove_stale_temporaries(series)
-        with atomic_path(series) as tmp:
-            tmp.write_text(series_up_to(series, solver.t))
-    else:
-        write_text(series, ",".join(SERIES_COLUMNS) + "\n")
-        history = []
-    t_start = time.perf_counter()
-    # provenance of this session (a long run spans several, perhaps several versions of the code)
-    session = _session(solver, dt, dt_factor, scheme)
-    history.append(session)
-    fh = AppendFile(series, f"the rows recorded so far are lost (the state is in {ckpt}: restore "
-                            f"the series from a copy and --resume, or start afresh)")
+    def checkpoint_config(self) -> dict:
+        """What a resumed run must share with its checkpoint: the suspension and its start
+        (the time step, the scheme and the cadences may change)."""
+        return {"ca": [float(c) for c in self.ca], "xf": float(self.xf), "phi": float(self.phi),
+                "n": int(self.n), "confinement": float(self.confinement),
+                "nsub": int(self.nsub), "seed": int(self.seed), "start": str(self.start),
+                "bending": float(self.bending), "slit_tol": float(self.slit_tol),
+                "repulsion": None if self.repulsion is None else [float(v) for v in self.repulsion]}
 
-    def rec(s: Solver):
+    @classmethod
+    def _decoded(cls, record: dict) -> dict:
+        record = super()._decoded(record)
+        for key in ("ca", "repulsion"):
+            if record.get(key) is not None:
+                record[key] = tuple(record[key])
+        return record
+
+    def scene_run(self, out: Output) -> "SuspensionRun":
+        return SuspensionRun(self, out)
+
+
+class SuspensionRun(SceneRun):
+    """The suspension in :func:`bie.scenes.driver.run`: a run folder with the series of
+    every capsule's centroid and D, the checkpoint and a summary also of a failed run."""
+
+    name = "suspension"
+    what = "run configuration"
+    writes = frozenset({"folder"})
+    summary_at_failure = True
+
+    def check(self) -> None:
+        super().check()
+        out = self.out.folder
+        if out is None:
+            raise ValueError("the suspension scene writes a run folder: pass Output(folder=...)")
+        if not self.out.resume and out.exists() and any(out.iterdir()):
+            raise ValueError(f"{out} exists and is not empty: pass --resume to continue its run, "
+                             f"or choose another --out")
+
+    def checkpoint(self) -> PeriodicCheckpoint:
+        c = self.config
+        return PeriodicCheckpoint(self.out.folder / CHECKPOINT, c.checkpoint_every,
+                                  c.checkpoint_config(), self.out.resume, what=self.what,
+                                  flag="--resume",
+                                  # a checkpoint from before the stratified start was random
+                                  defaults={"start": "random"})
+
+    @property
+    def summary_path(self) -> Path:
+        return self.out.folder / SUMMARY
+
+    def build(self) -> Solver:
+        c = self.config
+        self.scene, self.box, self.species = suspension_scene(
+            c.ca, c.xf, c.phi, c.n, c.confinement, c.nsub, c.seed, bending=c.bending,
+            slit_tol=c.slit_tol, quadrature=c.quadrature, repulsion=c.repulsion, start=c.start)
+        self.state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
+                      "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
+        self.out.folder.mkdir(parents=True, exist_ok=True)
+        return c.solver(self.scene)
+
+    def begin(self, solver: Solver, meta: dict) -> None:
+        from margio.files import AppendFile, atomic_path, remove_stale_temporaries, write_text
+        from margio.runfolder import series_up_to
+
+        series = self.out.folder / SERIES
+        if meta:
+            self.state.update(meta["state"])
+            self.history = list(meta.get("history", []))
+            remove_stale_temporaries(series)
+            # the rows written after the checkpoint are dropped: the resume writes them again
+            with atomic_path(series) as tmp:
+                tmp.write_text(series_up_to(series, solver.t))
+        else:
+            write_text(series, ",".join(SERIES_COLUMNS) + "\n")
+            self.history = []
+        self.t_start = time.perf_counter()
+        # provenance of this session (a long run spans several, perhaps several versions of the code)
+        self.session = _session(solver, self.config, self.commit)
+        self.history.append(self.session)
+        self.fh = AppendFile(series, f"the rows recorded so far are lost (the state is in "
+                                     f"{self.out.folder / CHECKPOINT}: restore the series from a "
+                                     f"copy and --resume, or start afresh)")
+        self.writer = None
+        if self.config.snapshot_every is not None:
+            self.writer = _snapshots(self.out.folder / "snapshots.pvd", self.scene.capsules,
+                                     self.species, solver.t if meta else None)
+
+    @property
+    def every(self) -> float:
+        return self.config.record
+
+    @property
+    def until(self) -> float:
+        return self.config.strain
+
+    @property
+    def label(self) -> str:
+        c = self.config
+        return f"suspension N={c.n} phi={c.phi:g} xf={c.xf:g}"
+
+    def tasks(self) -> list:
+        return [] if self.writer is None else [(self.snap, self.config.snapshot_every)]
+
+    def snap(self, s: Solver) -> None:
+        self.writer.write(s.t, np.concatenate(s.positions()), self.writer.point_data)
+
+    def start(self, solver: Solver) -> None:
+        self.record(solver)
+        if self.writer is not None:
+            self.snap(solver)
+
+    def record(self, s: Solver) -> None:
+        from margio.files import format_number
+
+        state, gap_limit = self.state, self.config.overlap_gap
         xs = s.positions()
-        gap, i, j = closest_approach(xs, box.length)
-        wall, k = _wall_gap(xs, box.height)
+        gap, i, j = closest_approach(xs, self.box.length)
+        wall, k = _wall_gap(xs, self.box.height)
         if gap < state["closest"]:
             state.update(closest=gap, closest_pair=[i, j], closest_strain=s.t)
         if wall < state["wall"]:
             state.update(wall=wall, wall_capsule=k)
-        if gap < overlap_gap:
+        if gap < gap_limit:
             raise GeometryError(f"strain {s.t:.4g}: capsules {i} and {j} came within {gap:.3g} "
-                                f"(limit {overlap_gap:g}); use a finer mesh, a smaller "
+                                f"(limit {gap_limit:g}); use a finer mesh, a smaller "
                                 f"--dt-factor or a stronger --repulsion")
-        if wall < overlap_gap:
+        if wall < gap_limit:
             raise GeometryError(f"strain {s.t:.4g}: capsule {k} came within {wall:.3g} of a wall "
-                                f"(limit {overlap_gap:g}); use a finer mesh or a smaller "
+                                f"(limit {gap_limit:g}); use a finer mesh or a smaller "
                                 f"--dt-factor")
-        fh.write("".join(",".join(format_number(v) for v in
-                                  (float(s.t), c, int(species[c]), *map(float, cap.centroid(x)),
-                                   float(cap.taylor(x)[0]))) + "\n"
-                         for c, (cap, x) in enumerate(zip(s.capsules, xs))))
+        species = self.species
+        self.fh.write("".join(",".join(format_number(v) for v in
+                                       (float(s.t), c, int(species[c]), *map(float, cap.centroid(x)),
+                                        float(cap.taylor(x)[0]))) + "\n"
+                              for c, (cap, x) in enumerate(zip(s.capsules, xs))))
 
-    def checkpoint(s: Solver):
-        session.update(strain_end=s.t, wall_s=time.perf_counter() - t_start)
-        meta = {"state": state, "history": history,
-                "config": _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol,
-                                  repulsion, start)}
-        state["t_ckpt"] = s.t
-        s.save(ckpt, meta)
+    def saved(self, solver: Solver) -> dict:
+        self.session.update(strain_end=solver.t, wall_s=time.perf_counter() - self.t_start)
+        self.state["t_ckpt"] = solver.t
+        return {"state": self.state, "history": self.history}
 
-    writer = None
-    if snapshot_every is not None:
-        writer = _snapshots(out / "snapshots.pvd", scene.capsules, species, solver.t if resume
-                            else None)
+    def progress(self, emit, solver: Solver) -> Progress:
+        state = self.state
+        return Progress(emit, self.label, self.until,
+                        lambda s: f"closest {state['closest']:.3g} wall {state['wall']:.3g}",
+                        start=solver.t / self.until)
 
-        def snap(s: Solver):
-            writer.write(s.t, np.concatenate(s.positions()), writer.point_data)
+    def failed(self, solver: Solver, error: BaseException) -> BaseException:
+        """A blow-up of a capsule in contact carries the advice of :func:`contact_advice`."""
+        advice = (contact_advice(solver.positions(), error.capsule, self.box.length)
+                  if isinstance(error, BlowUp) and error.capsule is not None else "")
+        if not advice:
+            return error
+        return BlowUp(_failure_line(error) + advice, capsule=error.capsule)
 
-    failure = None
-    stopped = False
-    previous = terminate_raises()
-    try:
-        if not resume:
-            rec(solver)
-            if writer is not None:
-                snap(solver)
-        if writer is not None:
-            solver.add_task(snap, snapshot_every)
-            solver.tasks[-1].next = (math.floor(solver.t / snapshot_every + 1e-9) + 1) * \
-                snapshot_every
-        # tasks continue the cadence of the interrupted run
-        for fn, every in ((rec, record), (checkpoint, checkpoint_every)):
-            solver.add_task(fn, every)
-            solver.tasks[-1].next = (math.floor(solver.t / every + 1e-9) + 1) * every
-        if progress is not None:
-            solver.add_task(Progress(progress, f"suspension N={n} phi={phi:g} xf={xf:g}", strain,
-                                     lambda s: f"closest {state['closest']:.3g} wall "
-                                               f"{state['wall']:.3g}",
-                                     start=solver.t / strain), record)
-        if solver.t < strain - 1e-12:
-            solver.evolve(strain)
-        checkpoint(solver)
-    except BaseException as e:
-        # a blow-up, an overlap, a kill: the summary still says how far the run got and why
-        # it stopped (the checkpoint before it and the series up to it are kept)
-        failure = str(e) if isinstance(e, BieError) else f"{type(e).__name__}: {e}"
+    def close(self, solver: Solver) -> None:
+        self.fh.close()
+        self.session.update(strain_end=solver.t, wall_s=time.perf_counter() - self.t_start)
+
+    def summary(self, solver: Solver, failure: BaseException | None = None) -> dict:
+        """``status`` finished, stopped (SIGTERM or Ctrl-C: resumable) or failed (a blow-up,
+        an overlap, an error), ``failure`` (the line that says why), the box, the solver's
+        statistics, the closest approaches, where the session's time went, the peak memory
+        and every session of the run."""
+        import resource
+
+        c, box, state, scene = self.config, self.box, self.state, self.scene
         # a kill or Ctrl-C is not a defect of the run: "stopped", and --resume goes on
-        stopped = isinstance(e, (Terminated, KeyboardInterrupt))
-        advice = (contact_advice(solver.positions(), e.capsule, box.length)
-                  if isinstance(e, BlowUp) and e.capsule is not None else "")
-        if advice:
-            failure += advice
-            raise BlowUp(failure, capsule=e.capsule) from e
-        raise
-    finally:
-        fh.close()
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-        session.update(strain_end=solver.t, wall_s=time.perf_counter() - t_start)
-        _write_summary(summ, solver, scene, box, state, species, dict(
-            n=n, ca=list(cas), xf=xf, phi=phi, confinement=confinement, nsub=nsub, seed=seed,
-            start=start, repulsion=repulsion, bending=bending, slit_tol=slit_tol, resume=resume,
-            t_start=t_start, history=history), failure,
-            stopped)
-    return json.loads(summ.read_text())
+        stopped = isinstance(failure, (Terminated, KeyboardInterrupt))
+        repulsion = c.repulsion
+        summary = {
+            "scene": "suspension",
+            "status": "finished" if failure is None else "stopped" if stopped else "failed",
+            "failure": None if failure is None else _failure_line(failure),
+            "n": c.n, "ca": list(c.ca), "xf": c.xf, "phi": c.phi,
+            "phi_box": box.volume_fraction, "confinement": c.confinement,
+            "box": [box.length, box.height, box.length], "nsub": c.nsub, "seed": c.seed,
+            "start": c.start, "bending": c.bending, "slit_tol": c.slit_tol,
+            "species": self.species.tolist(), **solver.stats(),
+            "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
+            "closest_pair": state["closest_pair"],
+            "closest_strain": state["closest_strain"], "min_wall_gap": state["wall"],
+            "min_wall_gap_capsule": state["wall_capsule"],
+            "repulsion": None if repulsion is None else {"gap": repulsion[0],
+                                                         "strength": repulsion[1]},
+            "repulsion_events": scene.repulsion_events,
+            "slit": repr(scene.green), "wall_s": solver.wall_s,
+            "session_wall_s": time.perf_counter() - self.t_start, "resumed": self.out.resume,
+        }
+        # where this session's time went: the slit's parts, the rest (membrane forces,
+        # repulsion, volume correction, checks, records, checkpoints) as "other"
+        parts = dict(getattr(scene.green, "timings", {}))
+        parts["other"] = max(0.0, summary["session_wall_s"] - sum(parts.values()))
+        summary["session_time_parts_s"] = parts
+        # the process's peak resident memory (Linux reports KiB)
+        summary["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+        # every session of the run: strain range, time step policy, threads, code version
+        summary["sessions"] = self.history
+        return summary
 
 
-def _session(solver, dt, dt_factor, scheme) -> dict:
+def _failure_line(error: BaseException) -> str:
+    """The summary's line for the error that ended a run."""
+    return str(error) if isinstance(error, BieError) else f"{type(error).__name__}: {error}"
+
+
+def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir, *,
+                   resume: bool = False, progress=None, **settings) -> dict:
+    """``run(SuspensionConfig(ca=cas, …, **settings), Output(folder=out_dir, …))``."""
+    return run(SuspensionConfig(ca=cas, xf=xf, phi=phi, n=n, strain=strain, **settings),
+               Output(folder=out_dir, resume=resume, progress=progress))
+
+
+def _session(solver, config, commit) -> dict:
     """Provenance of one session of a run (appended to the checkpoint's history)."""
     import datetime
 
     import numba
 
-    from margio.files import source_commit
-
     from .. import __version__
 
-    commit = source_commit()
-    return {"strain_start": float(solver.t), "strain_end": float(solver.t), "dt": dt,
-            "dt_factor": None if dt is not None else dt_factor, "scheme": scheme,
-            "threads": numba.get_num_threads(), "version": __version__, "commit": commit or None,
+    return {"strain_start": float(solver.t), "strain_end": float(solver.t), "dt": config.dt,
+            "dt_factor": None if config.dt is not None else config.dt_factor,
+            "scheme": config.scheme, "threads": numba.get_num_threads(), "version": __version__,
+            "commit": commit or None,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "wall_s": 0.0}
-
-
-def _write_summary(path, solver, scene, box, state, species, run, failure, stopped=False):
-    """summary.json of a run: ``status`` finished, stopped (SIGTERM or Ctrl-C: resumable) or
-    failed (a blow-up, an overlap, an error); ``failure``: the line that says why."""
-    import time
-
-    from margio.files import write_json
-
-    repulsion = run["repulsion"]
-    summary = {
-        "scene": "suspension",
-        "status": "finished" if failure is None else "stopped" if stopped else "failed",
-        "failure": failure, "n": run["n"], "ca": run["ca"], "xf": run["xf"], "phi": run["phi"],
-        "phi_box": box.volume_fraction, "confinement": run["confinement"],
-        "box": [box.length, box.height, box.length], "nsub": run["nsub"], "seed": run["seed"],
-        "start": run["start"], "bending": run["bending"], "slit_tol": run["slit_tol"],
-        "species": species.tolist(), **solver.stats(),
-        "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
-        "closest_pair": state["closest_pair"],
-        "closest_strain": state["closest_strain"], "min_wall_gap": state["wall"],
-        "min_wall_gap_capsule": state["wall_capsule"],
-        "repulsion": None if repulsion is None else {"gap": repulsion[0],
-                                                     "strength": repulsion[1]},
-        "repulsion_events": scene.repulsion_events,
-        "slit": repr(scene.green), "wall_s": solver.wall_s,
-        "session_wall_s": time.perf_counter() - run["t_start"], "resumed": bool(run["resume"]),
-    }
-    # where this session's time went: the slit's parts, the rest (membrane forces, repulsion,
-    # volume correction, checks, records, checkpoints) as "other"
-    parts = dict(getattr(scene.green, "timings", {}))
-    parts["other"] = max(0.0, summary["session_wall_s"] - sum(parts.values()))
-    summary["session_time_parts_s"] = parts
-    import resource
-
-    # the process's peak resident memory (Linux reports KiB)
-    summary["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    # every session of the run: strain range, time step policy, threads, code version
-    summary["sessions"] = run["history"]
-    write_json(path, summary)
 
 
 def _snapshots(path, capsules, species, resume_t):
@@ -501,11 +602,3 @@ def _snapshots(path, capsules, species, resume_t):
                           for e in ET.parse(path).iter("DataSet")
                           if float(e.get("timestep")) <= resume_t + 1e-9]
     return writer
-
-
-def _config(cas, xf, phi, n, confinement, nsub, seed, bending, slit_tol, repulsion, start="random"):
-    return {"ca": [float(c) for c in cas], "xf": float(xf), "phi": float(phi), "n": int(n),
-            "confinement": float(confinement), "nsub": int(nsub), "seed": int(seed),
-            "start": str(start),
-            "bending": float(bending), "slit_tol": float(slit_tol),
-            "repulsion": None if repulsion is None else [float(v) for v in repulsion]}

@@ -1,6 +1,7 @@
 import pytest
 
-from bie.scenes.shear import run_shear
+from bie.scenes.driver import Output, run
+from bie.scenes.shear import ShearConfig
 
 
 @pytest.fixture(scope="session")
@@ -10,6 +11,6 @@ def shapes(tmp_path_factory):
     out = {}
     for ca in (0.2, 0.5):
         path = folder / f"Ca{ca}.vtu"
-        summary = run_shear(ca, nsub=2, strain=6.0, out=path)
+        summary = run(ShearConfig(ca=ca, nsub=2, strain=6.0), Output(shape=path))
         out[ca] = (path, summary)
     return out

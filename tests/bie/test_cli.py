@@ -248,7 +248,8 @@ def test_collide_sigterm_keeps_the_state(tmp_path):
     collision never stopped."""
     import numpy as np
 
-    from bie.scenes import collide as C
+    from bie.scenes.collide import CollideConfig
+    from bie.scenes.driver import run
     from tests.bie._signals import terminate_after_checkpoint
 
     ckpt, out = tmp_path / "c.npz", tmp_path / "c.json"
@@ -258,8 +259,7 @@ def test_collide_sigterm_keeps_the_state(tmp_path):
     assert not out.exists()
     with np.load(ckpt) as z:
         stopped_at = json.loads(str(z["meta"]))["t"]
-    kw = dict(nsub=1, x0=5.0, x_end=5.0)
-    ref = C.run_collide(0.2, 0.2, 1.0, **kw)
+    ref = run(CollideConfig(ca=(0.2, 0.2), offset=1.0, nsub=1, x0=5.0, x_end=5.0))
     assert 0.2 <= stopped_at < ref["strain"]
     r = _run(*args, "--resume", "--quiet", "--out", str(out))
     assert r.returncode == 0, r.stderr
@@ -272,7 +272,8 @@ def test_shear_sigterm_keeps_the_state(tmp_path):
     """SIGTERM mid-shear: exit 143 with one line, no shape or summary, the state of the last
     whole step in --checkpoint; a fresh run refuses to overwrite it, and --resume ends the
     run with the steps and D of one never stopped."""
-    from bie.scenes.shear import run_shear
+    from bie.scenes.driver import run
+    from bie.scenes.shear import ShearConfig
     from margio.files import checkpoint_meta
     from tests.bie._signals import terminate_after_checkpoint
 
@@ -288,7 +289,7 @@ def test_shear_sigterm_keeps_the_state(tmp_path):
     r = _run(*args, "--resume", "--quiet")
     assert r.returncode == 0, r.stderr
     done = json.loads(vtu.with_suffix(".json").read_text())
-    ref = run_shear(0.2, nsub=1, strain=30.0)
+    ref = run(ShearConfig(ca=0.2, nsub=1, strain=30.0))
     assert done["steps"] == ref["steps"]
     assert done["D"] == pytest.approx(ref["D"], rel=1e-9)
     assert done["history"]["strain"][0] == 0.0 and done["history"]["strain"][-1] == 30.0

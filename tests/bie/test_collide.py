@@ -1,4 +1,6 @@
 """Scene collide: pair symmetry, far-field switch, start/end independence, overlap errors."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -6,13 +8,19 @@ from bie import mesh
 from bie.errors import GeometryError
 from bie import tables as T
 from bie.scenes import collide as C
+from bie.scenes.driver import Output, run
 
 FAST = dict(nsub=1, x0=3.0, x_end=3.0)
 
 
+def collide(ca1, ca2, offset, **settings):
+    """The summary of a collision of Ca (ca1, ca2) at the offset δ."""
+    return run(C.CollideConfig(ca=(ca1, ca2), offset=offset, **settings))
+
+
 def test_symmetric_pair_equals_full_run():
-    a = C.run_collide(0.3, 0.3, 0.6, symmetric=True, **FAST)
-    b = C.run_collide(0.3, 0.3, 0.6, symmetric=False, **FAST)
+    a = collide(0.3, 0.3, 0.6, symmetric=True, **FAST)
+    b = collide(0.3, 0.3, 0.6, symmetric=False, **FAST)
     assert a["symmetric"] and not b["symmetric"]
     assert abs(a["Delta"][0] / b["Delta"][0] - 1) <= 1e-6
     assert abs(b["Delta"][1] / b["Delta"][0] - 1) <= 1e-6      # the full run is symmetric
@@ -22,14 +30,14 @@ def test_symmetric_pair_equals_full_run():
 def test_far_field_switch_changes_delta_little():
     """At the production mesh (nsub 2) the point-force far field moves Δ by ≤ 0.5 %."""
     kw = dict(nsub=2, x0=3.0, x_end=3.0)
-    near_only = C.run_collide(0.3, 0.3, 0.6, far_gap=np.inf, **kw)
-    switched = C.run_collide(0.3, 0.3, 0.6, **kw)
+    near_only = collide(0.3, 0.3, 0.6, far_gap=np.inf, **kw)
+    switched = collide(0.3, 0.3, 0.6, **kw)
     assert switched["far_evaluations"] > 0 and near_only["far_evaluations"] == 0
     assert abs(switched["Delta"][0] / near_only["Delta"][0] - 1) <= 0.005
 
 
 def test_heterogeneous_pair_runs_both():
-    s = C.run_collide(0.2, 0.5, 0.6, **FAST)
+    s = collide(0.2, 0.5, 0.6, **FAST)
     assert not s["symmetric"]
     assert np.all(np.isfinite(s["Delta"])) and s["min_gap"] > 0
     assert s["Delta"][0] > s["Delta"][1] > 0                   # stiff displaced more
@@ -60,10 +68,10 @@ def test_table_from_runs():
 
 
 def test_bad_input():
-    with pytest.raises(ValueError):
-        C.run_collide(0.2, 0.2, 0.0, nsub=1)
-    with pytest.raises(ValueError):
-        C.run_collide(0.2, -1.0, 0.5, nsub=1)
+    with pytest.raises(ValueError, match="offset must be > 0"):
+        C.CollideConfig(ca=(0.2, 0.2), offset=0.0, nsub=1)
+    with pytest.raises(ValueError, match="Ca2 must be > 0"):
+        C.CollideConfig(ca=(0.2, -1.0), offset=0.5, nsub=1)
 
 
 def test_resumed_collision_takes_the_same_steps(tmp_path, monkeypatch):
@@ -71,8 +79,8 @@ def test_resumed_collision_takes_the_same_steps(tmp_path, monkeypatch):
     the trajectory and Δ of one never stopped, bit for bit."""
     from bie.scenes.base import SymmetricPair
 
-    kw = dict(nsub=1, x0=2.0, x_end=2.0)
-    ref = C.run_collide(0.2, 0.2, 1.0, **kw)
+    config = C.CollideConfig(ca=(0.2, 0.2), offset=1.0, nsub=1, x0=2.0, x_end=2.0)
+    ref = run(config)
     ckpt = tmp_path / "pair.npz"
     velocities = SymmetricPair.velocities
     calls = [0]
@@ -85,48 +93,49 @@ def test_resumed_collision_takes_the_same_steps(tmp_path, monkeypatch):
 
     monkeypatch.setattr(SymmetricPair, "velocities", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, checkpoint_every=0.5, **kw)
+        run(dataclasses.replace(config, checkpoint_every=0.5), Output(checkpoint=ckpt))
     monkeypatch.setattr(SymmetricPair, "velocities", velocities)
     with np.load(ckpt) as z:
         import json
         meta = json.loads(str(z["meta"]))
     assert 2.0 < meta["t"] < ref["strain"] - 1.0 and 0 < meta["steps"] < ref["steps"]
-    out = C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+    resumed = Output(checkpoint=ckpt, resume=True)
+    out = run(config, resumed)
     assert out["steps"] == ref["steps"] and out["trajectory"] == ref["trajectory"]
     assert out["Delta"] == ref["Delta"] and out["near_evaluations"] == ref["near_evaluations"]
     # the checkpoint of the finished run resumes to the same result without a step
-    again = C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+    again = run(config, resumed)
     assert again["steps"] == ref["steps"] and again["Delta"] == ref["Delta"]
 
 
 def test_resume_refuses_what_it_cannot_continue(tmp_path):
     ckpt = tmp_path / "pair.npz"
-    kw = dict(nsub=1, x0=2.0, x_end=2.0)
+    config = C.CollideConfig(ca=(0.2, 0.2), offset=1.0, nsub=1, x0=2.0, x_end=2.0)
+    resumed = Output(checkpoint=ckpt, resume=True)
     with pytest.raises(ValueError, match="needs a checkpoint"):
-        C.run_collide(0.2, 0.2, 1.0, resume=True, **kw)
+        run(config, Output(resume=True))
     with pytest.raises(ValueError, match="no checkpoint"):
-        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+        run(config, resumed)
     with pytest.raises(ValueError, match="checkpoint_every"):
-        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, checkpoint_every=0.0, **kw)
+        dataclasses.replace(config, checkpoint_every=0.0)
     with pytest.raises(GeometryError, match="not separated"):
-        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, max_strain=1.0, **kw)
+        run(dataclasses.replace(config, max_strain=1.0), Output(checkpoint=ckpt))
     with pytest.raises(ValueError, match=r"another collision: ca \[0.2, 0.2\] \(asked \[0.3, 0.3\]\)"):
-        C.run_collide(0.3, 0.3, 1.0, checkpoint=ckpt, resume=True, **kw)
+        run(dataclasses.replace(config, ca=(0.3, 0.3)), resumed)
     with pytest.raises(ValueError, match="dt_factor"):
-        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, dt_factor=0.25, **kw)
+        run(dataclasses.replace(config, dt_factor=0.25), resumed)
     with pytest.raises(ValueError, match="snapshots"):
-        C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True,
-                      snapshots=tmp_path / "s.pvd", **kw)
+        run(config, Output(checkpoint=ckpt, resume=True, snapshots=tmp_path / "s.pvd"))
     # a run stopped at max_strain continues to the end from its checkpoint
-    out = C.run_collide(0.2, 0.2, 1.0, checkpoint=ckpt, resume=True, **kw)
+    out = run(config, resumed)
     assert out["strain"] > 1.0 and out["Delta"][0] > 0
 
 
 @pytest.mark.slow
 def test_start_and_end_distance_independence(shapes):
     path = shapes[0.2][0]
-    base = C.run_collide(0.2, 0.2, 0.5, nsub=2, shapes=(path, path))
-    far = C.run_collide(0.2, 0.2, 0.5, nsub=2, shapes=(path, path), x0=1.5 * C.X0,
+    base = collide(0.2, 0.2, 0.5, nsub=2, shapes=(path, path))
+    far = collide(0.2, 0.2, 0.5, nsub=2, shapes=(path, path), x0=1.5 * C.X0,
                         x_end=1.5 * C.X_END)
     assert abs(far["Delta"][0] / base["Delta"][0] - 1) <= 0.02
 
@@ -134,7 +143,7 @@ def test_start_and_end_distance_independence(shapes):
 @pytest.mark.slow
 def test_nearly_rigid_pair_has_no_net_displacement():
     # δ = 2: the pair passes 0.36a apart and behaves as rigid spheres (Δ = 0 by reversibility)
-    s = C.run_collide(0.005, 0.005, 2.0, nsub=2, x0=3.0, x_end=3.0)
+    s = collide(0.005, 0.005, 2.0, nsub=2, x0=3.0, x_end=3.0)
     assert abs(s["Delta"][0]) <= 0.02
 
 
@@ -148,7 +157,7 @@ def test_close_pair_displacement_falls_with_stiffness():
     0.0092.  Numerically converged at nsub 2: dt/2 changes Δ(Ca 0.005) by < 1e-5 relative,
     Dunavant 4 with near 3 and 6 subdivision levels by −0.21 %.
     """
-    r = {ca: C.run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
+    r = {ca: collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
          for ca in (0.02, 0.005)}
     d = {ca: v["Delta"][0] for ca, v in r.items()}
     assert 0.0 < d[0.005] < 0.8 * d[0.02]
@@ -187,4 +196,4 @@ def test_shape_of_another_mesh_level_is_refused(tmp_path):
     path = tmp_path / "n1.vtu"
     write_shape(path, Capsule.sphere(1, 0.2))
     with pytest.raises(ValueError, match="level-1 mesh but the run asks for nsub 2"):
-        C.run_collide(0.2, 0.5, 0.5, nsub=2, shapes=(path, None))
+        collide(0.2, 0.5, 0.5, nsub=2, shapes=(path, None))

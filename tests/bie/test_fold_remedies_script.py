@@ -1,6 +1,7 @@
 """benchmarks/fold_remedies.py: its variants, its fold angle, and a continuation that retakes the
 run's own steps (the base variant is the run itself)."""
 import csv
+import dataclasses
 import json
 import os
 import shutil
@@ -13,6 +14,7 @@ import pytest
 
 from bie import mesh as M
 from bie.scenes import suspension as S
+from bie.scenes.driver import Output, run
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -47,11 +49,12 @@ def test_sharpest_fold_angle_is_small_on_a_sphere_and_past_90_on_a_fold():
 
 
 def test_the_base_variant_retakes_the_runs_steps(tmp_path):
-    kw = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=2, nsub=1, seed=1, record=0.5)
-    S.run_suspension(strain=0.5, out_dir=tmp_path / "a", **kw)
+    config = S.SuspensionConfig(ca=(0.2, 0.5), xf=0.0, phi=0.05, n=2, nsub=1, seed=1, record=0.5,
+                                strain=0.5)
+    run(config, Output(folder=tmp_path / "a"))
     shutil.copytree(tmp_path / "a", tmp_path / "b")
     steps_half = json.loads((tmp_path / "a" / "summary.json").read_text())["steps"]
-    done = S.run_suspension(strain=1.0, out_dir=tmp_path / "a", resume=True, **kw)
+    done = run(dataclasses.replace(config, strain=1.0), Output(folder=tmp_path / "a", resume=True))
     out = tmp_path / "fr.csv"
     r = subprocess.run([sys.executable, str(ROOT / "benchmarks/fold_remedies.py"), str(tmp_path / "b"),
                         "--to", "1.0", "--variants", "base", "dt0.25", "--trace", "0", "--out", str(out)],

@@ -5,6 +5,12 @@ import pytest
 from bie import tables as T
 from bie.errors import GeometryError
 from bie.scenes import migrate as MG
+from bie.scenes.driver import Output, run
+
+
+def migrate(ca, y0, **settings):
+    """The summary of a migrate run of Ca ``ca`` held at ``y0``."""
+    return run(MG.MigrateConfig(ca=ca, y0=y0, **settings))
 
 
 @pytest.fixture(scope="module")
@@ -13,7 +19,7 @@ def vm_points(shapes):
     for ca in (0.2, 0.5):
         path, summary = shapes[ca]
         s_yy = summary["stresslet"][1][1]
-        runs = [MG.run_migrate(ca, y0, nsub=2, shape=path) for y0 in (2.0, 3.0, 5.0)]
+        runs = [migrate(ca, y0, nsub=2, shape=path) for y0 in (2.0, 3.0, 5.0)]
         out[ca] = (runs, s_yy)
     return out
 
@@ -59,23 +65,23 @@ def test_slit_table_is_odd_and_fits_points(vm_points):
 
 def test_start_overlapping_wall_is_error():
     with pytest.raises(ValueError, match="overlaps the wall"):
-        MG.run_migrate(0.2, 1.05, nsub=1)
+        MG.MigrateConfig(ca=0.2, y0=1.05, nsub=1)
 
 
 def test_wall_approach_is_error(monkeypatch):
     monkeypatch.setattr(MG, "MIN_WALL_GAP", 0.15)
     with pytest.raises((GeometryError, ValueError), match="wall"):
-        MG.run_migrate(0.5, 1.12, nsub=1, transient=0.5, window=0.5, max_strain=3.0)
+        migrate(0.5, 1.12, nsub=1, transient=0.5, window=0.5, max_strain=3.0)
 
 
 @pytest.mark.slow
 def test_nsub2_nsub3_agree_at_y2(tmp_path):
-    from bie.scenes.shear import run_shear
+    from bie.scenes.shear import ShearConfig
     vals = []
     for nsub in (2, 3):
         path = tmp_path / f"s{nsub}.vtu"
-        run_shear(0.2, nsub=nsub, strain=8.0, out=path)
-        vals.append(MG.run_migrate(0.2, 2.0, nsub=nsub, shape=path)["vm"])
+        run(ShearConfig(ca=0.2, nsub=nsub, strain=8.0), Output(shape=path))
+        vals.append(migrate(0.2, 2.0, nsub=nsub, shape=path)["vm"])
     assert abs(vals[0] / vals[1] - 1) <= 0.05
 
 
@@ -83,13 +89,11 @@ def test_nsub2_nsub3_agree_at_y2(tmp_path):
 def test_slit_migration_is_odd_about_the_midplane():
     """In the slit the capsule at y0 and its mirror at H − y0 migrate oppositely,
     and at the midplane not at all (nsub 1, short runs, the same settings)."""
-    from bie.scenes.migrate import run_migrate
-
     kw = dict(nsub=1, transient=0.5, window=0.5, max_strain=1.5, geometry="slit", box=12.0)
     h = 2 / 0.197
-    lo = run_migrate(0.2, 2.5, **kw)
-    hi = run_migrate(0.2, h - 2.5, **kw)
-    mid = run_migrate(0.2, h / 2, **kw)
+    lo = migrate(0.2, 2.5, **kw)
+    hi = migrate(0.2, h - 2.5, **kw)
+    mid = migrate(0.2, h / 2, **kw)
     assert lo["vm"] > 0 and lo["geometry"] == "slit" and lo["H"] == pytest.approx(h)
     assert hi["vm"] == pytest.approx(-lo["vm"], rel=2e-3)
     assert abs(mid["vm"]) <= 2e-3 * lo["vm"]
@@ -102,7 +106,7 @@ def test_slit_migrate_takes_alpha_from_its_capsule():
     from bie.slit import SlitSettings
 
     h = 2 / 0.197
-    green, centre, height = _geometry("slit", 2.0, 0.197, None, 1e-4, 162)
+    green, centre = _geometry(MG.MigrateConfig(ca=0.2, y0=2.0, nsub=2, geometry="slit"))
     assert green.settings.cutoff == pytest.approx(0.25 * 2 * h)
     box_rule = SlitSettings.for_tolerance(2 * h, h, 2 * h, 1e-4)
     assert green.settings.nx < box_rule.nx / 2 and green.settings.ny < box_rule.ny / 2
@@ -112,12 +116,10 @@ def test_slit_migrate_takes_alpha_from_its_capsule():
 
 
 def test_slit_start_overlapping_upper_wall_is_error():
-    from bie.scenes.migrate import run_migrate
-
     with pytest.raises(ValueError, match="upper wall"):
-        run_migrate(0.2, 9.5, nsub=1, geometry="slit")
+        MG.MigrateConfig(ca=0.2, y0=9.5, nsub=1, geometry="slit")
     with pytest.raises(ValueError, match="geometry"):
-        run_migrate(0.2, 2.0, nsub=1, geometry="tube")
+        MG.MigrateConfig(ca=0.2, y0=2.0, nsub=1, geometry="tube")
 
 
 def test_slit_table_from_slit_runs_is_odd_and_passes_the_points():
@@ -138,13 +140,11 @@ def test_slit_table_and_ggem_give_the_same_migration():
     """The tabulated remainder (the default; built at tol 1e-6) against the GGEM sum every
     evaluation at that tolerance: one table for the whole run (the box moves with the
     capsule), the same v_m (a residue: 1 % of the capsule's speed) to 2e-5."""
-    from bie.scenes.migrate import run_migrate
-
     kw = dict(nsub=1, transient=0.5, window=0.5, max_strain=1.5, geometry="slit", box=12.0)
-    tab = run_migrate(0.2, 1.6, **kw)
-    ggem = run_migrate(0.2, 1.6, slit_method="ggem", slit_tol=1e-6, **kw)
+    tab = migrate(0.2, 1.6, **kw)
+    ggem = migrate(0.2, 1.6, slit_method="ggem", slit_tol=1e-6, **kw)
     assert tab["slit_method"] == "table" and tab["slit_table_builds"] == 1
     assert ggem["slit_table_builds"] == 0 and tab["steps"] == ggem["steps"]
     assert tab["vm"] == pytest.approx(ggem["vm"], rel=2e-5)
     with pytest.raises(ValueError, match="slit method"):
-        run_migrate(0.2, 1.6, slit_method="fmm", **kw)
+        MG.MigrateConfig(ca=0.2, y0=1.6, slit_method="fmm", **kw)

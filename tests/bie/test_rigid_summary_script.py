@@ -12,7 +12,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import bie_scenes as BS  # noqa: E402
 from _common import richardson  # noqa: E402
 
-from bie.scenes.collide import run_collide  # noqa: E402
+from bie.scenes.collide import CollideConfig  # noqa: E402
+from bie.scenes.driver import run  # noqa: E402
 
 COLUMNS = ["ca", "delta", "nsub", "bending", "order", "near", "max_level", "dt_factor", "Delta",
            "min_gap", "failure"]
@@ -99,7 +100,7 @@ def test_close_pair_displacement_converges_to_a_physical_value():
     Measured: Δ 0.1536, 0.1707, 0.1748; order 2.05; Richardson 0.1761; min node gap 0.146,
     0.156, 0.160.
     """
-    r = {n: run_collide(0.02, 0.02, 1.0, nsub=n, x0=3.0, x_end=3.0, bending=1e-4)
+    r = {n: run(CollideConfig(ca=(0.02, 0.02), offset=1.0, nsub=n, x0=3.0, x_end=3.0, bending=1e-4))
          for n in (2, 3)}
     d = {n: v["Delta"][0] for n, v in r.items()}
     row = _rigid_pair_row(0.02, 4)
@@ -131,7 +132,7 @@ def test_nearly_rigid_pair_converges_to_a_soft_lubrication_displacement():
     """
     ca = 0.005
     rows = {n: _rigid_pair_row(ca, n) for n in (2, 3, 4)}
-    s = run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
+    s = run(CollideConfig(ca=(ca, ca), offset=1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4))
     assert abs(s["Delta"][0] - float(rows[2]["Delta"])) <= 1e-3, s["Delta"][0]
     assert abs(s["min_gap"] - float(rows[2]["min_gap"])) <= 1e-3, s["min_gap"]
     d = [s["Delta"][0], float(rows[3]["Delta"]), float(rows[4]["Delta"])]

@@ -1,12 +1,15 @@
 """Scene shear: small-deformation theory, mesh agreement, volume conservation."""
+import dataclasses
+
 import numpy as np
 import pytest
 
-from bie.scenes.shear import run_shear
+from bie.scenes.driver import Output, run
+from bie.scenes.shear import ShearConfig
 
 
 def test_shear_smoke_coarse():
-    s = run_shear(0.2, nsub=1, strain=2.0)
+    s = run(ShearConfig(ca=0.2, nsub=1, strain=2.0))
     assert 0.1 < s["D"] < 0.5
     assert 10.0 < s["theta_deg"] < 45.0
     S = np.array(s["stresslet"])
@@ -18,7 +21,7 @@ def test_shear_smoke_coarse():
 
 def _small_ca(nsub):
     ca = 0.01
-    s = run_shear(ca, nsub=nsub, strain=1.5)
+    s = run(ShearConfig(ca=ca, nsub=nsub, strain=1.5))
     return s, 25.0 / 12.0 * ca
 
 
@@ -42,7 +45,7 @@ EB = 1e-4
 
 def _steady(ca, nsub, strain, bending, settle=2.0):
     """D and θ over strain ≥ settle: (mean D, relative range of D, range of θ)."""
-    s = run_shear(ca, nsub=nsub, strain=strain, bending=bending, every=0.25)
+    s = run(ShearConfig(ca=ca, nsub=nsub, strain=strain, bending=bending, every=0.25))
     t, d, th = (np.asarray(s["history"][k]) for k in ("strain", "D", "theta_deg"))
     sel = t >= settle
     return d[sel].mean(), np.ptp(d[sel]) / d[sel].mean(), np.ptp(th[sel]), s
@@ -88,8 +91,8 @@ def test_low_ca_with_bending_fine_mesh():
 @pytest.mark.parametrize("ca", [0.2, 0.5])
 def test_mesh_agreement_and_volume(ca):
     """D at nsub 2 and 3 within 3 %; volume error ≤ 1e-3 over 20 strain units."""
-    s2 = run_shear(ca, nsub=2, strain=20.0)
-    s3 = run_shear(ca, nsub=3, strain=20.0)
+    s2 = run(ShearConfig(ca=ca, nsub=2, strain=20.0))
+    s3 = run(ShearConfig(ca=ca, nsub=3, strain=20.0))
     assert abs(s2["D"] / s3["D"] - 1) <= 0.03
     for s in (s2, s3):
         assert abs(s["volume_error"]) <= 1e-3
@@ -102,8 +105,8 @@ def test_resumed_shear_takes_the_same_steps(tmp_path, monkeypatch):
     continues to a longer strain as a run started for it."""
     from bie.scenes.base import Scene
 
-    ref = run_shear(0.2, nsub=1, strain=3.0)
-    longer = run_shear(0.2, nsub=1, strain=4.0)
+    ref = run(ShearConfig(ca=0.2, nsub=1, strain=3.0))
+    longer = run(ShearConfig(ca=0.2, nsub=1, strain=4.0))
     ckpt = tmp_path / "shear.npz"
     velocities = Scene.velocities
     calls = [0]
@@ -114,22 +117,24 @@ def test_resumed_shear_takes_the_same_steps(tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return velocities(self, xs)
 
+    config = ShearConfig(ca=0.2, nsub=1, strain=3.0, checkpoint_every=0.5)
     monkeypatch.setattr(Scene, "velocities", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5)
+        run(config, Output(checkpoint=ckpt))
     monkeypatch.setattr(Scene, "velocities", velocities)
     from margio.files import checkpoint_meta
 
     meta = checkpoint_meta(ckpt)
     assert 1.0 < meta["t"] < 2.5 and meta["steps"] == 50
-    out = run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5, resume=True)
+    resumed = Output(checkpoint=ckpt, resume=True)
+    out = run(config, resumed)
     assert out["steps"] == ref["steps"] and out["history"] == ref["history"]
     assert out["D"] == ref["D"] and out["stresslet"] == ref["stresslet"]
     assert out["wall_s"] >= meta["wall_total"]
     # the finished run's checkpoint: the same summary without a step, or on to strain 4
-    again = run_shear(0.2, nsub=1, strain=3.0, checkpoint=ckpt, checkpoint_every=0.5, resume=True)
+    again = run(config, resumed)
     assert again["steps"] == ref["steps"] and again["D"] == ref["D"]
-    on = run_shear(0.2, nsub=1, strain=4.0, checkpoint=ckpt, checkpoint_every=0.5, resume=True)
+    on = run(dataclasses.replace(config, strain=4.0), resumed)
     # not bit for bit: the strain-3 run's last step lands on 3.0 exactly, the strain-4 run's
     # on its record time 0.1 + 0.1 + … (one rounding apart); the steps are the same
     assert on["steps"] == longer["steps"]
@@ -140,16 +145,17 @@ def test_resumed_shear_takes_the_same_steps(tmp_path, monkeypatch):
 
 def test_shear_resume_refuses_what_it_cannot_continue(tmp_path):
     ckpt = tmp_path / "shear.npz"
+    resumed = Output(checkpoint=ckpt, resume=True)
     with pytest.raises(ValueError, match="needs a checkpoint"):
-        run_shear(0.2, nsub=1, strain=1.0, resume=True)
+        run(ShearConfig(ca=0.2, nsub=1, strain=1.0), Output(resume=True))
     with pytest.raises(ValueError, match="no checkpoint"):
-        run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt, resume=True)
+        run(ShearConfig(ca=0.2, nsub=1, strain=1.0), resumed)
     with pytest.raises(ValueError, match="checkpoint_every"):
-        run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt, checkpoint_every=float("nan"))
-    run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt)
+        ShearConfig(ca=0.2, nsub=1, strain=1.0, checkpoint_every=float("nan"))
+    run(ShearConfig(ca=0.2, nsub=1, strain=1.0), Output(checkpoint=ckpt))
     with pytest.raises(ValueError, match=r"another shear run: ca 0.2 \(asked 0.3\)"):
-        run_shear(0.3, nsub=1, strain=1.0, checkpoint=ckpt, resume=True)
+        run(ShearConfig(ca=0.3, nsub=1, strain=1.0), resumed)
     with pytest.raises(ValueError, match="bending 0.0 \\(asked 0.001\\)"):
-        run_shear(0.2, nsub=1, strain=1.0, checkpoint=ckpt, resume=True, bending=1e-3)
+        run(ShearConfig(ca=0.2, nsub=1, strain=1.0, bending=1e-3), resumed)
     with pytest.raises(ValueError, match="past the strain 0.5"):
-        run_shear(0.2, nsub=1, strain=0.5, checkpoint=ckpt, resume=True)
+        run(ShearConfig(ca=0.2, nsub=1, strain=0.5), resumed)

@@ -94,10 +94,11 @@ def test_a_stretched_step_ramps_up_over_the_first_strain():
 def test_rkc4_at_its_longer_step_keeps_the_shape_of_heun_at_a_short_one():
     """A Ca 0.2 capsule in shear to strain 2 (nsub 2, still deforming): rkc4 at dt factor
     0.5 (after the ramp a step 4.9× Heun's at 0.5, 2.45× per evaluation) against rk2 at 0.125."""
-    from bie.scenes.shear import run_shear
+    from bie.scenes.driver import run
+    from bie.scenes.shear import ShearConfig
 
-    ref = run_shear(0.2, 2, 2.0, dt_factor=0.125, every=2.0)
-    got = run_shear(0.2, 2, 2.0, dt_factor=0.5, every=2.0, scheme="rkc4")
+    ref = run(ShearConfig(ca=0.2, nsub=2, strain=2.0, dt_factor=0.125, every=2.0))
+    got = run(ShearConfig(ca=0.2, nsub=2, strain=2.0, dt_factor=0.5, every=2.0, scheme="rkc4"))
     # ("dt" is the last, shortened step; the first strain ramps up from Heun's step)
     assert 10 * got["steps"] < ref["steps"]
     assert got["D"] == pytest.approx(ref["D"], rel=1e-3)

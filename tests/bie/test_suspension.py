@@ -1,4 +1,5 @@
-"""Scene suspension (first part): box bookkeeping, species counts, the start, its scene."""
+"""Scene suspension: box bookkeeping, species counts, the start, its scene, the run folder."""
+import dataclasses
 import json
 import math
 
@@ -9,7 +10,13 @@ from bie.capsule import Capsule
 from bie.flows import SimpleShear
 from bie.scenes import suspension as S
 from bie.scenes.base import Scene
+from bie.scenes.driver import Output, run
 from bie.slit import PeriodicSlit
+
+
+def suspension(folder, resume=False, **settings):
+    """The summary of a suspension run in the run folder ``folder``."""
+    return run(S.SuspensionConfig(**settings), Output(folder=folder, resume=resume))
 
 
 def test_box_gives_the_volume_fraction():
@@ -119,19 +126,19 @@ def test_the_start_is_checked_and_kept_in_the_checkpoint(tmp_path):
     (written before the stratified start existed) resumes as the random start it was."""
     with pytest.raises(ValueError, match="start must be one of random, stratified"):
         S.suspension_scene((0.2, 0.5), 0.5, 0.05, 2, nsub=1, start="sorted")
-    kw = dict(cas=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=1, record=0.1, checkpoint_every=0.1)
-    a = S.run_suspension(strain=0.1, out_dir=tmp_path / "r", **kw)
+    kw = dict(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=1, record=0.1, checkpoint_every=0.1)
+    a = suspension(tmp_path / "r", strain=0.1, **kw)
     assert a["start"] == "random" and a["bending"] == 0.0 and a["slit_tol"] == 1e-4  # the summary says
     with pytest.raises(ValueError, match="another run configuration: start 'random' "
                                          r"\(asked 'stratified'\)"):
-        S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True, start="stratified", **kw)
+        suspension(tmp_path / "r", strain=0.2, resume=True, start="stratified", **kw)
     ck = tmp_path / "r" / "checkpoint.npz"
     z = dict(np.load(ck))
     meta = json.loads(str(z["meta"]))
     del meta["config"]["start"]
     z["meta"] = np.array(json.dumps(meta))
     np.savez(ck, **z)
-    assert S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True, **kw)["status"] == "finished"
+    assert suspension(tmp_path / "r", strain=0.2, resume=True, **kw)["status"] == "finished"
 
 
 def test_too_full_a_box_is_refused():
@@ -182,21 +189,21 @@ def test_pair_collision_in_a_large_slit_is_the_free_space_collision():
     """A homogeneous pair (Ca 0.5, δ = 1, nsub 1) at mid-height of a 30 × 30 × 30 slit box
     (2a/H = 0.067) against the free-space collision: Δ within 2 % (measured −1.0 %; at
     H = L = 45, −0.3 %).  Correcting only the nodes near the partner gave −2.7 % at 45."""
-    from bie.scenes.collide import run_collide
+    from bie.scenes.collide import CollideConfig
     from bie.slit import SlitSettings
 
-    free = run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0)
+    pair = CollideConfig(ca=(0.5, 0.5), offset=1.0, nsub=1, x0=3.0, x_end=3.0)
+    free = run(pair)
     big = 30.0
     slit = PeriodicSlit(big, big, big, settings=SlitSettings.for_tolerance(big, big, big, 1e-3,
                                                                            alpha=0.6))
-    boxed = run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0, green=slit,
-                        y_center=big / 2, symmetric=False)
+    boxed = run(dataclasses.replace(pair, green=slit, y_center=big / 2, symmetric=False))
     assert not boxed["symmetric"] and boxed["near_evaluations"] > 0
     d_free, d_slit = free["Delta"][0], np.array(boxed["Delta"])
     assert d_free > 0.1
     assert np.abs(d_slit - d_free).max() <= 0.02 * d_free
     with pytest.raises(ValueError, match="symmetric pair is a free-space"):
-        run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0, green=slit, symmetric=True)
+        dataclasses.replace(pair, green=slit, symmetric=True)
 
 
 def test_mixture_scene_has_both_species():
@@ -219,14 +226,14 @@ def _series(path):
 
 def test_restart_reproduces_the_uninterrupted_run(tmp_path):
     """Two capsules, nsub 1: 0 → 0.6 in one go against 0 → 0.3, kill, resume → 0.6 (1e-10)."""
-    kw = dict(cas=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=3, record=0.1,
+    kw = dict(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=3, record=0.1,
               checkpoint_every=0.3, snapshot_every=0.2)
-    a = S.run_suspension(strain=0.6, out_dir=tmp_path / "a", **kw)
-    S.run_suspension(strain=0.3, out_dir=tmp_path / "b", **kw)
+    a = suspension(tmp_path / "a", strain=0.6, **kw)
+    suspension(tmp_path / "b", strain=0.3, **kw)
     # what a killed run leaves: rows after its last checkpoint, which resume drops
     with open(tmp_path / "b" / "series.csv", "a") as fh:
         fh.write("0.35,0,0,9,9,9,0.5\n")
-    b = S.run_suspension(strain=0.6, out_dir=tmp_path / "b", resume=True, **kw)
+    b = suspension(tmp_path / "b", strain=0.6, resume=True, **kw)
     sa, sb = _series(tmp_path / "a" / "series.csv"), _series(tmp_path / "b" / "series.csv")
     assert len(sa) == len(sb) == 2 * 7
     assert np.abs(np.array(sa) - np.array(sb)).max() <= 1e-10
@@ -263,32 +270,32 @@ def test_restart_reproduces_the_uninterrupted_run(tmp_path):
 
 
 def test_run_refuses_to_overwrite_and_a_bad_resume(tmp_path):
-    kw = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1)
-    S.run_suspension(strain=0.1, out_dir=tmp_path / "r", **kw)
+    kw = dict(ca=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1)
+    suspension(tmp_path / "r", strain=0.1, **kw)
     with pytest.raises(ValueError, match="not empty: pass --resume"):
-        S.run_suspension(strain=0.2, out_dir=tmp_path / "r", **kw)
+        suspension(tmp_path / "r", strain=0.2, **kw)
     with pytest.raises(ValueError, match=r"another run configuration: seed 1 \(asked 2\)$"):
-        S.run_suspension(strain=0.2, out_dir=tmp_path / "r", resume=True,
+        suspension(tmp_path / "r", strain=0.2, resume=True,
                          **{**kw, "seed": 2})
     with pytest.raises(ValueError, match="no checkpoint"):
-        S.run_suspension(strain=0.2, out_dir=tmp_path / "none", resume=True, **kw)
+        suspension(tmp_path / "none", strain=0.2, resume=True, **kw)
 
 
 def test_resume_drops_a_row_cut_short_and_refuses_a_missing_series(tmp_path):
     """A kill inside a record leaves a last row without its newline, which may even read as a
     strain before the checkpoint ("0.1"): the resume drops it.  A series deleted while the run
     was stopped cannot be rebuilt from the checkpoint: the resume says so."""
-    kw = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1, checkpoint_every=0.2)
+    kw = dict(ca=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1, checkpoint_every=0.2)
     run = tmp_path / "r"
-    S.run_suspension(strain=0.2, out_dir=run, **kw)
+    suspension(run, strain=0.2, **kw)
     whole = (run / "series.csv").read_text()
     for cut in ("0.1", "0.3,0,0,1.5", "0.2,0,0,1,2,3,0.0"):
         (run / "series.csv").write_text(whole + cut)
-        S.run_suspension(strain=0.2, out_dir=run, resume=True, **kw)
+        suspension(run, strain=0.2, resume=True, **kw)
         assert (run / "series.csv").read_text() == whole
     (run / "series.csv").unlink()
     with pytest.raises(ValueError, match=r"series.csv is missing: the rows recorded before the checkpoint are lost"):
-        S.run_suspension(strain=0.4, out_dir=run, resume=True, **kw)
+        suspension(run, strain=0.4, resume=True, **kw)
 
 
 def test_a_series_deleted_under_the_run_fails_it_naming_the_file(tmp_path, monkeypatch):
@@ -309,8 +316,8 @@ def test_a_series_deleted_under_the_run_fails_it_naming_the_file(tmp_path, monke
     monkeypatch.setattr(S, "closest_approach", deleting)
     with pytest.raises(VanishedFile, match=r"series.csv was deleted under the run: the rows recorded so far "
                                            r"are lost \(the state is in .*checkpoint.npz"):
-        S.run_suspension(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1, strain=0.5,
-                         out_dir=tmp_path / "r")
+        suspension(tmp_path / "r", ca=(0.2, 0.5), xf=0.0, phi=0.05, n=1, nsub=1, seed=1, record=0.1,
+                   strain=0.5)
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["status"] == "failed" and "was deleted under the run" in summary["failure"]
 
@@ -329,7 +336,7 @@ def test_close_approach_stops_the_run_naming_the_capsules(tmp_path):
     from bie.errors import GeometryError
 
     with pytest.raises(GeometryError, match=r"strain 0: capsules \d+ and \d+ came within"):
-        S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.2, tmp_path / "r", nsub=1, seed=3,
+        suspension(tmp_path / "r", ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, strain=0.2, nsub=1, seed=3,
                          overlap_gap=5.0)
     assert (tmp_path / "r" / "series.csv").read_text().startswith("strain,capsule")
     # the summary says that it failed, why and how far it got
@@ -363,7 +370,7 @@ def test_a_failure_in_contact_carries_the_advice(tmp_path, monkeypatch):
     monkeypatch.setattr(Solver, "_check", fail)
     monkeypatch.setattr(S, "CONTACT_GAP", 100.0)
     with pytest.raises(BlowUp, match=r"capsule 0 was [0-9.]+ from capsule 1: a fold in contact"):
-        S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.2, tmp_path / "r", nsub=1, seed=3)
+        suspension(tmp_path / "r", ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, strain=0.2, nsub=1, seed=3)
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["status"] == "failed" and "a fold in contact" in summary["failure"]
 
@@ -397,6 +404,6 @@ def test_sigterm_stops_the_run_with_its_summary(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "stopped" and "terminated" in summary["failure"]
     assert 0 < summary["strain"] < 50
-    done = S.run_suspension((0.2, 0.5), 0.0, 0.05, 2, summary["strain"] + 0.3, out, nsub=1,
-                            seed=1, record=0.1, checkpoint_every=0.2, resume=True)
+    done = suspension(out, ca=(0.2, 0.5), xf=0.0, phi=0.05, n=2, strain=summary["strain"] + 0.3,
+                      nsub=1, seed=1, record=0.1, checkpoint_every=0.2, resume=True)
     assert done["status"] == "finished" and done["resumed"]

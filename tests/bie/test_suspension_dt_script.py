@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from bie.scenes import driver as D
 from bie.scenes import suspension as S
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -33,8 +34,9 @@ def _run(script, *args, tmp):
 
 def test_suspension_dt_compares_schemes_from_one_checkpoint(tmp_path):
     run = tmp_path / "run"
-    S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.1, run, nsub=1, seed=1, record=0.05,
-                     checkpoint_every=0.1)
+    config = S.SuspensionConfig(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, strain=0.1, nsub=1, seed=1,
+                                record=0.05, checkpoint_every=0.1)
+    D.run(config, D.Output(folder=run))
     out = tmp_path / "dt.csv"
     _run("suspension_dt.py", str(run), "--variants", "rk2:0.5", "rkc3:0.5", "rk2:0.5",
          "--strain", "0.5", "--out", str(out), tmp=tmp_path)
