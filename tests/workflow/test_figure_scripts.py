@@ -28,13 +28,21 @@ HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_n
 
 @pytest.fixture
 def scripts(monkeypatch):
-    """workflow/scripts importable; the jobs' stderr redirection and thread caps kept out of pytest."""
+    """workflow/scripts importable; the jobs' stderr redirection and thread caps kept out of pytest.
+
+    numba refuses to compile once its environment asks for another thread count than its
+    running threads have (as they do after any earlier test of the session ran a kernel), so
+    its count is kept and the scripts' own cap is not applied in this process."""
+    import numba
+
     monkeypatch.syspath_prepend(str(SCRIPTS))
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         monkeypatch.setenv(var, "1")
+    monkeypatch.setenv("NUMBA_NUM_THREADS", str(numba.config.NUMBA_NUM_THREADS))
     import _wf
 
     monkeypatch.setattr(_wf.Log, "redirect_stderr", lambda self: self)
+    monkeypatch.setattr(_wf, "limit_threads", lambda n: None)
     return SCRIPTS
 
 
