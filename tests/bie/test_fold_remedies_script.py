@@ -1,26 +1,28 @@
 """``python -m benchmarks suspension fold-remedies``: its variants, and a continuation that retakes
 the run's own steps (the base variant is the run itself)."""
 import csv
+import dataclasses
 import json
 import shutil
 
 import numpy as np
 import pytest
 
-from bie.scenes import suspension as S
+from bie.scenes.driver import Output, run
+from bie.scenes.suspension import SuspensionConfig
 from tests._bench import run_benchmark
 
-KW = dict(cas=(0.2, 0.5), xf=0.0, phi=0.05, n=2, nsub=1, seed=1, record=0.5)
+CONFIG = SuspensionConfig(ca=(0.2, 0.5), xf=0.0, phi=0.05, n=2, nsub=1, seed=1, record=0.5, strain=0.5)
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     """Run ``a`` to strain 0.5 and its copy ``b``; then ``a`` continued to 1.0 (its steps)."""
     tmp = tmp_path_factory.mktemp("fold")
-    S.run_suspension(strain=0.5, out_dir=tmp / "a", **KW)
+    run(CONFIG, Output(folder=tmp / "a"))
     shutil.copytree(tmp / "a", tmp / "b")
     steps_half = json.loads((tmp / "a" / "summary.json").read_text())["steps"]
-    done = S.run_suspension(strain=1.0, out_dir=tmp / "a", resume=True, **KW)
+    done = run(dataclasses.replace(CONFIG, strain=1.0), Output(folder=tmp / "a", resume=True))
     return tmp, done["steps"] - steps_half
 
 

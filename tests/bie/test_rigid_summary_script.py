@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bie.scenes.collide import run_collide
+from bie.scenes.collide import CollideConfig
+from bie.scenes.driver import run
 from tests._bench import ROOT, run_benchmark
 
 COLUMNS = ["ca", "delta", "nsub", "bending", "order", "near", "max_level", "dt_factor", "Delta",
@@ -98,7 +99,7 @@ def test_close_pair_displacement_converges_to_a_physical_value():
     Measured: Δ 0.1536, 0.1707, 0.1748; order 2.05; Richardson 0.1761; min node gap 0.146,
     0.156, 0.160.
     """
-    r = {n: run_collide(0.02, 0.02, 1.0, nsub=n, x0=3.0, x_end=3.0, bending=1e-4)
+    r = {n: run(CollideConfig(ca=(0.02, 0.02), offset=1.0, nsub=n, x0=3.0, x_end=3.0, bending=1e-4))
          for n in (2, 3)}
     d = {n: v["Delta"][0] for n, v in r.items()}
     d[4], gap4 = _stored_pass(0.02, 4)
@@ -115,21 +116,20 @@ def test_close_pair_displacement_converges_to_a_physical_value():
 
 @pytest.mark.slow
 def test_nearly_rigid_pair_converges_to_a_soft_lubrication_displacement():
-    """Ca 0.005, δ = 1 — the pair the issue expected to approach the rigid-sphere Δ → 0.
+    """Ca 0.005, δ = 1 — nearly rigid, so one might expect the rigid-sphere Δ → 0.
 
     It does not: like Ca 0.02 and 0.01, Δ rises with the mesh because it converges from
     below, to a displacement that is not 0, through a lubrication film that opens with the
     mesh.  nsub 2 is run here (17366 steps): this code gives the stored nsub-2 row, and
     lies below the stored nsub 3 and 4 (36116 and 73850 steps, the nsub-4 pass 3.6 h on
-    two threads).  The convergence of the stored rows — order, Richardson limit, film, the
-    Ca power law — is asserted by test_the_stored_rows_converge_at_every_ca, through the
-    summary that computes it.
+    two threads).  The stored rows' convergence — order, Richardson limit, film, the Ca power
+    law — is what ``python -m benchmarks bie rigid-summary`` prints (data/benchmarks/README.md).
     Measured: Δ 0.1019, 0.1352, 0.1413 (order 2.47, Richardson 0.1426); min node gap 0.065,
     0.093, 0.097; the limits 0.176, 0.163, 0.143 at Ca 0.02, 0.01, 0.005 go as Ca^0.15.
     """
     ca = 0.005
     rows = {n: _stored_pass(ca, n) for n in (2, 3, 4)}
-    s = run_collide(ca, ca, 1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4)
+    s = run(CollideConfig(ca=(ca, ca), offset=1.0, nsub=2, x0=3.0, x_end=3.0, bending=1e-4))
     assert abs(s["Delta"][0] - rows[2][0]) <= 1e-3, s["Delta"][0]
     assert abs(s["min_gap"] - rows[2][1]) <= 1e-3, s["min_gap"]
     d = [s["Delta"][0], rows[3][0], rows[4][0]]

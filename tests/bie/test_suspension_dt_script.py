@@ -3,6 +3,7 @@ import csv
 
 import pytest
 
+from bie.scenes import driver as D
 from bie.scenes import suspension as S
 from tests._bench import run_benchmark
 
@@ -17,8 +18,9 @@ def test_a_variant_that_is_not_scheme_factor_is_refused(tmp_path, bad, why):
 
 def test_suspension_dt_compares_schemes_from_one_checkpoint(tmp_path):
     run = tmp_path / "run"
-    S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.1, run, nsub=1, seed=1, record=0.05,
-                     checkpoint_every=0.1)
+    config = S.SuspensionConfig(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, strain=0.1, nsub=1, seed=1,
+                                record=0.05, checkpoint_every=0.1)
+    D.run(config, D.Output(folder=run))
     out = tmp_path / "dt.csv"
     run_benchmark("suspension", "dt", run, "--variants", "rk2:0.5", "rkc3:0.5", "rk2:0.5",
                   "--strain", "0.5", "--out", out, cwd=tmp_path)
