@@ -20,7 +20,7 @@ def suspension(folder, resume=False, **settings):
 
 
 def test_box_gives_the_volume_fraction():
-    """φ_v = N (4π/3)/(L² H); the issue's φ_v = 0.12, N = 24, 2a/H = 0.197 box is L ≈ 9.08."""
+    """φ_v = N (4π/3)/(L² H); the φ_v = 0.12, N = 24, 2a/H = 0.197 box is L ≈ 9.08."""
     box = S.suspension_box(24, 0.12, 0.197)
     assert box.height == pytest.approx(2 / 0.197)
     assert box.length == pytest.approx(9.084, abs=1e-3)

@@ -1,6 +1,6 @@
 """Stability of the master equation's steady state and the march to the stable one.
 
-Dense synthetic tables of the issue: v_w = U/y^2 per wall (U_s = 0.156, U_f = 0.212,
+Dense synthetic tables (hmc.synthetic.dense_tables): v_w = U/y^2 per wall (U_s = 0.156, U_f = 0.212,
 superposed in the slit, i.e. :func:`hmc.synthetic.dense_tables`, with these
 amplitudes) and Delta^{ab}(delta) = A_ab delta exp(-delta/0.7) (A_ss 0.50, A_ff
 0.40, A_sf 0.62, A_fs 0.28); X_f = 0.5, case A.  At n0 = 0.093, xi = 0.63 the
@@ -128,7 +128,7 @@ def test_march_to_the_stable_state(stable512, symmetric512, dense):
                                                                  rel=1e-12)
     assert master.asymmetry(r.N, 512, 2) > 0.1
     assert np.abs(r.nhat["f"] - r.nhat["f"][::-1]).max() > 1.0  # n-hat reported unsymmetrised
-    # d-hat: the floppy core off the centreline; the issue's stable value, not the symmetric one
+    # d-hat: the floppy core off the centreline; the stable value, not the symmetric one
     assert r.dhat["f"] - r.symmetric["dhat"]["f"] > 0.004
     assert abs(r.dhat["f"] - STABLE_DHAT_F) < 2e-3
     assert abs(r.dhat["s"] - r.symmetric["dhat"]["s"]) < 1e-3

@@ -296,7 +296,7 @@ def test_wall_normal_force_has_zero_plane_average(slit):
                                        (0.05, 1e-8)])
 def test_no_slip_on_both_walls(slit, gap, bound):
     """u = 0 on both walls for sources at ``gap`` from them, relative to the largest
-    velocity in the sources' own layer (the issue's 1e-8).  Sources nearer a wall than
+    velocity in the sources' own layer (the target 1e-8).  Sources nearer a wall than
     the image cutoff (2.0 here) carry the screened wall images (measured, tol 1e-6:
     7.8e-9 at gap 0.3, 3.4e-9 at 0.1, 4.8e-9 at 0.05, 3.2e-9 at 1, 1e-14 beyond the
     cutoff)."""
