@@ -181,10 +181,14 @@ def build_parser() -> argparse.ArgumentParser:
     su.add_argument("--confinement", type=_positive("confinement"), default=0.197, help="2a/H")
     su.add_argument("--strain", type=_positive("strain"), required=True)
     su.add_argument("--seed", type=int, default=1, help="seed of the random start")
-    su.add_argument("--start", choices=("random", "stratified"), default="random",
+    su.add_argument("--start", choices=("random", "stratified", "inverted"), default="random",
                     help="random: centres and species at random; stratified: one capsule per "
                          "height stratum and the species dealt evenly along |y - H/2| (the "
-                         "species start with the same profile; default random)")
+                         "species start with the same profile); inverted: the stratified centres "
+                         "with the stiff capsules nearest the centreline, the floppy ones nearest "
+                         "the walls (default random)")
+    su.add_argument("--aspect", type=_positive("aspect"), default=1.0,
+                    help="the box's Lx/Lz; N, φ_v and H fix its area (default 1: square)")
     su.add_argument("--record", type=_positive("record"), default=0.5,
                     help="strain between rows of series.csv (default 0.5)")
     su.add_argument("--checkpoint-every", type=_positive("checkpoint-every"), default=10.0,
@@ -525,7 +529,7 @@ def _cmd_suspension(args):
     del stepping["quadrature"]
     config = SuspensionConfig(ca=tuple(args.ca), xf=args.xf, phi=args.phi, n=args.n,
                               strain=args.strain, confinement=args.confinement, seed=args.seed,
-                              start=args.start, record=args.record,
+                              start=args.start, aspect=args.aspect, record=args.record,
                               checkpoint_every=args.checkpoint_every, slit_tol=args.slit_tol,
                               repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
                               snapshot_every=args.snapshots, **stepping)

@@ -25,8 +25,17 @@ import math
 import numpy as np
 
 
+def periods(period):
+    """(Lx, Lz) of a box periodic in x and z from one length (Lx = Lz) or a pair; None stays None."""
+    if period is None:
+        return None
+    px, pz = (period, period) if np.ndim(period) == 0 else period
+    return float(px), float(pz)
+
+
 def node_tree(pts, period=None):
-    """A k-d tree of points, periodic in x and z with ``period`` (None: free space).
+    """A k-d tree of points, periodic in x and z with ``period`` (Lx = Lz, or (Lx, Lz); None:
+    free space).
 
     Coordinates are wrapped into the box for the tree; y is not periodic (its
     tree period is far larger than any separation queried).
@@ -35,16 +44,21 @@ def node_tree(pts, period=None):
 
     if period is None:
         return cKDTree(pts)
+    px, pz = periods(period)
     w = np.array(pts, dtype=float)
-    w[:, [0, 2]] %= period
+    w[:, 0] %= px
+    w[:, 2] %= pz
     ymax = float(np.abs(w[:, 1]).max()) * 4 + 10.0
-    return cKDTree(w, boxsize=[period, ymax, period])
+    return cKDTree(w, boxsize=[px, ymax, pz])
 
 
 def minimum_image(r, period=None):
-    """Separations r (…, 3) reduced to the minimum image in x and z."""
+    """Separations r (…, 3) reduced to the minimum image in x and z (``period``: Lx = Lz, or
+    (Lx, Lz))."""
     if period is not None:
-        r[..., [0, 2]] -= period * np.round(r[..., [0, 2]] / period)
+        px, pz = periods(period)
+        r[..., 0] -= px * np.round(r[..., 0] / px)
+        r[..., 2] -= pz * np.round(r[..., 2] / pz)
     return r
 
 
@@ -55,7 +69,7 @@ class Repulsion:
     gap: float = 0.1
     strength: float = 1.0
     walls: tuple = ()                 # wall heights y (fluid between them)
-    period: float | None = None       # Lx = Lz for the minimum image, None: free space
+    period: float | tuple | None = None   # Lx = Lz, or (Lx, Lz), for the minimum image; None: free space
 
     def __post_init__(self):
         if not (self.gap > 0 and np.isfinite(self.gap)):

@@ -231,7 +231,8 @@ SPECIES_KEYS = {0: "s", 1: "f"}
 
 
 #: a suspension run's options that the statistics of several seeds must share (and the seed)
-RUN_KEYS = ("ca", "xf", "phi", "n", "confinement", "nsub", "bending", "repulsion", "start", "seed")
+RUN_KEYS = ("ca", "xf", "phi", "n", "confinement", "nsub", "bending", "repulsion", "start", "aspect",
+            "seed")
 
 
 #: seeds from which their scatter bounds a BI suspension's errors from below (see suspension_statistics)
@@ -293,7 +294,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         last.append(float(t[-1]))
         src, rec = run_record(run)
         cfg = rec.get("config", rec)  # a copied run keeps its options under "config"
-        opts = {"start": "random",   # runs from before the stratified start had no "start"
+        opts = {"start": "random", "aspect": 1.0,   # runs from before these options had none
                 **{k: cfg[k] for k in RUN_KEYS if k in cfg}}
         if isinstance(opts.get("repulsion"), dict):     # summary.json: {gap, strength}
             opts["repulsion"] = [opts["repulsion"]["gap"], opts["repulsion"]["strength"]]

@@ -1,9 +1,13 @@
 """Scene ``suspension``: a capsule suspension in the periodic slit — the paper's "B" simulations.
 
 Bookkeeping.  N capsules of rest radius a = 1 between walls y = 0 and y = H =
-2/confinement, periodic in x and z with Lx = Lz = L; the volume fraction
+2/confinement, periodic in x and z with periods Lx and Lz of aspect A = Lx/Lz (default 1,
+a square box); the volume fraction
 
-    φ_v = N (4π/3) a³ / (L H L)    ⇒    L = √(N (4π/3) / (φ_v H)).
+    φ_v = N (4π/3) a³ / (Lx H Lz)    ⇒    Lz = √(N (4π/3) / (φ_v H A)),  Lx = A Lz,
+
+so N, φ_v and H fix the box's area and A its shape (a finite-size study grows N at fixed
+φ_v, or grows one period at fixed N by A).
 
 Species.  A floppy fraction X_f gives N_f = X_f·N floppy capsules and N − N_f
 stiff ones; X_f·N must be a whole number (to 1e-9): a fractional count is
@@ -28,6 +32,12 @@ capsules sorted by |y − H/2|: with X_f = p/q in lowest terms, each run of q
 consecutive capsules holds p floppy ones at random places in it.  Both species
 then start with the same profile to within a block of q strata, and each is
 still a random (unbiased) start.
+
+Inverted start (``start="inverted"``).  The stratified centres, with the N_s stiff
+capsules the ones nearest the centreline and the floppy ones nearest the walls: the
+opposite of the segregation the paper reports (stiff capsules marginate).  Runs from
+it and from the other starts bound, from both sides, the strain a run needs before
+its statistics no longer depend on where it started.
 
 Run (:class:`SuspensionConfig`, run by :func:`bie.scenes.driver.run` into a run
 folder).  The scene is advanced by :class:`bie.solver.Solver`
@@ -72,34 +82,53 @@ VOLUME = 4.0 * math.pi / 3.0
 
 @dataclasses.dataclass(frozen=True)
 class SuspensionBox:
-    """The periodic slit box of N capsules at volume fraction φ_v."""
+    """The periodic slit box of N capsules at volume fraction φ_v: periods ``lx`` and ``lz``,
+    wall distance ``height``."""
 
     n: int
     phi: float
     confinement: float
     height: float
-    length: float           # Lx = Lz
+    lx: float
+    lz: float
+
+    @property
+    def periods(self) -> tuple[float, float]:
+        """(Lx, Lz), the periods of the minimum image."""
+        return self.lx, self.lz
+
+    @property
+    def length(self) -> float:
+        """L = Lx = Lz of a square box (a ValueError for another aspect: use ``periods``)."""
+        if self.lx != self.lz:
+            raise ValueError(f"the box is {self.lx:.4g} × {self.lz:.4g}, not square: use its periods")
+        return self.lx
 
     @property
     def volume_fraction(self) -> float:
         """φ_v recomputed from the box (equals ``phi`` to round-off)."""
-        return self.n * VOLUME / (self.length * self.height * self.length)
+        return self.n * VOLUME / (self.lx * self.height * self.lz)
 
 
-def suspension_box(n: int, phi: float, confinement: float) -> SuspensionBox:
-    """Box of ``n`` capsules at volume fraction ``phi`` in the slit of 2a/H = ``confinement``."""
+def suspension_box(n: int, phi: float, confinement: float, aspect: float = 1.0) -> SuspensionBox:
+    """Box of ``n`` capsules at volume fraction ``phi`` in the slit of 2a/H = ``confinement``,
+    its periods of ratio Lx/Lz = ``aspect``."""
     if not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"the suspension needs N ≥ 1 capsules, got {n!r}")
     if not (np.isfinite(phi) and 0 < phi < 0.5):
         raise ValueError(f"volume fraction φ_v must be in (0, 0.5), got {phi!r}")
     if not (np.isfinite(confinement) and 0 < confinement < 1):
         raise ValueError(f"confinement 2a/H must be in (0, 1), got {confinement!r}")
+    if not (np.isfinite(aspect) and aspect > 0):
+        raise ValueError(f"box aspect Lx/Lz must be > 0, got {aspect!r}")
     height = 2.0 / confinement
-    length = math.sqrt(n * VOLUME / (phi * height))
-    if length <= 2.0:
-        raise ValueError(f"N = {n} at φ_v = {phi:g} gives a box L = {length:.3g} smaller than "
-                         f"a capsule (2a): use more capsules or a lower φ_v")
-    return SuspensionBox(int(n), float(phi), float(confinement), height, length)
+    lz = math.sqrt(n * VOLUME / (phi * height) / aspect)
+    lx = aspect * lz
+    if min(lx, lz) <= 2.0:
+        raise ValueError(f"N = {n} at φ_v = {phi:g} (aspect {aspect:g}) gives a box {lx:.3g} × "
+                         f"{lz:.3g} with a period smaller than a capsule (2a): use more capsules, "
+                         f"a lower φ_v or an aspect nearer 1")
+    return SuspensionBox(int(n), float(phi), float(confinement), height, lx, lz)
 
 
 def species_counts(n: int, xf: float) -> tuple[int, int]:
@@ -116,7 +145,7 @@ def species_counts(n: int, xf: float) -> tuple[int, int]:
 
 
 #: the starts of a suspension run (see the module)
-STARTS = ("random", "stratified")
+STARTS = ("random", "stratified", "inverted")
 
 
 def check_start(start: str) -> None:
@@ -138,7 +167,7 @@ def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
     kept = np.empty((box.n, 3))
     k = 0
     dmin2 = (2.0 + gap) ** 2
-    L = box.length
+    lx, lz = box.periods
     # stratified: the strata in a random order (the first capsules, placed in an empty box,
     # would otherwise always be the lowest), capsule k in stratum order[k]
     order = rng.permutation(box.n) if stratified else None
@@ -146,20 +175,20 @@ def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
     for _ in range(max_draws):
         if stratified:
             y0 = lo + order[k] * width
-            c = rng.uniform([0.0, y0, 0.0], [L, y0 + width, L])
+            c = rng.uniform([0.0, y0, 0.0], [lx, y0 + width, lz])
         else:
-            c = rng.uniform([0.0, lo, 0.0], [L, hi, L])
+            c = rng.uniform([0.0, lo, 0.0], [lx, hi, lz])
         if k:
             d = kept[:k] - c
-            d[:, 0] -= L * np.round(d[:, 0] / L)
-            d[:, 2] -= L * np.round(d[:, 2] / L)
+            d[:, 0] -= lx * np.round(d[:, 0] / lx)
+            d[:, 2] -= lz * np.round(d[:, 2] / lz)
             if np.min(np.einsum("ij,ij->i", d, d)) < dmin2:
                 continue
         kept[k] = c
         k += 1
         if k == box.n:
             return kept
-    reached = k * VOLUME / (L * box.height * L)
+    reached = k * VOLUME / (lx * box.height * lz)
     how = "in height strata" if stratified else "at random"
     raise ValueError(f"φ_v = {box.phi:g} is too large to place N = {box.n} capsules {how} "
                      f"(placed {k}, φ_v {reached:.3g}, after {max_draws} draws): lower φ_v or "
@@ -183,24 +212,36 @@ def deal_species(centres: np.ndarray, height: float, nf: int, rng) -> np.ndarray
     return species
 
 
+def inverted_species(centres: np.ndarray, height: float, nf: int) -> np.ndarray:
+    """Species (0 stiff, 1 floppy) of the inverted start: the N − nf capsules nearest the
+    centreline stiff, the nf nearest the walls floppy."""
+    rank = np.argsort(np.abs(centres[:, 1] - 0.5 * height), kind="stable")
+    species = np.ones(centres.shape[0], dtype=int)
+    species[rank[:centres.shape[0] - nf]] = 0
+    return species
+
+
 def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
                      confinement: float = 0.197, nsub: int = 2, seed: int = 1,
                      gap: float = 0.1, bending: float = 0.0, slit_tol: float = 1e-4,
                      quadrature=None, repulsion: tuple[float, float] | None = None,
-                     start: str = "random"):
+                     start: str = "random", aspect: float = 1.0):
     """The suspension at its start: (scene, box, species) with species 0 stiff, 1 floppy.
 
-    ``cas`` = (Ca_s, Ca_f).  ``start``: "random" or "stratified" (see the module).  Walls y = 0 at rest and y = H moving at γ̇H, so the
+    ``cas`` = (Ca_s, Ca_f).  ``start``: "random", "stratified" or "inverted" (see the
+    module); ``aspect``: the box's Lx/Lz.  Walls y = 0 at rest and y = H moving at γ̇H, so the
     undisturbed flow is u∞ = y x̂ (:class:`bie.flows.SimpleShear`).  ``repulsion``:
     (range d0, strength ε) of :class:`bie.repulsion.Repulsion` between capsules and
     with both walls, or None.
     """
-    box = suspension_box(n, phi, confinement)
+    box = suspension_box(n, phi, confinement, aspect)
     ns, nf = species_counts(n, xf)
     check_start(start)
-    centres = place_centres(box, seed, gap, stratified=start == "stratified")
+    centres = place_centres(box, seed, gap, stratified=start in ("stratified", "inverted"))
     if start == "stratified":
         species = deal_species(centres, box.height, nf, np.random.default_rng(seed + 1))
+    elif start == "inverted":
+        species = inverted_species(centres, box.height, nf)
     else:
         species = np.array([0] * ns + [1] * nf)
         np.random.default_rng(seed + 1).shuffle(species)
@@ -209,20 +250,21 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
 
     # the FFTs of the grid solve and the gather on as many threads as the kernels; α by the
     # default rule (from the mean density it would gain nothing: SlitSettings.for_tolerance)
-    green = PeriodicSlit(box.length, box.height, box.length, tol=slit_tol,
+    green = PeriodicSlit(box.lx, box.height, box.lz, tol=slit_tol,
                          workers=numba.get_num_threads())
     rep = None
     if repulsion is not None:
         from ..repulsion import Repulsion
 
-        rep = Repulsion(repulsion[0], repulsion[1], walls=(0.0, box.height), period=box.length)
+        rep = Repulsion(repulsion[0], repulsion[1], walls=(0.0, box.height), period=box.periods)
     return Scene(caps, SimpleShear(), green, quadrature, repulsion=rep), box, species
 
 
 # ------------------------------------------------------------------------------ the run
 def closest_approach(xs, length):
     """(gap, i, j): the smallest node distance between two different capsules (minimum
-    image in x and z), with the capsules; (inf, −1, −1) for one capsule."""
+    image in x and z with ``length`` = Lx = Lz or (Lx, Lz)), with the capsules; (inf, −1, −1)
+    for one capsule."""
     from ..repulsion import minimum_image, node_tree
 
     if len(xs) < 2:
@@ -236,7 +278,7 @@ def closest_approach(xs, length):
         pairs = tree.query_pairs(r, output_type="ndarray")
         if pairs.size:
             pairs = pairs[owner[pairs[:, 0]] != owner[pairs[:, 1]]]
-        if pairs.size or r > 2 * length + 2 * float(np.ptp(pts[:, 1])):
+        if pairs.size or r > 2 * float(np.max(length)) + 2 * float(np.ptp(pts[:, 1])):
             break
         r *= 2.0
     d = np.linalg.norm(minimum_image(pts[pairs[:, 0]] - pts[pairs[:, 1]], length), axis=1)
@@ -248,7 +290,7 @@ def closest_approach(xs, length):
 CONTACT_GAP = 0.3
 
 
-def contact_advice(xs, i: int, length: float) -> str:
+def contact_advice(xs, i: int, length) -> str:
     """Advice to append to a failure of capsule ``i``: where it was within CONTACT_GAP of
     another capsule, the failure is a fold in contact, which a smaller time step does not
     cure at a coarse mesh (measured: a pure floppy suspension at phi_v 0.12, nsub 2, range
@@ -301,7 +343,9 @@ class SuspensionConfig(RunConfig):
     seed : int
         Seed of the start. Default 1.
     start : str
-        ``"random"`` or ``"stratified"`` (see the module). Default ``"random"``.
+        ``"random"``, ``"stratified"`` or ``"inverted"`` (see the module). Default ``"random"``.
+    aspect : float
+        The box's Lx/Lz (> 0); its area Lx·Lz is fixed by N, φ_v and H. Default 1 (square).
     record : float
         Strain between rows of the series (> 0). Default 0.5.
     checkpoint_every : float
@@ -330,6 +374,7 @@ class SuspensionConfig(RunConfig):
     confinement: float = 0.197
     seed: int = 1
     start: str = "random"
+    aspect: float = 1.0
     record: float = 0.5
     checkpoint_every: float = 10.0
     slit_tol: float = 1e-4
@@ -349,7 +394,7 @@ class SuspensionConfig(RunConfig):
             raise ValueError(f"a suspension has two species: ca {self.ca!r}")
         for name, ca in zip(("Ca_s", "Ca_f"), self.ca):
             check_positive(name, ca)
-        suspension_box(self.n, self.phi, self.confinement)
+        suspension_box(self.n, self.phi, self.confinement, self.aspect)
         species_counts(self.n, self.xf)
         check_start(self.start)
         super().__post_init__()
@@ -360,6 +405,7 @@ class SuspensionConfig(RunConfig):
         return {"ca": [float(c) for c in self.ca], "xf": float(self.xf), "phi": float(self.phi),
                 "n": int(self.n), "confinement": float(self.confinement),
                 "nsub": int(self.nsub), "seed": int(self.seed), "start": str(self.start),
+                "aspect": float(self.aspect),
                 "bending": float(self.bending), "slit_tol": float(self.slit_tol),
                 "repulsion": None if self.repulsion is None else [float(v) for v in self.repulsion]}
 
@@ -398,8 +444,9 @@ class SuspensionRun(SceneRun):
         return PeriodicCheckpoint(self.out.folder / CHECKPOINT, c.checkpoint_every,
                                   c.checkpoint_config(), self.out.resume, what=self.what,
                                   flag="--resume",
-                                  # a checkpoint from before the stratified start was random
-                                  defaults={"start": "random"})
+                                  # a checkpoint from before the stratified start was random,
+                                  # from before the box's aspect square
+                                  defaults={"start": "random", "aspect": 1.0})
 
     @property
     def summary_path(self) -> Path:
@@ -409,7 +456,8 @@ class SuspensionRun(SceneRun):
         c = self.config
         self.scene, self.box, self.species = suspension_scene(
             c.ca, c.xf, c.phi, c.n, c.confinement, c.nsub, c.seed, bending=c.bending,
-            slit_tol=c.slit_tol, quadrature=c.quadrature, repulsion=c.repulsion, start=c.start)
+            slit_tol=c.slit_tol, quadrature=c.quadrature, repulsion=c.repulsion, start=c.start,
+            aspect=c.aspect)
         self.state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
                       "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
         self.out.folder.mkdir(parents=True, exist_ok=True)
@@ -471,7 +519,7 @@ class SuspensionRun(SceneRun):
 
         state, gap_limit = self.state, self.config.overlap_gap
         xs = s.positions()
-        gap, i, j = closest_approach(xs, self.box.length)
+        gap, i, j = closest_approach(xs, self.box.periods)
         wall, k = _wall_gap(xs, self.box.height)
         if gap < state["closest"]:
             state.update(closest=gap, closest_pair=[i, j], closest_strain=s.t)
@@ -504,7 +552,7 @@ class SuspensionRun(SceneRun):
 
     def failed(self, solver: Solver, error: BaseException) -> BaseException:
         """A blow-up of a capsule in contact carries the advice of :func:`contact_advice`."""
-        advice = (contact_advice(solver.positions(), error.capsule, self.box.length)
+        advice = (contact_advice(solver.positions(), error.capsule, self.box.periods)
                   if isinstance(error, BlowUp) and error.capsule is not None else "")
         if not advice:
             return error
@@ -531,8 +579,8 @@ class SuspensionRun(SceneRun):
             "failure": None if failure is None else _failure_line(failure),
             "n": c.n, "ca": list(c.ca), "xf": c.xf, "phi": c.phi,
             "phi_box": box.volume_fraction, "confinement": c.confinement,
-            "box": [box.length, box.height, box.length], "nsub": c.nsub, "seed": c.seed,
-            "start": c.start, "bending": c.bending, "slit_tol": c.slit_tol,
+            "box": [box.lx, box.height, box.lz], "nsub": c.nsub, "seed": c.seed,
+            "start": c.start, "aspect": c.aspect, "bending": c.bending, "slit_tol": c.slit_tol,
             "species": self.species.tolist(), **solver.stats(),
             "closest_approach": state["closest"] if math.isfinite(state["closest"]) else None,
             "closest_pair": state["closest_pair"],

@@ -29,6 +29,82 @@ def test_box_gives_the_volume_fraction():
         assert S.suspension_box(n, phi, 0.197).volume_fraction == pytest.approx(phi, rel=1e-14)
 
 
+@pytest.mark.parametrize("aspect", [0.5, 2.0, 3.0])
+def test_the_box_aspect_keeps_the_area_and_shapes_the_periods(aspect):
+    """Lx/Lz = aspect at the square box's area Lx·Lz = L², so φ_v is unchanged; aspect 1 is the
+    square box bit for bit."""
+    sq = S.suspension_box(24, 0.12, 0.197)
+    box = S.suspension_box(24, 0.12, 0.197, aspect)
+    assert box.lx / box.lz == pytest.approx(aspect, rel=1e-14)
+    assert box.lx * box.lz == pytest.approx(sq.length ** 2, rel=1e-14)
+    assert box.volume_fraction == pytest.approx(0.12, rel=1e-14)
+    assert S.suspension_box(24, 0.12, 0.197, 1.0) == sq and sq.periods == (sq.length, sq.length)
+    with pytest.raises(ValueError, match="not square: use its periods"):
+        box.length
+
+
+@pytest.mark.parametrize("aspect,match", [(0.0, "aspect Lx/Lz must be > 0"), (-1.0, "must be > 0"),
+                                          (float("nan"), "must be > 0"),
+                                          (40.0, "period smaller than a capsule")])
+def test_a_bad_aspect_is_refused(aspect, match):
+    with pytest.raises(ValueError, match=match):
+        S.suspension_box(24, 0.12, 0.197, aspect)
+
+
+def test_the_start_in_a_long_box_fills_both_periods_without_overlap():
+    box = S.suspension_box(24, 0.12, 0.197, 2.5)
+    c = S.place_centres(box, 3, 0.1)
+    assert np.all((c[:, 0] >= 0) & (c[:, 0] < box.lx) & (c[:, 2] >= 0) & (c[:, 2] < box.lz))
+    assert c[:, 0].max() > box.lz            # x reaches past the shorter period
+    d = c[:, None, :] - c[None, :, :]
+    d[..., 0] -= box.lx * np.round(d[..., 0] / box.lx)
+    d[..., 2] -= box.lz * np.round(d[..., 2] / box.lz)
+    r = np.linalg.norm(d, axis=-1) + 1e9 * np.eye(24)
+    assert r.min() >= 2.1 - 1e-12
+    # and the scene's slit and repulsion take both periods
+    scene, b, _ = S.suspension_scene((0.2, 0.5), 0.5, 0.12, 24, nsub=1, repulsion=(0.1, 1.0),
+                                     aspect=2.5)
+    assert (scene.green.lx, scene.green.lz) == b.periods and scene.repulsion.period == b.periods
+
+
+def test_the_minimum_image_of_two_periods_is_each_axis_its_own():
+    from bie.repulsion import minimum_image, node_tree
+
+    r = np.array([[7.0, 1.0, 7.0], [-4.0, 0.0, 2.6]])
+    np.testing.assert_array_equal(minimum_image(r.copy(), 10.0), minimum_image(r.copy(), (10.0, 10.0)))
+    np.testing.assert_allclose(minimum_image(r.copy(), (10.0, 5.0)), [[-3.0, 1.0, 2.0], [-4.0, 0.0, -2.4]])
+    pts = np.array([[0.2, 3.0, 0.1], [9.9, 3.0, 4.8]])     # 0.3 apart in x across 10, 0.3 in z across 5
+    assert node_tree(pts, (10.0, 5.0)).query_pairs(0.5) == {(0, 1)}
+    assert node_tree(pts, 10.0).query_pairs(0.5) == set()
+    a, b = np.array([[0.1, 5.0, 0.2]]), np.array([[9.0, 5.0, 4.9]])
+    assert S.closest_approach([a, b], (10.0, 5.0))[0] == pytest.approx(np.hypot(1.1, 0.3))
+
+
+@pytest.mark.parametrize("xf", [0.25, 0.5, 0.75])
+def test_the_inverted_start_puts_the_stiff_capsules_at_the_centre(xf):
+    """The stratified centres; every stiff capsule nearer the centreline than every floppy one."""
+    scene, box, species = S.suspension_scene((0.2, 0.5), xf, 0.12, 24, nsub=1, seed=2,
+                                             start="inverted")
+    strat = S.suspension_scene((0.2, 0.5), xf, 0.12, 24, nsub=1, seed=2, start="stratified")[0]
+    y = np.array([c.x.mean(axis=0)[1] for c in scene.capsules])
+    np.testing.assert_array_equal(y, [c.x.mean(axis=0)[1] for c in strat.capsules])
+    assert (species == 1).sum() == round(24 * xf)
+    off = np.abs(y - box.height / 2)
+    assert off[species == 0].max() < off[species == 1].min()
+    assert [c.ca for c in scene.capsules] == [(0.2, 0.5)[k] for k in species]
+
+
+def test_a_run_in_a_long_box_from_the_inverted_start_says_so(tmp_path):
+    kw = dict(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=4, nsub=1, seed=1, record=0.1, checkpoint_every=0.1,
+              start="inverted", aspect=2.0)
+    a = suspension(tmp_path / "r", strain=0.1, **kw)
+    assert a["status"] == "finished" and a["start"] == "inverted" and a["aspect"] == 2.0
+    assert a["box"][0] == pytest.approx(2.0 * a["box"][2])
+    with pytest.raises(ValueError, match=r"aspect 2.0 \(asked 1.0\)"):
+        suspension(tmp_path / "r", strain=0.2, resume=True, **{**kw, "aspect": 1.0})
+    assert suspension(tmp_path / "r", strain=0.2, resume=True, **kw)["status"] == "finished"
+
+
 def test_species_counts_are_whole_or_refused():
     assert S.species_counts(24, 0.5) == (12, 12)
     assert S.species_counts(24, 0.0) == (24, 0)
@@ -122,8 +198,9 @@ def test_stratified_start_deals_the_species_evenly_and_without_bias(xf):
 
 
 def test_the_start_is_checked_and_kept_in_the_checkpoint(tmp_path):
-    """A bad start is refused; --resume refuses another start; a checkpoint without "start"
-    (written before the stratified start existed) resumes as the random start it was."""
+    """A bad start is refused; --resume refuses another start; a checkpoint without "start" and
+    "aspect" (written before those options existed) resumes as the random start in the square
+    box it was."""
     with pytest.raises(ValueError, match="start must be one of random, stratified"):
         S.suspension_scene((0.2, 0.5), 0.5, 0.05, 2, nsub=1, start="sorted")
     kw = dict(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=1, record=0.1, checkpoint_every=0.1)
@@ -135,7 +212,7 @@ def test_the_start_is_checked_and_kept_in_the_checkpoint(tmp_path):
     ck = tmp_path / "r" / "checkpoint.npz"
     z = dict(np.load(ck))
     meta = json.loads(str(z["meta"]))
-    del meta["config"]["start"]
+    del meta["config"]["start"], meta["config"]["aspect"]
     z["meta"] = np.array(json.dumps(meta))
     np.savez(ck, **z)
     assert suspension(tmp_path / "r", strain=0.2, resume=True, **kw)["status"] == "finished"

@@ -260,8 +260,8 @@ properties:
         additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fraction"}}
       seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}, description: "independent starts per (system, X_f); combined by suspension_stats"}
       start:
-        enum: [random, stratified]
-        description: "the runs' start (python -m bie suspension --start): random centres and species, or stratified (one capsule per height stratum, the species dealt evenly along |y - H/2|: both species start with the same profile, which the capsules keep for hundreds of strain)"
+        enum: [random, stratified, inverted]
+        description: "the runs' start (python -m bie suspension --start): random centres and species, or stratified (one capsule per height stratum, the species dealt evenly along |y - H/2|: both species start with the same profile, which the capsules keep for hundreds of strain), or inverted (the stratified centres, stiff capsules nearest the centreline: the start farthest from the segregated state)"
       n: {type: integer, minimum: 1, maximum: 10000, description: "capsules N per run; X_f N must be whole"}
       nsub: {$ref: "#/$defs/nsub"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
@@ -290,7 +290,7 @@ properties:
               dt_factor: {$ref: "#/$defs/dt_factor"}
               scheme: {$ref: "#/$defs/scheme"}
               seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
-              start: {enum: [random, stratified]}
+              start: {enum: [random, stratified, inverted]}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
       burn_in: {type: [number, "null"], minimum: 0, description: "strain discarded by the statistics (null: MSER-5)"}
       bins: {type: integer, minimum: 2, maximum: 1000, description: "n-hat bins of the statistics"}
