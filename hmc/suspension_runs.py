@@ -42,12 +42,17 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     Returns
     -------
     dict with ``dhat_t`` (T, S), and over the stationary window: ``dhat``,
-    ``dhat_err`` (batch means of >= 10 tau_int where the run allows),
-    ``nhat``, ``nhat_err`` (S, n_bins), ``tau`` (strain), ``burn_strain``,
-    ``n_batches``, ``capsule_memory`` (:func:`capsule_memory`) and its limit
-    ``memory_limit`` = 3/sqrt(N), and ``error_reliable``: the window holds >= 40
-    tau_int (the HMC sampler's rule) and the particles do not keep their layers
-    (memory <= limit).
+    ``dhat_err`` (the slow-mode error, :func:`hmc.timeseries.slow_mode_error` of the
+    species' capsules: blocks of 10 times their own correlation time ``tau_capsule``, so the
+    capsules' changes of layer are in it), ``dhat_err_batch`` (batch means of the species'
+    mean d-hat, blocks of 10 tau_int of that mean: too small where the capsules keep their
+    layers longer), ``nhat``, ``nhat_err`` (S, n_bins; batch means), ``tau`` (strain),
+    ``burn_strain``, ``n_batches``, ``capsule_memory`` (:func:`capsule_memory`) and its limit
+    ``memory_limit`` = 3/sqrt(N), ``layer_blocks`` (the slow-mode blocks the window holds per
+    species), ``error_reliable_batch``: the window holds >= 40 tau_int (the HMC sampler's
+    rule) and the particles do not keep their layers (memory <= limit), and
+    ``error_reliable``: that and >= 8 slow-mode blocks for every species — a run too short
+    for its slowest mode is flagged, not given a small error.
     """
     t = finite_array("strain", strain)
     y = finite_array("y", y)
@@ -75,14 +80,14 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     limit = 3.0 / np.sqrt(sp.size)
     # the same d-hat with blocks that outlast each capsule's own memory (its layer)
     layer = [slow_mode_error(2.0 * np.abs(y[d:, sp == k] - H / 2) / H) for k in kinds]
-    return dict(species=kinds.tolist(), dhat_t=dhat_t, dhat=dh, dhat_err=dh_err, nhat=nh,
+    batch_ok = bool(reliable and not memory > limit)
+    return dict(species=kinds.tolist(), dhat_t=dhat_t, dhat=dh,
+                dhat_err=np.array([s["err"] for s in layer]), dhat_err_batch=dh_err, nhat=nh,
                 nhat_err=nh_err, tau=tau * every, burn_strain=float(t[d] - t[0]),
                 n_batches=nb, capsule_memory=memory, memory_limit=float(limit),
-                error_reliable=bool(reliable and not memory > limit),
-                dhat_err_layer=np.array([s["err"] for s in layer]),
                 tau_capsule=np.array([s["tau_members"] * every for s in layer]),
-                layer_blocks=[s["n_blocks"] for s in layer],
-                error_reliable_layer=bool(all(s["reliable"] for s in layer)))
+                layer_blocks=[s["n_blocks"] for s in layer], error_reliable_batch=batch_ok,
+                error_reliable=bool(batch_ok and all(s["reliable"] for s in layer)))
 
 
 def capsule_memory(y, H):
@@ -243,14 +248,13 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     """d-hat and n-hat of one suspension (one system and X_f) from all its seeds.
 
     Each run folder's ``series.csv`` goes through :func:`trajectory_statistics`
-    (MSER-5 burn-in unless ``burn_in`` strain is given, tau_int, batch means, the
-    paper's n-hat); the seeds are combined by :func:`combine`, weighted by their
-    stationary strain, as HMC replicas are, except that the seed scatter bounds
-    the error from below already at ``BI_MIN_SEEDS_FOR_SCATTER`` (2) seeds: a
-    seed's capsules keep their layers, so its batch-means error is too small
-    (:func:`capsule_memory`), and few seeds are all a BI series has.  ``error_reliable`` is true only when
-    every seed's window holds >= 40 tau_int and its capsules do not keep their layers
-    (:func:`capsule_memory`).
+    (MSER-5 burn-in unless ``burn_in`` strain is given, tau_int, the slow-mode error, the
+    paper's n-hat); the seeds are combined by :func:`hmc.timeseries.combine`, weighted by
+    their stationary strain, as HMC replicas are, except that the seed scatter bounds the
+    error from below already at ``BI_MIN_SEEDS_FOR_SCATTER`` (2) seeds: few seeds are all a
+    BI series has, and where there are several their scatter is the one error that holds
+    every mode.  ``error_reliable`` is true only when every seed's is (its window holds
+    >= 40 tau_int, its capsules do not keep their layers, and >= 8 slow-mode blocks).
 
     Parameters
     ----------
@@ -264,10 +268,10 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     Returns
     -------
     dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``dhat``,
-    ``dhat_err_layer`` (the same combination of the seeds' :func:`slow_mode_error`, with
-    ``tau_capsule_strain``, ``layer_blocks`` and ``error_reliable_layer`` per seed), and
-    ``dhat_err``, its two parts ``dhat_err_batch`` (from the seeds' batch-means
-    errors) and ``dhat_err_scatter`` (from their scatter; None for one seed),
+    ``dhat_err`` (the seeds' slow-mode errors combined, bounded below by their scatter) and
+    beside it ``dhat_err_batch`` (the seeds' batch-means errors combined, no scatter: what a
+    run's correlation time alone would claim) and ``dhat_err_scatter`` (None for one seed),
+    per seed ``tau_capsule_strain``, ``layer_blocks`` and ``error_reliable_batch``,
     ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
     ``until``, per seed ``strain`` (last record used), ``burn_strain``, ``tau_strain``,
     ``window_over_tau``, ``capsule_memory``, ``memory_limit``, and ``provenance`` (each run's provenance or summary,
@@ -315,11 +319,10 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
            "capsule_memory": [st["capsule_memory"] for st in per],
            "memory_limit": [st["memory_limit"] for st in per],
            "error_reliable": all(st["error_reliable"] for st in per),
+           "error_reliable_batch": [st["error_reliable_batch"] for st in per],
            "tau_capsule_strain": [st["tau_capsule"].tolist() for st in per],
            "layer_blocks": [st["layer_blocks"] for st in per],
-           "error_reliable_layer": all(st["error_reliable_layer"] for st in per),
            "dhat": {}, "dhat_err": {}, "dhat_err_batch": {}, "dhat_err_scatter": {}, "dhat_seeds": {},
-           "dhat_err_layer": {},
            "nhat": {"y": bin_centres(H, n_bins).tolist()},
            "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
            "provenance": prov}
@@ -328,11 +331,10 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         ms, es = [st["dhat"][i] for st in per], [st["dhat_err"][i] for st in per]
         m, e = combine(ms, es, weights, min_replicas=BI_MIN_SEEDS_FOR_SCATTER)
         out["dhat"][a], out["dhat_err"][a] = float(m), float(e)
-        out["dhat_err_batch"][a] = float(combine(ms, es, weights, min_replicas=len(ms) + 1)[1])
+        out["dhat_err_batch"][a] = float(combine(ms, [st["dhat_err_batch"][i] for st in per], weights,
+                                                 min_replicas=len(ms) + 1)[1])
         out["dhat_err_scatter"][a] = float(scatter_error(ms, weights)) if len(ms) > 1 else None
         out["dhat_seeds"][a] = [float(x) for x in ms]
-        out["dhat_err_layer"][a] = float(combine(ms, [st["dhat_err_layer"][i] for st in per], weights,
-                                                 min_replicas=BI_MIN_SEEDS_FOR_SCATTER)[1])
         nm, ne = combine(np.array([st["nhat"][i] for st in per]),
                          np.array([st["nhat_err"][i] for st in per]), weights,
                          min_replicas=BI_MIN_SEEDS_FOR_SCATTER)

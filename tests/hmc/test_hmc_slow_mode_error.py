@@ -85,17 +85,17 @@ def test_the_error_counts_the_blocks_the_run_holds():
 
 def test_the_b_statistics_carry_the_layer_error():
     """trajectory_statistics of capsules that keep their layers (600 records, layer time 100):
-    the layer error is larger than the sampler's rule gives and flagged; of capsules that mix
-    at every record (white), it agrees with it and is reliable."""
+    the error (the slow-mode one) is larger than the sampler's rule (batch means) gives and
+    flagged; of capsules that mix at every record (white), it agrees with it and is reliable."""
     H = 10.0
     rng = np.random.default_rng(2)
     sp = np.array([0, 1] * 6)
     x = synthetic_run(rng, 600, members=12)
     y = H / 2 + np.clip(0.25 * H * (0.8 + 0.3 * x), -(H / 2 - 1.1), H / 2 - 1.1) * rng.choice([-1, 1], 12)
     st = sruns.trajectory_statistics(np.arange(600) * 0.5, y, sp, H, burn_in=0.0)
-    assert not st["error_reliable_layer"] and np.all(st["dhat_err_layer"] > st["dhat_err"])
+    assert not st["error_reliable"] and np.all(st["dhat_err"] > st["dhat_err_batch"])
     assert all(b < 8 for b in st["layer_blocks"]) and np.all(st["tau_capsule"] > 5)
     white = rng.uniform(1.1, H - 1.1, size=(4000, 12))
     st = sruns.trajectory_statistics(np.arange(4000) * 0.5, white, sp, H, burn_in=0.0)
-    assert st["error_reliable_layer"] and np.all(st["tau_capsule"] < 1.0)
-    assert st["dhat_err_layer"] == pytest.approx(st["dhat_err"], rel=0.5)
+    assert st["error_reliable"] and np.all(st["tau_capsule"] < 1.0)
+    assert st["dhat_err"] == pytest.approx(st["dhat_err_batch"], rel=0.5)

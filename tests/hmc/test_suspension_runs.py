@@ -175,8 +175,10 @@ def test_a_run_still_going_is_read_from_its_checkpoint(tmp_path):
 
 def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
     """Two seeds of iid uniform centres: each seed's d-hat is trajectory_statistics', the combined
-    one their mean weighted by stationary strain with errors sqrt(sum w^2 err^2), near the exact
-    (H − 2)/(2H); the options of the runs come along, and runs of different options are refused."""
+    one their mean weighted by stationary strain with errors sqrt(sum w^2 err^2) (of the seeds'
+    slow-mode errors, and apart of their batch-means errors) bounded below by the seeds'
+    scatter, near the exact (H − 2)/(2H); the options of the runs come along, and runs of
+    different options are refused."""
     T, N = 1500, 8
     sp = np.array([0, 1] * 4)
     t = np.arange(T) * 0.5
@@ -192,12 +194,13 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
     for i, a in enumerate("sf"):
         assert out["dhat_seeds"][a] == [st["dhat"][i] for st in one]
         assert out["dhat"][a] == pytest.approx(sum(wk * st["dhat"][i] for wk, st in zip(w, one)), rel=1e-12)
-        batch = np.sqrt(sum((wk * st["dhat_err"][i]) ** 2 for wk, st in zip(w, one)))
+        slow = np.sqrt(sum((wk * st["dhat_err"][i]) ** 2 for wk, st in zip(w, one)))
+        batch = np.sqrt(sum((wk * st["dhat_err_batch"][i]) ** 2 for wk, st in zip(w, one)))
         m = [st["dhat"][i] for st in one]
         scatter = np.sqrt(2 * sum((wk * (mk - out["dhat"][a])) ** 2 for wk, mk in zip(w, m)))
         assert out["dhat_err_batch"][a] == pytest.approx(batch, rel=1e-12)
         assert out["dhat_err_scatter"][a] == pytest.approx(scatter, rel=1e-12)
-        assert out["dhat_err"][a] == pytest.approx(max(batch, scatter), rel=1e-12)
+        assert out["dhat_err"][a] == pytest.approx(max(slow, scatter), rel=1e-12)
         assert abs(out["dhat"][a] - (H - 2) / (2 * H)) <= 4 * out["dhat_err"][a]
     assert out["species"] == ["s", "f"] and out["seeds"] == 2 and out["n"] == N and out["nsub"] == 2
     assert out["xf"] == 0.5 and [p["seed"] for p in out["provenance"]] == [1, 2]
@@ -216,7 +219,9 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
 def test_two_seeds_that_disagree_carry_their_scatter_as_the_error(tmp_path):
     """Two seeds whose capsules sit in different fixed layers (each seed's batch-means error tiny,
     as a BI seed whose capsules keep their layers): the combined error is the seeds' scatter,
-    |d1 - d2|/2 for equal weights, not the batch-means error; one seed has no scatter (None)."""
+    |d1 - d2|/2 for equal weights, not the batch-means error; one seed has no scatter (None), and
+    its error is its own slow-mode error.  Layers that never change are a quenched start, not a
+    slow mode in time: no estimator inside one run sees them, only the seeds' scatter does."""
     T, N = 800, 4
     sp = np.array([0, 1, 0, 1])
     t = np.arange(T) * 0.5
@@ -232,7 +237,10 @@ def test_two_seeds_that_disagree_carry_their_scatter_as_the_error(tmp_path):
         assert out["dhat_err_batch"][a] < 0.01 * abs(d1 - d2)
         assert out["dhat_err"][a] == pytest.approx(abs(d1 - d2) / 2, rel=1e-9)
     one = sruns.suspension_statistics(runs[:1], H, n_bins=4, burn_in=0.0)
-    assert one["dhat_err_scatter"]["s"] is None and one["dhat_err"]["s"] == one["dhat_err_batch"]["s"]
+    own = sruns.trajectory_statistics(*runfolder.read_series(f"{runs[0]}/series.csv"), H, n_bins=4,
+                                      burn_in=0.0)
+    assert one["dhat_err_scatter"]["s"] is None and one["dhat_err"]["s"] == float(own["dhat_err"][0])
+    assert one["dhat_err"]["s"] < 0.01 * abs(np.subtract(*out["dhat_seeds"]["s"]))
 
 
 def test_bi_stats_cli_writes_the_statistics_or_one_line(tmp_path, capsys):
