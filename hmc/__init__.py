@@ -12,13 +12,12 @@ tables           load/validate the six CSV tables, interpolate them as piecewise
 model            the suspension model from the tables: species present, cases A/B/C, xi mixing
 sampler          exact Poisson-process HMC sampler (Koura 1986 null collisions)
 master           deterministic finite-volume solution of the same master equation
-observables      d-hat, n-hat and their definitions
-timeseries       burn-in (MSER), tau_int, batch means, slow-mode error, replicas
+observables      d-hat, n-hat and their definitions (their estimators: margio.timeseries)
 suspension_runs  statistics of direct suspension (B) run folders
 calibrate        fit of (n0, xi) to B statistics
 synthetic        synthetic tables (tests, benchmarks, examples)
 cli              ``python -m hmc run|master|calibrate|bi-stats``
 """
 
-__all__ = ["tables", "model", "sampler", "master", "observables", "timeseries", "suspension_runs",
+__all__ = ["tables", "model", "sampler", "master", "observables", "suspension_runs",
            "calibrate", "synthetic"]

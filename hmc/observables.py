@@ -13,7 +13,7 @@ Definitions (Kumar & Graham 2012, Fig. 2; docs/design.md "hmc: the models"):
 * a smooth n-hat from a set of centres: Gaussian kernels reflected at the
   accessible region's ends (:func:`kernel_profile`).
 
-Their statistical errors are :mod:`hmc.timeseries`'s.
+Their statistical errors are :mod:`margio.timeseries`'s.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 from margio.tables import accessible
 
-from .timeseries import finite_array
+from margio.timeseries import finite_array
 
 def dhat_from_dsum(dsum, counts, H):
     """d-hat series (observations x species) from sums of |y - H/2|."""

@@ -43,7 +43,7 @@ import numpy as np
 
 from . import _kernels as K
 from . import observables as obs
-from . import timeseries as ts
+from margio import timeseries as ts
 from .model import Model, present_species
 
 DEFAULT_OBS_EVERY = 5.0  # tau_int is ~1e3 strain: denser observation only costs time

@@ -5,7 +5,7 @@ A run of ``python -m bie suspension`` leaves a run folder (:mod:`margio.runfolde
 :func:`trajectory_statistics` gives d-hat(t), the MSER-5 burn-in, tau_int, the batch-means
 error, the paper's n-hat, and two checks that the error can be trusted: the capsules'
 layer memory (:func:`capsule_memory`: the correlation of each capsule's mean |y - H/2| in
-the two halves of the window) and the slow-mode error (:func:`hmc.timeseries.slow_mode_error`,
+the two halves of the window) and the slow-mode error (:func:`margio.timeseries.slow_mode_error`,
 blocks that outlast the capsules' own correlation time).  :func:`suspension_statistics`
 combines the seeds of one suspension (their scatter bounds the error from below from two
 seeds) into the JSON that the figures and the calibration read, with each seed's
@@ -13,7 +13,7 @@ provenance.  :func:`relaxation_fit` fits d-hat(t) = d_inf + (d_0 - d_inf) e^{-t/
 :func:`seed_dhat_series`, :func:`nhat_windows` and :func:`start_profile` give the seeds'
 transient.
 
-Definitions of the observables: :mod:`hmc.observables`; estimators: :mod:`hmc.timeseries`.
+Definitions of the observables: :mod:`hmc.observables`; estimators: :mod:`margio.timeseries`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from margio.runfolder import read_series, run_record, run_status
 from margio.tables import accessible
 
 from .observables import bin_centres, dhat_series, kernel_profile, nhat_from_counts
-from .timeseries import (batch_means, combine, finite_array, mser, n_batches_for, scatter_error,
+from margio.timeseries import (batch_means, combine, finite_array, mser, n_batches_for, scatter_error,
                          slow_mode_error, tau_int)
 
 def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None):
@@ -42,7 +42,7 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     Returns
     -------
     dict with ``dhat_t`` (T, S), and over the stationary window: ``dhat``,
-    ``dhat_err`` (the slow-mode error, :func:`hmc.timeseries.slow_mode_error` of the
+    ``dhat_err`` (the slow-mode error, :func:`margio.timeseries.slow_mode_error` of the
     species' capsules: blocks of 10 times their own correlation time ``tau_capsule``, so the
     capsules' changes of layer are in it), ``dhat_err_batch`` (batch means of the species'
     mean d-hat, blocks of 10 tau_int of that mean: too small where the capsules keep their
@@ -249,7 +249,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
 
     Each run folder's ``series.csv`` goes through :func:`trajectory_statistics`
     (MSER-5 burn-in unless ``burn_in`` strain is given, tau_int, the slow-mode error, the
-    paper's n-hat); the seeds are combined by :func:`hmc.timeseries.combine`, weighted by
+    paper's n-hat); the seeds are combined by :func:`margio.timeseries.combine`, weighted by
     their stationary strain, as HMC replicas are, except that the seed scatter bounds the
     error from below already at ``BI_MIN_SEEDS_FOR_SCATTER`` (2) seeds: few seeds are all a
     BI series has, and where there are several their scatter is the one error that holds

@@ -34,8 +34,6 @@ FORBIDDEN = {"margio": {"bie", "hmc"}, "bie": {"hmc"}, "hmc": {"bie"}}
 BELOW = {
     "hmc.tables": {"hmc.model", "hmc.sampler", "hmc.master", "hmc.calibrate", "hmc.cli"},
     "hmc.model": {"hmc.sampler", "hmc.master", "hmc.calibrate", "hmc.cli"},
-    "hmc.timeseries": {"hmc.observables", "hmc.suspension_runs", "hmc.tables", "hmc.model",
-                       "hmc.sampler", "hmc.master", "hmc.calibrate", "hmc.cli"},
     "hmc.observables": {"hmc.suspension_runs", "hmc.sampler", "hmc.master", "hmc.calibrate", "hmc.cli"},
     "hmc.suspension_runs": {"hmc.sampler", "hmc.master", "hmc.calibrate", "hmc.cli"},
     "bie.slit.chebyshev": {"bie"},

@@ -124,7 +124,7 @@ def test_single_particle_species_matches_master(syn_tables, xf, tracer):
     estimate misses (8 replicas of 5e5 strain at X_f = 0.99 scattered 1.65x more than
     their errors; with the fast preset's BI tables at phi_v = 0.12 and 4 x 2e4 strain,
     12 seeds gave rms z = 2.3), so the combined error is floored by the replica scatter
-    (hmc.timeseries.combine) and the test uses 8 replicas.  Like every species it
+    (margio.timeseries.combine) and the test uses 8 replicas.  Like every species it
     carries the O(1/N_p) bias (one N_p = 100 run: -0.0053, 3.4 errors, at X_f = 0.01), so it is
     compared after the same 1/N_p extrapolation, through N_p = 100 (one tracer) and
     400 (four).

@@ -5,7 +5,7 @@ import pytest
 
 from hmc import observables as obs
 from hmc import suspension_runs as sruns
-from hmc import timeseries as ts
+from margio import timeseries as ts
 
 
 def _ar1(n, phi, rng, sigma=1.0):

@@ -15,7 +15,7 @@ import pytest
 from scipy.signal import lfilter
 
 from hmc import suspension_runs as sruns
-from hmc import timeseries as ts
+from margio import timeseries as ts
 
 
 def synthetic_run(rng, n, members=8, rate=0.005, layer=1.0, collective=1.0, own=0.5, tau_fast=3.0):

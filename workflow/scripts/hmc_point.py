@@ -1,4 +1,4 @@
-"""Combine the replicas of one HMC point (hmc.timeseries.combine, weights = stationary strain).
+"""Combine the replicas of one HMC point (margio.timeseries.combine, weights = stationary strain).
 
 n-hat is combined as the replicas carry it (n/n0^alpha, no renormalisation).  The point keeps
 the replicas' quality flags: ``error_reliable`` (all replicas reliable: stationary window
@@ -13,7 +13,7 @@ limit_threads(sm.threads)
 log = Log(sm.log[0], f"hmc_point {sm.wildcards.system}/{sm.wildcards.case}/xf{sm.wildcards.xf}").redirect_stderr()
 
 import numpy as np  # noqa: E402
-from hmc import timeseries as ts  # noqa: E402
+from margio import timeseries as ts  # noqa: E402
 
 runs = [read_json(f) for f in sm.input]
 sp = runs[0]["species"]

@@ -17,8 +17,10 @@
   sqrt(sum w_r^2 err_r^2), bounded below by the replicas' scatter where there are
   enough of them.
 
-Used by the HMC sampler's replicas and by the statistics of direct suspension runs
-(:mod:`hmc.suspension_runs`).
+Used by the HMC sampler's replicas, by the statistics of direct suspension runs
+(:mod:`hmc.suspension_runs`) and by the suspension scene's stopping rule
+(:mod:`bie.scenes.suspension`): a numerical tool both packages share, like the file
+contracts beside it.
 """
 
 from __future__ import annotations
