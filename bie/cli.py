@@ -187,6 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "species start with the same profile); inverted: the stratified centres "
                          "with the stiff capsules nearest the centreline, the floppy ones nearest "
                          "the walls (default random)")
+    su.add_argument("--target-error", type=_positive("target-error"), default=None, metavar="ERR",
+                    help="stop at a checkpoint time once every species' d-hat error (slow-mode "
+                         "blocks, >= 8 of them) is <= ERR; --strain stays the longest run")
+    su.add_argument("--decorrelations", type=_positive("decorrelations"), default=None, metavar="K",
+                    help="stop at a checkpoint time once every species' stationary window spans K "
+                         "capsule correlation times; --strain stays the longest run")
     su.add_argument("--aspect", type=_positive("aspect"), default=1.0,
                     help="the box's Lx/Lz; N, φ_v and H fix its area (default 1: square)")
     su.add_argument("--record", type=_positive("record"), default=0.5,
@@ -532,7 +538,8 @@ def _cmd_suspension(args):
                               start=args.start, aspect=args.aspect, record=args.record,
                               checkpoint_every=args.checkpoint_every, slit_tol=args.slit_tol,
                               repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
-                              snapshot_every=args.snapshots, **stepping)
+                              snapshot_every=args.snapshots, target_error=args.target_error,
+                              decorrelations=args.decorrelations, **stepping)
     s = run(config, Output(folder=args.out, resume=args.resume, progress=_progress(args)))
     _print(json.dumps({k: v for k, v in s.items() if k != "species"}, indent=1))
 

@@ -24,8 +24,8 @@ from margio.runfolder import read_series, run_record, run_status
 from margio.tables import accessible
 
 from .observables import bin_centres, dhat_series, kernel_profile, nhat_from_counts
-from margio.timeseries import (batch_means, combine, finite_array, mser, n_batches_for, scatter_error,
-                         slow_mode_error, tau_int)
+from margio.timeseries import (batch_means, combine, finite_array, member_memory, mser, n_batches_for,
+                               scatter_error, slow_mode_error, tau_int)
 
 def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None):
     """d-hat and n-hat of recorded trajectories (e.g. a BI suspension's series.csv).
@@ -91,25 +91,16 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
 
 
 def capsule_memory(y, H):
-    """Correlation, over the particles, of each one's mean distance from the centreline |y - H/2|
-    in the first and in the second half of the window ``y`` (T, N); nan for N < 3 or no spread.
+    """:func:`margio.timeseries.member_memory` of the particles' distance from the centreline
+    |y - H/2| over the window ``y`` (T, N).
 
-    Near 0 (within ~1/sqrt(N)) when every particle visits the whole slit within half the window;
-    near 1 when particles keep their layers (a layered, jammed suspension): then d-hat of a
+    Near 1 when particles keep their layers (a layered, jammed suspension): then d-hat of a
     species stays what its particles' start made it, and tau_int of the species' mean d-hat (which
     averages over particles that do not exchange) underestimates the error.
     :func:`trajectory_statistics` flags a window whose memory exceeds 3/sqrt(N) (3 sigma of
     independent halves) as not error_reliable.
     """
-    y = np.asarray(y, float)
-    if y.shape[1] < 3 or y.shape[0] < 2:
-        return float("nan")
-    half = y.shape[0] // 2
-    a = np.abs(y[:half] - H / 2).mean(axis=0)
-    b = np.abs(y[half:] - H / 2).mean(axis=0)
-    if a.std() == 0 or b.std() == 0:
-        return float("nan")
-    return float(np.corrcoef(a, b)[0, 1])
+    return member_memory(np.abs(np.asarray(y, float) - H / 2))
 
 
 def relaxation_fit(strain, series):

@@ -193,3 +193,22 @@ def scatter_error(means, weights=None):
     mean = (w * means).sum(axis=0)
     return np.sqrt(r / (r - 1.0) * (w**2 * (means - mean) ** 2).sum(axis=0))
 
+
+def member_memory(members):
+    """Correlation, over the members, of each one's mean in the first and in the second half of
+    the window ``members`` (T, M); nan for M < 3, T < 2 or no spread among the means.
+
+    Near 0 (within ~1/sqrt(M)) when every member visits all its states within half the window;
+    near 1 when the members keep theirs (capsules that keep their layers).  That memory may be
+    quenched — fixed by the start and never released — which no correlation time inside the
+    run sees; 3/sqrt(M) (3 sigma of independent halves) is the limit the callers apply.
+    """
+    x = np.asarray(members, float)
+    if x.ndim != 2 or x.shape[1] < 3 or x.shape[0] < 2:
+        return float("nan")
+    half = x.shape[0] // 2
+    a = x[:half].mean(axis=0)
+    b = x[half:].mean(axis=0)
+    if a.std() == 0 or b.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])

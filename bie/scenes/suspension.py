@@ -54,6 +54,14 @@ default range 0.1a, strength 1) acts between capsules and with both walls; the
 number of node pairs and wall contacts in its range is summed in the summary.
 ``summary.json`` at the end: N, box, φ_v, X_f, steps, dt, wall time, volume
 errors, closest approaches.
+
+Stopping rule.  ``strain`` is the longest the run goes; with ``target_error`` or
+``decorrelations`` it stops sooner, at the first checkpoint time where every species
+has either reached (:func:`convergence`): after the MSER-5 burn-in of the species'
+d̂(t), the slow-mode error of d̂ (:func:`margio.timeseries.slow_mode_error`: blocks of
+10 times the capsules' own correlation time τ_c) is at most ``target_error`` and holds
+at least 8 blocks, or the stationary window spans ``decorrelations`` × τ_c.  The summary
+says which (``stopped_by``) and what the run reached (``convergence``).
 """
 from __future__ import annotations
 
@@ -67,7 +75,7 @@ import numpy as np
 from margio.runfolder import CHECKPOINT, SERIES, SERIES_COLUMNS, SUMMARY
 
 from ..capsule import Capsule
-from ..checkpoint import PeriodicCheckpoint
+from ..checkpoint import PeriodicCheckpoint, next_multiple
 from ..errors import BieError, BlowUp, GeometryError
 from ..flows import SimpleShear
 from ..slit import PeriodicSlit
@@ -286,6 +294,72 @@ def closest_approach(xs, length):
     return float(d[m]), int(owner[pairs[m, 0]]), int(owner[pairs[m, 1]])
 
 
+def convergence(t, y, species, height) -> dict:
+    """What a run's series has reached, per species (the stopping rule's measures).
+
+    Parameters
+    ----------
+    t : (T,) strains of the records; y : (T, N) centre heights; species : (N,) 0 stiff, 1 floppy
+    height : the slit width H
+
+    Returns
+    -------
+    dict with ``burn_strain`` (MSER-5 on every species' d̂(t)), ``memory`` (the capsules'
+    layer memory over the window, :func:`margio.timeseries.member_memory`) and its limit
+    ``memory_limit`` = 3/√N, and per species key ("s", "f")
+    ``dhat``, ``err`` (the slow-mode error of d̂ over the window after the burn-in),
+    ``blocks`` (slow-mode blocks the window holds), ``reliable`` (≥ 8 of them), ``tau_capsule``
+    (strain: the capsules' median correlation time) and ``decorrelations`` (the window over
+    τ_c); ``{}`` per species while the window holds fewer than 8 records.
+    """
+    from margio.timeseries import member_memory, mser, slow_mode_error
+
+    t, y, sp = np.asarray(t, float), np.asarray(y, float), np.asarray(species, int)
+    kinds = np.unique(sp)
+    member = 2.0 * np.abs(y - 0.5 * height) / height        # each capsule's |y − H/2|/(H/2)
+    dhat_t = np.stack([member[:, sp == k].mean(axis=1) for k in kinds], axis=1)
+    d = mser(dhat_t) if t.size >= 8 else 0
+    every = float(np.mean(np.diff(t))) if t.size > 1 else 0.0
+    memory = member_memory(member[d:])
+    out = {"burn_strain": float(t[d] - t[0]) if t.size else 0.0,
+           "memory": memory if math.isfinite(memory) else None, "memory_limit": 3.0 / math.sqrt(sp.size)}
+    for k in kinds:
+        key = "sf"[int(k)]
+        window = member[d:, sp == k]
+        if window.shape[0] < 8:
+            out[key] = {}
+            continue
+        e = slow_mode_error(window)
+        tau = e["tau_members"] * every
+        reached = {"dhat": e["mean"], "err": e["err"], "blocks": e["n_blocks"],
+                   "reliable": e["reliable"], "tau_capsule": tau,
+                   "decorrelations": window.shape[0] * every / tau if tau > 0 else math.nan}
+        # a window without variation (capsules that never move) has no correlation time:
+        # its measures are None, and the rule does not stop on them
+        if not all(math.isfinite(reached[m]) for m in ("err", "tau_capsule", "decorrelations")):
+            reached = {m: None for m in reached}
+        out[key] = reached
+    return out
+
+
+def converged(reached: dict, target_error: float | None, decorrelations: float | None) -> str | None:
+    """The stopping rule's reason to stop on :func:`convergence`'s ``reached``, or None: every
+    species' slow-mode error ≤ ``target_error`` over ≥ 8 blocks, or its window ≥
+    ``decorrelations`` capsule correlation times — and in either case the capsules do not keep
+    their layers (memory ≤ its limit: a memory the start fixed is no slow mode in time, and no
+    correlation time shows it)."""
+    per = [v for k, v in reached.items() if k in ("s", "f")]
+    if not per or not all(v and v["err"] is not None for v in per):
+        return None
+    if reached.get("memory") is None or reached["memory"] > reached["memory_limit"]:
+        return None
+    if target_error is not None and all(v["reliable"] and v["err"] <= target_error for v in per):
+        return f"d-hat error <= {target_error:g} for every species"
+    if decorrelations is not None and all(v["decorrelations"] >= decorrelations for v in per):
+        return f"every species decorrelated {decorrelations:g} times"
+    return None
+
+
 #: a capsule that fails within this gap (a) of another failed in contact
 CONTACT_GAP = 0.3
 
@@ -361,6 +435,12 @@ class SuspensionConfig(RunConfig):
     snapshot_every : float or None
         Strain between ParaView snapshots of all surfaces (``snapshots.pvd`` in the run
         folder, point data ``capsule`` and ``species``); None: none. Default None.
+    target_error : float or None
+        Stop, at a checkpoint time before ``strain``, once every species' d̂ error (the
+        slow-mode error, over ≥ 8 blocks) is at most this (see the module). Default None.
+    decorrelations : float or None
+        Stop, at a checkpoint time before ``strain``, once every species' stationary window
+        spans this many capsule correlation times (see the module). Default None.
     nsub, bending, dt, dt_factor, scheme, quadrature
         The mesh, membrane and time stepping of :class:`bie.scenes.driver.RunConfig`; a
         resumed run may change the time step and the scheme.
@@ -381,6 +461,8 @@ class SuspensionConfig(RunConfig):
     overlap_gap: float = 0.02
     repulsion: tuple[float, float] | None = (0.1, 1.0)
     snapshot_every: float | None = None
+    target_error: float | None = None
+    decorrelations: float | None = None
 
     def __post_init__(self):
         self._set(ca=tuple(self.ca),
@@ -388,8 +470,10 @@ class SuspensionConfig(RunConfig):
         check_positive("strain", self.strain)
         if not (self.record > 0 and self.checkpoint_every > 0):
             raise ValueError("record and checkpoint_every must be > 0")
-        if self.snapshot_every is not None and not self.snapshot_every > 0:
-            raise ValueError(f"snapshot_every must be > 0, got {self.snapshot_every!r}")
+        for name in ("snapshot_every", "target_error", "decorrelations"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise ValueError(f"{name} must be > 0, got {v!r}")
         if len(self.ca) != 2:
             raise ValueError(f"a suspension has two species: ca {self.ca!r}")
         for name, ca in zip(("Ca_s", "Ca_f"), self.ca):
@@ -485,6 +569,9 @@ class SuspensionRun(SceneRun):
         self.fh = AppendFile(series, f"the rows recorded so far are lost (the state is in "
                                      f"{self.out.folder / CHECKPOINT}: restore the series from a "
                                      f"copy and --resume, or start afresh)")
+        # the stopping rule looks at the series at checkpoint times (at once on a resume)
+        self.next_check = solver.t if meta else next_multiple(solver.t, self.config.checkpoint_every)
+        self.reached = None
         self.writer = None
         if self.config.snapshot_every is not None:
             self.writer = _snapshots(self.out.folder / "snapshots.pvd", self.scene.capsules,
@@ -539,6 +626,25 @@ class SuspensionRun(SceneRun):
                                         float(cap.taylor(x)[0]))) + "\n"
                               for c, (cap, x) in enumerate(zip(s.capsules, xs))))
 
+    def stops(self) -> list:
+        c = self.config
+        return [] if c.target_error is None and c.decorrelations is None else [self.rule]
+
+    def reach(self) -> dict:
+        """:func:`convergence` of the series written so far."""
+        from margio.runfolder import read_series
+
+        t, y, species = read_series(self.out.folder / SERIES)
+        self.reached = convergence(t, y, species, self.box.height)
+        return self.reached
+
+    def rule(self, solver: Solver) -> str | None:
+        """The stopping rule (see the module), evaluated at checkpoint times."""
+        if solver.t < self.next_check - 1e-9:
+            return None
+        self.next_check = next_multiple(solver.t, self.config.checkpoint_every)
+        return converged(self.reach(), self.config.target_error, self.config.decorrelations)
+
     def saved(self, solver: Solver) -> dict:
         self.session.update(strain_end=solver.t, wall_s=time.perf_counter() - self.t_start)
         self.state["t_ckpt"] = solver.t
@@ -591,7 +697,14 @@ class SuspensionRun(SceneRun):
             "repulsion_events": scene.repulsion_events,
             "slit": repr(scene.green), "wall_s": solver.wall_s,
             "session_wall_s": time.perf_counter() - self.t_start, "resumed": self.out.resume,
+            "stopped_by": (solver.stop_reason or "strain") if failure is None else None,
+            "target_error": c.target_error, "decorrelations": c.decorrelations,
         }
+        # what the series reached (the stopping rule's measures), whether or not the rule is on
+        try:
+            summary["convergence"] = self.reach()
+        except (OSError, ValueError, FloatingPointError):
+            summary["convergence"] = None
         # where this session's time went: the slit's parts, the rest (membrane forces,
         # repulsion, volume correction, checks, records, checkpoints) as "other"
         parts = dict(getattr(scene.green, "timings", {}))

@@ -484,3 +484,47 @@ def test_sigterm_stops_the_run_with_its_summary(tmp_path):
     done = suspension(out, ca=(0.2, 0.5), xf=0.0, phi=0.05, n=2, strain=summary["strain"] + 0.3,
                       nsub=1, seed=1, record=0.1, checkpoint_every=0.2, resume=True)
     assert done["status"] == "finished" and done["resumed"]
+
+
+def test_convergence_measures_the_slow_mode_of_each_species():
+    """Capsules that mix at every record: the slow-mode error of d-hat is the white-noise
+    one (sd / sqrt(members × records)), reliable, with many decorrelations; capsules that never
+    move keep their layers (memory 1): the rule does not stop on them, whatever their
+    correlation time."""
+    rng = np.random.default_rng(3)
+    H, T, N = 10.0, 4000, 8
+    sp = np.array([0, 1] * 4)
+    y = rng.uniform(1.0, H - 1.0, size=(T, N))
+    r = S.convergence(np.arange(T) * 0.5, y, sp, H)
+    member_sd = (H - 2) / H / np.sqrt(12)              # |y − H/2|/(H/2) is uniform on [0, (H−2)/H]
+    for k in "sf":
+        assert r[k]["reliable"] and r[k]["blocks"] >= 8 and r[k]["decorrelations"] > 1000
+        assert r[k]["err"] == pytest.approx(member_sd / np.sqrt(4 * (T - r["burn_strain"] / 0.5)), rel=0.35)
+        assert r[k]["dhat"] == pytest.approx((H - 2) / (2 * H), abs=4 * r[k]["err"])
+    assert S.converged(r, 1e-2, None) == "d-hat error <= 0.01 for every species"
+    assert S.converged(r, 1e-4, None) is None
+    assert S.converged(r, None, 100.0) == "every species decorrelated 100 times"
+    # 16 capsules (memory limit 3/4) in fixed layers
+    frozen = S.convergence(np.arange(40) * 0.5, np.tile(np.linspace(2, 8, 16), (40, 1)),
+                           np.array([0, 1] * 8), H)
+    assert frozen["memory"] == pytest.approx(1.0) and S.converged(frozen, 1.0, 1.0) is None
+    assert r["memory"] < r["memory_limit"]
+    assert S.convergence(np.arange(5) * 0.5, y[:5], sp, H)["s"] == {}
+
+
+def test_the_stopping_rule_ends_a_run_early_and_a_resume_at_once(tmp_path):
+    """--decorrelations: the run stops at the first checkpoint time its series meets it, says so
+    and what it reached; resumed to a longer strain it stops again without a step.  Without a
+    rule the run goes to its strain and still records what it reached."""
+    kw = dict(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=4, nsub=1, seed=1, record=0.1, checkpoint_every=0.5)
+    a = suspension(tmp_path / "r", strain=4.0, decorrelations=0.2, **kw)
+    assert a["status"] == "finished" and a["stopped_by"] == "every species decorrelated 0.2 times"
+    assert a["strain"] < 4.0 - 1e-9 and a["decorrelations"] == 0.2
+    assert all(a["convergence"][k]["decorrelations"] >= 0.2 for k in "sf")
+    b = suspension(tmp_path / "r", strain=5.0, resume=True, decorrelations=0.2, **kw)
+    assert b["stopped_by"] == a["stopped_by"] and b["steps"] == a["steps"] and b["strain"] == a["strain"]
+    c = suspension(tmp_path / "plain", strain=0.5, **kw)
+    assert c["stopped_by"] == "strain"
+    assert set(c["convergence"]) == {"burn_strain", "memory", "memory_limit", "s", "f"}
+    with pytest.raises(ValueError, match="target_error must be > 0"):
+        S.SuspensionConfig(strain=1.0, target_error=0.0, **kw)
