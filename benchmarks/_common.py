@@ -42,32 +42,43 @@ def hmc_tables(args, confinement: float = 0.197):
     return folder, tb.load_tables(folder, confinement)
 
 
-def resume_copy(run, dest, strain: float, **options):
-    """Copy the suspension run folder ``run`` to ``dest`` and resume it for ``strain`` more.
+def resume_copy(source, dest, strain: float, **options):
+    """Copy the suspension run folder ``source`` to ``dest`` and resume it for ``strain`` more.
 
-    The run's own configuration (capsules, N, φ_v, mesh, seed, repulsion, slit tolerance)
-    comes from its checkpoint; ``options`` (dt_factor, scheme, ...) go to
-    :func:`bie.scenes.suspension.run_suspension`.  Returns (summary, checkpoint meta at the
-    start, wall seconds).
+    Parameters
+    ----------
+    source : path
+        A suspension run folder with its ``checkpoint.npz``.
+    dest : path
+        The copy, resumed there (it must not exist).
+    strain : float
+        Strain to run past the checkpoint's; the copy's checkpoint is written at its end.
+    **options
+        Fields of :class:`bie.scenes.suspension.SuspensionConfig` the checkpoint does not
+        keep (dt_factor, scheme, ...); the run's own configuration (capsules, N, φ_v, mesh,
+        seed, repulsion, slit tolerance) comes from its checkpoint
+        (:meth:`~bie.scenes.driver.RunConfig.from_checkpoint`).
+
+    Returns
+    -------
+    tuple
+        (summary, checkpoint meta at the start, wall seconds).
     """
     import shutil
     import time
     from pathlib import Path
 
-    from bie.scenes.suspension import run_suspension
+    from bie.scenes.driver import Output, run
+    from bie.scenes.suspension import SuspensionConfig
     from margio.files import checkpoint_meta
 
     dest = Path(dest)
-    shutil.copytree(run, dest)
+    shutil.copytree(source, dest)
     meta = checkpoint_meta(dest / "checkpoint.npz")
-    cfg = meta["config"]
-    args = dict(cas=tuple(cfg["ca"]), xf=cfg["xf"], phi=cfg["phi"], n=cfg["n"],
-                confinement=cfg["confinement"], nsub=cfg["nsub"], seed=cfg["seed"],
-                bending=cfg["bending"], slit_tol=cfg["slit_tol"], start=cfg.get("start", "random"),
-                repulsion=tuple(cfg["repulsion"]) if cfg["repulsion"] else None)
+    config = SuspensionConfig.from_checkpoint(meta["config"], strain=meta["t"] + strain,
+                                              checkpoint_every=strain, **options)
     t = time.perf_counter()
-    s = run_suspension(strain=meta["t"] + strain, out_dir=dest, resume=True,
-                       checkpoint_every=strain, **args, **options)
+    s = run(config, Output(folder=dest, resume=True))
     return s, meta, time.perf_counter() - t
 
 

@@ -33,12 +33,12 @@ from bie.errors import BieError, BlowUp, GeometryError
 from bie.membrane import NeoHookean
 from bie.quadrature import QuadratureOptions, SingleLayer
 from bie.repulsion import Repulsion
-from bie.scenes import collide as C
-from bie.scenes import migrate as MG
-from bie.scenes.collide import run_collide
-from bie.scenes.migrate import run_migrate
-from bie.scenes.shear import run_shear
+from bie.scenes.collide import CollideConfig
+from bie.scenes.driver import Output, run
+from bie.scenes.migrate import MigrateConfig
+from bie.scenes.shear import ShearConfig
 from bie.solver import DT_FACTOR
+from bie.tables import far_field_velocity
 from hmc.tables import collision_curve
 from margio.files import source_commit
 
@@ -106,7 +106,7 @@ def shear_convergence(a):
     for ca in a.ca:
         res = []
         for n in a.nsub:
-            s = run_shear(ca, nsub=n, strain=a.strain)
+            s = run(ShearConfig(ca=ca, nsub=n, strain=a.strain))
             row = {"ca": ca, "nsub": n, "D": s["D"], "theta_deg": s["theta_deg"],
                    "S_yy": s["stresslet"][1][1], "D_drift": s["D_drift"],
                    "volume_removed": s["volume_removed"], "steps": s["steps"],
@@ -132,15 +132,16 @@ def shear_convergence(a):
 def stable(ca, nsub, f, strain, d_ref, scheme="rk2"):
     try:
         # one output at the end: the output interval must not cap dt
-        s = run_shear(ca, nsub, strain, dt_factor=f, every=strain, scheme=scheme)
+        s = run(ShearConfig(ca=ca, nsub=nsub, strain=strain, dt_factor=f, every=strain,
+                            scheme=scheme))
     except BlowUp:
         return False
     return abs(s["D"] / d_ref - 1) < 0.02
 
 
 def largest_stable(ca, nsub, strain, lo=DT_FACTOR, hi=16 * DT_FACTOR, iters=6, scheme="rk2"):
-    d_ref = run_shear(ca, nsub, strain, dt_factor=DT_FACTOR / 4, every=strain,
-                      scheme=scheme)["D"]
+    d_ref = run(ShearConfig(ca=ca, nsub=nsub, strain=strain, dt_factor=DT_FACTOR / 4,
+                            every=strain, scheme=scheme))["D"]
     if not stable(ca, nsub, lo, strain, d_ref, scheme):
         return None
     while stable(ca, nsub, hi, strain, d_ref, scheme):
@@ -202,7 +203,7 @@ PRESETS = {"fast": {"nsub": 2, "dt_factor": DT_FACTOR, "order": 2},
 def _shape(nsub, folder):
     path = folder / f"shape_Ca{ACCURACY_CA}_n{nsub}.vtu"
     if not path.exists():
-        run_shear(ACCURACY_CA, nsub=nsub, strain=10.0, out=path)
+        run(ShearConfig(ca=ACCURACY_CA, nsub=nsub, strain=10.0), Output(shape=path))
     return path
 
 
@@ -212,13 +213,15 @@ def evaluate(quantity, nsub, dt_factor, order, folder):
     shape = None if quantity == "D" else _shape(nsub, folder)   # shape cost not counted
     t = time.perf_counter()
     if quantity == "D":
-        v = run_shear(ACCURACY_CA, nsub=nsub, strain=8.0, dt_factor=dt_factor, quadrature=q)["D"]
+        v = run(ShearConfig(ca=ACCURACY_CA, nsub=nsub, strain=8.0, dt_factor=dt_factor,
+                            quadrature=q))["D"]
     elif quantity == "vm":
-        v = run_migrate(ACCURACY_CA, 2.0, nsub=nsub, shape=shape, dt_factor=dt_factor,
-                        quadrature=q)["vm"]
+        v = run(MigrateConfig(ca=ACCURACY_CA, y0=2.0, nsub=nsub, shape=shape,
+                              dt_factor=dt_factor, quadrature=q))["vm"]
     else:
-        v = run_collide(ACCURACY_CA, ACCURACY_CA, 0.5, nsub=nsub, shapes=(shape, shape),
-                        dt_factor=dt_factor, quadrature=q)["Delta"][0]
+        v = run(CollideConfig(ca=(ACCURACY_CA, ACCURACY_CA), offset=0.5, nsub=nsub,
+                              shapes=(shape, shape), dt_factor=dt_factor,
+                              quadrature=q))["Delta"][0]
     return v, time.perf_counter() - t
 
 
@@ -362,9 +365,9 @@ def one(ca, nsub, eb, strain, settle, threads, checkpoints=None):
         if ckpt.is_file():
             print(f"continuing from {ckpt}", flush=True)
     try:
-        s = run_shear(ca, nsub, strain, bending=eb, every=0.25,
-                      progress=lambda m: print(m, flush=True), checkpoint=ckpt,
-                      resume=ckpt is not None and ckpt.is_file())
+        s = run(ShearConfig(ca=ca, nsub=nsub, strain=strain, bending=eb, every=0.25),
+                Output(checkpoint=ckpt, resume=ckpt is not None and ckpt.is_file(),
+                       progress=lambda m: print(m, flush=True)))
     except BieError as e:
         row.update(status=f"failed: {e}", wall_s=round(time.perf_counter() - t0, 1))
         return row
@@ -393,11 +396,15 @@ def effect(bendings, nsub, out):
         shapes = {}
         for sp, ca in (("s", 0.2), ("f", 0.5)):
             shapes[sp] = tmp / f"{sp}_{eb:g}.vtu"
-            val[f"D_{sp}"] = run_shear(ca, nsub, 10.0, bending=eb, out=shapes[sp])["D"]
-            val[f"vm_{sp}"] = run_migrate(ca, 2.0, nsub=nsub, shape=shapes[sp], bending=eb)["vm"]
-        val["Delta_ss"] = run_collide(0.2, 0.2, 0.5, nsub=nsub, shapes=(shapes["s"], shapes["s"]),
-                                      bending=eb)["Delta"][0]
-        sf = run_collide(0.2, 0.5, 0.5, nsub=nsub, shapes=(shapes["s"], shapes["f"]), bending=eb)
+            val[f"D_{sp}"] = run(ShearConfig(ca=ca, nsub=nsub, strain=10.0, bending=eb),
+                                 Output(shape=shapes[sp]))["D"]
+            val[f"vm_{sp}"] = run(MigrateConfig(ca=ca, y0=2.0, nsub=nsub, shape=shapes[sp],
+                                                bending=eb))["vm"]
+        val["Delta_ss"] = run(CollideConfig(ca=(0.2, 0.2), offset=0.5, nsub=nsub,
+                                            shapes=(shapes["s"], shapes["s"]),
+                                            bending=eb))["Delta"][0]
+        sf = run(CollideConfig(ca=(0.2, 0.5), offset=0.5, nsub=nsub,
+                               shapes=(shapes["s"], shapes["f"]), bending=eb))
         val["Delta_sf"], val["Delta_fs"] = sf["Delta"]
         if eb == 0.0:
             base = val
@@ -470,7 +477,7 @@ CA = {"s": 0.2, "f": 0.5}
 def shape(ca, nsub, folder=None):
     path = (folder or OUT / "shapes") / f"Ca{ca}_n{nsub}.vtu"
     if not path.exists():
-        s = run_shear(ca, nsub=nsub, strain=10.0, out=path)
+        s = run(ShearConfig(ca=ca, nsub=nsub, strain=10.0), Output(shape=path))
         (path.with_suffix(".syy")).write_text(repr(s["stresslet"][1][1]))
     return path, float(path.with_suffix(".syy").read_text())
 
@@ -487,10 +494,10 @@ def migration(a=None):
         for nsub, heights in ((2, (1.5, 2.0, 3.0, 4.0, 5.0)), (3, (2.0,))):
             path, syy = shape(ca, nsub)
             for y0 in heights:
-                r = MG.run_migrate(ca, y0, nsub=nsub, shape=path)
+                r = run(MigrateConfig(ca=ca, y0=y0, nsub=nsub, shape=path))
+                far = float(far_field_velocity(y0, syy))
                 row = {"species": sp, "ca": ca, "nsub": nsub, "y0": y0, "vm": r["vm"],
-                       "vm_spread": r["vm_spread"], "far_field": float(MG.far_field_velocity(y0, syy)),
-                       "ratio": r["vm"] / float(MG.far_field_velocity(y0, syy)),
+                       "vm_spread": r["vm_spread"], "far_field": far, "ratio": r["vm"] / far,
                        "strain": r["strain"], "converged": r["converged"], "wall_s": r["wall_s"]}
                 rows.append(row)
                 print(row, flush=True)
@@ -500,7 +507,7 @@ def migration(a=None):
 def _pair(a, b, delta, nsub, **kw):
     pa, _ = shape(CA[a], nsub)
     pb, _ = shape(CA[b], nsub)
-    return C.run_collide(CA[a], CA[b], delta, nsub=nsub, shapes=(pa, pb), **kw)
+    return run(CollideConfig(ca=(CA[a], CA[b]), offset=delta, nsub=nsub, shapes=(pa, pb), **kw))
 
 
 def collision(a=None):
@@ -526,14 +533,15 @@ def timing(a=None):
     ``scene_timing.csv``."""
     rows = []
     path, _ = shape(0.2, 2)
-    MG.run_migrate(0.2, 2.0, nsub=2, shape=path, max_strain=6.0)       # JIT warm-up
+    run(MigrateConfig(ca=0.2, y0=2.0, nsub=2, shape=path, max_strain=6.0))     # JIT warm-up
     t = time.perf_counter()
-    r = MG.run_migrate(0.2, 2.0, nsub=2, shape=path)
+    r = run(MigrateConfig(ca=0.2, y0=2.0, nsub=2, shape=path))
     rows.append({"case": "migrate Ca0.2 y0=2 nsub2", "wall_s": time.perf_counter() - t,
                  "strain": r["strain"], "steps": r["steps"]})
     for sym in (True, False):
         t = time.perf_counter()
-        r = C.run_collide(0.2, 0.2, 0.5, nsub=2, shapes=(path, path), symmetric=sym)
+        r = run(CollideConfig(ca=(0.2, 0.2), offset=0.5, nsub=2, shapes=(path, path),
+                              symmetric=sym))
         rows.append({"case": f"collide ss delta=0.5 nsub2 {'symmetric' if sym else 'full'}",
                      "wall_s": time.perf_counter() - t, "strain": r["strain"], "steps": r["steps"]})
     for row in rows:
@@ -587,9 +595,10 @@ def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out
             if ckpt.is_file():
                 print(f"continuing from {ckpt}", flush=True)
         try:
-            r = C.run_collide(ca, ca, delta, nsub=nsub, x0=3.0, x_end=3.0, quadrature=q,
-                              bending=bending, dt_factor=dt_factor, progress=progress,
-                              checkpoint=ckpt, resume=ckpt is not None and ckpt.is_file())
+            r = run(CollideConfig(ca=(ca, ca), offset=delta, nsub=nsub, x0=3.0, x_end=3.0,
+                                  quadrature=q, bending=bending, dt_factor=dt_factor),
+                    Output(checkpoint=ckpt, resume=ckpt is not None and ckpt.is_file(),
+                           progress=progress))
         except GeometryError as e:     # a contact the mesh cannot hold: a row, not a crash
             row.update(Delta="", min_gap=seen["gap"], failure=str(e),
                        wall_s=round(time.perf_counter() - t0, 1))
@@ -833,17 +842,18 @@ def collide_dt(a):
     with strain whatever its size (``suspension dt``).  A pair collision in free space is
     not: its cross-stream displacements Δ (the HMC model's input, :mod:`hmc.tables`) converge
     with the step.  For each pair CA1:CA2:δ (spheres at the start, as the table rule) each
-    SCHEME:FACTOR variant runs :func:`bie.scenes.collide.run_collide` with output only every
-    1 strain (so the output cadence does not cap the step); reported: steps, evaluations of
-    the velocity (steps × stages), wall time, Δ₁ and Δ₂ and their relative errors against the
-    first variant (the reference: make it the shortest step).
+    SCHEME:FACTOR variant runs the collide scene (:class:`bie.scenes.collide.CollideConfig`)
+    with output only every 1 strain (so the output cadence does not cap the step); reported:
+    steps, evaluations of the velocity (steps × stages), wall time, Δ₁ and Δ₂ and their
+    relative errors against the first variant (the reference: make it the shortest step).
     """
     commit, rows = source_commit(), []
     for ca1, ca2, d in a.pairs:
         ref = None
         for scheme, f in a.variants:
             t = time.perf_counter()
-            s = run_collide(ca1, ca2, d, nsub=a.nsub, dt_factor=f, scheme=scheme, every=1.0)
+            s = run(CollideConfig(ca=(ca1, ca2), offset=d, nsub=a.nsub, dt_factor=f,
+                                  scheme=scheme, every=1.0))
             wall = time.perf_counter() - t
             delta = s["Delta"]
             ref = ref or delta
@@ -879,7 +889,7 @@ def repulsion(a):
     for delta in (0.125, 0.25):
         res = {}
         for name, rep in (("off", None), ("on", Repulsion(a.gap, a.strength))):
-            s = run_collide(0.2, 0.2, delta, nsub=a.nsub, repulsion=rep)
+            s = run(CollideConfig(ca=(0.2, 0.2), offset=delta, nsub=a.nsub, repulsion=rep))
             res[name] = s
             print(f"collide δ={delta} repulsion {name}: Δ={s['Delta'][0]:.6f} "
                   f"min gap {s['min_gap']:.4f} events {s['repulsion_events']}", flush=True)
@@ -890,7 +900,7 @@ def repulsion(a):
                      "events": res["on"]["repulsion_events"]})
     res = {}
     for name, rep in (("off", None), ("on", Repulsion(a.gap, a.strength, walls=(0.0,)))):
-        s = run_migrate(0.2, 1.25, nsub=a.nsub, repulsion=rep)
+        s = run(MigrateConfig(ca=0.2, y0=1.25, nsub=a.nsub, repulsion=rep))
         res[name] = s
         print(f"migrate y0=1.25 repulsion {name}: v={s['vm']:.6f} min wall gap "
               f"{s['min_wall_gap']:.4f} events {s['repulsion_events']}", flush=True)

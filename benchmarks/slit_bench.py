@@ -26,8 +26,9 @@ from bie.flows import SimpleShear
 from bie.greens import FREE_SPACE, free_space
 from bie.mesh import icosphere_nodes
 from bie.scenes.base import Scene
-from bie.scenes.collide import run_collide
-from bie.scenes.migrate import run_migrate
+from bie.scenes.collide import CollideConfig
+from bie.scenes.driver import run
+from bie.scenes.migrate import MigrateConfig
 from bie.slit import PeriodicSlit, SlitSettings
 from bie.slit import TabulatedSlit
 from margio.files import source_commit
@@ -286,14 +287,12 @@ def migration(a):
     H = 2.0 / a.confinement
     runs = OUT / "slit_migrate"
     runs.mkdir(parents=True, exist_ok=True)
-    common = dict(nsub=a.nsub, progress=None)
-
-    def run(tag, **kw):
+    def migrate(tag, **kw):
         path = runs / f"{tag}.json"
         if path.exists():
             return json.loads(path.read_text())
         t = time.perf_counter()
-        s = run_migrate(a.ca, **common, **kw)
+        s = run(MigrateConfig(ca=a.ca, nsub=a.nsub, **kw))
         s.pop("history")
         s["wall_s"] = time.perf_counter() - t
         path.write_text(json.dumps(s, indent=1))
@@ -303,13 +302,13 @@ def migration(a):
     rows = []
     for y0 in a.y0:
         box = a.box_factor * H
-        sl = run(f"slit_ca{a.ca}_n{a.nsub}_y{y0}_L{box:.1f}", y0=y0, geometry="slit",
-                 confinement=a.confinement, box=box)
+        sl = migrate(f"slit_ca{a.ca}_n{a.nsub}_y{y0}_L{box:.1f}", y0=y0, geometry="slit",
+                     confinement=a.confinement, box=box)
         row = {"ca": a.ca, "nsub": a.nsub, "y0": y0, "H": H, "box": box, "vm_slit": sl["vm"],
                "slit_converged": sl["converged"], "slit_wall_s": sl["wall_s"]}
         if not a.no_wall:
-            lo = run(f"wall_ca{a.ca}_n{a.nsub}_y{y0}", y0=y0)
-            hi = run(f"wall_ca{a.ca}_n{a.nsub}_y{H - y0:.4f}", y0=H - y0)
+            lo = migrate(f"wall_ca{a.ca}_n{a.nsub}_y{y0}", y0=y0)
+            hi = migrate(f"wall_ca{a.ca}_n{a.nsub}_y{H - y0:.4f}", y0=H - y0)
             sup = lo["vm"] - hi["vm"]
             row.update(vw_y0=lo["vm"], vw_H_minus_y0=hi["vm"], vm_superposed=sup,
                        correction=(sl["vm"] - sup) / sup,
@@ -407,7 +406,7 @@ def table_migrate(a):
                             ("ggem", dict(slit_method="ggem")),
                             ("ref", dict(slit_method="ggem", slit_tol=a.ref_tol))):
                 t = time.perf_counter()
-                s = run_migrate(ca, y0, nsub=2, geometry="slit", **kw)
+                s = run(MigrateConfig(ca=ca, y0=y0, nsub=2, geometry="slit", **kw))
                 row.update({f"vm_{tag}": s["vm"], f"wall_s_{tag}": time.perf_counter() - t,
                             f"steps_{tag}": s["steps"], f"converged_{tag}": s["converged"]})
                 if tag == "table":
@@ -456,13 +455,13 @@ def pair_velocities(a=None):
 
 
 def pair_collision(a=None):
-    free = run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0)["Delta"][0]
+    free = run(CollideConfig(ca=(0.5, 0.5), offset=1.0, nsub=1, x0=3.0, x_end=3.0))["Delta"][0]
     print(f"free space: Δ = {free:.5f}")
     for L, alpha in ((30.0, 0.6), (45.0, 0.5)):
         g = PeriodicSlit(L, L, L, settings=SlitSettings.for_tolerance(L, L, L, 1e-3, alpha=alpha))
         t = time.perf_counter()
-        d = run_collide(0.5, 0.5, 1.0, nsub=1, x0=3.0, x_end=3.0, green=g, y_center=L / 2,
-                        symmetric=False)["Delta"]
+        d = run(CollideConfig(ca=(0.5, 0.5), offset=1.0, nsub=1, x0=3.0, x_end=3.0, green=g,
+                              y_center=L / 2, symmetric=False))["Delta"]
         print(f"slit {L:g}³: Δ = {d[0]:.5f}, {d[1]:.5f} ({(d[0] - free) / free:+.2%}), "
               f"{time.perf_counter() - t:.0f} s", flush=True)
 

@@ -28,7 +28,8 @@ from bie import mesh as M
 from bie import schemes
 from bie.errors import BlowUp
 from bie.quadrature import QuadratureOptions
-from bie.scenes.suspension import closest_approach, run_suspension, suspension_scene
+from bie.scenes.driver import Output, run
+from bie.scenes.suspension import SuspensionConfig, closest_approach, suspension_scene
 from bie.solver import DT_FACTOR, START_RAMP, AutoDt, Checks, Solver, dt_policy
 from hmc import observables as obs
 from hmc import suspension_runs as sruns
@@ -46,11 +47,11 @@ OUT = Path("results/benchmarks")
 # --- speed ---------------------------------------------------------------------------------------
 
 def one(n, nsub, f, strain, tmp, slit_tol=1e-4):
-    run_suspension((0.2, 0.5), 0.5, 0.12, n, 0.02, Path(tmp) / f"warm{nsub}_{f}", nsub=nsub,
-                   dt_factor=f, slit_tol=slit_tol)
+    common = dict(ca=(0.2, 0.5), xf=0.5, phi=0.12, n=n, nsub=nsub, dt_factor=f, slit_tol=slit_tol)
+    run(SuspensionConfig(**common, strain=0.02), Output(folder=Path(tmp) / f"warm{nsub}_{f}"))
     t = time.perf_counter()
-    s = run_suspension((0.2, 0.5), 0.5, 0.12, n, strain, Path(tmp) / f"run{nsub}_{f}", nsub=nsub,
-                       dt_factor=f, record=0.5, checkpoint_every=strain, slit_tol=slit_tol)
+    s = run(SuspensionConfig(**common, strain=strain, record=0.5, checkpoint_every=strain),
+            Output(folder=Path(tmp) / f"run{nsub}_{f}"))
     row = _row(s, time.perf_counter() - t, s["strain"], s["steps"], "uniform start")
     row["slit_tol"] = slit_tol
     return row
@@ -99,11 +100,12 @@ def speed(a):
 
     For each (nsub, dt factor) a φ_v = 0.12, X_f = 0.5 suspension (Ca 0.2/0.5, 2a/H = 0.197,
     seed 1) runs ``--strain`` strain units after a short warm-up run (JIT compilation and the
-    first FFT plans are not counted), through :func:`bie.scenes.suspension.run_suspension`
-    itself (records every 0.5, checkpoint at the end).  Reports strain units per hour, ms per
-    velocity evaluation (two per rk2 step), the shares of the slit's parts
-    (``session_time_parts_s``: local sum, spreading, wall data, grid solve, gather, own-surface,
-    wall-image and near-pair corrections, other) and the process's peak resident memory.
+    first FFT plans are not counted), through :func:`bie.scenes.driver.run` itself (a
+    :class:`bie.scenes.suspension.SuspensionConfig`, records every 0.5, checkpoint at the
+    end).  Reports strain units per hour, ms per velocity evaluation (two per rk2 step), the
+    shares of the slit's parts (``session_time_parts_s``: local sum, spreading, wall data, grid
+    solve, gather, own-surface, wall-image and near-pair corrections, other) and the process's
+    peak resident memory.
     The trajectories of dt factor 1.0 agree with 0.5 to 1e-4 in the centres over 5 strain
     (docs/design.md, section 3.7); its stability margin at nsub 2 is 2.2–2.5
     (``data/benchmarks/dt_sweep.csv``).

@@ -41,7 +41,7 @@ from ..mesh import Mesh, SeriesWriter, icosphere_level
 from ..repulsion import Repulsion
 from ..solver import Progress, Solver
 from .base import FAR_GAP, Scene, SymmetricPair
-from .driver import Output, RunConfig, SceneRun, check_positive, run
+from .driver import Output, RunConfig, SceneRun, check_positive
 
 #: default start half-separation x0 and end half-separation x_end (units of a)
 X0 = 5.0
@@ -367,11 +367,3 @@ class CollideRun(SceneRun):
         return (f"Delta=({summary['Delta'][0]:.4f},{summary['Delta'][1]:.4f}) min gap "
                 f"{summary['min_gap']:.3f} strain {summary['strain']:.1f} wall "
                 f"{summary['wall_s']:.1f}s")
-
-
-def run_collide(ca1: float, ca2: float, offset: float, *, snapshots=None, progress=None,
-                checkpoint=None, resume: bool = False, **settings) -> dict:
-    """``run(CollideConfig(ca=(ca1, ca2), offset=…, **settings), Output(snapshots=…, …))``."""
-    return run(CollideConfig(ca=(ca1, ca2), offset=offset, **settings),
-               Output(snapshots=snapshots, checkpoint=checkpoint, resume=resume,
-                      progress=progress))

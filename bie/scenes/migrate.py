@@ -46,7 +46,7 @@ from ..slit import TabulatedSlit
 from ..mesh import element_quality, icosphere_level, icosphere_nodes
 from ..solver import Progress, Solver
 from .base import Scene
-from .driver import Output, RunConfig, SceneRun, check_positive, run
+from .driver import Output, RunConfig, SceneRun, check_positive
 
 #: the capsule's lowest node may not come closer than this to the wall (units of a)
 MIN_WALL_GAP = 0.05
@@ -293,8 +293,3 @@ class MigrateRun(SceneRun):
         return (f"v_m={summary['vm']:.4e} at y={summary['y_mean']:.4f} (strain "
                 f"{summary['strain']:.2f}, "
                 f"{'converged' if summary['converged'] else 'NOT converged'})")
-
-
-def run_migrate(ca: float, y0: float, *, progress=None, **settings) -> dict:
-    """``run(MigrateConfig(ca=…, y0=…, **settings), Output(progress=progress))``."""
-    return run(MigrateConfig(ca=ca, y0=y0, **settings), Output(progress=progress))

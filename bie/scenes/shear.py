@@ -25,7 +25,7 @@ from ..greens import free_space
 from ..mesh import element_quality
 from ..solver import Progress, Solver
 from .base import Scene
-from .driver import Output, RunConfig, SceneRun, check_positive, run
+from .driver import Output, RunConfig, SceneRun, check_positive
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -139,10 +139,3 @@ class ShearRun(SceneRun):
             return []
         write_shape(self.out.shape, self.cap)
         return [self.out.shape]
-
-
-def run_shear(ca: float, nsub: int = 2, strain: float = 10.0, *, out=None, progress=None,
-              checkpoint=None, resume: bool = False, **settings) -> dict:
-    """``run(ShearConfig(ca=…, nsub=…, strain=…, **settings), Output(shape=out, …))``."""
-    return run(ShearConfig(ca=ca, nsub=nsub, strain=strain, **settings),
-               Output(shape=out, checkpoint=checkpoint, resume=resume, progress=progress))

@@ -63,7 +63,7 @@ from ..flows import SimpleShear
 from ..slit import PeriodicSlit
 from ..solver import Progress, Solver, Terminated
 from .base import Scene
-from .driver import Output, RunConfig, SceneRun, check_positive, run
+from .driver import Output, RunConfig, SceneRun, check_positive
 
 
 #: capsule volume (a = 1)
@@ -559,13 +559,6 @@ class SuspensionRun(SceneRun):
 def _failure_line(error: BaseException) -> str:
     """The summary's line for the error that ended a run."""
     return str(error) if isinstance(error, BieError) else f"{type(error).__name__}: {error}"
-
-
-def run_suspension(cas, xf: float, phi: float, n: int, strain: float, out_dir, *,
-                   resume: bool = False, progress=None, **settings) -> dict:
-    """``run(SuspensionConfig(ca=cas, …, **settings), Output(folder=out_dir, …))``."""
-    return run(SuspensionConfig(ca=cas, xf=xf, phi=phi, n=n, strain=strain, **settings),
-               Output(folder=out_dir, resume=resume, progress=progress))
 
 
 def _session(solver, config, commit) -> dict:

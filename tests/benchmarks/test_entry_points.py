@@ -13,7 +13,8 @@ import shutil
 
 import pytest
 
-from bie.scenes import suspension as S
+from bie.scenes.driver import Output, run
+from bie.scenes.suspension import SuspensionConfig
 from margio.files import source_commit
 from tests._bench import ROOT, run_benchmark, sidecar
 
@@ -61,8 +62,9 @@ def runs(tmp_path_factory):
     """Two short suspension runs of one start (dt factor 0.5 and 0.25)."""
     tmp = tmp_path_factory.mktemp("runs")
     for name, f in (("a", 0.5), ("b", 0.25)):
-        S.run_suspension((0.2, 0.5), 0.5, 0.05, 2, 0.3, tmp / name, nsub=1, seed=1, record=0.05,
-                         checkpoint_every=0.1, dt_factor=f)
+        run(SuspensionConfig(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, strain=0.3, nsub=1, seed=1,
+                             record=0.05, checkpoint_every=0.1, dt_factor=f),
+            Output(folder=tmp / name))
     return tmp
 
 
