@@ -116,15 +116,17 @@ def bi_note(stats, tables_nsub):
         ended = "".join(f", seed {p.get('seed', k + 1)} ended by a {'fold' if 'fold' in p['status'] else 'failure'}"
                         f" at {s:g}" for k, (p, s) in enumerate(zip(b.get("provenance", []), b["strain"]))
                         if str(p.get("status") or "").startswith("failed"))
+        blocks = "".join(f", slow-mode blocks {'/'.join(str(n) for n in run)}" for run in b.get("layer_blocks", []))
         parts.append(f"{b.get('system') or '?'} $X_f$ = {b['xf']:g}: N = {b['n']}, nsub {b['nsub']}, "
                      f"{b['seeds']} seed{'s' if b['seeds'] > 1 else ''} to strain "
                      f"{'/'.join(f'{s:g}' for s in b['strain'])}{ended}, burn-in {'/'.join(f'{s:g}' for s in b['burn_strain'])}, "
-                     f"window {win} $\\tau_{{int}}${mem}")
+                     f"window {win} $\\tau_{{int}}${mem}{blocks}")
     text = ("Squares (B): direct boundary-integral simulation of the suspension (python -m bie suspension; "
-            "statistics: python -m hmc bi-stats), error bars from batch means or, where larger, the "
-            "seeds' scatter (2 or more seeds), open where the window is "
-            "shorter than 40 $\\tau_{int}$ or the capsules keep their layers (capsule memory, the correlation "
-            "of each capsule's distance from the centreline over the window's two halves, above 3/$\\sqrt{N}$): " + "; ".join(parts) + ".")
+            "statistics: python -m hmc bi-stats), error bars the slow-mode error (blocks of 10 capsule "
+            "correlation times) or, where larger, the seeds' scatter (2 or more seeds), open where the "
+            "window is shorter than 40 $\\tau_{int}$ or holds fewer than 8 slow-mode blocks, or the "
+            "capsules keep their layers (capsule memory, the correlation of each capsule's distance from "
+            "the centreline over the window's two halves, above 3/$\\sqrt{N}$): " + "; ".join(parts) + ".")
     other = sorted({b["nsub"] for b in stats} - {tables_nsub})
     if other:
         text += (f" Not like with like: B at nsub {', '.join(map(str, other))}, the model's tables at nsub "
