@@ -123,6 +123,23 @@ def test_overrides_set_one_run_s_seeds(project):
     assert r.returncode != 0 and "seeds" in r.stdout + r.stderr
 
 
+def test_the_stopping_rule_reaches_the_jobs_only_where_set(project):
+    """suspension.target_error / decorrelations become --target-error / --decorrelations of every
+    segment; unset (null), the jobs run to their strain; a rule that is not > 0 is named."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"].update(source="run", runs={"phi12": [0.5]}, overrides={})
+    target = "results/suspension/phi12/xf0.5.json"
+    jobs = _suspension_jobs(project, cfg, target)
+    assert jobs and not any("--target-error" in j or "--decorrelations" in j for j in jobs)
+    cfg["suspension"].update(target_error=0.005, decorrelations=20)
+    jobs = _suspension_jobs(project, cfg, target)
+    assert jobs and all("--target-error 0.005 --decorrelations 20 " in j for j in jobs)
+    cfg["suspension"]["target_error"] = 0
+    r = project.snakemake("-n", "all", "--configfile", project.write_config("bad.yaml", cfg),
+                          check=False)
+    assert r.returncode != 0 and "target_error" in r.stdout + r.stderr
+
+
 def test_overrides_set_one_run_s_start(project):
     """suspension.overrides.<system>.<X_f>.start: that X_f's jobs start so, the others as
     suspension.start; a start that is neither random nor stratified is named."""

@@ -292,6 +292,8 @@ properties:
               seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
               start: {enum: [random, stratified, inverted]}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
+      target_error: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "stopping rule (python -m bie suspension --target-error): a run stops once every species' slow-mode d-hat error is at most this over >= 8 blocks; its remaining segments then end at once (null: run to strain)"}
+      decorrelations: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "stopping rule (--decorrelations): a run stops once every species' stationary window spans this many capsule correlation times (null: run to strain)"}
       burn_in: {type: [number, "null"], minimum: 0, description: "strain discarded by the statistics (null: MSER-5)"}
       bins: {type: integer, minimum: 2, maximum: 1000, description: "n-hat bins of the statistics"}
       minutes_per_strain: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "job runtime per strain unit (resources.runtime of a segment; measured ~1 at N 24, nsub 2, dt_factor 1, 1 thread)"}
