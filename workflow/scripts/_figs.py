@@ -255,7 +255,8 @@ def y_over_H(y, H):
 
 
 #: the caption's words for open markers (the figure keeps a short caption; the notes file names them)
-OPEN_CAPTION = "Open markers: error bars not reliable (stationary window < 40 $\\tau_{int}$)."
+OPEN_CAPTION = ("Open markers: error bars not reliable (HMC: stationary window < 40 $\\tau_{int}$; B: also "
+                "fewer than 8 slow-mode blocks or capsules that keep their layers).")
 
 
 def caption_lines(text, width=150) -> list[str]:
