@@ -10,7 +10,9 @@
 * ``master-stability``: the master equation's stability, symmetry breaking, positivity, grid
   error and their cost;
 * ``transient-fit``: the master equation in time against B suspension runs' d̂_α(t), over a
-  grid of (n0, ξ).
+  grid of (n0, ξ);
+* ``sensitivity``: each model input scaled by 1 ± ε and ξ recalibrated: how far an input would
+  have to move to give the paper's ξ.
 
 Without ``--tables`` the synthetic tables of the tests (:mod:`hmc.synthetic`) are used.
 """
@@ -432,6 +434,92 @@ def transient_fit(a):
                                     "stride": a.stride, "late": a.late})
 
 
+# --- sensitivity of the calibration to each model input -------------------------------------------
+
+#: the model inputs the sensitivity scales: a table (its values) or the collision cut-off
+SENSITIVITY_INPUTS = ("vm_s", "vm_f", "Delta_ss", "Delta_ff", "Delta_sf", "Delta_fs", "delta_cut")
+
+
+def scaled_tables(folder, confinement, name, factor):
+    """The tables of ``folder`` with one input scaled by ``factor`` (a migration velocity or
+    collision displacement curve's values, or the collision cut-off δ_cut: every Δ curve ends at
+    the new cut, held at its value there, as the tables are held beyond their last offset)."""
+    import dataclasses
+
+    import numpy as np
+
+    t = tb.load_tables(folder, confinement, species=("s", "f"))
+    if name == "delta_cut":
+        cut = t.delta_cut * factor
+
+        def recut(c):
+            x = np.append(c.x[c.x < cut], cut)
+            return tb.Curve(x, c(x))
+        return dataclasses.replace(t, delta_cut=cut, collision={k: recut(c) for k, c in t.collision.items()})
+    kind, key = name.split("_")
+    table = dict(t.migration if kind == "vm" else t.collision)
+    table[key] = tb.Curve(table[key].x, table[key].v * factor)
+    return dataclasses.replace(t, **{"migration" if kind == "vm" else "collision": table})
+
+
+def sensitivity_args(p):
+    p.add_argument("--tables", required=True, help="hmc tables folder (migration_*.csv, ...)")
+    p.add_argument("--pure", required=True, help="B statistics of the pure stiff suspension (bi-stats JSON)")
+    p.add_argument("--mixture", required=True, help="B statistics of the X_f = 0.5 mixture (bi-stats JSON)")
+    p.add_argument("--confinement", type=float, default=0.197)
+    p.add_argument("--cells", type=int, default=512)
+    p.add_argument("--eps", type=float, default=0.05, help="relative change of each input (±)")
+    p.add_argument("--paper-xi", type=float, required=True, help="the paper's ξ of this system")
+    p.add_argument("--inputs", nargs="+", choices=SENSITIVITY_INPUTS, default=list(SENSITIVITY_INPUTS))
+    p.add_argument("--out", required=True, help="CSV (one row per input and sign)")
+
+
+def sensitivity(a):
+    """How much each model input would have to change to move the calibrated ξ to the paper's.
+
+    Each input (v_m^s, v_m^f, Δ^ss, Δ^ff, Δ^sf, Δ^fs, δ_cut) is scaled by 1 ± ``--eps`` in turn
+    and the paper's two-step calibration (hmc.calibrate.calibrate: n0 to the pure stiff d̂, then ξ
+    to both species' d̂ of the mixture) is made again against the same B statistics.  A row per
+    input and sign: the recalibrated n0 and ξ and whether ξ is on a bound; per input the
+    central difference dξ/dε (from the two signs, or one-sided where one is on a bound) and
+    the linear estimate ε* = (ξ_paper − ξ)/(dξ/dε) of the change that would give the paper's ξ.
+    """
+    import json
+
+    pure, mix = (json.loads(Path(f).read_text()) for f in (a.pure, a.mixture))
+    p = (pure["dhat"]["s"], pure["dhat_err"]["s"])
+    m = (mix["xf"], mix["dhat"]["s"], mix["dhat_err"]["s"], mix["dhat"]["f"], mix["dhat_err"]["f"])
+    base = cal.calibrate(tb.load_tables(a.tables, a.confinement, species=("s", "f")), p, m, a.cells)
+    n0, xi = cal.parameters(base)
+    print(f"base: n0 {n0:.4g} ± {base['n0']['n0_err']:.2g}, xi {xi:.3g} ± {base['xi']['xi_err']:.2g}"
+          f"{' (on its bound)' if base['xi']['on_bound'] else ''}", flush=True)
+    rows = []
+    for name in a.inputs:
+        got = {}
+        for sign in (-1, 1):
+            c = cal.calibrate(scaled_tables(a.tables, a.confinement, name, 1 + sign * a.eps), p, m, a.cells)
+            got[sign] = (*cal.parameters(c), bool(c["xi"]["on_bound"]))
+        free = [s for s in (-1, 1) if not got[s][2]]
+        if len(free) == 2:
+            slope = (got[1][1] - got[-1][1]) / (2 * a.eps)
+        elif len(free) == 1 and not base["xi"]["on_bound"]:
+            slope = (got[free[0]][1] - xi) / (free[0] * a.eps)
+        else:
+            slope = float("nan")
+        need = (a.paper_xi - xi) / slope if slope == slope and slope != 0 else float("nan")
+        for sign in (-1, 1):
+            rows.append({"input": name, "eps": sign * a.eps, "n0": got[sign][0], "xi": got[sign][1],
+                         "xi_on_bound": got[sign][2], "n0_base": n0, "xi_base": xi,
+                         "dxi_deps": slope, "eps_to_paper_xi": need})
+        print(f"{name}: xi {got[-1][1]:.3g} / {got[1][1]:.3g} at ∓{a.eps:g}; dxi/deps {slope:.3g}; "
+              f"to the paper's xi {a.paper_xi:g}: eps {need:+.3g}", flush=True)
+    write_csv(a.out, rows, details={"tables": a.tables, "pure": a.pure, "mixture": a.mixture,
+                                    "cells": a.cells, "paper_xi": a.paper_xi,
+                                    "base": {"n0": n0, "n0_err": base["n0"]["n0_err"], "xi": xi,
+                                             "xi_err": base["xi"]["xi_err"],
+                                             "xi_on_bound": bool(base["xi"]["on_bound"])}})
+
+
 #: name → (arguments, command, one line of help)
 COMMANDS = {
     "speed": (speed_args, speed, "candidates per second, an X_f point at the error target, the master "
@@ -444,4 +532,7 @@ COMMANDS = {
                          "master equation: stability, symmetry breaking, positivity, grid error, cost"),
     "transient-fit": (transient_fit_args, transient_fit,
                       "the master equation in time against B runs' d̂(t) over (n0, ξ)"),
+    "sensitivity": (sensitivity_args, sensitivity,
+                    "each model input scaled by 1 ± ε and ξ recalibrated: the change that gives the "
+                    "paper's ξ"),
 }
