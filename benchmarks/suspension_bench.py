@@ -8,7 +8,8 @@
 * ``start-volume``: the volume error of rest spheres leaving their start, with the start ramp;
 * ``fold-remedies``: a run's checkpoint continued with one remedy at a time: does a capsule
   still fold?
-* ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure).
+* ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure);
+* ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure).
 """
 from __future__ import annotations
 
@@ -574,6 +575,86 @@ def physics(a):
     print(f"wrote {a.out}/suspension_physics.png")
 
 
+# --- start independence --------------------------------------------------------------------------
+
+def starts_args(p):
+    p.add_argument("--start", nargs="+", action="append", required=True, metavar=("NAME", "RUN"),
+                   help="a start's name and its runs (seeds of one suspension); repeat per start")
+    p.add_argument("--window", type=float, default=25.0, help="strain of the windows compared")
+    p.add_argument("--until", type=float, default=None, help="compare up to this strain (default: "
+                   "the shortest run)")
+    p.add_argument("--out", required=True, help="CSV of the windows (its PNG beside it)")
+
+
+def starts(a):
+    """d̂_α(t) of one suspension run from several starts (random, stratified, inverted, ...).
+
+    Per start, the seeds' mean d̂_α(t) on their common records (hmc.suspension_runs.seed_dhat_series)
+    and its standard error over the seeds (none for one seed), averaged over windows of
+    ``--window`` strain.  Per window, the CSV has every start's d̂_s and d̂_f with that error and
+    the largest difference between two starts of each species (``spread_s``, ``spread_f``);
+    the PNG draws d̂_α(t) of every start.  Starts agree once the spread stays within the
+    seeds' errors; the sidecar records the runs of each start.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = {}
+    H = None
+    for name, *runs in a.start:
+        if not runs:
+            raise SystemExit(f"starts: --start {name} names no run")
+        series = [runfolder.read_series(Path(r) / "series.csv") for r in runs]
+        cfg = runfolder.run_record(runs[0])[1]
+        conf = float(cfg.get("config", cfg).get("confinement", 0.197))
+        H = slit_width(conf) if H is None else H
+        groups[name] = (runs, sruns.seed_dhat_series(series, H))
+    end = min(g[1][0][-1] for g in groups.values())
+    end = end if a.until is None else min(end, a.until)
+    edges = np.arange(0.0, end + 1e-9, a.window)
+    rows = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        row = {"strain_lo": lo, "strain_hi": hi}
+        vals = {}
+        for name, (_, (t, kinds, mean, err)) in groups.items():
+            m = (t >= lo) & (t < hi)
+            for i, k in enumerate(kinds):
+                key = sruns.SPECIES_KEYS[int(k)]
+                row[f"{name}_{key}"] = float(mean[m, i].mean())
+                row[f"{name}_{key}_err"] = float(err[m, i].mean()) if err is not None else float("nan")
+                vals.setdefault(key, []).append(row[f"{name}_{key}"])
+        for key, v in vals.items():
+            row[f"spread_{key}"] = float(max(v) - min(v))
+        rows.append(row)
+    write_csv(a.out, rows, details={"starts": {n: g[0] for n, g in groups.items()}, "window": a.window})
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    colors = plt.get_cmap("tab10")
+    for c, (name, (runs, (t, kinds, mean, err))) in enumerate(groups.items()):
+        for i, k in enumerate(kinds):
+            key = sruns.SPECIES_KEYS[int(k)]
+            axis = ax[0 if key == "s" else 1]
+            axis.plot(t, mean[:, i], color=colors(c), lw=1.0, label=f"{name} ({len(runs)} seeds)")
+            if err is not None:
+                axis.fill_between(t, mean[:, i] - err[:, i], mean[:, i] + err[:, i], color=colors(c),
+                                  alpha=0.2, lw=0)
+    for axis, key in zip(ax, ("stiff", "floppy")):
+        axis.set_title(f"{key} species")
+        axis.set_xlabel("strain")
+        axis.grid(alpha=0.3)
+    ax[0].set_ylabel(r"$\hat d_\alpha(t)$ (mean over seeds ± their standard error)")
+    ax[1].legend(fontsize=8)
+    png = Path(a.out).with_suffix(".png")
+    fig.tight_layout()
+    with atomic_path(png) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    print(f"wrote {png}")
+
+
+
+
 #: name → (arguments, command, one line of help)
 COMMANDS = {
     "speed": (speed_args, speed, "strain per hour, ms per evaluation, shares, memory"),
@@ -583,4 +664,5 @@ COMMANDS = {
     "fold-remedies": (fold_remedies_args, fold_remedies,
                       "a checkpoint continued with one remedy at a time: does a capsule fold?"),
     "physics": (physics_args, physics, "d̂(t), n̂(y), relaxation, wall layer of runs (+ model, figure)"),
+    "starts": (starts_args, starts, "d̂(t) of one suspension from several starts, in windows (+ figure)"),
 }
