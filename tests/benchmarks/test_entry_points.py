@@ -79,7 +79,7 @@ def test_help(tmp_path, domain):
 def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
     index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
     commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
-    assert len(commands) == 36 and len(set(commands)) == 36
+    assert len(commands) == 38 and len(set(commands)) == 38
     full = run_benchmark("--help-all", cwd=tmp_path).stdout
     for domain, name in commands:
         assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
@@ -111,6 +111,13 @@ SMALL = {
     "hmc transient-fit": (["--runs", *B_RUNS, "--tables", ROOT / "tests/hmc/data/fast_preset_tables",
                            "--n0", "0.1", "--xi", "0.5", "--cells", "32", "--out", "tf.csv"],
                           ["tf.csv"], False),
+    "hmc sensitivity": (["--tables", ROOT / "tests/hmc/data/fast_preset_tables",
+                         "--pure", ROOT / "data/suspension/stats/phi12_xf0.json",
+                         "--mixture", ROOT / "data/suspension/stats/phi12_xf0.5.json", "--cells", "32",
+                         "--paper-xi", "0.63", "--inputs", "Delta_ff", "delta_cut", "--out", "sens.csv"],
+                        ["sens.csv"], False),
+    "suspension starts": (["--start", "a", B_RUNS[0], "--start", "b", B_RUNS[1], "--out", "st.csv"],
+                          ["st.csv"], False),
 }
 
 
@@ -120,6 +127,30 @@ def test_a_command_writes_its_results_with_their_provenance(tmp_path, command):
     run_benchmark(*command.split(), *args, cwd=tmp_path, machine_speed=speed)
     for out in outputs:
         check_sidecar(tmp_path / out, command, speed)
+
+
+def test_the_sensitivity_moves_one_input_at_a_time(tmp_path):
+    """Two inputs, each at 1 ± 0.05: four rows, each with the base calibration beside it; a change
+    of δ_cut moves ξ, so its dξ/dε is finite and the same on both of its rows."""
+    args, _, _ = SMALL["hmc sensitivity"]
+    run_benchmark("hmc", "sensitivity", *args, cwd=tmp_path)
+    rows = list(csv.DictReader(open(tmp_path / "sens.csv")))
+    assert [(r["input"], float(r["eps"])) for r in rows] == [
+        ("Delta_ff", -0.05), ("Delta_ff", 0.05), ("delta_cut", -0.05), ("delta_cut", 0.05)]
+    assert len({(r["n0_base"], r["xi_base"]) for r in rows}) == 1
+    cut = [r for r in rows if r["input"] == "delta_cut"]
+    assert cut[0]["dxi_deps"] == cut[1]["dxi_deps"] and float(cut[0]["xi"]) != float(cut[1]["xi"])
+
+
+def test_the_starts_are_compared_window_by_window(tmp_path):
+    args, _, _ = SMALL["suspension starts"]
+    run_benchmark("suspension", "starts", *args, "--window", "50", "--until", "200", cwd=tmp_path)
+    rows = list(csv.DictReader(open(tmp_path / "st.csv")))
+    assert [float(r["strain_hi"]) for r in rows] == [50.0, 100.0, 150.0, 200.0]
+    for r in rows:
+        for k in "sf":
+            assert float(r[f"spread_{k}"]) == pytest.approx(abs(float(r[f"a_{k}"]) - float(r[f"b_{k}"])))
+    assert (tmp_path / "st.png").stat().st_size > 10_000
 
 
 def test_a_command_that_prints_says_its_provenance_in_its_log(tmp_path):
