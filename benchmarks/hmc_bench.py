@@ -471,7 +471,29 @@ def sensitivity_args(p):
     p.add_argument("--eps", type=float, default=0.05, help="relative change of each input (±)")
     p.add_argument("--paper-xi", type=float, required=True, help="the paper's ξ of this system")
     p.add_argument("--inputs", nargs="+", choices=SENSITIVITY_INPUTS, default=list(SENSITIVITY_INPUTS))
+    p.add_argument("--solve", type=float, default=None, metavar="RANGE",
+                   help="also find, for each input, the change ε* in [−RANGE, RANGE] that gives the "
+                        "paper's ξ (Brent's method on the recalibrated ξ; empty where ξ(±RANGE) do not "
+                        "bracket it)")
     p.add_argument("--out", required=True, help="CSV (one row per input and sign)")
+
+
+def solve_input(a, name, pure, mixture):
+    """ε* in [−a.solve, a.solve] at which the recalibrated ξ is the paper's (nan where ξ at the two
+    ends does not bracket it)."""
+    from scipy.optimize import brentq
+
+    def gap(eps):
+        c = cal.calibrate(scaled_tables(a.tables, a.confinement, name, 1 + eps), pure, mixture, a.cells)
+        return cal.parameters(c)[1] - a.paper_xi
+
+    lo, hi = gap(-a.solve), gap(a.solve)
+    if lo * hi > 0:
+        print(f"{name}: xi - paper {lo:+.3g} / {hi:+.3g} at ∓{a.solve:g}: not bracketed", flush=True)
+        return float("nan")
+    eps = brentq(gap, -a.solve, a.solve, xtol=2e-3)
+    print(f"{name}: the paper's xi at eps {eps:+.4f}", flush=True)
+    return eps
 
 
 def sensitivity(a):
@@ -482,7 +504,8 @@ def sensitivity(a):
     to both species' d̂ of the mixture) is made again against the same B statistics.  A row per
     input and sign: the recalibrated n0 and ξ and whether ξ is on a bound; per input the
     central difference dξ/dε (from the two signs, or one-sided where one is on a bound) and
-    the linear estimate ε* = (ξ_paper − ξ)/(dξ/dε) of the change that would give the paper's ξ.
+    the linear estimate ε* = (ξ_paper − ξ)/(dξ/dε) of the change that would give the paper's ξ,
+    and with ``--solve`` the change itself (``eps_solved``, Brent's method).
     """
     import json
 
@@ -507,14 +530,15 @@ def sensitivity(a):
         else:
             slope = float("nan")
         need = (a.paper_xi - xi) / slope if slope == slope and slope != 0 else float("nan")
+        solved = float("nan") if a.solve is None else solve_input(a, name, p, m)
         for sign in (-1, 1):
             rows.append({"input": name, "eps": sign * a.eps, "n0": got[sign][0], "xi": got[sign][1],
                          "xi_on_bound": got[sign][2], "n0_base": n0, "xi_base": xi,
-                         "dxi_deps": slope, "eps_to_paper_xi": need})
+                         "dxi_deps": slope, "eps_to_paper_xi": need, "eps_solved": solved})
         print(f"{name}: xi {got[-1][1]:.3g} / {got[1][1]:.3g} at ∓{a.eps:g}; dxi/deps {slope:.3g}; "
               f"to the paper's xi {a.paper_xi:g}: eps {need:+.3g}", flush=True)
     write_csv(a.out, rows, details={"tables": a.tables, "pure": a.pure, "mixture": a.mixture,
-                                    "cells": a.cells, "paper_xi": a.paper_xi,
+                                    "cells": a.cells, "paper_xi": a.paper_xi, "solve": a.solve,
                                     "base": {"n0": n0, "n0_err": base["n0"]["n0_err"], "xi": xi,
                                              "xi_err": base["xi"]["xi_err"],
                                              "xi_on_bound": bool(base["xi"]["on_bound"])}})
