@@ -8,6 +8,7 @@ ends, so a stopped benchmark leaves sidecars that say so.  The sidecar (format
 :data:`FORMAT`)::
 
     {"format": 1, "file": "slit_speed.csv", "sha256": "...", "rows": N, "columns": [...],
+     "regenerate": ["NUMBA_NUM_THREADS=2 python -m benchmarks slit kernel-speed"],
      "runs": [{"command": "NUMBA_NUM_THREADS=2 python -m benchmarks slit kernel-speed",
                "argv": [...], "cwd": "...", "commit": "<short hash>", "dirty": false,
                "started": "<ISO time, UTC>", "wall_s": ..., "status": "finished",
@@ -251,16 +252,17 @@ class Session:
         path = Path(path).resolve()
         if path in self._files:
             return
-        earlier = []
+        earlier, again = [], []
         if keeps_rows and path.is_file():
             side = read_sidecar(path)
             if side is not None and isinstance(side.get("runs"), list):
                 earlier = list(side["runs"])
+                again = list(side.get("regenerate") or [])
                 if side.get("sha256") != sha256_file(path):
                     earlier.append(unknown_run(note="the file changed after the runs above wrote it"))
             else:
                 earlier = [unknown_run(note="rows written before the file had a sidecar")]
-        self._files[path] = {"earlier": earlier, "details": None}
+        self._files[path] = {"earlier": earlier, "regenerate": again, "details": None}
 
     def wrote(self, path, details=None) -> None:
         """(Re)write the sidecar of a file this command has just written."""
@@ -269,8 +271,11 @@ class Session:
         entry = self._files[path]
         if details is not None:
             entry["details"] = details
-        side = {"format": FORMAT, **file_facts(path),
-                "runs": entry["earlier"] + [self.run(entry["details"])]}
+        this = self.run(entry["details"])
+        # the commands that make the file again: the earlier runs' and this one's
+        again = entry["regenerate"] + [c for c in [this["command"]] if c not in entry["regenerate"]]
+        side = {"format": FORMAT, **file_facts(path), "regenerate": again,
+                "runs": entry["earlier"] + [this]}
         write_json(sidecar_path(path), side)
 
     def close(self, status: str = "finished") -> None:

@@ -39,6 +39,7 @@ def check_sidecar(path, words, speed=False, runs=1):
     run = side["runs"][-1]
     assert PROVENANCE <= set(run), PROVENANCE - set(run)
     assert run["status"] == "finished" and words in run["command"]
+    assert side["regenerate"][-1] == run["command"]          # the command that makes it again
     assert run["command"].startswith("NUMBA_NUM_THREADS=1 python -m benchmarks ")
     assert run["argv"][:3] == ["python", "-m", "benchmarks"]
     # the tree may change while a command runs: its commit, not its dirty flag, is compared
