@@ -591,8 +591,9 @@ def starts(a):
 
     Per start, the seeds' mean d̂_α(t) on their common records (hmc.suspension_runs.seed_dhat_series)
     and its standard error over the seeds (none for one seed), averaged over windows of
-    ``--window`` strain.  Per window, the CSV has every start's d̂_s and d̂_f with that error and
-    the largest difference between two starts of each species (``spread_s``, ``spread_f``);
+    ``--window`` strain, up to the longest start (a start that ended earlier leaves its cells
+    empty).  Per window, the CSV has every start's d̂_s and d̂_f with that error and the largest
+    difference between the starts that reach it (``spread_s``, ``spread_f``);
     the PNG draws d̂_α(t) of every start.  Starts agree once the spread stays within the
     seeds' errors; the sidecar records the runs of each start.
     """
@@ -611,7 +612,8 @@ def starts(a):
         conf = float(cfg.get("config", cfg).get("confinement", 0.197))
         H = slit_width(conf) if H is None else H
         groups[name] = (runs, sruns.seed_dhat_series(series, H))
-    end = min(g[1][0][-1] for g in groups.values())
+    # every window up to the longest start; a start shorter than a window leaves it empty
+    end = max(g[1][0][-1] for g in groups.values())
     end = end if a.until is None else min(end, a.until)
     edges = np.arange(0.0, end + 1e-9, a.window)
     rows = []
@@ -622,11 +624,15 @@ def starts(a):
             m = (t >= lo) & (t < hi)
             for i, k in enumerate(kinds):
                 key = sruns.SPECIES_KEYS[int(k)]
+                if not m.any():
+                    row[f"{name}_{key}"] = row[f"{name}_{key}_err"] = ""
+                    continue
                 row[f"{name}_{key}"] = float(mean[m, i].mean())
-                row[f"{name}_{key}_err"] = float(err[m, i].mean()) if err is not None else float("nan")
+                row[f"{name}_{key}_err"] = float(err[m, i].mean()) if err is not None else ""
                 vals.setdefault(key, []).append(row[f"{name}_{key}"])
-        for key, v in vals.items():
-            row[f"spread_{key}"] = float(max(v) - min(v))
+        for key in ("s", "f"):
+            v = vals.get(key, [])
+            row[f"spread_{key}"] = float(max(v) - min(v)) if len(v) > 1 else ""
         rows.append(row)
     write_csv(a.out, rows, details={"starts": {n: g[0] for n, g in groups.items()}, "window": a.window})
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
