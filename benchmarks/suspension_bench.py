@@ -297,7 +297,7 @@ def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
         tuple(cfg["ca"]), cfg["xf"], cfg["phi"], cfg["n"], cfg["confinement"], cfg["nsub"],
         cfg["seed"], bending=variant["bending"], slit_tol=cfg["slit_tol"],
         quadrature=variant["quadrature"], repulsion=tuple(variant["repulsion"]),
-        start=cfg.get("start", "random"))
+        start=cfg.get("start", "random"), aspect=cfg.get("aspect", 1.0))
     solver = Solver(scene, scheme="rk2", dt_policy=dt_policy(None, variant["dt_factor"]),
                     checks=Checks(fold=variant["fold_check"]))
     solver.restore(ckpt)
@@ -306,13 +306,13 @@ def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
 
     def watch(s):
         xs = s.positions()
-        gap = closest_approach(xs, box.length)[0]
+        gap = closest_approach(xs, box.periods)[0]
         if gap < seen["closest"]:
             seen.update(closest=gap, at=s.t)
         if trace is not None:
             x, faces = xs[trace], scene.capsules[trace].faces
             others = [o for k, o in enumerate(xs) if k != trace]
-            near = closest_approach([x, np.concatenate(others)], box.length)[0] if others else math.inf
+            near = closest_approach([x, np.concatenate(others)], box.periods)[0] if others else math.inf
             trace_rows.append({"strain": s.t, "capsule": trace, **fold_measures(x, faces),
                                "nearest_other": near})
 
