@@ -1,6 +1,8 @@
 """The cluster path for real (slow): the smoke preset through a local single-node SLURM
 (workflow/cluster/local_slurm.sh) and the executor plugin, every job a SLURM job that sacct
-lists as completed, the figures' data identical to a local run's.
+lists as completed, the figures' data identical to a local run's; and a suspension segment
+cancelled with scancel mid-run, which the profile's retry resubmits and which ends the chain as
+the uncancelled chain ends.
 
 Needs the packages slurm-wlm, slurmdbd, munge and mariadb-server and the plugin
 (pip install -e ".[slurm]"); it starts the local SLURM (as root) when it is not up, and stops
@@ -13,8 +15,11 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 
 import pytest
+
+from margio.files import checkpoint_meta
 
 from .conftest import ROOT, Project
 
@@ -94,3 +99,48 @@ def test_smoke_preset_through_slurm_equals_a_local_run(slurm_profile, tmp_path):
     seg = "results/suspension/phi04/xf0.5/s1/upto6.json"
     a, b = (json.loads((p.path / seg).read_text()) for p in (cluster, local))
     assert a["resumed"] and a["steps"] == b["steps"] and a["strain"] == b["strain"] == 6
+
+
+def test_a_cancelled_segment_is_resubmitted_and_ends_as_the_uncancelled_chain(slurm_profile, tmp_path):
+    (tmp_path / "cluster").mkdir()
+    (tmp_path / "local").mkdir()
+    cluster, local = Project(tmp_path / "cluster"), Project(tmp_path / "local")
+    # two segments long enough to be cancelled in the middle of the second
+    longer = {"suspension": {"strain": 40, "segment": 20}}
+    over = [cluster.write_config("longer.yaml", longer), local.write_config("longer.yaml", longer)][0]
+    target = "results/suspension/phi04/xf0.json"
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cmd = [sys.executable, "-m", "snakemake", target, "--configfile", SMOKE, over,
+           "--workflow-profile", slurm_profile]
+    proc = subprocess.Popen(cmd, cwd=cluster.path, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    checkpoint = cluster.path / "results/suspension/phi04/xf0/s1/run/checkpoint.npz"
+    cancelled, deadline = None, time.monotonic() + 1800
+    while cancelled is None and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(2)
+        try:
+            strain = checkpoint_meta(checkpoint)["t"]
+        except (OSError, KeyError, ValueError):
+            continue
+        if 22 <= strain <= 36:  # the second segment, before its end
+            running = subprocess.run(["squeue", "-h", "-t", "RUNNING", "-o", "%i"], capture_output=True,
+                                     text=True, check=True).stdout.split()
+            if running:
+                subprocess.run(["scancel", running[0]], check=True)
+                cancelled = running[0]
+    try:
+        out, _ = proc.communicate(timeout=max(60, deadline - time.monotonic()))
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("snakemake did not end after the scancel (the job's state was not recognised)")
+    assert cancelled, "no segment was running while its checkpoint lay inside the second segment"
+    assert proc.returncode == 0, out[-4000:]
+    assert "Trying to restart job" in out, out[-4000:]
+    states = dict(row[0:5:4] for row in _sacct([cancelled]))
+    assert states[cancelled].startswith("CANCELLED")
+    local.snakemake("-c2", target, "--configfile", SMOKE, over, timeout=1800)
+    r = subprocess.run([sys.executable, str(ROOT / "workflow/cluster/compare_runs.py"), str(cluster.path),
+                        str(local.path), "--run", "phi04/xf0/s1"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    marker = json.loads((cluster.path / "results/suspension/phi04/xf0/s1/upto40.json").read_text())
+    assert len(marker["sessions"]) >= 3  # the cancelled attempt and its resumption are both recorded

@@ -11,6 +11,11 @@ retries: 1                    # resubmit a failed job once (node failure, preemp
 rerun-incomplete: true
 show-failed-logs: true
 max-jobs-per-second: 5
+# Job states from squeue, not sacct: sacct reports a cancelled job as 'CANCELLED by <uid>', which
+# plugin 2.8 does not recognise (the run waits for the job without end); squeue reports
+# 'CANCELLED', a failure that the retry above resubmits. The plugin itself falls back to sacct
+# where the cluster's MinJobAge is below 3x slurm-init-seconds-before-status-checks (40 s).
+slurm-status-command: squeue
 # Your cluster's account and partition: uncomment both and set them (the plugin otherwise
 # guesses the account and takes the default partition).
 default-resources:
