@@ -1,7 +1,8 @@
 """A capsule: a closed neo-Hookean membrane enclosing fluid of the same viscosity.
 
-The capsule holds its rest mesh, its membrane law (Ca → G = 1/Ca, and an
-optional reduced bending modulus E_b = κ_B/(G a²)) and its
+The capsule holds its rest mesh (a sphere of radius r, in units of the reference
+radius a), its membrane law (Ca on its own radius → G = r/Ca in units of μγ̇a, and an
+optional reduced bending modulus E_b = κ_B/(G r²)) and its
 current vertex positions; the diagnostics (volume, area, Taylor D, stresslet)
 are functions of the positions only.
 
@@ -24,14 +25,16 @@ BEND_DT = 1.0
 
 
 class Capsule:
-    """A capsule of capillary number ``ca`` (and bending E_b) with the rest shape ``rest``."""
+    """A capsule of capillary number ``ca`` (and bending E_b) with the rest shape ``rest``,
+    a sphere of radius ``radius`` (Ca and E_b are defined on that radius)."""
 
     def __init__(self, rest: M.Mesh, ca: float, x: np.ndarray | None = None,
-                 bending: float = 0.0):
+                 bending: float = 0.0, radius: float = 1.0):
         self.rest = rest
         self.ca = float(ca)
         self.bending = float(bending)
-        self.membrane = Membrane(rest, ca, bending)
+        self.radius = float(radius)
+        self.membrane = Membrane(rest, ca, bending, self.radius)
         self.faces = self.membrane.faces
         self.x = np.array(rest.x if x is None else x, dtype=float)
         self.volume0 = M.volume(rest.x, rest.faces)
@@ -39,22 +42,24 @@ class Capsule:
 
     @classmethod
     def sphere(cls, nsub: int, ca: float, center=(0.0, 0.0, 0.0),
-               bending: float = 0.0) -> "Capsule":
-        rest = M.icosphere(nsub)
-        return cls(rest, ca, rest.x + np.asarray(center, dtype=float), bending)
+               bending: float = 0.0, radius: float = 1.0) -> "Capsule":
+        rest = M.icosphere(nsub, radius)
+        return cls(rest, ca, rest.x + np.asarray(center, dtype=float), bending, radius)
 
     @classmethod
     def from_shape(cls, path, ca: float, center=(0.0, 0.0, 0.0),
-                   bending: float = 0.0, nsub: int | None = None) -> "Capsule":
+                   bending: float = 0.0, nsub: int | None = None,
+                   radius: float = 1.0) -> "Capsule":
         """Load a steady shape written by the shear scene and centre it at ``center``.
 
-        ``nsub``: the mesh level the scene runs at; a shape of another level (or, where
-        its shear summary says so, of another Ca) is refused (:func:`check_shape`).
+        ``nsub``: the mesh level the scene runs at; a shape of another level, of another
+        rest radius than ``radius`` (or, where its shear summary says so, of another Ca) is
+        refused (:func:`check_shape`).
         """
         shape, rest = read_shape(path)
-        check_shape(path, rest, ca, nsub)
+        check_shape(path, rest, ca, nsub, radius=radius)
         x = shape.x - M.centroid(shape.x, shape.faces) + np.asarray(center, dtype=float)
-        return cls(rest, ca, x, bending)
+        return cls(rest, ca, x, bending, radius)
 
     # ---------------------------------------------------------- diagnostics
     def centroid(self, x=None) -> np.ndarray:
@@ -72,17 +77,19 @@ class Capsule:
     def stable_time(self, x=None, scale: float = 1.0) -> float:
         """Time scale of the explicit stability limit of this membrane at ``x``.
 
-        Shear/area elasticity relaxes a mode of wavelength h on μh/G = Ca·h
-        (capped at the advective h/γ̇ for Ca > 1); bending relaxes it on
-        μh³/κ_B = Ca·h³/E_b, which is shorter when E_b > h²/BEND_DT.
+        Shear/area elasticity relaxes a mode of wavelength h on μh/G = (Ca/r)·h
+        (capped at the advective h/γ̇ for Ca > r); bending relaxes it on
+        μh³/κ_B = (Ca/r)·h³/(E_b r²), which is shorter when E_b r² > h²/BEND_DT.
         ``scale`` stretches the relaxation limit (a scheme with a longer real
         stability interval, :data:`bie.schemes.STEP_SCALE`), not the advective
-        cap: min(scale·Ca, 1)·h.
+        cap: min(scale·Ca/r, 1)·h.  A capsule of radius r at its own Ca thus takes the
+        step of the unit capsule at that Ca: h scales with r.
         """
         h = M.min_edge(self.x if x is None else x, self.faces)
-        t = min(scale * self.ca, 1.0) * h
+        r = self.radius
+        t = min(scale * self.ca / r, 1.0) * h
         if self.bending > 0:
-            t *= min(1.0, BEND_DT * h * h / self.bending)
+            t *= min(1.0, BEND_DT * h * h / (self.bending * r * r))
         return t
 
     def stresslet(self, x=None) -> np.ndarray:
@@ -97,9 +104,10 @@ class Capsule:
 
 
 def check_shape(path, rest: M.Mesh, ca: float | None = None, nsub: int | None = None,
-                what: str = "shape"):
-    """A starting shape must be an icosphere of level ``nsub`` and, where its shear summary
-    (``<shape>.json``) says, of capillary number ``ca``.  Returns the summary's Ca (or None)."""
+                what: str = "shape", radius: float | None = None):
+    """A starting shape must be an icosphere of level ``nsub`` and rest radius ``radius``
+    and, where its shear summary (``<shape>.json``) says, of capillary number ``ca``.
+    Returns the summary's Ca (or None)."""
     n = rest.n_nodes
     level = M.icosphere_level(n)
     if M.icosphere_nodes(level) != n:
@@ -107,6 +115,11 @@ def check_shape(path, rest: M.Mesh, ca: float | None = None, nsub: int | None = 
     if nsub is not None and level != nsub:
         raise ValueError(f"{what} {path} is a level-{level} mesh but the run asks for nsub {nsub}: "
                          f"make the shape at the same nsub")
+    if radius is not None:
+        r = float(np.mean(np.linalg.norm(rest.x - rest.x.mean(axis=0), axis=1)))
+        if abs(r - radius) > 1e-6 * radius:
+            raise ValueError(f"{what} {path} has rest radius {r:.6g} but the run's capsule has "
+                             f"radius {radius:g}: make the shape at the same radius")
     import json
     from pathlib import Path
 

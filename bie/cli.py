@@ -123,7 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m bie", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     s = sub.add_parser("shear", help="one capsule in unbounded shear to its steady shape")
-    s.add_argument("--ca", type=_positive("Ca"), required=True, help="capillary number μγ̇a/G")
+    s.add_argument("--ca", type=_positive("Ca"), required=True, help="capillary number μγ̇r/G")
+    s.add_argument("--radius", type=_positive("radius"), default=1.0,
+                   help="rest radius r in units of the reference radius a (default 1); Ca is on r: G = μγ̇r/Ca")
     s.add_argument("--strain", type=_nonneg("strain"), default=10.0, help="strain γ̇t to run")
     s.add_argument("--out", type=Path, default=None, help="steady shape (.vtu)")
     s.add_argument("--json", type=Path, default=None,
@@ -135,6 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
                                         "shear: its migration velocity at height y0")
     m.add_argument("--ca", type=_positive("Ca"), required=True)
     m.add_argument("--y0", type=_positive("y0"), required=True, help="centroid height above the wall")
+    m.add_argument("--radius", type=_positive("radius"), default=1.0,
+                   help="rest radius r in units of the reference radius a (default 1); Ca is on r: G = μγ̇r/Ca")
     m.add_argument("--shape", type=Path, default=None,
                    help="steady unbounded shape (.vtu from `shear`); default: a sphere")
     m.add_argument("--tol", type=_positive("tol"), default=0.01,
@@ -214,6 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("collide", help="pair collision in unbounded shear: Δ of each capsule")
     c.add_argument("--ca", type=_positive("Ca"), nargs=2, required=True, metavar=("CA1", "CA2"))
     c.add_argument("--offset", type=_positive("offset"), required=True, help="initial |δ|/a")
+    c.add_argument("--radii", type=_positive("radius"), nargs=2, default=[1.0, 1.0], metavar=("R1", "R2"),
+                   help="rest radii in units of a (default 1 1); each Ca is on its capsule's radius")
     c.add_argument("--shapes", type=Path, nargs=2, default=None, metavar=("VTU1", "VTU2"),
                    help="steady unbounded shapes; default: spheres")
     c.add_argument("--x0", type=_positive("x0"), default=None, help="start half-separation")
@@ -266,9 +272,9 @@ def _cmd_shear(args):
     js = args.json or (args.out.with_suffix(".json") if args.out else None)
     _check_checkpoint(args, "shear run")
     _check_outputs({"--out": args.out, "--json": js, "--checkpoint": args.checkpoint})
-    _plan_steps(args, args.ca, args.strain, "--strain")
-    config = ShearConfig(ca=args.ca, strain=args.strain, checkpoint_every=args.checkpoint_every,
-                         **_stepping(args))
+    _plan_steps(args, args.ca, args.strain, "--strain", args.radius)
+    config = ShearConfig(ca=args.ca, radius=args.radius, strain=args.strain,
+                         checkpoint_every=args.checkpoint_every, **_stepping(args))
     summary = run(config, Output(summary=js, shape=args.out, checkpoint=args.checkpoint,
                                  resume=args.resume, progress=_progress(args)))
     _report_dt(args, summary)
@@ -296,14 +302,15 @@ def _check_outputs(outputs, inputs=()):
     check_outputs(outputs, inputs)
 
 
-def _plan_steps(args, ca, strain, what):
+def _plan_steps(args, ca, strain, what, radius=1.0):
     """Refuse a run of more than MAX_STEPS steps (tiny Ca or dt) before it starts."""
     from .capsule import Capsule
 
     if args.dt is not None:
         dt = args.dt
     else:
-        dt = args.dt_factor * Capsule.sphere(args.nsub, ca, bending=args.bending).stable_time()
+        sphere = Capsule.sphere(args.nsub, ca, bending=args.bending, radius=radius)
+        dt = args.dt_factor * sphere.stable_time()
     steps = strain / dt if dt > 0 else float("inf")
     if not steps <= MAX_STEPS:
         raise ValueError(f"{what} {strain:g} at dt ≈ {dt:.3g} needs ~{steps:.3g} steps > {MAX_STEPS:.0e} "
@@ -317,13 +324,13 @@ def _report_dt(args, summary):
               f"{summary['dt_mean']:.3g}", file=sys.stderr, flush=True)
 
 
-def _check_shape(path, ca, nsub, opt):
+def _check_shape(path, ca, nsub, opt, radius=1.0):
     """Check a starting shape before the run (bie.capsule.check_shape); its Ca or None."""
     if path is None:
         return None
     from .capsule import check_shape, read_shape
 
-    return check_shape(path, read_shape(path)[1], ca, nsub, opt)
+    return check_shape(path, read_shape(path)[1], ca, nsub, opt, radius=radius)
 
 
 def _load_runs(paths, scene):
@@ -354,9 +361,10 @@ def _cmd_migrate(args):
     if not args.y0 <= MAX_Y0:
         raise ValueError(f"y0 must be ≤ {MAX_Y0:g}, got {args.y0:g}")
     _check_outputs({"--out": args.out}, inputs=[args.shape] if args.shape else [])
-    _check_shape(args.shape, args.ca, args.nsub, "--shape")
-    _plan_steps(args, args.ca, args.max_strain, "--max-strain")
-    config = MigrateConfig(ca=args.ca, y0=args.y0, shape=args.shape, transient=args.transient,
+    _check_shape(args.shape, args.ca, args.nsub, "--shape", args.radius)
+    _plan_steps(args, args.ca, args.max_strain, "--max-strain", args.radius)
+    config = MigrateConfig(ca=args.ca, y0=args.y0, radius=args.radius, shape=args.shape,
+                           transient=args.transient,
                            window=args.window, tol=args.tol, max_strain=args.max_strain,
                            geometry=args.geometry, confinement=args.confinement, box=args.box,
                            slit_tol=args.slit_tol, slit_method=args.slit_method,
@@ -439,11 +447,13 @@ def _cmd_collide(args):
     else:
         outs_check = outs
     _check_outputs(outs_check, inputs=shapes_in)
-    for p, ca in zip(shapes_in, args.ca):
-        _check_shape(p, ca, args.nsub, "--shapes")
+    for p, ca, r in zip(shapes_in, args.ca, args.radii):
+        _check_shape(p, ca, args.nsub, "--shapes", r)
     x0 = args.x0 if args.x0 is not None else C.X0
     x_end = args.x_end if args.x_end is not None else C.X_END
-    _plan_steps(args, min(args.ca), 4.0 * (x0 + x_end) / args.offset + 20.0, "the collision's strain")
+    stiffest = min(range(2), key=lambda i: args.ca[i] / args.radii[i])
+    _plan_steps(args, args.ca[stiffest], 4.0 * (x0 + x_end) / args.offset + 20.0, "the collision's strain",
+                args.radii[stiffest])
     kw = {}
     for key in ("x0", "x_end", "far_gap"):
         if getattr(args, key) is not None:
@@ -452,7 +462,7 @@ def _cmd_collide(args):
         kw["symmetric"] = False
     shapes = tuple(args.shapes) if args.shapes else (None, None)
     with _staged_series(args.snapshots) as snapshots:
-        config = C.CollideConfig(ca=tuple(args.ca), offset=args.offset, shapes=shapes,
+        config = C.CollideConfig(ca=tuple(args.ca), offset=args.offset, radii=tuple(args.radii), shapes=shapes,
                                  checkpoint_every=args.checkpoint_every, **kw, **_stepping(args))
         s = run(config, Output(summary=args.out, snapshots=snapshots, checkpoint=args.checkpoint,
                                resume=args.resume, progress=_progress(args)))

@@ -66,11 +66,14 @@ class NeoHookean:
         self.dminv, self.a0 = _rest_frames(rest.x, self.faces)
 
     @classmethod
-    def from_capillary_number(cls, rest: Mesh, ca: float) -> "NeoHookean":
-        """G = μγ̇a/Ca = 1/Ca (the paper's definition of Ca)."""
+    def from_capillary_number(cls, rest: Mesh, ca: float, radius: float = 1.0) -> "NeoHookean":
+        """G = μγ̇r/Ca: Ca defined on the capsule's own rest radius r (the paper's definition
+        of Ca at r = a = 1, G = 1/Ca)."""
         if not np.isfinite(ca) or ca <= 0:
             raise ValueError(f"Ca must be > 0, got {ca}")
-        return cls(rest, 1.0 / ca)
+        if not np.isfinite(radius) or radius <= 0:
+            raise ValueError(f"radius must be > 0, got {radius}")
+        return cls(rest, radius / ca)
 
     def forces(self, x: np.ndarray, out: np.ndarray | None = None):
         """Nodal forces −∂E/∂x on the fluid (N, 3) and the energy E (numba)."""
@@ -119,23 +122,25 @@ class NeoHookean:
 
 
 class Membrane:
-    """A capsule membrane: neo-Hookean (G = 1/Ca) plus hinge bending κ_B = E_b G a².
+    """A capsule membrane: neo-Hookean (G = r/Ca) plus hinge bending κ_B = E_b G r².
 
     Parameters
     ----------
-    rest : rest mesh (the sphere; its curvature is the spontaneous curvature)
-    ca : capillary number μγ̇a/G
-    bending : reduced bending modulus E_b = κ_B/(G a²) ≥ 0 (0: no bending energy)
+    rest : rest mesh (the sphere of radius r; its curvature is the spontaneous curvature)
+    ca : capillary number μγ̇r/G, on the capsule's own rest radius
+    bending : reduced bending modulus E_b = κ_B/(G r²) ≥ 0 (0: no bending energy)
+    radius : rest radius r in units of the reference radius a (default 1)
     """
 
-    def __init__(self, rest: Mesh, ca: float, bending: float = 0.0):
+    def __init__(self, rest: Mesh, ca: float, bending: float = 0.0, radius: float = 1.0):
         if not (np.isfinite(bending) and bending >= 0):
             raise ValueError(f"bending modulus E_b must be ≥ 0, got {bending}")
-        self.shear = NeoHookean.from_capillary_number(rest, ca)
+        self.shear = NeoHookean.from_capillary_number(rest, ca, radius)
         self.faces = self.shear.faces
         self.G = self.shear.G
         self.bending = float(bending)
-        self.bend = DihedralBending(rest, self.bending * self.G) if self.bending > 0 else None
+        kappa = self.bending * self.G * radius * radius
+        self.bend = DihedralBending(rest, kappa) if self.bending > 0 else None
 
     def forces(self, x: np.ndarray, out: np.ndarray | None = None):
         """Nodal forces −∂E/∂x on the fluid (N, 3) and the energy E."""

@@ -41,7 +41,7 @@ from ..mesh import Mesh, SeriesWriter, icosphere_level
 from ..repulsion import Repulsion
 from ..solver import Progress, Solver
 from .base import FAR_GAP, Scene, SymmetricPair
-from .driver import Output, RunConfig, SceneRun, check_positive
+from .driver import Output, RunConfig, SceneRun, check_positive, radius_record
 
 #: default start half-separation x0 and end half-separation x_end (units of a)
 X0 = 5.0
@@ -81,7 +81,7 @@ def _reflected(cap: Capsule, center) -> Capsule:
     c2 = 2.0 * np.asarray(center, dtype=float)
     faces = np.ascontiguousarray(cap.faces[:, ::-1])
     rest = Mesh(-cap.rest.x, faces)
-    return Capsule(rest, cap.ca, c2 - cap.x, cap.bending)
+    return Capsule(rest, cap.ca, c2 - cap.x, cap.bending, cap.radius)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -92,20 +92,23 @@ class CollideConfig(RunConfig):
     ----------
     ca : (float, float)
         Capillary numbers (Ca₁, Ca₂) of the upper capsule (moving +x) and the lower one
-        (> 0). Required.
+        (> 0), each on its own rest radius. Required.
     offset : float
-        Initial cross-stream offset δ of the centroids, in units of a (> 0). Required.
+        Initial cross-stream offset δ of the centroids, in units of the reference radius a
+        (> 0), whatever the radii. Required.
+    radii : (float, float)
+        Rest radii (r₁, r₂) of the two capsules in units of a (> 0). Default (1, 1).
     shapes : (path or None, path or None)
         Steady unbounded shapes (VTU of the shear scene) of the two capsules; None: a
         sphere. Default (None, None).
     x0 : float
-        Start half-separation in x, in units of a (> 1.5). Default :data:`X0` (5).
+        Start half-separation in x, in units of a (> 0.75 (r₁ + r₂)). Default :data:`X0` (5).
     x_end : float
-        The run ends when the centroids are 2·x_end apart in x (> 1.5). Default
+        The run ends when the centroids are 2·x_end apart in x (> 0.75 (r₁ + r₂)). Default
         :data:`X_END` (5).
     symmetric : bool or None
-        Solve one capsule of a point-symmetric homogeneous pair; None: where both Ca
-        and shapes are the same and the Green's function is free space. Default None.
+        Solve one capsule of a point-symmetric homogeneous pair; None: where both Ca,
+        radii and shapes are the same and the Green's function is free space. Default None.
     far_gap : float
         Gap between bounding spheres (in a) beyond which the partners interact through
         their nodal point forces. Default :data:`bie.scenes.base.FAR_GAP` (1).
@@ -130,6 +133,7 @@ class CollideConfig(RunConfig):
 
     ca: tuple[float, float]
     offset: float
+    radii: tuple[float, float] = (1.0, 1.0)
     shapes: tuple[Path | None, Path | None] = (None, None)
     x0: float = X0
     x_end: float = X_END
@@ -143,21 +147,25 @@ class CollideConfig(RunConfig):
     checkpoint_every: float = 1.0
 
     def __post_init__(self):
-        self._set(ca=tuple(self.ca),
+        self._set(ca=tuple(self.ca), radii=tuple(float(r) for r in self.radii),
                   shapes=tuple(None if p is None else Path(p) for p in self.shapes))
-        if len(self.ca) != 2 or len(self.shapes) != 2:
-            raise ValueError(f"a collision has two capsules: ca {self.ca!r}, shapes {self.shapes!r}")
+        if len(self.ca) != 2 or len(self.shapes) != 2 or len(self.radii) != 2:
+            raise ValueError(f"a collision has two capsules: ca {self.ca!r}, radii {self.radii!r}, "
+                             f"shapes {self.shapes!r}")
         for name, ca in zip(("Ca1", "Ca2"), self.ca):
             check_positive(name, ca)
+        for name, r in zip(("radius 1", "radius 2"), self.radii):
+            check_positive(name, r)
         check_positive("offset", self.offset)
-        if self.x0 <= 1.5 or self.x_end <= 1.5:
-            raise ValueError(f"x0 and x_end must exceed 1.5 (capsules must start apart): "
-                             f"{self.x0}, {self.x_end}")
+        apart = 0.75 * sum(self.radii)
+        if self.x0 <= apart or self.x_end <= apart:
+            raise ValueError(f"x0 and x_end must exceed 0.75 (r1 + r2) = {apart:g} (capsules must "
+                             f"start apart): {self.x0}, {self.x_end}")
         if self.green is not None and self.symmetric:
             raise ValueError("the symmetric pair is a free-space solution: pass symmetric=False "
                              "with a Green's function")
         if self.symmetric and not self.same:
-            raise ValueError("symmetric solution needs the same Ca and shape for both capsules")
+            raise ValueError("symmetric solution needs the same Ca, radius and shape for both capsules")
         check_positive("every", self.every)
         check_positive("checkpoint_every", self.checkpoint_every)
         if self.max_strain is not None:
@@ -166,8 +174,9 @@ class CollideConfig(RunConfig):
 
     @property
     def same(self) -> bool:
-        """Whether the two capsules are alike (same Ca and starting shape)."""
-        return self.ca[0] == self.ca[1] and self.shapes[0] == self.shapes[1]
+        """Whether the two capsules are alike (same Ca, radius and starting shape)."""
+        return (self.ca[0] == self.ca[1] and self.radii[0] == self.radii[1]
+                and self.shapes[0] == self.shapes[1])
 
     @property
     def solved_symmetric(self) -> bool:
@@ -189,7 +198,7 @@ class CollideConfig(RunConfig):
             "far_gap": self.far_gap, **self.stepping(), "every": self.every,
             "quadrature": dataclasses.asdict(self.quadrature), "bending": self.bending,
             "repulsion": None if self.repulsion is None else dataclasses.asdict(self.repulsion),
-            "green": repr(self.green), "y_center": self.y_center}
+            "green": repr(self.green), "y_center": self.y_center, **radius_record(*self.radii)}
 
     @classmethod
     def _decoded(cls, record: dict) -> dict:
@@ -251,8 +260,8 @@ class CollideRun(SceneRun):
     def _capsule(self, i: int, centre) -> Capsule:
         c = self.config
         if c.shapes[i] is None:
-            return Capsule.sphere(c.nsub, c.ca[i], centre, c.bending)
-        return Capsule.from_shape(c.shapes[i], c.ca[i], centre, c.bending, c.nsub)
+            return Capsule.sphere(c.nsub, c.ca[i], centre, c.bending, c.radii[i])
+        return Capsule.from_shape(c.shapes[i], c.ca[i], centre, c.bending, c.nsub, c.radii[i])
 
     def begin(self, solver: Solver, meta: dict) -> None:
         if meta:
@@ -341,6 +350,7 @@ class CollideRun(SceneRun):
         return {
             "scene": "collide",
             "ca": list(c.ca),
+            "radii": list(c.radii),
             "offset": c.offset,
             "nsub": icosphere_level(self.cap1.rest.n_nodes),
             "bending": c.bending,

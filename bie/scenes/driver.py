@@ -36,6 +36,14 @@ from ..schemes import SCHEMES
 from ..solver import DT_FACTOR, Progress, Solver, dt_policy
 
 
+def radius_record(*radii: float) -> dict:
+    """A checkpoint's record of capsule radii: nothing where every radius is the reference
+    1, so that checkpoints of unit capsules keep their configuration."""
+    if all(r == 1.0 for r in radii):
+        return {}
+    return {"radius": radii[0]} if len(radii) == 1 else {"radii": list(radii)}
+
+
 def check_positive(name: str, value, strict: bool = True) -> None:
     """Refuse a value that is not a finite number > 0 (or ≥ 0), naming it."""
     try:

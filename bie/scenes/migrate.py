@@ -75,10 +75,12 @@ class MigrateConfig(RunConfig):
     Parameters
     ----------
     ca : float
-        Capillary number Ca = μγ̇a/G (> 0). Required.
+        Capillary number Ca = μγ̇r/G on the capsule's own rest radius r (> 0). Required.
     y0 : float
-        Centroid height above the wall y = 0, in units of the rest radius a (> 1.1, and in
-        the slit below H − 1.1). Required.
+        Centroid height above the wall y = 0, in units of the reference radius a (> r + 0.1,
+        and in the slit below H − r − 0.1). Required.
+    radius : float
+        Rest radius r in units of a (> 0). Default 1.
     shape : path, optional
         Steady unbounded shape to start from (VTU of the shear scene, same nsub and Ca);
         None: a sphere (``transient`` should then cover the shape relaxation). Default None.
@@ -114,6 +116,7 @@ class MigrateConfig(RunConfig):
 
     ca: float
     y0: float
+    radius: float = 1.0
     shape: Path | None = None
     transient: float = 2.0
     window: float = 2.0
@@ -129,9 +132,11 @@ class MigrateConfig(RunConfig):
 
     def __post_init__(self):
         check_positive("Ca", self.ca)
-        if not np.isfinite(self.y0) or self.y0 <= 1.0 + START_MARGIN:
-            raise ValueError(f"y0 = {self.y0} overlaps the wall: the capsule (radius 1) needs "
-                             f"y0 > {1.0 + START_MARGIN:g}")
+        check_positive("radius", self.radius)
+        r = self.radius
+        if not np.isfinite(self.y0) or self.y0 <= r + START_MARGIN:
+            raise ValueError(f"y0 = {self.y0} overlaps the wall: the capsule (radius {r:g}) needs "
+                             f"y0 > {r + START_MARGIN:g}")
         if (self.window <= 0 or self.transient < 0
                 or self.max_strain < self.transient + 2 * self.window):
             raise ValueError("need window > 0, transient ≥ 0 and max_strain ≥ transient + 2·window")
@@ -140,12 +145,12 @@ class MigrateConfig(RunConfig):
         if self.geometry == "slit":
             if not 0 < self.confinement < 1:
                 raise ValueError(f"confinement 2a/H must be in (0, 1), got {self.confinement!r}")
-            if self.y0 >= self.height - 1.0 - START_MARGIN:
+            if self.y0 >= self.height - r - START_MARGIN:
                 raise ValueError(f"y0 = {self.y0} overlaps the upper wall of the slit H = "
-                                 f"{self.height:.4g}: need y0 < {self.height - 1.0 - START_MARGIN:.4g}")
-            if not self.period > 2.0 + 2 * START_MARGIN:
+                                 f"{self.height:.4g}: need y0 < {self.height - r - START_MARGIN:.4g}")
+            if not self.period > 2.0 * r + 2 * START_MARGIN:
                 raise ValueError(f"slit box {self.period:g} is smaller than the capsule: need > "
-                                 f"{2 + 2 * START_MARGIN:g}")
+                                 f"{2 * r + 2 * START_MARGIN:g}")
             if self.slit_method not in SLIT_METHODS:
                 raise ValueError(f"slit method must be one of {', '.join(SLIT_METHODS)}, got "
                                  f"{self.slit_method!r}")
@@ -195,8 +200,8 @@ class MigrateRun(SceneRun):
         c = self.config
         green, center = _geometry(c)
         height = c.height
-        cap = (Capsule.from_shape(c.shape, c.ca, center, c.bending, c.nsub)
-               if c.shape is not None else Capsule.sphere(c.nsub, c.ca, center, c.bending))
+        cap = (Capsule.from_shape(c.shape, c.ca, center, c.bending, c.nsub, c.radius)
+               if c.shape is not None else Capsule.sphere(c.nsub, c.ca, center, c.bending, c.radius))
         if cap.x[:, 1].min() < MIN_WALL_GAP or cap.x[:, 1].max() > height - MIN_WALL_GAP:
             raise ValueError(f"y0 = {c.y0}: the starting shape reaches within {MIN_WALL_GAP} of "
                              f"a wall; start farther from it")
@@ -264,6 +269,7 @@ class MigrateRun(SceneRun):
         return {
             "scene": "migrate",
             "ca": c.ca,
+            "radius": c.radius,
             "nsub": icosphere_level(cap.rest.n_nodes),
             "bending": c.bending,
             "y0": c.y0,

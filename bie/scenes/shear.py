@@ -25,7 +25,7 @@ from ..greens import free_space
 from ..mesh import element_quality
 from ..solver import Progress, Solver
 from .base import Scene
-from .driver import Output, RunConfig, SceneRun, check_positive
+from .driver import Output, RunConfig, SceneRun, check_positive, radius_record
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -35,7 +35,9 @@ class ShearConfig(RunConfig):
     Parameters
     ----------
     ca : float
-        Capillary number Ca = μγ̇a/G (> 0). Required.
+        Capillary number Ca = μγ̇r/G on the capsule's own rest radius r (> 0). Required.
+    radius : float
+        Rest radius r in units of the reference radius a (> 0). Default 1.
     strain : float
         Strain γ̇t to run to (≥ 0). Default 10.
     every : float
@@ -48,12 +50,14 @@ class ShearConfig(RunConfig):
     """
 
     ca: float
+    radius: float = 1.0
     strain: float = 10.0
     every: float = 0.1
     checkpoint_every: float = 1.0
 
     def __post_init__(self):
         check_positive("Ca", self.ca)
+        check_positive("radius", self.radius)
         check_positive("strain", self.strain, strict=False)
         check_positive("every", self.every)
         check_positive("checkpoint_every", self.checkpoint_every)
@@ -61,7 +65,8 @@ class ShearConfig(RunConfig):
 
     def checkpoint_config(self) -> dict:
         return {"ca": self.ca, "nsub": self.nsub, "bending": self.bending, **self.stepping(),
-                "every": self.every, "quadrature": dataclasses.asdict(self.quadrature)}
+                "every": self.every, "quadrature": dataclasses.asdict(self.quadrature),
+                **radius_record(self.radius)}
 
     def scene_run(self, out: Output) -> "ShearRun":
         return ShearRun(self, out)
@@ -76,7 +81,7 @@ class ShearRun(SceneRun):
 
     def build(self) -> Solver:
         c = self.config
-        self.cap = Capsule.sphere(c.nsub, c.ca, bending=c.bending)
+        self.cap = Capsule.sphere(c.nsub, c.ca, bending=c.bending, radius=c.radius)
         self.hist = [(0.0, 0.0, 45.0)]
         return c.solver(Scene([self.cap], SimpleShear(), free_space(), c.quadrature))
 
@@ -117,6 +122,7 @@ class ShearRun(SceneRun):
         return {
             "scene": "shear",
             "ca": c.ca,
+            "radius": c.radius,
             "nsub": c.nsub,
             "bending": c.bending,
             "D": d,
