@@ -413,14 +413,16 @@ def _cmd_migration_table(args):
             raise ValueError(f"slit runs have H {sorted(heights)} but --confinement "
                              f"{args.confinement:g} gives H = {contract.slit_width(args.confinement):.6g}")
         table = slit_migration_table
+    radius = _one_radius(runs + [shear], "the runs and the shape summary")
     y, vm, coeffs = table([r["y_mean"] for r in runs], [r["vm"] for r in runs],
-                          shear["stresslet"][1][1], args.confinement, args.points)
+                          shear["stresslet"][1][1], args.confinement, args.points, radius)
     prov = {"command": "python -m bie migration-table", "ca": runs[0]["ca"], "nsub": nsubs.pop(),
             "confinement": args.confinement, "points": args.points, "geometry": geometry,
             "heights": [r["y_mean"] for r in runs],
             "runs": [str(p) for p in args.runs], "shape_summary": str(args.shape_summary),
             "not_converged": bad, **_commits(runs)}
-    contract.write(args.out, contract.MIGRATION, y, vm, H=contract.slit_width(args.confinement), provenance=prov)
+    contract.write(args.out, contract.MIGRATION, y, vm, H=contract.slit_width(args.confinement), provenance=prov,
+                   radius=radius)
     _print(json.dumps({"rows": len(y), "fit": coeffs, "out": str(args.out)}))
 
 
@@ -499,6 +501,14 @@ def _staged_series(target):
         shutil.rmtree(stage, ignore_errors=True)
 
 
+def _one_radius(summaries, what) -> float:
+    """The one capsule radius of run summaries (1 where a summary has none)."""
+    radii = {float(r.get("radius", 1.0)) for r in summaries}
+    if len(radii) != 1:
+        raise ValueError(f"{what} mix capsule radii {sorted(radii)}")
+    return radii.pop()
+
+
 def _cmd_collision_table(args):
     from margio import tables as contract
 
@@ -524,11 +534,16 @@ def _cmd_collision_table(args):
     if len(nsubs) != 1:
         raise ValueError(f"runs mix mesh levels nsub {sorted(map(str, nsubs))}")
     which = 1 if args.pair == "fs" else 0
+    radii = {tuple(r.get("radii", (1.0, 1.0))) for r in runs}
+    if len(radii) != 1:
+        raise ValueError(f"runs mix capsule radii {sorted(radii)}")
+    radii = radii.pop()
     d, v = collision_table(runs, which)
     prov = {"command": "python -m bie collision-table", "pair": args.pair, "ca": [ca1, ca2],
             "nsub": nsubs.pop(), "offsets": [float(x) for x in d], "runs": [str(p) for p in args.runs],
-            **_commits(runs)}
-    contract.write(args.out, contract.COLLISION, d, v, provenance=prov)
+            "radii": list(radii), **_commits(runs)}
+    contract.write(args.out, contract.COLLISION, d, v, delta_cut=contract.pair_cutoff(*radii),
+                   provenance=prov, radius=radii[which])
     _print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
 
 

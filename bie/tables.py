@@ -79,19 +79,21 @@ def fit_wall_velocity(y, v, s_yy: float):
                 "heights": y.tolist(), "ratio": r.tolist()}
 
 
-def migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
-    """Slit table v_m(y) = v_w(y) − v_w(H − y) on n points strictly inside (a, H − a)."""
+def migration_table(y, v, s_yy: float, confinement: float, n: int = 201, radius: float = 1.0):
+    """Slit table v_m(y) = v_w(y) − v_w(H − y) on n points strictly inside (r, H − r) of
+    the capsule's radius r."""
     height = slit_width(confinement)
     vw, coeffs = fit_wall_velocity(y, v, s_yy)
-    yy = np.linspace(*accessible(height), n + 2)[1:-1]
+    yy = np.linspace(*accessible(height, radius), n + 2)[1:-1]
     vm = vw(yy) - vw(height - yy)
     if not np.all(np.isfinite(vm)):
         raise ValueError("migration table has non-finite values")
     return yy, vm, coeffs
 
 
-def slit_migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
-    """Slit table v_m(y) from slit runs at heights 1 < y ≤ H/2 (odd about H/2).
+def slit_migration_table(y, v, s_yy: float, confinement: float, n: int = 201, radius: float = 1.0):
+    """Slit table v_m(y) from slit runs at heights r < y ≤ H/2 (odd about H/2) of a capsule
+    of radius r, on n points strictly inside (r, H − r).
 
     Runs within 0.05a of H/2 (where v_m = 0 and the ratio is 0/0) only check
     the table's zero there: |v| must be below 1e-3 of the largest |v|.
@@ -101,8 +103,8 @@ def slit_migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
     v = np.asarray(v, dtype=float)
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(v))):
         raise ValueError("non-finite migration points")
-    if np.any(y > height / 2 + 1e-9) or np.any(y <= 1.0):
-        raise ValueError(f"slit runs must lie in (1, H/2 = {height / 2:.4g}]: got {y.tolist()}")
+    if np.any(y > height / 2 + 1e-9) or np.any(y <= radius):
+        raise ValueError(f"slit runs must lie in ({radius:g}, H/2 = {height / 2:.4g}]: got {y.tolist()}")
     mid = np.abs(y - height / 2) < 0.05
     if mid.any() and np.abs(v[mid]).max() > 1e-3 * np.abs(v).max():
         raise ValueError(f"a run at the midplane has v_m = {v[mid].tolist()}, not 0")
@@ -112,7 +114,7 @@ def slit_migration_table(y, v, s_yy: float, confinement: float, n: int = 201):
         low = np.minimum(yy, height - yy)
         return np.sign(height - 2 * yy) * vw(low) * np.abs(_two_wall_factor(low, height))
 
-    yy = np.linspace(*accessible(height), n + 2)[1:-1]
+    yy = np.linspace(*accessible(height, radius), n + 2)[1:-1]
     out = vm(yy)
     if not np.all(np.isfinite(out)):
         raise ValueError("migration table has non-finite values")

@@ -34,6 +34,12 @@ Plausibility:
   :data:`VM_WALLWARD_TOL` (deformable capsules migrate away from walls), and
   |v_m| ≤ :data:`VM_MAX` γ̇a (no faster than the shear velocity across one radius).
 
+Capsule size: a table is of one capsule radius r (of a collision table, the displaced
+capsule's), a unless its sidecar records another ``radius``; its accessible region is
+r ≤ y ≤ H − r (:func:`accessible`), its largest Δ H − 2r, and a pair of radii r_α, r_β is
+cut off at δ_cut (r_α + r_β)/(2a) (:func:`pair_cutoff`).  :func:`read` refuses a table of
+another radius than the reader's.
+
 Provenance: :func:`write` with ``provenance`` also writes a sidecar
 ``<table>.json`` (:func:`meta_path`: the command, Ca, nsub, … that made the
 table, its row count and the sha256 of the CSV file).  The sidecar is optional
@@ -105,9 +111,16 @@ def slit_width(confinement: float) -> float:
     return 2.0 / confinement
 
 
-def accessible(H: float) -> tuple:
-    """The accessible region [a, H − a] of capsule centres in a slit of width H."""
-    return A_RADIUS, H - A_RADIUS
+def accessible(H: float, radius: float = A_RADIUS) -> tuple:
+    """The accessible region [r, H − r] of the centres of capsules of rest radius r (default
+    a) in a slit of width H."""
+    return radius, H - radius
+
+
+def pair_cutoff(radius_a: float = A_RADIUS, radius_b: float = A_RADIUS) -> float:
+    """The collision cut-off offset of a pair of radii r_α, r_β: δ_cut (r_α + r_β)/(2a), the
+    paper's 2.5a at equal radii a, the same multiple of the contact distance r_α + r_β."""
+    return DELTA_CUT * (radius_a + radius_b) / (2.0 * A_RADIUS)
 
 
 def _kind(kind) -> Kind:
@@ -120,11 +133,13 @@ def _kind(kind) -> Kind:
 
 
 def check(kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT, where: str = "table",
-          lines=None) -> None:
+          lines=None, radius: float = A_RADIUS) -> None:
     """Apply the contract's rules to a table's columns; raise :class:`TableError` naming the rule.
 
     ``H``: slit width, needed for migration tables.  ``lines``: the file line of
     each row, for the messages (default: row numbers counted from the header, line 1).
+    ``radius``: the rest radius of the table's capsule (the displaced one of a collision
+    table): its accessible region and largest displacement.
     """
     k = _kind(kind)
     x = np.asarray(x, dtype=float)
@@ -148,18 +163,18 @@ def check(kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT, wher
     if k is MIGRATION:
         if H is None:
             raise ValueError("a migration table needs the slit width H")
-        lo, hi = accessible(H)
+        lo, hi = accessible(H, radius)
         for yy, n in zip(x, lines):
             if not (0.0 < yy < H):
                 raise TableError(f"{where}: line {n}: y={yy!r} outside the slit 0<y<H={H:.6g}")
             if not (lo - TOL <= yy <= hi + TOL):
                 raise TableError(f"{where}: line {n}: y={yy!r} outside the accessible region "
-                                 f"a<=y<=H-a=[{lo:g}, {hi:.6g}]")
+                                 f"r<=y<=H-r=[{lo:g}, {hi:.6g}] (capsule radius r={radius:g})")
         reach = max(SPAN_TOL, float(np.max(np.diff(x))) * (1 + 1e-6))
         if x[0] - lo > reach or hi - x[-1] > reach:
             raise TableError(f"{where}: rows span y={x[0]:.6g}..{x[-1]:.6g}, not the accessible region "
                              f"[{lo:g}, {hi:.6g}] (incomplete table: the ends must lie within "
-                             f"max({SPAN_TOL:g}, one row spacing)={reach:.3g} of a and H-a)")
+                             f"max({SPAN_TOL:g}, one row spacing)={reach:.3g} of r and H-r)")
         wallward = v * np.sign(x - 0.5 * H)  # > 0: towards the nearer wall
         for i in np.flatnonzero(wallward > VM_WALLWARD_TOL)[:1]:
             raise TableError(f"{where}: line {lines[i]}: vm={v[i]!r} at y={x[i]!r} points towards the "
@@ -176,7 +191,7 @@ def check(kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT, wher
         if x[-1] < delta_cut - TOL:
             raise TableError(f"{where}: last offset delta={x[-1]!r} does not reach delta_cut={delta_cut} "
                              f"(incomplete table: it must end at delta_cut)")
-        dmax = DELTA_MAX_NO_H if H is None else H - 2 * A_RADIUS
+        dmax = DELTA_MAX_NO_H if H is None else H - 2 * radius
         for i in np.flatnonzero(v < -DELTA_NEG_TOL)[:1]:
             raise TableError(f"{where}: line {lines[i]}: Delta={v[i]!r} < -{DELTA_NEG_TOL:g} (implausible: "
                              f"a collision moves a capsule away from its partner, Delta >= 0)")
@@ -272,20 +287,38 @@ def _check_meta(path, meta, where):
                      f"use the table as it is")
 
 
-def read(path, kind, H: float | None = None, delta_cut: float = DELTA_CUT):
+def read(path, kind, H: float | None = None, delta_cut: float = DELTA_CUT,
+         radius: float = A_RADIUS):
     """Read and validate a table file: (x, v).  Every rule of the contract applies.
 
     Where a provenance sidecar (:func:`meta_path`) exists, the file's sha256 must
-    be the one it declares.
+    be the one it declares, and its capsule radius (``radius``; a sidecar without one
+    is of radius a) the one the reader expects.
     """
     k = _kind(kind)
     path = Path(path)
     if path.is_file():
-        _check_meta(path, _read_meta(path, f"{path} (produced by workflow rule `{k.rule}`)"),
-                    f"{path} (produced by workflow rule `{k.rule}`)")
+        where = f"{path} (produced by workflow rule `{k.rule}`)"
+        meta = _read_meta(path, where)
+        _check_meta(path, meta, where)
+        made = table_radius(meta)
+        if abs(made - radius) > TOL * max(1.0, radius):
+            raise TableError(f"{where}: a table of capsules of radius {made:g} (its sidecar), but the "
+                             f"reader's capsules have radius {radius:g}")
     x, v, lines, where = parse(path, k)
-    check(k, x, v, H, delta_cut, where, lines)
+    check(k, x, v, H, delta_cut, where, lines, radius)
     return x, v
+
+
+def table_radius(meta: dict | None) -> float:
+    """The rest radius of a table's capsule as its sidecar records it (``radius``: of a
+    collision table, the displaced capsule's); a where the sidecar or the record is
+    absent."""
+    if not meta:
+        return A_RADIUS
+    if "radius" in meta:
+        return float(meta["radius"])
+    return A_RADIUS
 
 
 def provenance(path) -> dict:
@@ -296,7 +329,7 @@ def provenance(path) -> dict:
 
 
 def write(path, kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT,
-          provenance: dict | None = None) -> None:
+          provenance: dict | None = None, radius: float = A_RADIUS) -> None:
     """Check the table against the contract, then write it atomically (header row, CSV_FORMAT).
 
     Parameters
@@ -309,14 +342,17 @@ def write(path, kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT
     H : float, optional
         Slit width (needed for migration tables; bounds Δ of collision tables).
     delta_cut : float
-        Collision cut-off the table must reach.
+        Collision cut-off the table must reach (:func:`pair_cutoff` of the pair's radii).
+    radius : float
+        Rest radius of the table's capsule (the displaced one of a collision table),
+        recorded in the sidecar as ``radius``.
     provenance : dict, optional
         What made the table (command, Ca, nsub, ...).  Written with the row count,
         the columns and the CSV's sha256 to the sidecar :func:`meta_path`; without
         it a sidecar left by an earlier write is removed (it would no longer match).
     """
     k = _kind(kind)
-    check(k, x, v, H, delta_cut, where=f"{path} (not written)")
+    check(k, x, v, H, delta_cut, where=f"{path} (not written)", radius=radius)
     x = np.asarray(x, float)
     v = np.asarray(v, float)
     text = csv_text(path, k.columns, zip(x, v))
@@ -328,7 +364,7 @@ def write(path, kind, x, v, H: float | None = None, delta_cut: float = DELTA_CUT
             mp.unlink()
         return
     meta = {"table": Path(path).name, "kind": k.name, "columns": list(k.columns), "rows": int(x.size),
-            "range": [float(x[0]), float(x[-1])], **provenance,
+            "range": [float(x[0]), float(x[-1])], "radius": float(radius), **provenance,
             "sha256": sha256_bytes(text.encode())}
     with atomic_path(path) as tmp, atomic_path(mp) as tmp_meta:
         tmp.write_text(text)
