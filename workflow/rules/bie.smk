@@ -21,7 +21,7 @@ rule shape:
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=60,
+        runtime=10,
     shell:
         "python -m bie shear --ca {params.ca} --strain {params.strain} {params.opts} --threads {threads} "
         "--out {output.vtu} --json {output.summary} > {log} 2>&1"
@@ -46,7 +46,7 @@ rule migrate:
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=240,
+        runtime=15,
     shell:
         "python -m bie migrate --ca {params.ca} --y0 {wildcards.y} {params.geometry} {params.run} {params.opts} "
         "--threads {threads} --shape {input.shape} --out {output} > {log} 2>&1"
@@ -93,7 +93,7 @@ rule collide:
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=480,
+        runtime=30,
     shell:
         "python -m bie collide {params.opts} --threads {threads} --shapes {input.shapes} "
         "--out {output.json} > {log} 2>&1"
@@ -120,7 +120,7 @@ rule collide_render:
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=480,
+        runtime=30,
     shell:
         "python -m bie collide {params.opts} --threads {threads} --shapes {input.shapes} "
         "--out {output.json} --snapshots {output.snapshots}/series.pvd > {log} 2>&1"
