@@ -164,7 +164,7 @@ rule fig5:
         "logs/benchmarks/fig5.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=1000,
         runtime=20,
     script:
         "../scripts/fig5.py"

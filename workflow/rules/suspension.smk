@@ -81,7 +81,7 @@ rule calibrate:
         "logs/benchmarks/calibrate/{system}.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=1000,
         runtime=30,
     script:
         "../scripts/calibrate.py"
