@@ -582,7 +582,9 @@ class MasterResult:
         d = {
             "model": "master",
             "species": list(sp),
-            "xf": self.model.xf, "xi": self.model.xi, "case": self.model.case, "n0": self.n0, "H": self.model.H,
+            "xf": self.model.xf,
+            **({"fractions": self.model.fraction} if self.model.fraction is not None else {}),
+            "xi": self.model.xi, "case": self.model.case, "n0": self.n0, "H": self.model.H,
             "delta_cut": self.model.delta_cut,
             "n_particles": self.n_particles,
             "cells": self.cells,

@@ -11,7 +11,11 @@ Implements (Kumar & Graham 2012, "Formulation"; paper Figs. 3 and 4; docs/design
   C  all four Delta -> (Delta^ss + Delta^ff + Delta^sf + Delta^fs)/4;
 * the suspension migration velocity (applied after the case):
   v^{alpha,s} = xi v^alpha + (1 - xi) sum_beta X_beta v^beta,
-  xi = 1 the isolated-particle velocities, xi = 0 one velocity for all species.
+  xi = 1 the isolated-particle velocities, xi = 0 one velocity for all species;
+* mixtures of any number of species (:func:`mixture`, case A): the same equations with
+  the number fractions X_alpha of each species, sum_alpha X_alpha = 1, and the
+  displacement Delta^{alpha beta} of every ordered pair.  The binary of stiff ``s`` and
+  floppy ``f`` species at X_f is the mixture {s: 1 - X_f, f: X_f}.
 
 Every curve is a piecewise-linear :class:`hmc.tables.Curve` and every combination of
 curves exact on the union of their nodes (:func:`hmc.tables.combine`), so the sampler
@@ -35,9 +39,11 @@ CASES = ("A", "B", "C")
 class Model:
     """The suspension model actually simulated (after case and xi mixing).
 
-    ``species`` are the species present (``("s",)``, ``("f",)`` or ``("s", "f")``);
-    ``velocity[sp]`` is v^{sp,s}(y) and ``displacement[ab]`` is Delta^{ab}(delta)
-    for ordered pairs of present species.
+    ``species`` are the species present (of the binary: ``("s",)``, ``("f",)`` or
+    ``("s", "f")``); ``velocity[sp]`` is v^{sp,s}(y) and ``displacement[a + b]`` is
+    Delta^{ab}(delta) for ordered pairs of present species.  ``xf`` is the binary's
+    floppy fraction (None for a :func:`mixture` of other species) and ``fraction`` the
+    number fraction of each present species (None: the binary's, from ``xf``).
     """
 
     H: float
@@ -48,10 +54,13 @@ class Model:
     case: str
     velocity: dict
     displacement: dict
+    fraction: dict | None = None
 
     @property
     def fractions(self):
         """Number fraction of each present species."""
+        if self.fraction is not None:
+            return dict(self.fraction)
         return {"s": 1.0 - self.xf, "f": self.xf}
 
 
@@ -100,10 +109,12 @@ def case_transform(migration: dict, collision: dict, case: str, species=SPECIES)
     return mig, col
 
 
-def mix_migration(migration: dict, xf: float, xi: float) -> dict:
-    """v^{alpha,s} = xi v^alpha + (1 - xi) sum_beta X_beta v^beta (present species)."""
+def mix_migration(migration: dict, xf, xi: float) -> dict:
+    """v^{alpha,s} = xi v^alpha + (1 - xi) sum_beta X_beta v^beta (present species).
+
+    ``xf``: the binary's floppy fraction, or a dict of the fraction of each species."""
     species = tuple(migration)
-    frac = {"s": 1.0 - xf, "f": xf}
+    frac = dict(xf) if isinstance(xf, dict) else {"s": 1.0 - xf, "f": xf}
     if len(species) == 1:
         return dict(migration)  # sum_beta X_beta v^beta = v^alpha for a pure suspension
     mean = combine([migration[s] for s in species], [frac[s] for s in species])
@@ -136,3 +147,62 @@ def suspension(tables: Tables, xf: float, xi: float, case: str = "A") -> Model:
     vel = mix_migration(mig, float(xf), float(xi))
     return Model(H=tables.H, delta_cut=tables.delta_cut, species=species, xf=float(xf), xi=float(xi),
                  case=case, velocity=vel, displacement=col)
+
+
+def check_names(names) -> tuple:
+    """Species names: non-empty strings of which none begins another, so that the pair keys
+    ``a + b`` of :class:`Model` name one ordered pair each.  Returns them as a tuple."""
+    names = tuple(names)
+    for a in names:
+        if not (isinstance(a, str) and a):
+            raise ValueError(f"a species name must be a non-empty string, got {a!r}")
+    for a in names:
+        for b in names:
+            if a != b and b.startswith(a):
+                raise ValueError(f"species names {a!r} and {b!r}: one begins the other, so the pair "
+                                 f"names {a!r}+... would be ambiguous")
+    if len(set(names)) != len(names):
+        raise ValueError(f"repeated species names: {names}")
+    return names
+
+
+def mixture(migration: dict, collision: dict, fractions: dict, H: float, delta_cut: float,
+            xi: float = 1.0) -> Model:
+    """A suspension of any number of species (the paper's case A), as :class:`Model`.
+
+    Parameters
+    ----------
+    migration : {name: Curve}
+        Isolated-particle migration velocity v^alpha(y) of each species present.
+    collision : {a + b: Curve}
+        Displacement Delta^{ab}(delta) of a after colliding with b, for every ordered pair
+        of species present (``a + b``: the two names joined).
+    fractions : {name: float}
+        Number fraction X_alpha of each species, in [0, 1], summing to 1; species of
+        fraction 0 are absent (their curves are not needed).
+    H, delta_cut : float
+        Slit width and collision cut-off (units of a).
+    xi : float in [0, 1]
+        Migration mixing parameter (1: isolated-particle velocities).
+    """
+    names = check_names(fractions)
+    frac = {}
+    for a in names:
+        x = fractions[a]
+        if not (isinstance(x, (int, float)) and 0.0 <= x <= 1.0):
+            raise ValueError(f"fraction of species {a!r} must be in [0, 1], got {x!r}")
+        if x > 0:
+            frac[a] = float(x)
+    if not frac or abs(sum(frac.values()) - 1.0) > 1e-12:
+        raise ValueError(f"species fractions must sum to 1, got {fractions}")
+    check_fraction(0.0, xi)
+    species = tuple(frac)
+    missing = [a for a in species if a not in migration]
+    missing += [a + b for a in species for b in species if a + b not in collision]
+    if missing:
+        raise TableError(f"the mixture needs the curves of {', '.join(missing)}")
+    mig = {a: migration[a] for a in species}
+    col = {a + b: collision[a + b] for a in species for b in species}
+    vel = mix_migration(mig, frac, float(xi))
+    return Model(H=float(H), delta_cut=float(delta_cut), species=species, xf=None, xi=float(xi), case="A",
+                 velocity=vel, displacement=col, fraction=frac)

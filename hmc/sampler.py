@@ -65,13 +65,21 @@ class Stopped(KeyboardInterrupt):
     """A replica stopped between chunks because another replica's thread was interrupted."""
 
 
-def species_numbers(xf: float, n_particles: int, species) -> dict:
-    """Particles per present species: N_f = round(X_f N_p), at least 1 of each."""
+def species_numbers(xf, n_particles: int, species) -> dict:
+    """Particles per present species: N_a = round(X_a N_p) for all but the first species,
+    at least 1 of each, and the first the rest (the binary: N_f = round(X_f N_p)).
+
+    ``xf``: the binary's floppy fraction, or a dict of the fraction of each species."""
     if len(species) == 1:
         return {species[0]: n_particles}
-    nf = int(round(xf * n_particles))
-    nf = min(max(nf, 1), n_particles - 1)
-    return {"s": n_particles - nf, "f": nf}
+    frac = dict(xf) if isinstance(xf, dict) else {"s": 1.0 - xf, "f": xf}
+    rest = {a: int(round(frac[a] * n_particles)) for a in species[1:]}
+    rest = {a: min(max(n, 1), n_particles - len(species) + 1) for a, n in rest.items()}
+    first = n_particles - sum(rest.values())
+    if n_particles < len(species) or first < 1:
+        raise ValueError(f"N_p = {n_particles} cannot hold one particle of each of {len(species)} species "
+                         f"at fractions {frac}")
+    return {species[0]: first, **rest}
 
 
 def pack_model(model: Model):
@@ -103,7 +111,15 @@ def check_species_numbers(xf: float, n_particles: int, species) -> dict:
     ``ValueError`` naming the X_f that N_p allows.
     """
     nums = species_numbers(xf, n_particles, species)
-    if len(species) == 2:
+    if isinstance(xf, dict):
+        # a species N_p cannot hold first: it is what shifts the others
+        for a in sorted(species, key=lambda a: round(xf[a] * n_particles) >= 1):
+            exact = xf[a] * n_particles
+            if round(exact) < 1 or abs(nums[a] / n_particles - xf[a]) > XF_TOL:
+                raise ValueError(f"X_{a} = {xf[a]:g} with N_p = {n_particles} would simulate {nums[a]} "
+                                 f"particles of {a}, X = {nums[a] / n_particles:.4g} (|change| > "
+                                 f"{XF_TOL:g}); choose N_p with X N_p an integer >= 1 for each species")
+    elif len(species) == 2:
         nf_exact = xf * n_particles
         simulated = nums["f"] / n_particles
         if round(nf_exact) in (0, n_particles) or abs(simulated - xf) > XF_TOL:
@@ -111,6 +127,11 @@ def check_species_numbers(xf: float, n_particles: int, species) -> dict:
                              f"particles, X_f = {simulated:.4g} (|change| > {XF_TOL:g}); choose N_p with "
                              f"X_f N_p an integer >= 1")
     return nums
+
+
+def _fractions(model: Model):
+    """The binary's X_f, or the fractions of a mixture of other species."""
+    return model.xf if model.xf is not None else model.fractions
 
 
 def check_observations(strain: float, obs_every: float) -> float:
@@ -134,7 +155,7 @@ def _check(model, n0, n_particles, strain, obs_every):
     if not (obs_every > 0 and math.isfinite(obs_every)):
         raise ValueError(f"obs_every must be > 0, got {obs_every}")
     check_observations(strain, obs_every)
-    check_species_numbers(model.xf, int(n_particles), model.species)
+    check_species_numbers(_fractions(model), int(n_particles), model.species)
     if len(model.species) == 2 and n_particles < 2:
         raise ValueError("a mixture needs N_p >= 2")
 
@@ -153,7 +174,7 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
     k_seed = np.uint64(ss.generate_state(1, dtype=np.uint64)[0])
     rng = np.random.default_rng(ss)
     H = model.H
-    nums = species_numbers(model.xf, n_particles, model.species)
+    nums = species_numbers(_fractions(model), n_particles, model.species)
     sp = np.concatenate([np.full(nums[a], q, dtype=np.int64) for q, a in enumerate(model.species)])
     rng.shuffle(sp)
     y = rng.uniform(1.0, H - 1.0, n_particles) if y0 is None else np.array(y0, dtype=float)
@@ -302,6 +323,7 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         "model": "hmc",
         "species": list(sp),
         "xf": model.xf,
+        **({"fractions": model.fraction} if model.fraction is not None else {}),
         "xf_actual": raw0["numbers"].get("f", 0) / n_particles,
         "numbers": raw0["numbers"],
         "xi": model.xi,
