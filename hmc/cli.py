@@ -32,7 +32,7 @@ from pathlib import Path
 from margio import tables as contract
 
 from . import tables as tb
-from .model import CASES, present_species, required_species, suspension
+from .model import CASES, mixture, present_species, required_species, suspension
 
 
 class _Parser(argparse.ArgumentParser):
@@ -47,7 +47,11 @@ class InputError(ValueError):
 
 def _common(p):
     p.add_argument("--tables", required=True, help="folder with migration_<s|f>.csv, collision_<ab>.csv")
-    p.add_argument("--xf", type=float, required=True, help="floppy number fraction X_f in [0, 1]")
+    p.add_argument("--xf", type=float, default=None, help="floppy number fraction X_f in [0, 1] of the "
+                   "binary of species s and f")
+    p.add_argument("--fractions", type=_fractions, default=None, metavar="NAME=X,...",
+                   help="instead of --xf: a mixture of any named species (case A), e.g. s=0.4,m=0.3,f=0.3 "
+                        "with the tables migration_<name>.csv and collision_<a><b>.csv of each")
     p.add_argument("--n0", type=float, default=None, help="mean area number density (a^-2), > 0")
     p.add_argument("--xi", type=float, default=None, help="migration mixing parameter in [0, 1]")
     p.add_argument("--calibration", default=None,
@@ -175,9 +179,42 @@ def _parameters(a):
         raise InputError("give --n0 and --xi, or --calibration")
 
 
+def _fractions(text: str) -> dict:
+    """``NAME=X,...`` of --fractions, as {name: X} (argparse type: ValueError is its one-line error)."""
+    out = {}
+    for item in text.split(","):
+        name, sep, x = item.partition("=")
+        if not sep:
+            raise argparse.ArgumentTypeError(f"{item!r} is not NAME=X")
+        try:
+            out[name.strip()] = float(x)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{item!r}: {x!r} is not a number") from None
+    try:
+        tb.check_names(out)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return out
+
+
+def _species(a) -> tuple:
+    """The species whose tables the point reads: of --fractions those of fraction > 0."""
+    if a.fractions is not None:
+        return tuple(n for n, x in a.fractions.items() if x > 0)
+    return required_species(a.xf, a.case)
+
+
 def _validate(a):
     _parameters(a)
-    if not (0.0 <= a.xf <= 1.0):
+    if (a.xf is None) == (a.fractions is None):
+        raise InputError("give --xf (the binary of s and f) or --fractions (a mixture of named species)")
+    if a.fractions is not None:
+        fr = a.fractions
+        if any(not (_finite(x) and 0.0 <= x <= 1.0) for x in fr.values()) or abs(sum(fr.values()) - 1) > 1e-12:
+            raise InputError(f"--fractions must be numbers in [0, 1] summing to 1, got {fr}")
+        if a.case != "A":
+            raise InputError(f"--case {a.case} is a control case of the binary (--xf); --fractions is case A")
+    elif not (0.0 <= a.xf <= 1.0):
         raise InputError(f"--xf must be in [0, 1], got {a.xf}")
     if not (a.n0 > 0 and math.isfinite(a.n0)):
         raise InputError(f"--n0 must be > 0, got {a.n0}")
@@ -245,15 +282,18 @@ def _validate(a):
             raise InputError(f"--seed must be >= 0, got {a.seed}")
         if a.replicas is not None and not 1 <= a.replicas <= 1000:
             raise InputError(f"--replicas must be in 1..1000, got {a.replicas}")
-        species = present_species(a.xf)
+        if a.fractions is not None:
+            species, given, opt = _species(a), {n: x for n, x in a.fractions.items() if x > 0}, "--fractions"
+        else:
+            species, given, opt = present_species(a.xf), a.xf, "--xf"
         try:
-            sampler.check_species_numbers(a.xf, a.np_, species)
+            sampler.check_species_numbers(given, a.np_, species)
         except ValueError as e:
-            raise InputError(f"--xf/--np: {e}") from None
+            raise InputError(f"{opt}/--np: {e}") from None
 
 
 def _table_files(a):
-    species = required_species(a.xf, a.case)
+    species = _species(a)
     names = [contract.MIGRATION.filename(s) for s in species]
     names += [contract.COLLISION.filename(x + y) for x in species for y in species]
     return [Path(a.tables) / n for n in names]
@@ -310,11 +350,14 @@ def execute(a):
     _set_threads(a.threads)
     t0 = time.perf_counter()
     before = {f.name: contract.provenance(f) for f in files if f.is_file()}
-    T = tb.load_tables(a.tables, a.confinement, species=required_species(a.xf, a.case), interp=a.interp,
+    T = tb.load_tables(a.tables, a.confinement, species=_species(a), interp=a.interp,
                        delta_cut=a.delta_cut)
     if {f.name: contract.provenance(f) for f in files} != before:
         raise InputError(f"--tables: a table in {a.tables} changed while it was read; rerun")
-    model = suspension(T, a.xf, a.xi, a.case)
+    if a.fractions is not None:
+        model = mixture(T.migration, T.collision, a.fractions, T.H, T.delta_cut, a.xi)
+    else:
+        model = suspension(T, a.xf, a.xi, a.case)
     if a.cmd == "run":
         from . import sampler
 

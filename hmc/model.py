@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 from margio.tables import PAIRS, SPECIES, TableError
 
-from .tables import Tables, combine
+from .tables import Tables, check_names, combine
 
 
 CASES = ("A", "B", "C")
@@ -147,23 +147,6 @@ def suspension(tables: Tables, xf: float, xi: float, case: str = "A") -> Model:
     vel = mix_migration(mig, float(xf), float(xi))
     return Model(H=tables.H, delta_cut=tables.delta_cut, species=species, xf=float(xf), xi=float(xi),
                  case=case, velocity=vel, displacement=col)
-
-
-def check_names(names) -> tuple:
-    """Species names: non-empty strings of which none begins another, so that the pair keys
-    ``a + b`` of :class:`Model` name one ordered pair each.  Returns them as a tuple."""
-    names = tuple(names)
-    for a in names:
-        if not (isinstance(a, str) and a):
-            raise ValueError(f"a species name must be a non-empty string, got {a!r}")
-    for a in names:
-        for b in names:
-            if a != b and b.startswith(a):
-                raise ValueError(f"species names {a!r} and {b!r}: one begins the other, so the pair "
-                                 f"names {a!r}+... would be ambiguous")
-    if len(set(names)) != len(names):
-        raise ValueError(f"repeated species names: {names}")
-    return names
 
 
 def mixture(migration: dict, collision: dict, fractions: dict, H: float, delta_cut: float,

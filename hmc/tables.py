@@ -167,6 +167,23 @@ def collision_curve(delta, Delta, delta_cut, interp="linear", n_resample=513) ->
     return Curve(nodes, val)
 
 
+def check_names(names) -> tuple:
+    """Species names: non-empty strings of which none begins another, so that the pair keys
+    ``a + b`` of :class:`Model` name one ordered pair each.  Returns them as a tuple."""
+    names = tuple(names)
+    for a in names:
+        if not (isinstance(a, str) and a):
+            raise ValueError(f"a species name must be a non-empty string, got {a!r}")
+    for a in names:
+        for b in names:
+            if a != b and b.startswith(a):
+                raise ValueError(f"species names {a!r} and {b!r}: one begins the other, so the pair "
+                                 f"names {a!r}+... would be ambiguous")
+    if len(set(names)) != len(names):
+        raise ValueError(f"repeated species names: {names}")
+    return names
+
+
 def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut=DELTA_CUT) -> Tables:
     """Load and validate the tables of ``species`` from ``folder``.
 
@@ -176,9 +193,11 @@ def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut
         Folder holding ``migration_<sp>.csv`` and ``collision_<ab>.csv``.
     confinement : float
         2a/H; H = 2/confinement.
-    species : tuple of {"s", "f"}
-        ``("s",)`` or ``("f",)`` loads only that species' two files (pure
-        suspension, case A); ``("s", "f")`` loads all six.
+    species : tuple of str
+        The species whose tables are read: of the binary, ``("s",)`` or ``("f",)`` loads
+        only that species' two files (pure suspension, case A), ``("s", "f")`` all six; any
+        other names (:func:`check_names`) their migration table each and the
+        collision table of every ordered pair.
     interp : {"linear", "pchip"}
     delta_cut : float
         Collision cut-off offset (2.5 a in the paper).
@@ -192,9 +211,14 @@ def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut
     folder = Path(folder)
     H = slit_width(confinement)
     species = tuple(species)
-    if not species or any(s not in SPECIES for s in species) or len(set(species)) != len(species):
-        raise ValueError(f"species must be a subset of {SPECIES}, got {species}")
-    species = tuple(s for s in SPECIES if s in species)
+    if not species:
+        raise ValueError("no species to load")
+    if set(species) <= set(SPECIES):
+        if len(set(species)) != len(species):
+            raise ValueError(f"repeated species {species}")
+        species = tuple(s for s in SPECIES if s in species)
+    else:
+        check_names(species)
     mig, col = {}, {}
     for sp in species:
         y, vm = contract.read(folder / contract.MIGRATION.filename(sp), contract.MIGRATION, H)

@@ -108,3 +108,58 @@ def test_bad_mixtures_are_refused(syn_tables):
         sampler.species_numbers({"s": 0.4, "m": 0.3, "f": 0.3}, 2, ("s", "m", "f"))
     with pytest.raises(ValueError, match="X_m"):
         sampler.check_species_numbers({"s": 0.5, "m": 0.0004, "f": 0.4996}, 1000, ("s", "m", "f"))
+
+
+def _hmc(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "hmc", *map(str, args)], capture_output=True, text=True)
+
+
+@pytest.fixture
+def split_tables(syn_dir, tmp_path):
+    """The synthetic tables with a species g whose tables are f's."""
+    import shutil
+
+    for f in syn_dir.iterdir():
+        shutil.copy(f, tmp_path / f.name)
+    shutil.copy(syn_dir / "migration_f.csv", tmp_path / "migration_g.csv")
+    for a in "sf":
+        shutil.copy(syn_dir / f"collision_{a}f.csv", tmp_path / f"collision_{a}g.csv")
+        shutil.copy(syn_dir / f"collision_f{a}.csv", tmp_path / f"collision_g{a}.csv")
+    shutil.copy(syn_dir / "collision_ff.csv", tmp_path / "collision_gg.csv")
+    return tmp_path
+
+
+def test_cli_master_of_a_named_mixture(split_tables, tmp_path):
+    import json
+
+    common = ["--tables", split_tables, "--n0", N0, "--xi", XI, "--cells", 128, "--no-grid-error"]
+    r = _hmc("master", *common, "--fractions", "s=0.5,f=0.25,g=0.25", "--out", tmp_path / "three.json",
+             "--nhat-csv", tmp_path / "three.csv")
+    assert r.returncode == 0, r.stderr
+    r = _hmc("master", *common, "--xf", 0.5, "--out", tmp_path / "two.json")
+    assert r.returncode == 0, r.stderr
+    three, two = (json.loads((tmp_path / f).read_text()) for f in ("three.json", "two.json"))
+    assert three["species"] == ["s", "f", "g"] and three["fractions"] == {"s": 0.5, "f": 0.25, "g": 0.25}
+    assert three["dhat"]["s"] == pytest.approx(two["dhat"]["s"], abs=1e-9)
+    assert three["dhat"]["g"] == pytest.approx(two["dhat"]["f"], abs=1e-9)
+    assert (tmp_path / "three.csv").read_text().splitlines()[0] == "y,nhat_s,nhat_f,nhat_g"
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--fractions", "s=0.5,f=0.5", "--xf", "0.5"], "give --xf .* or --fractions"),
+    ([], "give --xf .* or --fractions"),
+    (["--fractions", "s=0.5,f=0.5", "--case", "B"], "control case of the binary"),
+    (["--fractions", "s=0.5,f=0.4"], "summing to 1"),
+    (["--fractions", "s=0.5,q=0.5"], "missing table .*migration_q.csv"),
+    (["--fractions", "s=0.5,f"], "'f' is not NAME=X"),
+    (["--fractions", "s=0.5,st=0.5"], "begins the other"),
+])
+def test_cli_refuses_a_bad_mixture_in_one_line(split_tables, tmp_path, args, message):
+    import re
+
+    r = _hmc("master", "--tables", split_tables, "--n0", N0, "--xi", XI, *args, "--out", tmp_path / "x.json")
+    assert r.returncode == 2 and re.search(message, r.stderr), r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.json").exists()
