@@ -124,3 +124,13 @@ def test_cli_radius_options(tmp_path):
     r = subprocess.run([sys.executable, "-m", "bie", "shear", "--ca", "0.2", "--radius", "0", "--nsub", "1",
                         "--out", str(out)], capture_output=True, text=True)
     assert r.returncode != 0 and "radius" in r.stderr
+
+
+def test_slit_table_holds_for_a_capsule_of_another_radius():
+    """The slit's tabulated remainder about the capsule (slit_method table) against the GGEM
+    sum itself, for a capsule of radius 1.5 (measured: 2e-5 apart; radius 0.5: 2e-4)."""
+    kw = dict(ca=0.2, y0=2.5, radius=1.5, geometry="slit", nsub=1, transient=1.0, window=1.0, max_strain=3.0)
+    table = run(MigrateConfig(slit_method="table", **kw), Output())
+    ggem = run(MigrateConfig(slit_method="ggem", **kw), Output())
+    assert table["steps"] == ggem["steps"]
+    assert table["vm"] == pytest.approx(ggem["vm"], rel=1e-3)
