@@ -324,7 +324,7 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         "species": list(sp),
         "xf": model.xf,
         **({"fractions": model.fraction} if model.fraction is not None else {}),
-        "xf_actual": raw0["numbers"].get("f", 0) / n_particles,
+        "xf_actual": None if model.xf is None else raw0["numbers"].get("f", 0) / n_particles,
         "numbers": raw0["numbers"],
         "xi": model.xi,
         "case": model.case,

@@ -163,3 +163,19 @@ def test_cli_refuses_a_bad_mixture_in_one_line(split_tables, tmp_path, args, mes
     r = _hmc("master", "--tables", split_tables, "--n0", N0, "--xi", XI, *args, "--out", tmp_path / "x.json")
     assert r.returncode == 2 and re.search(message, r.stderr), r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.json").exists()
+
+
+def test_cli_run_of_a_named_mixture(split_tables, tmp_path):
+    import json
+
+    r = _hmc("run", "--tables", split_tables, "--n0", N0, "--xi", XI, "--fractions", "s=0.5,f=0.25,g=0.25",
+             "--np", 100, "--strain", 4000, "--obs-every", 2, "--out", tmp_path / "r.json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads((tmp_path / "r.json").read_text())
+    assert out["numbers"] == {"s": 50, "f": 25, "g": 25} and out["fractions"] == {"s": 0.5, "f": 0.25, "g": 0.25}
+    assert out["xf"] is None and out["xf_actual"] is None
+    assert set(out["dhat"]) == {"s", "f", "g"} and all(0 < d < 1 for d in out["dhat"].values())
+    # N_p that cannot hold the fractions is refused before the run
+    r = _hmc("run", "--tables", split_tables, "--n0", N0, "--xi", XI, "--fractions", "s=0.5,f=0.25,g=0.25",
+             "--np", 10, "--out", tmp_path / "x.json")
+    assert r.returncode == 2 and "--fractions/--np" in r.stderr, r.stderr
