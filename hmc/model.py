@@ -61,7 +61,12 @@ class Model:
         """Number fraction of each present species."""
         if self.fraction is not None:
             return dict(self.fraction)
-        return {"s": 1.0 - self.xf, "f": self.xf}
+        return binary_fractions(self.xf)
+
+
+def binary_fractions(xf) -> dict:
+    """{s: 1 - X_f, f: X_f} of the binary; a dict of fractions is returned as a copy."""
+    return dict(xf) if isinstance(xf, dict) else {"s": 1.0 - xf, "f": xf}
 
 
 def present_species(xf: float) -> tuple:
@@ -114,7 +119,7 @@ def mix_migration(migration: dict, xf, xi: float) -> dict:
 
     ``xf``: the binary's floppy fraction, or a dict of the fraction of each species."""
     species = tuple(migration)
-    frac = dict(xf) if isinstance(xf, dict) else {"s": 1.0 - xf, "f": xf}
+    frac = binary_fractions(xf)
     if len(species) == 1:
         return dict(migration)  # sum_beta X_beta v^beta = v^alpha for a pure suspension
     mean = combine([migration[s] for s in species], [frac[s] for s in species])

@@ -44,7 +44,7 @@ import numpy as np
 from . import _kernels as K
 from . import observables as obs
 from margio import timeseries as ts
-from .model import Model, present_species
+from .model import Model, binary_fractions, present_species
 
 DEFAULT_OBS_EVERY = 5.0  # tau_int is ~1e3 strain: denser observation only costs time
 DEFAULT_BINS = 40
@@ -72,7 +72,7 @@ def species_numbers(xf, n_particles: int, species) -> dict:
     ``xf``: the binary's floppy fraction, or a dict of the fraction of each species."""
     if len(species) == 1:
         return {species[0]: n_particles}
-    frac = dict(xf) if isinstance(xf, dict) else {"s": 1.0 - xf, "f": xf}
+    frac = binary_fractions(xf)
     rest = {a: int(round(frac[a] * n_particles)) for a in species[1:]}
     rest = {a: min(max(n, 1), n_particles - len(species) + 1) for a, n in rest.items()}
     first = n_particles - sum(rest.values())
