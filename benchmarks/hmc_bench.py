@@ -86,7 +86,7 @@ def chunk_cost(model, n0, repeat, strain=2e6, obs_every=10.0):
         y = rng.uniform(1.0, model.H - 1.0, 100)
         n_obs = int(round(strain / obs_every))
         t = time.perf_counter()
-        dsum, *_ = K.simulate(y, sp, *sampler.pack_model(model), model.H, model.delta_cut, 100 / (n0 * model.H),
+        dsum, *_ = K.simulate(y, sp, *sampler.pack_model(model), model.H, 100 / (n0 * model.H),
                               n_obs, obs_every, sampler.DEFAULT_BINS, max(1, n_obs // 400), k_seed, True, True, 0)
         whole.append(time.perf_counter() - t)
         assert np.array_equal(raw["y"], y), "the chunked run differs from the one-call run"
@@ -104,7 +104,7 @@ def per_chunk_cost(model, n0, chunks=4000, strain=4e5, obs_every=10.0, repeat=3)
         rng = np.random.default_rng(3)
         y = rng.uniform(1.0, model.H - 1.0, 100)
         sp = rng.permutation(np.arange(100) % 2).astype(np.int64)
-        sim = K.Simulation(y, sp, *sampler.pack_model(model), model.H, model.delta_cut, 100 / (n0 * model.H), n_obs,
+        sim = K.Simulation(y, sp, *sampler.pack_model(model), model.H, 100 / (n0 * model.H), n_obs,
                            obs_every, sampler.DEFAULT_BINS, max(1, n_obs // 400), np.uint64(7), True, True, 0)
         stops = np.linspace(0, n_obs, n_chunks + 1).round().astype(int)[1:]
         t = time.perf_counter()

@@ -11,19 +11,22 @@ Equations
   log(v(y_e)/v_0)/b.  Marching segment by segment is exact up to rounding (no step
   size), and a zero of v inside a segment is approached, never crossed.
 * Exact Poisson process of pair collisions (Koura 1986; Bird 1994, ch. 11): the
-  pair (i, j) collides at rate |y_i - y_j|/L for |y_i - y_j| <= delta_cut.  The
-  majorant rate per pair is delta_cut/L, so candidates arrive at total rate
-  Lambda = N(N-1)/2 delta_cut/L with exponential waiting times (ziggurat,
+  pair (i, j) of species (a, b) collides at rate sigma_ab |y_i - y_j|/L for
+  |y_i - y_j| <= cut_ab (cross-section factor and cut-off of the pair, 1 and delta_cut
+  at equal radii; :mod:`hmc.model`).  The majorant rate per pair is
+  c_max/L, c_max = max sigma_ab cut_ab, so candidates arrive at total rate
+  Lambda = N(N-1)/2 c_max/L with exponential waiting times (ziggurat,
   Marsaglia & Tsang 2000; resolution 2**-32 of a layer width), the pair is
-  uniform, and it is accepted with probability |delta|/delta_cut (null-collision
-  thinning).  Particles are advanced lazily (only when drawn, and all at
+  uniform, and it is accepted with probability sigma_ab |delta|/c_max where
+  |delta| <= cut_ab (null-collision thinning).  Particles are advanced lazily (only when drawn, and all at
   observation times), which is exact because v depends on y only.
 * Collision: y_i += sign(y_i - y_j) eta(y_i) Delta^{ab}(|delta|), likewise for j
-  with Delta^{ba}; eta = 1 - exp(-(d_w - 1)) (Kumar & Graham 2012; :func:`wall_factor`,
-  its one definition).
-* Wall rule: a collision that would put a centre outside [1, H - 1] is mirrored
-  at the wall-contact plane (y -> 2 - y, or 2(H - 1) - y) and counted; migration
-  that reaches y = 1 or H - 1 stops there (zero flux) and is counted.
+  with Delta^{ba}; eta = 1 - exp(-(d_w - r)/r) on the capsule's radius r (Kumar & Graham
+  2012 at r = a; :func:`wall_factor`, its one definition).
+* Wall rule: a collision that would put a centre outside [r, H - r] (its species'
+  wall-contact planes; [1, H - 1] at r = a) is mirrored at the plane
+  (y -> 2r - y, or 2(H - r) - y) and counted; migration that reaches y = r or H - r
+  stops there (zero flux) and is counted.
 * Master equation collision operator (finite volumes), see :mod:`hmc.master`.
 """
 
@@ -35,7 +38,7 @@ import math
 import numba
 import numpy as np
 
-from margio.tables import A_RADIUS, accessible
+from margio.tables import A_RADIUS
 
 # One shared setting: cached (every workflow job is a fresh process) and GIL-free
 # so that independent replicas run on threads.
@@ -46,22 +49,21 @@ kernel_inline = functools.partial(numba.njit, cache=True, nogil=True, inline="al
 
 
 
-def wall_factor(y, H):
-    """Wall damping of collision displacements, eta = 1 - exp(-(d_w - a)/a), d_w = min(y, H - y).
+def wall_factor(y, H, radius=A_RADIUS):
+    """Wall damping of collision displacements, eta = 1 - exp(-(d_w - r)/r), d_w = min(y, H - y).
 
-    The one definition of eta (Kumar & Graham 2012): NumPy ufuncs only, so the same
+    The one definition of eta (Kumar & Graham 2012, at the reference radius r = a; a capsule
+    of radius r is damped over its own size, zero at its wall contact d_w = r).  ``radius``:
+    r in units of a, a number or an array broadcast with ``y``.  NumPy ufuncs only, so the same
     source runs on arrays (the master equation, the references) and, compiled as
     :data:`wall_factor_jit`, on one centre inside :func:`simulate`.  It lives in this
     file because numba's cache is keyed on the source file of the kernel that inlines
     it: an edit here recompiles :func:`simulate`, an edit elsewhere would not.
     """
-    return 1.0 - np.exp(-(np.minimum(y, H - y) - A_RADIUS))
+    return 1.0 - np.exp(-((np.minimum(y, H - y) - radius) / radius))
 
 
 wall_factor_jit = kernel_inline(wall_factor)
-#: the accessible region [a, H - a] (:func:`margio.tables.accessible`), compiled for the kernels
-#: (it reads only A_RADIUS = a, the unit of length, so no cached kernel can go stale on it)
-accessible_jit = kernel_inline(accessible)
 
 # counters returned by simulate()
 C_CANDIDATES, C_ACCEPTED, C_QUICK_REJECT, C_WALL_COLLISION, C_WALL_MIGRATION, C_OBS = range(6)
@@ -302,7 +304,7 @@ def reflect(y, lo, hi):
     return y, 0
 
 
-def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, rad, cut, sig, H, L, n_obs, obs_every, n_bins, block,
              seed, migrate, displace, record_cap):
     """Run the exact HMC process from configuration ``y`` (modified in place) in one call.
 
@@ -312,15 +314,20 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     Parameters
     ----------
     y, sp : float64[N], int64[N]
-        Positions (in [1, H-1]) and species index (0..ns-1).
+        Positions (each in its species' [rad, H - rad]) and species index (0..ns-1).
     vx, vv, vn : float64[ns, m], float64[ns, m], int64[ns]
-        Velocity nodes/values/lengths per species (nodes span [1, H-1]).
+        Velocity nodes/values/lengths per species.
     dx, dv, dn : float64[ns*ns, m], ..., int64[ns*ns]
         Delta^{ab}(delta) nodes/values/lengths, pair index a*ns + b.
+    rad : float64[ns]
+        Rest radius of each species: its centres lie in [rad, H - rad] (velocity nodes span it).
+    cut, sig : float64[ns*ns]
+        Collision cut-off offset and cross-section factor of each ordered pair.
     n_obs, obs_every : int, float
         Observations at t = obs_every, 2 obs_every, ..., n_obs obs_every.
     n_bins, block : int
-        Histogram bins over [1, H-1]; histograms summed over ``block`` observations.
+        Histogram bins over [min rad, H - min rad] ([1, H - 1] at equal radii a); histograms
+        summed over ``block`` observations.
     seed : int
         Initial SplitMix64 state (uint64).
     migrate, displace : bool
@@ -335,7 +342,7 @@ def simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_ever
     counts : int64[6]              see the C_* constants
     times : float64[record_cap]
     """
-    run = Simulation(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+    run = Simulation(y, sp, ns, vx, vv, vn, dx, dv, dn, rad, cut, sig, H, L, n_obs, obs_every, n_bins, block,
                      seed, migrate, displace, record_cap)
     run.advance(n_obs)
     return run.dsum, run.hist, run.counts, run.times
@@ -351,10 +358,11 @@ class Simulation:
     together are the one-call run bit for bit.  Arguments as :func:`simulate`.
     """
 
-    def __init__(self, y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+    def __init__(self, y, sp, ns, vx, vv, vn, dx, dv, dn, rad, cut, sig, H, L, n_obs, obs_every, n_bins, block,
                  seed, migrate, displace, record_cap):
         self.y, self.sp = y, sp
-        self.model = (ns, vx, vv, vn, dx, dv, dn, float(H), float(delta_cut), float(L))
+        geometry = tuple(np.ascontiguousarray(g, dtype=np.float64) for g in (rad, cut, sig))
+        self.model = (ns, vx, vv, vn, dx, dv, dn) + geometry + (float(H), float(L))
         self.n_obs, self.obs_every, self.n_bins, self.block = int(n_obs), float(obs_every), int(n_bins), int(block)
         self.flags = (bool(migrate), bool(displace), int(record_cap))
         n_blocks = (self.n_obs + self.block - 1) // self.block
@@ -374,9 +382,8 @@ class Simulation:
 
     def advance(self, obs_stop: int) -> None:
         """Run until ``obs_stop`` observations are made (at most ``n_obs``)."""
-        ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L = self.model
         migrate, displace, record_cap = self.flags
-        simulate_chunk(self.y, self.sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, self.n_obs, self.obs_every,
+        simulate_chunk(self.y, self.sp, *self.model, self.n_obs, self.obs_every,
                        self.n_bins, self.block, migrate, displace, record_cap, int(min(obs_stop, self.n_obs)),
                        self.rng, self.clock, self.marks, self.tlast, self.kseg, self.dsum, self.hist, self.counts,
                        self.times)
@@ -393,7 +400,7 @@ def start_segments(y, sp, vx, vn):
 
 
 @kernel
-def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, rad, cut, sig, H, L, n_obs, obs_every, n_bins, block,
                    migrate, displace, record_cap, obs_stop, rng, clock, marks, tlast, kseg, dsum, hist, counts,
                    times):
     """Advance the HMC process (the state in ``y``, ``rng``, ``clock``, ``marks``, ``tlast``,
@@ -408,7 +415,10 @@ def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, ob
     n_rec = marks[1]
     pending = marks[2] != 0
     N = y.shape[0]
-    lo, hi = accessible_jit(H)
+    rmin = rad[0]
+    for a in range(ns):
+        rmin = min(rmin, rad[a])
+    lo, hi = rmin, H - rmin  # the histogram's range: the largest accessible region
     half = 0.5 * H
     bw = (hi - lo) / n_bins
     vb = np.zeros(vx.shape)
@@ -425,7 +435,10 @@ def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, ob
             vmax = max(vmax, abs(vv[a, k]))
     if not migrate:
         vmax = 0.0
-    lam = 0.5 * N * (N - 1) * delta_cut / L
+    cmax = 0.0
+    for p in range(ns * ns):
+        cmax = max(cmax, sig[p] * cut[p])
+    lam = 0.5 * N * (N - 1) * cmax / L
     inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
     ke, we, fe = zig_tables()
     next_obs = (iobs + 1) * obs_every
@@ -460,19 +473,22 @@ def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, ob
             break
         state, i, j = pair(state, N)
         state, u = uniform(state)
-        # accept with probability |delta|/delta_cut: iff thresh < |delta| <= delta_cut
-        thresh = u * delta_cut
+        # accept with probability sigma |delta|/c_max: iff thresh < sigma |delta|, |delta| <= cut
+        thresh = u * cmax
         counts[C_CANDIDATES] += 1
+        ai = sp[i]
+        aj = sp[j]
+        pij = ai * ns + aj
+        cij = cut[pij]
+        sij = sig[pij]
         if migrate:
             # rigorous bounds of |delta| without moving anybody decide most
             # candidates (a null collision changes nothing, so nobody need move)
             bound = vmax * ((t - tlast[i]) + (t - tlast[j])) * (1.0 + 1e-9) + 1e-12
             stale = abs(y[i] - y[j])
-            if stale + bound <= thresh or stale - bound > delta_cut:
+            if sij * (stale + bound) <= thresh or stale - bound > cij:
                 counts[C_QUICK_REJECT] += 1
                 continue
-            ai = sp[i]
-            aj = sp[j]
             y[i], kseg[i], h = flow_k(vx[ai], vv[ai], vb[ai], vn[ai], y[i], t - tlast[i], kseg[i])
             counts[C_WALL_MIGRATION] += h
             y[j], kseg[j], h = flow_k(vx[aj], vv[aj], vb[aj], vn[aj], y[j], t - tlast[j], kseg[j])
@@ -480,15 +496,13 @@ def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, ob
             tlast[i] = t
             tlast[j] = t
         d = abs(y[i] - y[j])
-        if d <= thresh or d > delta_cut:
+        if sij * d <= thresh or d > cij:
             continue
         counts[C_ACCEPTED] += 1
         if n_rec < record_cap:
             times[n_rec] = t
             n_rec += 1
         if displace:
-            ai = sp[i]
-            aj = sp[j]
             if y[i] > y[j]:
                 s = 1.0
             elif y[i] < y[j]:
@@ -496,17 +510,18 @@ def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, H, delta_cut, L, n_obs, ob
             else:
                 state, u = uniform(state)
                 s = 1.0 if u < 0.5 else -1.0
-            pij = ai * ns + aj
             pji = aj * ns + ai
             Di = interp_fast(dx[pij], dv[pij], db[pij], dn[pij], d, dinv[pij])
             Dj = interp_fast(dx[pji], dv[pji], db[pji], dn[pji], d, dinv[pji])
-            ei = wall_factor_jit(y[i], H)
-            ej = wall_factor_jit(y[j], H)
+            ri = rad[ai]
+            rj = rad[aj]
+            ei = wall_factor_jit(y[i], H, ri)
+            ej = wall_factor_jit(y[j], H, rj)
             yi = y[i] + s * ei * Di
             yj = y[j] - s * ej * Dj
-            y[i], h = reflect(yi, lo, hi)
+            y[i], h = reflect(yi, ri, H - ri)
             counts[C_WALL_COLLISION] += h
-            y[j], h = reflect(yj, lo, hi)
+            y[j], h = reflect(yj, rj, H - rj)
             counts[C_WALL_COLLISION] += h
             kseg[i] = locate(vx[ai], vn[ai], y[i], kseg[i])
             kseg[j] = locate(vx[aj], vn[aj], y[j], kseg[j])
@@ -639,7 +654,7 @@ class SplitMixRef:
         return i, j + (j >= i)
 
 
-def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every, n_bins, block,
+def simulate_ref(y, sp, ns, vcurves, dcurves, rad, cut, sig, H, L, n_obs, obs_every, n_bins, block,
                  seed, migrate=True, displace=True):
     """Eager Python reference of :func:`simulate` (same random stream).
 
@@ -650,12 +665,14 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
     rng = SplitMixRef(seed)
     y = np.array(y, dtype=float)
     N = y.size
-    lo, hi = accessible(H)
+    rad, cut, sig = (np.asarray(g, dtype=float) for g in (rad, cut, sig))
+    lo, hi = float(rad.min()), H - float(rad.min())
     bw = (hi - lo) / n_bins
     dsum = np.zeros((n_obs, ns))
     hist = np.zeros(((n_obs + block - 1) // block, ns, n_bins), dtype=np.int64)
     counts = np.zeros(6, dtype=np.int64)
-    inv_lam = 1.0 / (0.5 * N * (N - 1) * delta_cut / L)  # the kernel's arithmetic, bit for bit
+    cmax = float((sig * cut).max())
+    inv_lam = 1.0 / (0.5 * N * (N - 1) * cmax / L)  # the kernel's arithmetic, bit for bit
     t_now, t, iobs = 0.0, 0.0, 0
 
     def advance(to):
@@ -682,12 +699,13 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
         if iobs >= n_obs:
             break
         i, j = rng.pair(N)
-        thresh = rng.random() * delta_cut
+        thresh = rng.random() * cmax
         counts[C_CANDIDATES] += 1
         advance(t)
         t_now = t
         d = abs(y[i] - y[j])
-        if d <= thresh or d > delta_cut:
+        pij = sp[i] * ns + sp[j]
+        if sig[pij] * d <= thresh or d > cut[pij]:
             continue
         counts[C_ACCEPTED] += 1
         if displace:
@@ -697,13 +715,14 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, H, delta_cut, L, n_obs, obs_every,
             ai, aj = sp[i], sp[j]
             Di = np.interp(d, *dcurves[ai * ns + aj])
             Dj = np.interp(d, *dcurves[aj * ns + ai])
-            eta = wall_factor(y[[i, j]], H)
+            eta = wall_factor(y[[i, j]], H, rad[[ai, aj]])
             new = np.array([y[i] + s * eta[0] * Di, y[j] - s * eta[1] * Dj])
             for q, p in enumerate((i, j)):
                 yy = new[q]
-                if yy < lo or yy > hi:
+                plo, phi = rad[sp[p]], H - rad[sp[p]]
+                if yy < plo or yy > phi:
                     counts[C_WALL_COLLISION] += 1
-                    yy = np.clip(2 * lo - yy if yy < lo else 2 * hi - yy, lo, hi)
+                    yy = np.clip(2 * plo - yy if yy < plo else 2 * phi - yy, plo, phi)
                 y[p] = yy
     return dsum, hist, counts, y
 

@@ -52,6 +52,9 @@ def _common(p):
     p.add_argument("--fractions", type=_fractions, default=None, metavar="NAME=X,...",
                    help="instead of --xf: a mixture of any named species (case A), e.g. s=0.4,m=0.3,f=0.3 "
                         "with the tables migration_<name>.csv and collision_<a><b>.csv of each")
+    p.add_argument("--radii", type=_fractions, default=None, metavar="NAME=R,...",
+                   help="with --fractions: the rest radius of a species in units of a (default 1), e.g. "
+                        "p=0.5; its tables must be of that radius (their sidecars say)")
     p.add_argument("--n0", type=float, default=None, help="mean area number density (a^-2), > 0")
     p.add_argument("--xi", type=float, default=None, help="migration mixing parameter in [0, 1]")
     p.add_argument("--calibration", default=None,
@@ -214,6 +217,16 @@ def _validate(a):
             raise InputError(f"--fractions must be numbers in [0, 1] summing to 1, got {fr}")
         if a.case != "A":
             raise InputError(f"--case {a.case} is a control case of the binary (--xf); --fractions is case A")
+        if a.radii is not None:
+            extra = sorted(set(a.radii) - set(fr))
+            if extra:
+                raise InputError(f"--radii names species not in --fractions: {', '.join(extra)}")
+            H = tb.slit_width(a.confinement) if 0 < a.confinement < 1 else float("inf")
+            bad = {n: r for n, r in a.radii.items() if not (_finite(r) and 0 < r < H / 2)}
+            if bad:
+                raise InputError(f"--radii must be in (0, H/2 = {H / 2:.4g}), got {bad}")
+    elif a.radii is not None:
+        raise InputError("--radii needs --fractions (the binary's species have radius a)")
     elif not (0.0 <= a.xf <= 1.0):
         raise InputError(f"--xf must be in [0, 1], got {a.xf}")
     if not (a.n0 > 0 and math.isfinite(a.n0)):
@@ -350,12 +363,13 @@ def execute(a):
     _set_threads(a.threads)
     t0 = time.perf_counter()
     before = {f.name: contract.provenance(f) for f in files if f.is_file()}
+    radii = {n: r for n, r in (a.radii or {}).items() if n in _species(a)} or None
     T = tb.load_tables(a.tables, a.confinement, species=_species(a), interp=a.interp,
-                       delta_cut=a.delta_cut)
+                       delta_cut=a.delta_cut, radii=radii)
     if {f.name: contract.provenance(f) for f in files} != before:
         raise InputError(f"--tables: a table in {a.tables} changed while it was read; rerun")
     if a.fractions is not None:
-        model = mixture(T.migration, T.collision, a.fractions, T.H, T.delta_cut, a.xi)
+        model = mixture(T.migration, T.collision, a.fractions, T.H, T.delta_cut, a.xi, radii=radii)
     else:
         model = suspension(T, a.xf, a.xi, a.case)
     if a.cmd == "run":

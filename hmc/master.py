@@ -14,7 +14,8 @@ wall-contact planes y = a, H - a; zero migration flux through them).
 Discretisation (conservative):
 
 * M cells on [1, H - 1], width h, N_k^a = number per unit x-length in cell k
-  (sum_k N_k^a = X_a n0 H);
+  (sum_k N_k^a = X_a n0 H); a species of another radius r has its own M cells on its
+  accessible region [r, H - r], width h_a = (H - 2r)/M;
 * migration flux through the interior face k+1/2, G = v(y_{k+1/2}) N_face / h,
   zero at the two boundary faces.  ``flux="positive"`` (default): upwind
   reconstruction, N_face = N_k + s_k/2 for v > 0 and N_{k+1} - s_{k+1}/2 for
@@ -40,7 +41,14 @@ Discretisation (conservative):
 * collisions between cells k and l = k - m: with piecewise-constant densities the
   offset s = y - y' is distributed as a hat of half-width h around m h, so the
   pair rate is N_k N_l int |s| 1[|s| <= delta_cut] (1 - |xi|) dxi, s = (m + xi) h,
-  integrated by a centroid rule on each half of the hat (split at the cut-off);
+  integrated by a centroid rule on each half of the hat (split at the cut-off).
+  Between species of unequal radii (grids of widths h_a, h_b) the offset of the two
+  cells' points is distributed as the convolution of the two boxes, a trapezoid of
+  half-width (h_a + h_b)/2 with a flat top of half-width |h_a - h_b|/2, around the
+  centres' offset: the same centroid rule on each linear piece, split at s = 0 and at
+  the cut-off (:func:`pair_offset_nodes`), which is exact for the rate (|s| is linear on
+  each piece).  The rate carries the pair's cross-section factor sigma_ab
+  (:mod:`hmc.model`);
   the displaced mass is deposited at the target by linear (cloud-in-cell)
   weights, which conserves number exactly and keeps it non-negative;
 * finite N_p (optional, for studies): partners of the same species scaled by
@@ -117,7 +125,7 @@ from margio.threads import one_blas_thread
 from . import _kernels as K
 from . import observables as obs
 from ._kernels import wall_factor
-from .tables import accessible
+from .tables import A_RADIUS, accessible
 from .model import Model
 
 #: default grid: the fast preset's (512 cells: d̂ grid error ≲ 2e-4 on smooth tables, 1e-4 on the
@@ -149,15 +157,15 @@ class NotConverged(RuntimeError):
     exit_code = 1
 
 
-def slit_factor(H):
-    """H / (H - 2a): n-hat's mean over the accessible region [a, H - a].
+def slit_factor(H, radius=A_RADIUS):
+    """H / (H - 2r): n-hat's mean over the accessible region [r, H - r] (r = a by default).
 
     The paper normalises n-hat_a = n_a / n0^a with n0^a = X_a n0 the species'
     mean density over the whole slit 0 < y < H, while all centres lie in
     [a, H - a].  Defined here (not taken from :mod:`hmc.observables`) so the
     master equation does not depend on that module's normalisation.
     """
-    lo, hi = accessible(H)
+    lo, hi = accessible(H, radius)
     return H / (hi - lo)
 
 
@@ -192,12 +200,64 @@ def offset_nodes(h, delta_cut):
     return np.array(ms, dtype=np.int64), np.array(ss), np.array(ws)
 
 
+def pair_offset_nodes(ca, ha, cb, hb, cut):
+    """Quadrature nodes (k, l, s, w) of the offset integral between two grids of cell widths
+    ``ha``, ``hb`` and centres ``ca``, ``cb``.
+
+    For cell k of the first grid and cell l of the second, the offset s = y - y' of two
+    points uniform in them is d + u, d = ca[k] - cb[l], u of trapezoidal density (the
+    convolution of the two boxes); the rate per N_k N_l is int |s| 1[|s| <= cut] p(u) du,
+    the sum of w over the nodes of (k, l).  The density is split into its three linear
+    pieces and each at s = 0 and s = +-cut; on each sub-piece the centroid rule is exact
+    for the rate, and s is the offset at the centroid.
+    """
+    hi_w, lo_w = max(ha, hb), min(ha, hb)
+    p, q = 0.5 * (ha + hb), 0.5 * (hi_w - lo_w)
+    # pairs of cells whose offsets reach |s| <= cut
+    l0 = np.searchsorted(cb, ca - cut - p, side="left")
+    l1 = np.searchsorted(cb, ca + cut + p, side="right")
+    cnt = l1 - l0
+    k = np.repeat(np.arange(ca.size), cnt)
+    l = np.concatenate([np.arange(a, b) for a, b in zip(l0, l1)]) if k.size else np.zeros(0, np.int64)
+    d = ca[k] - cb[l]
+
+    def density(u):
+        au = np.abs(u)
+        return np.where(au <= q, 1.0 / hi_w, np.clip(p - au, 0.0, None) / (ha * hb))
+
+    pieces = [(-p, -q), (-q, q), (q, p)] if q > 0 else [(-p, 0.0), (0.0, p)]
+    ks, ls, ss, ws = [], [], [], []
+    for u_lo, u_hi in pieces:
+        # breakpoints: s = 0, s = -cut, s = cut, clipped into the piece
+        br = np.stack([np.full_like(d, u_lo), np.clip(-d, u_lo, u_hi), np.clip(-cut - d, u_lo, u_hi),
+                       np.clip(cut - d, u_lo, u_hi), np.full_like(d, u_hi)], axis=1)
+        br.sort(axis=1)
+        for j in range(4):
+            u0, u1 = br[:, j], br[:, j + 1]
+            f0, f1 = density(u0), density(u1)
+            W = 0.5 * (f0 + f1) * (u1 - u0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                uc = u0 + (u1 - u0) * (f0 + 2 * f1) / (3 * (f0 + f1))
+            sc = d + uc
+            ok = (W > 0) & (np.abs(d + 0.5 * (u0 + u1)) <= cut) & (sc != 0.0)
+            ks.append(k[ok])
+            ls.append(l[ok])
+            ss.append(sc[ok])
+            ws.append(W[ok] * np.abs(sc[ok]))
+    return (np.concatenate(ks).astype(np.int64), np.concatenate(ls).astype(np.int64), np.concatenate(ss),
+            np.concatenate(ws))
+
+
 @dataclass
 class Operator:
-    """Precomputed geometry of the discrete operator for one model and grid."""
+    """Precomputed geometry of the discrete operator for one model and grid.
+
+    ``h`` (per species), ``centres`` and ``faces`` (a row per species) are each species'
+    grid; species of equal radius share one.
+    """
 
     M: int
-    h: float
+    h: np.ndarray
     centres: np.ndarray
     faces: np.ndarray
     A: np.ndarray  # central migration matrix (ns M x ns M); used by flux="central"
@@ -214,38 +274,50 @@ def build_operator(model: Model, cells: int = DEFAULT_CELLS, flux: str = DEFAULT
     M = int(cells)
     if M < 8:
         raise ValueError("cells must be >= 8")
-    lo, hi = accessible(H)
-    h = (hi - lo) / M
-    faces = np.linspace(lo, hi, M + 1)
-    c = 0.5 * (faces[1:] + faces[:-1])
     sp = model.species
     ns = len(sp)
+    radii = model.radii
+    # each species' grid on its accessible region [r, H - r]
+    region = {a: accessible(H, radii[a]) for a in sp}
+    hs = np.array([(region[a][1] - region[a][0]) / M for a in sp])
+    faces = np.array([np.linspace(*region[a], M + 1) for a in sp])
+    cs = 0.5 * (faces[:, 1:] + faces[:, :-1])
     A = np.zeros((ns * M, ns * M)) if flux == "central" else np.zeros((0, 0))
     vfs = []
     for q, a in enumerate(sp):
-        vf = model.velocity[a](faces[1:-1])  # interior faces k+1/2, k = 0..M-2
+        vf = model.velocity[a](faces[q, 1:-1])  # interior faces k+1/2, k = 0..M-2
         vfs.append(vf)
         if flux != "central":
             continue
         o = q * M
         k = np.arange(M - 1)
+        h = hs[q]
         # dN_k/dt -= F_{k+1/2}; dN_{k+1}/dt += F_{k+1/2}; F = vf (N_k + N_{k+1}) / (2h)
         A[o + k, o + k] -= vf / (2 * h)
         A[o + k, o + k + 1] -= vf / (2 * h)
         A[o + k + 1, o + k] += vf / (2 * h)
         A[o + k + 1, o + k + 1] += vf / (2 * h)
-    m, s, w = offset_nodes(h, model.delta_cut)
-    eta = wall_factor(c, H)
     pairs = []
     for qa, a in enumerate(sp):
+        lo, hi = region[a]
+        c, h = cs[qa], hs[qa]
+        eta = wall_factor(c, H, radii[a])
         for qb, b in enumerate(sp):
-            D = model.displacement[a + b](np.abs(s))
-            kk = np.repeat(np.arange(M), m.size)
-            mm = np.tile(m, M)
-            ll = kk - mm
-            ok = (ll >= 0) & (ll < M)
-            ss = np.tile(s, M)
-            yt = c[kk] + np.sign(ss) * eta[kk] * np.tile(D, M)
+            cut, sigma = model.cutoff(a, b), model.cross_section(a, b)
+            if radii[a] == radii[b]:
+                # one grid: the offsets are whole cells m h (the hat of half-width h)
+                m, s, w = offset_nodes(h, cut)
+                kk = np.repeat(np.arange(M), m.size)
+                ll = kk - np.tile(m, M)
+                ok = (ll >= 0) & (ll < M)
+                kk, ll = kk[ok], ll[ok]
+                ss, ww = np.tile(s, M)[ok], np.tile(w, M)[ok]
+            else:
+                kk, ll, ss, ww = pair_offset_nodes(c, h, cs[qb], hs[qb], cut)
+            if sigma != 1.0:
+                ww = ww * sigma
+            D = model.displacement[a + b](np.abs(ss))
+            yt = c[kk] + np.sign(ss) * eta[kk] * D
             # wall rule: mirror at the wall-contact planes
             yt = np.where(yt < lo, 2 * lo - yt, yt)
             yt = np.where(yt > hi, 2 * hi - yt, yt)
@@ -253,9 +325,8 @@ def build_operator(model: Model, cells: int = DEFAULT_CELLS, flux: str = DEFAULT
             u = (yt - c[0]) / h
             t0 = np.clip(np.floor(u).astype(np.int64), 0, M - 2)
             f = np.clip(u - t0, 0.0, 1.0)
-            pairs.append((qa, qb, kk[ok].copy(), ll[ok].copy(), np.tile(w, M)[ok].copy(), t0[ok].copy(),
-                          f[ok].copy()))
-    return Operator(M=M, h=h, centres=c, faces=faces, A=A, pairs=pairs, vf=vfs, flux=flux)
+            pairs.append((qa, qb, kk.copy(), ll.copy(), ww.copy(), t0, f))
+    return Operator(M=M, h=hs, centres=cs, faces=faces, A=A, pairs=pairs, vf=vfs, flux=flux)
 
 
 def positive_slope(N, floor=0.0):
@@ -331,7 +402,7 @@ def residual(op: Operator, model: Model, N, scale, with_jacobian=True):
         F = np.zeros(ns * M)
         J = np.zeros((ns * M, ns * M)) if with_jacobian else np.zeros((1, 1))
         for q in range(ns):
-            _upwind_migration(op.vf[q], op.h, N[q * M:(q + 1) * M], F, J, q * M, with_jacobian)
+            _upwind_migration(op.vf[q], op.h[q], N[q * M:(q + 1) * M], F, J, q * M, with_jacobian)
     for qa, qb, kk, ll, w, t0, f in op.pairs:
         a, b = model.species[qa], model.species[qb]
         K.collision_assemble(N[qa * M:(qa + 1) * M], N[qb * M:(qb + 1) * M], scale[a + b], kk, ll, w, t0, f,
@@ -534,7 +605,8 @@ class MasterResult:
     """Steady state of the master equation.
 
     ``nhat[sp]`` on cell centres ``y``: n_a / (X_a n0), the paper's normalisation
-    (mean 1 over the whole slit, H/(H - 2a) over [1, H - 1]); ``dhat[sp]``.
+    (mean 1 over the whole slit, H/(H - 2r) over [r, H - r]); ``dhat[sp]``.  Species of
+    unequal radii have a grid each: ``y`` then has a row per species.
     ``stability`` (or None): :func:`stability` of the returned state;
     ``symmetric``: when the symmetric root was unstable, its d-hat and
     stability (the returned state is then the stable, symmetry-broken one).
@@ -564,7 +636,17 @@ class MasterResult:
         return self.symmetric is not None
 
     def binned(self, n_bins):
-        """n-hat averaged over ``n_bins`` equal bins of [1, H-1] (as the sampler's)."""
+        """n-hat averaged over ``n_bins`` equal bins of [1, H-1] (as the sampler's; of unequal
+        radii: of [r_min, H - r_min], the largest accessible region)."""
+        if self.y.ndim == 2:
+            edges = np.linspace(*accessible(self.model.H, min(self.model.radii.values())), n_bins + 1)
+            out = {}
+            for q, a in enumerate(self.model.species):
+                lo, hi = accessible(self.model.H, self.model.radii[a])
+                xf = np.linspace(lo, hi, self.cells + 1)
+                cum = np.concatenate([[0.0], np.cumsum(self.nhat[a])]) * (hi - lo) / self.cells
+                out[a] = np.diff(np.interp(edges, xf, cum)) / np.diff(edges)
+            return out
         M = self.y.size
         if M % n_bins:
             edges = np.linspace(*accessible(self.model.H), n_bins + 1)
@@ -591,7 +673,10 @@ class MasterResult:
             "flux": self.flux,
             "dhat": {a: float(self.dhat[a]) for a in sp},
             "dhat_err": {a: 0.0 for a in sp},
-            "nhat": {"y": self.y.tolist(), **{a: self.nhat[a].tolist() for a in sp}},
+            **({} if self.model.radius is None else {"radii": self.model.radii}),
+            "nhat": {"y": (self.y.tolist() if self.y.ndim == 1 else
+                           {a: self.y[q].tolist() for q, a in enumerate(sp)}),
+                     **{a: self.nhat[a].tolist() for a in sp}},
             "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
             "nhat_symmetrized": False,
             "converged": bool(self.converged),
@@ -615,7 +700,8 @@ class MasterResult:
             d["stable"] = {"dhat": d["dhat"], **d["stability"]}
         if n_bins:
             b = self.binned(n_bins)
-            d["nhat_binned"] = {"y": obs.bin_centres(self.model.H, n_bins).tolist(), **{a: b[a].tolist() for a in sp}}
+            y = obs.bin_centres(self.model.H, n_bins, min(self.model.radii.values()))
+            d["nhat_binned"] = {"y": y.tolist(), **{a: b[a].tolist() for a in sp}}
         return d
 
 
@@ -690,15 +776,16 @@ def _march(op, model, N, scale, tol, max_steps, dt0, dt_cap=None, cap_until=1e-3
 def _observables(op, model, N):
     """n-hat (paper's normalisation) and d-hat of each species from cell numbers N."""
     M = op.M
-    # cell average of |y - H/2| for piecewise-constant density (exact also for the
-    # cell that straddles the centreline when M is odd)
-    fa, fb, mid = op.faces[:-1] - model.H / 2, op.faces[1:] - model.H / 2, op.centres - model.H / 2
-    dist = np.where(fa * fb < 0, (fa**2 + fb**2) / (2 * op.h), np.abs(mid))
+    radii = model.radii
     nhat, dhat = {}, {}
     for q, a in enumerate(model.species):
+        # cell average of |y - H/2| for piecewise-constant density (exact also for the
+        # cell that straddles the centreline when M is odd)
+        fa, fb = op.faces[q, :-1] - model.H / 2, op.faces[q, 1:] - model.H / 2
+        dist = np.where(fa * fb < 0, (fa**2 + fb**2) / (2 * op.h[q]), np.abs(op.centres[q] - model.H / 2))
         Na = N[q * M:(q + 1) * M]
         # n_k / n0^a with n_k = N_k / h and n0^a = sum(N) / H (mean over the whole slit)
-        nhat[a] = Na / Na.sum() * M * slit_factor(model.H)
+        nhat[a] = Na / Na.sum() * M * slit_factor(model.H, radii[a])
         dhat[a] = float(2.0 * (Na * dist).sum() / (Na.sum() * model.H))
     return nhat, dhat
 
@@ -706,7 +793,7 @@ def _observables(op, model, N):
 def _orient(mode, op, model):
     """Sign of an unstable mode: the suspension's centroid moves to +y (else its largest entry > 0)."""
     M, ns = op.M, len(model.species)
-    shift = sum(((op.centres - model.H / 2) * mode[q * M:(q + 1) * M]).sum() for q in range(ns))
+    shift = sum(((op.centres[q] - model.H / 2) * mode[q * M:(q + 1) * M]).sum() for q in range(ns))
     if abs(shift) > 1e-12 * np.abs(mode).sum() * model.H:
         return mode if shift > 0 else -mode
     return mode if mode[np.argmax(np.abs(mode))] > 0 else -mode
@@ -807,7 +894,7 @@ def solve(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_particles=None,
                             f"(eigenvalue {st['max_eig']:.3g}, measured {again['measured']:.3g} per strain)")
                     st = _unconfirmed(st, st["max_eig"], again)
     nhat, dhat = _observables(op, model, N)
-    return MasterResult(y=op.centres, nhat=nhat, dhat=dhat, N=N, converged=True, residual=float(res), steps=steps,
+    return MasterResult(y=_cell_centres(op, model), nhat=nhat, dhat=dhat, N=N, converged=True, residual=float(res), steps=steps,
                         pseudo_time=t_pseudo, wall_time_s=time.perf_counter() - t_start, cells=M,
                         min_density=float(N.min() / N.max()), model=model, n0=float(n0), n_particles=n_particles,
                         flux=flux, stability=st, symmetric=sym)
@@ -865,7 +952,7 @@ def transient(model: Model, n0: float, strain: float, every: float = 1.0, cells:
                 raise ValueError(f"nhat_init[{a!r}]: need increasing y and a value per y")
             if not (np.all(np.isfinite(v)) and np.all(v >= 0) and v.sum() > 0):
                 raise ValueError(f"nhat_init[{a!r}]: values must be finite, >= 0 and not all 0")
-            shape = np.interp(op.centres, y, v)
+            shape = np.interp(op.centres[sp.index(a)], y, v)
         parts.append(shape / shape.sum() * tot[a])
     N0 = np.concatenate(parts)
     times = np.arange(0.0, strain, every)
@@ -893,11 +980,16 @@ def transient(model: Model, n0: float, strain: float, every: float = 1.0, cells:
             dhat[a].append(dh[a])
             nhat[a].append(nh[a])
     mass = np.array([[N[q * M:(q + 1) * M].sum() for q in range(len(sp))] for N in Ns])
-    return dict(strain=sol.t, y=op.centres, dhat={a: np.array(v) for a, v in dhat.items()},
+    return dict(strain=sol.t, y=_cell_centres(op, model), dhat={a: np.array(v) for a, v in dhat.items()},
                 nhat={a: np.array(v) for a, v in nhat.items()},
                 mass_error=float(np.abs(mass / mass[0] - 1).max()), rhs_evaluations=int(sol.nfev),
                 jacobians=int(sol.njev),
                 wall_time_s=time.perf_counter() - t_start, cells=M, n0=float(n0))
+
+
+def _cell_centres(op, model):
+    """The cell centres: one array (M,) for species of one radius, else a row per species."""
+    return op.centres[0] if model.equal_radii else op.centres
 
 
 def restrict(N, M, ns):
@@ -972,7 +1064,7 @@ def extrapolated(model: Model, n0: float, cells: int = DEFAULT_CELLS, n_bins: in
                    stability_check=False)
     bf, bc = fine.binned(n_bins), coarse.binned(n_bins)
     out = {"cells": [cells // 2, cells], "dhat": {}, "dhat_grid_err": {}, "nhat": {}, "nhat_grid_err": {},
-           "y": obs.bin_centres(model.H, n_bins)}
+           "y": obs.bin_centres(model.H, n_bins, min(model.radii.values()))}
     for a in model.species:
         d = (4 * fine.dhat[a] - coarse.dhat[a]) / 3
         out["dhat"][a] = d

@@ -15,7 +15,19 @@ Implements (Kumar & Graham 2012, "Formulation"; paper Figs. 3 and 4; docs/design
 * mixtures of any number of species (:func:`mixture`, case A): the same equations with
   the number fractions X_alpha of each species, sum_alpha X_alpha = 1, and the
   displacement Delta^{alpha beta} of every ordered pair.  The binary of stiff ``s`` and
-  floppy ``f`` species at X_f is the mixture {s: 1 - X_f, f: X_f}.
+  floppy ``f`` species at X_f is the mixture {s: 1 - X_f, f: X_f};
+* species of other rest radii r_alpha (units of a): the centres of a species lie in
+  [r_alpha, H - r_alpha] (its wall-contact planes), a pair collides for offsets
+  |delta| <= delta_cut (r_alpha + r_beta)/(2a) (:func:`margio.tables.pair_cutoff`) at the
+  rate sigma_ab gamma-dot |delta| / L with the cross-section factor
+  sigma_ab = (r_alpha + r_beta)/(2a): the z-range over which two spheres meet grows with
+  the sum of their radii, so n0 keeps its meaning, the number density per unit x-y area
+  (times the collision z-range 2a) of a suspension of reference capsules, and the wall
+  damping of a displacement is on the capsule's own radius (:func:`hmc._kernels.wall_factor`).
+  In the suspension velocity's mean sum_beta X_beta v^beta(y) a species contributes, at
+  heights beyond its own region, its velocity at its wall-contact plane (held constant: the
+  mean stays continuous and piecewise linear); each species' v^{alpha,s} is then taken on
+  its own region.  At equal radii a every factor is 1 and the model is the paper's.
 
 Every curve is a piecewise-linear :class:`hmc.tables.Curve` and every combination of
 curves exact on the union of their nodes (:func:`hmc.tables.combine`), so the sampler
@@ -27,9 +39,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from margio.tables import PAIRS, SPECIES, TableError
+from margio.tables import A_RADIUS, PAIRS, SPECIES, TableError, pair_cutoff
 
-from .tables import Tables, check_names, combine
+from .tables import Tables, accessible, check_names, combine, restrict
 
 
 CASES = ("A", "B", "C")
@@ -44,6 +56,8 @@ class Model:
     Delta^{ab}(delta) for ordered pairs of present species.  ``xf`` is the binary's
     floppy fraction (None for a :func:`mixture` of other species) and ``fraction`` the
     number fraction of each present species (None: the binary's, from ``xf``).
+    ``radius`` is the rest radius of each present species (None: all a); ``delta_cut`` is
+    the cut-off of a pair of radius-a capsules.
     """
 
     H: float
@@ -55,6 +69,31 @@ class Model:
     velocity: dict
     displacement: dict
     fraction: dict | None = None
+    radius: dict | None = None
+
+    @property
+    def radii(self) -> dict:
+        """Rest radius of each present species (units of a)."""
+        r = self.radius or {}
+        return {a: float(r.get(a, A_RADIUS)) for a in self.species}
+
+    @property
+    def equal_radii(self) -> bool:
+        return len(set(self.radii.values())) == 1
+
+    def cutoff(self, a, b) -> float:
+        """Collision cut-off offset of the pair (a, b): delta_cut (r_a + r_b)/(2a)."""
+        r = self.radii
+        return self.delta_cut * pair_cutoff(r[a], r[b]) / pair_cutoff()
+
+    def cross_section(self, a, b) -> float:
+        """Collision-rate factor sigma_ab = (r_a + r_b)/(2a) of the pair (a, b)."""
+        r = self.radii
+        return (r[a] + r[b]) / (2.0 * A_RADIUS)
+
+    @property
+    def max_cutoff(self) -> float:
+        return max(self.cutoff(a, b) for a in self.species for b in self.species)
 
     @property
     def fractions(self):
@@ -155,7 +194,7 @@ def suspension(tables: Tables, xf: float, xi: float, case: str = "A") -> Model:
 
 
 def mixture(migration: dict, collision: dict, fractions: dict, H: float, delta_cut: float,
-            xi: float = 1.0) -> Model:
+            xi: float = 1.0, radii: dict | None = None) -> Model:
     """A suspension of any number of species (the paper's case A), as :class:`Model`.
 
     Parameters
@@ -172,6 +211,9 @@ def mixture(migration: dict, collision: dict, fractions: dict, H: float, delta_c
         Slit width and collision cut-off (units of a).
     xi : float in [0, 1]
         Migration mixing parameter (1: isolated-particle velocities).
+    radii : {name: float} or None
+        Rest radius of each species (units of a; missing: a).  Its migration curve must
+        span its accessible region [r, H - r] and each pair's collision curve its cut-off.
     """
     names = check_names(fractions)
     frac = {}
@@ -189,8 +231,17 @@ def mixture(migration: dict, collision: dict, fractions: dict, H: float, delta_c
     missing += [a + b for a in species for b in species if a + b not in collision]
     if missing:
         raise TableError(f"the mixture needs the curves of {', '.join(missing)}")
+    radius = None
+    if radii:
+        radius = {a: float(radii.get(a, A_RADIUS)) for a in species}
+        for a, r in radius.items():
+            if not (r > 0 and 2 * r < H):
+                raise ValueError(f"radius of species {a!r} must be in (0, H/2 = {H / 2:g}), got {r!r}")
     mig = {a: migration[a] for a in species}
     col = {a + b: collision[a + b] for a in species for b in species}
     vel = mix_migration(mig, frac, float(xi))
+    if radius is not None and len(set(radius.values())) > 1:
+        # the mean over species spans the largest region: each species' velocity is on its own
+        vel = {a: restrict(v, *accessible(H, radius[a])) for a, v in vel.items()}
     return Model(H=float(H), delta_cut=float(delta_cut), species=species, xf=None, xi=float(xi), case="A",
-                 velocity=vel, displacement=col, fraction=frac)
+                 velocity=vel, displacement=col, fraction=frac, radius=radius)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from margio.tables import accessible
+from margio.tables import A_RADIUS, accessible
 
 from margio.timeseries import finite_array
 
@@ -39,8 +39,8 @@ def dhat_series(y, species, H):
     return kinds, dhat_from_dsum(dsum, [(sp == k).sum() for k in kinds], H)
 
 
-def nhat_mean_accessible(H):
-    """Mean of n-hat over the accessible region a <= y <= H - a: H / (H - 2a) (a = 1).
+def nhat_mean_accessible(H, radius=A_RADIUS):
+    """Mean of n-hat over the accessible region r <= y <= H - r: H / (H - 2r) (r = a = 1 by default).
 
     Parameters
     ----------
@@ -53,14 +53,14 @@ def nhat_mean_accessible(H):
         H / (H - 2), e.g. 1.2453 at 2a/H = 0.197; the value n-hat takes in every
         bin of a distribution that is uniform over the accessible region.
     """
-    lo, hi = accessible(float(H))
+    lo, hi = accessible(float(H), float(radius))
     if not hi > lo:
-        raise ValueError(f"slit width H must exceed 2a = 2, got {H}")
+        raise ValueError(f"slit width H must exceed 2r = {2 * radius:g}, got {H}")
     return float(H) / (hi - lo)
 
 
-def nhat_from_counts(counts, H):
-    """n-hat = n_alpha / n0^alpha per bin from bin counts over [a, H - a].
+def nhat_from_counts(counts, H, radius=A_RADIUS):
+    """n-hat = n_alpha / n0^alpha per bin from bin counts over [r, H - r] (r = a by default).
 
     Parameters
     ----------
@@ -70,6 +70,9 @@ def nhat_from_counts(counts, H):
     H : float
         Slit width (units of a).  n0^alpha is the species' mean density over
         the whole slit [0, H], so n-hat = (count fraction / bin width) H.
+    radius : float
+        The bins' range is [radius, H - radius] (a species of a larger radius has no
+        centres in its outer bins).
 
     Returns
     -------
@@ -82,12 +85,12 @@ def nhat_from_counts(counts, H):
     if np.any(tot <= 0):
         raise ValueError("nhat_from_counts: empty histogram")
     nb = c.shape[-1]
-    return c / tot * nb * nhat_mean_accessible(H)
+    return c / tot * nb * nhat_mean_accessible(H, radius)
 
 
-def bin_centres(H, n_bins):
-    """Centres of ``n_bins`` equal bins of the accessible region [1, H - 1]."""
-    e = np.linspace(*accessible(H), n_bins + 1)
+def bin_centres(H, n_bins, radius=A_RADIUS):
+    """Centres of ``n_bins`` equal bins of the accessible region [r, H - r] (r = a by default)."""
+    e = np.linspace(*accessible(H, radius), n_bins + 1)
     return 0.5 * (e[1:] + e[:-1])
 
 

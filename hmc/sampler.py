@@ -83,7 +83,11 @@ def species_numbers(xf, n_particles: int, species) -> dict:
 
 
 def pack_model(model: Model):
-    """Flat arrays for the kernel: velocity and Delta curves padded to equal length."""
+    """Flat arrays for the kernel: velocity and Delta curves padded to equal length, then the
+    pairs' geometry: each species' radius, each ordered pair's cut-off and cross-section factor.
+
+    Returns ``(ns, vx, vv, vn, dx, dv, dn, rad, cut, sig)``, the model arguments of
+    :func:`hmc._kernels.simulate` before ``H``."""
     sp = model.species
     ns = len(sp)
     vc = [model.velocity[a] for a in sp]
@@ -100,7 +104,11 @@ def pack_model(model: Model):
             V[r, c.x.size:] = c.v[-1]
         return X, V, n
 
-    return (ns,) + pad(vc) + pad(dc)
+    r = model.radii
+    rad = np.array([r[a] for a in sp])
+    cut = np.array([model.cutoff(a, b) for a in sp for b in sp])
+    sig = np.array([model.cross_section(a, b) for a in sp for b in sp])
+    return (ns,) + pad(vc) + pad(dc) + (rad, cut, sig)
 
 
 def check_species_numbers(xf: float, n_particles: int, species) -> dict:
@@ -177,14 +185,16 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
     nums = species_numbers(_fractions(model), n_particles, model.species)
     sp = np.concatenate([np.full(nums[a], q, dtype=np.int64) for q, a in enumerate(model.species)])
     rng.shuffle(sp)
-    y = rng.uniform(1.0, H - 1.0, n_particles) if y0 is None else np.array(y0, dtype=float)
-    if y.shape != (n_particles,) or np.any(y < 1.0) or np.any(y > H - 1.0):
-        raise ValueError("initial positions must be N_p values in [1, H-1]")
+    packed = pack_model(model)
+    lo = packed[-3][sp]  # each particle's wall-contact planes [r, H - r]
+    # uniform on each species' accessible region (at equal radii: uniform(1, H - 1), bit for bit)
+    y = rng.uniform(lo, H - lo) if y0 is None else np.array(y0, dtype=float)
+    if y.shape != (n_particles,) or np.any(y < lo) or np.any(y > H - lo):
+        raise ValueError("initial positions must be N_p values, each in its species' [r, H - r]")
     L = n_particles / (n0 * H)
     n_obs = int(round(strain / obs_every))
     block = block or max(1, n_obs // 400)
-    ns, vx, vv, vn, dx, dv, dn = pack_model(model)
-    sim = K.Simulation(y, sp, ns, vx, vv, vn, dx, dv, dn, H, model.delta_cut, L, n_obs, float(obs_every),
+    sim = K.Simulation(y, sp, *packed, H, L, n_obs, float(obs_every),
                        int(n_bins), int(block), k_seed, bool(migrate), bool(displace), int(record_cap))
     chunk = 16
     while sim.observations < n_obs:
@@ -205,7 +215,7 @@ def replica(model: Model, n0: float, n_particles: int, strain: float, seed, obs_
     n_a = np.array([nums[a] for a in model.species], dtype=float)
     return dict(y=y, sp=sp, dhat=obs.dhat_from_dsum(dsum, n_a, H), hist=hist, counts=counts,
                 times=times[: min(record_cap, int(counts[K.C_ACCEPTED]))], block=block, n_obs=n_obs,
-                obs_every=float(obs_every), L=L, H=H, numbers=nums)
+                obs_every=float(obs_every), L=L, H=H, numbers=nums, rmin=float(lo.min()))
 
 
 def _stationary(raw, burn_in=None, symmetrize=True):
@@ -226,7 +236,7 @@ def _stationary(raw, burn_in=None, symmetrize=True):
     stop = start + nb * per * block
     dh, dh_err = ts.batch_means(raw["dhat"][start:stop], nb)
     # n-hat = n / n0^alpha, n0^alpha the mean over the whole slit [0, H] (mean H/(H-2) over the bins)
-    nh_blocks = obs.nhat_from_counts(raw["hist"][b0:b0 + nb * per], raw["H"])
+    nh_blocks = obs.nhat_from_counts(raw["hist"][b0:b0 + nb * per], raw["H"], raw["rmin"])
     if symmetrize:
         # the model is symmetric about H/2 (v_m antisymmetrised, eta and Delta
         # symmetric) and the bins are too: averaging y and H - y removes the
@@ -261,7 +271,8 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
     obs_every : float
         Strain between observations.
     n_bins : int
-        Histogram bins over [1, H - 1].
+        Histogram bins over [1, H - 1] (of unequal radii: over the smallest radius's
+        accessible region [r_min, H - r_min]).
     burn_in : float or None
         Strain to discard; None detects it (MSER-5) per replica.
     symmetrize : bool
@@ -343,7 +354,8 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         "dhat_replicas": {a: [float(st["dhat"][q]) for _, st in res] for q, a in enumerate(sp)},
         "nhat_symmetrized": bool(symmetrize),
         "nhat_normalisation": NHAT_NORMALISATION,
-        "nhat": {"y": obs.bin_centres(model.H, n_bins).tolist(),
+        **({} if model.radius is None else {"radii": model.radii}),
+        "nhat": {"y": obs.bin_centres(model.H, n_bins, min(model.radii.values())).tolist(),
                  **{a: nh[q].tolist() for q, a in enumerate(sp)},
                  **{a + "_err": nh_err[q].tolist() for q, a in enumerate(sp)}},
         "candidates": int(counts[K.C_CANDIDATES]),

@@ -5,6 +5,11 @@ slit, v_m = A (1/y^2 - 1/(H - y)^2) (Smart & Leighton 1991 give the 1/y^2 far fi
 deformable drop), and a smooth Delta^{ab}(delta) = c_ab (1 - (delta/delta_cut)^2)^2 in the
 paper's ordering Delta^fs < Delta^ff, Delta^ss < Delta^sf.
 
+:func:`sized_tables`: species of any names and rest radii r, with the same laws on each
+species' own scales, v_m = A ((r/y)^2 - (r/(H - y))^2) on [r, H - r] and
+Delta^{ab} = c_ab (1 - (delta/cut_ab)^2)^2 up to the pair's cut-off (:func:`margio.tables.pair_cutoff`),
+each with a sidecar recording its radius.
+
 :func:`dense_tables`: the same migration law with the amplitudes U_s = 0.156, U_f = 0.212 and
 Delta^{ab}(delta) = A_ab delta exp(-delta/0.7) (A_ss 0.50, A_ff 0.40, A_sf 0.62, A_fs 0.28): a
 suspension whose symmetric steady state is unstable at n0 = 0.093, xi = 0.63
@@ -15,6 +20,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+from margio import tables as contract
 
 from .tables import DELTA_CUT, PAIRS, SPECIES, accessible, slit_width
 
@@ -59,4 +66,27 @@ def dense_tables(folder, n_delta=50):
     d = np.linspace(DELTA_CUT / n_delta, DELTA_CUT, n_delta)
     for p, a in DENSE_A.items():
         write_table(Path(folder) / f"collision_{p}.csv", ("delta", "Delta"), d, a * d * np.exp(-d / 0.7))
+    return folder
+
+
+def sized_tables(folder, radii: dict, amp: dict, coef: dict, confinement=0.197, n_y=81, n_delta=26):
+    """Write the tables of species of rest radii ``radii`` ({name: r}): ``amp[name]`` is A of
+    v_m = A ((r/y)^2 - (r/(H - y))^2) on [r, H - r], ``coef[a + b]`` is c_ab of
+    Delta^{ab} = c_ab (1 - (delta/cut_ab)^2)^2 on (0, cut_ab].  Every table gets a sidecar
+    (its radius, and ``command`` naming this function).  Returns the folder."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    H = slit_width(confinement)
+    made = {"command": "hmc.synthetic.sized_tables"}
+    for a, r in radii.items():
+        y = np.linspace(*accessible(H, r), n_y)
+        contract.write(folder / contract.MIGRATION.filename(a), contract.MIGRATION, y,
+                       amp[a] * ((r / y) ** 2 - (r / (H - y)) ** 2), H, provenance=made, radius=r)
+    for a, ra in radii.items():
+        for b, rb in radii.items():
+            cut = contract.pair_cutoff(ra, rb)
+            d = np.linspace(cut / n_delta, cut, n_delta)
+            contract.write(folder / contract.COLLISION.filename(a + b), contract.COLLISION, d,
+                           coef[a + b] * (1 - (d / cut) ** 2) ** 2, H, cut, provenance={**made, "radii": [ra, rb]},
+                           radius=ra)
     return folder

@@ -13,14 +13,15 @@ induced migration"; docs/design.md "Tables" and "hmc: the models"):
 * antisymmetrisation of v_m about the centreline:
   v(y) <- [v(y) - v(H - y)] / 2 on a node set symmetric about H/2;
   beyond the tabulated range v_m is extrapolated linearly to the wall-contact
-  planes y = a and y = H - a;
-* collision displacement Delta(delta) on 0 <= delta <= delta_cut: extrapolated
+  planes y = r and y = H - r of the species' radius r (a by default);
+* collision displacement Delta(delta) on 0 <= delta <= delta_cut (of a pair of radii
+  r_a, r_b: :func:`margio.tables.pair_cutoff`, delta_cut (r_a + r_b)/(2a)): extrapolated
   linearly from the first two offsets down to delta = 0 (as v_m is to the walls;
   the BI runs show Delta linear in delta as delta -> 0: Delta^ss at nsub 2 rises by
   0.027 from 0.125 to 0.0625 and by 0.013 from 0.0625 to 0.03125), held constant
   above the last one, and Delta = 0 for delta > delta_cut (the rate is zero there);
 * wall damping factor of collision displacements
-  eta(y) = 1 - exp(-(d_w - a)/a),  d_w = min(y, H - y): defined once, in
+  eta(y) = 1 - exp(-(d_w - r)/r),  d_w = min(y, H - y): defined once, in
   :func:`hmc._kernels.wall_factor` (the sampler's kernel and the master equation use it).
 
 The suspension model built from them (cases, xi mixing) is :mod:`hmc.model`.
@@ -96,6 +97,14 @@ def merge_nodes(*arrays, tol=_TOL) -> np.ndarray:
     return x[keep]
 
 
+def restrict(curve: Curve, lo: float, hi: float) -> Curve:
+    """The curve on [lo, hi] only: its nodes inside, and its values at lo and hi as the end nodes
+    (exact: the curve is linear between its nodes)."""
+    inner = curve.x[(curve.x > lo + _TOL) & (curve.x < hi - _TOL)]
+    x = np.concatenate([[lo], inner, [hi]])
+    return Curve(x, curve(x))
+
+
 def combine(curves, weights) -> Curve:
     """Exact linear combination sum_i w_i c_i of piecewise-linear curves.
 
@@ -112,8 +121,9 @@ class Tables:
     """Validated, interpolated tables for a slit of width ``H``.
 
     ``migration[sp]`` is the antisymmetrised isolated-particle v_m on
-    ``[1, H - 1]``; ``collision[pair]`` is Delta on ``[0, delta_cut]``.
-    Only the species passed to :func:`load_tables` are present.
+    ``[r, H - r]`` (r the species' radius, 1 by default); ``collision[pair]`` is Delta on
+    ``[0, cut-off of the pair]``.  Only the species passed to :func:`load_tables` are present;
+    ``radius`` (None: all a) is the radius of each, as declared to :func:`load_tables`.
     """
 
     H: float
@@ -123,6 +133,7 @@ class Tables:
     collision: dict = field(default_factory=dict)
     interp: str = "linear"
     folder: str = ""
+    radius: dict | None = None
 
 
 def _interpolant(x, v, interp, lo, hi, n_resample):
@@ -143,9 +154,9 @@ def _interpolant(x, v, interp, lo, hi, n_resample):
     raise ValueError(f"interp must be 'linear' or 'pchip', got {interp!r}")
 
 
-def migration_curve(y, vm, H, interp="linear", n_resample=2049) -> Curve:
-    """Antisymmetrised v_m on [1, H - 1] from table points (y, vm)."""
-    lo, hi = accessible(H)
+def migration_curve(y, vm, H, interp="linear", n_resample=2049, radius=A_RADIUS) -> Curve:
+    """Antisymmetrised v_m on [r, H - r] (r = ``radius``) from table points (y, vm)."""
+    lo, hi = accessible(H, radius)
     nodes, val = _interpolant(y, vm, interp, lo, hi, n_resample)
     f = Curve(nodes, val)
     # symmetric node set so that the antisymmetric part is exactly piecewise linear
@@ -184,7 +195,8 @@ def check_names(names) -> tuple:
     return names
 
 
-def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut=DELTA_CUT) -> Tables:
+def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut=DELTA_CUT,
+                radii=None) -> Tables:
     """Load and validate the tables of ``species`` from ``folder``.
 
     Parameters
@@ -200,7 +212,11 @@ def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut
         collision table of every ordered pair.
     interp : {"linear", "pchip"}
     delta_cut : float
-        Collision cut-off offset (2.5 a in the paper).
+        Collision cut-off offset of a pair of radius-a capsules (2.5 a in the paper); a pair of
+        radii r_a, r_b has delta_cut (r_a + r_b)/(2a).
+    radii : {name: float} or None
+        Rest radius of each species (units of a; missing: a).  A table whose sidecar records
+        another radius is refused; a migration table must lie in [r, H - r].
 
     Raises
     ------
@@ -219,16 +235,24 @@ def load_tables(folder, confinement, species=SPECIES, interp="linear", delta_cut
         species = tuple(s for s in SPECIES if s in species)
     else:
         check_names(species)
+    unknown = sorted(set(radii or {}) - set(species))
+    if unknown:
+        raise ValueError(f"radii given for species not loaded: {unknown}")
+    r = {sp: float((radii or {}).get(sp, A_RADIUS)) for sp in species}
+    for sp, x in r.items():
+        if not (x > 0 and 2 * x < H):
+            raise ValueError(f"radius of species {sp!r} must be in (0, H/2 = {H / 2:g}), got {x!r}")
     mig, col = {}, {}
     for sp in species:
-        y, vm = contract.read(folder / contract.MIGRATION.filename(sp), contract.MIGRATION, H)
-        mig[sp] = migration_curve(y, vm, H, interp)
-    pairs = [a + b for a in species for b in species]
-    for p in pairs:
-        d, D = contract.read(folder / contract.COLLISION.filename(p), contract.COLLISION,
-                             delta_cut=delta_cut)
-        col[p] = collision_curve(d, D, delta_cut, interp)
+        y, vm = contract.read(folder / contract.MIGRATION.filename(sp), contract.MIGRATION, H, radius=r[sp])
+        mig[sp] = migration_curve(y, vm, H, interp, radius=r[sp])
+    for a in species:
+        for b in species:
+            cut = delta_cut * contract.pair_cutoff(r[a], r[b]) / contract.pair_cutoff()
+            d, D = contract.read(folder / contract.COLLISION.filename(a + b), contract.COLLISION,
+                                 delta_cut=cut, radius=r[a])
+            col[a + b] = collision_curve(d, D, cut, interp)
     return Tables(H=H, delta_cut=float(delta_cut), species=species, migration=mig, collision=col,
-                  interp=interp, folder=str(folder))
+                  interp=interp, folder=str(folder), radius=dict(r) if radii else None)
 
 

@@ -75,7 +75,11 @@ def test_wall_factor_one_definition_kernel_equals_numpy():
     assert K.wall_factor_jit(H - 1.5, H) == pytest.approx(1 - np.exp(-0.5), rel=1e-12)
     # the master equation damps with the same function (no copy of its own)
     assert master.wall_factor is K.wall_factor
-    assert K.accessible_jit(H) == tb.accessible(H) == (1.0, H - 1.0)
+    assert tb.accessible(H) == (1.0, H - 1.0)
+    # a capsule of radius r is damped over its own size: zero at its contact d_w = r
+    for r in (0.5, 1.5):
+        assert K.wall_factor_jit(r, H, r) == 0.0 and K.wall_factor(H - r, H, r) == 0.0
+        assert K.wall_factor_jit(1.5 * r, H, r) == pytest.approx(1 - np.exp(-0.5), rel=1e-12)
 
 
 def test_splitmix_reference_stream():
@@ -109,28 +113,38 @@ def test_ziggurat_exponential_stream_and_distribution():
 
 def _kernel_inputs(syn_tables, seed, N):
     """The packed X_f 0.5 model, N random heights and species, the rng that drew them and L at n0 0.093."""
-    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(suspension(syn_tables, 0.5, 0.23))
+    packed = sampler.pack_model(suspension(syn_tables, 0.5, 0.23))
     rng = np.random.default_rng(seed)
     y0 = rng.uniform(1, H - 1, N)
     sp = rng.integers(0, 2, N).astype(np.int64)
-    return (ns, vx, vv, vn, dx, dv, dn), y0, sp, rng, N / (0.093 * H)
+    return packed, y0, sp, rng, N / (0.093 * H)
 
 
 @pytest.mark.parametrize("migrate", [True, False])
 def test_simulate_matches_eager_reference(syn_tables, migrate):
-    (ns, vx, vv, vn, dx, dv, dn), y0, sp, _, L = _kernel_inputs(syn_tables, 0, 16)
+    packed, y0, sp, _, L = _kernel_inputs(syn_tables, 0, 16)
+    ns, vx, vv, vn, dx, dv, dn, rad, cut, sig = packed
+    assert list(cut) == [2.5] * 4 and list(sig) == [1.0] * 4 and list(rad) == [1.0, 1.0]
+    c = kernel_equals_reference(packed, y0, sp, H, L, 60, 99, migrate)
+    assert c[K.C_ACCEPTED] > 50
+
+
+def kernel_equals_reference(packed, y0, sp, H, L, n_obs, seed, migrate):
+    """Run the kernel and its eager reference from ``y0`` for ``n_obs`` unit observations; assert
+    equal counters, positions, series and histograms; return the kernel's counters."""
+    ns, vx, vv, vn, dx, dv, dn, rad, cut, sig = packed
     y = y0.copy()
-    ds, hist, c, _ = K.simulate(y, sp, ns, vx, vv, vn, dx, dv, dn, H, 2.5, L, 60, 1.0, 10, 4, np.uint64(99),
-                                migrate, True, 0)
+    ds, hist, c, _ = K.simulate(y, sp, *packed, H, L, n_obs, 1.0, 10, 4, np.uint64(seed), migrate, True, 0)
     vc = [(vx[a, : vn[a]], vv[a, : vn[a]]) for a in range(ns)]
     dc = [(dx[p, : dn[p]], dv[p, : dn[p]]) for p in range(ns * ns)]
-    ds2, hist2, c2, y2 = K.simulate_ref(y0, sp, ns, vc, dc, H, 2.5, L, 60, 1.0, 10, 4, 99, migrate=migrate)
-    assert c[K.C_ACCEPTED] > 50
+    ds2, hist2, c2, y2 = K.simulate_ref(y0, sp, ns, vc, dc, rad, cut, sig, H, L, n_obs, 1.0, 10, 4, seed,
+                                        migrate=migrate)
     for q in (K.C_CANDIDATES, K.C_ACCEPTED, K.C_WALL_COLLISION, K.C_WALL_MIGRATION, K.C_OBS):
         assert c[q] == c2[q]
     np.testing.assert_allclose(y, y2, atol=1e-11)
     np.testing.assert_allclose(ds, ds2, atol=1e-10)
     np.testing.assert_array_equal(hist, hist2)
+    return c
 
 
 @pytest.mark.parametrize("migrate", [True, False])
@@ -138,9 +152,9 @@ def test_simulation_in_chunks_is_the_one_call_run_bit_for_bit(syn_tables, migrat
     """The resumable kernel (Ctrl-C falls between its chunks): any split into chunks, including
     chunks of one observation and chunks that end while observations are still due before the
     pending candidate, gives the one-call run's positions, series, histograms and counters."""
-    (ns, vx, vv, vn, dx, dv, dn), y0, sp, rng, L = _kernel_inputs(syn_tables, 4, 40)
+    packed, y0, sp, rng, L = _kernel_inputs(syn_tables, 4, 40)
     n_obs = 3000
-    args = (sp, ns, vx, vv, vn, dx, dv, dn, H, 2.5, L, n_obs, 0.005, 10, 7, np.uint64(5), migrate, True, 50)
+    args = (sp, *packed, H, L, n_obs, 0.005, 10, 7, np.uint64(5), migrate, True, 50)
     y1 = y0.copy()
     ds, hist, c, times = K.simulate(y1, *args)
     sim = K.Simulation(y0.copy(), *args)

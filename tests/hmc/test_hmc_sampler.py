@@ -16,7 +16,8 @@ H = 2 / 0.197
 
 
 def _fixed_config_run(model, N, n0, T, seed, cap=0):
-    ns, vx, vv, vn, dx, dv, dn = sampler.pack_model(model)
+    packed = sampler.pack_model(model)
+    ns = packed[0]
     rng = np.random.default_rng(seed)
     y = rng.uniform(1, H - 1, N)
     sp = rng.integers(0, ns, N).astype(np.int64)
@@ -24,7 +25,7 @@ def _fixed_config_run(model, N, n0, T, seed, cap=0):
     d = np.abs(y[:, None] - y[None, :])[np.triu_indices(N, 1)]
     nu = (d * (d <= 2.5)).sum() / L  # footnote nu = sum over pairs |delta|/L
     yy = y.copy()
-    _, _, c, times = K.simulate(yy, sp, ns, vx, vv, vn, dx, dv, dn, H, 2.5, L, 50, T / 50, 10, 1,
+    _, _, c, times = K.simulate(yy, sp, *packed, H, L, 50, T / 50, 10, 1,
                                 np.uint64(seed + 1000), False, False, cap)
     np.testing.assert_array_equal(yy, y)  # displacements and migration off: configuration fixed
     return nu, c, times
