@@ -1,6 +1,7 @@
 # Margination pipeline (Kumar & Graham): bie tables -> hmc / master equation -> figures.
 #   snakemake -c2 results/fig2.pdf                                   (fast preset, default)
 #   snakemake -c2 all --configfile workflow/config/paper.yaml        (paper preset)
+#   snakemake -c2 results/fig6.pdf --configfile workflow/config/platelets.yaml   (a mixture of sizes)
 # Rules: workflow/rules/*.smk; configuration keys: workflow/schemas/config.schema.yaml.
 from snakemake.utils import min_version, validate
 
@@ -24,6 +25,7 @@ include: "workflow/rules/hmc.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/suspension.smk"
+include: "workflow/rules/mixtures.smk"
 
 
 # One run executing jobs per working directory (common.smk hold_run_lock).

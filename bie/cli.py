@@ -235,8 +235,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     ct = sub.add_parser("collision-table", help="table Δ(δ) of one pair from collide runs")
     ct.add_argument("runs", type=Path, nargs="+", help="collide JSON summaries")
-    ct.add_argument("--pair", choices=["ss", "ff", "sf", "fs"], required=True,
-                    help="sf: first capsule's Δ (stiff); fs: second capsule's Δ (floppy)")
+    which = ct.add_mutually_exclusive_group(required=True)
+    which.add_argument("--pair", choices=["ss", "ff", "sf", "fs"],
+                       help="of the binary: sf: first capsule's Δ (stiff); fs: second capsule's Δ (floppy)")
+    which.add_argument("--capsule", type=int, choices=[1, 2],
+                       help="of any pair of species: the Δ of the runs' first or second capsule")
     ct.add_argument("--ca", type=_positive("Ca"), nargs=2, default=None, metavar=("CA1", "CA2"),
                     help="capillary numbers the runs must have (checked)")
     ct.add_argument("--out", type=Path, required=True,
@@ -533,18 +536,18 @@ def _cmd_collision_table(args):
     nsubs = {r.get("nsub") for r in runs}
     if len(nsubs) != 1:
         raise ValueError(f"runs mix mesh levels nsub {sorted(map(str, nsubs))}")
-    which = 1 if args.pair == "fs" else 0
+    which = (1 if args.pair == "fs" else 0) if args.pair is not None else args.capsule - 1
     radii = {tuple(r.get("radii", (1.0, 1.0))) for r in runs}
     if len(radii) != 1:
         raise ValueError(f"runs mix capsule radii {sorted(radii)}")
     radii = radii.pop()
     d, v = collision_table(runs, which)
-    prov = {"command": "python -m bie collision-table", "pair": args.pair, "ca": [ca1, ca2],
+    prov = {"command": "python -m bie collision-table", "pair": args.pair, "capsule": which + 1, "ca": [ca1, ca2],
             "nsub": nsubs.pop(), "offsets": [float(x) for x in d], "runs": [str(p) for p in args.runs],
             "radii": list(radii), **_commits(runs)}
     contract.write(args.out, contract.COLLISION, d, v, delta_cut=contract.pair_cutoff(*radii),
                    provenance=prov, radius=radii[which])
-    _print(json.dumps({"rows": len(d), "pair": args.pair, "out": str(args.out)}))
+    _print(json.dumps({"rows": len(d), "pair": args.pair, "capsule": which + 1, "out": str(args.out)}))
 
 
 def _cmd_suspension(args):

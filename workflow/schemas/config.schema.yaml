@@ -313,3 +313,36 @@ properties:
           true: HMC points flagged error_reliable false (stationary window < 40 τ_int) are
           listed as notes instead of failing the check; only for presets whose runs are
           too short by design (smoke)
+  mixtures:
+    type: object
+    additionalProperties: false
+    required: [species, heights, offsets, n0, xi, points, vary, profile]
+    description: "species of any number, stiffness and size and their mixtures (workflow/rules/mixtures.smk, results/fig6.pdf); an overlay such as workflow/config/platelets.yaml"
+    properties:
+      species:
+        type: object
+        minProperties: 1
+        description: "name -> capillary number on the species' own radius, rest radius (units of a), label; no name may begin another"
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [ca, radius, label]
+          properties:
+            ca: {type: number, exclusiveMinimum: 0, maximum: 10, description: "capillary number μγ̇r/G on the capsule's own radius r"}
+            radius: {type: number, exclusiveMinimum: 0, maximum: 5, description: "rest radius r in units of a"}
+            label: {type: string, minLength: 1}
+      heights:
+        type: object
+        description: "species -> migrate heights y0 (units of a), each in (r, H/2]"
+        additionalProperties: {type: array, minItems: 2, uniqueItems: true, items: {type: number, exclusiveMinimum: 0}}
+      offsets: {type: array, minItems: 2, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 2.5}, description: "collision offsets in units of the pair's mean radius (r_a + r_b)/2, up to the cut-off 2.5"}
+      n0: {type: number, exclusiveMinimum: 0, maximum: 0.32, description: "mean area number density of all capsules (a^-2)"}
+      xi: {$ref: "#/$defs/fraction", description: "migration mixing parameter ξ"}
+      points:
+        type: object
+        minProperties: 1
+        description: "mixture name -> {species: number fraction}, fractions summing to 1"
+        additionalProperties: {type: object, minProperties: 1, additionalProperties: {$ref: "#/$defs/fraction"}}
+      vary: {type: string, description: "fig6 (b): d-hat against this species' fraction"}
+      profile: {type: string, description: "fig6 (a): the mixture whose profiles are drawn, with its HMC check"}
+      hmc_np: {type: integer, minimum: 2, maximum: 100000, description: "N_p of the profile's HMC check (default hmc.np)"}
