@@ -180,6 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
     su.add_argument("--ca", type=_positive("Ca"), nargs=2, required=True, metavar=("CA_S", "CA_F"),
                     help="capillary numbers of the stiff and the floppy species")
     su.add_argument("--xf", type=_nonneg("xf"), required=True, help="floppy fraction X_f")
+    su.add_argument("--radii", type=_positive("radius"), nargs=2, default=[1.0, 1.0], metavar=("R_S", "R_F"),
+                    help="rest radii of the stiff and the floppy species in units of a (default 1 1; "
+                         "unequal radii: --start random)")
     su.add_argument("--phi", type=_positive("phi"), required=True, help="volume fraction φ_v")
     su.add_argument("--n", type=int, required=True, help="number of capsules N")
     su.add_argument("--confinement", type=_positive("confinement"), default=0.197, help="2a/H")
@@ -556,12 +559,13 @@ def _cmd_suspension(args):
 
     if args.out.exists() and not args.out.is_dir():
         raise ValueError(f"--out {args.out} is a file: it must be a run folder")
-    _plan_steps(args, min(args.ca), args.strain, "--strain")
+    stiffest = min(range(2), key=lambda i: args.ca[i] / args.radii[i])
+    _plan_steps(args, args.ca[stiffest], args.strain, "--strain", args.radii[stiffest])
     stepping = _stepping(args)
     # --order does not reach a suspension run (its checkpoint does not keep the quadrature):
     # it runs the default rule
     del stepping["quadrature"]
-    config = SuspensionConfig(ca=tuple(args.ca), xf=args.xf, phi=args.phi, n=args.n,
+    config = SuspensionConfig(ca=tuple(args.ca), radii=tuple(args.radii), xf=args.xf, phi=args.phi, n=args.n,
                               strain=args.strain, confinement=args.confinement, seed=args.seed,
                               start=args.start, aspect=args.aspect, record=args.record,
                               checkpoint_every=args.checkpoint_every, slit_tol=args.slit_tol,

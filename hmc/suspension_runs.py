@@ -21,13 +21,13 @@ from __future__ import annotations
 import numpy as np
 
 from margio.runfolder import read_series, run_record, run_status
-from margio.tables import accessible
+from margio.tables import A_RADIUS, accessible
 
 from .observables import bin_centres, dhat_series, kernel_profile, nhat_from_counts
 from margio.timeseries import (batch_means, combine, finite_array, member_memory, mser, n_batches_for,
                                scatter_error, slow_mode_error, tau_int)
 
-def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None):
+def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None, radius=A_RADIUS):
     """d-hat and n-hat of recorded trajectories (e.g. a BI suspension's series.csv).
 
     Parameters
@@ -38,6 +38,7 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     H : slit width (units of a)
     n_bins : bins of the accessible region for n-hat
     burn_in : strain to discard (default: MSER-5 on the d-hat series of all species)
+    radius : the smallest rest radius of the particles: the bins are of [r, H - r]
 
     Returns
     -------
@@ -71,11 +72,11 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None)
     tau = tau_int(window)
     nb, reliable = n_batches_for(window.shape[0], tau)
     dh, dh_err = batch_means(window, nb)
-    edges = np.linspace(*accessible(H), n_bins + 1)
+    edges = np.linspace(*accessible(H, radius), n_bins + 1)
     per = window.shape[0] // nb
     hist = np.stack([np.stack([np.histogram(y[d + b * per:d + (b + 1) * per, sp == k], edges)[0]
                                for k in kinds]) for b in range(nb)])
-    nh, nh_err = batch_means(nhat_from_counts(hist, H), nb)
+    nh, nh_err = batch_means(nhat_from_counts(hist, H, radius), nb)
     memory = capsule_memory(y[d:], H)
     limit = 3.0 / np.sqrt(sp.size)
     # the same d-hat with blocks that outlast each capsule's own memory (its layer)
@@ -273,7 +274,7 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     runs = list(runs)
     if not runs:
         raise ValueError("suspension_statistics: no runs")
-    per, weights, prov, last = [], [], [], []
+    per, weights, prov, last, radii = [], [], [], [], []
     for run in runs:
         t, y, species = read_series(os.path.join(run, "series.csv"))
         if until is not None:
@@ -281,14 +282,15 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
             if keep.sum() < 2:
                 raise ValueError(f"{run}: no records up to strain {until:g} (its first is at {t[0]:g})")
             t, y = t[keep], y[keep]
-        st = trajectory_statistics(t, y, species, H, n_bins=n_bins, burn_in=burn_in)
+        src, rec = run_record(run)
+        cfg = rec.get("config", rec)  # a copied run keeps its options under "config"
+        radii.append([float(r) for r in cfg.get("radii", [1.0, 1.0])])
+        st = trajectory_statistics(t, y, species, H, n_bins=n_bins, burn_in=burn_in, radius=min(radii[-1]))
         if per and st["species"] != per[0]["species"]:
             raise ValueError(f"{run}: species {st['species']}, the first run has {per[0]['species']}")
         per.append(st)
         weights.append(float(t[-1] - t[0]) - st["burn_strain"])
         last.append(float(t[-1]))
-        src, rec = run_record(run)
-        cfg = rec.get("config", rec)  # a copied run keeps its options under "config"
         opts = {"start": "random", "aspect": 1.0,   # runs from before these options had none
                 **{k: cfg[k] for k in RUN_KEYS if k in cfg}}
         if isinstance(opts.get("repulsion"), dict):     # summary.json: {gap, strength}
@@ -300,7 +302,10 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         vals = {repr(p.get(k)) for p in prov}
         if len(vals) > 1:
             raise ValueError(f"suspension_statistics: the runs differ in {k}: {sorted(vals)}")
+    if any(r != radii[0] for r in radii):
+        raise ValueError(f"suspension_statistics: the runs differ in radii: {radii}")
     kinds = per[0]["species"]
+    unit = radii[0] == [1.0, 1.0]
     out = {"method": "BI", "H": float(H), **{k: prov[0].get(k) for k in RUN_KEYS[:-1]}, "species": [SPECIES_KEYS[k] for k in kinds],
            "seeds": len(per), "strain": last, "until": until,
            "burn_strain": [st["burn_strain"] for st in per],
@@ -314,7 +319,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
            "tau_capsule_strain": [st["tau_capsule"].tolist() for st in per],
            "layer_blocks": [st["layer_blocks"] for st in per],
            "dhat": {}, "dhat_err": {}, "dhat_err_batch": {}, "dhat_err_scatter": {}, "dhat_seeds": {},
-           "nhat": {"y": bin_centres(H, n_bins).tolist()},
+           **({} if unit else {"radii": {SPECIES_KEYS[k]: radii[0][k] for k in range(2)}}),
+           "nhat": {"y": bin_centres(H, n_bins, min(radii[0])).tolist()},
            "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
            "provenance": prov}
     for i, k in enumerate(kinds):

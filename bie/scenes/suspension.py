@@ -11,7 +11,12 @@ so N, φ_v and H fix the box's area and A its shape (a finite-size study grows N
 
 Species.  A floppy fraction X_f gives N_f = X_f·N floppy capsules and N − N_f
 stiff ones; X_f·N must be a whole number (to 1e-9): a fractional count is
-refused with the nearest N that works, never rounded silently.
+refused with the nearest N that works, never rounded silently.  Each species may
+have its own rest radius (``radii`` = (r_s, r_f) in units of a; Ca on each capsule's
+own radius): the volume fraction is then that of all capsules,
+φ_v = Σ_i (4π/3) r_i³ / (Lx H Lz), a capsule's centre lies in [r_i, H − r_i], and two
+capsules start at least r_i + r_j + gap apart.  Species of unequal radii are dealt
+before the centres are drawn, so only the random start takes them.
 
 Start.  Centres drawn uniformly (seeded, reproducible) in the accessible region
 1 + gap ≤ y ≤ H − 1 − gap and anywhere in x and z, a draw kept only if it is at
@@ -99,6 +104,7 @@ class SuspensionBox:
     height: float
     lx: float
     lz: float
+    volume: float | None = None  # the capsules' total volume (None: n capsules of radius a)
 
     @property
     def periods(self) -> tuple[float, float]:
@@ -115,12 +121,15 @@ class SuspensionBox:
     @property
     def volume_fraction(self) -> float:
         """φ_v recomputed from the box (equals ``phi`` to round-off)."""
-        return self.n * VOLUME / (self.lx * self.height * self.lz)
+        volume = self.n * VOLUME if self.volume is None else self.volume
+        return volume / (self.lx * self.height * self.lz)
 
 
-def suspension_box(n: int, phi: float, confinement: float, aspect: float = 1.0) -> SuspensionBox:
+def suspension_box(n: int, phi: float, confinement: float, aspect: float = 1.0,
+                   volume: float | None = None) -> SuspensionBox:
     """Box of ``n`` capsules at volume fraction ``phi`` in the slit of 2a/H = ``confinement``,
-    its periods of ratio Lx/Lz = ``aspect``."""
+    its periods of ratio Lx/Lz = ``aspect``; ``volume``: the capsules' total volume (default
+    ``n`` capsules of radius a)."""
     if not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"the suspension needs N ≥ 1 capsules, got {n!r}")
     if not (np.isfinite(phi) and 0 < phi < 0.5):
@@ -130,13 +139,14 @@ def suspension_box(n: int, phi: float, confinement: float, aspect: float = 1.0) 
     if not (np.isfinite(aspect) and aspect > 0):
         raise ValueError(f"box aspect Lx/Lz must be > 0, got {aspect!r}")
     height = 2.0 / confinement
-    lz = math.sqrt(n * VOLUME / (phi * height) / aspect)
+    volume = n * VOLUME if volume is None else float(volume)
+    lz = math.sqrt(volume / (phi * height) / aspect)
     lx = aspect * lz
     if min(lx, lz) <= 2.0:
         raise ValueError(f"N = {n} at φ_v = {phi:g} (aspect {aspect:g}) gives a box {lx:.3g} × "
                          f"{lz:.3g} with a period smaller than a capsule (2a): use more capsules, "
                          f"a lower φ_v or an aspect nearer 1")
-    return SuspensionBox(int(n), float(phi), float(confinement), height, lx, lz)
+    return SuspensionBox(int(n), float(phi), float(confinement), height, lx, lz, volume)
 
 
 def species_counts(n: int, xf: float) -> tuple[int, int]:
@@ -163,13 +173,18 @@ def check_start(start: str) -> None:
 
 
 def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
-                  max_draws: int = 200_000, stratified: bool = False) -> np.ndarray:
+                  max_draws: int = 200_000, stratified: bool = False, radii=None) -> np.ndarray:
     """Random non-overlapping centres (N, 3), uniform in the accessible region (see module);
-    ``stratified``: capsule k's height in the k-th of N equal strata of it."""
+    ``stratified``: capsule k's height in the k-th of N equal strata of it; ``radii``: the
+    rest radius of each capsule (N,) (default all a; unequal radii: random start only)."""
     if gap < 0:
         raise ValueError(f"placement gap must be ≥ 0, got {gap!r}")
-    lo, hi = 1.0 + gap, box.height - 1.0 - gap
-    if hi < lo:
+    r = np.ones(box.n) if radii is None else np.asarray(radii, dtype=float)
+    if stratified and np.ptp(r) > 0:
+        raise ValueError("the stratified and inverted starts are for capsules of one radius: use the "
+                         "random start")
+    lo, hi = float(r[0]) + gap, box.height - float(r[0]) - gap
+    if box.height - 2 * r.max() - 2 * gap < 0:
         raise ValueError(f"slit H = {box.height:.4g} leaves no room for a capsule with gap {gap:g}")
     rng = np.random.default_rng(seed)
     kept = np.empty((box.n, 3))
@@ -184,19 +199,25 @@ def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
         if stratified:
             y0 = lo + order[k] * width
             c = rng.uniform([0.0, y0, 0.0], [lx, y0 + width, lz])
-        else:
+        elif radii is None:
             c = rng.uniform([0.0, lo, 0.0], [lx, hi, lz])
+        else:
+            c = rng.uniform([0.0, r[k] + gap, 0.0], [lx, box.height - r[k] - gap, lz])
         if k:
             d = kept[:k] - c
             d[:, 0] -= lx * np.round(d[:, 0] / lx)
             d[:, 2] -= lz * np.round(d[:, 2] / lz)
-            if np.min(np.einsum("ij,ij->i", d, d)) < dmin2:
+            d2 = np.einsum("ij,ij->i", d, d)
+            if radii is None:
+                if np.min(d2) < dmin2:
+                    continue
+            elif np.any(d2 < (r[:k] + r[k] + gap) ** 2):
                 continue
         kept[k] = c
         k += 1
         if k == box.n:
             return kept
-    reached = k * VOLUME / (lx * box.height * lz)
+    reached = VOLUME * float((r[:k] ** 3).sum()) / (lx * box.height * lz)
     how = "in height strata" if stratified else "at random"
     raise ValueError(f"φ_v = {box.phi:g} is too large to place N = {box.n} capsules {how} "
                      f"(placed {k}, φ_v {reached:.3g}, after {max_draws} draws): lower φ_v or "
@@ -233,27 +254,42 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
                      confinement: float = 0.197, nsub: int = 2, seed: int = 1,
                      gap: float = 0.1, bending: float = 0.0, slit_tol: float = 1e-4,
                      quadrature=None, repulsion: tuple[float, float] | None = None,
-                     start: str = "random", aspect: float = 1.0):
+                     start: str = "random", aspect: float = 1.0, radii=(1.0, 1.0)):
     """The suspension at its start: (scene, box, species) with species 0 stiff, 1 floppy.
 
-    ``cas`` = (Ca_s, Ca_f).  ``start``: "random", "stratified" or "inverted" (see the
+    ``cas`` = (Ca_s, Ca_f) and ``radii`` = (r_s, r_f), the species' rest radii (units of a;
+    unequal radii: the random start only).  ``start``: "random", "stratified" or "inverted" (see the
     module); ``aspect``: the box's Lx/Lz.  Walls y = 0 at rest and y = H moving at γ̇H, so the
     undisturbed flow is u∞ = y x̂ (:class:`bie.flows.SimpleShear`).  ``repulsion``:
     (range d0, strength ε) of :class:`bie.repulsion.Repulsion` between capsules and
     with both walls, or None.
     """
-    box = suspension_box(n, phi, confinement, aspect)
     ns, nf = species_counts(n, xf)
+    radii = tuple(float(r) for r in radii)
+    box = suspension_box(n, phi, confinement, aspect, volume=VOLUME * (ns * radii[0] ** 3 + nf * radii[1] ** 3))
     check_start(start)
-    centres = place_centres(box, seed, gap, stratified=start in ("stratified", "inverted"))
-    if start == "stratified":
-        species = deal_species(centres, box.height, nf, np.random.default_rng(seed + 1))
-    elif start == "inverted":
-        species = inverted_species(centres, box.height, nf)
-    else:
+    if radii[0] != radii[1] and start != "random":
+        raise ValueError(f"start {start!r} is for species of one radius; radii {radii} need the random start")
+
+    def shuffled():
         species = np.array([0] * ns + [1] * nf)
         np.random.default_rng(seed + 1).shuffle(species)
-    caps = [Capsule.sphere(nsub, cas[s], tuple(c), bending) for s, c in zip(species, centres)]
+        return species
+
+    if radii[0] != radii[1]:
+        # the species first: the placement needs each capsule's radius
+        species = shuffled()
+        centres = place_centres(box, seed, gap, radii=np.array(radii)[species])
+    else:
+        one = None if radii[0] == 1.0 else np.full(n, radii[0])
+        centres = place_centres(box, seed, gap, stratified=start in ("stratified", "inverted"), radii=one)
+        if start == "stratified":
+            species = deal_species(centres, box.height, nf, np.random.default_rng(seed + 1))
+        elif start == "inverted":
+            species = inverted_species(centres, box.height, nf)
+        else:
+            species = shuffled()
+    caps = [Capsule.sphere(nsub, cas[s], tuple(c), bending, radius=radii[s]) for s, c in zip(species, centres)]
     import numba
 
     # the FFTs of the grid solve and the gather on as many threads as the kernels; α by the
@@ -406,6 +442,9 @@ class SuspensionConfig(RunConfig):
         Capillary numbers (Ca_s, Ca_f) of the stiff and the floppy species (> 0). Required.
     xf : float
         Floppy fraction X_f in [0, 1]; X_f·N must be a whole number. Required.
+    radii : (float, float)
+        Rest radii (r_s, r_f) of the two species in units of a (> 0); each Ca is on its own
+        capsule's radius.  Unequal radii need the random start.  Default (1, 1).
     phi : float
         Volume fraction φ_v in (0, 0.5). Required.
     n : int
@@ -463,9 +502,10 @@ class SuspensionConfig(RunConfig):
     snapshot_every: float | None = None
     target_error: float | None = None
     decorrelations: float | None = None
+    radii: tuple[float, float] = (1.0, 1.0)
 
     def __post_init__(self):
-        self._set(ca=tuple(self.ca),
+        self._set(ca=tuple(self.ca), radii=tuple(float(r) for r in self.radii),
                   repulsion=None if self.repulsion is None else tuple(self.repulsion))
         check_positive("strain", self.strain)
         if not (self.record > 0 and self.checkpoint_every > 0):
@@ -478,9 +518,17 @@ class SuspensionConfig(RunConfig):
             raise ValueError(f"a suspension has two species: ca {self.ca!r}")
         for name, ca in zip(("Ca_s", "Ca_f"), self.ca):
             check_positive(name, ca)
-        suspension_box(self.n, self.phi, self.confinement, self.aspect)
-        species_counts(self.n, self.xf)
+        if len(self.radii) != 2:
+            raise ValueError(f"a suspension has two species: radii {self.radii!r}")
+        for name, r in zip(("r_s", "r_f"), self.radii):
+            check_positive(name, r)
+        ns, nf = species_counts(self.n, self.xf)
+        suspension_box(self.n, self.phi, self.confinement, self.aspect,
+                       volume=VOLUME * (ns * self.radii[0] ** 3 + nf * self.radii[1] ** 3))
         check_start(self.start)
+        if self.radii[0] != self.radii[1] and self.start != "random":
+            raise ValueError(f"start {self.start!r} is for species of one radius; radii {self.radii} "
+                             f"need the random start")
         super().__post_init__()
 
     def checkpoint_config(self) -> dict:
@@ -491,12 +539,13 @@ class SuspensionConfig(RunConfig):
                 "nsub": int(self.nsub), "seed": int(self.seed), "start": str(self.start),
                 "aspect": float(self.aspect),
                 "bending": float(self.bending), "slit_tol": float(self.slit_tol),
-                "repulsion": None if self.repulsion is None else [float(v) for v in self.repulsion]}
+                "repulsion": None if self.repulsion is None else [float(v) for v in self.repulsion],
+                "radii": [float(r) for r in self.radii]}
 
     @classmethod
     def _decoded(cls, record: dict) -> dict:
         record = super()._decoded(record)
-        for key in ("ca", "repulsion"):
+        for key in ("ca", "repulsion", "radii"):
             if record.get(key) is not None:
                 record[key] = tuple(record[key])
         return record
@@ -529,8 +578,8 @@ class SuspensionRun(SceneRun):
                                   c.checkpoint_config(), self.out.resume, what=self.what,
                                   flag="--resume",
                                   # a checkpoint from before the stratified start was random,
-                                  # from before the box's aspect square
-                                  defaults={"start": "random", "aspect": 1.0})
+                                  # from before the box's aspect square, from before radii of a
+                                  defaults={"start": "random", "aspect": 1.0, "radii": [1.0, 1.0]})
 
     @property
     def summary_path(self) -> Path:
@@ -541,7 +590,7 @@ class SuspensionRun(SceneRun):
         self.scene, self.box, self.species = suspension_scene(
             c.ca, c.xf, c.phi, c.n, c.confinement, c.nsub, c.seed, bending=c.bending,
             slit_tol=c.slit_tol, quadrature=c.quadrature, repulsion=c.repulsion, start=c.start,
-            aspect=c.aspect)
+            aspect=c.aspect, radii=c.radii)
         self.state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
                       "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
         self.out.folder.mkdir(parents=True, exist_ok=True)
@@ -683,7 +732,7 @@ class SuspensionRun(SceneRun):
             "scene": "suspension",
             "status": "finished" if failure is None else "stopped" if stopped else "failed",
             "failure": None if failure is None else _failure_line(failure),
-            "n": c.n, "ca": list(c.ca), "xf": c.xf, "phi": c.phi,
+            "n": c.n, "ca": list(c.ca), "radii": list(c.radii), "xf": c.xf, "phi": c.phi,
             "phi_box": box.volume_fraction, "confinement": c.confinement,
             "box": [box.lx, box.height, box.lz], "nsub": c.nsub, "seed": c.seed,
             "start": c.start, "aspect": c.aspect, "bending": c.bending, "slit_tol": c.slit_tol,

@@ -12,7 +12,8 @@ mixtures:
     p: [0.625, 0.75, 1, 1.25, 1.5, 2, 2.5, 3, 4, 5]
   offsets: [0.0625, 0.125, 0.25, 0.5, 1, 1.5, 2, 2.5]   # collision offsets in units of the pair's mean radius (r_a + r_b)/2
   n0: 0.026                   # the phi_v 0.04 system's (paper): number density of all capsules
-  xi: 0.23
+  xi: 0.23                    # the suspension velocity's mixing; xi_compare: fig6 also at these (dashed)
+  xi_compare: [1]             # 1: each species with its own isolated-capsule v_m (the paper's xi is fitted to an equal-size binary)
   points:                     # name -> number fractions (summing to 1)
     p0.01: {r: 0.99, p: 0.01}
     p0.05: {r: 0.95, p: 0.05}

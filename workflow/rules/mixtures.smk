@@ -68,12 +68,15 @@ if MIX:
             f"{MIX_TABLES}/{contract.COLLISION.filename(a + b)}" for a in sps for b in sps
         ]
 
-    def mix_options(point):
-        """--fractions/--radii/--n0/--xi of `python -m hmc` for one mixture point."""
+    MIX_XI_COMPARE = [fmt(x) for x in MIX.get("xi_compare", [])]
+
+    def mix_options(point, xi=None):
+        """--fractions/--radii/--n0/--xi of `python -m hmc` for one mixture point (``xi``: instead
+        of mixtures.xi)."""
         fr = ",".join(f"{s}={x}" for s, x in MIX_POINTS[point].items())
         radii = ",".join(f"{s}={mix_radius(s)}" for s, x in MIX_POINTS[point].items())
-        return (f"--fractions {fr} --radii {radii} --n0 {MIX['n0']} --xi {MIX['xi']} "
-                f"--confinement {config['confinement']}")
+        return (f"--fractions {fr} --radii {radii} --n0 {MIX['n0']} --xi {MIX['xi'] if xi is None else xi} "
+                f"--confinement {config['confinement']} --interp {config['hmc']['interp']}")
 
     wildcard_constraints:
         ms=_alt(MIX_NAMES),
@@ -216,6 +219,29 @@ if MIX:
             "(set -x; python -m hmc master --tables {params.tables} {params.opts} --cells {params.cells} "
             "--bins {params.bins} --out {output.json} --nhat-csv {output.csv}) > {log} 2>&1"
 
+    rule mix_master_xi:
+        """The master equation of one mixture point at another ξ (mixtures.xi_compare)."""
+        input:
+            lambda w: mix_tables(w.point),
+        output:
+            json="results/mixtures/{point}/master_xi{mxi}.json",
+        wildcard_constraints:
+            mxi=_alt(MIX_XI_COMPARE) if MIX_XI_COMPARE else "none",
+        params:
+            tables=MIX_TABLES,
+            opts=lambda w: mix_options(w.point, w.mxi),
+            cells=config["master"]["cells"],
+            bins=config["hmc"]["bins"],
+        log:
+            "logs/mixtures/master/{point}_xi{mxi}.log",
+        threads: 1
+        resources:
+            mem_mb=1000,
+            runtime=20,
+        shell:
+            "(set -x; python -m hmc master --tables {params.tables} {params.opts} --cells {params.cells} "
+            "--bins {params.bins} --out {output.json}) > {log} 2>&1"
+
     rule mix_hmc:
         """HMC of one mixture point, the check of its master equation (hmc.np, hmc.strain)."""
         input:
@@ -246,6 +272,7 @@ if MIX:
         species against the fraction of mixtures.vary (master), with the pure suspension's."""
         input:
             master=expand("results/mixtures/{point}/master.json", point=list(MIX_POINTS)),
+            compare=expand("results/mixtures/{point}/master_xi{xi}.json", point=list(MIX_POINTS), xi=MIX_XI_COMPARE),
             hmc=f"results/mixtures/{MIX['profile']}/hmc.json",
             tables=[f"{MIX_TABLES}/{contract.MIGRATION.filename(s)}" for s in MIX_NAMES],
             helpers=FIG_HELPERS,
@@ -255,6 +282,7 @@ if MIX:
         params:
             mixtures=MIX,
             points=list(MIX_POINTS),
+            xi_compare=MIX_XI_COMPARE,
             preset=config["preset"],
             confinement=config["confinement"],
         log:

@@ -346,3 +346,4 @@ properties:
       vary: {type: string, description: "fig6 (b): d-hat against this species' fraction"}
       profile: {type: string, description: "fig6 (a): the mixture whose profiles are drawn, with its HMC check"}
       hmc_np: {type: integer, minimum: 2, maximum: 100000, description: "N_p of the profile's HMC check (default hmc.np)"}
+      xi_compare: {type: array, uniqueItems: true, items: {$ref: "#/$defs/fraction"}, description: "fig6 also draws the master equation at these ξ (dashed), e.g. [1]: each species its own isolated-capsule migration"}

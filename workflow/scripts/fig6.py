@@ -17,6 +17,11 @@ species = mix["species"]
 vary, profile = mix["vary"], mix["profile"]
 H = 2.0 / float(sm.params.confinement)
 masters = {p: read_json(path) for p, path in zip(sm.params.points, sm.input.master)}
+# the master equation at the other xi of mixtures.xi_compare: compare[xi][point]
+points_xi = [(p, xi) for p in sm.params.points for xi in sm.params.xi_compare]
+compare = {xi: {} for xi in sm.params.xi_compare}
+for (p, xi), path in zip(points_xi, sm.input.compare):
+    compare[xi][p] = read_json(path)
 hmc = read_json(sm.input.hmc)
 palette = ["#d2562c", "#1f5fa8", "#2a8f3c", "#8e44ad", "#7f6a00"]
 color = {s: palette[k % len(palette)] for k, s in enumerate(species)}
@@ -40,6 +45,14 @@ for s in m["species"]:
     for y, v in zip(yb, m["nhat_binned"][s]):
         rows.append(["a", "nhat", "master", "mixtures", "A", s, masters[profile]["fractions"].get(vary, 0.0),
                      "y_over_H", y / H, v, ""] + F.NO_FLAGS)
+for xi in sm.params.xi_compare[:1]:
+    mc = compare[xi][profile]
+    for s in mc["species"]:
+        ax.plot(F.y_over_H(yb, H), mc["nhat_binned"][s], "--", color=color[s], lw=0.9,
+                label=f"{s}, master eq. at $\\xi$ = {xi}")
+        for y, v in zip(mc["nhat_binned"]["y"], mc["nhat_binned"][s]):
+            rows.append(["a", f"nhat_xi{xi}", "master", "mixtures", "A", s, mc["fractions"].get(vary, 0.0),
+                         "y_over_H", y / H, v, ""] + F.NO_FLAGS)
 reliable = bool(hmc["error_reliable"])
 burn = float(hmc["burn_in"]["max_fraction"])
 for s in hmc["species"]:
@@ -66,6 +79,11 @@ for s in species:
     bx.axhline(uniform_dhat(species[s]["radius"]), ls=":", color=color[s], lw=0.8)
     for p, x, d in zip([p for p in order if s in masters[p]["species"]], xs, ds):
         rows.append(["b", "dhat", "master", "mixtures", "A", s, x, "x_" + vary, x, d, ""] + F.NO_FLAGS)
+    for xi in sm.params.xi_compare:
+        dc = [compare[xi][p]["dhat"][s] for p in order if s in masters[p]["species"]]
+        bx.plot(xs, dc, "--", color=color[s], lw=0.9, label=f"{s}, master eq. at $\\xi$ = {xi}")
+        for x, d in zip(xs, dc):
+            rows.append(["b", f"dhat_xi{xi}", "master", "mixtures", "A", s, x, "x_" + vary, x, d, ""] + F.NO_FLAGS)
         rows.append(["b", "dhat_uniform", "uniform", "mixtures", "A", s, x, "x_" + vary, x,
                      uniform_dhat(species[s]["radius"]), ""] + F.NO_FLAGS)
 for s in hmc["species"]:
@@ -81,7 +99,12 @@ bx.legend(loc="best", fontsize=5.5)
 fig.suptitle(f"Mixture of unequal sizes: $n_0$ = {mix['n0']:g} $a^{{-2}}$, $\\xi$ = {mix['xi']:g}, "
              f"2a/H = {sm.params.confinement:g} ({sm.params.preset} preset)", fontsize=7)
 excess = {s: hmc["dhat"][s] - uniform_dhat(species[s]["radius"]) for s in hmc["species"]}
-note = ("HMC d̂ minus uniform d̂ at the profile: "
-        + ", ".join(f"{s} {excess[s]:+.3f} ± {hmc['dhat_err'][s]:.3f}" for s in hmc["species"]) + ".")
+note = (f"At the profile, d̂ minus the uniform d̂: HMC (ξ = {mix['xi']:g}) "
+        + ", ".join(f"{s} {excess[s]:+.3f} ± {hmc['dhat_err'][s]:.1g}" for s in hmc["species"]))
+for xi in sm.params.xi_compare:
+    mc = compare[xi][profile]
+    note += f"; master at ξ = {xi}: " + ", ".join(
+        f"{s} {mc['dhat'][s] - uniform_dhat(species[s]['radius']):+.3f}" for s in mc["species"])
+note += "."
 F.finish(fig, sm, rows, {("mixtures", "A", hmc["fractions"].get(vary, 0.0)): {
     "error_reliable": reliable, "burn_in_fraction": burn}}, log, caption=note)

@@ -1,0 +1,76 @@
+"""The mixtures rules (workflow/rules/mixtures.smk): species declared as data, with their sizes.
+
+The paper's binary declared as a list of two species of radius a goes through the same bie and
+hmc commands as the binary's own rules: its tables are byte-equal to results/tables and its
+master equation's d̂ equal to the binary's, bit for bit (smoke preset).  Bad declarations stop the
+workflow before any job with a one-line reason.
+"""
+import json
+
+import pytest
+
+from .conftest import load_preset
+
+SMOKE = load_preset("smoke")
+
+
+def _binary_as_species():
+    return {"mixtures": {
+        "species": {"s": {"ca": SMOKE["species"]["s"]["ca"], "radius": 1.0, "label": "stiff"},
+                    "f": {"ca": SMOKE["species"]["f"]["ca"], "radius": 1.0, "label": "floppy"}},
+        "heights": {"s": SMOKE["migrate"]["heights"], "f": SMOKE["migrate"]["heights"]},
+        "offsets": SMOKE["collide"]["offsets"],
+        "n0": SMOKE["systems"]["phi04"]["n0"], "xi": SMOKE["systems"]["phi04"]["xi"],
+        "points": {"x0.5": {"s": 0.5, "f": 0.5}},
+        "vary": "f", "profile": "x0.5"}}
+
+
+def test_the_binary_declared_as_a_species_list_gives_bit_equal_tables_and_dhat(project):
+    over = project.write_config("binary_species.yaml", _binary_as_species())
+    cfg = ["--configfile", "workflow/config/smoke.yaml", over]
+    tables = ["migration_s.csv", "migration_f.csv", "collision_ss.csv", "collision_ff.csv", "collision_sf.csv",
+              "collision_fs.csv"]
+    project.snakemake("-c2", "results/master/phi04/A/xf0.5.json", "results/mixtures/x0.5/master.json",
+                      *[f"results/mixtures/tables/{t}" for t in tables], *cfg, timeout=1200)
+    for t in tables:
+        assert (project.path / "results/mixtures/tables" / t).read_bytes() == \
+            (project.path / "results/tables" / t).read_bytes(), t
+    binary = json.loads((project.path / "results/master/phi04/A/xf0.5.json").read_text())
+    mixture = json.loads((project.path / "results/mixtures/x0.5/master.json").read_text())
+    assert mixture["species"] == ["s", "f"] and mixture["radii"] == {"s": 1.0, "f": 1.0}
+    assert mixture["dhat"] == binary["dhat"]
+    assert mixture["nhat_binned"] == binary["nhat_binned"]
+
+
+def test_the_platelet_overlay_plans_every_species_and_pair(project):
+    counts = project.job_counts("results/fig6.pdf", "--configfile", "workflow/config/platelets.yaml")
+    # 2 species: 2 shapes, 7 + 10 heights, 3 unordered pairs x 8 offsets, 2 + 4 tables, 5 points
+    assert counts == {"mix_shape": 2, "mix_migrate": 17, "mix_migration_table": 2, "mix_collide": 24,
+                      "mix_collision_table": 4, "mix_master": 5, "mix_hmc": 1, "fig6": 1}
+    r = project.snakemake("-n", "-p", "results/fig6.pdf", "--configfile", "workflow/config/platelets.yaml")
+    out = r.stdout + r.stderr
+    # the platelet-red-cell pair at the smallest offset, 0.0625 (r_p + r_r)/2 = 0.046875 a
+    assert "--ca 0.5 0.05 --radii 1.0 0.5 --offset 0.046875" in out
+    assert "--fractions r=0.95,p=0.05 --radii r=1.0,p=0.5" in out
+
+
+@pytest.mark.parametrize("change,message", [
+    ({"species": {"r": {"ca": 0.5, "radius": 1.0, "label": "red"}, "rb": {"ca": 0.1, "radius": 0.5, "label": "x"}},
+      "heights": {"r": [1.5, 2], "rb": [1, 2]}}, "begins the other"),
+    ({"points": {"a": {"r": 0.5, "q": 0.5}}, "profile": "a"}, "species not declared: \\['q'\\]"),
+    ({"points": {"a": {"r": 0.5, "p": 0.4}}, "profile": "a"}, "sum to 0.9"),
+    ({"heights": {"r": [1.25, 2], "p": [0.4, 2]}}, "outside \\(r, H/2\\]"),
+    ({"vary": "w"}, "not a declared species"),
+    ({"profile": "nope"}, "not a mixtures.points entry"),
+])
+def test_a_bad_mixture_declaration_is_refused_before_any_job(project, change, message):
+    import re
+
+    import yaml
+
+    from .conftest import ROOT
+
+    mix = yaml.safe_load((ROOT / "workflow/config/platelets.yaml").read_text())["mixtures"]
+    over = project.write_config("bad.yaml", {"mixtures": {**mix, **change}})
+    r = project.snakemake("-n", "results/fig6.pdf", "--configfile", over, check=False)
+    assert r.returncode != 0 and re.search(message, r.stdout + r.stderr), (r.stdout + r.stderr)[-2000:]
