@@ -44,9 +44,11 @@ def test_the_binary_declared_as_a_species_list_gives_bit_equal_tables_and_dhat(p
 
 def test_the_platelet_overlay_plans_every_species_and_pair(project):
     counts = project.job_counts("results/fig6.pdf", "--configfile", "workflow/config/platelets.yaml")
-    # 2 species: 2 shapes, 7 + 10 heights, 3 unordered pairs x 8 offsets, 2 + 4 tables, 5 points
+    # 2 species: 2 shapes, 7 + 10 heights, 3 unordered pairs x 8 offsets, 2 + 4 tables, 5 points at
+    # xi and at the one xi_compare
     assert counts == {"mix_shape": 2, "mix_migrate": 17, "mix_migration_table": 2, "mix_collide": 24,
-                      "mix_collision_table": 4, "mix_master": 5, "mix_hmc": 1, "fig6": 1}
+                      "mix_collision_table": 4, "mix_master": 5, "mix_master_xi": 5, "mix_hmc": 1,
+                      "fig6": 1}
     r = project.snakemake("-n", "-p", "results/fig6.pdf", "--configfile", "workflow/config/platelets.yaml")
     out = r.stdout + r.stderr
     # the platelet-red-cell pair at the smallest offset, 0.0625 (r_p + r_r)/2 = 0.046875 a
