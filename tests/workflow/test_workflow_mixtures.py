@@ -44,16 +44,17 @@ def test_the_binary_declared_as_a_species_list_gives_bit_equal_tables_and_dhat(p
 
 def test_the_platelet_overlay_plans_every_species_and_pair(project):
     counts = project.job_counts("results/fig6.pdf", "--configfile", "workflow/config/platelets.yaml")
-    # 2 species: 2 shapes, 7 + 10 heights, 3 unordered pairs x 8 offsets, 2 + 4 tables, 5 points at
+    # 3 species: 3 shapes, 7 + 10 + 6 heights, 6 unordered pairs x 8 offsets, 3 + 9 tables, 5 points at
     # xi and at the one xi_compare
-    assert counts == {"mix_shape": 2, "mix_migrate": 17, "mix_migration_table": 2, "mix_collide": 24,
-                      "mix_collision_table": 4, "mix_master": 5, "mix_master_xi": 5, "mix_hmc": 1,
+    assert counts == {"mix_shape": 3, "mix_migrate": 23, "mix_migration_table": 3, "mix_collide": 48,
+                      "mix_collision_table": 9, "mix_master": 5, "mix_master_xi": 5, "mix_hmc": 1,
                       "fig6": 1}
     r = project.snakemake("-n", "-p", "results/fig6.pdf", "--configfile", "workflow/config/platelets.yaml")
     out = r.stdout + r.stderr
-    # the platelet-red-cell pair at the smallest offset, 0.0625 (r_p + r_r)/2 = 0.046875 a
-    assert "--ca 0.5 0.05 --radii 1.0 0.5 --offset 0.046875" in out
-    assert "--fractions r=0.95,p=0.05 --radii r=1.0,p=0.5" in out
+    # the platelet-red-cell pair at the smallest offset, 0.0625 (r_p + r_r)/2 = 0.046875 a, from
+    # x0 = 5 (r_p + r_r)/2
+    assert "--ca 0.5 0.05 --radii 1.0 0.5 --offset 0.046875 --x0 3.75 --x-end 3.75" in out
+    assert "--fractions r=0.94,p=0.05,w=0.01 --radii r=1.0,p=0.5,w=1.5" in out
 
 
 @pytest.mark.parametrize("change,message", [
@@ -62,7 +63,7 @@ def test_the_platelet_overlay_plans_every_species_and_pair(project):
     ({"points": {"a": {"r": 0.5, "q": 0.5}}, "profile": "a"}, "species not declared: \\['q'\\]"),
     ({"points": {"a": {"r": 0.5, "p": 0.4}}, "profile": "a"}, "sum to 0.9"),
     ({"heights": {"r": [1.25, 2], "p": [0.4, 2]}}, "outside \\(r, H/2\\]"),
-    ({"vary": "w"}, "not a declared species"),
+    ({"vary": "q"}, "not a declared species"),
     ({"profile": "nope"}, "not a mixtures.points entry"),
 ])
 def test_a_bad_mixture_declaration_is_refused_before_any_job(project, change, message):

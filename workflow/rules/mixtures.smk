@@ -57,6 +57,14 @@ if MIX:
         scale = 0.5 * (mix_radius(a) + mix_radius(b))
         return [fmt(d * scale) for d in MIX["offsets"]]
 
+    def mix_collide_run(a, b):
+        """--x0/--x-end/--far-gap of the pair: collide's settings (units of a for radius-a
+        capsules) times the pair's mean radius, so every pair starts at the same relative distance."""
+        scale = 0.5 * (mix_radius(a) + mix_radius(b))
+        c = config["collide"]
+        opts = f"--x0 {fmt(c['x0'] * scale)} --x-end {fmt(c['x_end'] * scale)}"
+        return opts + (f" --far-gap {fmt(c['far_gap'] * scale)}" if c.get("far_gap") is not None else "")
+
     def mix_canonical(a, b):
         """(the simulated pair, the capsule whose Δ is the table of a after b)."""
         return ((a, b), 1) if MIX_NAMES.index(a) <= MIX_NAMES.index(b) else ((b, a), 2)
@@ -155,7 +163,8 @@ if MIX:
             "--points {params.points} --shape-summary {input.summary} {input.runs} --out {output} > {log} 2>&1"
 
     rule mix_collide:
-        """One collision of a pair of species at offset d (units of a) in unbounded shear."""
+        """One collision of a pair of species at offset d (units of a) in unbounded shear, from
+        collide.x0 to collide.x_end times the pair's mean radius."""
         input:
             shapes=lambda w: [f"results/mixtures/shapes/{w.ma}.vtu", f"results/mixtures/shapes/{w.mb}.vtu"],
         output:
@@ -165,7 +174,7 @@ if MIX:
         params:
             ca=lambda w: f"{MIX_SPECIES[w.ma]['ca']} {MIX_SPECIES[w.mb]['ca']}",
             radii=lambda w: f"{mix_radius(w.ma)} {mix_radius(w.mb)}",
-            run=stage_options("collide", ("x0", "x_end", "far_gap")),
+            run=lambda w: mix_collide_run(w.ma, w.mb),
             opts=bie_options("collide"),
         log:
             "logs/mixtures/collide/{ma}-{mb}/d{md}.log",
