@@ -37,7 +37,7 @@ def uniform_dhat(r):
 
 
 rows = []
-fig, (ax, bx) = plt.subplots(1, 2, figsize=(7.0, 2.9))
+fig, (ax, bx) = plt.subplots(1, 2, figsize=(7.0, 3.6))
 m = masters[profile]
 yb = m["nhat_binned"]["y"]
 for s in m["species"]:
@@ -67,7 +67,8 @@ ax.set_ylabel(r"$\hat n = n_\alpha/(X_\alpha n_0)$")
 fr = ", ".join(f"$X_{{{s}}}$ = {x:g}" for s, x in m["fractions"].items())
 ax.set_title(f"(a) profiles at {fr}")
 ax.set_xlim(0, 0.5)
-ax.legend(loc="upper right", fontsize=5.5)
+# legends under the axes: the profiles fill the panel
+ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=5.5)
 
 order = sorted(sm.params.points, key=lambda p: masters[p]["fractions"].get(vary, 0.0))
 for s in species:
@@ -95,7 +96,7 @@ for s in hmc["species"]:
 bx.set_xlabel(f"number fraction $X_{{{vary}}}$ of {species[vary]['label']}")
 bx.set_ylabel(r"$\hat d$ (–)")
 bx.set_title(r"(b) $\hat d$; dotted: uniform over $[r, H - r]$")
-bx.legend(loc="best", fontsize=5.5)
+bx.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=5.5)
 fig.suptitle(f"Mixture of unequal sizes: $n_0$ = {mix['n0']:g} $a^{{-2}}$, $\\xi$ = {mix['xi']:g}, "
              f"2a/H = {sm.params.confinement:g} ({sm.params.preset} preset)", fontsize=7)
 excess = {s: hmc["dhat"][s] - uniform_dhat(species[s]["radius"]) for s in hmc["species"]}
