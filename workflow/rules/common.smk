@@ -501,3 +501,92 @@ def hold_run_lock():
     fh.write(f"pid {os.getpid()}\n")
     fh.flush()
     _run_lock.append(fh)  # keep the file (and its lock) open until this process exits
+
+
+# ---- mixtures of species of any size (rules/mixtures.smk; config `mixtures`) ----
+MIX = config.get("mixtures")
+
+
+def _check_mixtures(m, H):
+    """What the schema cannot say: names, fractions, heights and the figure's choices."""
+    from hmc.tables import check_names
+
+    names = list(m["species"])
+    try:
+        check_names(names)
+    except ValueError as e:
+        config_error("mixtures.species", str(e))
+    for s, e in m["species"].items():
+        if not 2 * e["radius"] < H:
+            config_error(f"mixtures.species.{s}.radius", f"{e['radius']} does not fit the slit (H = {H:.4g})")
+        hs = m["heights"].get(s)
+        if hs is None:
+            config_error("mixtures.heights", f"no heights for species {s!r}")
+        bad = [y for y in hs if not e["radius"] < y <= H / 2]
+        if bad:
+            config_error(f"mixtures.heights.{s}", f"{bad} outside (r, H/2] = ({e['radius']:g}, {H / 2:.4g}]")
+    extra = sorted(set(m["heights"]) - set(names))
+    if extra:
+        config_error("mixtures.heights", f"species not declared: {extra}")
+    for p, fr in m["points"].items():
+        unknown = sorted(set(fr) - set(names))
+        if unknown:
+            config_error(f"mixtures.points.{p}", f"species not declared: {unknown}")
+        if abs(sum(fr.values()) - 1.0) > 1e-9:
+            config_error(f"mixtures.points.{p}", f"fractions sum to {sum(fr.values()):.6g}, not 1")
+    if m["vary"] not in names:
+        config_error("mixtures.vary", f"{m['vary']!r} is not a declared species {names}")
+    if m["profile"] not in m["points"]:
+        config_error("mixtures.profile", f"{m['profile']!r} is not a mixtures.points entry")
+
+
+def mix_radius(sp):
+    """The rest radius of a declared species (units of a)."""
+    return float(MIX_SPECIES[sp]["radius"])
+
+
+def mix_pair_offsets(a, b):
+    """The pair's offsets in units of a: mixtures.offsets times (r_a + r_b)/2."""
+    scale = 0.5 * (mix_radius(a) + mix_radius(b))
+    return [fmt(d * scale) for d in MIX["offsets"]]
+
+
+def mix_collide_run(a, b):
+    """--x0/--x-end/--far-gap of the pair: collide's settings (units of a for radius-a
+    capsules) times the pair's mean radius, so every pair starts at the same relative distance."""
+    scale = 0.5 * (mix_radius(a) + mix_radius(b))
+    c = config["collide"]
+    opts = f"--x0 {fmt(c['x0'] * scale)} --x-end {fmt(c['x_end'] * scale)}"
+    return opts + (f" --far-gap {fmt(c['far_gap'] * scale)}" if c.get("far_gap") is not None else "")
+
+
+def mix_canonical(a, b):
+    """(the simulated pair, the capsule whose Δ is the table of a after b)."""
+    return ((a, b), 1) if MIX_NAMES.index(a) <= MIX_NAMES.index(b) else ((b, a), 2)
+
+
+def mix_tables(point):
+    """The tables a mixture point reads (its species of fraction > 0)."""
+    sps = [s for s, x in MIX_POINTS[point].items() if x > 0]
+    return [f"{MIX_TABLES}/{contract.MIGRATION.filename(s)}" for s in sps] + [
+        f"{MIX_TABLES}/{contract.COLLISION.filename(a + b)}" for a in sps for b in sps
+    ]
+
+
+def mix_options(point, xi=None):
+    """--fractions/--radii/--n0/--xi of `python -m hmc` for one mixture point (``xi``: instead
+    of mixtures.xi)."""
+    fr = ",".join(f"{s}={x}" for s, x in MIX_POINTS[point].items())
+    radii = ",".join(f"{s}={mix_radius(s)}" for s, x in MIX_POINTS[point].items())
+    return (f"--fractions {fr} --radii {radii} --n0 {MIX['n0']} --xi {MIX['xi'] if xi is None else xi} "
+            f"--confinement {config['confinement']} --interp {config['hmc']['interp']}")
+
+
+if MIX:
+    MIX_SPECIES = MIX["species"]
+    MIX_NAMES = list(MIX_SPECIES)
+    MIX_POINTS = MIX["points"]
+    MIX_H = contract.slit_width(config["confinement"])
+    _check_mixtures(MIX, MIX_H)
+    MIX_TABLES = "results/mixtures/tables"
+    MIX_XI_COMPARE = [fmt(x) for x in MIX.get("xi_compare", [])]
