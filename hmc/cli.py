@@ -319,6 +319,12 @@ def _write_atomic(path, text):
 
 
 def _nhat_csv(nh, species):
+    if isinstance(nh["y"], dict):
+        # species of unequal radii on grids of their own: y_<a>,nhat_<a> for each
+        lines = [",".join(f"y_{a},nhat_{a}" for a in species)]
+        for q in range(len(nh["y"][species[0]])):
+            lines.append(",".join(f"{nh['y'][a][q]:.10g},{nh[a][q]:.10g}" for a in species))
+        return "\n".join(lines) + "\n"
     lines = ["y," + ",".join(f"nhat_{a}" + (f",nhat_{a}_err" if a + "_err" in nh else "") for a in species)]
     for q, y in enumerate(nh["y"]):
         row = [f"{y:.10g}"]
@@ -439,7 +445,8 @@ def _transient(a, model):
     except ValueError as e:
         raise InputError(f"--initial: {e}") from None
     return {"transient": True, "species": list(model.species), "strain": r["strain"].tolist(),
-            "dhat": {k: v.tolist() for k, v in r["dhat"].items()}, "y": r["y"].tolist(),
+            "dhat": {k: v.tolist() for k, v in r["dhat"].items()},
+            "y": r["y"].tolist() if r["y"].ndim == 1 else {a: r["y"][q].tolist() for q, a in enumerate(model.species)},
             "nhat": {k: v.tolist() for k, v in r["nhat"].items()}, "mass_error": r["mass_error"],
             "rhs_evaluations": r["rhs_evaluations"], "cells": r["cells"], "n0": a.n0, "xi": a.xi,
             "xf": a.xf, "case": a.case, "flux": a.flux, "initial": a.initial or "uniform",

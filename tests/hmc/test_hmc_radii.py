@@ -209,6 +209,13 @@ def test_cli_of_a_mixture_of_unequal_radii(tmp_path):
     assert r.returncode == 0, r.stderr
     h = json.loads((tmp_path / "r.json").read_text())
     assert h["radii"] == RADII and h["nhat"]["y"][0] == pytest.approx(0.5 + (H - 1) / 80)
+    # in time: each species on its own grid, the CSV with a y column per species
+    r = _hmc("master", *common, "--radii", "p=0.5", "--cells", 64, "--transient", 20, "--every", 10,
+             "--out", tmp_path / "t.json", "--nhat-csv", tmp_path / "t.csv")
+    assert r.returncode == 0, r.stderr
+    t = json.loads((tmp_path / "t.json").read_text())
+    assert t["y"]["p"][0] == pytest.approx(0.5 + (H - 1) / 128) and t["y"]["r"][0] == pytest.approx(1 + (H - 2) / 128)
+    assert (tmp_path / "t.csv").read_text().splitlines()[0] == "y_r,nhat_r,y_p,nhat_p"
     # tables of radius 0.5 read as radius 1, a radius for an absent species, the binary: one-line refusals
     for extra, message in ((["--out", tmp_path / "x.json"], "radius 0.5 .*radius 1"),
                            (["--radii", "q=2", "--out", tmp_path / "x.json"], "not in --fractions: q"),
