@@ -414,23 +414,26 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
         summary = checkpoint_meta(run / "checkpoint.npz")["config"]
     t, y, sp = runfolder.read_series(run / "series.csv")
     H = slit_width(summary.get("confinement", 0.197))
+    radii = [float(r) for r in summary.get("radii", [1.0, 1.0])]  # of the stiff and the floppy species
     kinds, dhat_t = obs.dhat_series(y, sp, H)
     fits = {SPECIES[k]: sruns.relaxation_fit(t, dhat_t[:, i]) if t.size >= 8 else None
             for i, k in enumerate(kinds)}
     w = [x for x in windows if x <= t[-1] + 1e-9]
     if len(w) >= 2:
-        edges, nh, rec = sruns.nhat_windows(t, y, sp, H, w, bins)
+        edges, nh, rec = sruns.nhat_windows(t, y, sp, H, w, bins, radius=min(radii))
     else:
         edges, nh, rec = None, None, None
     try:
-        st = sruns.trajectory_statistics(t, y, sp, H, n_bins=bins)
+        st = sruns.trajectory_statistics(t, y, sp, H, n_bins=bins, radius=min(radii))
         stationary = {"dhat": st["dhat"].tolist(), "dhat_err": st["dhat_err"].tolist(),
                       "burn_strain": st["burn_strain"], "tau": st["tau"],
                       "capsule_memory": st["capsule_memory"], "memory_limit": st["memory_limit"],
                       "error_reliable": st["error_reliable"]}
     except ValueError as e:
         stationary = {"reason": str(e)}
-    layer = 0.5 * (np.min(y, axis=1) - 1.0 + np.min(H - y, axis=1) - 1.0)
+    # the narrowest gap between a capsule and either wall (each capsule's own radius)
+    r = np.array(radii)[sp]
+    layer = 0.5 * (np.min(y - r, axis=1) + np.min(H - y - r, axis=1))
     # does a capsule forget where it started?  correlation over the capsules of each one's mean
     # |y − H/2| in the first 10 strain and the last 50 (near 0: mixed; near 1: layers kept)
     dist = np.abs(y - H / 2)

@@ -151,7 +151,7 @@ def relaxation_fit(strain, series):
                 resolved=bool(span >= 3 * tau and tau_err <= 0.3 * tau), reason=None)
 
 
-def nhat_windows(strain, y, species, H, windows, n_bins: int = 20):
+def nhat_windows(strain, y, species, H, windows, n_bins: int = 20, radius=A_RADIUS):
     """n-hat of each species over successive strain windows (how a profile forms).
 
     Parameters
@@ -161,6 +161,7 @@ def nhat_windows(strain, y, species, H, windows, n_bins: int = 20):
     windows : increasing strain edges [t_0, t_1, ...]; window k holds the records with
         t_k <= strain < t_{k+1} (the last one includes its end)
     n_bins : bins of the accessible region
+    radius : the smallest rest radius of the particles: the bins are of [r, H - r]
 
     Returns
     -------
@@ -173,7 +174,7 @@ def nhat_windows(strain, y, species, H, windows, n_bins: int = 20):
     if w.ndim != 1 or w.size < 2 or np.any(np.diff(w) <= 0):
         raise ValueError("windows: need >= 2 increasing strain edges")
     kinds = np.unique(sp)
-    edges = np.linspace(*accessible(H), n_bins + 1)
+    edges = np.linspace(*accessible(H, radius), n_bins + 1)
     out, rec = [], []
     for k in range(w.size - 1):
         last = k == w.size - 2
@@ -181,7 +182,7 @@ def nhat_windows(strain, y, species, H, windows, n_bins: int = 20):
         if not m.any():
             raise ValueError(f"strain window [{w[k]:g}, {w[k + 1]:g}) holds no records")
         counts = np.stack([np.histogram(y[m][:, sp == a], edges)[0] for a in kinds])
-        out.append(nhat_from_counts(counts, H))
+        out.append(nhat_from_counts(counts, H, radius))
         rec.append(int(m.sum()))
     return edges, np.stack(out), np.array(rec)
 
