@@ -65,6 +65,7 @@ def test_the_platelet_overlay_plans_every_species_and_pair(project):
     ({"heights": {"r": [1.25, 2], "p": [0.4, 2]}}, "outside \\(r, H/2\\]"),
     ({"vary": "q"}, "not a declared species"),
     ({"profile": "nope"}, "not a mixtures.points entry"),
+    ({"profile": None}, "needs both vary and profile"),
 ])
 def test_a_bad_mixture_declaration_is_refused_before_any_job(project, change, message):
     import re
@@ -74,6 +75,17 @@ def test_a_bad_mixture_declaration_is_refused_before_any_job(project, change, me
     from .conftest import ROOT
 
     mix = yaml.safe_load((ROOT / "workflow/config/platelets.yaml").read_text())["mixtures"]
-    over = project.write_config("bad.yaml", {"mixtures": {**mix, **change}})
+    mix = {k: v for k, v in {**mix, **change}.items() if v is not None}
+    over = project.write_config("bad.yaml", {"mixtures": mix})
     r = project.snakemake("-n", "results/fig6.pdf", "--configfile", over, check=False)
     assert r.returncode != 0 and re.search(message, r.stdout + r.stderr), (r.stdout + r.stderr)[-2000:]
+
+
+def test_the_prediction_overlay_builds_only_the_pairs_its_points_need_and_no_fig6(project):
+    targets = ["results/mixtures/ca0.1_0.5/master.json", "results/mixtures/ca0.3_0.4/master.json"]
+    counts = project.job_counts(*targets, "--configfile", "workflow/config/prediction.yaml")
+    # 4 species of radius a, 7 heights each; of the 10 unordered pairs only the 6 within a point
+    assert counts == {"mix_shape": 4, "mix_migrate": 28, "mix_migration_table": 4, "mix_collide": 48,
+                      "mix_collision_table": 8, "mix_master": 2}
+    r = project.snakemake("-n", "results/fig6.pdf", "--configfile", "workflow/config/prediction.yaml", check=False)
+    assert r.returncode != 0 and "fig6" in r.stdout + r.stderr

@@ -534,9 +534,11 @@ def _check_mixtures(m, H):
             config_error(f"mixtures.points.{p}", f"species not declared: {unknown}")
         if abs(sum(fr.values()) - 1.0) > 1e-9:
             config_error(f"mixtures.points.{p}", f"fractions sum to {sum(fr.values()):.6g}, not 1")
-    if m["vary"] not in names:
+    if ("vary" in m) != ("profile" in m):
+        config_error("mixtures", "fig6 needs both vary and profile (or neither: no fig6)")
+    if "vary" in m and m["vary"] not in names:
         config_error("mixtures.vary", f"{m['vary']!r} is not a declared species {names}")
-    if m["profile"] not in m["points"]:
+    if "profile" in m and m["profile"] not in m["points"]:
         config_error("mixtures.profile", f"{m['profile']!r} is not a mixtures.points entry")
 
 

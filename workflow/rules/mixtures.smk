@@ -195,31 +195,33 @@ if MIX:
             "--strain {params.strain} --seed {params.seed} --obs-every {params.obs} --bins {params.bins} "
             "--replicas 4 --threads {threads} --out {output}) > {log} 2>&1"
 
-    rule fig6:
-        """(a) n̂(y) of every species at mixtures.profile (master lines, HMC points); (b) d̂ of every
-        species against the fraction of mixtures.vary (master), with the pure suspension's."""
-        input:
-            master=expand("results/mixtures/{point}/master.json", point=list(MIX_POINTS)),
-            compare=expand("results/mixtures/{point}/master_xi{xi}.json", point=list(MIX_POINTS), xi=MIX_XI_COMPARE),
-            hmc=f"results/mixtures/{MIX['profile']}/hmc.json",
-            tables=[f"{MIX_TABLES}/{contract.MIGRATION.filename(s)}" for s in MIX_NAMES],
-            helpers=FIG_HELPERS,
-        output:
-            pdf=report("results/fig6.pdf", caption="../report/fig6.rst", category="Figures"),
-            csv=report("results/fig6.csv", caption="../report/csv.rst", category="Figure data"),
-        params:
-            mixtures=MIX,
-            points=list(MIX_POINTS),
-            xi_compare=MIX_XI_COMPARE,
-            preset=config["preset"],
-            confinement=config["confinement"],
-        log:
-            "logs/fig6.log",
-        benchmark:
-            "logs/benchmarks/fig6.tsv"
-        threads: 1
-        resources:
-            mem_mb=1000,
-            runtime=10,
-        script:
-            "../scripts/fig6.py"
+    if "profile" in MIX:
+
+        rule fig6:
+            """(a) n̂(y) of every species at mixtures.profile (master lines, HMC points); (b) d̂ of every
+            species against the fraction of mixtures.vary (master), with the pure suspension's."""
+            input:
+                master=expand("results/mixtures/{point}/master.json", point=list(MIX_POINTS)),
+                compare=expand("results/mixtures/{point}/master_xi{xi}.json", point=list(MIX_POINTS), xi=MIX_XI_COMPARE),
+                hmc=f"results/mixtures/{MIX['profile']}/hmc.json",
+                tables=[f"{MIX_TABLES}/{contract.MIGRATION.filename(s)}" for s in MIX_NAMES],
+                helpers=FIG_HELPERS,
+            output:
+                pdf=report("results/fig6.pdf", caption="../report/fig6.rst", category="Figures"),
+                csv=report("results/fig6.csv", caption="../report/csv.rst", category="Figure data"),
+            params:
+                mixtures=MIX,
+                points=list(MIX_POINTS),
+                xi_compare=MIX_XI_COMPARE,
+                preset=config["preset"],
+                confinement=config["confinement"],
+            log:
+                "logs/fig6.log",
+            benchmark:
+                "logs/benchmarks/fig6.tsv"
+            threads: 1
+            resources:
+                mem_mb=1000,
+                runtime=10,
+            script:
+                "../scripts/fig6.py"

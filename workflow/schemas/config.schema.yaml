@@ -316,7 +316,7 @@ properties:
   mixtures:
     type: object
     additionalProperties: false
-    required: [species, heights, offsets, n0, xi, points, vary, profile]
+    required: [species, heights, offsets, n0, xi, points]
     description: "species of any number, stiffness and size and their mixtures (workflow/rules/mixtures.smk, results/fig6.pdf); an overlay such as workflow/config/platelets.yaml"
     properties:
       species:
@@ -343,7 +343,7 @@ properties:
         minProperties: 1
         description: "mixture name -> {species: number fraction}, fractions summing to 1"
         additionalProperties: {type: object, minProperties: 1, additionalProperties: {$ref: "#/$defs/fraction"}}
-      vary: {type: string, description: "fig6 (b): d-hat against this species' fraction"}
+      vary: {type: string, description: "fig6 (b): d-hat against this species' fraction (fig6 needs vary and profile)"}
       profile: {type: string, description: "fig6 (a): the mixture whose profiles are drawn, with its HMC check"}
       hmc_np: {type: integer, minimum: 2, maximum: 100000, description: "N_p of the profile's HMC check (default hmc.np)"}
       xi_compare: {type: array, uniqueItems: true, items: {$ref: "#/$defs/fraction"}, description: "fig6 also draws the master equation at these ξ (dashed), e.g. [1]: each species its own isolated-capsule migration"}
