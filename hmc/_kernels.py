@@ -436,8 +436,12 @@ def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, rad, cut, sig, H, L, n_obs
     if not migrate:
         vmax = 0.0
     cmax = 0.0
+    smax = 0.0
+    cutmax = 0.0
     for p in range(ns * ns):
         cmax = max(cmax, sig[p] * cut[p])
+        smax = max(smax, sig[p])
+        cutmax = max(cutmax, cut[p])
     lam = 0.5 * N * (N - 1) * cmax / L
     inv_lam = 1.0 / lam  # a multiply in the loop: a division's latency is on its critical path
     ke, we, fe = zig_tables()
@@ -476,19 +480,21 @@ def simulate_chunk(y, sp, ns, vx, vv, vn, dx, dv, dn, rad, cut, sig, H, L, n_obs
         # accept with probability sigma |delta|/c_max: iff thresh < sigma |delta|, |delta| <= cut
         thresh = u * cmax
         counts[C_CANDIDATES] += 1
+        if migrate:
+            # rigorous bounds of |delta| without moving anybody decide most
+            # candidates (a null collision changes nothing, so nobody need move); with
+            # the largest sigma and cut-off of any pair, so that no species is looked up
+            bound = vmax * ((t - tlast[i]) + (t - tlast[j])) * (1.0 + 1e-9) + 1e-12
+            stale = abs(y[i] - y[j])
+            if smax * (stale + bound) <= thresh or stale - bound > cutmax:
+                counts[C_QUICK_REJECT] += 1
+                continue
         ai = sp[i]
         aj = sp[j]
         pij = ai * ns + aj
         cij = cut[pij]
         sij = sig[pij]
         if migrate:
-            # rigorous bounds of |delta| without moving anybody decide most
-            # candidates (a null collision changes nothing, so nobody need move)
-            bound = vmax * ((t - tlast[i]) + (t - tlast[j])) * (1.0 + 1e-9) + 1e-12
-            stale = abs(y[i] - y[j])
-            if sij * (stale + bound) <= thresh or stale - bound > cij:
-                counts[C_QUICK_REJECT] += 1
-                continue
             y[i], kseg[i], h = flow_k(vx[ai], vv[ai], vb[ai], vn[ai], y[i], t - tlast[i], kseg[i])
             counts[C_WALL_MIGRATION] += h
             y[j], kseg[j], h = flow_k(vx[aj], vv[aj], vb[aj], vn[aj], y[j], t - tlast[j], kseg[j])
