@@ -145,18 +145,19 @@ class Checkpoint:
 
     @contextlib.contextmanager
     def guard(self, solver: Solver, record):
-        """Around ``solver.evolve``: SIGTERM raises, and Ctrl-C or SIGTERM saves the state
-        of the last whole step with ``record()`` before the exception goes on.  A blow-up
-        is not saved: the last periodic checkpoint is what a resume sees."""
-        previous = terminate_raises() if self.enabled else None
-        try:
+        """Around ``solver.evolve``: Ctrl-C or SIGTERM saves the state of the last whole
+        step with ``record()`` before the exception goes on (one arriving inside a step waits
+        for the step and its tasks: :meth:`bie.solver.Solver.whole_steps`).  A blow-up is
+        not saved: the last periodic checkpoint is what a resume sees."""
+        if not self.enabled:
             yield
-        except (KeyboardInterrupt, Terminated):
-            self.save(solver, record())
-            raise
-        finally:
-            if previous is not None:
-                signal.signal(signal.SIGTERM, previous)
+            return
+        with solver.whole_steps():
+            try:
+                yield
+            except (KeyboardInterrupt, Terminated):
+                self.save(solver, record())
+                raise
 
 
 class PeriodicCheckpoint(Checkpoint):

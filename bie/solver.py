@@ -42,6 +42,7 @@ cause, the step and what to change.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 
@@ -61,6 +62,16 @@ class Terminated(BaseException):
     """SIGTERM (a batch system's time limit, ``kill``) arrived during a run."""
 
 
+def _interruption(signum: int) -> BaseException:
+    """The exception a signal stands for: Ctrl-C's KeyboardInterrupt or :class:`Terminated`."""
+    import signal
+
+    if signum == signal.SIGINT:
+        return KeyboardInterrupt()
+    return Terminated(f"terminated by signal {signum}; a resume continues from the last "
+                      f"checkpoint")
+
+
 def terminate_raises():
     """Make SIGTERM raise :class:`Terminated`, so that a killed run still saves its state
     and summary (what a resume continues); returns the previous handler for the caller to
@@ -72,8 +83,7 @@ def terminate_raises():
         return None
 
     def handler(signum, frame):
-        raise Terminated(f"terminated by signal {signum}; a resume continues from the last "
-                         f"checkpoint")
+        raise _interruption(signum)
 
     return signal.signal(signal.SIGTERM, handler)
 
@@ -190,6 +200,8 @@ class Solver:
         self.volume_error_max = np.zeros(len(self.capsules))
         self.wall_s = 0.0
         self.tasks: list[Task] = []
+        self._in_step = False           # inside a step of evolve and its tasks
+        self._pending: BaseException | None = None
         self.stops = []
         self.stop_reason = None
         self._area = np.array([c.area() for c in self.capsules])
@@ -348,17 +360,14 @@ class Solver:
         """
         self.stop_reason = None
         while self.t < until - 1e-12:
-            dt = self.dt_policy(self)
-            for task in self.tasks:
-                dt = min(dt, task.next - self.t)
-            dt = min(dt, until - self.t)
-            self.step(dt)
-            ran = False
-            for task in self.tasks:
-                if self.t >= task.next - 1e-12:
-                    task.next += task.every
-                    task.fn(self)
-                    ran = True
+            self._in_step = True
+            try:
+                ran = self._step_and_tasks(until)
+            finally:
+                self._in_step = False
+            if self._pending is not None:
+                interruption, self._pending = self._pending, None
+                raise interruption
             if ran:
                 for cond in self.stops:
                     why = cond(self)
@@ -369,6 +378,53 @@ class Solver:
                     break
         self.sync()
         return self.stop_reason
+
+    def _step_and_tasks(self, until: float) -> bool:
+        """One step landing on the next task or end time, then the tasks due; whether any ran."""
+        dt = self.dt_policy(self)
+        for task in self.tasks:
+            dt = min(dt, task.next - self.t)
+        dt = min(dt, until - self.t)
+        self.step(dt)
+        ran = False
+        for task in self.tasks:
+            if self.t >= task.next - 1e-12:
+                task.next += task.every
+                task.fn(self)
+                ran = True
+        return ran
+
+    @contextlib.contextmanager
+    def whole_steps(self):
+        """Within: SIGINT (Ctrl-C) and SIGTERM arriving inside a step of :meth:`evolve` wait
+        for the step and its tasks to end, then raise (KeyboardInterrupt, :class:`Terminated`).
+
+        What a caller saves at the interruption is then a state whose time, step count and
+        task times belong together (a step half taken, or taken with its tasks not yet due,
+        would resume one step off the run never stopped).  Outside a step they raise at
+        once.  Where signals cannot be set (not the main thread) this does nothing.
+        """
+        import signal
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def handler(signum, frame):
+            if self._in_step:
+                if self._pending is None:
+                    self._pending = _interruption(signum)
+                return
+            raise _interruption(signum)
+
+        previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield
+        finally:
+            for sig, h in previous.items():
+                signal.signal(sig, h)
+            self._pending = None
 
     # ---------------------------------------------------------------- checks
     def _fail(self, cause: str, dt: float, capsule: int | None = None) -> None:

@@ -171,3 +171,44 @@ def test_a_folded_element_stops_the_step_unless_the_fold_check_is_off():
         s._check(x.ravel(), 0.01)
     assert e.value.capsule == 0
     _solver(checks=Checks(fold=False, **loose))._check(x.ravel(), 0.01)
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+def test_a_signal_inside_a_step_waits_for_the_step_and_its_tasks(tmp_path, sig):
+    """A signal arriving inside a step (here sent by a task that runs before the record's, on
+    a step landing on the record time) is raised once the step and all its tasks are done: the
+    state saved then resumes to the steps, time and state of the run never stopped."""
+    import os
+    import signal
+
+    from bie.checkpoint import Checkpoint
+    from bie.solver import Terminated
+
+    path = tmp_path / "c.npz"
+    signum = getattr(signal, sig)
+
+    def evolve(resume=False, send_at=None):
+        s = _solver()
+        ck = Checkpoint(path if send_at is not None or resume else None, 10.0, {}, resume=resume)
+        ck.restore(s)
+        sent = []
+
+        def sender(sv):
+            if send_at is not None and not sent and sv.t >= send_at - 1e-12:
+                sent.append(sv.t)
+                os.kill(os.getpid(), signum)
+
+        s.add_task(sender, 0.1)
+        s.tasks[-1].next = 0.1 * (np.floor(s.t / 0.1 + 1e-9) + 1)
+        s.add_task(lambda sv: None, 0.1)
+        s.tasks[-1].next = 0.1 * (np.floor(s.t / 0.1 + 1e-9) + 1)
+        ck.attach(s, s.tasks[-1], lambda: {})
+        with ck.guard(s, lambda: {}):
+            s.evolve(0.5)
+        return s
+
+    with pytest.raises(KeyboardInterrupt if sig == "SIGINT" else Terminated):
+        evolve(send_at=0.3)
+    resumed, never = evolve(resume=True), evolve()
+    assert resumed.steps == never.steps and resumed.t == never.t
+    assert np.array_equal(resumed.state, never.state)
