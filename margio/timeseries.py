@@ -13,6 +13,10 @@
 * the slow-mode error of a mean over members (particles) that each keep a memory
   longer than the mean's own tau_int (:func:`slow_mode_error`): blocks of at least
   10 times the members' median tau_int;
+* the capsules' error of the same mean (:func:`member_error`): the members' own time means
+  taken as independent samples (their scatter over sqrt(M)), in quadrature with the batch-means
+  error of the mean series (what the members share: the collective flow); it needs no block to
+  outlast the members' memory, so it holds for a run too short for the slow-mode error;
 * independent replicas: mean weighted by stationary length, errors combined as
   sqrt(sum w_r^2 err_r^2), bounded below by the replicas' scatter where there are
   enough of them.
@@ -149,6 +153,35 @@ def slow_mode_error(members):
     mean, err = batch_means(mean_t, nb)
     return dict(mean=float(mean), err=float(err * stats.t.ppf(0.8413, nb - 1)), tau=float(tau),
                 tau_members=tau_m, n_blocks=fits, reliable=bool(fits >= SLOW_MIN_BLOCKS))
+
+
+def member_error(members) -> float:
+    """Standard error of the mean over members (particles) from the members' own time means.
+
+    ``members`` (T, M).  With x_m(t) = mu + c(t) + u_m(t), the u_m independent between members
+    however long each keeps its state (a capsule in its layer) and c the part they share, the
+    error of mean_m mean_t x_m has two parts: the scatter of the members' time means over
+    sqrt(M) (u: it holds for any memory the members have, since the members are the samples)
+    and the batch-means error of the mean series (c; :func:`tau_int`'s blocks, as the sampler
+    takes them).  They are added in quadrature; the second also holds part of the first where
+    the members change state within a block, so the sum errs on the large side there.  On the
+    synthetic runs of tests/hmc/test_hmc_slow_mode_error.py (a telegraph layer mode under shared
+    fast noise) its one-sigma interval covers the truth 65-78 % of the time, also where the run is
+    far too short for the slow-mode error's blocks.
+
+    Returns
+    -------
+    float
+        The error (0 for a single member's mean: then only the second part, the series' own).
+    """
+    x = finite_array("member_error", members)
+    if x.ndim != 2 or x.shape[0] < 8:
+        raise ValueError("member_error needs (T >= 8, M) member series")
+    m = x.mean(axis=0)
+    between = m.std(ddof=1) / np.sqrt(m.size) if m.size > 1 else 0.0
+    series = x.mean(axis=1)
+    _, err = batch_means(series, n_batches_for(series.size, tau_int(series))[0])
+    return float(np.hypot(between, err))
 
 
 MIN_REPLICAS_FOR_SCATTER = 4

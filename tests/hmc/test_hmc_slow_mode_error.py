@@ -99,3 +99,34 @@ def test_the_b_statistics_carry_the_layer_error():
     st = sruns.trajectory_statistics(np.arange(4000) * 0.5, white, sp, H, burn_in=0.0)
     assert st["error_reliable"] and np.all(st["tau_capsule"] < 1.0)
     assert st["dhat_err"] == pytest.approx(st["dhat_err_batch"], rel=0.5)
+
+
+@pytest.mark.parametrize("n,kw", [
+    (600, {}),                      # the committed runs' length: the slow-mode error flags them all
+    (600, {"rate": 0.0005}),        # layers kept over the whole run
+    (2000, {"rate": 0.02}),         # layers changed within a block
+    (600, {"collective": 3.0}),     # the shared flow dominates
+    (600, {"members": 16}),
+])
+def test_the_capsules_error_covers_the_truth_where_the_run_is_too_short_for_blocks(n, kw):
+    """The members' time means as samples, with the mean series' batch error in quadrature: over
+    400 runs the one-sigma interval holds the truth 0.62-0.82 of the time (68 % less 2.5
+    binomial sigma; above 68 % where both parts hold the members' changes of layer).  Its scatter
+    part alone fails where the shared flow dominates (measured 0.43), the sampler's rule on
+    the mean series fails at the committed length (above)."""
+    rng = np.random.default_rng(7)
+    hits = 0
+    for _ in range(400):
+        x = synthetic_run(rng, n, **kw)
+        hits += abs(x.mean()) <= ts.member_error(x)
+    print(f"{n} records {kw}: coverage {hits / 400:.3f}")
+    assert 0.62 <= hits / 400 <= 0.82
+
+
+def test_the_capsules_error_of_one_member_is_its_series_error():
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(4000, 1))
+    s = ts.member_error(x)
+    assert s == pytest.approx(1 / np.sqrt(4000), rel=0.3)
+    with pytest.raises(ValueError, match="T >= 8"):
+        ts.member_error(x[:5])
