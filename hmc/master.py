@@ -600,6 +600,13 @@ def _implicit_euler(op, model, N, scale, dt, steps, tol, newton=40):
 # ------------------------------------------------------------------ solver
 
 
+def _bin_means(v, lo, hi, edges):
+    """Means over the bins ``edges`` of a density constant on len(v) equal cells of [lo, hi]
+    (its integral, exact at the cell faces, interpolated linearly between them)."""
+    cum = np.concatenate([[0.0], np.cumsum(v)]) * (hi - lo) / len(v)
+    return np.diff(np.interp(edges, np.linspace(lo, hi, len(v) + 1), cum)) / np.diff(edges)
+
+
 @dataclass
 class MasterResult:
     """Steady state of the master equation.
@@ -640,23 +647,13 @@ class MasterResult:
         radii: of [r_min, H - r_min], the largest accessible region)."""
         if self.y.ndim == 2:
             edges = np.linspace(*accessible(self.model.H, min(self.model.radii.values())), n_bins + 1)
-            out = {}
-            for q, a in enumerate(self.model.species):
-                lo, hi = accessible(self.model.H, self.model.radii[a])
-                xf = np.linspace(lo, hi, self.cells + 1)
-                cum = np.concatenate([[0.0], np.cumsum(self.nhat[a])]) * (hi - lo) / self.cells
-                out[a] = np.diff(np.interp(edges, xf, cum)) / np.diff(edges)
-            return out
+            return {a: _bin_means(self.nhat[a], *accessible(self.model.H, self.model.radii[a]), edges)
+                    for a in self.model.species}
         M = self.y.size
         if M % n_bins:
-            edges = np.linspace(*accessible(self.model.H), n_bins + 1)
-            out = {}
-            for a, v in self.nhat.items():
-                cum = np.concatenate([[0.0], np.cumsum(v)]) * (edges[-1] - edges[0]) / M
-                xf = np.linspace(edges[0], edges[-1], M + 1)
-                ce = np.interp(edges, xf, cum)
-                out[a] = np.diff(ce) / np.diff(edges)
-            return out
+            lo, hi = accessible(self.model.H)
+            edges = np.linspace(lo, hi, n_bins + 1)
+            return {a: _bin_means(v, lo, hi, edges) for a, v in self.nhat.items()}
         return {a: v.reshape(n_bins, M // n_bins).mean(axis=1) for a, v in self.nhat.items()}
 
     def to_dict(self, n_bins=None):
