@@ -477,11 +477,11 @@ def _calibrate(a):
     for name, (d, e) in given:
         if not (_finite(d) and 0 < d < 1 and _finite(e) and e > 0):
             raise InputError(f"{name}: d-hat must be in (0, 1) and its error > 0, got {d}, {e}")
-    names = [contract.MIGRATION.filename(x) for x in "sf"]
-    names += [contract.COLLISION.filename(x + y) for x in "sf" for y in "sf"]
+    names = [contract.MIGRATION.filename(x) for x in contract.SPECIES]
+    names += [contract.COLLISION.filename(p) for p in contract.PAIRS]
     files = [Path(a.tables) / n for n in names]
     check_outputs({"--out": a.out}, inputs=files)
-    T = tb.load_tables(a.tables, a.confinement, species=("s", "f"))
+    T = tb.load_tables(a.tables, a.confinement, species=contract.SPECIES)
     if a.joint:
         out = cal.fit_joint(T, cal.points(a.pure, a.mixture), cells=a.cells)
     else:

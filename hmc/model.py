@@ -143,9 +143,10 @@ def case_transform(migration: dict, collision: dict, case: str, species=SPECIES)
         col = {p: _need(collision, p, "collision", case) for p in pairs}
     elif case == "B":
         vbar = combine([_need(migration, s, "migration", case) for s in SPECIES], [0.5, 0.5])
-        dhom = combine([_need(collision, p, "collision", case) for p in ("ss", "ff")], [0.5, 0.5])
+        like = tuple(s + s for s in SPECIES)     # the pairs of like capsules
+        dhom = combine([_need(collision, p, "collision", case) for p in like], [0.5, 0.5])
         mig = {s: vbar for s in species}
-        col = {p: (dhom if p in ("ss", "ff") else _need(collision, p, "collision", case)) for p in pairs}
+        col = {p: (dhom if p in like else _need(collision, p, "collision", case)) for p in pairs}
     else:
         dall = combine([_need(collision, p, "collision", case) for p in PAIRS], [0.25] * 4)
         mig = {s: _need(migration, s, "migration", case) for s in species}

@@ -78,6 +78,7 @@ from pathlib import Path
 import numpy as np
 
 from margio.runfolder import CHECKPOINT, SERIES, SERIES_COLUMNS, SUMMARY
+from margio.tables import SPECIES as BINARY   # the names of the two capsule kinds (--ca CA_S CA_F)
 
 from ..capsule import Capsule
 from ..checkpoint import PeriodicCheckpoint, next_multiple
@@ -360,7 +361,7 @@ def convergence(t, y, species, height) -> dict:
     out = {"burn_strain": float(t[d] - t[0]) if t.size else 0.0,
            "memory": memory if math.isfinite(memory) else None, "memory_limit": 3.0 / math.sqrt(sp.size)}
     for k in kinds:
-        key = "sf"[int(k)]
+        key = BINARY[int(k)]
         window = member[d:, sp == k]
         if window.shape[0] < 8:
             out[key] = {}
