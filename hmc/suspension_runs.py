@@ -11,7 +11,7 @@ combines the seeds of one suspension (their scatter bounds the error from below 
 seeds) into the JSON that the figures and the calibration read, with each seed's
 provenance.  :func:`relaxation_fit` fits d-hat(t) = d_inf + (d_0 - d_inf) e^{-t/tau};
 :func:`seed_dhat_series`, :func:`nhat_windows` and :func:`start_profile` give the seeds'
-transient.
+transient; :func:`against_model` sets a run's d-hat beside the model's with pulls.
 
 Definitions of the observables: :mod:`hmc.observables`; estimators: :mod:`margio.timeseries`.
 """
@@ -21,11 +21,11 @@ from __future__ import annotations
 import numpy as np
 
 from margio.runfolder import read_series, run_record, run_status
-from margio.tables import A_RADIUS, accessible
+from margio.tables import A_RADIUS, SPECIES, accessible
 
 from .observables import bin_centres, dhat_series, kernel_profile, nhat_from_counts
-from margio.timeseries import (batch_means, combine, finite_array, member_memory, mser, n_batches_for,
-                               scatter_error, slow_mode_error, tau_int)
+from margio.timeseries import (batch_means, combine, finite_array, member_error, member_memory, mser,
+                               n_batches_for, scatter_error, slow_mode_error, tau_int)
 
 def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None, radius=A_RADIUS):
     """d-hat and n-hat of recorded trajectories (e.g. a BI suspension's series.csv).
@@ -47,7 +47,9 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None,
     species' capsules: blocks of 10 times their own correlation time ``tau_capsule``, so the
     capsules' changes of layer are in it), ``dhat_err_batch`` (batch means of the species'
     mean d-hat, blocks of 10 tau_int of that mean: too small where the capsules keep their
-    layers longer), ``nhat``, ``nhat_err`` (S, n_bins; batch means), ``tau`` (strain),
+    layers longer), ``dhat_err_capsules`` (:func:`margio.timeseries.member_error`: the
+    capsules' own time means as samples, which needs no block to outlast their layers), ``nhat``,
+    ``nhat_err`` (S, n_bins; batch means), ``tau`` (strain),
     ``burn_strain``, ``n_batches``, ``capsule_memory`` (:func:`capsule_memory`) and its limit
     ``memory_limit`` = 3/sqrt(N), ``layer_blocks`` (the slow-mode blocks the window holds per
     species), ``error_reliable_batch``: the window holds >= 40 tau_int (the HMC sampler's
@@ -80,10 +82,12 @@ def trajectory_statistics(strain, y, species, H, n_bins: int = 20, burn_in=None,
     memory = capsule_memory(y[d:], H)
     limit = 3.0 / np.sqrt(sp.size)
     # the same d-hat with blocks that outlast each capsule's own memory (its layer)
-    layer = [slow_mode_error(2.0 * np.abs(y[d:, sp == k] - H / 2) / H) for k in kinds]
+    members = [2.0 * np.abs(y[d:, sp == k] - H / 2) / H for k in kinds]
+    layer = [slow_mode_error(x) for x in members]
     batch_ok = bool(reliable and not memory > limit)
     return dict(species=kinds.tolist(), dhat_t=dhat_t, dhat=dh,
-                dhat_err=np.array([s["err"] for s in layer]), dhat_err_batch=dh_err, nhat=nh,
+                dhat_err=np.array([s["err"] for s in layer]), dhat_err_batch=dh_err,
+                dhat_err_capsules=np.array([member_error(x) for x in members]), nhat=nh,
                 nhat_err=nh_err, tau=tau * every, burn_strain=float(t[d] - t[0]),
                 n_batches=nb, capsule_memory=memory, memory_limit=float(limit),
                 tau_capsule=np.array([s["tau_members"] * every for s in layer]),
@@ -225,7 +229,8 @@ def start_profile(series, H, width: float = 0.25):
                                                  H, width) for q in kinds}
 
 
-SPECIES_KEYS = {0: "s", 1: "f"}
+#: the names of a run's capsule kinds 0 and 1 (its --ca CA_S CA_F): the binary's
+SPECIES_KEYS = dict(enumerate(SPECIES))
 
 
 #: a suspension run's options that the statistics of several seeds must share (and the seed)
@@ -263,7 +268,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``dhat``,
     ``dhat_err`` (the seeds' slow-mode errors combined, bounded below by their scatter) and
     beside it ``dhat_err_batch`` (the seeds' batch-means errors combined, no scatter: what a
-    run's correlation time alone would claim) and ``dhat_err_scatter`` (None for one seed),
+    run's correlation time alone would claim), ``dhat_err_capsules`` (the seeds' capsule errors,
+    :func:`trajectory_statistics`, combined as ``dhat_err``) and ``dhat_err_scatter`` (None for one seed),
     per seed ``tau_capsule_strain``, ``layer_blocks`` and ``error_reliable_batch``,
     ``dhat_seeds``, ``nhat`` (``y``, per species and ``<sp>_err``),
     ``until``, per seed ``strain`` (last record used), ``burn_strain``, ``tau_strain``,
@@ -319,7 +325,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
            "error_reliable_batch": [st["error_reliable_batch"] for st in per],
            "tau_capsule_strain": [st["tau_capsule"].tolist() for st in per],
            "layer_blocks": [st["layer_blocks"] for st in per],
-           "dhat": {}, "dhat_err": {}, "dhat_err_batch": {}, "dhat_err_scatter": {}, "dhat_seeds": {},
+           "dhat": {}, "dhat_err": {}, "dhat_err_batch": {}, "dhat_err_capsules": {}, "dhat_err_scatter": {},
+           "dhat_seeds": {},
            **({} if unit else {"radii": {SPECIES_KEYS[k]: radii[0][k] for k in range(2)}}),
            "nhat": {"y": bin_centres(H, n_bins, min(radii[0])).tolist()},
            "nhat_normalisation": "n/(X_a n0): mean 1 over 0<y<H, H/(H-2a) over a<=y<=H-a",
@@ -331,6 +338,8 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         out["dhat"][a], out["dhat_err"][a] = float(m), float(e)
         out["dhat_err_batch"][a] = float(combine(ms, [st["dhat_err_batch"][i] for st in per], weights,
                                                  min_replicas=len(ms) + 1)[1])
+        out["dhat_err_capsules"][a] = float(combine(ms, [st["dhat_err_capsules"][i] for st in per], weights,
+                                                    min_replicas=BI_MIN_SEEDS_FOR_SCATTER)[1])
         out["dhat_err_scatter"][a] = float(scatter_error(ms, weights)) if len(ms) > 1 else None
         out["dhat_seeds"][a] = [float(x) for x in ms]
         nm, ne = combine(np.array([st["nhat"][i] for st in per]),
@@ -339,3 +348,90 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         out["nhat"][a], out["nhat"][a + "_err"] = nm.tolist(), ne.tolist()
     return out
 
+
+
+def check_run_species(stats: dict, names, species: dict, fractions: dict, where: str = "B") -> None:
+    """Refuse a B run that is not the mixture it is set beside.
+
+    The two capsule kinds of a ``python -m bie suspension`` run (its ``--ca CA_S CA_F``, keys
+    "s" and "f" of the statistics) are the declared species ``names`` (two names, in that
+    order); their capillary numbers, radii and the run's X_f (the second kind's number
+    fraction) must be those of ``species`` and ``fractions``.
+
+    Parameters
+    ----------
+    stats : the JSON of :func:`suspension_statistics` (``python -m hmc bi-stats``)
+    names : the declared names of the run's first and second capsule kinds
+    species : name -> {"ca", "radius"} (the workflow's ``mixtures.species``)
+    fractions : name -> number fraction of the mixture point
+    where : named in the errors (the config entry and the file)
+
+    Raises
+    ------
+    ValueError
+        Names not two declared species, or a run of other capsules or fractions.
+    """
+    names = list(names)
+    if len(names) != 2 or len(set(names)) != 2:
+        raise ValueError(f"{where}: species must name the run's two capsule kinds, got {names}")
+    unknown = [s for s in names if s not in species]
+    if unknown:
+        raise ValueError(f"{where}: species not declared: {unknown}")
+    keys = [SPECIES_KEYS[i] for i in range(2)]
+    radii = stats.get("radii") or {k: A_RADIUS for k in keys}    # a run of equal radii records none
+    for i, (k, s) in enumerate(zip(keys, names)):
+        want_ca, want_r = float(species[s]["ca"]), float(species[s]["radius"])
+        got_ca, got_r = float(stats["ca"][i]), float(radii[k])
+        if abs(got_ca - want_ca) > 1e-9 * want_ca or abs(got_r - want_r) > 1e-9:
+            raise ValueError(f"{where}: the run's capsule kind {i + 1} has Ca {got_ca:g} and radius {got_r:g}; "
+                             f"{s} is declared with Ca {want_ca:g} and radius {want_r:g}")
+    other = sorted(set(s for s, x in fractions.items() if x > 0) - set(names))
+    if other:
+        raise ValueError(f"{where}: the point also holds {other}; the run has only {names}")
+    if abs(float(stats["xf"]) - float(fractions.get(names[1], 0.0))) > 1e-9:
+        raise ValueError(f"{where}: the run's X_f {float(stats['xf']):g} (fraction of {names[1]}) is not the "
+                         f"point's {float(fractions.get(names[1], 0.0)):g}")
+
+
+def against_model(stats: dict, names, species: dict, fractions: dict, models: dict, where: str = "B") -> dict:
+    """A B suspension's d-hat beside the model's at the same mixture, with pulls.
+
+    The run must be the mixture's (:func:`check_run_species`).  The pull of species alpha
+    against the model at a given xi is (d-hat_B - d-hat_model) / sigma_B: the master equation
+    is deterministic, so B's error is the only one.  sigma_B is the larger of
+    :func:`suspension_statistics`' ``dhat_err`` (the slow-mode error, too small where the run
+    holds fewer blocks than its capsules' layer memory needs, as its flag says) and
+    ``dhat_err_capsules`` (which holds for such a run too), where the statistics have it.
+
+    Parameters
+    ----------
+    stats, names, species, fractions, where : as :func:`check_run_species`
+    models : xi -> master-equation JSON (``dhat`` per species) of that point
+
+    Returns
+    -------
+    dict: ``species`` (the names), ``b``/``b_err`` (name -> d-hat, error), ``model`` and
+    ``pull`` (xi -> name -> value).
+
+    Raises
+    ------
+    ValueError
+        As :func:`check_run_species`; a d-hat or error that is not finite, or an error <= 0.
+    """
+    names = list(names)
+    check_run_species(stats, names, species, fractions, where)
+    keys = [SPECIES_KEYS[i] for i in range(2)]
+    out = {"species": names, "b": {}, "b_err": {}, "model": {}, "pull": {}}
+    for k, s in zip(keys, names):
+        d = float(stats["dhat"][k])
+        e = max(float(stats["dhat_err"][k]), float((stats.get("dhat_err_capsules") or {}).get(k, 0.0)))
+        if not (np.isfinite(d) and np.isfinite(e) and e > 0):
+            raise ValueError(f"{where}: d-hat of {s} is {d} ± {e}: no finite, positive error to pull with")
+        out["b"][s], out["b_err"][s] = d, e
+    for xi, m in models.items():
+        missing = [s for s in names if s not in m["dhat"]]
+        if missing:
+            raise ValueError(f"{where}: the master equation at xi {xi:g} has no d-hat of {missing}")
+        out["model"][float(xi)] = {s: float(m["dhat"][s]) for s in names}
+        out["pull"][float(xi)] = {s: (out["b"][s] - out["model"][float(xi)][s]) / out["b_err"][s] for s in names}
+    return out

@@ -316,3 +316,58 @@ def test_bi_stats_names_a_write_fault(tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().err.strip().splitlines()[-1] == \
         f"python -m hmc bi-stats: error: permission denied writing {out}"
     assert not out.exists()
+
+
+def _stats(ca=(0.05, 0.5), radii=(0.5, 1.0), xf=0.8, dhat=(0.45, 0.23), err=(0.02, 0.01)):
+    return {"ca": list(ca), "xf": xf, "radii": {"s": radii[0], "f": radii[1]},
+            "dhat": {"s": dhat[0], "f": dhat[1]}, "dhat_err": {"s": err[0], "f": err[1]}}
+
+
+SPECIES = {"r": {"ca": 0.5, "radius": 1.0}, "p": {"ca": 0.05, "radius": 0.5}, "w": {"ca": 0.1, "radius": 1.5}}
+
+
+def test_a_b_run_is_pulled_against_the_model_at_each_xi():
+    models = {0.23: {"dhat": {"p": 0.14, "r": 0.24}}, 1.0: {"dhat": {"p": 0.70, "r": 0.25}}}
+    out = sruns.against_model(_stats(), ["p", "r"], SPECIES, {"r": 0.8, "p": 0.2, "w": 0.0}, models)
+    assert out["b"] == {"p": 0.45, "r": 0.23} and out["b_err"] == {"p": 0.02, "r": 0.01}
+    assert out["pull"][0.23]["p"] == pytest.approx((0.45 - 0.14) / 0.02)
+    assert out["pull"][1.0]["r"] == pytest.approx((0.23 - 0.25) / 0.01)
+
+
+@pytest.mark.parametrize("change,names,fractions,message", [
+    ({}, ["r", "p"], {"r": 0.8, "p": 0.2}, "kind 1 has Ca 0.05 and radius 0.5; r is declared with Ca 0.5"),
+    ({"radii": (1.0, 1.0)}, ["p", "r"], {"r": 0.8, "p": 0.2}, "radius 1; p is declared with Ca 0.05 and radius 0.5"),
+    ({"xf": 0.5}, ["p", "r"], {"r": 0.8, "p": 0.2}, "X_f 0.5 \\(fraction of r\\) is not the point's 0.8"),
+    ({}, ["p", "r"], {"r": 0.79, "p": 0.2, "w": 0.01}, "also holds \\['w'\\]"),
+    ({}, ["p", "q"], {"r": 0.8, "p": 0.2}, "not declared: \\['q'\\]"),
+    ({}, ["p"], {"p": 1.0}, "two capsule kinds"),
+    ({"err": (0.0, 0.01)}, ["p", "r"], {"r": 0.8, "p": 0.2}, "no finite, positive error"),
+    ({"dhat": (float("nan"), 0.2)}, ["p", "r"], {"r": 0.8, "p": 0.2}, "no finite, positive error"),
+])
+def test_a_b_run_of_other_capsules_or_fractions_is_refused(change, names, fractions, message):
+    models = {0.23: {"dhat": {"p": 0.14, "r": 0.24}}}
+    with pytest.raises(ValueError, match=message):
+        sruns.against_model(_stats(**change), names, SPECIES, fractions, models, where="here")
+
+
+def test_the_pull_takes_the_capsules_error_where_it_is_the_larger():
+    """A run too short for the slow-mode blocks states a small error; the capsules' error then sets
+    the pull."""
+    stats = {**_stats(), "dhat_err_capsules": {"s": 0.1, "f": 0.001}}
+    out = sruns.against_model(stats, ["p", "r"], SPECIES, {"r": 0.8, "p": 0.2}, {0.23: {"dhat": {"p": 0.14, "r": 0.24}}})
+    assert out["b_err"] == {"p": 0.1, "r": 0.01}
+    assert out["pull"][0.23]["p"] == pytest.approx((0.45 - 0.14) / 0.1)
+
+
+def test_a_run_whose_capsules_keep_their_layers_has_a_capsules_error_of_their_spread():
+    """Capsules frozen at heights spread over the slit: the slow-mode error sees two equal halves
+    (a tiny error), the capsules' error their spread over sqrt(N)."""
+    H = 10.0
+    rng = np.random.default_rng(3)
+    n, T = 12, 400
+    h = rng.uniform(1.5, 8.5, n)
+    y = h[None, :] + 0.01 * rng.normal(size=(T, n))
+    st = sruns.trajectory_statistics(np.arange(T) * 0.5, y, np.zeros(n, int), H, burn_in=0.0)
+    spread = (2 * np.abs(h - H / 2) / H).std(ddof=1) / np.sqrt(n)
+    assert st["dhat_err"][0] < 0.1 * spread and not st["error_reliable"]
+    assert st["dhat_err_capsules"][0] == pytest.approx(spread, rel=0.05)

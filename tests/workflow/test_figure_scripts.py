@@ -558,3 +558,38 @@ def test_fig5_bi_against_the_model_from_the_same_start(scripts, tmp_path, syn_ta
             assert float(r["value"]) == pytest.approx(start[(r["xf"], r["species"], r["x"])], abs=1e-12)
     assert max(abs(float(r["value"]) - start[(r["xf"], r["species"], r["x"])]) for r in cm) > 1e-3
     assert Path(out.pdf).stat().st_size > 1000
+
+
+def _fig7(tmp_path, reliable):
+    mix = {"species": {"r": {"ca": 0.5, "radius": 1.0, "label": "red cells"},
+                       "p": {"ca": 0.05, "radius": 0.5, "label": "platelets"}},
+           "n0": 0.026, "xi": 0.23, "b": {"x": {"stats": "b.json", "species": ["p", "r"]}}}
+    b = {"ca": [0.05, 0.5], "xf": 0.8, "radii": {"s": 0.5, "f": 1.0}, "n": 20, "phi": 0.04, "seeds": 1,
+         "strain": [400.0], "dhat": {"s": 0.45, "f": 0.23}, "dhat_err": {"s": 0.02, "f": 0.01},
+         "error_reliable": reliable}
+    paths = {}
+    for name, d in (("b", b), ("m", {"dhat": {"p": 0.14, "r": 0.24}}), ("m1", {"dhat": {"p": 0.70, "r": 0.25}})):
+        paths[name] = tmp_path / f"{name}.json"
+        paths[name].write_text(json.dumps(d))
+    out = _Output(pdf=str(tmp_path / "fig7.pdf"), csv=str(tmp_path / "fig7.csv"), notes=str(tmp_path / "n.txt"))
+    g = _run("fig7.py", input=SimpleNamespace(master=[str(paths["m"])], compare=[str(paths["m1"])],
+                                              stats=[str(paths["b"])]),
+             output=out, log=[str(tmp_path / "fig7.log")],
+             params=SimpleNamespace(mixtures=mix, points=["x"], fractions={"x": {"p": 0.2, "r": 0.8}},
+                                    xi_compare=["1"], preset="smoke", confinement=0.197))
+    return out, g
+
+
+@pytest.mark.parametrize("reliable", [True, False])
+def test_fig7_pulls_the_b_run_against_the_model_at_each_xi(scripts, tmp_path, reliable):
+    out, g = _fig7(tmp_path, reliable)
+    rows = list(csv.DictReader(open(out.csv)))
+    pull = {(r["quantity"], r["species"]): float(r["value"]) for r in rows if r["quantity"].startswith("pull")}
+    assert pull[("pull_xi0.23", "p")] == pytest.approx((0.45 - 0.14) / 0.02)
+    assert pull[("pull_xi1", "r")] == pytest.approx((0.23 - 0.25) / 0.01)
+    b = [r for r in rows if r["method"] == "BI" and r["quantity"] == "dhat"]
+    assert {r["species"]: float(r["err"]) for r in b} == {"p": 0.02, "r": 0.01}
+    assert all(r["reliable"] == ("true" if reliable else "false") for r in b)
+    notes = _notes(out, g)
+    assert "p B 0.450 ± 0.020, model 0.140 (ξ 0.23, pull +15.5), 0.700 (ξ 1, pull -12.5)" in notes
+    assert ("slow-mode error flagged" in notes) is not reliable

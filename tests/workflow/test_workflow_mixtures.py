@@ -89,3 +89,41 @@ def test_the_prediction_overlay_builds_only_the_pairs_its_points_need_and_no_fig
                       "mix_collision_table": 8, "mix_master": 2}
     r = project.snakemake("-n", "results/fig6.pdf", "--configfile", "workflow/config/prediction.yaml", check=False)
     assert r.returncode != 0 and "fig6" in r.stdout + r.stderr
+
+
+def test_fig7_plans_the_b_points_with_the_runs_fractions(project):
+    """The platelet overlay's B point (red cells and platelets, no white cells) is a point of its
+    own: its fractions are the run's, its master equation needs only the r and p tables."""
+    counts = project.job_counts("results/fig7.pdf", "--configfile", "workflow/config/platelets.yaml")
+    assert counts == {"mix_shape": 2, "mix_migrate": 17, "mix_migration_table": 2, "mix_collide": 24,
+                      "mix_collision_table": 4, "mix_master": 1, "mix_master_xi": 1, "fig7": 1}
+    r = project.snakemake("-n", "-p", "results/fig7.pdf", "--configfile", "workflow/config/platelets.yaml")
+    assert "--fractions p=0.2,r=0.8 --radii p=0.5,r=1.0" in r.stdout + r.stderr
+    counts = project.job_counts("results/fig7.pdf", "--configfile", "workflow/config/prediction.yaml")
+    assert counts["mix_master"] == 2 and counts["mix_master_xi"] == 2 and counts["fig7"] == 1
+
+
+@pytest.mark.parametrize("entry,message", [
+    ({"ca0.1_0.5": {"stats": "data/suspension/stats/pred_phi04_ca0.1_0.5.json", "species": ["f5", "s1"]}},
+     "capsule kind 1 has Ca 0.1 and radius 1; f5 is declared with Ca 0.5"),
+    ({"ca0.1_0.5": {"stats": "data/suspension/stats/pred_phi04_ca0.3_0.4.json", "species": ["s1", "f5"]}},
+     "capsule kind 1 has Ca 0.3"),
+    ({"ca0.1_0.5": {"stats": "data/suspension/stats/pred_phi04_ca0.1_0.5.json", "species": ["s1", "q"]}},
+     "species not declared: \\['q'\\]"),
+    ({"ca0.1_0.5": {"stats": "nowhere.json", "species": ["s1", "f5"]}}, "no file nowhere.json"),
+    ({"ca0.3_0.4": {"stats": "xf0.25.json", "species": ["s3", "f4"]}},
+     "the run's fractions \\{'s3': 0.75, 'f4': 0.25\\} \\(X_f 0.25\\) are not mixtures.points.ca0.3_0.4's"),
+])
+def test_a_b_entry_of_another_suspension_is_refused_before_any_job(project, entry, message):
+    import re
+
+    import yaml
+
+    from .conftest import ROOT
+
+    stats = json.loads((ROOT / "data/suspension/stats/pred_phi04_ca0.3_0.4.json").read_text())
+    (project.path / "xf0.25.json").write_text(json.dumps({**stats, "xf": 0.25}))
+    mix = yaml.safe_load((ROOT / "workflow/config/prediction.yaml").read_text())["mixtures"]
+    over = project.write_config("bad.yaml", {"mixtures": {**mix, "b": entry}})
+    r = project.snakemake("-n", "results/fig7.pdf", "--configfile", over, check=False)
+    assert r.returncode != 0 and re.search(message, r.stdout + r.stderr), (r.stdout + r.stderr)[-2000:]

@@ -25,3 +25,5 @@ mixtures:
   vary: p                     # fig6 (b): d-hat against this species' fraction
   profile: p0.05              # fig6 (a): the profiles of this point, and its HMC check
   hmc_np: 200                 # N_p of the HMC check (10 platelets and 2 white cells at p0.05)
+  b:                          # a direct suspension of red cells and platelets (no white cells; data/suspension/README.md): fig7
+    r0.8_p0.2: {stats: data/suspension/stats/plt_phi04_xr0.8.json, species: [p, r]}

@@ -20,3 +20,7 @@ mixtures:
   points:
     ca0.1_0.5: {s1: 0.5, f5: 0.5}
     ca0.3_0.4: {s3: 0.5, f4: 0.5}
+  b:                          # the direct suspensions at these points (data/suspension/README.md): fig7
+    ca0.1_0.5: {stats: data/suspension/stats/pred_phi04_ca0.1_0.5.json, species: [s1, f5]}
+    ca0.3_0.4: {stats: data/suspension/stats/pred_phi04_ca0.3_0.4.json, species: [s3, f4]}
+  xi_compare: [0]             # fig7 also at xi 0, where our B calibration of phi_v 0.04 puts it (data/suspension/README.md)

@@ -14,6 +14,7 @@ from snakemake.exceptions import WorkflowError
 
 from hmc.sampler import check_observations, check_species_numbers
 from hmc.model import present_species, required_species
+from hmc.suspension_runs import check_run_species
 from margio import tables as contract
 from margio.tables import accessible, slit_width
 
@@ -542,6 +543,37 @@ def _check_mixtures(m, H):
         config_error("mixtures.profile", f"{m['profile']!r} is not a mixtures.points entry")
 
 
+def _b_points(m):
+    """mixtures.b's points: name -> the fractions of its B run ({first kind: 1 − X_f, second: X_f},
+    its statistics' X_f), checked against mixtures.points where the name is one of them."""
+    out = {}
+    for p, entry in m.get("b", {}).items():
+        where = f"mixtures.b.{p}"
+        unknown = sorted(set(entry["species"]) - set(m["species"]))
+        if unknown:
+            config_error(f"{where}.species", f"species not declared: {unknown}")
+        if not Path(entry["stats"]).is_file():
+            config_error(f"{where}.stats", f"no file {entry['stats']} (python -m hmc bi-stats makes it)")
+        try:
+            stats = json.loads(Path(entry["stats"]).read_text())
+            xf = float(stats["xf"])
+        except (ValueError, KeyError, TypeError) as e:
+            config_error(f"{where}.stats", f"{entry['stats']} is not a bi-stats JSON with xf ({e})")
+        first, second = entry["species"]
+        fr = {first: round(1.0 - xf, 12), second: xf}
+        try:
+            check_run_species(stats, entry["species"], m["species"], fr, where=f"{where} ({entry['stats']})")
+        except (ValueError, KeyError, TypeError) as e:
+            config_error(where, str(e))
+        if p in m["points"]:
+            declared = {s: x for s, x in m["points"][p].items() if x > 0}
+            if set(declared) != {s for s, x in fr.items() if x > 0} or any(
+                    abs(declared[s] - fr[s]) > 1e-9 for s in declared):
+                config_error(where, f"the run's fractions {fr} (X_f {xf:g}) are not mixtures.points.{p}'s {declared}")
+        out[p] = fr
+    return out
+
+
 def mix_radius(sp):
     """The rest radius of a declared species (units of a)."""
     return float(MIX_SPECIES[sp]["radius"])
@@ -587,8 +619,8 @@ def mix_options(point, xi=None):
 if MIX:
     MIX_SPECIES = MIX["species"]
     MIX_NAMES = list(MIX_SPECIES)
-    MIX_POINTS = MIX["points"]
     MIX_H = contract.slit_width(config["confinement"])
     _check_mixtures(MIX, MIX_H)
+    MIX_POINTS = {**MIX["points"], **_b_points(MIX)}   # fig6 draws mixtures.points; fig7 the B points
     MIX_TABLES = "results/mixtures/tables"
     MIX_XI_COMPARE = [fmt(x) for x in MIX.get("xi_compare", [])]

@@ -201,8 +201,8 @@ if MIX:
             """(a) n̂(y) of every species at mixtures.profile (master lines, HMC points); (b) d̂ of every
             species against the fraction of mixtures.vary (master), with the pure suspension's."""
             input:
-                master=expand("results/mixtures/{point}/master.json", point=list(MIX_POINTS)),
-                compare=expand("results/mixtures/{point}/master_xi{xi}.json", point=list(MIX_POINTS), xi=MIX_XI_COMPARE),
+                master=expand("results/mixtures/{point}/master.json", point=list(MIX["points"])),
+                compare=expand("results/mixtures/{point}/master_xi{xi}.json", point=list(MIX["points"]), xi=MIX_XI_COMPARE),
                 hmc=f"results/mixtures/{MIX['profile']}/hmc.json",
                 tables=[f"{MIX_TABLES}/{contract.MIGRATION.filename(s)}" for s in MIX_NAMES],
                 helpers=FIG_HELPERS,
@@ -211,7 +211,7 @@ if MIX:
                 csv=report("results/fig6.csv", caption="../report/csv.rst", category="Figure data"),
             params:
                 mixtures=MIX,
-                points=list(MIX_POINTS),
+                points=list(MIX["points"]),
                 xi_compare=MIX_XI_COMPARE,
                 preset=config["preset"],
                 confinement=config["confinement"],
@@ -225,3 +225,35 @@ if MIX:
                 runtime=10,
             script:
                 "../scripts/fig6.py"
+
+    if "b" in MIX:
+
+        rule fig7:
+            """The master equation's d̂ at each point of mixtures.b (at mixtures.xi and xi_compare)
+            against the direct suspension's statistics there, with pulls."""
+            input:
+                master=[f"results/mixtures/{p}/master.json" for p in MIX["b"]],
+                compare=[f"results/mixtures/{p}/master_xi{xi}.json" for p in MIX["b"] for xi in MIX_XI_COMPARE],
+                stats=[MIX["b"][p]["stats"] for p in MIX["b"]],
+                helpers=FIG_HELPERS,
+            output:
+                pdf=report("results/fig7.pdf", caption="../report/fig7.rst", category="Figures"),
+                csv=report("results/fig7.csv", caption="../report/csv.rst", category="Figure data"),
+                notes=report("results/fig7.notes.txt", caption="../report/notes.rst", category="Figure data"),
+            params:
+                mixtures=MIX,
+                points=list(MIX["b"]),
+                fractions={p: MIX_POINTS[p] for p in MIX["b"]},
+                xi_compare=MIX_XI_COMPARE,
+                preset=config["preset"],
+                confinement=config["confinement"],
+            log:
+                "logs/fig7.log",
+            benchmark:
+                "logs/benchmarks/fig7.tsv"
+            threads: 1
+            resources:
+                mem_mb=1000,
+                runtime=10,
+            script:
+                "../scripts/fig7.py"

@@ -347,3 +347,14 @@ properties:
       profile: {type: string, description: "fig6 (a): the mixture whose profiles are drawn, with its HMC check"}
       hmc_np: {type: integer, minimum: 2, maximum: 100000, description: "N_p of the profile's HMC check (default hmc.np)"}
       xi_compare: {type: array, uniqueItems: true, items: {$ref: "#/$defs/fraction"}, description: "fig6 also draws the master equation at these ξ (dashed), e.g. [1]: each species its own isolated-capsule migration"}
+      b:
+        type: object
+        minProperties: 1
+        description: "fig7: mixture point -> the direct suspension's statistics there (python -m hmc bi-stats of bie suspension runs) and the declared names of the run's two capsule kinds, in --ca order"
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [stats, species]
+          properties:
+            stats: {type: string, minLength: 1, description: "the bi-stats JSON (e.g. under data/suspension/stats)"}
+            species: {type: array, minItems: 2, maxItems: 2, uniqueItems: true, items: {type: string}, description: "the names of the run's first and second capsule kinds"}
