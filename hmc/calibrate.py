@@ -48,6 +48,8 @@ import time
 import numpy as np
 
 from . import master
+from margio.tables import FLOPPY, SPECIES, STIFF
+
 from .model import present_species, suspension
 
 
@@ -73,7 +75,7 @@ def model_dhat(tables, xf, xi, n0, cells, case="A") -> dict:
 
 
 def fit_n0(tables, dhat, err, xf: float = 0.0, cells: int = 128, n0_guess: float = 0.05,
-           species: str = "s", xi: float = 1.0) -> dict:
+           species: str = STIFF, xi: float = 1.0) -> dict:
     """n0 such that the model's d-hat of ``species`` in the suspension at ``xf`` equals ``dhat``.
 
     Parameters
@@ -135,7 +137,7 @@ def fit_xi(tables, n0: float, xf: float, dhat: dict, err: dict, cells: int = 128
     """
     if not 0 < xf < 1:
         raise ValueError(f"xi is fitted to a mixture: 0 < X_f < 1, got {xf}")
-    for a in ("s", "f"):
+    for a in SPECIES:
         if not (math.isfinite(dhat[a]) and 0 < dhat[a] < 1):
             raise ValueError(f"d-hat of {a} must be in (0, 1), got {dhat[a]}")
         if not (math.isfinite(err[a]) and err[a] > 0):
@@ -147,7 +149,7 @@ def fit_xi(tables, n0: float, xf: float, dhat: dict, err: dict, cells: int = 128
     def chi2(xi, n=n0):
         count[0] += 1
         d = model_dhat(tables, xf, float(np.clip(xi, 0.0, 1.0)), n, cells)
-        return sum(((d[a] - dhat[a]) / err[a]) ** 2 for a in ("s", "f"))
+        return sum(((d[a] - dhat[a]) / err[a]) ** 2 for a in SPECIES)
 
     def best(n):
         # coarse scan, then bounded Brent about the best scan point (chi^2 can be flat)
@@ -183,7 +185,7 @@ def fit_xi(tables, n0: float, xf: float, dhat: dict, err: dict, cells: int = 128
     d = model_dhat(tables, xf, xi, n0, cells)
     return dict(xi=float(xi), xi_err=float(total), xi_err_fit=float(err_fit), chi2=float(c0),
                 dxi_dn0=None if sens is None else float(sens), on_bound=bool(on_bound),
-                model_dhat={a: float(d[a]) for a in ("s", "f")}, solves=count[0])
+                model_dhat={a: float(d[a]) for a in SPECIES}, solves=count[0])
 
 
 def fit_joint(tables, points, cells: int = 128, n0_guess: float = 0.05) -> dict:
@@ -357,8 +359,8 @@ def points(pure, mixture) -> list:
     """:func:`fit_joint` points from the two-step inputs: ``pure`` (d-hat, err) or None and
     ``mixture`` (X_f, d_s, err_s, d_f, err_f)."""
     xf, ds, es, df, ef = mixture
-    pts = [] if pure is None else [(0.0, "s", pure[0], pure[1])]
-    return pts + [(xf, "s", ds, es), (xf, "f", df, ef)]
+    pts = [] if pure is None else [(0.0, STIFF, pure[0], pure[1])]
+    return pts + [(xf, STIFF, ds, es), (xf, FLOPPY, df, ef)]
 
 
 def calibrate(tables, pure: tuple, mixture: tuple, cells: int = 128) -> dict:
@@ -371,7 +373,7 @@ def calibrate(tables, pure: tuple, mixture: tuple, cells: int = 128) -> dict:
     t0 = time.perf_counter()
     n = fit_n0(tables, pure[0], pure[1], cells=cells)
     xf, ds, es, df, ef = mixture
-    x = fit_xi(tables, n["n0"], xf, {"s": ds, "f": df}, {"s": es, "f": ef}, cells=cells,
+    x = fit_xi(tables, n["n0"], xf, {STIFF: ds, FLOPPY: df}, {STIFF: es, FLOPPY: ef}, cells=cells,
                n0_err=n["n0_err"])
     return {"method": "two_step", "n0": n, "xi": x, "fit_xf": [0.0, float(xf)], "cells": cells,
             "wall_time_s": time.perf_counter() - t0}

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from margio.tables import A_RADIUS, PAIRS, SPECIES, TableError, pair_cutoff
+from margio.tables import A_RADIUS, FLOPPY, PAIRS, SPECIES, STIFF, TableError, pair_cutoff
 
 from .tables import Tables, accessible, check_names, combine, restrict
 
@@ -105,16 +105,16 @@ class Model:
 
 def binary_fractions(xf) -> dict:
     """{s: 1 - X_f, f: X_f} of the binary; a dict of fractions is returned as a copy."""
-    return dict(xf) if isinstance(xf, dict) else {"s": 1.0 - xf, "f": xf}
+    return dict(xf) if isinstance(xf, dict) else {STIFF: 1.0 - xf, FLOPPY: xf}
 
 
 def present_species(xf: float) -> tuple:
     """Species present at floppy fraction xf."""
     if xf == 0.0:
-        return ("s",)
+        return (STIFF,)
     if xf == 1.0:
-        return ("f",)
-    return ("s", "f")
+        return (FLOPPY,)
+    return SPECIES
 
 
 def required_species(xf: float, case: str) -> tuple:
@@ -125,7 +125,7 @@ def required_species(xf: float, case: str) -> tuple:
 def _need(d, key, kind, case):
     if key not in d:
         fname = f"migration_{key}.csv" if kind == "migration" else f"collision_{key}.csv"
-        raise TableError(f"case {case} needs {fname}, which was not loaded (load species=('s', 'f'))")
+        raise TableError(f"case {case} needs {fname}, which was not loaded (load species={SPECIES})")
     return d[key]
 
 

@@ -44,6 +44,8 @@ import numpy as np
 from . import _kernels as K
 from . import observables as obs
 from margio import timeseries as ts
+from margio.tables import FLOPPY
+
 from .model import Model, binary_fractions, present_species
 
 DEFAULT_OBS_EVERY = 5.0  # tau_int is ~1e3 strain: denser observation only costs time
@@ -129,9 +131,9 @@ def check_species_numbers(xf: float, n_particles: int, species) -> dict:
                                  f"{XF_TOL:g}); choose N_p with X N_p an integer >= 1 for each species")
     elif len(species) == 2:
         nf_exact = xf * n_particles
-        simulated = nums["f"] / n_particles
+        simulated = nums[FLOPPY] / n_particles
         if round(nf_exact) in (0, n_particles) or abs(simulated - xf) > XF_TOL:
-            raise ValueError(f"X_f = {xf:g} with N_p = {n_particles} would simulate N_f = {nums['f']} floppy "
+            raise ValueError(f"X_f = {xf:g} with N_p = {n_particles} would simulate N_f = {nums[FLOPPY]} floppy "
                              f"particles, X_f = {simulated:.4g} (|change| > {XF_TOL:g}); choose N_p with "
                              f"X_f N_p an integer >= 1")
     return nums
@@ -335,7 +337,7 @@ def run(model: Model, n0: float, n_particles: int = 100, strain: float = 2e5, se
         "species": list(sp),
         "xf": model.xf,
         **({"fractions": model.fraction} if model.fraction is not None else {}),
-        "xf_actual": None if model.xf is None else raw0["numbers"].get("f", 0) / n_particles,
+        "xf_actual": None if model.xf is None else raw0["numbers"].get(FLOPPY, 0) / n_particles,
         "numbers": raw0["numbers"],
         "xi": model.xi,
         "case": model.case,

@@ -63,8 +63,11 @@ import numpy as np
 
 from .files import atomic_path, csv_text
 
+#: the paper's binary: the names its preset gives the stiff and the floppy species, and their pairs
+#: (the six table files; docs/design.md); species of any other name are data of their own
 SPECIES = ("s", "f")
-PAIRS = ("ss", "ff", "sf", "fs")
+STIFF, FLOPPY = SPECIES
+PAIRS = tuple(a + b for a, b in ((STIFF, STIFF), (FLOPPY, FLOPPY), (STIFF, FLOPPY), (FLOPPY, STIFF)))
 #: collision cut-off offset δ_cut (units of a; the paper's 2.5)
 DELTA_CUT = 2.5
 #: capsule rest radius, the unit of length

@@ -385,7 +385,7 @@ def converged(reached: dict, target_error: float | None, decorrelations: float |
     ``decorrelations`` capsule correlation times — and in either case the capsules do not keep
     their layers (memory ≤ its limit: a memory the start fixed is no slow mode in time, and no
     correlation time shows it)."""
-    per = [v for k, v in reached.items() if k in ("s", "f")]
+    per = [v for k, v in reached.items() if k in BINARY]
     if not per or not all(v and v["err"] is not None for v in per):
         return None
     if reached.get("memory") is None or reached["memory"] > reached["memory_limit"]:
