@@ -21,8 +21,12 @@ import tempfile
 from pathlib import Path
 
 from margio.files import source_commit
+from margio.tables import FLOPPY, PAIRS, STIFF
 
 from .mesh import NSUB_RANGE
+
+#: the binary's pairs of like capsules (collision-table --pair)
+LIKE = (STIFF + STIFF, FLOPPY + FLOPPY)
 
 #: most time steps a run may plan (a tiny Ca or dt would otherwise run for hours silently)
 MAX_STEPS = 1_000_000
@@ -239,7 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     ct = sub.add_parser("collision-table", help="table Δ(δ) of one pair from collide runs")
     ct.add_argument("runs", type=Path, nargs="+", help="collide JSON summaries")
     which = ct.add_mutually_exclusive_group(required=True)
-    which.add_argument("--pair", choices=["ss", "ff", "sf", "fs"],
+    which.add_argument("--pair", choices=list(PAIRS),
                        help="of the binary: sf: first capsule's Δ (stiff); fs: second capsule's Δ (floppy)")
     which.add_argument("--capsule", type=int, choices=[1, 2],
                        help="of any pair of species: the Δ of the runs' first or second capsule")
@@ -530,16 +534,17 @@ def _cmd_collision_table(args):
     (ca1, ca2), = pairs
     if args.ca is not None and (ca1, ca2) != tuple(args.ca):
         raise ValueError(f"--ca {args.ca[0]:g} {args.ca[1]:g} but the runs have Ca ({ca1:g}, {ca2:g})")
-    if args.pair in ("ss", "ff") and ca1 != ca2:
+    if args.pair in LIKE and ca1 != ca2:
         raise ValueError(f"--pair {args.pair} is a homogeneous pair but the runs collide Ca {ca1:g} with "
                          f"{ca2:g} (use sf/fs)")
-    if args.pair in ("sf", "fs") and not ca1 < ca2:
+    if args.pair is not None and args.pair not in LIKE and not ca1 < ca2:
         raise ValueError(f"--pair {args.pair} needs s-f runs (stiff first: Ca1 < Ca2), the runs have Ca "
                          f"({ca1:g}, {ca2:g})")
     nsubs = {r.get("nsub") for r in runs}
     if len(nsubs) != 1:
         raise ValueError(f"runs mix mesh levels nsub {sorted(map(str, nsubs))}")
-    which = (1 if args.pair == "fs" else 0) if args.pair is not None else args.capsule - 1
+    # the binary's unlike runs put the stiff capsule first: fs is the second capsule's Δ
+    which = (1 if args.pair == FLOPPY + STIFF else 0) if args.pair is not None else args.capsule - 1
     radii = {tuple(r.get("radii", (1.0, 1.0))) for r in runs}
     if len(radii) != 1:
         raise ValueError(f"runs mix capsule radii {sorted(radii)}")

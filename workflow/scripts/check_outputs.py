@@ -29,6 +29,7 @@ from pathlib import Path
 import yaml
 
 from hmc.model import present_species
+from margio.tables import PAIRS, SPECIES
 
 HEADER = ["panel", "quantity", "method", "system", "case", "species", "xf", "x_name", "x", "value", "err", "reliable",
           "burn_in_fraction"]
@@ -132,9 +133,9 @@ def check(results: Path, cfg: dict, notes: list | None = None, figures=FIGURES) 
         elif len({x["value"] for x in got}) < 2 and len(got) > 2:
             bad.append(f"results/fig{n}.csv: {what} is constant ({got[0]['value']})")
 
-    for sp in ("s", "f"):
+    for sp in SPECIES:
         need(1, f"v_m of {sp}", quantity="vm", species=sp)
-    for p in ("ss", "ff", "sf", "fs"):
+    for p in PAIRS:
         need(1, f"Delta^{p}", quantity="Delta", species=p)
     if 1 in figures and (not (results / "fig1_collision.png").is_file()
                          or (results / "fig1_collision.png").stat().st_size < 2000):
