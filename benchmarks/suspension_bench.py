@@ -9,7 +9,9 @@
 * ``fold-remedies``: a run's checkpoint continued with one remedy at a time: does a capsule
   still fold?
 * ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure);
-* ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure).
+* ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure);
+* ``multirate``: the slit's global field once per time step against at every stage (capsule-strain
+  per hour, volume error, the distance of the trajectories from a half-step reference).
 """
 from __future__ import annotations
 
@@ -663,6 +665,76 @@ def starts(a):
 
 
 
+# --- multirate ------------------------------------------------------------------------------------
+
+def multirate_args(p):
+    p.add_argument("--run", type=Path, default=Path("data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2"),
+                   help="a run folder whose checkpoint is continued (a developed suspension)")
+    p.add_argument("--strain", type=float, default=2.0, help="strain each variant is continued by")
+    p.add_argument("--scheme", default="rkc4")
+    p.add_argument("--dt-factor", type=float, default=0.75)
+    p.add_argument("--out", type=Path, default=OUT / "multirate.csv")
+
+
+def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, held: bool):
+    """The checkpointed suspension continued by ``strain``, with the global field once per step
+    (``held``) or at every stage: (row, final node positions, species)."""
+    cfg = checkpoint_meta(ckpt)["config"]
+    scene, box, species = suspension_scene(
+        tuple(cfg["ca"]), cfg["xf"], cfg["phi"], cfg["n"], cfg["confinement"], cfg["nsub"],
+        cfg["seed"], bending=cfg["bending"], slit_tol=cfg["slit_tol"],
+        repulsion=None if cfg["repulsion"] is None else tuple(cfg["repulsion"]),
+        start=cfg.get("start", "random"), aspect=cfg.get("aspect", 1.0),
+        radii=tuple(cfg.get("radii", (1.0, 1.0))))
+    scene.green.global_per_step = held
+    solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(None, dt_factor))
+    solver.restore(ckpt)
+    solver.volume_error_max[:] = 0.0           # the largest volume error of this continuation
+    scene.green.timings = dict.fromkeys(scene.green.timings, 0.0)
+    t0, steps0 = solver.t, solver.steps
+    wall = time.perf_counter()
+    solver.evolve(t0 + strain)
+    wall = time.perf_counter() - wall
+    n = len(scene.capsules)
+    total = sum(scene.green.timings.values())
+    row = {"variant": "global once per step" if held else "global every stage", "scheme": scheme,
+           "dt_factor": dt_factor, "n": n, "from_strain": t0, "strain": solver.t - t0,
+           "steps": solver.steps - steps0, "wall_s": wall,
+           "capsule_strain_per_hour": n * (solver.t - t0) / wall * 3600,
+           "volume_error_max": float(np.max(solver.volume_error_max)),
+           **{f"share_{k}": v / total for k, v in scene.green.timings.items()},
+           "threads": numba.get_num_threads()}
+    return row, solver.positions(), np.asarray(species)
+
+
+def multirate(a):
+    """The global field of the slit once per step against at every stage: capsule-strain per
+    hour and the error, each continued from the same checkpoint by the same strain, beside the
+    reference of every stage at half the dt factor (the time step's own error)."""
+    ckpt = a.run / runfolder.CHECKPOINT
+    H = slit_width(checkpoint_meta(ckpt)["config"]["confinement"])
+    _continue_held(ckpt, 0.05, a.scheme, a.dt_factor, True)        # compile and warm the caches
+    variants = [(False, a.dt_factor), (True, a.dt_factor), (False, 0.5 * a.dt_factor)]
+    results = [_continue_held(ckpt, a.strain, a.scheme, f, held) for held, f in variants]
+    ref = results[2][1]
+    rows = []
+    for row, xs, species in results:
+        c = np.array([x.mean(axis=0) for x in xs])
+        cref = np.array([x.mean(axis=0) for x in ref])
+        node = np.concatenate([np.linalg.norm(x - r, axis=1) for x, r in zip(xs, ref)])
+        kinds, dh = obs.dhat_series(c[None, :, 1], species, H)
+        _, dref = obs.dhat_series(cref[None, :, 1], species, H)
+        row.update(node_rms_vs_half_dt=float(np.sqrt(np.mean(node ** 2))),
+                   centroid_max_vs_half_dt=float(np.linalg.norm(c - cref, axis=1).max()),
+                   dhat_max_vs_half_dt=float(np.abs(dh - dref).max()))
+        rows.append(row)
+        print(f"{row['variant']:24s} dt factor {row['dt_factor']:.3g}: {row['capsule_strain_per_hour']:7.0f} "
+              f"capsule-strain/h, {row['steps']} steps, volume error {row['volume_error_max']:.2e}, "
+              f"node rms {row['node_rms_vs_half_dt']:.2e} and centroid max {row['centroid_max_vs_half_dt']:.2e} "
+              f"from half dt")
+    print(f"once per step / every stage: {rows[1]['capsule_strain_per_hour'] / rows[0]['capsule_strain_per_hour']:.2f}x")
+    write_csv(a.out, rows)
+
 
 #: name → (arguments, command, one line of help)
 COMMANDS = {
@@ -674,4 +746,6 @@ COMMANDS = {
                       "a checkpoint continued with one remedy at a time: does a capsule fold?"),
     "physics": (physics_args, physics, "d̂(t), n̂(y), relaxation, wall layer of runs (+ model, figure)"),
     "starts": (starts_args, starts, "d̂(t) of one suspension from several starts, in windows (+ figure)"),
+    "multirate": (multirate_args, multirate,
+                  "the slit's global field once per step against every stage: speed and error"),
 }

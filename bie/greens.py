@@ -83,6 +83,9 @@ class Green:
     def add_regular(self, rule, targets, out) -> None:
         """Add Σ_e ∫_e (G − S)(target, x)·f dS over the surface of ``rule`` (no 1/8π)."""
 
+    def begin_step(self) -> None:
+        """A time step begins (a Green's function that holds a part for the step drops it)."""
+
     def induced(self, single_layer, surfaces, far_gap: float):
         """Velocity induced on every surface by all of them (pairwise sum).
 

@@ -324,6 +324,7 @@ class Solver:
         """Advance by one step (``dt``, or the policy's)."""
         t0 = time.perf_counter()
         dt = dt if dt is not None else self.dt_policy(self)
+        self.scene.begin_step()
         stages = []
 
         def rhs(state):

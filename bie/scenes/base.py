@@ -74,6 +74,10 @@ class Scene:
         self.repulsion_events += events
         return extra
 
+    def begin_step(self) -> None:
+        """A time step begins: the Green's function may drop what it held for the last."""
+        self.green.begin_step()
+
     def velocities(self, xs: list[np.ndarray]) -> list[np.ndarray]:
         """Membrane velocity of every capsule at the positions ``xs``."""
         extra = self._repulsion(xs, self.capsules)

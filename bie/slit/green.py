@@ -224,7 +224,8 @@ class PeriodicSlit(Green):
 
     def __init__(self, lx: float, h: float, lz: float, tol: float | None = None,
                  settings: SlitSettings | None = None, workers: int = 1,
-                 wall_gap: float = np.inf, density: float | None = None):
+                 wall_gap: float = np.inf, density: float | None = None,
+                 global_per_step: bool = False):
         for name, v in (("lx", lx), ("h", h), ("lz", lz)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"slit {name} must be > 0, got {v!r}")
@@ -272,6 +273,10 @@ class PeriodicSlit(Green):
         cell = min(self.lx / self._cells[0], self.h / self._cells[1], self.lz / self._cells[2])
         self._stencil = (2, max(2, math.ceil(reach / cell)))
         self._table = screened_table(s.alpha, s.cutoff)
+        #: the smooth global field once per time step (its first evaluation), the later stages
+        #: of the step gathering it at their own positions (multirate: :meth:`induced`)
+        self.global_per_step = bool(global_per_step)
+        self._held_field = None
 
     def __repr__(self):
         s = self.settings
@@ -441,6 +446,9 @@ class PeriodicSlit(Green):
         np.fill_diagonal(gap, np.inf)
         return [(i, j, shift[i, j]) for i, j in zip(*np.nonzero(gap <= far_gap))]
 
+    def begin_step(self) -> None:
+        self._held_field = None
+
     def induced(self, single_layer, surfaces, far_gap: float):
         """Velocity on every surface from all of them, all periodic images included.
 
@@ -460,6 +468,13 @@ class PeriodicSlit(Green):
         moves the capsule's normal velocity by +1.8 % at y0 = 2 and −2 % at
         y0 = 3–4 against the one-wall quadrature; migration velocities are small
         residues of the image flow, so they amplify the quadrature's error.
+
+        With ``global_per_step`` the global field (spreading, wall data, grid solve) is
+        computed at the first evaluation of a time step (:meth:`begin_step`) and gathered
+        by the later stages at their own node positions; the local part and the
+        corrections follow every stage.  The held field lags the forces of the later
+        stages by a fraction of the step: an error O(dt) in the smooth far field
+        (``python -m benchmarks suspension multirate`` measures it and the time saved).
         """
         from ..greens import BlakeWall
 
@@ -473,7 +488,12 @@ class PeriodicSlit(Green):
         cells = self._cell_list(xs)
         u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
         clock = self._tick("local", clock)
-        field = self.global_field(xs, fn, cells)
+        if self.global_per_step and self._held_field is not None:
+            field = self._held_field
+        else:
+            field = self.global_field(xs, fn, cells)
+            if self.global_per_step:
+                self._held_field = field
         clock = time.perf_counter()
         u = (u + self.gather(field, xs)) / (8.0 * np.pi)
         clock = self._tick("gather", clock)

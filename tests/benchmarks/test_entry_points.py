@@ -80,7 +80,7 @@ def test_help(tmp_path, domain):
 def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
     index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
     commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
-    assert len(commands) == 38 and len(set(commands)) == 38
+    assert len(commands) == 39 and len(set(commands)) == 39
     full = run_benchmark("--help-all", cwd=tmp_path).stdout
     for domain, name in commands:
         assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
@@ -198,6 +198,12 @@ def test_the_suspension_commands_on_a_run(tmp_path, runs):
                   "--trace", "0", "--out", "fr.csv", cwd=tmp_path)
     check_sidecar(tmp_path / "fr.csv", "suspension fold-remedies")
     check_sidecar(tmp_path / "fr_trace.csv", "suspension fold-remedies")
+    run_benchmark("suspension", "multirate", "--run", runs / "a", "--strain", "0.1", "--out", "mr.csv",
+                  cwd=tmp_path)
+    rows = list(csv.DictReader((tmp_path / "mr.csv").open()))
+    assert [r["variant"] for r in rows] == ["global every stage", "global once per step", "global every stage"]
+    assert float(rows[2]["node_rms_vs_half_dt"]) == 0.0 and float(rows[1]["node_rms_vs_half_dt"]) > 0.0
+    check_sidecar(tmp_path / "mr.csv", "suspension multirate")
 
 
 def test_the_data_tools(tmp_path, runs):
@@ -266,6 +272,6 @@ def test_every_command_is_run_here_or_named_as_hours_long():
     commands = set(re.findall(r"^    ((?:bie|slit|suspension|hmc|tools) [a-z-]+)", index, re.M))
     here = {c.removesuffix(" --effect") for c in (*SMALL, *SLOW)} | {
         "bie speed", "hmc agreement", "tools machine-speed", "bie bending", "slit migration",
-        "suspension dt", "suspension fold-remedies", "tools compare-series", "tools copy-runs",
+        "suspension dt", "suspension fold-remedies", "suspension multirate", "tools compare-series", "tools copy-runs",
         "tools soak", "tools check-sidecars"} | {" ".join(c) for c in HOURS}
     assert commands == here, commands ^ here

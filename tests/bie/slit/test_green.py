@@ -641,3 +641,35 @@ def test_one_capsule_with_the_density_cutoff_keeps_the_tolerance():
     ref = Scene([cap], SimpleShear(), PeriodicSlit(L, hh, L, tol=1e-8)).velocities(x)[0]
     scale = np.abs(ref - SimpleShear().velocity(x[0])).max()
     assert np.abs(u - ref).max() <= 1e-4 * scale
+
+
+def test_a_global_field_held_for_the_step_is_reused_until_the_next_step():
+    """global_per_step: the later evaluations of a step gather the field of its first (forces
+    changed, the velocity changes only by the local part and corrections); begin_step drops it.
+    Off, every evaluation is the full one."""
+    from bie import mesh
+    from bie.quadrature import SingleLayer
+
+    m = mesh.icosphere(1, center=(3.0, 2.5, 3.0))
+    w = mesh.node_areas(m.x, m.faces)
+    f = np.zeros_like(m.x)
+    f[:, 0] = 1.0
+
+    def u(g, scale):
+        (v,), _, _ = g.induced(SingleLayer(g), [(m.x, m.faces, scale * f * w[:, None], scale * f)], 1.0)
+        return v
+
+    full = PeriodicSlit(LX, H, LZ, tol=1e-4)
+    held = PeriodicSlit(LX, H, LZ, tol=1e-4, global_per_step=True)
+    calls = []
+    original = held.global_field
+    held.global_field = lambda *a, **k: calls.append(1) or original(*a, **k)
+    held.begin_step()
+    assert np.array_equal(u(held, 1.0), u(full, 1.0)) and len(calls) == 1
+    # the same field with twice the forces: the global part of the first, the rest doubled
+    second = u(held, 2.0)
+    assert len(calls) == 1 and not np.allclose(second, u(full, 2.0), rtol=1e-3)
+    assert np.allclose(second - u(full, 1.0), u(full, 2.0) - u(full, 1.0) - held.gather(
+        original(m.x, f * w[:, None]), m.x) / (8 * np.pi), atol=1e-12)
+    held.begin_step()
+    assert np.allclose(u(held, 2.0), u(full, 2.0), rtol=0, atol=1e-14) and len(calls) == 2
