@@ -37,8 +37,9 @@ from bie.solver import DT_FACTOR, START_RAMP, AutoDt, Checks, Solver, dt_policy
 from hmc import observables as obs
 from hmc import suspension_runs as sruns
 from margio import runfolder
+from margio import timeseries as ts
 from margio.files import atomic_path, checkpoint_meta, source_commit, write_json
-from margio.tables import slit_width
+from margio.tables import SPECIES as SPECIES_KEY, slit_width
 
 from ._common import resume_copy, scheme_factor
 from ._harness import describe, write_csv
@@ -677,7 +678,7 @@ def multirate_args(p):
 
 
 def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, held: bool):
-    """The checkpointed suspension continued by ``strain``, with the global field once per step
+    """The checkpointed suspension continued by ``strain``, with the global part once per step
     (``held``) or at every stage: (row, final node positions, species)."""
     cfg = checkpoint_meta(ckpt)["config"]
     scene, box, species = suspension_scene(
@@ -692,9 +693,19 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
     solver.volume_error_max[:] = 0.0           # the largest volume error of this continuation
     scene.green.timings = dict.fromkeys(scene.green.timings, 0.0)
     t0, steps0 = solver.t, solver.steps
+    heights = []
+    solver.add_task(lambda s: heights.append([x[:, 1].mean() for x in s.positions()]), 0.5)
     wall = time.perf_counter()
     solver.evolve(t0 + strain)
     wall = time.perf_counter() - wall
+    # each species' mean d-hat over the continuation and its batch-means error (8 records or more)
+    kinds = np.unique(species)
+    stats = {f"dhat_{SPECIES_KEY[k]}_{q}": "" for k in kinds for q in ("mean", "err")}
+    if len(heights) >= 8:
+        _, dh = obs.dhat_series(np.array(heights), np.asarray(species), slit_width(cfg["confinement"]))
+        for q, k in enumerate(kinds):
+            m, e = ts.batch_means(dh[:, q], ts.n_batches_for(dh.shape[0], ts.tau_int(dh[:, q]))[0])
+            stats.update({f"dhat_{SPECIES_KEY[k]}_mean": float(m), f"dhat_{SPECIES_KEY[k]}_err": float(e)})
     n = len(scene.capsules)
     total = sum(scene.green.timings.values())
     row = {"variant": "global once per step" if held else "global every stage", "scheme": scheme,
@@ -702,7 +713,7 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
            "steps": solver.steps - steps0, "wall_s": wall,
            "capsule_strain_per_hour": n * (solver.t - t0) / wall * 3600,
            "volume_error_max": float(np.max(solver.volume_error_max)),
-           **{f"share_{k}": v / total for k, v in scene.green.timings.items()},
+           **stats, **{f"share_{k}": v / total for k, v in scene.green.timings.items()},
            "threads": numba.get_num_threads()}
     return row, solver.positions(), np.asarray(species)
 
@@ -716,7 +727,7 @@ def multirate(a):
     _continue_held(ckpt, 0.05, a.scheme, a.dt_factor, True)        # compile and warm the caches
     variants = [(False, a.dt_factor), (True, a.dt_factor), (False, 0.5 * a.dt_factor)]
     results = [_continue_held(ckpt, a.strain, a.scheme, f, held) for held, f in variants]
-    ref = results[2][1]
+    ref = results[-1][1]
     rows = []
     for row, xs, species in results:
         c = np.array([x.mean(axis=0) for x in xs])
@@ -731,7 +742,8 @@ def multirate(a):
         print(f"{row['variant']:24s} dt factor {row['dt_factor']:.3g}: {row['capsule_strain_per_hour']:7.0f} "
               f"capsule-strain/h, {row['steps']} steps, volume error {row['volume_error_max']:.2e}, "
               f"node rms {row['node_rms_vs_half_dt']:.2e} and centroid max {row['centroid_max_vs_half_dt']:.2e} "
-              f"from half dt")
+              "from half dt" + "".join(f"; d-hat {k[5]} {row[k]:.4f} ± {row[k.replace('mean', 'err')]:.4f}"
+                                       for k in row if k.endswith("_mean") and row[k] != ""))
     print(f"once per step / every stage: {rows[1]['capsule_strain_per_hour'] / rows[0]['capsule_strain_per_hour']:.2f}x")
     write_csv(a.out, rows)
 

@@ -273,10 +273,10 @@ class PeriodicSlit(Green):
         cell = min(self.lx / self._cells[0], self.h / self._cells[1], self.lz / self._cells[2])
         self._stencil = (2, max(2, math.ceil(reach / cell)))
         self._table = screened_table(s.alpha, s.cutoff)
-        #: the smooth global field once per time step (its first evaluation), the later stages
-        #: of the step gathering it at their own positions (multirate: :meth:`induced`)
+        #: the global part once per time step (its first evaluation), its nodal velocities
+        #: reused by the later stages of the step (multirate: :meth:`induced`)
         self.global_per_step = bool(global_per_step)
-        self._held_field = None
+        self._held = None
 
     def __repr__(self):
         s = self.settings
@@ -447,7 +447,7 @@ class PeriodicSlit(Green):
         return [(i, j, shift[i, j]) for i, j in zip(*np.nonzero(gap <= far_gap))]
 
     def begin_step(self) -> None:
-        self._held_field = None
+        self._held = None
 
     def induced(self, single_layer, surfaces, far_gap: float):
         """Velocity on every surface from all of them, all periodic images included.
@@ -469,11 +469,11 @@ class PeriodicSlit(Green):
         y0 = 3–4 against the one-wall quadrature; migration velocities are small
         residues of the image flow, so they amplify the quadrature's error.
 
-        With ``global_per_step`` the global field (spreading, wall data, grid solve) is
-        computed at the first evaluation of a time step (:meth:`begin_step`) and gathered
-        by the later stages at their own node positions; the local part and the
-        corrections follow every stage.  The held field lags the forces of the later
-        stages by a fraction of the step: an error O(dt) in the smooth far field
+        With ``global_per_step`` the global part (spreading, wall data, grid solve, gather)
+        is computed at the first evaluation of a time step (:meth:`begin_step`) and its nodal
+        velocities are reused by the later stages, node by node; the local part and the
+        corrections follow every stage.  The held part lags the later stages' forces and
+        relative positions by a fraction of the step: an error O(dt) in the smooth far field
         (``python -m benchmarks suspension multirate`` measures it and the time saved).
         """
         from ..greens import BlakeWall
@@ -488,14 +488,20 @@ class PeriodicSlit(Green):
         cells = self._cell_list(xs)
         u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
         clock = self._tick("local", clock)
-        if self.global_per_step and self._held_field is not None:
-            field = self._held_field
+        if self.global_per_step and self._held is not None:
+            # the nodes' smooth far-field velocity of the step's first evaluation: it moves with
+            # them (the field gathered afresh at the advected nodes is off by their displacement,
+            # up to γ̇H dt)
+            clock = time.perf_counter()
+            u = u + self._held
         else:
             field = self.global_field(xs, fn, cells)
+            clock = time.perf_counter()
+            far = self.gather(field, xs)
             if self.global_per_step:
-                self._held_field = field
-        clock = time.perf_counter()
-        u = (u + self.gather(field, xs)) / (8.0 * np.pi)
+                self._held = far
+            u = u + far
+        u = u / (8.0 * np.pi)
         clock = self._tick("gather", clock)
         stokes = self._stokeslet_layer(single_layer.options)
         out = [u[offs[i]:offs[i + 1]].copy() for i in range(len(surfaces))]
