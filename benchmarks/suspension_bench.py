@@ -10,8 +10,9 @@
   still fold?
 * ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure);
 * ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure);
-* ``multirate``: the slit's global field once per time step against at every stage (capsule-strain
-  per hour, volume error, the distance of the trajectories from a half-step reference).
+* ``multirate``: the slit's global part once per time step against at every stage (capsule-strain
+  per hour, volume error, d̂, the distance of the trajectories from a half-step reference, and a
+  pair collision's Δ in the same slit).
 """
 from __future__ import annotations
 
@@ -671,10 +672,33 @@ def starts(a):
 def multirate_args(p):
     p.add_argument("--run", type=Path, default=Path("data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2"),
                    help="a run folder whose checkpoint is continued (a developed suspension)")
-    p.add_argument("--strain", type=float, default=2.0, help="strain each variant is continued by")
+    p.add_argument("--strain", type=float, default=2.0,
+                   help="strain each variant is continued by (0: the pair collision only)")
     p.add_argument("--scheme", default="rkc4")
     p.add_argument("--dt-factor", type=float, default=0.75)
+    p.add_argument("--collision-nsub", type=int, default=2,
+                   help="mesh of the pair collision in the run's slit (0: no collision)")
+    p.add_argument("--collision-x0", type=float, default=2.5, help="the pair's start and end |x|")
     p.add_argument("--out", type=Path, default=OUT / "multirate.csv")
+    p.add_argument("--collision-out", type=Path, default=OUT / "multirate_collision.csv")
+
+
+def _slit_collision(cfg: dict, nsub: int, x0: float, scheme: str, dt_factor: float, held: bool) -> dict:
+    """A Ca_s-Ca_f pair (offset a) colliding at the centre of the run's slit box, with the global
+    part once per step (``held``) or at every stage: its Δ and cost."""
+    from bie.scenes.collide import CollideConfig
+    from bie.scenes.suspension import suspension_box
+    from bie.slit import PeriodicSlit
+
+    box = suspension_box(cfg["n"], cfg["phi"], cfg["confinement"], cfg.get("aspect", 1.0))
+    green = PeriodicSlit(box.lx, box.height, box.lz, tol=cfg["slit_tol"], global_per_step=held)
+    wall = time.perf_counter()
+    d = run(CollideConfig(ca=tuple(cfg["ca"]), offset=1.0, nsub=nsub, x0=x0, x_end=x0, green=green,
+                          y_center=box.height / 2, symmetric=False, scheme=scheme, dt_factor=dt_factor))
+    return {"variant": "global once per step" if held else "global every stage", "scheme": scheme,
+            "dt_factor": dt_factor, "nsub": nsub, "ca": " ".join(f"{c:g}" for c in cfg["ca"]),
+            "box": f"{box.lx:.4g} x {box.height:.4g} x {box.lz:.4g}", "x0": x0, "steps": d["steps"],
+            "wall_s": time.perf_counter() - wall, "Delta_1": d["Delta"][0], "Delta_2": d["Delta"][1]}
 
 
 def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, held: bool):
@@ -719,33 +743,45 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
 
 
 def multirate(a):
-    """The global field of the slit once per step against at every stage: capsule-strain per
+    """The global part of the slit once per step against at every stage: capsule-strain per
     hour and the error, each continued from the same checkpoint by the same strain, beside the
-    reference of every stage at half the dt factor (the time step's own error)."""
+    reference of every stage at half the dt factor (the time step's own error); then a pair
+    collision in the run's slit, the same three ways (Δ is not chaotic: a deterministic check)."""
     ckpt = a.run / runfolder.CHECKPOINT
     H = slit_width(checkpoint_meta(ckpt)["config"]["confinement"])
-    _continue_held(ckpt, 0.05, a.scheme, a.dt_factor, True)        # compile and warm the caches
     variants = [(False, a.dt_factor), (True, a.dt_factor), (False, 0.5 * a.dt_factor)]
-    results = [_continue_held(ckpt, a.strain, a.scheme, f, held) for held, f in variants]
-    ref = results[-1][1]
-    rows = []
-    for row, xs, species in results:
-        c = np.array([x.mean(axis=0) for x in xs])
-        cref = np.array([x.mean(axis=0) for x in ref])
-        node = np.concatenate([np.linalg.norm(x - r, axis=1) for x, r in zip(xs, ref)])
-        kinds, dh = obs.dhat_series(c[None, :, 1], species, H)
-        _, dref = obs.dhat_series(cref[None, :, 1], species, H)
-        row.update(node_rms_vs_half_dt=float(np.sqrt(np.mean(node ** 2))),
-                   centroid_max_vs_half_dt=float(np.linalg.norm(c - cref, axis=1).max()),
-                   dhat_max_vs_half_dt=float(np.abs(dh - dref).max()))
-        rows.append(row)
-        print(f"{row['variant']:24s} dt factor {row['dt_factor']:.3g}: {row['capsule_strain_per_hour']:7.0f} "
-              f"capsule-strain/h, {row['steps']} steps, volume error {row['volume_error_max']:.2e}, "
-              f"node rms {row['node_rms_vs_half_dt']:.2e} and centroid max {row['centroid_max_vs_half_dt']:.2e} "
-              "from half dt" + "".join(f"; d-hat {k[5]} {row[k]:.4f} ± {row[k.replace('mean', 'err')]:.4f}"
-                                       for k in row if k.endswith("_mean") and row[k] != ""))
-    print(f"once per step / every stage: {rows[1]['capsule_strain_per_hour'] / rows[0]['capsule_strain_per_hour']:.2f}x")
-    write_csv(a.out, rows)
+    if a.strain > 0:
+        _continue_held(ckpt, 0.05, a.scheme, a.dt_factor, True)        # compile and warm the caches
+        results = [_continue_held(ckpt, a.strain, a.scheme, f, held) for held, f in variants]
+        ref = results[-1][1]
+        rows = []
+        for row, xs, species in results:
+            c = np.array([x.mean(axis=0) for x in xs])
+            cref = np.array([x.mean(axis=0) for x in ref])
+            node = np.concatenate([np.linalg.norm(x - r, axis=1) for x, r in zip(xs, ref)])
+            kinds, dh = obs.dhat_series(c[None, :, 1], species, H)
+            _, dref = obs.dhat_series(cref[None, :, 1], species, H)
+            row.update(node_rms_vs_half_dt=float(np.sqrt(np.mean(node ** 2))),
+                       centroid_max_vs_half_dt=float(np.linalg.norm(c - cref, axis=1).max()),
+                       dhat_max_vs_half_dt=float(np.abs(dh - dref).max()))
+            rows.append(row)
+            print(f"{row['variant']:24s} dt factor {row['dt_factor']:.3g}: {row['capsule_strain_per_hour']:7.0f} "
+                  f"capsule-strain/h, {row['steps']} steps, volume error {row['volume_error_max']:.2e}, "
+                  f"node rms {row['node_rms_vs_half_dt']:.2e} and centroid max {row['centroid_max_vs_half_dt']:.2e} "
+                  "from half dt" + "".join(f"; d-hat {k[5]} {row[k]:.4f} ± {row[k.replace('mean', 'err')]:.4f}"
+                                           for k in row if k.endswith("_mean") and row[k] != ""))
+        print(f"once per step / every stage: {rows[1]['capsule_strain_per_hour'] / rows[0]['capsule_strain_per_hour']:.2f}x")
+        write_csv(a.out, rows)
+    if a.collision_nsub:
+        # the deterministic check: a pair collision's Δ in the same slit, against half the dt factor
+        cfg = checkpoint_meta(ckpt)["config"]
+        pair = [_slit_collision(cfg, a.collision_nsub, a.collision_x0, a.scheme, f, held) for held, f in variants]
+        for row in pair:
+            for k in (1, 2):
+                row[f"Delta_{k}_vs_half_dt"] = row[f"Delta_{k}"] - pair[-1][f"Delta_{k}"]
+            print(f"pair collision, {row['variant']:24s} dt factor {row['dt_factor']:.3g}: Δ {row['Delta_1']:.6f} "
+                  f"{row['Delta_2']:.6f}, from half dt {row['Delta_1_vs_half_dt']:+.2e} {row['Delta_2_vs_half_dt']:+.2e}")
+        write_csv(a.collision_out, pair)
 
 
 #: name → (arguments, command, one line of help)
