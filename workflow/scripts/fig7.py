@@ -66,7 +66,7 @@ for ax, point, stats_path in zip(axes[0], points, sm.input.stats):
     ax.set_title(f"{point}: {frac}\nB: N = {b['n']}, $\\phi_v$ = {b['phi']:g}, {b['seeds']} seed(s), "
                  f"strain {', '.join(f'{x:g}' for x in b['strain'])}", fontsize=6.5)
     # under the axes: the bars and pulls fill the panel
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=3, fontsize=5.5)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2, fontsize=5.5)
     notes.append(f"{point}: " + "; ".join(
         f"{s} B {check['b'][s]:.3f} ± {check['b_err'][s]:.3f}, model "
         + ", ".join(f"{check['model'][xi][s]:.3f} (ξ {xi:g}, pull {check['pull'][xi][s]:+.1f})" for xi in xis)
