@@ -290,18 +290,25 @@ def fold_measures(x, faces) -> dict:
             "min_quality": M.measures(x, faces).min_quality}
 
 
+def checkpoint_scene(ckpt: Path, **changes):
+    """The scene of a checkpointed suspension (its configuration's start, box and settings), with
+    ``changes`` (``bending``, ``quadrature``, ``repulsion``) in place of the run's: (scene, box,
+    species)."""
+    cfg = checkpoint_meta(ckpt)["config"]
+    settings = {"bending": cfg["bending"], "quadrature": None,
+                "repulsion": None if cfg["repulsion"] is None else tuple(cfg["repulsion"]), **changes}
+    return suspension_scene(tuple(cfg["ca"]), cfg["xf"], cfg["phi"], cfg["n"], cfg["confinement"], cfg["nsub"],
+                            cfg["seed"], slit_tol=cfg["slit_tol"], start=cfg.get("start", "random"),
+                            aspect=cfg.get("aspect", 1.0), radii=tuple(cfg.get("radii", (1.0, 1.0))), **settings)
+
+
 def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
                  trace_rows: list | None = None) -> dict:
     """Continue the checkpointed suspension to strain ``to`` with the variant's settings;
     with ``trace`` (a capsule), append to ``trace_rows`` at every record its sharpest fold
     angle, element quality and nearest node of another capsule."""
-    meta = checkpoint_meta(ckpt)
-    cfg = meta["config"]
-    scene, box, species = suspension_scene(
-        tuple(cfg["ca"]), cfg["xf"], cfg["phi"], cfg["n"], cfg["confinement"], cfg["nsub"],
-        cfg["seed"], bending=variant["bending"], slit_tol=cfg["slit_tol"],
-        quadrature=variant["quadrature"], repulsion=tuple(variant["repulsion"]),
-        start=cfg.get("start", "random"), aspect=cfg.get("aspect", 1.0))
+    scene, box, species = checkpoint_scene(ckpt, bending=variant["bending"], quadrature=variant["quadrature"],
+                                           repulsion=tuple(variant["repulsion"]))
     solver = Solver(scene, scheme="rk2", dt_policy=dt_policy(None, variant["dt_factor"]),
                     checks=Checks(fold=variant["fold_check"]))
     solver.restore(ckpt)
@@ -705,12 +712,7 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
     """The checkpointed suspension continued by ``strain``, with the global part once per step
     (``held``) or at every stage: (row, final node positions, species)."""
     cfg = checkpoint_meta(ckpt)["config"]
-    scene, box, species = suspension_scene(
-        tuple(cfg["ca"]), cfg["xf"], cfg["phi"], cfg["n"], cfg["confinement"], cfg["nsub"],
-        cfg["seed"], bending=cfg["bending"], slit_tol=cfg["slit_tol"],
-        repulsion=None if cfg["repulsion"] is None else tuple(cfg["repulsion"]),
-        start=cfg.get("start", "random"), aspect=cfg.get("aspect", 1.0),
-        radii=tuple(cfg.get("radii", (1.0, 1.0))))
+    scene, box, species = checkpoint_scene(ckpt)
     scene.green.global_per_step = held
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(None, dt_factor))
     solver.restore(ckpt)
