@@ -41,6 +41,7 @@ from bie.solver import DT_FACTOR
 from bie.tables import far_field_velocity
 from hmc.tables import collision_curve
 from margio.files import source_commit
+from margio.tables import FLOPPY, PAIRS, STIFF
 
 from ._common import richardson, scheme_factor
 from ._harness import append_rows, write_csv
@@ -394,17 +395,17 @@ def effect(bendings, nsub, out):
         t0 = time.perf_counter()
         val = {}
         shapes = {}
-        for sp, ca in (("s", 0.2), ("f", 0.5)):
+        for sp, ca in ((STIFF, 0.2), (FLOPPY, 0.5)):
             shapes[sp] = tmp / f"{sp}_{eb:g}.vtu"
             val[f"D_{sp}"] = run(ShearConfig(ca=ca, nsub=nsub, strain=10.0, bending=eb),
                                  Output(shape=shapes[sp]))["D"]
             val[f"vm_{sp}"] = run(MigrateConfig(ca=ca, y0=2.0, nsub=nsub, shape=shapes[sp],
                                                 bending=eb))["vm"]
         val["Delta_ss"] = run(CollideConfig(ca=(0.2, 0.2), offset=0.5, nsub=nsub,
-                                            shapes=(shapes["s"], shapes["s"]),
+                                            shapes=(shapes[STIFF], shapes[STIFF]),
                                             bending=eb))["Delta"][0]
         sf = run(CollideConfig(ca=(0.2, 0.5), offset=0.5, nsub=nsub,
-                               shapes=(shapes["s"], shapes["f"]), bending=eb))
+                               shapes=(shapes[STIFF], shapes[FLOPPY]), bending=eb))
         val["Delta_sf"], val["Delta_fs"] = sf["Delta"]
         if eb == 0.0:
             base = val
@@ -471,7 +472,7 @@ def bending(a):
 
 # --- the migrate and collide scenes: migration, collision, timing, resolution, rigid -------------
 
-CA = {"s": 0.2, "f": 0.5}
+CA = {STIFF: 0.2, FLOPPY: 0.5}
 
 
 def shape(ca, nsub, folder=None):
@@ -515,9 +516,9 @@ def collision(a=None):
     rows = []
     for nsub, offsets in ((2, (0.25, 0.5, 0.75, 1.0)), (3, (0.5,))):
         for d in offsets:
-            ss = _pair("s", "s", d, nsub)
-            ff = _pair("f", "f", d, nsub)
-            sf = _pair("s", "f", d, nsub)
+            ss = _pair(STIFF, STIFF, d, nsub)
+            ff = _pair(FLOPPY, FLOPPY, d, nsub)
+            sf = _pair(STIFF, FLOPPY, d, nsub)
             row = {"nsub": nsub, "delta": d, "ss": ss["Delta"][0], "ff": ff["Delta"][0],
                    "sf": sf["Delta"][0], "fs": sf["Delta"][1],
                    "order_fs<ff<ss<sf": sf["Delta"][1] < ff["Delta"][0] < ss["Delta"][0] < sf["Delta"][0],
@@ -620,7 +621,7 @@ def rigid(nsub=2, deltas=(1.0, 2.0), ca=0.005, bending=0.0, quadrature=None, out
                   keeps_rows=True)
 
 
-def resolution(pairs=("ss", "ff", "sf"), coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
+def resolution(pairs=PAIRS[:3], coarse=(0.25, 0.5, 1.0, 1.5, 2.0, 2.5),
                probes=(0.125, 0.375, 0.75, 1.25), nsub=2, coarse_runs=None):
     """Linear interpolation of the coarse δ grid (the fast preset's) against runs at probe δ.
 

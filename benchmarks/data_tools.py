@@ -26,7 +26,7 @@ import numpy as np
 
 from hmc.observables import dhat_series
 from margio.files import checkpoint_meta, source_commit, write_json, write_text
-from margio.tables import slit_width
+from margio.tables import SPECIES, slit_width
 
 from ._harness import check, describe, fixed_kernel_ms, outputs
 
@@ -111,7 +111,7 @@ def compare_series(a):
     ta, tb = x[:, 0, 0], y[:, 0, 0]
     sp = x[0, :, 2].astype(int)
     print("strain  max|dx|   max|dy|   max|dD|   " + "  ".join(
-        f"dhat_{'sf'[k]} (A, B)" for k in np.unique(sp)) + "   max y-displacement")
+        f"dhat_{SPECIES[k]} (A, B)" for k in np.unique(sp)) + "   max y-displacement")
     for i, t in enumerate(ta):
         j = np.nonzero(np.abs(tb - t) < 1e-9)[0]
         if not j.size or abs(t / a.every - round(t / a.every)) > 1e-9:

@@ -33,7 +33,7 @@ from hmc import synthetic as syn
 from hmc import tables as tb
 from hmc.model import present_species, suspension
 from hmc.synthetic import dense_tables
-from margio.tables import slit_width
+from margio.tables import FLOPPY, SPECIES, STIFF, slit_width
 
 from ._common import add_hmc_arguments, hmc_tables
 from ._harness import write_csv
@@ -185,7 +185,7 @@ def speed(a):
         r = master.solve(m, a.n0, cells)
         print(f"[3] master X_f=0.5 cells={cells}: {time.perf_counter() - t:.2f} s wall / "
               f"{time.process_time() - cpu:.2f} s CPU, {r.steps} steps, "
-              f"residual {r.residual:.1e}, d-hat s {r.dhat['s']:.5f} f {r.dhat['f']:.5f}")
+              f"residual {r.residual:.1e}, d-hat s {r.dhat[STIFF]:.5f} f {r.dhat[FLOPPY]:.5f}")
     t = time.perf_counter()
     e = master.extrapolated(m, a.n0, master.DEFAULT_CELLS)
     print(f"[3] master Richardson ({e['cells']}): {time.perf_counter() - t:.2f} s, d-hat "
@@ -244,10 +244,10 @@ def accuracy_vs_cost(a):
     fig, axes = plt.subplots(1, 2, figsize=(8, 3.2))
     for ax, solver, xl in ((axes[0], "sampler", "HMC sampler (strain per replica)"),
                            (axes[1], "master", "master equation (cells)")):
-        for sp, c in (("s", "tab:blue"), ("f", "tab:red")):
+        for sp, c in ((STIFF, "tab:blue"), (FLOPPY, "tab:red")):
             pts = [r for r in rows if r["solver"] == solver and r["species"] == sp]
             ax.loglog([p["wall_s"] for p in pts], [max(p["error"], 1e-12) for p in pts], "o-",
-                      color=c, label=f"{'stiff' if sp == 's' else 'floppy'}")
+                      color=c, label=f"{'stiff' if sp == STIFF else 'floppy'}")
             for p in pts:
                 ax.annotate(f"{p['setting']:g}", (p["wall_s"], max(p["error"], 1e-12)), fontsize=6)
         ax.axhline(0.005, color="grey", lw=0.8, ls="--", label="target 0.005")
@@ -308,7 +308,7 @@ def one(model, n0, cells, label, rows):
     c = master.solve(model, n0, cells, flux="central", stability_check=False)
     st = r.stability
     sym = r.symmetric
-    d = lambda x: f"({x['s']:.5f}, {x['f']:.5f})"  # noqa: E731
+    d = lambda x: f"({x[STIFF]:.5f}, {x[FLOPPY]:.5f})"  # noqa: E731
     if sym:
         print(f"[{label}] {cells} cells: symmetric d-hat {d(sym['dhat'])}, max Re lambda "
               f"{sym['stability']['max_eig']:+.3e}/strain (unstable, e-folding {1 / sym['stability']['max_eig']:.3g}"
@@ -317,16 +317,16 @@ def one(model, n0, cells, label, rows):
         print(f"[{label}] {cells} cells: d-hat {d(r.dhat)}, max Re lambda {st['max_eig']:+.3e}/strain "
               f"({'stable' if st['stable'] else 'UNSTABLE'})")
     print(f"      relaxation strain {st['relaxation_strain']:.3g} (advised HMC strain {master.STRAIN_PER_TAU:g} tau = "
-          f"{master.STRAIN_PER_TAU * st['relaxation_strain']:.3g}); grid err {g['dhat_grid_err']['s']:.1e}, "
-          f"{g['dhat_grid_err']['f']:.1e} (same branch: {g['same_branch']}); min n/max n {r.min_density:.2e} "
+          f"{master.STRAIN_PER_TAU * st['relaxation_strain']:.3g}); grid err {g['dhat_grid_err'][STIFF]:.1e}, "
+          f"{g['dhat_grid_err'][FLOPPY]:.1e} (same branch: {g['same_branch']}); min n/max n {r.min_density:.2e} "
           f"(central flux: {c.min_density:.2e}, d-hat {d(c.dhat)})")
     eig_t = st["wall_time_s"] + (sym["stability"]["wall_time_s"] if sym else 0.0)
     print(f"      wall: solve incl. stability {t_solve:.2f} s (eigen-analysis {eig_t:.3f} s), grid error {t_grid:.2f} s")
-    rows.append({"case": label, "cells": cells, "dhat_s": r.dhat["s"], "dhat_f": r.dhat["f"],
-                 "sym_dhat_s": sym["dhat"]["s"] if sym else "", "sym_dhat_f": sym["dhat"]["f"] if sym else "",
+    rows.append({"case": label, "cells": cells, "dhat_s": r.dhat[STIFF], "dhat_f": r.dhat[FLOPPY],
+                 "sym_dhat_s": sym["dhat"][STIFF] if sym else "", "sym_dhat_f": sym["dhat"][FLOPPY] if sym else "",
                  "sym_max_eig": sym["stability"]["max_eig"] if sym else "", "max_eig": st["max_eig"],
-                 "relaxation_strain": st["relaxation_strain"], "grid_err_s": g["dhat_grid_err"]["s"],
-                 "grid_err_f": g["dhat_grid_err"]["f"], "min_density": r.min_density,
+                 "relaxation_strain": st["relaxation_strain"], "grid_err_s": g["dhat_grid_err"][STIFF],
+                 "grid_err_f": g["dhat_grid_err"][FLOPPY], "min_density": r.min_density,
                  "min_density_central": c.min_density, "solve_s": t_solve, "eig_s": eig_t, "grid_err_s_wall": t_grid})
 
 
@@ -448,7 +448,7 @@ def scaled_tables(folder, confinement, name, factor):
 
     import numpy as np
 
-    t = tb.load_tables(folder, confinement, species=("s", "f"))
+    t = tb.load_tables(folder, confinement, species=SPECIES)
     if name == "delta_cut":
         cut = t.delta_cut * factor
 
@@ -510,9 +510,9 @@ def sensitivity(a):
     import json
 
     pure, mix = (json.loads(Path(f).read_text()) for f in (a.pure, a.mixture))
-    p = (pure["dhat"]["s"], pure["dhat_err"]["s"])
-    m = (mix["xf"], mix["dhat"]["s"], mix["dhat_err"]["s"], mix["dhat"]["f"], mix["dhat_err"]["f"])
-    base = cal.calibrate(tb.load_tables(a.tables, a.confinement, species=("s", "f")), p, m, a.cells)
+    p = (pure["dhat"][STIFF], pure["dhat_err"][STIFF])
+    m = (mix["xf"], mix["dhat"][STIFF], mix["dhat_err"][STIFF], mix["dhat"][FLOPPY], mix["dhat_err"][FLOPPY])
+    base = cal.calibrate(tb.load_tables(a.tables, a.confinement, species=SPECIES), p, m, a.cells)
     n0, xi = cal.parameters(base)
     print(f"base: n0 {n0:.4g} ± {base['n0']['n0_err']:.2g}, xi {xi:.3g} ± {base['xi']['xi_err']:.2g}"
           f"{' (on its bound)' if base['xi']['on_bound'] else ''}", flush=True)

@@ -462,12 +462,12 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
                            species=present_species(xf))
         # from the run's own start: a Gaussian kernel density (width 0.25a, as fig5, mirrored at the
         # wall-contact planes) of each species' initial centres
-        init = {"sf"[k]: obs.kernel_profile(y[0, sp == k], H, 0.25) for k in kinds}
+        init = {SPECIES_KEY[k]: obs.kernel_profile(y[0, sp == k], H, 0.25) for k in kinds}
         r = me.transient(suspension(T, xf, master["xi"]), master["n0"], float(t[-1]),
                          every=float(np.mean(np.diff(t))), cells=master["cells"], nhat_init=init)
         model_t = {"n0": master["n0"], "xi": master["xi"], "tables": str(master["tables"]),
                    "strain": r["strain"].tolist(),
-                   "dhat": {SPECIES["sf".index(a)]: v.tolist() for a, v in r["dhat"].items()}}
+                   "dhat": {SPECIES[SPECIES_KEY.index(a)]: v.tolist() for a, v in r["dhat"].items()}}
     return {
         "model_transient": model_t,
         "run": str(run), "status": summary.get("status", "running"),
@@ -644,7 +644,7 @@ def starts(a):
                 row[f"{name}_{key}"] = float(mean[m, i].mean())
                 row[f"{name}_{key}_err"] = float(err[m, i].mean()) if err is not None else ""
                 vals.setdefault(key, []).append(row[f"{name}_{key}"])
-        for key in ("s", "f"):
+        for key in SPECIES_KEY:
             v = vals.get(key, [])
             row[f"spread_{key}"] = float(max(v) - min(v)) if len(v) > 1 else ""
         rows.append(row)
@@ -654,7 +654,7 @@ def starts(a):
     for c, (name, (runs, (t, kinds, mean, err))) in enumerate(groups.items()):
         for i, k in enumerate(kinds):
             key = sruns.SPECIES_KEYS[int(k)]
-            axis = ax[0 if key == "s" else 1]
+            axis = ax[SPECIES_KEY.index(key)]
             axis.plot(t, mean[:, i], color=colors(c), lw=1.0, label=f"{name} ({len(runs)} seeds)")
             if err is not None:
                 axis.fill_between(t, mean[:, i] - err[:, i], mean[:, i] + err[:, i], color=colors(c),

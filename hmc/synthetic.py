@@ -26,7 +26,7 @@ from margio import tables as contract
 from .tables import DELTA_CUT, PAIRS, SPECIES, accessible, slit_width
 
 DENSE_U = (0.156, 0.212)
-DENSE_A = {"ss": 0.50, "ff": 0.40, "sf": 0.62, "fs": 0.28}
+DENSE_A = dict(zip(PAIRS, (0.50, 0.40, 0.62, 0.28)))  # ss, ff, sf, fs
 N0_DENSE, XI_DENSE = 0.093, 0.63
 
 
@@ -50,7 +50,7 @@ def synthetic_tables(folder, confinement=0.197, amp=(0.02, 0.05), coef=None, n_y
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     H = slit_width(confinement)
-    coef = coef or {"ss": 0.3, "ff": 0.25, "sf": 0.4, "fs": 0.15}
+    coef = coef or dict(zip(PAIRS, (0.3, 0.25, 0.4, 0.15)))
     y = np.linspace(*accessible(H), n_y)
     for sp, A in zip(SPECIES, amp):
         write_table(folder / f"migration_{sp}.csv", ("y", "vm"), y, A * (1 / y**2 - 1 / (H - y) ** 2))

@@ -99,17 +99,17 @@ rule collide:
         "--out {output.json} > {log} 2>&1"
 
 
-# The s-f collision that fig1 renders is the same job with a ParaView series of both
+# The stiff-floppy collision that fig1 renders is the same job with a ParaView series of both
 # surfaces (.pvd + one VTU per output time) written beside its JSON.
 rule collide_render:
-    """collide for pair sf at figures.fig1.render_offset, with the snapshot series for fig1."""
+    """collide for the stiff-floppy pair at figures.fig1.render_offset, with the snapshot series for fig1."""
     input:
-        shapes=[shape_of("s"), shape_of("f")],
+        shapes=[shape_of(contract.STIFF), shape_of(contract.FLOPPY)],
     output:
         json="results/bie/collide/{pair}/d{d}.json",
         snapshots=directory("results/bie/collide/{pair}/d{d}_snapshots"),
     wildcard_constraints:
-        pair="sf",
+        pair=contract.STIFF + contract.FLOPPY,
         d=fmt(config["figures"]["fig1"]["render_offset"]).replace(".", r"\."),
     params:
         opts=collide_options,

@@ -112,8 +112,9 @@ def _check_config(c):
         missing = [t for t in _table_names() if not (Path(ext) / t).is_file()]
         if missing:
             config_error("tables.external", f"folder {ext!r} lacks {', '.join(missing)}")
-    if not ext and "sf" not in c["collide"]["pairs"]:
-        config_error("collide.pairs", "fig1 renders an s-f collision: include sf")
+    if not ext and contract.STIFF + contract.FLOPPY not in c["collide"]["pairs"]:
+        config_error("collide.pairs", f"fig1 renders a stiff-floppy collision: include "
+                     f"{contract.STIFF + contract.FLOPPY}")
     for s in f["fig2"]["systems"]:
         if s not in systems:
             config_error("figures.fig2.systems", f"unknown system {s!r} (systems: {list(systems)})")
@@ -235,7 +236,7 @@ def _check_suspension(c):
                 with open(f) as fh:
                     d = json.load(fh)
                 want = dict(nsub=c["bie"]["nsub"], phi=c["systems"][sysname]["phi_v"], xf=float(x),
-                            ca=[c["species"]["s"]["ca"], c["species"]["f"]["ca"]],
+                            ca=[c["species"][sp]["ca"] for sp in contract.SPECIES],
                             confinement=c["confinement"], bending=c["bie"]["bending"],
                             repulsion=list(suspension_setting(sysname, x, "repulsion", c)),
                             start=suspension_setting(sysname, x, "start", c))
@@ -430,7 +431,7 @@ def suspension_options(w):
     u = SUSPENSION
     rep = suspension_setting(w.system, w.xf, "repulsion")
     return (
-        f"--ca {CA['s']} {CA['f']} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
+        f"--ca {CA[contract.STIFF]} {CA[contract.FLOPPY]} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
         f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {w.seed} "
         f"--start {suspension_setting(w.system, w.xf, 'start')} "
         f"--dt-factor {suspension_setting(w.system, w.xf, 'dt_factor')} "

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from _wf import FIG_HEADER, read_json  # noqa: E402
 from hmc.observables import nhat_mean_accessible  # noqa: E402,F401 (figures draw it)
+from margio.tables import PAIRS, SPECIES  # noqa: E402
 
 plt.rcParams.update({
     "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 6.5,
@@ -17,9 +18,10 @@ plt.rcParams.update({
     "pdf.fonttype": 42, "savefig.bbox": "tight", "axes.grid": True, "grid.alpha": 0.25,
 })
 
-COLOR = {"s": "#1f5fa8", "f": "#d2562c"}
+#: the binary's species (stiff blue, floppy red) and its four pairs, in margio's order
+COLOR = dict(zip(SPECIES, ("#1f5fa8", "#d2562c")))
 CASE_STYLE = {"A": dict(marker="o", ls="-"), "B": dict(marker="s", ls="--"), "C": dict(marker="^", ls=":")}
-PAIR_COLOR = {"ss": "#1f5fa8", "ff": "#d2562c", "sf": "#2a8f3c", "fs": "#8e44ad"}
+PAIR_COLOR = dict(zip(PAIRS, ("#1f5fa8", "#d2562c", "#2a8f3c", "#8e44ad")))
 HEADER = FIG_HEADER
 NO_FLAGS = ["", ""]  # reliable, burn_in_fraction of a row that is not an HMC estimate
 OPEN = dict(mfc="white")  # an HMC point whose error bar is not reliable is drawn open

@@ -9,13 +9,14 @@ log = Log(sm.log[0], f"calibrate {sm.wildcards.system}").redirect_stderr()
 
 from hmc import calibrate as cal  # noqa: E402
 from hmc import tables as tb  # noqa: E402
+from margio.tables import FLOPPY, SPECIES, STIFF  # noqa: E402
 
 stats = {float(s["xf"]): s for s in map(read_json, sm.input.stats)}
 mix = stats[0.5]
 pure = stats.get(0.0)
-T = tb.load_tables(sm.params.tables, sm.params.confinement, species=("s", "f"))
-p = None if pure is None else (pure["dhat"]["s"], pure["dhat_err"]["s"])
-m = (mix["xf"], mix["dhat"]["s"], mix["dhat_err"]["s"], mix["dhat"]["f"], mix["dhat_err"]["f"])
+T = tb.load_tables(sm.params.tables, sm.params.confinement, species=SPECIES)
+p = None if pure is None else (pure["dhat"][STIFF], pure["dhat_err"][STIFF])
+m = (mix["xf"], mix["dhat"][STIFF], mix["dhat_err"][STIFF], mix["dhat"][FLOPPY], mix["dhat_err"][FLOPPY])
 try:
     if sm.params.method == "joint":
         out = cal.fit_joint(T, cal.points(p, m), cells=sm.params.cells)

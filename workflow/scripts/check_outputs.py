@@ -142,7 +142,7 @@ def check(results: Path, cfg: dict, notes: list | None = None, figures=FIGURES) 
         bad.append(f"{results / 'fig1_collision.png'}: missing or empty rendering")
     f = cfg["figures"]
     for system in f["fig2"]["systems"]:
-        for sp in ("s", "f"):
+        for sp in SPECIES:
             for m in ("HMC", "master"):
                 need(2, f"dhat of {sp} by {m}", quantity="dhat", method=m, system=system, case="A", species=sp)
     if f["fig2"].get("bi"):  # the B points of every configured (system, X_f) that fig2 draws
@@ -151,11 +151,11 @@ def check(results: Path, cfg: dict, notes: list | None = None, figures=FIGURES) 
                 for sp in present_species(float(x)):
                     need(2, f"B dhat of {sp} at X_f={x}", quantity="dhat", method="BI", system=system,
                          species=sp, xf=fmt(x))
-    for sp in ("s", "f"):
+    for sp in SPECIES:
         for m in ("HMC", "master"):
             need(2, f"nhat of {sp} by {m}", quantity="nhat", method=m, species=sp, xf=fmt(f["fig2"]["nhat_xf"]))
     for case in ("A", "B", "C"):
-        for sp in ("s", "f"):
+        for sp in SPECIES:
             for x in f["fig3"]["xf"]:
                 for m in ("HMC", "master"):
                     need(3, f"nhat of {sp}, case {case}, X_f={x}, {m}", quantity="nhat", case=case, species=sp,

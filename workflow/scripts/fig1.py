@@ -11,7 +11,7 @@ log = Log(sm.log[0], "fig1").redirect_stderr()
 import _figs as F  # noqa: E402
 from _figs import plt  # noqa: E402
 import numpy as np  # noqa: E402
-from margio.tables import slit_width  # noqa: E402
+from margio.tables import FLOPPY, PAIRS, SPECIES, STIFF, slit_width  # noqa: E402
 
 meta = sm.params.meta
 tables = sm.params.tables
@@ -48,7 +48,7 @@ def render(snapdir, summary, png):
     a, b, t, gap = closest_frame(snapdir, summary)  # a: capsule 1 (stiff), b: capsule 2 (floppy)
     p = pv.Plotter(off_screen=True, window_size=(900, 600))
     p.set_background("white")
-    for m, sp in ((a, "s"), (b, "f")):
+    for m, sp in ((a, STIFF), (b, FLOPPY)):
         p.add_mesh(m.extract_surface(algorithm=None), color=F.COLOR[sp], smooth_shading=True, show_edges=True,
                    edge_color="#333333", line_width=0.4)
     p.view_xy()  # flow x to the right, gradient y up, looking along the vorticity axis
@@ -65,7 +65,7 @@ TABLE_LABEL = {"slit": "slit table (slit runs)", "superposed": "slit table (two 
 rows = []
 fig, axes = plt.subplots(1, 3, figsize=(9.0, 2.8), gridspec_kw=dict(width_ratios=[1, 1, 1.1]))
 ax = axes[0]
-for sp in ("s", "f"):
+for sp in SPECIES:
     y, v = read_table(f"migration_{sp}.csv", ("y", "vm"))
     ax.plot(np.array(y) / H, v, "-", color=F.COLOR[sp], label=f"{F.species_label(meta, sp)}: {TABLE_LABEL[GEOMETRY]}")
     rows += [["c", "vm", "bie", "", "", sp, "", "y/H", yy / H, vv, 0.0] for yy, vv in zip(y, v)]
@@ -85,8 +85,9 @@ ax.set_title(f"(c) wall-induced migration, $2a/H$ = {meta['confinement']:g}\n"
 ax.set_xlim(0, 1)
 ax.legend()
 ax = axes[1]
-names = {"ss": "s–s", "ff": "f–f", "sf": "s–f (stiff's)", "fs": "f–s (floppy's)"}
-for p in ("ss", "ff", "sf", "fs"):
+names = dict(zip(PAIRS, (f"{STIFF}–{STIFF}", f"{FLOPPY}–{FLOPPY}", f"{STIFF}–{FLOPPY} (stiff's)",
+                         f"{FLOPPY}–{STIFF} (floppy's)")))
+for p in PAIRS:
     d, D = read_table(f"collision_{p}.csv", ("delta", "Delta"))
     ax.plot(d, D, "o-", ms=2.5, color=F.PAIR_COLOR[p], label=rf"$\Delta^{{{p}}}$, {names[p]}")
     rows += [["d", "Delta", "bie", "", "", p, "", "delta", dd, DD, 0.0] for dd, DD in zip(d, D)]
@@ -104,7 +105,7 @@ ax.grid(False)
 ax.set_title(rf"(e) s–f collision at $\delta$ = {meta['fig1']['render_offset']:g}$a$, closest approach" "\n"
              rf"($\dot\gamma t$ = {t_close:.1f}, gap {gap:.2f}$a$): stiff blue, floppy red;" "\n"
              r"view along the vorticity $z$; flow $x$ to the right, gradient $y$ up")
-rows.append(["e", "min_gap", "bie", "", "", "sf", "", "delta", float(meta["fig1"]["render_offset"]), float(gap), 0.0])
+rows.append(["e", "min_gap", "bie", "", "", STIFF + FLOPPY, "", "delta", float(meta["fig1"]["render_offset"]), float(gap), 0.0])
 fig.tight_layout()
 atomic_savefig(fig, sm.output.pdf, dpi=300)
 write_rows(sm.output.csv, F.HEADER, [r + F.NO_FLAGS for r in rows])  # bie rows: no HMC flags

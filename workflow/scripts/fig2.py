@@ -24,6 +24,7 @@ log = Log(sm.log[0], "fig2").redirect_stderr()
 import _figs as F  # noqa: E402
 import numpy as np  # noqa: E402
 from _figs import plt  # noqa: E402
+from margio.tables import SPECIES  # noqa: E402
 
 meta = sm.params.meta
 pts = F.points(sm.params.records)
@@ -37,7 +38,7 @@ if calib:
     from hmc import calibrate as cal
     from hmc import tables as tb
 
-    tables = tb.load_tables(os.path.dirname(sm.input.tables[0]), meta["confinement"], species=("s", "f"))
+    tables = tb.load_tables(os.path.dirname(sm.input.tables[0]), meta["confinement"], species=SPECIES)
 cal_notes = []
 
 
@@ -52,7 +53,7 @@ for k, system in enumerate(systems):
     ax = axes[0, k]
     sysm = F.system_parameters(meta, pts, system)
     xfs = sorted({x for (s, c, x) in pts if s == system and c == "A"})
-    for sp in ("s", "f"):
+    for sp in SPECIES:
         ser = F.dhat_series(pts, system, "A", sp, xfs)
         x, d, e, m, h = zip(*ser)
         F.errorbar_flagged(ax, x, d, e, [p["error_reliable"] for p in h], f"{F.species_label(meta, sp)}, HMC",
@@ -74,7 +75,7 @@ for k, system in enumerate(systems):
                 if sp in sym:
                     rows.append([f"{'abcd'[k]}", "dhat", "master_symmetric", system, "A", sp, xi, "xf", xi,
                                  sym[sp], ""] + F.master_flags(mp))
-    for sp in ("s", "f"):  # B: the direct BI simulation of the suspension
+    for sp in SPECIES:  # B: the direct BI simulation of the suspension
         bp = [(float(r["xf"]), b) for r, b in bi if r["system"] == system and sp in b["dhat"]]
         if bp:
             x = [xi for xi, _ in bp]
@@ -90,7 +91,7 @@ for k, system in enumerate(systems):
         own = [b for r, b in bi if r["system"] == system]
         model = {x: cal.model_dhat(tables, x, xic, n0c, sm.params.cells)
                  for x in sorted(set(xfs) | {float(b["xf"]) for b in own})}
-        for sp in ("s", "f"):
+        for sp in SPECIES:
             xm = [x for x in xfs if sp in model[x]]
             ax.plot(xm, [model[x][sp] for x in xm], ":", color=F.COLOR[sp], lw=1.2,
                     label=f"{F.species_label(meta, sp)}, master eq. calibrated to B")
@@ -113,7 +114,7 @@ legend_ax.legend(list(kinds.values()), list(kinds.keys()), loc="center", ncol=3,
 h, m = pts[(nsys, "A", nsx)]
 drawn[(nsys, "A", nsx)] = h
 H = h["H"]
-for k, sp in enumerate(("s", "f")):
+for k, sp in enumerate(SPECIES):
     ax = axes[1, k]
     yh = F.y_over_H(h["nhat"]["y"], H)
     F.errorbar_flagged(ax, yh, h["nhat"][sp], h["nhat"][sp + "_err"], bool(h["error_reliable"]),

@@ -9,6 +9,7 @@ log = Log(sm.log[0], "fig3").redirect_stderr()
 
 import _figs as F  # noqa: E402
 from _figs import plt  # noqa: E402
+from margio.tables import SPECIES  # noqa: E402
 
 meta = sm.params.meta
 pts = F.points(sm.params.records)
@@ -21,7 +22,7 @@ marks = {x: mk for x, mk in zip(xfs, ["o", "s", "^", "v"])}
 rows, drawn = [], {}
 fig, axes = plt.subplots(2, 3, figsize=(7.2, 4.6), sharex=True, sharey="row")
 for j, case in enumerate(("A", "B", "C")):
-    for i, sp in enumerate(("s", "f")):
+    for i, sp in enumerate(SPECIES):
         ax = axes[i, j]
         for x in xfs:
             h, m = pts[(system, case, x)]

@@ -14,14 +14,15 @@ log = Log(sm.log[0], "fig4").redirect_stderr()
 import _figs as F  # noqa: E402
 from _figs import plt  # noqa: E402
 from hmc.observables import delta_dhat  # noqa: E402
+from margio.tables import FLOPPY, SPECIES, STIFF  # noqa: E402
 
 meta = sm.params.meta
 pts = F.points(sm.params.records)
 system = meta["fig4"]["system"]
-PURE = {"s": 0.0, "f": 1.0}
+PURE = {STIFF: 0.0, FLOPPY: 1.0}  # X_f of each species' pure suspension
 rows, drawn = [], {}
 fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
-for k, sp in enumerate(("s", "f")):
+for k, sp in enumerate(SPECIES):
     ax = axes[k]
     for case in ("A", "B", "C"):
         xfs = sorted({x for (s, c, x) in pts if s == system and c == case})

@@ -24,7 +24,7 @@ from hmc import suspension_runs as sruns  # noqa: E402
 from margio import runfolder  # noqa: E402
 from hmc import tables as tb  # noqa: E402
 from hmc.model import present_species, suspension  # noqa: E402
-from margio.tables import slit_width  # noqa: E402
+from margio.tables import SPECIES, slit_width  # noqa: E402
 
 #: width (a) of the kernel density of the runs' initial centres that starts the model: narrow, so
 #: that the model's d̂(0) is the runs' (0.5a moved it by 0.012 for 6 capsules, 0.25a by < 0.005)
@@ -63,7 +63,7 @@ for k, (xf, dirs) in enumerate(sorted(runs.items())):
     res = [me.transient(suspension(T, xf, xi), n0, float(t[-1]), every=float(np.mean(np.diff(t))),
                         cells=sm.params.cells, nhat_init=init) for _, n0, xi, _ in models]
     for i, q in enumerate(kinds):
-        a = "sf"[q]
+        a = SPECIES[q]
         lab = F.species_label(meta, a)
         ax.plot(t, mean[:, i], "-", color=F.COLOR[a], lw=1.2, label=f"{lab}, BI ({n_seeds} seed"
                 f"{'s' if n_seeds > 1 else ''})")
