@@ -10,6 +10,8 @@
   still fold?
 * ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure);
 * ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure);
+* ``seed-errors``: each single-run d̂ error (slow-mode, batch means, capsules') against the
+  scatter of independent seeds: chi²/dof per point and pooled;
 * ``multirate``: the slit's global part once per time step against at every stage (capsule-strain
   per hour, volume error, d̂, the distance of the trajectories from a half-step reference, and a
   pair collision's Δ in the same slit).
@@ -674,6 +676,76 @@ def starts(a):
 
 
 
+# --- single-run errors against the seeds' scatter ---------------------------------------------
+
+#: the d-hat errors of one run that ``seed-errors`` tests: slow-mode, batch means, capsules'
+ESTIMATORS = {"slow_mode": "dhat_err", "batch": "dhat_err_batch", "capsules": "dhat_err_capsules"}
+
+
+def seed_errors_args(p):
+    p.add_argument("--point", nargs="+", action="append", required=True, metavar=("NAME", "RUN"),
+                   help="a point's name (NAME:STRAIN takes its records up to STRAIN) and its seeds' "
+                        "runs (two or more); repeat per point")
+    p.add_argument("--out", required=True, help="CSV: a row per point and species, then the pooled rows")
+
+
+def _chi2_range(dof: int) -> dict:
+    """The central 68 % range of chi²/dof for ``dof`` degrees of freedom (honest errors)."""
+    from scipy import stats as sps
+
+    return {"chi2dof_68_lo": float(sps.chi2.ppf(0.16, dof)) / dof, "chi2dof_68_hi": float(sps.chi2.ppf(0.84, dof)) / dof}
+
+
+def seed_errors(a):
+    """Each single-run d̂ error against the scatter of independent seeds of the same point.
+
+    Every run goes through :func:`hmc.suspension_runs.suspension_statistics` alone; for each
+    point, species and estimator (``ESTIMATORS``: the slow-mode error, batch means, the
+    capsules' error) the seeds' d̂ give chi²/dof = Σ w_i (d_i − d̄_w)² / (n − 1) with
+    w_i = 1/σ_i² and d̄_w their weighted mean.  An estimator that states its run's error
+    honestly gives chi²/dof ≈ 1 (the CSV gives its 68 % range for the row's dof; the last row
+    pools the points: Σ chi² / Σ dof); below 1 the estimator overstates, above 1 it understates
+    the error, by about sqrt(chi²/dof) (the pooled row's ``err_*``).
+    """
+    rows, pooled = [], {k: [0.0, 0] for k in ESTIMATORS}
+    for name, *runs in a.point:
+        if len(runs) < 2:
+            raise SystemExit(f"seed-errors: point {name} needs two or more seeds, got {len(runs)}")
+        label, _, until = name.partition(":")
+        until = float(until) if until else None
+        cfg = runfolder.run_record(runs[0])[1]
+        H = slit_width(float(cfg.get("config", cfg).get("confinement", 0.197)))
+        per = [sruns.suspension_statistics([r], H, until=until) for r in runs]
+        for sp in per[0]["dhat"]:
+            d = np.array([st["dhat"][sp] for st in per])
+            row = {"point": label, "species": sp, "seeds": len(d), "until": until or "",
+                   "dhat_seeds": " ".join(f"{x:.5f}" for x in d), "sd_seeds": float(d.std(ddof=1))}
+            for est, key in ESTIMATORS.items():
+                e = np.array([st[key][sp] for st in per])
+                w = 1.0 / e**2
+                chi2 = float((w * (d - (w * d).sum() / w.sum()) ** 2).sum())
+                row[f"err_{est}"] = float(e.mean())
+                row[f"chi2dof_{est}"] = chi2 / (len(d) - 1)
+                pooled[est][0] += chi2
+                pooled[est][1] += len(d) - 1
+            row.update(_chi2_range(len(d) - 1))
+            rows.append(row)
+    dof = pooled["batch"][1]
+    row = {"point": "pooled", "species": "all", "seeds": dof, "until": "", "dhat_seeds": "", "sd_seeds": ""}
+    for est, (chi2, _) in pooled.items():
+        row[f"err_{est}"] = math.sqrt(chi2 / dof)  # about the true error over the stated one
+        row[f"chi2dof_{est}"] = chi2 / dof
+    row.update(_chi2_range(dof))
+    rows.append(row)
+    for est in ESTIMATORS:
+        print(f"{est:10s} pooled chi2/dof {row[f'chi2dof_{est}']:.3g} over {dof} dof (68 % of honest errors: "
+              f"{row['chi2dof_68_lo']:.2f}-{row['chi2dof_68_hi']:.2f}): true/stated error about "
+              f"{row[f'err_{est}']:.2g}")
+    write_csv(a.out, rows, details={"points": {n[0]: n[1:] for n in a.point},
+                                    "pooled_err_column": "sqrt(pooled chi2/dof): about the true error over "
+                                                         "the stated one (>1: stated too small)"})
+
+
 # --- multirate ------------------------------------------------------------------------------------
 
 def multirate_args(p):
@@ -796,6 +868,8 @@ COMMANDS = {
                       "a checkpoint continued with one remedy at a time: does a capsule fold?"),
     "physics": (physics_args, physics, "d̂(t), n̂(y), relaxation, wall layer of runs (+ model, figure)"),
     "starts": (starts_args, starts, "d̂(t) of one suspension from several starts, in windows (+ figure)"),
+    "seed-errors": (seed_errors_args, seed_errors,
+                    "each single-run d̂ error against the scatter of independent seeds (chi²/dof)"),
     "multirate": (multirate_args, multirate,
                   "the slit's global field once per step against every stage: speed and error"),
 }

@@ -80,7 +80,7 @@ def test_help(tmp_path, domain):
 def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
     index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
     commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
-    assert len(commands) == 39 and len(set(commands)) == 39
+    assert len(commands) == 40 and len(set(commands)) == 40
     full = run_benchmark("--help-all", cwd=tmp_path).stdout
     for domain, name in commands:
         assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
@@ -119,6 +119,7 @@ SMALL = {
                         ["sens.csv"], False),
     "suspension starts": (["--start", "a", B_RUNS[0], "--start", "b", B_RUNS[1], "--out", "st.csv"],
                           ["st.csv"], False),
+    "suspension seed-errors": (["--point", "x:200", *B_RUNS, "--out", "se.csv"], ["se.csv"], False),
 }
 
 
@@ -283,3 +284,27 @@ def test_every_command_is_run_here_or_named_as_hours_long():
         "suspension dt", "suspension fold-remedies", "suspension multirate", "tools compare-series", "tools copy-runs",
         "tools soak", "tools check-sidecars"} | {" ".join(c) for c in HOURS}
     assert commands == here, commands ^ here
+
+
+def test_seed_errors_is_the_two_seeds_chi2_of_each_estimator(tmp_path):
+    """Two seeds: chi² = (d_1 − d_2)² / (σ_1² + σ_2²) of each run's own statistics, per species
+    and estimator; the pooled row (one point) repeats it."""
+    from hmc.suspension_runs import suspension_statistics
+    from margio.tables import slit_width
+
+    args, _, _ = SMALL["suspension seed-errors"]
+    run_benchmark("suspension", "seed-errors", *args, cwd=tmp_path)
+    rows = list(csv.DictReader(open(tmp_path / "se.csv")))
+    per = [suspension_statistics([r], slit_width(0.197), until=200.0) for r in B_RUNS]
+    assert [r["species"] for r in rows] == ["s", "f", "all"]
+    pooled = {}
+    for r in rows[:2]:
+        sp = r["species"]
+        d1, d2 = (st["dhat"][sp] for st in per)
+        for est, key in (("slow_mode", "dhat_err"), ("batch", "dhat_err_batch"), ("capsules", "dhat_err_capsules")):
+            e1, e2 = (st[key][sp] for st in per)
+            want = (d1 - d2) ** 2 / (e1**2 + e2**2)
+            assert float(r[f"chi2dof_{est}"]) == pytest.approx(want, rel=1e-9)
+            pooled[est] = pooled.get(est, 0.0) + want
+    for est, v in pooled.items():
+        assert float(rows[2][f"chi2dof_{est}"]) == pytest.approx(v / 2, rel=1e-9)

@@ -166,6 +166,7 @@ def _fig2(meta, records, out, tmp_path, bi=(), tables_nsub=2, calib=None, tables
 def _bi_stats(xf, reliable, nsub=2):
     sp = _species(xf)
     return {"method": "BI", "system": "phi12", "xf": xf, "n": 24, "nsub": nsub, "seeds": 1, "species": sp,
+            "phi": 0.12, "confinement": 0.197, "aspect": 1.0, "start": "stratified" if xf else "random",
             "strain": [300.0], "burn_strain": [60.0], "window_over_tau": [50.0 if reliable else 7.0],
             "error_reliable": reliable, "dhat": {a: 0.33 + 0.05 * q for q, a in enumerate(sp)},
             "dhat_err": {a: 0.004 for a in sp}}
@@ -191,6 +192,10 @@ def test_fig2_draws_the_b_points_with_their_flags_and_how_they_were_made(scripts
     assert not [c for c in g["axes"][0, 0].containers if c.lines[0].get_marker() == "s"]  # phi04: no B
     note = _notes(out, g)
     assert "N = 24, nsub 2" in note and "to strain 300" in note
+    caption = " ".join(t.get_text() for t in g["fig"].texts if t is not g["fig"]._suptitle).replace("\n", " ")
+    # N, the box (24 capsules at φ_v 0.12 in H = 10.15a: 9.1a square), the starts, seeds and strain
+    assert "N = 24 in a box 9.1$a$ $\\times$ 9.1$a$ ($\\phi_v$ 0.12)" in caption, caption
+    assert "start random/stratified, 1 seed a point to strain 300" in caption, caption
     assert "Not like with like: B at nsub 2, the model's tables at nsub 3" in note
     g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
     assert "like with like" not in _notes(out, g)

@@ -137,7 +137,8 @@ def bi_note(stats, tables_nsub):
 
 
 def bi_caption(stats):
-    """The caption's sentence on the B points: how many capsules, the mesh, seeds per point."""
+    """The caption's sentence on the B points: N, the box, the mesh, the starts, seeds per point,
+    the strain reached and what the error bars are."""
     if not stats:
         return ""
 
@@ -145,9 +146,20 @@ def bi_caption(stats):
         v = sorted(set(values))
         return f"{v[0]}" if len(v) == 1 else f"{v[0]}–{v[-1]}"
 
+    from bie.scenes.suspension import suspension_box
+
     seeds = [b["seeds"] for b in stats]
-    return (f"Squares: direct simulation of the suspension (B), N = {span(b['n'] for b in stats)}, nsub "
-            f"{span(b['nsub'] for b in stats)}, {span(seeds)} seed{'s' if max(seeds) > 1 else ''} a point.")
+    boxes = {}
+    for b in stats:
+        box = suspension_box(int(b["n"]), float(b["phi"]), float(b["confinement"]), float(b.get("aspect", 1.0)))
+        boxes.setdefault(f"{box.lx:.1f}$a$ $\\times$ {box.lz:.1f}$a$", set()).add(f"{b['phi']:g}")
+    box_text = ", ".join(f"{k} ($\\phi_v$ {'/'.join(sorted(v))})" for k, v in boxes.items())
+    starts = "/".join(sorted({str(b.get("start") or "random") for b in stats}))
+    strain = span(int(round(s)) for b in stats for s in b["strain"])
+    return (f"Squares: direct simulation of the suspension (B), N = {span(b['n'] for b in stats)} in a box "
+            f"{box_text} by H, nsub {span(b['nsub'] for b in stats)}, start {starts}, {span(seeds)} "
+            f"seed{'s' if max(seeds) > 1 else ''} a point to strain {strain}; error bars: the slow-mode "
+            f"error, or the seeds' scatter where larger.")
 
 
 def calibration_note(system, c, pulls):
