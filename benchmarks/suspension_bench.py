@@ -758,34 +758,45 @@ def multirate_args(p):
     p.add_argument("--collision-nsub", type=int, default=2,
                    help="mesh of the pair collision in the run's slit (0: no collision)")
     p.add_argument("--collision-x0", type=float, default=2.5, help="the pair's start and end |x|")
+    p.add_argument("--held", nargs="+", default=["all"], choices=[k for k in HELD_VARIANTS if k],
+                   help="what of the global part each held variant holds over a step (beside every "
+                        "stage and its half-dt reference)")
     p.add_argument("--out", type=Path, default=OUT / "multirate.csv")
     p.add_argument("--collision-out", type=Path, default=OUT / "multirate_collision.csv")
 
 
-def _slit_collision(cfg: dict, nsub: int, x0: float, scheme: str, dt_factor: float, held: bool) -> dict:
+#: the variants of ``multirate``: what of the slit's global part is held over a step (None: none)
+HELD_VARIANTS = {None: "global every stage", "all": "global once per step",
+                 "far": "far part once per step"}
+
+
+def _slit_collision(cfg: dict, nsub: int, x0: float, scheme: str, dt_factor: float, held) -> dict:
     """A Ca_s-Ca_f pair (offset a) colliding at the centre of the run's slit box, with the global
-    part once per step (``held``) or at every stage: its Δ and cost."""
+    part (or its far part) once per step (``held``: a key of ``HELD_VARIANTS``) or at every
+    stage: its Δ and cost."""
     from bie.scenes.collide import CollideConfig
     from bie.scenes.suspension import suspension_box
     from bie.slit import PeriodicSlit
 
     box = suspension_box(cfg["n"], cfg["phi"], cfg["confinement"], cfg.get("aspect", 1.0))
-    green = PeriodicSlit(box.lx, box.height, box.lz, tol=cfg["slit_tol"], global_per_step=held)
+    green = PeriodicSlit(box.lx, box.height, box.lz, tol=cfg["slit_tol"], global_per_step=held is not None,
+                         held_part=held or "all")
     wall = time.perf_counter()
     d = run(CollideConfig(ca=tuple(cfg["ca"]), offset=1.0, nsub=nsub, x0=x0, x_end=x0, green=green,
                           y_center=box.height / 2, symmetric=False, scheme=scheme, dt_factor=dt_factor))
-    return {"variant": "global once per step" if held else "global every stage", "scheme": scheme,
-            "dt_factor": dt_factor, "nsub": nsub, "ca": " ".join(f"{c:g}" for c in cfg["ca"]),
+    return {"variant": HELD_VARIANTS[held], "scheme": scheme, "dt_factor": dt_factor, "nsub": nsub, "ca": " ".join(f"{c:g}" for c in cfg["ca"]),
             "box": f"{box.lx:.4g} x {box.height:.4g} x {box.lz:.4g}", "x0": x0, "steps": d["steps"],
             "wall_s": time.perf_counter() - wall, "Delta_1": d["Delta"][0], "Delta_2": d["Delta"][1]}
 
 
-def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, held: bool):
-    """The checkpointed suspension continued by ``strain``, with the global part once per step
-    (``held``) or at every stage: (row, final node positions, species)."""
+def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, held):
+    """The checkpointed suspension continued by ``strain``, with the global part (or its far
+    part) once per step (``held``: a key of ``HELD_VARIANTS``) or at every stage: (row, final
+    node positions, species)."""
     cfg = checkpoint_meta(ckpt)["config"]
     scene, box, species = checkpoint_scene(ckpt)
-    scene.green.global_per_step = held
+    scene.green.global_per_step = held is not None
+    scene.green.held_part = held or "all"
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(None, dt_factor))
     solver.restore(ckpt)
     solver.volume_error_max[:] = 0.0           # the largest volume error of this continuation
@@ -806,8 +817,7 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
             stats.update({f"dhat_{SPECIES_KEY[k]}_mean": float(m), f"dhat_{SPECIES_KEY[k]}_err": float(e)})
     n = len(scene.capsules)
     total = sum(scene.green.timings.values())
-    row = {"variant": "global once per step" if held else "global every stage", "scheme": scheme,
-           "dt_factor": dt_factor, "n": n, "from_strain": t0, "strain": solver.t - t0,
+    row = {"variant": HELD_VARIANTS[held], "scheme": scheme, "dt_factor": dt_factor, "n": n, "from_strain": t0, "strain": solver.t - t0,
            "steps": solver.steps - steps0, "wall_s": wall,
            "capsule_strain_per_hour": n * (solver.t - t0) / wall * 3600,
            "volume_error_max": float(np.max(solver.volume_error_max)),
@@ -823,9 +833,10 @@ def multirate(a):
     collision in the run's slit, the same three ways (Δ is not chaotic: a deterministic check)."""
     ckpt = a.run / runfolder.CHECKPOINT
     H = slit_width(checkpoint_meta(ckpt)["config"]["confinement"])
-    variants = [(False, a.dt_factor), (True, a.dt_factor), (False, 0.5 * a.dt_factor)]
+    variants = [(None, a.dt_factor), *((h, a.dt_factor) for h in a.held), (None, 0.5 * a.dt_factor)]
     if a.strain > 0:
-        _continue_held(ckpt, 0.05, a.scheme, a.dt_factor, True)        # compile and warm the caches
+        for h in a.held:
+            _continue_held(ckpt, 0.05, a.scheme, a.dt_factor, h)        # compile and warm the caches
         results = [_continue_held(ckpt, a.strain, a.scheme, f, held) for held, f in variants]
         ref = results[-1][1]
         rows = []
@@ -844,7 +855,9 @@ def multirate(a):
                   f"node rms {row['node_rms_vs_half_dt']:.2e} and centroid max {row['centroid_max_vs_half_dt']:.2e} "
                   "from half dt" + "".join(f"; d-hat {k[5]} {row[k]:.4f} ± {row[k.replace('mean', 'err')]:.4f}"
                                            for k in row if k.endswith("_mean") and row[k] != ""))
-        print(f"once per step / every stage: {rows[1]['capsule_strain_per_hour'] / rows[0]['capsule_strain_per_hour']:.2f}x")
+        for row in rows[1:-1]:
+            print(f"{row['variant']} / every stage: "
+                  f"{row['capsule_strain_per_hour'] / rows[0]['capsule_strain_per_hour']:.2f}x")
         write_csv(a.out, rows)
     if a.collision_nsub:
         # the deterministic check: a pair collision's Δ in the same slit, against half the dt factor

@@ -204,6 +204,11 @@ def build_parser() -> argparse.ArgumentParser:
     su.add_argument("--decorrelations", type=_positive("decorrelations"), default=None, metavar="K",
                     help="stop at a checkpoint time once every species' stationary window spans K "
                          "capsule correlation times; --strain stays the longest run")
+    su.add_argument("--multirate", choices=("off", "far"), default="off",
+                    help="far: the slit's global part once per time step less the smooth flow of "
+                         "each capsule's own and near partners' forces, which every stage sums "
+                         "afresh (faster; its error: data/benchmarks/README.md, multirate); off: "
+                         "every stage in full (default; a resumed run may change it)")
     su.add_argument("--aspect", type=_positive("aspect"), default=1.0,
                     help="the box's Lx/Lz; N, φ_v and H fix its area (default 1: square)")
     su.add_argument("--record", type=_positive("record"), default=0.5,
@@ -576,7 +581,7 @@ def _cmd_suspension(args):
                               checkpoint_every=args.checkpoint_every, slit_tol=args.slit_tol,
                               repulsion=None if args.repulsion[1] == 0 else tuple(args.repulsion),
                               snapshot_every=args.snapshots, target_error=args.target_error,
-                              decorrelations=args.decorrelations, **stepping)
+                              decorrelations=args.decorrelations, multirate=args.multirate, **stepping)
     s = run(config, Output(folder=args.out, resume=args.resume, progress=_progress(args)))
     _print(json.dumps({k: v for k, v in s.items() if k != "species"}, indent=1))
 

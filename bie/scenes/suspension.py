@@ -126,6 +126,10 @@ class SuspensionBox:
         return volume / (self.lx * self.height * self.lz)
 
 
+#: the suspension's multirate settings (:class:`SuspensionConfig`)
+MULTIRATE = ("off", "far")
+
+
 def suspension_box(n: int, phi: float, confinement: float, aspect: float = 1.0,
                    volume: float | None = None) -> SuspensionBox:
     """Box of ``n`` capsules at volume fraction ``phi`` in the slit of 2a/H = ``confinement``,
@@ -481,6 +485,11 @@ class SuspensionConfig(RunConfig):
     decorrelations : float or None
         Stop, at a checkpoint time before ``strain``, once every species' stationary window
         spans this many capsule correlation times (see the module). Default None.
+    multirate : str
+        ``"off"``: the slit's Green's function in full at every stage; ``"far"``: its global
+        part once per time step less the free-space smooth flow of each capsule's own and near
+        partners' forces, which every stage sums afresh (:class:`bie.slit.PeriodicSlit`,
+        ``held_part="far"``). Like the scheme, a resumed run may change it. Default ``"off"``.
     nsub, bending, dt, dt_factor, scheme, quadrature
         The mesh, membrane and time stepping of :class:`bie.scenes.driver.RunConfig`; a
         resumed run may change the time step and the scheme.
@@ -504,6 +513,7 @@ class SuspensionConfig(RunConfig):
     target_error: float | None = None
     decorrelations: float | None = None
     radii: tuple[float, float] = (1.0, 1.0)
+    multirate: str = "off"
 
     def __post_init__(self):
         self._set(ca=tuple(self.ca), radii=tuple(float(r) for r in self.radii),
@@ -527,6 +537,8 @@ class SuspensionConfig(RunConfig):
         suspension_box(self.n, self.phi, self.confinement, self.aspect,
                        volume=VOLUME * (ns * self.radii[0] ** 3 + nf * self.radii[1] ** 3))
         check_start(self.start)
+        if self.multirate not in MULTIRATE:
+            raise ValueError(f"multirate must be one of {', '.join(MULTIRATE)}, got {self.multirate!r}")
         if self.radii[0] != self.radii[1] and self.start != "random":
             raise ValueError(f"start {self.start!r} is for species of one radius; radii {self.radii} "
                              f"need the random start")
@@ -592,6 +604,9 @@ class SuspensionRun(SceneRun):
             c.ca, c.xf, c.phi, c.n, c.confinement, c.nsub, c.seed, bending=c.bending,
             slit_tol=c.slit_tol, quadrature=c.quadrature, repulsion=c.repulsion, start=c.start,
             aspect=c.aspect, radii=c.radii)
+        if c.multirate == "far":
+            self.scene.green.global_per_step = True
+            self.scene.green.held_part = "far"
         self.state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
                       "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
         self.out.folder.mkdir(parents=True, exist_ok=True)
@@ -782,7 +797,8 @@ def _session(solver, config, commit) -> dict:
 
     return {"strain_start": float(solver.t), "strain_end": float(solver.t), "dt": config.dt,
             "dt_factor": None if config.dt is not None else config.dt_factor,
-            "scheme": config.scheme, "threads": numba.get_num_threads(), "version": __version__,
+            "scheme": config.scheme, "multirate": config.multirate, "threads": numba.get_num_threads(),
+            "version": __version__,
             "commit": commit or None,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "wall_s": 0.0}

@@ -62,14 +62,13 @@ def screened_dot_table(rx, ry, rz, fx, fy, fz, tab, ih):
 
 
 @jit_inline
-def smooth_dot(rx, ry, rz, fx, fy, fz, alpha):
-    """S_g(r)·f = (S − S_l)(r)·f, the free-space flow of the modified Gaussian force.
+def smooth_factors(r2, alpha):
+    """The radial factors (a, b) of S_g(r)·f = a f + b (r·f) r at r² = ``r2``.
 
     S_g = δ [erf(αr)/r + (2α/√π) e^{−α²r²}] + (r r/r²)[erf(αr)/r − (2α/√π) e^{−α²r²}],
     regular at r = 0 (S_g(0) = 4α/√π δ); below αr = 0.2 the r r term is its series
     (2α³/√π) Σ_n (−1)^{n+1} 2n x^{2n−2}/(n!(2n+1)), x = αr, which has no cancellation.
     """
-    r2 = rx * rx + ry * ry + rz * rz
     x2 = alpha * alpha * r2
     c = 2.0 * alpha / _SQRT_PI
     e = math.exp(-x2)
@@ -85,8 +84,60 @@ def smooth_dot(rx, ry, rz, fx, fy, fz, alpha):
         ef = math.erf(alpha * r) / r
         a = ef + c * e
         b = (ef - c * e) / r2
+    return a, b
+
+
+@jit_inline
+def smooth_dot(rx, ry, rz, fx, fy, fz, alpha):
+    """S_g(r)·f = (S − S_l)(r)·f, the free-space flow of the modified Gaussian force
+    (:func:`smooth_factors`)."""
+    a, b = smooth_factors(rx * rx + ry * ry + rz * rz, alpha)
     b *= rx * fx + ry * fy + rz * fz
     return a * fx + b * rx, a * fy + b * ry, a * fz + b * rz
+
+
+@jit
+def smooth_table(alpha, s_max, intervals):
+    """(a, b) of :func:`smooth_factors` at r² = i s_max/intervals, i = 0 … intervals + 1: both
+    are analytic in r², so linear interpolation in r² needs no square root, erf or exp."""
+    tab = np.empty((intervals + 2, 2))
+    ds = s_max / intervals
+    for i in range(intervals + 2):
+        tab[i, 0], tab[i, 1] = smooth_factors(i * ds, alpha)
+    return tab
+
+
+@jit_parallel
+def smooth_sum(targets, sources, forces, alpha, tab, ids, out):
+    """out[t] += Σ_s S_g(x_t − x_s)·F_s, every source (no images, no cutoff): the free-space
+    part of the global field of a few surfaces, summed directly.  Within the range of ``tab``
+    (:func:`smooth_table`, ``ids`` = intervals/s_max) its factors are interpolated linearly in
+    r², beyond it computed (:func:`smooth_factors`)."""
+    n_tab = tab.shape[0] - 2
+    for t in numba.prange(targets.shape[0]):
+        ux = 0.0
+        uy = 0.0
+        uz = 0.0
+        for s in range(sources.shape[0]):
+            rx = targets[t, 0] - sources[s, 0]
+            ry = targets[t, 1] - sources[s, 1]
+            rz = targets[t, 2] - sources[s, 2]
+            r2 = rx * rx + ry * ry + rz * rz
+            u = r2 * ids
+            i = int(u)
+            if i < n_tab:
+                w = u - i
+                a = tab[i, 0] + w * (tab[i + 1, 0] - tab[i, 0])
+                b = tab[i, 1] + w * (tab[i + 1, 1] - tab[i, 1])
+            else:
+                a, b = smooth_factors(r2, alpha)
+            b *= rx * forces[s, 0] + ry * forces[s, 1] + rz * forces[s, 2]
+            ux += a * forces[s, 0] + b * rx
+            uy += a * forces[s, 1] + b * ry
+            uz += a * forces[s, 2] + b * rz
+        out[t, 0] += ux
+        out[t, 1] += uy
+        out[t, 2] += uz
 
 
 @jit_inline

@@ -199,6 +199,17 @@ class SlitSettings:
                                  f"{tol:g} at alpha {self.alpha:.3g}: need ≥ {getattr(need, name):.3g}")
 
 
+#: what ``PeriodicSlit(global_per_step=True)`` holds over a step: the whole global part, or only
+#: its far part (the free-space smooth flow of each surface's own and near partners' forces
+#: is summed directly at every stage)
+HELD_PARTS = ("all", "far")
+
+#: the direct smooth sum's table of S_g's factors: r² up to (8a)², beyond every node pair of a
+#: capsule and its near partners; 2¹⁶ intervals: the linear interpolation's error
+#: (Δr²)²/8 · max|d²a/d(r²)²| is 7e-7 of S_g(0) at α 1.77 (measured; the slit's tolerance
+#: is 1e-4)
+SMOOTH_TABLE_R2, SMOOTH_TABLE_INTERVALS = 64.0, 65536
+
 #: the parts of one scene evaluation that :attr:`PeriodicSlit.timings` accumulates
 TIMING_PARTS = ("local", "spread", "wall_data", "solve", "gather", "self", "wall_images", "near")
 
@@ -225,7 +236,7 @@ class PeriodicSlit(Green):
     def __init__(self, lx: float, h: float, lz: float, tol: float | None = None,
                  settings: SlitSettings | None = None, workers: int = 1,
                  wall_gap: float = np.inf, density: float | None = None,
-                 global_per_step: bool = False):
+                 global_per_step: bool = False, held_part: str = "all"):
         for name, v in (("lx", lx), ("h", h), ("lz", lz)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"slit {name} must be > 0, got {v!r}")
@@ -276,7 +287,14 @@ class PeriodicSlit(Green):
         #: the global part once per time step (its first evaluation), its nodal velocities
         #: reused by the later stages of the step (multirate: :meth:`induced`)
         self.global_per_step = bool(global_per_step)
+        if held_part not in HELD_PARTS:
+            raise ValueError(f"slit held_part must be one of {', '.join(HELD_PARTS)}, got {held_part!r}")
+        #: what of the global part is held: "all", or "far" (the free-space smooth part of each
+        #: surface's own and near partners' forces is summed afresh at every stage)
+        self.held_part = held_part
         self._held = None
+        self._held_pairs = None
+        self._smooth_table = None
 
     def __repr__(self):
         s = self.settings
@@ -448,6 +466,22 @@ class PeriodicSlit(Green):
 
     def begin_step(self) -> None:
         self._held = None
+        self._held_pairs = None
+
+    def _near_smooth(self, surfaces, pairs, offs):
+        """8πμ × the free-space smooth flow S_g of each surface's own nodal forces and those of
+        its near partners (``pairs``: (i, j, shift), j's image at x_j + shift), at every node."""
+        alpha = self.settings.alpha
+        if self._smooth_table is None:
+            self._smooth_table = KS.smooth_table(alpha, SMOOTH_TABLE_R2, SMOOTH_TABLE_INTERVALS)
+        tab, ids = self._smooth_table, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2
+        out = np.zeros((offs[-1], 3))
+        for i, s in enumerate(surfaces):
+            KS.smooth_sum(s[0], s[0], s[2], alpha, tab, ids, out[offs[i]:offs[i + 1]])
+        for i, j, shift in pairs:
+            KS.smooth_sum(np.ascontiguousarray(surfaces[i][0] - shift), surfaces[j][0], surfaces[j][2], alpha,
+                          tab, ids, out[offs[i]:offs[i + 1]])
+        return out
 
     def induced(self, single_layer, surfaces, far_gap: float):
         """Velocity on every surface from all of them, all periodic images included.
@@ -474,7 +508,11 @@ class PeriodicSlit(Green):
         velocities are reused by the later stages, node by node; the local part and the
         corrections follow every stage.  The held part lags the later stages' forces and
         relative positions by a fraction of the step: an error O(dt) in the smooth far field
-        (``python -m benchmarks suspension multirate`` measures it and the time saved).
+        (``python -m benchmarks suspension multirate`` measures it and the time saved).  With
+        ``held_part="far"`` only the far part is held: the free-space smooth flow S_g = S − S_l of
+        each surface's own forces and of its near partners' (those of the step's first
+        evaluation) is subtracted from the held velocities and summed afresh at every stage, so
+        the forces that change the field most within a step are those of the stage.
         """
         from ..greens import BlakeWall
 
@@ -488,18 +526,26 @@ class PeriodicSlit(Green):
         cells = self._cell_list(xs)
         u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
         clock = self._tick("local", clock)
+        far_only = self.global_per_step and self.held_part == "far"
         if self.global_per_step and self._held is not None:
             # the nodes' smooth far-field velocity of the step's first evaluation: it moves with
             # them (the field gathered afresh at the advected nodes is off by their displacement,
             # up to γ̇H dt)
             clock = time.perf_counter()
             u = u + self._held
+            if far_only:
+                # the surfaces whose forces change it most, their own and their near partners',
+                # through S_g now (the pairs of the first evaluation, which the held part lacks)
+                u = u + self._near_smooth(surfaces, self._held_pairs, offs)
         else:
             field = self.global_field(xs, fn, cells)
             clock = time.perf_counter()
             far = self.gather(field, xs)
             if self.global_per_step:
                 self._held = far
+                if far_only:
+                    self._held_pairs = self.near_pairs(surfaces, far_gap)
+                    self._held = far - self._near_smooth(surfaces, self._held_pairs, offs)
             u = u + far
         u = u / (8.0 * np.pi)
         clock = self._tick("gather", clock)

@@ -528,3 +528,20 @@ def test_the_stopping_rule_ends_a_run_early_and_a_resume_at_once(tmp_path):
     assert set(c["convergence"]) == {"burn_strain", "memory", "memory_limit", "s", "f"}
     with pytest.raises(ValueError, match="target_error must be > 0"):
         S.SuspensionConfig(strain=1.0, target_error=0.0, **kw)
+
+
+def test_the_multirate_run_holds_the_far_part_and_records_it(tmp_path):
+    """multirate "far": the slit holds its far part over each step (a run close to the full one,
+    not equal to it: the held part lags the stages); each session records its setting, and a
+    resumed run may change it.  An unknown setting is refused."""
+    kw = dict(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=3, record=0.1, checkpoint_every=0.2)
+    full = suspension(tmp_path / "full", strain=0.4, **kw)
+    far = suspension(tmp_path / "far", strain=0.2, multirate="far", **kw)
+    far = suspension(tmp_path / "far", strain=0.4, resume=True, **kw)
+    assert [x["multirate"] for x in far["sessions"]] == ["far", "off"] and full["sessions"][0]["multirate"] == "off"
+    a, b = (np.array(_series(tmp_path / f / "series.csv")) for f in ("full", "far"))
+    # centres and D within 1e-2 over the start, where the forces change fastest (4.8e-3 measured;
+    # the error of a developed run and of a pair collision: data/benchmarks/README.md, multirate)
+    assert a.shape == b.shape and 0 < np.abs(a - b).max() <= 1e-2
+    with pytest.raises(ValueError, match="multirate"):
+        S.SuspensionConfig(strain=1.0, multirate="all", **kw)

@@ -673,3 +673,60 @@ def test_a_global_field_held_for_the_step_is_reused_until_the_next_step():
         original(m.x, f * w[:, None]), m.x) / (8 * np.pi), atol=1e-12)
     held.begin_step()
     assert np.allclose(u(held, 2.0), u(full, 2.0), rtol=0, atol=1e-14) and len(calls) == 2
+
+
+def test_the_smooth_sum_is_the_sum_of_smooth_dot():
+    """smooth_sum against its plain reference, S_g(0) and pairs beyond the table included: the
+    table's linear interpolation in r² within 1e-7 of S_g(0), the exact factors beyond it."""
+    from bie.slit.green import SMOOTH_TABLE_INTERVALS, SMOOTH_TABLE_R2
+
+    rng = np.random.default_rng(3)
+    alpha = 1.77
+    xt, xs, f = 2.5 * rng.normal(size=(60, 3)), 2.5 * rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    xs[4] = xt[7]
+    xs[5] = xt[8] + np.array([9.0, 0.0, 0.0])                     # beyond the table
+    tab = KS.smooth_table(alpha, SMOOTH_TABLE_R2, SMOOTH_TABLE_INTERVALS)
+    out = np.ones((60, 3))
+    KS.smooth_sum(xt, xs, f, alpha, tab, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2, out)
+    ref = 1.0 + np.array([np.sum([KS.smooth_dot(*(a - b), *c, alpha) for b, c in zip(xs, f)], axis=0)
+                          for a in xt])
+    sg0 = 4 * alpha / np.sqrt(np.pi)
+    assert np.abs(out - ref).max() <= 1e-7 * sg0 * np.abs(f).sum()
+    one = np.zeros((1, 3))
+    KS.smooth_sum(xt[8:9], xs[5:6], f[5:6], alpha, tab, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2, one)
+    assert np.allclose(one[0], KS.smooth_dot(*(xt[8] - xs[5]), *f[5], alpha), rtol=1e-14, atol=0)
+
+
+def test_holding_the_far_part_sums_the_own_and_near_smooth_flow_at_every_stage():
+    """held_part "far": the first evaluation of a step is the full one; a later one holds the
+    global part less the free-space smooth flow of each surface's own and near partners' forces,
+    which it sums with the stage's forces: a pair whose forces double moves by the full
+    evaluation's change less only the held far part's.  Unknown parts are refused."""
+    from bie import mesh
+    from bie.quadrature import SingleLayer
+
+    caps = [mesh.icosphere(1, center=c) for c in ((3.0, 2.5, 3.0), (5.3, 2.8, 3.2))]
+    w = [mesh.node_areas(m.x, m.faces) for m in caps]
+    f = [np.zeros_like(m.x) for m in caps]
+    f[0][:, 0], f[1][:, 1] = 1.0, -0.5
+
+    def u(g, scale):
+        surf = [(m.x, m.faces, scale * fi * wi[:, None], scale * fi) for m, fi, wi in zip(caps, f, w)]
+        return np.concatenate(g.induced(SingleLayer(g), surf, 1.0)[0]), surf
+
+    full = PeriodicSlit(LX, H, LZ, tol=1e-4)
+    held = PeriodicSlit(LX, H, LZ, tol=1e-4, global_per_step=True, held_part="far")
+    held.begin_step()
+    first, surf1 = u(held, 1.0)
+    assert np.array_equal(first, u(full, 1.0)[0])
+    assert len(held._held_pairs) == 2                              # the pair, both ways
+    second, surf2 = u(held, 2.0)
+    xs = np.concatenate([m.x for m in caps])
+    fn = np.concatenate([s[2] for s in surf1])
+    offs = np.array([0, caps[0].x.shape[0], xs.shape[0]])
+    far1 = full.gather(full.global_field(xs, fn), xs) - full._near_smooth(surf1, held._held_pairs, offs)
+    want = u(full, 2.0)[0] - u(full, 1.0)[0] - far1 / (8 * np.pi)   # the held far part lags
+    assert np.allclose(second - first, want, rtol=0, atol=1e-12)
+    assert not np.allclose(second, u(full, 2.0)[0], rtol=1e-3)
+    with pytest.raises(ValueError, match="held_part"):
+        PeriodicSlit(LX, H, LZ, tol=1e-4, held_part="near")
