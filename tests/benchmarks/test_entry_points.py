@@ -200,16 +200,19 @@ def test_the_suspension_commands_on_a_run(tmp_path, runs):
     check_sidecar(tmp_path / "fr.csv", "suspension fold-remedies")
     check_sidecar(tmp_path / "fr_trace.csv", "suspension fold-remedies")
     run_benchmark("suspension", "multirate", "--run", runs / "a", "--strain", "0.1", "--out", "mr.csv",
-                  "--collision-nsub", "0", cwd=tmp_path)
+                  "--collision-nsub", "0", "--held", "all", "far", cwd=tmp_path)
     rows = list(csv.DictReader((tmp_path / "mr.csv").open()))
-    assert [r["variant"] for r in rows] == ["global every stage", "global once per step", "global every stage"]
-    assert float(rows[2]["node_rms_vs_half_dt"]) == 0.0 and float(rows[1]["node_rms_vs_half_dt"]) > 0.0
+    assert [r["variant"] for r in rows] == ["global every stage", "global once per step", "far part once per step",
+                                            "global every stage"]
+    assert float(rows[3]["node_rms_vs_half_dt"]) == 0.0
+    assert min(float(r["node_rms_vs_half_dt"]) for r in rows[1:3]) > 0.0
     # the pair collision alone, in the slit box of a committed run (the test runs' box is too small)
     run_benchmark("suspension", "multirate", "--run", ROOT / "data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2",
                   "--strain", "0", "--collision-nsub", "1", "--collision-x0", "1.6", "--out", "unused.csv",
-                  "--collision-out", "mrc.csv", cwd=tmp_path)
+                  "--collision-out", "mrc.csv", "--held", "far", cwd=tmp_path)
     assert not (tmp_path / "unused.csv").exists()
     pair = list(csv.DictReader((tmp_path / "mrc.csv").open()))
+    assert pair[1]["variant"] == "far part once per step"
     assert float(pair[2]["Delta_1_vs_half_dt"]) == 0.0 and float(pair[1]["Delta_1_vs_half_dt"]) != 0.0
     for out in ("mr.csv", "mrc.csv"):
         check_sidecar(tmp_path / out, "suspension multirate")
