@@ -140,6 +140,23 @@ def test_the_stopping_rule_reaches_the_jobs_only_where_set(project):
     assert r.returncode != 0 and "target_error" in r.stdout + r.stderr
 
 
+def test_the_multirate_setting_reaches_the_jobs_only_where_set(project):
+    """suspension.multirate: far becomes --multirate far of every segment; off (the default)
+    leaves the command as it was; a setting the CLI does not have is named."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"].update(source="run", runs={"phi12": [0.5]}, overrides={})
+    target = "results/suspension/phi12/xf0.5.json"
+    jobs = _suspension_jobs(project, cfg, target)
+    assert jobs and not any("--multirate" in j for j in jobs)
+    cfg["suspension"]["multirate"] = "far"
+    jobs = _suspension_jobs(project, cfg, target)
+    assert jobs and all("--multirate far" in j for j in jobs)
+    cfg["suspension"]["multirate"] = "all"
+    r = project.snakemake("-n", "all", "--configfile", project.write_config("bad.yaml", cfg),
+                          check=False)
+    assert r.returncode != 0 and "multirate" in r.stdout + r.stderr
+
+
 def test_overrides_set_one_run_s_start(project):
     """suspension.overrides.<system>.<X_f>.start: that X_f's jobs start so, the others as
     suspension.start; a start that is neither random nor stratified is named."""

@@ -55,7 +55,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   source: run                  # simulate them here
   data: data/suspension/stats
   runs: {phi04: [0, 0.25, 0.5, 0.75, 1], phi12: [0, 0.25, 0.5, 0.75, 1]}   # the B series of fig 2
-  seeds: [1, 2, 3, 4, 5, 6, 7, 8]   # capsules keep their layers (capsule memory ~0.97 at N 24): seed scatter is the error
+  seeds: [1, 2, 3, 4, 5, 6, 7, 8]   # capsules keep their layers (capsule memory ~0.97 at N 24): seed scatter is the error (one run's own errors miss it by ~2x either way: data/benchmarks/README.md, seed_errors.csv)
   start: stratified          # both species start with one profile: the random start's luck (d-hat_s - d-hat_f sd 0.09 at X_f 0.5) would stay for hundreds of strain
   n: 24
   nsub: 2                     # = bie.nsub

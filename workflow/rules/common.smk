@@ -439,6 +439,8 @@ def suspension_options(w):
         f"--order {config['bie']['order']} --bending {config['bie']['bending']} --record {u['record']} "
         f"--checkpoint-every {u['checkpoint_every']} --repulsion {rep[0]} {rep[1]} "
         f"--slit-tol {u['slit_tol']}"
+        # the far part held over a step, where the preset asks for it (off: the default command)
+        + (f" --multirate {u['multirate']}" if u.get("multirate", "off") != "off" else "")
         # the stopping rule, where the preset sets one (a stopped run's later segments end at once)
         + "".join(f" --{k.replace('_', '-')} {u[k]}" for k in ("target_error", "decorrelations")
                   if u.get(k) is not None)
