@@ -183,6 +183,57 @@ def spread_points(g, x) -> int:
     return total
 
 
+def _own_smooth(g, xs, f):
+    """The free-space smooth flow of every capsule's own nodal forces at its nodes (the far-part
+    multirate's per-stage sum, without the near partners)."""
+    from bie.slit import _kernels as KS
+    from bie.slit.green import SMOOTH_TABLE_INTERVALS, SMOOTH_TABLE_R2
+
+    tab = KS.smooth_table(g.settings.alpha, SMOOTH_TABLE_R2, SMOOTH_TABLE_INTERVALS)
+    out = np.zeros((sum(x.shape[0] for x in xs), 3))
+    k = 0
+    for x in xs:
+        m = x.shape[0]
+        KS.smooth_sum(x, x, f[k:k + m], g.settings.alpha, tab, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2,
+                      out[k:k + m])
+        k += m
+    return out
+
+
+def _ns_per_operation(g, x, part: dict, smooth_ms: float, machine_ms: float) -> dict:
+    """Each kernel's time per elementary operation beside the floor proxy.
+
+    Operations: the local sum's ordered node pairs within the cutoff (minimum image in x and z)
+    and its (node, mirrored node) pairs within the image cutoff (the screened wall images), the
+    wall data's (wall grid point, node) pairs within the cutoff and the image cutoff (the
+    same two sums at the wall points), the gather's (node, grid value) products
+    (order² × (ny + 1) a node), the own-surface smooth sum's node pairs.  The floor proxy is the
+    machine kernel (``tools machine-speed``): the dense all-pairs Stokeslet of 3888 nodes, a
+    vectorised loop with no lists, tables or special functions, per pair.
+    """
+    from scipy.spatial import cKDTree
+
+    s = g.settings
+    box = [g.lx, 4.0 * g.h, g.lz]                    # y shifted by H: it never wraps within a cutoff
+    up = np.array([0.0, g.h, 0.0])
+    tree = lambda p: cKDTree(np.mod(p + up, box), boxsize=box)  # noqa: E731
+    nodes = tree(x)
+    images = tree(np.concatenate([x * [1, -1, 1], x * [1, -1, 1] + [0, 2 * g.h, 0]]))
+    walls = tree(np.concatenate(g._wall_pts))
+    rci = s.image_cutoff if s.images else 0.0
+    local_pairs = (int(nodes.count_neighbors(nodes, s.cutoff)) - x.shape[0]
+                   + int(nodes.count_neighbors(images, rci)))
+    wall_pairs = int(walls.count_neighbors(nodes, s.cutoff)) + int(walls.count_neighbors(images, rci))
+    gather_ops = x.shape[0] * s.order ** 2 * (s.ny + 1)
+    smooth_pairs = 24 * (x.shape[0] // 24) ** 2
+    n = x.shape[0]
+    return {"local_pairs": local_pairs, "ns_per_local_pair": 1e6 * part["local_ms"] / local_pairs,
+            "wall_pairs": wall_pairs, "ns_per_wall_pair": 1e6 * part["wall_data_ms"] / wall_pairs,
+            "gather_ops": gather_ops, "ns_per_gather_op": 1e6 * part["gather_ms"] / gather_ops,
+            "own_smooth_ms": smooth_ms, "ns_per_smooth_pair": 1e6 * smooth_ms / smooth_pairs,
+            "floor_ns_per_pair": 1e6 * machine_ms / (n * (n - 1))}
+
+
 def floor():
     n = 24
     L = box_for(n)
@@ -219,12 +270,15 @@ def floor():
         k = int(np.argsort(times)[len(times) // 2])
         part = {f"{p}_ms": 1e3 * v for p, v in parts[k].items()}
         corrections = sum(part[f"{p}_ms"] for p in ("self", "wall_images", "near"))
+        machine = fixed_kernel_ms(threads)
+        _, t_smooth = timed(lambda: _own_smooth(g, xs, f), repeat=5)
         rows.append({"case": f"N=24 nsub 2 phi 0.12, {threads} thread(s)", "nodes": x.shape[0],
                      "slit": repr(g), "threads": threads, "ms_per_eval": 1e3 * times[k],
                      **part, "corrections_ms": corrections,
                      "spread_alone_ms": 1e3 * t_spread,
                      "ns_per_point_update": 1e9 * t_spread / pts,
-                     "machine_kernel_ms": fixed_kernel_ms(threads)})
+                     **_ns_per_operation(g, x, part, 1e3 * t_smooth, machine),
+                     "machine_kernel_ms": machine})
         print(rows[-1], flush=True)
     numba.set_num_threads(top)
     return rows
