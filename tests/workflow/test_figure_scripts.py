@@ -598,3 +598,53 @@ def test_fig7_pulls_the_b_run_against_the_model_at_each_xi(scripts, tmp_path, re
     notes = _notes(out, g)
     assert "p B 0.450 ± 0.020, model 0.140 (ξ 0.23, pull +15.5), 0.700 (ξ 1, pull -12.5)" in notes
     assert ("slow-mode error flagged" in notes) is not reliable
+
+
+def _fig6(tmp_path):
+    """Two points of a platelet mixture (X_p 0.1 and 0.2), the master equation at xi and at one
+    xi_compare, HMC at the profile (X_p 0.2)."""
+    mix = {"species": {"r": {"ca": 0.5, "radius": 1.0, "label": "red cells"},
+                       "p": {"ca": 0.05, "radius": 0.5, "label": "platelets"}},
+           "vary": "p", "profile": "x2", "n0": 0.026, "xi": 0.23}
+    y = [1.0, 3.0, 5.0]
+
+    def master(xp, dp, dr):
+        return {"species": ["p", "r"], "fractions": {"p": xp, "r": 1 - xp}, "dhat": {"p": dp, "r": dr},
+                "nhat_binned": {"y": y, "p": [1.2, 1.0, 0.8], "r": [0.9, 1.1, 1.0]}}
+
+    docs = {"m1": master(0.1, 0.30, 0.24), "m2": master(0.2, 0.32, 0.25),
+            "c1": master(0.1, 0.60, 0.22), "c2": master(0.2, 0.62, 0.23),
+            "h": {"species": ["p", "r"], "fractions": {"p": 0.2, "r": 0.8}, "error_reliable": True,
+                  "burn_in": {"max_fraction": 0.1}, "dhat": {"p": 0.31, "r": 0.26}, "dhat_err": {"p": 0.01, "r": 0.004},
+                  "nhat": {"y": y, "p": [1.1, 1.0, 0.9], "p_err": [0.1] * 3, "r": [1.0] * 3, "r_err": [0.05] * 3}}}
+    paths = {}
+    for name, d in docs.items():
+        paths[name] = str(tmp_path / f"{name}.json")
+        Path(paths[name]).write_text(json.dumps(d))
+    out = _Output(pdf=str(tmp_path / "fig6.pdf"), csv=str(tmp_path / "fig6.csv"), notes=str(tmp_path / "n6.txt"))
+    g = _run("fig6.py", input=SimpleNamespace(master=[paths["m1"], paths["m2"]], compare=[paths["c1"], paths["c2"]],
+                                              hmc=paths["h"]),
+             output=out, log=[str(tmp_path / "fig6.log")],
+             params=SimpleNamespace(mixtures=mix, points=["x1", "x2"], xi_compare=["1"], preset="smoke",
+                                    confinement=0.197))
+    return out, g
+
+
+def test_fig6_draws_each_species_against_its_uniform_dhat(scripts, tmp_path):
+    """Per species and point the master equation's d̂ at ξ and at ξ_compare, the HMC point at the
+    profile, and the uniform d̂ = 1/2 − r/H of its radius at every point; the caption's excess
+    over the uniform value is HMC's d̂ minus it."""
+    out, g = _fig6(tmp_path)
+    rows = list(csv.DictReader(open(out.csv)))
+    got = {(r["quantity"], r["method"], r["species"], float(r["x"])): float(r["value"]) for r in rows
+           if r["panel"] == "b"}
+    H = 2 / 0.197
+    assert got[("dhat", "master", "p", 0.2)] == 0.32 and got[("dhat_xi1", "master", "p", 0.1)] == 0.60
+    assert got[("dhat", "HMC", "r", 0.2)] == 0.26
+    for s, r in (("p", 0.5), ("r", 1.0)):
+        assert [got[("dhat_uniform", "uniform", s, x)] for x in (0.1, 0.2)] == [pytest.approx(0.5 - r / H)] * 2
+    dotted = sorted(round(ln.get_ydata()[0], 9) for ln in g["fig"].axes[1].get_lines() if ln.get_linestyle() == ":")
+    assert dotted == sorted(round(0.5 - r / H, 9) for r in (0.5, 1.0))
+    _notes(out, g)
+    caption = " ".join(t.get_text() for t in g["fig"].texts if t is not g["fig"]._suptitle).replace("\n", " ")
+    assert f"p {0.31 - (0.5 - 0.5 / H):+.3f} ± 0.01" in caption and f"r {0.26 - (0.5 - 1 / H):+.3f} ± 0.004" in caption

@@ -22,9 +22,22 @@ plt.rcParams.update({
 COLOR = dict(zip(SPECIES, ("#1f5fa8", "#d2562c")))
 CASE_STYLE = {"A": dict(marker="o", ls="-"), "B": dict(marker="s", ls="--"), "C": dict(marker="^", ls=":")}
 PAIR_COLOR = dict(zip(PAIRS, ("#1f5fa8", "#d2562c", "#2a8f3c", "#8e44ad")))
+#: the colours of a mixture's species, in the order it declares them (fig6, fig7)
+SPECIES_PALETTE = ("#d2562c", "#1f5fa8", "#2a8f3c", "#8e44ad", "#7f6a00")
 HEADER = FIG_HEADER
 NO_FLAGS = ["", ""]  # reliable, burn_in_fraction of a row that is not an HMC estimate
 OPEN = dict(mfc="white")  # an HMC point whose error bar is not reliable is drawn open
+
+
+def species_colors(names) -> dict:
+    """A colour for each of a mixture's species (:data:`SPECIES_PALETTE`, repeating)."""
+    return {s: SPECIES_PALETTE[k % len(SPECIES_PALETTE)] for k, s in enumerate(names)}
+
+
+def uniform_dhat(radius, H) -> float:
+    """d̂ of a species of rest radius r spread uniformly over its accessible region [r, H − r]:
+    1/2 − r/H (above it the species is nearer the walls than chance, below it nearer the centre)."""
+    return 0.5 - float(radius) / float(H)
 
 
 def species_label(meta, sp):

@@ -23,8 +23,7 @@ compare = {xi: {} for xi in sm.params.xi_compare}
 for (p, xi), path in zip(points_xi, sm.input.compare):
     compare[xi][p] = read_json(path)
 hmc = read_json(sm.input.hmc)
-palette = ["#d2562c", "#1f5fa8", "#2a8f3c", "#8e44ad", "#7f6a00"]
-color = {s: palette[k % len(palette)] for k, s in enumerate(species)}
+color = F.species_colors(species)
 
 
 def label(s):
@@ -33,7 +32,7 @@ def label(s):
 
 
 def uniform_dhat(r):
-    return 0.5 - float(r) / H
+    return F.uniform_dhat(r, H)
 
 
 rows = []
@@ -80,13 +79,14 @@ for s in species:
     bx.axhline(uniform_dhat(species[s]["radius"]), ls=":", color=color[s], lw=0.8)
     for p, x, d in zip([p for p in order if s in masters[p]["species"]], xs, ds):
         rows.append(["b", "dhat", "master", "mixtures", "A", s, x, "x_" + vary, x, d, ""] + F.NO_FLAGS)
+    for x in xs:
+        rows.append(["b", "dhat_uniform", "uniform", "mixtures", "A", s, x, "x_" + vary, x,
+                     uniform_dhat(species[s]["radius"]), ""] + F.NO_FLAGS)
     for xi in sm.params.xi_compare:
         dc = [compare[xi][p]["dhat"][s] for p in order if s in masters[p]["species"]]
         bx.plot(xs, dc, "--", color=color[s], lw=0.9, label=f"{s}, master eq. at $\\xi$ = {xi}")
         for x, d in zip(xs, dc):
             rows.append(["b", f"dhat_xi{xi}", "master", "mixtures", "A", s, x, "x_" + vary, x, d, ""] + F.NO_FLAGS)
-        rows.append(["b", "dhat_uniform", "uniform", "mixtures", "A", s, x, "x_" + vary, x,
-                     uniform_dhat(species[s]["radius"]), ""] + F.NO_FLAGS)
 for s in hmc["species"]:
     x = hmc["fractions"].get(vary, 0.0)
     F.errorbar_flagged(bx, [x], [hmc["dhat"][s]], [hmc["dhat_err"][s]], [reliable], f"{s}, HMC", fmt="o",

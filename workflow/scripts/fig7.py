@@ -25,8 +25,7 @@ masters = dict(zip(points, (read_json(p) for p in sm.input.master)))
 compare = {}
 for (p, xi), path in zip([(p, xi) for p in points for xi in sm.params.xi_compare], sm.input.compare):
     compare.setdefault(p, {})[float(xi)] = read_json(path)
-palette = ["#d2562c", "#1f5fa8", "#2a8f3c", "#8e44ad", "#7f6a00"]
-color = {s: palette[k % len(palette)] for k, s in enumerate(species)}
+color = F.species_colors(species)
 
 rows, notes = [], []
 fig, axes = plt.subplots(1, len(points), figsize=(3.0 * len(points) + 0.6, 3.2), squeeze=False)
@@ -52,7 +51,7 @@ for ax, point, stats_path in zip(axes[0], points, sm.input.stats):
             rows.append(["", f"pull_xi{xi:g}", "BI-master", point, "B", s, fractions[point][s], "xi", xi,
                          check["pull"][xi][s], "", "true" if reliable else "false", ""])
         r = float(species[s]["radius"])
-        ax.hlines(0.5 - r / H, k - 0.4, k + 0.4, colors=color[s], linestyles=":", lw=0.9)
+        ax.hlines(F.uniform_dhat(r, H), k - 0.4, k + 0.4, colors=color[s], linestyles=":", lw=0.9)
         top = max([check["b"][s] + check["b_err"][s]] + [check["model"][xi][s] for xi in xis])
         ax.text(k, top + 0.02, "\n".join(f"ξ {xi:g}: {check['pull'][xi][s]:+.1f}σ" for xi in xis), ha="center",
                 va="bottom", fontsize=5.5)
