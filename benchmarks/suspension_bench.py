@@ -657,7 +657,7 @@ def starts(a):
         for i, k in enumerate(kinds):
             key = sruns.SPECIES_KEYS[int(k)]
             axis = ax[SPECIES_KEY.index(key)]
-            axis.plot(t, mean[:, i], color=colors(c), lw=1.0, label=f"{name} ({len(runs)} seeds)")
+            axis.plot(t, mean[:, i], color=colors(c), lw=1.0, label=f"{name} ({len(runs)} seed{'s' if len(runs) > 1 else ''})")
             if err is not None:
                 axis.fill_between(t, mean[:, i] - err[:, i], mean[:, i] + err[:, i], color=colors(c),
                                   alpha=0.2, lw=0)
