@@ -183,23 +183,6 @@ def spread_points(g, x) -> int:
     return total
 
 
-def _own_smooth(g, xs, f):
-    """The free-space smooth flow of every capsule's own nodal forces at its nodes (the far-part
-    multirate's per-stage sum, without the near partners)."""
-    from bie.slit import _kernels as KS
-    from bie.slit.green import SMOOTH_TABLE_INTERVALS, SMOOTH_TABLE_R2
-
-    tab = KS.smooth_table(g.settings.alpha, SMOOTH_TABLE_R2, SMOOTH_TABLE_INTERVALS)
-    out = np.zeros((sum(x.shape[0] for x in xs), 3))
-    k = 0
-    for x in xs:
-        m = x.shape[0]
-        KS.smooth_sum(x, x, f[k:k + m], g.settings.alpha, tab, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2,
-                      out[k:k + m])
-        k += m
-    return out
-
-
 def _ns_per_operation(g, x, part: dict, smooth_ms: float, machine_ms: float) -> dict:
     """Each kernel's time per elementary operation beside the floor proxy.
 
@@ -271,7 +254,10 @@ def floor():
         part = {f"{p}_ms": 1e3 * v for p, v in parts[k].items()}
         corrections = sum(part[f"{p}_ms"] for p in ("self", "wall_images", "near"))
         machine = fixed_kernel_ms(threads)
-        _, t_smooth = timed(lambda: _own_smooth(g, xs, f), repeat=5)
+        # the far-part multirate's per-stage sum of every capsule's own smooth flow (no partners)
+        offs = np.concatenate([[0], np.cumsum([xi.shape[0] for xi in xs])])
+        own = [(xi, None, f[offs[k]:offs[k + 1]]) for k, xi in enumerate(xs)]
+        _, t_smooth = timed(lambda: g._near_smooth(own, [], offs), repeat=5)
         rows.append({"case": f"N=24 nsub 2 phi 0.12, {threads} thread(s)", "nodes": x.shape[0],
                      "slit": repr(g), "threads": threads, "ms_per_eval": 1e3 * times[k],
                      **part, "corrections_ms": corrections,

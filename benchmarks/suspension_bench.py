@@ -779,8 +779,8 @@ def _slit_collision(cfg: dict, nsub: int, x0: float, scheme: str, dt_factor: flo
     from bie.slit import PeriodicSlit
 
     box = suspension_box(cfg["n"], cfg["phi"], cfg["confinement"], cfg.get("aspect", 1.0))
-    green = PeriodicSlit(box.lx, box.height, box.lz, tol=cfg["slit_tol"], global_per_step=held is not None,
-                         held_part=held or "all")
+    green = PeriodicSlit(box.lx, box.height, box.lz, tol=cfg["slit_tol"])
+    green.hold(held)
     wall = time.perf_counter()
     d = run(CollideConfig(ca=tuple(cfg["ca"]), offset=1.0, nsub=nsub, x0=x0, x_end=x0, green=green,
                           y_center=box.height / 2, symmetric=False, scheme=scheme, dt_factor=dt_factor))
@@ -795,8 +795,7 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
     node positions, species)."""
     cfg = checkpoint_meta(ckpt)["config"]
     scene, box, species = checkpoint_scene(ckpt)
-    scene.green.global_per_step = held is not None
-    scene.green.held_part = held or "all"
+    scene.green.hold(held)
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(None, dt_factor))
     solver.restore(ckpt)
     solver.volume_error_max[:] = 0.0           # the largest volume error of this continuation

@@ -605,8 +605,7 @@ class SuspensionRun(SceneRun):
             slit_tol=c.slit_tol, quadrature=c.quadrature, repulsion=c.repulsion, start=c.start,
             aspect=c.aspect, radii=c.radii)
         if c.multirate == "far":
-            self.scene.green.global_per_step = True
-            self.scene.green.held_part = "far"
+            self.scene.green.hold("far")
         self.state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
                       "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
         self.out.folder.mkdir(parents=True, exist_ok=True)

@@ -286,14 +286,9 @@ class PeriodicSlit(Green):
         self._table = screened_table(s.alpha, s.cutoff)
         #: the global part once per time step (its first evaluation), its nodal velocities
         #: reused by the later stages of the step (multirate: :meth:`induced`)
-        self.global_per_step = bool(global_per_step)
-        if held_part not in HELD_PARTS:
-            raise ValueError(f"slit held_part must be one of {', '.join(HELD_PARTS)}, got {held_part!r}")
-        #: what of the global part is held: "all", or "far" (the free-space smooth part of each
-        #: surface's own and near partners' forces is summed afresh at every stage)
-        self.held_part = held_part
-        self._held = None
-        self._held_pairs = None
+        self.hold(held_part)                        # checks it
+        if not global_per_step:
+            self.hold(None)
         self._smooth_table = None
 
     def __repr__(self):
@@ -464,6 +459,18 @@ class PeriodicSlit(Green):
         np.fill_diagonal(gap, np.inf)
         return [(i, j, shift[i, j]) for i, j in zip(*np.nonzero(gap <= far_gap))]
 
+    def hold(self, part: str | None) -> None:
+        """What of the global part to hold over a time step: None (nothing: every stage in
+        full), "all", or "far" (the free-space smooth flow of each surface's own and near
+        partners' forces summed afresh at every stage); sets ``global_per_step`` and
+        ``held_part``."""
+        if part is not None and part not in HELD_PARTS:
+            raise ValueError(f"slit held_part must be one of {', '.join(HELD_PARTS)}, got {part!r}")
+        self.global_per_step = part is not None
+        self.held_part = part or "all"
+        self._held = None
+        self._held_pairs = None
+
     def begin_step(self) -> None:
         self._held = None
         self._held_pairs = None
@@ -522,6 +529,7 @@ class PeriodicSlit(Green):
             self.check_inside(s[0], f"capsule {i}: a node")
         sizes = [s[0].shape[0] for s in surfaces]
         offs = np.concatenate([[0], np.cumsum(sizes)])
+        pairs = self.near_pairs(surfaces, far_gap)     # the near corrections' (and a far hold's)
         clock = time.perf_counter()
         cells = self._cell_list(xs)
         u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
@@ -544,7 +552,7 @@ class PeriodicSlit(Green):
             if self.global_per_step:
                 self._held = far
                 if far_only:
-                    self._held_pairs = self.near_pairs(surfaces, far_gap)
+                    self._held_pairs = pairs
                     self._held = far - self._near_smooth(surfaces, self._held_pairs, offs)
             u = u + far
         u = u / (8.0 * np.pi)
@@ -570,7 +578,6 @@ class PeriodicSlit(Green):
                 corr += (img - pts) / (8.0 * np.pi)
             out[i] += corr
             clock = self._tick("wall_images", clock)
-        pairs = self.near_pairs(surfaces, far_gap)
         partners = {}
         for i, j, shift in pairs:
             partners.setdefault(j, []).append((i, shift))
