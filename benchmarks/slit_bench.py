@@ -256,8 +256,8 @@ def floor():
         machine = fixed_kernel_ms(threads)
         # the far-part multirate's per-stage sum of every capsule's own smooth flow (no partners)
         offs = np.concatenate([[0], np.cumsum([xi.shape[0] for xi in xs])])
-        own = [(xi, None, f[offs[k]:offs[k + 1]]) for k, xi in enumerate(xs)]
-        _, t_smooth = timed(lambda: g._near_smooth(own, [], offs), repeat=5)
+        xcat = np.ascontiguousarray(np.concatenate(xs))
+        _, t_smooth = timed(lambda: g._near_smooth(xcat, f, offs, []), repeat=5)
         rows.append({"case": f"N=24 nsub 2 phi 0.12, {threads} thread(s)", "nodes": x.shape[0],
                      "slit": repr(g), "threads": threads, "ms_per_eval": 1e3 * times[k],
                      **part, "corrections_ms": corrections,

@@ -107,37 +107,81 @@ def smooth_table(alpha, s_max, intervals):
     return tab
 
 
-@jit_parallel
-def smooth_sum(targets, sources, forces, alpha, tab, ids, out):
-    """out[t] += Σ_s S_g(x_t − x_s)·F_s, every source (no images, no cutoff): the free-space
-    part of the global field of a few surfaces, summed directly.  Within the range of ``tab``
-    (:func:`smooth_table`, ``ids`` = intervals/s_max) its factors are interpolated linearly in
-    r², beyond it computed (:func:`smooth_factors`)."""
+@jit_sum_inline
+def _smooth_factors_at(r2, alpha, tab, ids, n_tab):
+    """(a, b) of S_g at r²: from ``tab`` within its range (linear in r²), else computed."""
+    u = r2 * ids
+    i = int(u)
+    if i < n_tab:
+        w = u - i
+        return (tab[i, 0] + w * (tab[i + 1, 0] - tab[i, 0]),
+                tab[i, 1] + w * (tab[i + 1, 1] - tab[i, 1]))
+    return smooth_factors(r2, alpha)
+
+
+@jit_sum_parallel
+def smooth_pairs(x, f, offs, pi, pj, shift, both, alpha, tab, ids, chunks, out):
+    """out[chunk] += the free-space smooth flow S_g of surface blocks on surface blocks.
+
+    Surface k is the rows offs[k]:offs[k+1] of the nodes ``x`` and forces ``f``.  For pair p
+    (i = pi[p], j = pj[p], j's image at x_j + shift[p]): the nodes of i get
+    Σ_{s∈j} S_g(x_t − x_s − shift)·F_s and, where ``both[p]``, the nodes of j get those of i
+    through the same S_g (S_g is even: S_g(−r) = S_g(r)), each factor computed once.  A pair
+    (i, i) with zero shift is a surface's own flow: each node pair once, the node itself
+    S_g(0)·F_t.  No images, no cutoff; within the range of ``tab`` (:func:`smooth_table`,
+    ``ids`` = intervals/s_max) its factors are interpolated linearly in r², beyond it computed
+    (:func:`smooth_factors`).  Pairs are dealt to ``chunks`` private outputs ``out[c]``
+    (their sum is the flow), so that threads never write the same row.
+    """
     n_tab = tab.shape[0] - 2
-    for t in numba.prange(targets.shape[0]):
-        ux = 0.0
-        uy = 0.0
-        uz = 0.0
-        for s in range(sources.shape[0]):
-            rx = targets[t, 0] - sources[s, 0]
-            ry = targets[t, 1] - sources[s, 1]
-            rz = targets[t, 2] - sources[s, 2]
-            r2 = rx * rx + ry * ry + rz * rz
-            u = r2 * ids
-            i = int(u)
-            if i < n_tab:
-                w = u - i
-                a = tab[i, 0] + w * (tab[i + 1, 0] - tab[i, 0])
-                b = tab[i, 1] + w * (tab[i + 1, 1] - tab[i, 1])
-            else:
-                a, b = smooth_factors(r2, alpha)
-            b *= rx * forces[s, 0] + ry * forces[s, 1] + rz * forces[s, 2]
-            ux += a * forces[s, 0] + b * rx
-            uy += a * forces[s, 1] + b * ry
-            uz += a * forces[s, 2] + b * rz
-        out[t, 0] += ux
-        out[t, 1] += uy
-        out[t, 2] += uz
+    n_pairs = pi.shape[0]
+    for c in numba.prange(chunks):
+        o = out[c]
+        for p in range(c, n_pairs, chunks):
+            i = pi[p]
+            j = pj[p]
+            sx = shift[p, 0]
+            sy = shift[p, 1]
+            sz = shift[p, 2]
+            own = i == j and sx == 0.0 and sy == 0.0 and sz == 0.0
+            sym = both[p] or own
+            for t in range(offs[i], offs[i + 1]):
+                tx = x[t, 0] - sx
+                ty = x[t, 1] - sy
+                tz = x[t, 2] - sz
+                ftx = f[t, 0]
+                fty = f[t, 1]
+                ftz = f[t, 2]
+                ux = 0.0
+                uy = 0.0
+                uz = 0.0
+                s1 = t if own else offs[j + 1]
+                for s in range(offs[j], s1):
+                    rx = tx - x[s, 0]
+                    ry = ty - x[s, 1]
+                    rz = tz - x[s, 2]
+                    r2 = rx * rx + ry * ry + rz * rz
+                    a, b = _smooth_factors_at(r2, alpha, tab, ids, n_tab)
+                    fsx = f[s, 0]
+                    fsy = f[s, 1]
+                    fsz = f[s, 2]
+                    bs = b * (rx * fsx + ry * fsy + rz * fsz)
+                    ux += a * fsx + bs * rx
+                    uy += a * fsy + bs * ry
+                    uz += a * fsz + bs * rz
+                    if sym:
+                        bt = b * (rx * ftx + ry * fty + rz * ftz)
+                        o[s, 0] += a * ftx + bt * rx
+                        o[s, 1] += a * fty + bt * ry
+                        o[s, 2] += a * ftz + bt * rz
+                if own:
+                    a0 = tab[0, 0]
+                    ux += a0 * ftx
+                    uy += a0 * fty
+                    uz += a0 * ftz
+                o[t, 0] += ux
+                o[t, 1] += uy
+                o[t, 2] += uz
 
 
 @jit_inline
@@ -241,7 +285,66 @@ def _offsets(nc, w):
     return 0, nc - 1
 
 
-@jit_parallel
+@jit_inline
+def _into_box(x, length, nc):
+    """(x wrapped into the period, its cell of nc) as :func:`cell_sort` files it: a point that
+    rounds onto the period's end is filed in cell 0, so its coordinate is just below 0 there,
+    not ``length`` (the cell shifts of the local sum rely on the two agreeing)."""
+    f = x / length - math.floor(x / length)
+    c = int(math.floor(f * nc))
+    if c >= nc:
+        c -= nc
+        f -= 1.0
+    return f * length, c
+
+
+@jit_sum_inline
+def _segment(k0, k1, tx, ty, tz, sx, sz, wrapx, wrapz, lx, lz, ilx, ilz, xs, fs, order, me,
+             rc2, near_wall, h, rci2, alpha, tab, ih):
+    """The local sum's terms of the sorted sources k0..k1 (one run of cells), shifted by
+    (sx, 0, sz), or wrapped to the minimum image pair by pair where the stencil spans a period."""
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    for k in range(k0, k1):
+        rx = tx - xs[0, k] - sx
+        if wrapx:
+            rx = _wrap(rx, lx, ilx)
+        ry = ty - xs[1, k]
+        rz = tz - xs[2, k] - sz
+        if wrapz:
+            rz = _wrap(rz, lz, ilz)
+        rxz = rx * rx + rz * rz
+        if near_wall:
+            # the screened images in the walls of a source near them
+            sy = xs[1, k]
+            ryb = ty + sy
+            if rxz + ryb * ryb < rci2:
+                ux, uy, uz = screened_image_dot(rx, ryb, rz, sy, fs[0, k], fs[1, k], fs[2, k],
+                                                alpha)
+                ax += ux
+                ay += uy
+                az += uz
+            ryt = 2.0 * h - ty - sy
+            if rxz + ryt * ryt < rci2:
+                ux, uy, uz = screened_image_dot(rx, ryt, rz, h - sy, fs[0, k], -fs[1, k],
+                                                fs[2, k], alpha)
+                ax += ux
+                ay -= uy
+                az += uz
+        r2 = rxz + ry * ry
+        if r2 >= rc2:
+            continue
+        if r2 == 0.0 and order[k] == me:
+            continue            # the own source: its regular limit is added by the caller
+        ux, uy, uz = screened_dot_table(rx, ry, rz, fs[0, k], fs[1, k], fs[2, k], tab, ih)
+        ax += ux
+        ay += uy
+        az += uz
+    return ax, ay, az
+
+
+@jit_sum_parallel
 def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
                  lx, lz, h, alpha, rc, images, rci, w, wi, tab, ih, out):
     """out[t] = Σ_s [S_l(x_t − x_s) + I_l]·F_s over the minimum images within ``rc``.
@@ -273,69 +376,64 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
     fs = np.empty((3, n))
     for k in range(n):
         s = order[k]
+        xs[0, k] = _into_box(sources[s, 0], lx, ncx)[0]
+        xs[1, k] = sources[s, 1]
+        xs[2, k] = _into_box(sources[s, 2], lz, ncz)[0]
         for d in range(3):
-            xs[d, k] = sources[s, d]
             fs[d, k] = forces[s, d]
     for t in numba.prange(targets.shape[0]):
-        tx = targets[t, 0]
+        tx, cx = _into_box(targets[t, 0], lx, ncx)
         ty = targets[t, 1]
-        tz = targets[t, 2]
+        tz, cz = _into_box(targets[t, 2], lz, ncz)
         near_wall = images and (ty < rci or h - ty < rci)
         wt = wi if near_wall else w
-        ox0, ox1 = _offsets(ncx, wt)
-        oz0, oz1 = _offsets(ncz, wt)
-        cx = int(math.floor((tx / lx - math.floor(tx / lx)) * ncx)) % ncx
-        cz = int(math.floor((tz / lz - math.floor(tz / lz)) * ncz)) % ncz
+        # a stencil spanning a period visits each cell once, wrapping pair by pair
+        wrapx = 2 * wt + 1 > ncx
+        wrapz = 2 * wt + 1 > ncz
         cy = min(max(int(math.floor(ty / h * ncy)), 0), ncy - 1)
         me = tsource[t]
         ax = 0.0
         ay = 0.0
         az = 0.0
-        for dx in range(ox0, ox1 + 1):
-            ix = (cx + dx) % ncx
-            for dy in range(-wt, wt + 1):
-                iy = cy + dy
-                if iy < 0 or iy >= ncy:
-                    continue
-                for dz in range(oz0, oz1 + 1):
-                    iz = (cz + dz) % ncz
-                    c = (ix * ncy + iy) * ncz + iz
-                    for k in range(start[c], start[c + 1]):
-                        rx = _wrap(tx - xs[0, k], lx, ilx)
-                        ry = ty - xs[1, k]
-                        rz = _wrap(tz - xs[2, k], lz, ilz)
-                        fx = fs[0, k]
-                        fy = fs[1, k]
-                        fz = fs[2, k]
-                        rxz = rx * rx + rz * rz
-                        if near_wall:
-                            # the screened images in the walls of a source near them
-                            sy = xs[1, k]
-                            ryb = ty + sy
-                            if rxz + ryb * ryb < rci2:
-                                ux, uy, uz = screened_image_dot(rx, ryb, rz, sy, fx, fy, fz,
-                                                                alpha)
-                                ax += ux
-                                ay += uy
-                                az += uz
-                            ryt = 2.0 * h - ty - sy
-                            if rxz + ryt * ryt < rci2:
-                                ux, uy, uz = screened_image_dot(rx, ryt, rz, h - sy, fx, -fy,
-                                                                fz, alpha)
-                                ax += ux
-                                ay -= uy
-                                az += uz
-                        if order[k] == me:
-                            ax -= self_coef * fx
-                            ay -= self_coef * fy
-                            az -= self_coef * fz
-                            continue
-                        if rxz + ry * ry >= rc2:
-                            continue
-                        ux, uy, uz = screened_dot_table(rx, ry, rz, fx, fy, fz, tab, ih)
-                        ax += ux
-                        ay += uy
-                        az += uz
+        if me >= 0:
+            ax -= self_coef * forces[me, 0]
+            ay -= self_coef * forces[me, 1]
+            az -= self_coef * forces[me, 2]
+        x0, x1 = (0, ncx - 1) if wrapx else (cx - wt, cx + wt)
+        y0 = max(cy - wt, 0)
+        y1 = min(cy + wt, ncy - 1)
+        # the z cells of a column are contiguous in the sorted sources: one run of them, or two
+        # where the stencil crosses the period (each with its shift)
+        z0, z1 = (0, ncz - 1) if wrapz else (cz - wt, cz + wt)
+        for jx in range(x0, x1 + 1):
+            ix = jx % ncx
+            sx = 0.0 if wrapx else lx * math.floor(jx / ncx)
+            for iy in range(y0, y1 + 1):
+                base = (ix * ncy + iy) * ncz
+                # the run's parts: below the period, inside it, above it
+                for part in range(3):
+                    if part == 0:
+                        a = z0
+                        b = min(z1, -1)
+                        sz = -lz
+                    elif part == 1:
+                        a = max(z0, 0)
+                        b = min(z1, ncz - 1)
+                        sz = 0.0
+                    else:
+                        a = max(z0, ncz)
+                        b = z1
+                        sz = lz
+                    if b < a:
+                        continue
+                    k0 = start[base + a - (part - 1) * ncz]
+                    k1 = start[base + b - (part - 1) * ncz + 1]
+                    ux, uy, uz = _segment(k0, k1, tx, ty, tz, sx, sz, wrapx, wrapz, lx, lz,
+                                          ilx, ilz, xs, fs, order, me, rc2, near_wall, h, rci2,
+                                          alpha, tab, ih)
+                    ax += ux
+                    ay += uy
+                    az += uz
         out[t, 0] = ax
         out[t, 1] = ay
         out[t, 2] = az

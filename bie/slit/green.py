@@ -475,20 +475,35 @@ class PeriodicSlit(Green):
         self._held = None
         self._held_pairs = None
 
-    def _near_smooth(self, surfaces, pairs, offs):
+    def _near_smooth(self, xs, fn, offs, pairs):
         """8πμ × the free-space smooth flow S_g of each surface's own nodal forces and those of
-        its near partners (``pairs``: (i, j, shift), j's image at x_j + shift), at every node."""
+        its near partners (``pairs``: (i, j, shift), j's image at x_j + shift), at every node
+        (``xs``, ``fn``: all surfaces' nodes and forces, surface k the rows offs[k]:offs[k+1]).
+
+        A pair listed both ways, (i, j, shift) and (j, i, −shift), is summed once for both
+        (:func:`~bie.slit._kernels.smooth_pairs`: S_g is even)."""
+        import numba
+
         alpha = self.settings.alpha
         if self._smooth_table is None:
             self._smooth_table = KS.smooth_table(alpha, SMOOTH_TABLE_R2, SMOOTH_TABLE_INTERVALS)
-        tab, ids = self._smooth_table, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2
-        out = np.zeros((offs[-1], 3))
-        for i, s in enumerate(surfaces):
-            KS.smooth_sum(s[0], s[0], s[2], alpha, tab, ids, out[offs[i]:offs[i + 1]])
-        for i, j, shift in pairs:
-            KS.smooth_sum(np.ascontiguousarray(surfaces[i][0] - shift), surfaces[j][0], surfaces[j][2], alpha,
-                          tab, ids, out[offs[i]:offs[i + 1]])
-        return out
+        listed = {(i, j): np.asarray(shift, float) for i, j, shift in pairs}
+        rows = [(k, k, (0.0, 0.0, 0.0), False) for k in range(len(offs) - 1)]
+        for (i, j), shift in listed.items():
+            back = listed.get((j, i))
+            mutual = back is not None and np.array_equal(back, -shift)
+            if mutual and i > j:
+                continue                                # summed with (j, i)
+            rows.append((i, j, shift, mutual))
+        pi = np.array([r[0] for r in rows], dtype=np.int64)
+        pj = np.array([r[1] for r in rows], dtype=np.int64)
+        shift = np.array([r[2] for r in rows], dtype=float).reshape(-1, 3)
+        both = np.array([r[3] for r in rows], dtype=np.bool_)
+        chunks = max(1, min(numba.get_num_threads(), len(rows)))
+        out = np.zeros((chunks, offs[-1], 3))
+        KS.smooth_pairs(xs, fn, np.asarray(offs, dtype=np.int64), pi, pj, shift, both, alpha,
+                        self._smooth_table, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2, chunks, out)
+        return out.sum(axis=0)
 
     def induced(self, single_layer, surfaces, far_gap: float):
         """Velocity on every surface from all of them, all periodic images included.
@@ -544,7 +559,7 @@ class PeriodicSlit(Green):
             if far_only:
                 # the surfaces whose forces change it most, their own and their near partners',
                 # through S_g now (the pairs of the first evaluation, which the held part lacks)
-                u = u + self._near_smooth(surfaces, self._held_pairs, offs)
+                u = u + self._near_smooth(xs, fn, offs, self._held_pairs)
         else:
             field = self.global_field(xs, fn, cells)
             clock = time.perf_counter()
@@ -553,7 +568,7 @@ class PeriodicSlit(Green):
                 self._held = far
                 if far_only:
                     self._held_pairs = pairs
-                    self._held = far - self._near_smooth(surfaces, self._held_pairs, offs)
+                    self._held = far - self._near_smooth(xs, fn, offs, self._held_pairs)
             u = u + far
         u = u / (8.0 * np.pi)
         clock = self._tick("gather", clock)

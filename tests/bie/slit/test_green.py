@@ -76,9 +76,9 @@ def _screened_sum_brute(targets, tsource, sources, forces, slit):
 def test_local_sum_matches_brute_force(box):
     """The cell-list local sum (sources copied in cell order, minimum images, wall
     images near the walls, own-source limit) equals the all-pairs sum to 1e-12, for
-    unwrapped coordinates several periods away, in a box where the stencil of a target
-    near a wall covers a whole period (3.5 × 5 × 3.5: 6 cells, stencil 7) and in one
-    where no stencil does."""
+    unwrapped coordinates several periods away and for nodes at the period's end, in a
+    box where the stencil of a target near a wall covers a whole period (3.5 × 5 × 3.5:
+    6 cells, stencil 7) and in one where no stencil does."""
     lx, h, lz = box
     g = PeriodicSlit(lx, h, lz, tol=1e-4)
     ncx, wi = g._cells[0], g._stencil[1]
@@ -88,6 +88,10 @@ def test_local_sum_matches_brute_force(box):
     src = rng.uniform(size=(n, 3)) * [lx, h - 0.2, lz] + [0.0, 0.1, 0.0]
     src[:, 0] += rng.integers(-3, 4, n) * lx
     src[:, 2] += rng.integers(-3, 4, n) * lz
+    # nodes at the period's end, one of them just below 0, whose x/lx rounds up to a whole
+    # period: the cell list files it at 0 and its coordinate must agree
+    src[:3, 0] = [-1e-17, 0.05, lx - 0.05]
+    src[:3, 2] = 0.5 * lz
     f = rng.normal(size=(n, 3))
     tgt = np.concatenate([src[:60], rng.uniform(size=(40, 3)) * [3 * lx, h, lz]])
     tgt[60:70, 1] = rng.uniform(0.0, 0.3, 10)            # targets near both walls
@@ -675,26 +679,54 @@ def test_a_global_field_held_for_the_step_is_reused_until_the_next_step():
     assert np.allclose(u(held, 2.0), u(full, 2.0), rtol=0, atol=1e-14) and len(calls) == 2
 
 
-def test_the_smooth_sum_is_the_sum_of_smooth_dot():
-    """smooth_sum against its plain reference, S_g(0) and pairs beyond the table included: the
-    table's linear interpolation in r² within 1e-7 of S_g(0), the exact factors beyond it."""
-    from bie.slit.green import SMOOTH_TABLE_INTERVALS, SMOOTH_TABLE_R2
+def _smooth_pairs_np(x, f, offs, pairs, alpha):
+    """The own and near smooth flow by its definition: every surface's own S_g sum (the node
+    itself S_g(0)) and, for every listed (i, j, shift), j's image acting on i's nodes."""
+    out = np.zeros_like(x)
+    blocks = [slice(offs[k], offs[k + 1]) for k in range(len(offs) - 1)]
+    for b in blocks:
+        for t in range(b.start, b.stop):
+            out[t] += np.sum([KS.smooth_dot(*(x[t] - x[s]), *f[s], alpha)
+                              for s in range(b.start, b.stop)], axis=0)
+    for i, j, shift in pairs:
+        for t in range(blocks[i].start, blocks[i].stop):
+            out[t] += np.sum([KS.smooth_dot(*(x[t] - shift - x[s]), *f[s], alpha)
+                              for s in range(blocks[j].start, blocks[j].stop)], axis=0)
+    return out
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_near_smooth_flow_is_the_sum_of_smooth_dot(threads):
+    """The slit's own and near smooth flow (smooth_pairs: each mutual pair's factors once for
+    both, the own surface's node pairs once) against its definition, with a pair listed one way
+    only, a partner's periodic image, S_g(0) and node pairs beyond the table: the table's
+    linear interpolation in r² within 1e-7 of S_g(0), the exact factors beyond it."""
+    import numba
 
     rng = np.random.default_rng(3)
-    alpha = 1.77
-    xt, xs, f = 2.5 * rng.normal(size=(60, 3)), 2.5 * rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
-    xs[4] = xt[7]
-    xs[5] = xt[8] + np.array([9.0, 0.0, 0.0])                     # beyond the table
-    tab = KS.smooth_table(alpha, SMOOTH_TABLE_R2, SMOOTH_TABLE_INTERVALS)
-    out = np.ones((60, 3))
-    KS.smooth_sum(xt, xs, f, alpha, tab, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2, out)
-    ref = 1.0 + np.array([np.sum([KS.smooth_dot(*(a - b), *c, alpha) for b, c in zip(xs, f)], axis=0)
-                          for a in xt])
-    sg0 = 4 * alpha / np.sqrt(np.pi)
-    assert np.abs(out - ref).max() <= 1e-7 * sg0 * np.abs(f).sum()
-    one = np.zeros((1, 3))
-    KS.smooth_sum(xt[8:9], xs[5:6], f[5:6], alpha, tab, SMOOTH_TABLE_INTERVALS / SMOOTH_TABLE_R2, one)
-    assert np.allclose(one[0], KS.smooth_dot(*(xt[8] - xs[5]), *f[5], alpha), rtol=1e-14, atol=0)
+    sizes = [30, 25, 20, 15]
+    offs = np.concatenate([[0], np.cumsum(sizes)])
+    x = np.concatenate([c + rng.normal(size=(m, 3)) for c, m in
+                        zip(([3.0, 4.0, 3.0], [5.5, 4.2, 3.5], [8.6, 4.0, 3.0], [3.0, 4.0, 15.0]),
+                            sizes)])
+    f = rng.normal(size=x.shape)
+    L = 10.0
+    pairs = [(0, 1, np.zeros(3)), (1, 0, np.zeros(3)),
+             (0, 2, np.array([-L, 0.0, 0.0])), (2, 0, np.array([L, 0.0, 0.0])),   # an image
+             (1, 3, np.zeros(3))]                        # one way only, beyond the table
+    g = PeriodicSlit(LX, H, LZ, tol=1e-4)
+    old = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        got = g._near_smooth(x, f, offs, pairs)
+    finally:
+        numba.set_num_threads(old)
+    ref = _smooth_pairs_np(x, f, offs, pairs, g.settings.alpha)
+    sg0 = 4 * g.settings.alpha / np.sqrt(np.pi)
+    assert np.abs(got - ref).max() <= 1e-7 * sg0 * np.abs(f).sum()
+    # the check can fail: the one-way pair summed both ways is seen on surface 3
+    twice = _smooth_pairs_np(x, f, offs, pairs + [(3, 1, np.zeros(3))], g.settings.alpha)
+    assert np.abs(got - twice)[offs[3]:].max() > 1e-4 * np.abs(ref).max()
 
 
 def test_holding_the_far_part_sums_the_own_and_near_smooth_flow_at_every_stage():
@@ -724,7 +756,7 @@ def test_holding_the_far_part_sums_the_own_and_near_smooth_flow_at_every_stage()
     xs = np.concatenate([m.x for m in caps])
     fn = np.concatenate([s[2] for s in surf1])
     offs = np.array([0, caps[0].x.shape[0], xs.shape[0]])
-    far1 = full.gather(full.global_field(xs, fn), xs) - full._near_smooth(surf1, held._held_pairs, offs)
+    far1 = full.gather(full.global_field(xs, fn), xs) - full._near_smooth(xs, fn, offs, held._held_pairs)
     want = u(full, 2.0)[0] - u(full, 1.0)[0] - far1 / (8 * np.pi)   # the held far part lags
     assert np.allclose(second - first, want, rtol=0, atol=1e-12)
     assert not np.allclose(second, u(full, 2.0)[0], rtol=1e-3)
