@@ -14,7 +14,10 @@
   scatter of independent seeds: chi²/dof per point and pooled;
 * ``multirate``: the slit's global part once per time step against at every stage (capsule-strain
   per hour, volume error, d̂, the distance of the trajectories from a half-step reference, and a
-  pair collision's Δ in the same slit).
+  pair collision's Δ in the same slit);
+* ``engine``: this code's suspension engine against a baseline source tree in one batch
+  (capsule-strain per hour at N 24 and 96, cost per capsule against N, the volume error, d̂ and
+  its pull, a pair collision's Δ against rk2 at 0.25).
 """
 from __future__ import annotations
 
@@ -789,6 +792,20 @@ def _slit_collision(cfg: dict, nsub: int, x0: float, scheme: str, dt_factor: flo
             "wall_s": time.perf_counter() - wall, "Delta_1": d["Delta"][0], "Delta_2": d["Delta"][1]}
 
 
+def _dhat_stats(heights, species, H) -> dict:
+    """Each species' mean d-hat over records of centre heights (records × capsules) and its
+    batch-means error ("" with fewer than 8 records).  The batch-means error of one run is
+    below the scatter of seeds (``seed-errors``): a pull in it overstates a difference."""
+    kinds = np.unique(species)
+    stats = {f"dhat_{SPECIES_KEY[k]}_{q}": "" for k in kinds for q in ("mean", "err")}
+    if len(heights) >= 8:
+        _, dh = obs.dhat_series(np.asarray(heights), np.asarray(species), H)
+        for q, k in enumerate(kinds):
+            m, e = ts.batch_means(dh[:, q], ts.n_batches_for(dh.shape[0], ts.tau_int(dh[:, q]))[0])
+            stats.update({f"dhat_{SPECIES_KEY[k]}_mean": float(m), f"dhat_{SPECIES_KEY[k]}_err": float(e)})
+    return stats
+
+
 def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, held):
     """The checkpointed suspension continued by ``strain``, with the global part (or its far
     part) once per step (``held``: a key of ``HELD_VARIANTS``) or at every stage: (row, final
@@ -806,14 +823,7 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
     wall = time.perf_counter()
     solver.evolve(t0 + strain)
     wall = time.perf_counter() - wall
-    # each species' mean d-hat over the continuation and its batch-means error (8 records or more)
-    kinds = np.unique(species)
-    stats = {f"dhat_{SPECIES_KEY[k]}_{q}": "" for k in kinds for q in ("mean", "err")}
-    if len(heights) >= 8:
-        _, dh = obs.dhat_series(np.array(heights), np.asarray(species), slit_width(cfg["confinement"]))
-        for q, k in enumerate(kinds):
-            m, e = ts.batch_means(dh[:, q], ts.n_batches_for(dh.shape[0], ts.tau_int(dh[:, q]))[0])
-            stats.update({f"dhat_{SPECIES_KEY[k]}_mean": float(m), f"dhat_{SPECIES_KEY[k]}_err": float(e)})
+    stats = _dhat_stats(np.array(heights), np.asarray(species), slit_width(cfg["confinement"]))
     n = len(scene.capsules)
     total = sum(scene.green.timings.values())
     row = {"variant": HELD_VARIANTS[held], "scheme": scheme, "dt_factor": dt_factor, "n": n, "from_strain": t0, "strain": solver.t - t0,
@@ -870,6 +880,168 @@ def multirate(a):
         write_csv(a.collision_out, pair)
 
 
+# --- engine ------------------------------------------------------------------------------------
+
+def engine_args(p):
+    p.add_argument("--baseline", type=Path, required=True,
+                   help="a source tree of the code to compare with (e.g. `git worktree add "
+                        "../base REV`); its `python -m bie suspension` runs the baseline rows")
+    p.add_argument("--run", type=Path, default=Path("data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2"),
+                   help="a developed suspension whose checkpoint every variant continues")
+    p.add_argument("--strain", type=float, default=50.0, help="strain of the run's continuation")
+    p.add_argument("--large-n", type=int, default=96,
+                   help="N of the second case: the run's suspension with N capsules (0: none)")
+    p.add_argument("--large-from", type=float, default=2.0,
+                   help="strain the large case is first run to from its start (this code, every "
+                        "stage, not timed), past the start ramp")
+    p.add_argument("--large-strain", type=float, default=2.0, help="strain of the large case's continuation")
+    p.add_argument("--scheme", default="rkc4")
+    p.add_argument("--dt-factor", type=float, default=0.75)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--collision-nsub", type=int, default=2,
+                   help="mesh of the pair collision in the run's slit (0: none)")
+    p.add_argument("--collision-x0", type=float, default=2.5)
+    p.add_argument("--work", type=Path, default=None,
+                   help="folder of the runs' copies (default: a temporary one, removed)")
+    p.add_argument("--out", type=Path, default=OUT / "engine.csv")
+    p.add_argument("--collision-out", type=Path, default=OUT / "engine_collision.csv")
+
+
+#: the variants of ``engine``: (name, which tree, --multirate)
+ENGINE_VARIANTS = (("baseline", "baseline", "off"), ("this code, every stage", "this", "off"),
+                   ("this code, far part held", "this", "far"))
+
+
+def suspension_cli_args(cfg: dict) -> list[str]:
+    """The ``python -m bie suspension`` options of a checkpoint's configuration (what a resume
+    must share with it), without --strain, --out and the stepping options."""
+    rep = cfg.get("repulsion") or (0.1, 0.0)
+    args = ["--ca", *map(str, cfg["ca"]), "--xf", str(cfg["xf"]), "--phi", str(cfg["phi"]),
+            "--n", str(cfg["n"]), "--confinement", str(cfg["confinement"]), "--nsub", str(cfg["nsub"]),
+            "--seed", str(cfg["seed"]), "--start", cfg.get("start", "random"),
+            "--bending", str(cfg["bending"]), "--slit-tol", str(cfg["slit_tol"]),
+            "--repulsion", str(rep[0]), str(rep[1])]
+    if list(cfg.get("radii", [1.0, 1.0])) != [1.0, 1.0]:
+        args += ["--radii", *map(str, cfg["radii"])]
+    if cfg.get("aspect", 1.0) != 1.0:
+        args += ["--aspect", str(cfg["aspect"])]
+    return args
+
+
+def _cli_suspension(tree: Path, args: list[str], threads: int) -> None:
+    """``python -m bie suspension ARGS`` run by the code of ``tree`` (a failure raises, its
+    stderr's end in the message)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(tree.resolve()), "NUMBA_NUM_THREADS": str(threads)}
+    r = subprocess.run([sys.executable, "-m", "bie", "suspension", *args, "--threads", str(threads),
+                        "--quiet"], cwd=tree, env=env, capture_output=True, text=True)
+    if r.returncode:
+        raise RuntimeError(f"bie suspension in {tree} failed (rc {r.returncode}): {r.stderr[-2000:]}")
+
+
+def _engine_row(case: str, name: str, tree: Path, source: Path, dest: Path, strain: float,
+                a, multirate: str) -> dict:
+    """One variant: the run ``source`` copied to ``dest`` and continued by ``strain`` with the
+    code of ``tree``; its cost, volume error and d-hat from the copy's summary and series."""
+    import shutil
+
+    shutil.copytree(source, dest)
+    cfg = checkpoint_meta(dest / runfolder.CHECKPOINT)["config"]
+    t0 = float(checkpoint_meta(dest / runfolder.CHECKPOINT)["t"])
+    args = [*suspension_cli_args(cfg), "--strain", f"{t0 + strain:.10g}", "--resume", "--out", str(dest),
+            "--scheme", a.scheme, "--dt-factor", str(a.dt_factor)]
+    if multirate != "off":
+        args += ["--multirate", multirate]
+    _cli_suspension(tree, args, a.threads)
+    with open(dest / "summary.json") as fh:
+        summ = json.load(fh)
+    sess = summ["sessions"][-1]
+    series = load_series(dest)
+    keep = series[:, 0, 0] > t0 + 1e-9
+    heights, species = series[keep, :, 4], series[0, :, 2].astype(int)
+    steps = int(summ["steps"]) - int(checkpoint_meta(source / runfolder.CHECKPOINT)["steps"])
+    n = int(cfg["n"])
+    return {"case": case, "variant": name, "code": source_commit(tree), "n": n, "multirate": multirate,
+            "scheme": a.scheme, "dt_factor": a.dt_factor, "threads": a.threads, "from_strain": t0,
+            "strain": float(sess["strain_end"]) - t0, "steps": steps, "wall_s": float(sess["wall_s"]),
+            "capsule_strain_per_hour": n * (float(sess["strain_end"]) - t0) / float(sess["wall_s"]) * 3600,
+            "ms_per_capsule_step": 1e3 * float(sess["wall_s"]) / (steps * n),
+            "volume_error_end": float(np.max(np.abs(summ["volume_error"]))),
+            **_dhat_stats(heights, species, slit_width(cfg["confinement"]))}
+
+
+def engine(a):
+    """The suspension engine against a baseline tree, in one batch: capsule-strain per hour at
+    the run's N and at ``--large-n``, each continued from the same state by every variant
+    (the baseline's code, this code at every stage, this code with the far part held), with the
+    accuracy columns: the volume error at the end, each species' d-hat over the continuation
+    and its pull from the baseline's (in batch-means errors, which understate a run's error),
+    and a pair collision's Δ in the run's slit against rk2 at dt factor 0.25 at every stage."""
+    import shutil
+
+    this = Path(__file__).resolve().parents[1]
+    trees = {"baseline": a.baseline, "this": this}
+    if not (a.baseline / "bie" / "__init__.py").is_file():
+        raise SystemExit(f"--baseline {a.baseline}: not a source tree of this project (no bie/)")
+    work = Path(tempfile.mkdtemp(prefix="engine-")) if a.work is None else a.work
+    work.mkdir(parents=True, exist_ok=True)
+    work = work.resolve()
+    rows = []
+    try:
+        # each variant once briefly, untimed: its tree's numba cache compiled and loaded
+        for name, tree, multirate in ENGINE_VARIANTS:
+            _engine_row("warm-up", name, trees[tree], a.run, work / f"warm_{tree}_{multirate}", 0.05, a,
+                        multirate)
+        cases = [(f"N {checkpoint_meta(a.run / runfolder.CHECKPOINT)['config']['n']}", a.run, a.strain)]
+        if a.large_n:
+            cfg = checkpoint_meta(a.run / runfolder.CHECKPOINT)["config"]
+            big = work / f"start_n{a.large_n}"
+            print(f"the N {a.large_n} state: this code from its start to strain {a.large_from:g}")
+            _cli_suspension(this, [*suspension_cli_args({**cfg, "n": a.large_n}), "--strain",
+                                   str(a.large_from), "--out", str(big), "--scheme", a.scheme,
+                                   "--dt-factor", str(a.dt_factor)], a.threads)
+            cases.append((f"N {a.large_n}", big, a.large_strain))
+        for case, source, strain in cases:
+            for name, tree, multirate in ENGINE_VARIANTS:
+                dest = work / f"{case.replace(' ', '')}_{name.replace(' ', '_').replace(',', '')}"
+                row = _engine_row(case, name, trees[tree], source, dest, strain, a, multirate)
+                rows.append(row)
+                print(f"{case}, {name:26s} ({row['code']}): {row['capsule_strain_per_hour']:7.0f} capsule-strain/h, "
+                      f"{row['ms_per_capsule_step']:.2f} ms a capsule-step, volume error {row['volume_error_end']:.1e}"
+                      + "".join(f"; d-hat {k[5]} {row[k]:.4f} ± {row[k.replace('mean', 'err')]:.4f}"
+                                for k in row if k.endswith("_mean") and row[k] != ""))
+    finally:
+        if a.work is None:
+            shutil.rmtree(work, ignore_errors=True)
+    base = {r["case"]: r for r in rows if r["variant"] == "baseline"}
+    first = {r["variant"]: r for r in rows if r["case"] == rows[0]["case"]}
+    for r in rows:
+        b = base[r["case"]]
+        r["speedup"] = r["capsule_strain_per_hour"] / b["capsule_strain_per_hour"]
+        r["cost_per_capsule_vs_first_case"] = r["ms_per_capsule_step"] / first[r["variant"]]["ms_per_capsule_step"]
+        for k in [k for k in r if k.startswith("dhat_") and k.endswith("_mean")]:
+            e = k.replace("mean", "err")
+            ok = r[k] != "" and b.get(k, "") != "" and r is not b
+            r[k.replace("mean", "pull")] = ((r[k] - b[k]) / math.hypot(r[e], b[e])) if ok else ""
+        print(f"{r['case']}, {r['variant']:26s}: {r['speedup']:.2f}x the baseline; cost a capsule-step "
+              f"{r['cost_per_capsule_vs_first_case']:.2f}x its {rows[0]['case']}")
+    write_csv(a.out, rows)
+    if a.collision_nsub:
+        cfg = checkpoint_meta(a.run / runfolder.CHECKPOINT)["config"]
+        pairs = [_slit_collision(cfg, a.collision_nsub, a.collision_x0, "rk2", 0.25, None),
+                 _slit_collision(cfg, a.collision_nsub, a.collision_x0, a.scheme, a.dt_factor, None),
+                 _slit_collision(cfg, a.collision_nsub, a.collision_x0, a.scheme, a.dt_factor, "far")]
+        for row in pairs:
+            for k in (1, 2):
+                row[f"Delta_{k}_vs_rk2_0.25"] = row[f"Delta_{k}"] - pairs[0][f"Delta_{k}"]
+            print(f"pair collision, {row['variant']:24s} {row['scheme']} {row['dt_factor']:.3g}: Δ {row['Delta_1']:.6f} "
+                  f"{row['Delta_2']:.6f}, from rk2 0.25 {row['Delta_1_vs_rk2_0.25']:+.2e} {row['Delta_2_vs_rk2_0.25']:+.2e}")
+        write_csv(a.collision_out, pairs)
+
+
 #: name → (arguments, command, one line of help)
 COMMANDS = {
     "speed": (speed_args, speed, "strain per hour, ms per evaluation, shares, memory"),
@@ -884,4 +1056,6 @@ COMMANDS = {
                     "each single-run d̂ error against the scatter of independent seeds (chi²/dof)"),
     "multirate": (multirate_args, multirate,
                   "the slit's global field once per step against every stage: speed and error"),
+    "engine": (engine_args, engine,
+               "capsule-strain/h of this code against a baseline tree at two N, with the accuracy"),
 }

@@ -664,6 +664,109 @@ def dihedral_bending_forces(x, hinges, theta0, kb, forces):
     return energy
 
 
+# ------------------------------------------------------------------- repulsion
+@jit_inline
+def _neighbour_cell(c, o, n, wrap):
+    """Cell c + o of n in one direction: wrapped where periodic, else −1 beyond the ends."""
+    j = c + o
+    if wrap:
+        return j % n
+    return j if 0 <= j < n else -1
+
+
+@jit
+def close_pairs(pts, owner, d0, px, pz, periodic):
+    """Node pairs (i < j) of different owners nearer than ``d0``, minimum image in x and z
+    (periods ``px``, ``pz``) where ``periodic``; shape (P, 2), the order of a cell sweep.
+
+    Cell list of cells ≥ d0 (so a pair is in neighbouring cells), no more than about two per
+    point across the points' extent; a periodic direction of fewer than 3 cells is one cell
+    (its neighbours would repeat).  Reference: ``scipy.spatial.cKDTree.query_pairs``
+    (:func:`bie.repulsion.node_tree`)."""
+    n = pts.shape[0]
+    lo = np.empty(3)
+    ext = np.empty(3)
+    nc = np.empty(3, dtype=np.int64)
+    for d in range(3):
+        lo[d] = pts[:, d].min()
+        ext[d] = pts[:, d].max() - lo[d]
+    if periodic:
+        lo[0] = 0.0
+        lo[2] = 0.0
+        ext[0] = px
+        ext[2] = pz
+    # cells of at least d0, enlarged until there are at most about 2 per point (sweeping
+    # empty cells would cost more than the pairs)
+    size = d0
+    for _ in range(64):
+        total = 1
+        for d in range(3):
+            nc[d] = max(1, int(ext[d] / size))
+            if periodic and d != 1 and nc[d] < 3:
+                nc[d] = 1
+            total *= nc[d]
+        if total <= max(2 * n, 27):
+            break
+        size *= 1.25
+    cell = np.empty(n, dtype=np.int64)
+    ci = np.empty((n, 3), dtype=np.int64)
+    for p in range(n):
+        for d in range(3):
+            v = pts[p, d]
+            if periodic and d != 1:
+                length = px if d == 0 else pz
+                v = v - length * math.floor(v / length)
+                c = int(v / length * nc[d])
+            else:
+                c = int((v - lo[d]) / ext[d] * nc[d]) if ext[d] > 0 else 0
+            ci[p, d] = min(max(c, 0), nc[d] - 1)
+        cell[p] = (ci[p, 0] * nc[1] + ci[p, 1]) * nc[2] + ci[p, 2]
+    ncell = nc[0] * nc[1] * nc[2]
+    start = np.zeros(ncell + 1, dtype=np.int64)
+    for p in range(n):
+        start[cell[p] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    order = np.empty(n, dtype=np.int64)
+    fill = start[:-1].copy()
+    for p in range(n):
+        order[fill[cell[p]]] = p
+        fill[cell[p]] += 1
+    d02 = d0 * d0
+    found = []
+    for p in range(n):
+        for ox in range(-1, 2) if nc[0] > 1 else range(1):
+            jx = _neighbour_cell(ci[p, 0], ox, nc[0], periodic)
+            if jx < 0:
+                continue
+            for oy in range(-1, 2) if nc[1] > 1 else range(1):
+                jy = _neighbour_cell(ci[p, 1], oy, nc[1], False)
+                if jy < 0:
+                    continue
+                for oz in range(-1, 2) if nc[2] > 1 else range(1):
+                    jz = _neighbour_cell(ci[p, 2], oz, nc[2], periodic)
+                    if jz < 0:
+                        continue
+                    c = (jx * nc[1] + jy) * nc[2] + jz
+                    for k in range(start[c], start[c + 1]):
+                        q = order[k]
+                        if q <= p or owner[q] == owner[p]:
+                            continue
+                        rx = pts[p, 0] - pts[q, 0]
+                        ry = pts[p, 1] - pts[q, 1]
+                        rz = pts[p, 2] - pts[q, 2]
+                        if periodic:
+                            rx -= px * math.floor(rx / px + 0.5)
+                            rz -= pz * math.floor(rz / pz + 0.5)
+                        if rx * rx + ry * ry + rz * rz < d02:
+                            found.append((p, q))
+    out = np.empty((len(found), 2), dtype=np.int64)
+    for k in range(len(found)):
+        out[k, 0] = found[k][0]
+        out[k, 1] = found[k][1]
+    return out
+
+
 # ------------------------------------------------------------------------ mesh
 @jit
 def surface_measures(x, faces, vgrad, nodal_area, normal, moment):

@@ -52,6 +52,17 @@ def node_tree(pts, period=None):
     return cKDTree(w, boxsize=[px, ymax, pz])
 
 
+def node_pairs(pts, owner, d0, period=None):
+    """The node pairs (i < j, shape (P, 2)) of different ``owner`` nearer than ``d0``,
+    minimum image in x and z with ``period`` (a cell list: :func:`bie._kernels.close_pairs`)."""
+    from . import _kernels as K
+
+    px, pz = periods(period) or (0.0, 0.0)
+    return K.close_pairs(np.ascontiguousarray(pts, dtype=float),
+                         np.ascontiguousarray(owner, dtype=np.int64), float(d0), px, pz,
+                         period is not None)
+
+
 def minimum_image(r, period=None):
     """Separations r (…, 3) reduced to the minimum image in x and z (``period``: Lx = Lz, or
     (Lx, Lz))."""
@@ -92,9 +103,7 @@ class Repulsion:
             pts = np.concatenate(xs)
             owner = np.repeat(np.arange(len(xs)), [x.shape[0] for x in xs])
             start = np.concatenate([[0], np.cumsum([x.shape[0] for x in xs])])
-            pairs = node_tree(pts, self.period).query_pairs(d0, output_type="ndarray")
-            if pairs.size:
-                pairs = pairs[owner[pairs[:, 0]] != owner[pairs[:, 1]]]
+            pairs = node_pairs(pts, owner, d0, self.period)
             if pairs.size:
                 i, j = pairs[:, 0], pairs[:, 1]
                 r = minimum_image(pts[i] - pts[j], self.period)

@@ -80,7 +80,7 @@ def test_help(tmp_path, domain):
 def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
     index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
     commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
-    assert len(commands) == 40 and len(set(commands)) == 40
+    assert len(commands) == 41 and len(set(commands)) == 41
     full = run_benchmark("--help-all", cwd=tmp_path).stdout
     for domain, name in commands:
         assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
@@ -216,6 +216,15 @@ def test_the_suspension_commands_on_a_run(tmp_path, runs):
     assert float(pair[2]["Delta_1_vs_half_dt"]) == 0.0 and float(pair[1]["Delta_1_vs_half_dt"]) != 0.0
     for out in ("mr.csv", "mrc.csv"):
         check_sidecar(tmp_path / out, "suspension multirate")
+    # the engine against a baseline tree (this one: the same code through its CLI), the run's N only
+    run_benchmark("suspension", "engine", "--baseline", ROOT, "--run", runs / "a", "--strain", "0.1",
+                  "--large-n", "0", "--collision-nsub", "0", "--out", "eng.csv", cwd=tmp_path)
+    rows = list(csv.DictReader((tmp_path / "eng.csv").open()))
+    assert [r["variant"] for r in rows] == ["baseline", "this code, every stage", "this code, far part held"]
+    assert [r["multirate"] for r in rows] == ["off", "off", "far"] and len({r["case"] for r in rows}) == 1
+    assert float(rows[0]["speedup"]) == 1.0 and all(float(r["strain"]) == pytest.approx(0.1) for r in rows)
+    assert all(int(r["steps"]) > 0 and float(r["capsule_strain_per_hour"]) > 0 for r in rows)
+    check_sidecar(tmp_path / "eng.csv", "suspension engine")
 
 
 def test_the_data_tools(tmp_path, runs):
@@ -284,7 +293,8 @@ def test_every_command_is_run_here_or_named_as_hours_long():
     commands = set(re.findall(r"^    ((?:bie|slit|suspension|hmc|tools) [a-z-]+)", index, re.M))
     here = {c.removesuffix(" --effect") for c in (*SMALL, *SLOW)} | {
         "bie speed", "hmc agreement", "tools machine-speed", "bie bending", "slit migration",
-        "suspension dt", "suspension fold-remedies", "suspension multirate", "tools compare-series", "tools copy-runs",
+        "suspension dt", "suspension fold-remedies", "suspension multirate", "suspension engine",
+        "tools compare-series", "tools copy-runs",
         "tools soak", "tools check-sidecars"} | {" ".join(c) for c in HOURS}
     assert commands == here, commands ^ here
 

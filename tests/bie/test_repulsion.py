@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from bie.repulsion import Repulsion
+from bie.repulsion import Repulsion, periods
 
 
 def _two_patches(gap, seed=0):
@@ -67,3 +67,27 @@ def test_bad_settings():
         Repulsion(gap=0.0)
     with pytest.raises(ValueError, match="strength"):
         Repulsion(strength=-1.0)
+
+
+@pytest.mark.parametrize("period, n, d0", [(None, 400, 0.25), (None, 400, 3.0), ((9.08, 9.08), 3888, 0.1),
+                                           ((9.08, 9.08), 3888, 0.9), ((3.0, 0.4), 300, 0.15),
+                                           (5.0, 1500, 0.25)])
+def test_the_close_node_pairs_are_the_k_d_trees(period, n, d0):
+    """The cell-list pair search (different owners, minimum image in x and z, a period of
+    fewer than 3 cells as one) finds exactly the pairs of scipy's periodic k-d tree, for nodes
+    several periods away and a range larger than the points' spread."""
+    from bie.repulsion import node_pairs, node_tree
+
+    rng = np.random.default_rng(7)
+    L = (9.0, 9.0) if period is None else periods(period)
+    pts = rng.uniform(size=(n, 3)) * [L[0], 10.0, L[1]]
+    if period is not None:
+        pts[:, 0] += rng.integers(-2, 3, n) * L[0]
+        pts[:, 2] += rng.integers(-2, 3, n) * L[1]
+    owner = rng.integers(0, 24, n)
+    got = node_pairs(pts, owner, d0, period)
+    ref = node_tree(pts, period).query_pairs(d0, output_type="ndarray")
+    ref = ref[owner[ref[:, 0]] != owner[ref[:, 1]]]
+    assert len(ref) > 0
+    assert np.all(got[:, 0] < got[:, 1])
+    assert {tuple(p) for p in got.tolist()} == {tuple(sorted(p)) for p in ref.tolist()}
