@@ -963,6 +963,9 @@ def _engine_row(case: str, name: str, tree: Path, source: Path, dest: Path, stra
     keep = series[:, 0, 0] > t0 + 1e-9
     heights, species = series[keep, :, 4], series[0, :, 2].astype(int)
     steps = int(summ["steps"]) - int(checkpoint_meta(source / runfolder.CHECKPOINT)["steps"])
+    # where the session's time went (the slit's parts and the rest: membrane, repulsion, checks)
+    parts = summ.get("session_time_parts_s") or {}
+    total = sum(parts.values()) or 1.0
     n = int(cfg["n"])
     return {"case": case, "variant": name, "code": source_commit(tree), "n": n, "multirate": multirate,
             "scheme": a.scheme, "dt_factor": a.dt_factor, "threads": a.threads, "from_strain": t0,
@@ -970,7 +973,8 @@ def _engine_row(case: str, name: str, tree: Path, source: Path, dest: Path, stra
             "capsule_strain_per_hour": n * (float(sess["strain_end"]) - t0) / float(sess["wall_s"]) * 3600,
             "ms_per_capsule_step": 1e3 * float(sess["wall_s"]) / (steps * n),
             "volume_error_end": float(np.max(np.abs(summ["volume_error"]))),
-            **_dhat_stats(heights, species, slit_width(cfg["confinement"]))}
+            **_dhat_stats(heights, species, slit_width(cfg["confinement"])),
+            **{f"share_{k}": v / total for k, v in parts.items()}}
 
 
 def engine(a):
