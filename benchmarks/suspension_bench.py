@@ -602,7 +602,27 @@ def starts_args(p):
     p.add_argument("--window", type=float, default=25.0, help="strain of the windows compared")
     p.add_argument("--until", type=float, default=None, help="compare up to this strain (default: "
                    "the shortest run)")
+    p.add_argument("--fit-from", type=float, default=100.0,
+                   help="the windows from this strain on fit the spread's decay, spread = A e^(-t/tau)")
+    p.add_argument("--agree", type=float, default=0.01,
+                   help="the spread at which the fit says the starts agree")
     p.add_argument("--out", required=True, help="CSV of the windows (its PNG beside it)")
+
+
+def spread_decay(rows, key: str, fit_from: float, agree: float) -> dict:
+    """The log-linear fit of one species' spread between starts against the window centres
+    from ``fit_from`` on: τ (strain; None where the spread does not fall) and the strain at
+    which the fit reaches ``agree``; fewer than 3 windows give no fit."""
+    t = np.array([0.5 * (r["strain_lo"] + r["strain_hi"]) for r in rows if r[f"spread_{key}"] != ""])
+    d = np.array([r[f"spread_{key}"] for r in rows if r[f"spread_{key}"] != ""], dtype=float)
+    keep = (t >= fit_from) & (d > 0)
+    out = {"windows": int(keep.sum()), "tau": None, "agree_at": None}
+    if keep.sum() < 3:
+        return out
+    slope, intercept = np.polyfit(t[keep], np.log(d[keep]), 1)
+    if slope < 0:
+        out.update(tau=float(-1.0 / slope), agree_at=float((intercept - math.log(agree)) / -slope))
+    return out
 
 
 def starts(a):
@@ -614,7 +634,9 @@ def starts(a):
     empty).  Per window, the CSV has every start's d̂_s and d̂_f with that error and the largest
     difference between the starts that reach it (``spread_s``, ``spread_f``);
     the PNG draws d̂_α(t) of every start.  Starts agree once the spread stays within the
-    seeds' errors; the sidecar records the runs of each start.
+    seeds' errors; the spread's decay from ``--fit-from`` on is fitted log-linearly
+    (:func:`spread_decay`: τ and the strain at which it reaches ``--agree``, printed and in
+    the sidecar, which also records the runs of each start).
     """
     import matplotlib
 
@@ -653,7 +675,14 @@ def starts(a):
             v = vals.get(key, [])
             row[f"spread_{key}"] = float(max(v) - min(v)) if len(v) > 1 else ""
         rows.append(row)
-    write_csv(a.out, rows, details={"starts": {n: g[0] for n, g in groups.items()}, "window": a.window})
+    fits = {key: spread_decay(rows, key, a.fit_from, a.agree) for key in SPECIES_KEY} if len(groups) > 1 else {}
+    for key, f in fits.items():
+        print(f"spread of d-hat_{key} between the starts: " + (
+            f"tau {f['tau']:.0f} strain, {a.agree:g} at strain {f['agree_at']:.0f} "
+            f"(fit of {f['windows']} windows from {a.fit_from:g})" if f["tau"] else
+            f"no decay fitted ({f['windows']} windows from {a.fit_from:g})"))
+    write_csv(a.out, rows, details={"starts": {n: g[0] for n, g in groups.items()}, "window": a.window,
+                                    "spread_decay": fits, "fit_from": a.fit_from, "agree": a.agree})
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     colors = plt.get_cmap("tab10")
     for c, (name, (runs, (t, kinds, mean, err))) in enumerate(groups.items()):
