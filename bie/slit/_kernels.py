@@ -300,9 +300,11 @@ def _into_box(x, length, nc):
 
 @jit_sum_inline
 def _segment(k0, k1, tx, ty, tz, sx, sz, wrapx, wrapz, lx, lz, ilx, ilz, xs, fs, order, me,
-             rc2, near_wall, h, rci2, alpha, tab, ih):
+             rc2, near_wall, h, rci2, alpha, tab, ih, skip_on, skip_row, sowner):
     """The local sum's terms of the sorted sources k0..k1 (one run of cells), shifted by
-    (sx, 0, sz), or wrapped to the minimum image pair by pair where the stencil spans a period."""
+    (sx, 0, sz), or wrapped to the minimum image pair by pair where the stencil spans a period.
+    With ``skip_on``, a source whose owner ``sowner[k]`` is marked in the target owner's
+    ``skip_row`` gives its wall images only, not S_l."""
     ax = 0.0
     ay = 0.0
     az = 0.0
@@ -335,6 +337,8 @@ def _segment(k0, k1, tx, ty, tz, sx, sz, wrapx, wrapz, lx, lz, ilx, ilz, xs, fs,
         r2 = rxz + ry * ry
         if r2 >= rc2:
             continue
+        if skip_on and skip_row[sowner[k]]:
+            continue
         if r2 == 0.0 and order[k] == me:
             continue            # the own source: its regular limit is added by the caller
         ux, uy, uz = screened_dot_table(rx, ry, rz, fs[0, k], fs[1, k], fs[2, k], tab, ih)
@@ -346,7 +350,7 @@ def _segment(k0, k1, tx, ty, tz, sx, sz, wrapx, wrapz, lx, lz, ilx, ilz, xs, fs,
 
 @jit_sum_parallel
 def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
-                 lx, lz, h, alpha, rc, images, rci, w, wi, tab, ih, out):
+                 lx, lz, h, alpha, rc, images, rci, w, wi, tab, ih, towner, sowner, skip, out):
     """out[t] = Σ_s [S_l(x_t − x_s) + I_l]·F_s over the minimum images within ``rc``.
 
     With ``images``, a source within ``rci`` of a wall adds the screened image
@@ -365,6 +369,10 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
     that *is* the target (``tsource[t] == s``) contributes the regular limit
     (S_l − S)(0)·F_s = −(4α/√π) F_s instead of its singular Stokeslet.  S_l comes
     from the table ``tab`` (spacing 1/``ih``, :func:`screened_dot_table`).
+
+    Owners (``towner`` of the targets, −1: none; ``sowner`` of the sources) and ``skip``
+    (owners × owners, at least 1 × 1) leave out S_l, and the own source's limit, between a
+    target and the sources of every owner its row of ``skip`` marks (their wall images stay).
     """
     rc2 = rc * rc
     rci2 = rci * rci
@@ -374,8 +382,10 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
     n = sources.shape[0]
     xs = np.empty((3, n))
     fs = np.empty((3, n))
+    so = np.empty(n, dtype=np.int64)
     for k in range(n):
         s = order[k]
+        so[k] = sowner[s]
         xs[0, k] = _into_box(sources[s, 0], lx, ncx)[0]
         xs[1, k] = sources[s, 1]
         xs[2, k] = _into_box(sources[s, 2], lz, ncz)[0]
@@ -395,7 +405,9 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
         ax = 0.0
         ay = 0.0
         az = 0.0
-        if me >= 0:
+        row = skip[max(towner[t], 0)]
+        skip_t = towner[t] >= 0
+        if me >= 0 and not (skip_t and row[towner[t]]):
             ax -= self_coef * forces[me, 0]
             ay -= self_coef * forces[me, 1]
             az -= self_coef * forces[me, 2]
@@ -430,7 +442,7 @@ def screened_sum(targets, tsource, sources, forces, start, order, ncx, ncy, ncz,
                     k1 = start[base + b - (part - 1) * ncz + 1]
                     ux, uy, uz = _segment(k0, k1, tx, ty, tz, sx, sz, wrapx, wrapz, lx, lz,
                                           ilx, ilz, xs, fs, order, me, rc2, near_wall, h, rci2,
-                                          alpha, tab, ih)
+                                          alpha, tab, ih, skip_t, row, so)
                     ax += ux
                     ay += uy
                     az += uz

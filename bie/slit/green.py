@@ -315,22 +315,33 @@ class PeriodicSlit(Green):
         KS.cell_sort(sources, self.lx, self.lz, self.h, ncx, ncy, ncz, start, order)
         return start, order
 
-    def local(self, targets, sources, forces, target_sources=None, cells=None) -> np.ndarray:
+    def local(self, targets, sources, forces, target_sources=None, cells=None,
+              skip=None) -> np.ndarray:
         """Σ_s [S_l + I_l](x_t, x_s)·F_s over the minimum images within the cutoff (8πμ u).
 
         I_l: the screened image systems in the walls of sources near them
         (``settings.images``), which make the wall values of the local part smooth.
+        ``skip`` = (owner of each source and target, boolean owners × owners): S_l (and a
+        target's own-source limit) is left out between owners the matrix marks.
         """
         targets = np.ascontiguousarray(targets, dtype=float)
         ts = (np.full(targets.shape[0], -1, dtype=np.int64) if target_sources is None
               else np.ascontiguousarray(target_sources, dtype=np.int64))
         start, order = cells if cells is not None else self._cell_list(sources)
+        if skip is None:
+            towner = np.full(targets.shape[0], -1, dtype=np.int64)
+            sowner = np.zeros(sources.shape[0], dtype=np.int64)
+            matrix = np.zeros((1, 1), dtype=np.bool_)
+        else:
+            owner, matrix = skip
+            towner = sowner = np.ascontiguousarray(owner, dtype=np.int64)
+            matrix = np.ascontiguousarray(matrix, dtype=np.bool_)
         out = np.empty_like(targets)
         ncx, ncy, ncz = self._cells
         KS.screened_sum(targets, ts, sources, forces, start, order, ncx, ncy, ncz,
                         self.lx, self.lz, self.h, self.settings.alpha, self.settings.cutoff,
                         self.settings.images, self.settings.image_cutoff, *self._stencil,
-                        *self._table, out)
+                        *self._table, towner, sowner, matrix, out)
         return out
 
     def global_field(self, sources, forces, cells=None) -> np.ndarray:
@@ -475,6 +486,22 @@ class PeriodicSlit(Green):
         self._held = None
         self._held_pairs = None
 
+    def _one_image_near(self, surfaces, pairs) -> bool:
+        """Whether each near pair (and each surface with itself) has no other periodic image
+        within the cutoff: bounding spheres |c_j + shift + image − c_i| − R_i − R_j ≥ r_c for
+        the eight neighbouring images.  Then every node pair of theirs within the cutoff is
+        at the pair's own image, and the local sum can leave it out by owner."""
+        spheres = [self._sphere(x, f) for x, f, *_ in surfaces]
+        rc = self.settings.cutoff
+        steps = [np.array([a * self.lx, 0.0, b * self.lz])
+                 for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b]
+        for i, j, shift in [(k, k, np.zeros(3)) for k in range(len(surfaces))] + list(pairs):
+            (ci, ri), (cj, rj) = spheres[i], spheres[j]
+            for step in steps:
+                if np.linalg.norm(cj + shift + step - ci) - ri - rj < rc:
+                    return False
+        return True
+
     def _near_smooth(self, xs, fn, offs, pairs):
         """8πμ × the free-space smooth flow S_g of each surface's own nodal forces and those of
         its near partners (``pairs``: (i, j, shift), j's image at x_j + shift), at every node
@@ -534,7 +561,12 @@ class PeriodicSlit(Green):
         ``held_part="far"`` only the far part is held: the free-space smooth flow S_g = S − S_l of
         each surface's own forces and of its near partners' (those of the step's first
         evaluation) is subtracted from the held velocities and summed afresh at every stage, so
-        the forces that change the field most within a step are those of the stage.
+        the forces that change the field most within a step are those of the stage.  At
+        such a later stage the own and near pairs' nodal sums cancel: within the cutoff
+        S_l + S_g − S = 0 (the local sum, the smooth sum, the corrections' point forces), beyond
+        it −S_l, the GGEM's own truncation.  So where a near pair is one periodic image
+        (:meth:`_one_image_near`), the later stages keep the first evaluation's near pairs and
+        leave those sums out, the corrections then being the pairs' quadrature alone.
         """
         from ..greens import BlakeWall
 
@@ -544,19 +576,31 @@ class PeriodicSlit(Green):
             self.check_inside(s[0], f"capsule {i}: a node")
         sizes = [s[0].shape[0] for s in surfaces]
         offs = np.concatenate([[0], np.cumsum(sizes)])
-        pairs = self.near_pairs(surfaces, far_gap)     # the near corrections' (and a far hold's)
+        far_only = self.global_per_step and self.held_part == "far"
+        # a later stage of a far hold whose near pairs are one image each: the own and near pairs'
+        # nodal sums cancel (below), so they are left out of the local sum and the corrections
+        cancel = (far_only and self._held is not None
+                  and self._one_image_near(surfaces, self._held_pairs))
+        # the near corrections' pairs (and a far hold's): a later stage keeps the first's
+        pairs = self._held_pairs if cancel else self.near_pairs(surfaces, far_gap)
         clock = time.perf_counter()
         cells = self._cell_list(xs)
-        u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells)
+        skip = None
+        if cancel:
+            owner = np.repeat(np.arange(len(surfaces)), sizes)
+            marked = np.eye(len(surfaces), dtype=bool)
+            for i, j, _ in pairs:
+                marked[i, j] = True
+            skip = (owner, marked)
+        u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells, skip)
         clock = self._tick("local", clock)
-        far_only = self.global_per_step and self.held_part == "far"
         if self.global_per_step and self._held is not None:
             # the nodes' smooth far-field velocity of the step's first evaluation: it moves with
             # them (the field gathered afresh at the advected nodes is off by their displacement,
             # up to γ̇H dt)
             clock = time.perf_counter()
             u = u + self._held
-            if far_only:
+            if far_only and not cancel:
                 # the surfaces whose forces change it most, their own and their near partners',
                 # through S_g now (the pairs of the first evaluation, which the held part lacks)
                 u = u + self._near_smooth(xs, fn, offs, self._held_pairs)
@@ -579,9 +623,11 @@ class PeriodicSlit(Green):
             # one element rule per surface: its own Stokeslet, its wall images, its near partners
             rule = stokes.rule(x, faces, tr)
             rules.append(rule)
-            own = np.empty_like(x)
-            K.stokeslet_point_forces(x, np.arange(x.shape[0]), x, f_n, own)
-            corr = stokes.layer(rule) - own / (8.0 * np.pi)
+            corr = stokes.layer(rule)
+            if not cancel:
+                own = np.empty_like(x)
+                K.stokeslet_point_forces(x, np.arange(x.shape[0]), x, f_n, own)
+                corr -= own / (8.0 * np.pi)
             clock = self._tick("self", clock)
             for wall in (0.0, self.h):
                 if np.abs(x[:, 1] - wall).min() >= self.wall_gap:
@@ -607,8 +653,9 @@ class PeriodicSlit(Green):
             # far_gap of j's bounding sphere left the nodal rule's O(h²/d²) on the rest,
             # measured 1.4 % (nsub 2) and 3 % (nsub 1) of the pair-induced lateral velocity
             # at centre distance 2.4 against the free-space scene (tests/bie/test_suspension.py)
-            du = stokes.layer(rules[j], targets=xt) - stokes.green.point_forces(xt, xj, nj) / (
-                8.0 * np.pi)
+            du = stokes.layer(rules[j], targets=xt)
+            if not cancel:
+                du -= stokes.green.point_forces(xt, xj, nj) / (8.0 * np.pi)
             k = 0
             for i, _ in near:
                 m = surfaces[i][0].shape[0]

@@ -733,7 +733,8 @@ def test_holding_the_far_part_sums_the_own_and_near_smooth_flow_at_every_stage()
     """held_part "far": the first evaluation of a step is the full one; a later one holds the
     global part less the free-space smooth flow of each surface's own and near partners' forces,
     which it sums with the stage's forces: a pair whose forces double moves by the full
-    evaluation's change less only the held far part's.  Unknown parts are refused."""
+    evaluation's change less only the held far part's (the explicit route of the sums).
+    Unknown parts are refused."""
     from bie import mesh
     from bie.quadrature import SingleLayer
 
@@ -748,6 +749,7 @@ def test_holding_the_far_part_sums_the_own_and_near_smooth_flow_at_every_stage()
 
     full = PeriodicSlit(LX, H, LZ, tol=1e-4)
     held = PeriodicSlit(LX, H, LZ, tol=1e-4, global_per_step=True, held_part="far")
+    held._one_image_near = lambda *a: False      # the explicit sums (the next test: the rest)
     held.begin_step()
     first, surf1 = u(held, 1.0)
     assert np.array_equal(first, u(full, 1.0)[0])
@@ -762,3 +764,57 @@ def test_holding_the_far_part_sums_the_own_and_near_smooth_flow_at_every_stage()
     assert not np.allclose(second, u(full, 2.0)[0], rtol=1e-3)
     with pytest.raises(ValueError, match="held_part"):
         PeriodicSlit(LX, H, LZ, tol=1e-4, held_part="near")
+
+
+def test_a_later_stage_of_a_far_hold_leaves_out_the_near_nodal_sums_that_cancel():
+    """In a box where a near pair is one image (periods above cutoff + far gap + two
+    diameters), a later stage of a far hold leaves the own and near pairs' nodal sums out of the
+    local sum, the smooth sum and the corrections: their S_l + S_g − S is zero within the cutoff
+    and −S_l beyond it.  It equals the explicit sums plus that S_l beyond the cutoff (the GGEM's
+    own truncation) to rounding, its S_g taken exactly; the explicit route is what a box too
+    small takes."""
+    from bie import mesh
+    from bie.quadrature import SingleLayer
+
+    lx, h, lz = 10.0, 5.0, 10.0
+    # radius 0.95: no node pair sits at the cutoff 2 itself, where rounding decides the side
+    caps = [mesh.icosphere(1, radius=0.95, center=c)
+            for c in ((3.0, 2.5, 3.0), (5.3, 2.8, 3.2), (8.0, 1.6, 8.0))]
+    w = [mesh.node_areas(m.x, m.faces) for m in caps]
+    rng = np.random.default_rng(5)
+    f = [rng.normal(size=m.x.shape) for m in caps]
+
+    def u(g, scale):
+        surf = [(m.x, m.faces, scale * fi * wi[:, None], scale * fi) for m, fi, wi in zip(caps, f, w)]
+        return np.concatenate(g.induced(SingleLayer(g), surf, 1.0)[0]), surf
+
+    def later_stage(g):
+        g.begin_step()
+        u(g, 1.0)
+        return u(g, 2.0)
+
+    fast = PeriodicSlit(lx, h, lz, tol=1e-4, global_per_step=True, held_part="far")
+    explicit = PeriodicSlit(lx, h, lz, tol=1e-4, global_per_step=True, held_part="far")
+    explicit._one_image_near = lambda *a: False
+    got, surf = later_stage(fast)
+    want, _ = later_stage(explicit)
+    pairs = fast._held_pairs
+    assert len(pairs) == 2 and {(i, j) for i, j, _ in pairs} == {(0, 1), (1, 0)}
+    # −S_l beyond the cutoff over the own and near node pairs, which the explicit route keeps
+    rc, alpha = fast.settings.cutoff, fast.settings.alpha
+    offs = np.concatenate([[0], np.cumsum([m.x.shape[0] for m in caps])])
+    beyond = np.zeros((offs[-1], 3))
+    for i, j, shift in [(k, k, np.zeros(3)) for k in range(len(caps))] + list(pairs):
+        for a, xt in enumerate(caps[i].x):
+            for xsrc, fs in zip(caps[j].x + shift, surf[j][2]):
+                r = xt - xsrc
+                if np.linalg.norm(r) >= rc:
+                    beyond[offs[i] + a] -= KS.screened_dot(*r, *fs, alpha)
+    assert np.abs(beyond).max() > 1e-6 * np.abs(want).max()         # the check can fail
+    # the explicit route's S_g comes from its r² table (7e-7 of S_g(0)); the fast route's
+    # cancels exactly, so the explicit sum is taken with the exact factors for the comparison
+    xs = np.concatenate([m.x for m in caps])
+    fn = np.concatenate([c[2] for c in surf])
+    table_error = (_smooth_pairs_np(xs, fn, offs, pairs, alpha)
+                   - explicit._near_smooth(xs, fn, offs, pairs)) / (8 * np.pi)
+    assert np.abs(got - (want + table_error - beyond / (8 * np.pi))).max() <= 1e-12 * np.abs(want).max()
