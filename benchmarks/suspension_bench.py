@@ -609,22 +609,6 @@ def starts_args(p):
     p.add_argument("--out", required=True, help="CSV of the windows (its PNG beside it)")
 
 
-def spread_decay(rows, key: str, fit_from: float, agree: float) -> dict:
-    """The log-linear fit of one species' spread between starts against the window centres
-    from ``fit_from`` on: τ (strain; None where the spread does not fall) and the strain at
-    which the fit reaches ``agree``; fewer than 3 windows give no fit."""
-    t = np.array([0.5 * (r["strain_lo"] + r["strain_hi"]) for r in rows if r[f"spread_{key}"] != ""])
-    d = np.array([r[f"spread_{key}"] for r in rows if r[f"spread_{key}"] != ""], dtype=float)
-    keep = (t >= fit_from) & (d > 0)
-    out = {"windows": int(keep.sum()), "tau": None, "agree_at": None}
-    if keep.sum() < 3:
-        return out
-    slope, intercept = np.polyfit(t[keep], np.log(d[keep]), 1)
-    if slope < 0:
-        out.update(tau=float(-1.0 / slope), agree_at=float((intercept - math.log(agree)) / -slope))
-    return out
-
-
 def starts(a):
     """d̂_α(t) of one suspension run from several starts (random, stratified, inverted, ...).
 
@@ -635,7 +619,7 @@ def starts(a):
     difference between the starts that reach it (``spread_s``, ``spread_f``);
     the PNG draws d̂_α(t) of every start.  Starts agree once the spread stays within the
     seeds' errors; the spread's decay from ``--fit-from`` on is fitted log-linearly
-    (:func:`spread_decay`: τ and the strain at which it reaches ``--agree``, printed and in
+    (:func:`hmc.suspension_runs.spread_decay`: τ and the strain at which it reaches ``--agree``, printed and in
     the sidecar, which also records the runs of each start).
     """
     import matplotlib
@@ -675,7 +659,7 @@ def starts(a):
             v = vals.get(key, [])
             row[f"spread_{key}"] = float(max(v) - min(v)) if len(v) > 1 else ""
         rows.append(row)
-    fits = {key: spread_decay(rows, key, a.fit_from, a.agree) for key in SPECIES_KEY} if len(groups) > 1 else {}
+    fits = {key: sruns.spread_decay(rows, key, a.fit_from, a.agree) for key in SPECIES_KEY} if len(groups) > 1 else {}
     for key, f in fits.items():
         print(f"spread of d-hat_{key} between the starts: " + (
             f"tau {f['tau']:.0f} strain, {a.agree:g} at strain {f['agree_at']:.0f} "

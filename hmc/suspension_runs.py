@@ -18,6 +18,8 @@ Definitions of the observables: :mod:`hmc.observables`; estimators: :mod:`margio
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from margio.runfolder import read_series, run_record, run_status
@@ -218,6 +220,24 @@ def seed_dhat_series(series, H):
     per = np.stack([dhat_series(y[:n_rec], sp, H)[1] for _, y, sp in series])  # seeds x T x S
     err = per.std(axis=0, ddof=1) / np.sqrt(per.shape[0]) if per.shape[0] > 1 else None
     return t, kinds, per.mean(axis=0), err
+
+
+def spread_decay(rows, key: str, fit_from: float, agree: float) -> dict:
+    """The log-linear fit of one species' spread between starts, spread = A e^{−t/τ}, against
+    the window centres from ``fit_from`` on (``rows``: windows with ``strain_lo``,
+    ``strain_hi`` and ``spread_<key>``, "" where fewer than two starts reach it): τ (strain;
+    None where the spread does not fall) and the strain at which the fit reaches ``agree``;
+    fewer than 3 windows give no fit."""
+    t = np.array([0.5 * (r["strain_lo"] + r["strain_hi"]) for r in rows if r[f"spread_{key}"] != ""])
+    d = np.array([r[f"spread_{key}"] for r in rows if r[f"spread_{key}"] != ""], dtype=float)
+    keep = (t >= fit_from) & (d > 0)
+    out = {"windows": int(keep.sum()), "tau": None, "agree_at": None}
+    if keep.sum() < 3:
+        return out
+    slope, intercept = np.polyfit(t[keep], np.log(d[keep]), 1)
+    if slope < 0:
+        out.update(tau=float(-1.0 / slope), agree_at=float((intercept - math.log(agree)) / -slope))
+    return out
 
 
 def start_profile(series, H, width: float = 0.25):

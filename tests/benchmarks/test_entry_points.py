@@ -11,7 +11,6 @@ import json
 import re
 import shutil
 
-import numpy as np
 import pytest
 
 from bie.scenes.driver import Output, run
@@ -157,21 +156,6 @@ def test_the_starts_are_compared_window_by_window(tmp_path):
     side = json.loads((tmp_path / "st.csv.json").read_text())
     details = side["runs"][-1]["details"]
     assert set(details["spread_decay"]) == {"s", "f"} and details["fit_from"] == 100.0
-
-
-def test_the_spread_between_starts_decays_as_its_fit_says():
-    """A spread 0.2 e^{-t/150} in 25-strain windows: τ 150 and 0.01 at 150 ln 20 from the fit of
-    the windows from 100; a spread that grows has no τ; fewer than 3 windows no fit."""
-    from benchmarks.suspension_bench import spread_decay
-
-    rows = [{"strain_lo": lo, "strain_hi": lo + 25.0, "spread_s": 0.2 * np.exp(-(lo + 12.5) / 150.0),
-             "spread_f": 0.01 * np.exp((lo + 12.5) / 300.0)} for lo in np.arange(0.0, 400.0, 25.0)]
-    fit = spread_decay(rows, "s", 100.0, 0.01)
-    assert fit["windows"] == 12
-    assert fit["tau"] == pytest.approx(150.0, rel=1e-9)
-    assert fit["agree_at"] == pytest.approx(150.0 * np.log(20.0), rel=1e-9)
-    assert spread_decay(rows, "f", 100.0, 0.01)["tau"] is None
-    assert spread_decay(rows, "s", 360.0, 0.01) == {"windows": 2, "tau": None, "agree_at": None}
 
 
 def test_a_command_that_prints_says_its_provenance_in_its_log(tmp_path):

@@ -371,3 +371,16 @@ def test_a_run_whose_capsules_keep_their_layers_has_a_capsules_error_of_their_sp
     spread = (2 * np.abs(h - H / 2) / H).std(ddof=1) / np.sqrt(n)
     assert st["dhat_err"][0] < 0.1 * spread and not st["error_reliable"]
     assert st["dhat_err_capsules"][0] == pytest.approx(spread, rel=0.05)
+
+
+def test_the_spread_between_starts_decays_as_its_fit_says():
+    """A spread 0.2 e^{-t/150} in 25-strain windows: τ 150 and 0.01 at 150 ln 20 from the fit of
+    the windows from 100; a spread that grows has no τ; fewer than 3 windows no fit."""
+    rows = [{"strain_lo": lo, "strain_hi": lo + 25.0, "spread_s": 0.2 * np.exp(-(lo + 12.5) / 150.0),
+             "spread_f": 0.01 * np.exp((lo + 12.5) / 300.0)} for lo in np.arange(0.0, 400.0, 25.0)]
+    fit = sruns.spread_decay(rows, "s", 100.0, 0.01)
+    assert fit["windows"] == 12
+    assert fit["tau"] == pytest.approx(150.0, rel=1e-9)
+    assert fit["agree_at"] == pytest.approx(150.0 * np.log(20.0), rel=1e-9)
+    assert sruns.spread_decay(rows, "f", 100.0, 0.01)["tau"] is None
+    assert sruns.spread_decay(rows, "s", 360.0, 0.01) == {"windows": 2, "tau": None, "agree_at": None}
