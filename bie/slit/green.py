@@ -321,8 +321,9 @@ class PeriodicSlit(Green):
 
         I_l: the screened image systems in the walls of sources near them
         (``settings.images``), which make the wall values of the local part smooth.
-        ``skip`` = (owner of each source and target, boolean owners × owners): S_l (and a
-        target's own-source limit) is left out between owners the matrix marks.
+        ``skip`` = (owner of each point, boolean owners × owners), the targets being the
+        sources: S_l (and a target's own-source limit) is left out between owners the matrix
+        marks.
         """
         targets = np.ascontiguousarray(targets, dtype=float)
         ts = (np.full(targets.shape[0], -1, dtype=np.int64) if target_sources is None
@@ -334,6 +335,9 @@ class PeriodicSlit(Green):
             matrix = np.zeros((1, 1), dtype=np.bool_)
         else:
             owner, matrix = skip
+            if not (targets.shape == np.shape(sources) == (len(owner), 3)):
+                raise ValueError("slit local: skip by owner needs the targets to be the sources, "
+                                 "one owner each")
             towner = sowner = np.ascontiguousarray(owner, dtype=np.int64)
             matrix = np.ascontiguousarray(matrix, dtype=np.bool_)
         out = np.empty_like(targets)

@@ -100,6 +100,9 @@ def test_local_sum_matches_brute_force(box):
     got = g.local(tgt, src, f, me)
     ref = _screened_sum_brute(tgt, me, src, f, g)
     assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+    # skipping by owner is for the sources as their own targets
+    with pytest.raises(ValueError, match="targets to be the sources"):
+        g.local(tgt, src, f, me, skip=(np.zeros(n, dtype=np.int64), np.ones((1, 1), dtype=bool)))
     # the check can fail: dropping the wall images is seen
     assert np.abs(got[60:80] - _screened_sum_brute(
         tgt[60:80], me[60:80], src, f, _without_images(g))).max() > 1e-6 * np.abs(ref).max()
