@@ -190,7 +190,8 @@ def _ns_per_operation(g, x, part: dict, smooth_ms: float, machine_ms: float) -> 
     and its (node, mirrored node) pairs within the image cutoff (the screened wall images), the
     wall data's (wall grid point, node) pairs within the cutoff and the image cutoff (the
     same two sums at the wall points), the gather's (node, grid value) products
-    (order² × (ny + 1) a node), the own-surface smooth sum's node pairs.  The floor proxy is the
+    (order² × (ny + 1) a node), the own-surface smooth sum's ordered node pairs (N n², each
+    unordered pair's factors computed once).  The floor proxy is the
     machine kernel (``tools machine-speed``): the dense all-pairs Stokeslet of 3888 nodes, a
     vectorised loop with no lists, tables or special functions, per pair.
     """

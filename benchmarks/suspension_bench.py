@@ -962,8 +962,8 @@ def _engine_row(case: str, name: str, tree: Path, source: Path, dest: Path, stra
     import shutil
 
     shutil.copytree(source, dest)
-    cfg = checkpoint_meta(dest / runfolder.CHECKPOINT)["config"]
-    t0 = float(checkpoint_meta(dest / runfolder.CHECKPOINT)["t"])
+    start = checkpoint_meta(source / runfolder.CHECKPOINT)
+    cfg, t0 = start["config"], float(start["t"])
     args = [*suspension_cli_args(cfg), "--strain", f"{t0 + strain:.10g}", "--resume", "--out", str(dest),
             "--scheme", a.scheme, "--dt-factor", str(a.dt_factor)]
     if multirate != "off":
@@ -972,10 +972,9 @@ def _engine_row(case: str, name: str, tree: Path, source: Path, dest: Path, stra
     with open(dest / "summary.json") as fh:
         summ = json.load(fh)
     sess = summ["sessions"][-1]
-    series = load_series(dest)
-    keep = series[:, 0, 0] > t0 + 1e-9
-    heights, species = series[keep, :, 4], series[0, :, 2].astype(int)
-    steps = int(summ["steps"]) - int(checkpoint_meta(source / runfolder.CHECKPOINT)["steps"])
+    records, y, species = runfolder.read_series(dest / "series.csv")
+    heights = y[records > t0 + 1e-9]
+    steps = int(summ["steps"]) - int(start["steps"])
     # where the session's time went (the slit's parts and the rest: membrane, repulsion, checks)
     parts = summ.get("session_time_parts_s") or {}
     total = sum(parts.values()) or 1.0

@@ -664,6 +664,22 @@ def dihedral_bending_forces(x, hinges, theta0, kb, forces):
     return energy
 
 
+# ------------------------------------------------------------------- cell lists
+@jit
+def bucket_order(cell, start, order):
+    """Counting sort of points by their cell index ``cell`` (0 … len(start) − 2): ``start``
+    gets each cell's offset (start[c]:start[c+1]), ``order`` the point indices cell by cell."""
+    start[:] = 0
+    for p in range(cell.shape[0]):
+        start[cell[p] + 1] += 1
+    for c in range(start.shape[0] - 1):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    for p in range(cell.shape[0]):
+        order[fill[cell[p]]] = p
+        fill[cell[p]] += 1
+
+
 # ------------------------------------------------------------------- repulsion
 @jit_inline
 def _neighbour_cell(c, o, n, wrap):
@@ -721,17 +737,9 @@ def close_pairs(pts, owner, d0, px, pz, periodic):
                 c = int((v - lo[d]) / ext[d] * nc[d]) if ext[d] > 0 else 0
             ci[p, d] = min(max(c, 0), nc[d] - 1)
         cell[p] = (ci[p, 0] * nc[1] + ci[p, 1]) * nc[2] + ci[p, 2]
-    ncell = nc[0] * nc[1] * nc[2]
-    start = np.zeros(ncell + 1, dtype=np.int64)
-    for p in range(n):
-        start[cell[p] + 1] += 1
-    for c in range(ncell):
-        start[c + 1] += start[c]
+    start = np.empty(nc[0] * nc[1] * nc[2] + 1, dtype=np.int64)
     order = np.empty(n, dtype=np.int64)
-    fill = start[:-1].copy()
-    for p in range(n):
-        order[fill[cell[p]]] = p
-        fill[cell[p]] += 1
+    bucket_order(cell, start, order)
     d02 = d0 * d0
     found = []
     for p in range(n):

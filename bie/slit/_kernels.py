@@ -14,7 +14,8 @@ import math
 import numba
 import numpy as np
 
-from .._kernels import jit, jit_inline, jit_parallel, jit_sum, jit_sum_inline, jit_sum_parallel
+from .._kernels import (bucket_order, jit, jit_inline, jit_parallel, jit_sum, jit_sum_inline,
+                        jit_sum_parallel)
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -251,51 +252,35 @@ def _wrap(d, length, inv):
 
 
 # ------------------------------------------------------------------- cell list
-@jit
-def cell_sort(points, lx, lz, h, ncx, ncy, ncz, start, order):
-    """Counting sort of ``points`` into ncx × ncy × ncz cells of the box.
-
-    ``start`` (ncx·ncy·ncz + 1) gets the offsets, ``order`` the point indices
-    sorted by cell; x and z are wrapped into the box, y is clipped to [0, h].
-    """
-    n = points.shape[0]
-    cell = np.empty(n, dtype=np.int64)
-    start[:] = 0
-    for p in range(n):
-        cx = int(math.floor((points[p, 0] / lx - math.floor(points[p, 0] / lx)) * ncx)) % ncx
-        cz = int(math.floor((points[p, 2] / lz - math.floor(points[p, 2] / lz)) * ncz)) % ncz
-        cy = int(math.floor(points[p, 1] / h * ncy))
-        cy = min(max(cy, 0), ncy - 1)
-        c = (cx * ncy + cy) * ncz + cz
-        cell[p] = c
-        start[c + 1] += 1
-    for c in range(ncx * ncy * ncz):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    for p in range(n):
-        order[fill[cell[p]]] = p
-        fill[cell[p]] += 1
-
-
-@jit_inline
-def _offsets(nc, w):
-    """Offsets −w..w of a periodic direction with nc cells, without repeats."""
-    if 2 * w + 1 <= nc:
-        return -w, w
-    return 0, nc - 1
-
-
 @jit_inline
 def _into_box(x, length, nc):
-    """(x wrapped into the period, its cell of nc) as :func:`cell_sort` files it: a point that
-    rounds onto the period's end is filed in cell 0, so its coordinate is just below 0 there,
-    not ``length`` (the cell shifts of the local sum rely on the two agreeing)."""
+    """(x wrapped into the period, its cell of nc) from one arithmetic, which :func:`cell_sort`
+    files by and the local sum places by (its cell shifts rely on the two agreeing): a point
+    that rounds onto the period's end is in cell 0, its coordinate just below 0, not ``length``."""
     f = x / length - math.floor(x / length)
     c = int(math.floor(f * nc))
     if c >= nc:
         c -= nc
         f -= 1.0
     return f * length, c
+
+
+@jit
+def cell_sort(points, lx, lz, h, ncx, ncy, ncz, start, order):
+    """Counting sort of ``points`` into ncx × ncy × ncz cells of the box.
+
+    ``start`` (ncx·ncy·ncz + 1) gets the offsets, ``order`` the point indices
+    sorted by cell; x and z are wrapped into the box (:func:`_into_box`, which the
+    local sum places the points by), y is clipped to [0, h].
+    """
+    n = points.shape[0]
+    cell = np.empty(n, dtype=np.int64)
+    for p in range(n):
+        cx = _into_box(points[p, 0], lx, ncx)[1]
+        cz = _into_box(points[p, 2], lz, ncz)[1]
+        cy = min(max(int(math.floor(points[p, 1] / h * ncy)), 0), ncy - 1)
+        cell[p] = (cx * ncy + cy) * ncz + cz
+    bucket_order(cell, start, order)
 
 
 @jit_sum_inline

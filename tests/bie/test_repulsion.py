@@ -91,3 +91,15 @@ def test_the_close_node_pairs_are_the_k_d_trees(period, n, d0):
     assert len(ref) > 0
     assert np.all(got[:, 0] < got[:, 1])
     assert {tuple(p) for p in got.tolist()} == {tuple(sorted(p)) for p in ref.tolist()}
+
+
+def test_the_bucket_order_is_a_stable_sort_by_cell():
+    """The counting sort of the cell lists against NumPy's stable argsort and bincount."""
+    from bie._kernels import bucket_order
+
+    cell = np.random.default_rng(2).integers(0, 17, 500)
+    start = np.empty(21, dtype=np.int64)
+    order = np.empty(500, dtype=np.int64)
+    bucket_order(cell, start, order)
+    np.testing.assert_array_equal(order, np.argsort(cell, kind="stable"))
+    np.testing.assert_array_equal(start, np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=20))]))
