@@ -783,7 +783,16 @@ def multirate_args(p):
 
 #: the variants of ``multirate``: what of the slit's global part is held over a step (None: none)
 HELD_VARIANTS = {None: "global every stage", "all": "global once per step",
-                 "far": "far part once per step"}
+                 "far": "far part once per step", "others": "all but the own surface once per step",
+                 "others_constant": "all but the own surface, held constant"}
+
+
+def _hold(green, held) -> None:
+    """Put the slit ``green`` on a ``HELD_VARIANTS`` key: "others_constant" is the "others"
+    hold without its extrapolation in time (what the extrapolation is worth)."""
+    green.hold("others" if held == "others_constant" else held)
+    if held == "others_constant":
+        green.extrapolate = False
 
 
 def _slit_collision(cfg: dict, nsub: int, x0: float, scheme: str, dt_factor: float, held) -> dict:
@@ -796,7 +805,7 @@ def _slit_collision(cfg: dict, nsub: int, x0: float, scheme: str, dt_factor: flo
 
     box = suspension_box(cfg["n"], cfg["phi"], cfg["confinement"], cfg.get("aspect", 1.0))
     green = PeriodicSlit(box.lx, box.height, box.lz, tol=cfg["slit_tol"])
-    green.hold(held)
+    _hold(green, held)
     wall = time.perf_counter()
     d = run(CollideConfig(ca=tuple(cfg["ca"]), offset=1.0, nsub=nsub, x0=x0, x_end=x0, green=green,
                           y_center=box.height / 2, symmetric=False, scheme=scheme, dt_factor=dt_factor))
@@ -825,7 +834,7 @@ def _continue_held(ckpt: Path, strain: float, scheme: str, dt_factor: float, hel
     node positions, species)."""
     cfg = checkpoint_meta(ckpt)["config"]
     scene, box, species = checkpoint_scene(ckpt)
-    scene.green.hold(held)
+    _hold(scene.green, held)
     solver = Solver(scene, scheme=scheme, dt_policy=dt_policy(None, dt_factor))
     solver.restore(ckpt)
     solver.volume_error_max[:] = 0.0           # the largest volume error of this continuation
@@ -922,7 +931,8 @@ def engine_args(p):
 
 #: the variants of ``engine``: (name, which tree, --multirate)
 ENGINE_VARIANTS = (("baseline", "baseline", "off"), ("this code, every stage", "this", "off"),
-                   ("this code, far part held", "this", "far"))
+                   ("this code, far part held", "this", "far"),
+                   ("this code, all but the own surface held", "this", "others"))
 
 
 def suspension_cli_args(cfg: dict) -> list[str]:
@@ -992,7 +1002,8 @@ def _engine_row(case: str, name: str, tree: Path, source: Path, dest: Path, stra
 def engine(a):
     """The suspension engine against a baseline tree, in one batch: capsule-strain per hour at
     the run's N and at ``--large-n``, each continued from the same state by every variant
-    (the baseline's code, this code at every stage, this code with the far part held), with the
+    (the baseline's code, this code at every stage, this code with the far part held and with
+    all but the own surface held), with the
     accuracy columns: the volume error at the end, each species' d-hat over the continuation
     and its pull from the baseline's (in batch-means errors, which understate a run's error),
     and a pair collision's Δ in the run's slit against rk2 at dt factor 0.25 at every stage."""
@@ -1049,7 +1060,8 @@ def engine(a):
         cfg = checkpoint_meta(a.run / runfolder.CHECKPOINT)["config"]
         pairs = [_slit_collision(cfg, a.collision_nsub, a.collision_x0, "rk2", 0.25, None),
                  _slit_collision(cfg, a.collision_nsub, a.collision_x0, a.scheme, a.dt_factor, None),
-                 _slit_collision(cfg, a.collision_nsub, a.collision_x0, a.scheme, a.dt_factor, "far")]
+                 _slit_collision(cfg, a.collision_nsub, a.collision_x0, a.scheme, a.dt_factor, "far"),
+                 _slit_collision(cfg, a.collision_nsub, a.collision_x0, a.scheme, a.dt_factor, "others")]
         for row in pairs:
             for k in (1, 2):
                 row[f"Delta_{k}_vs_rk2_0.25"] = row[f"Delta_{k}"] - pairs[0][f"Delta_{k}"]

@@ -204,11 +204,14 @@ def build_parser() -> argparse.ArgumentParser:
     su.add_argument("--decorrelations", type=_positive("decorrelations"), default=None, metavar="K",
                     help="stop at a checkpoint time once every species' stationary window spans K "
                          "capsule correlation times; --strain stays the longest run")
-    su.add_argument("--multirate", choices=("off", "far"), default="off",
-                    help="far: the slit's global part once per time step less the smooth flow of "
-                         "each capsule's own and near partners' forces, which every stage sums "
-                         "afresh (faster; its error: data/benchmarks/README.md, multirate); off: "
-                         "every stage in full (default; a resumed run may change it)")
+    su.add_argument("--multirate", choices=("off", "far", "others"), default="off",
+                    help="others: every capsule's velocity from the others, the walls and the "
+                         "periodic images once per time step, extrapolated by its change over the "
+                         "last step, its own surface's quadratures at every stage (fastest); far: "
+                         "the slit's global part once per step less the smooth flow of each "
+                         "capsule's own and near partners' forces, which every stage sums afresh; "
+                         "off: every stage in full (default; a resumed run may change it). Speed and "
+                         "error: data/benchmarks/README.md, the suspension engine")
     su.add_argument("--aspect", type=_positive("aspect"), default=1.0,
                     help="the box's Lx/Lz; N, φ_v and H fix its area (default 1: square)")
     su.add_argument("--record", type=_positive("record"), default=0.5,

@@ -83,8 +83,19 @@ class Green:
     def add_regular(self, rule, targets, out) -> None:
         """Add Σ_e ∫_e (G − S)(target, x)·f dS over the surface of ``rule`` (no 1/8π)."""
 
-    def begin_step(self) -> None:
-        """A time step begins (a Green's function that holds a part for the step drops it)."""
+    def begin_step(self, t: float | None = None, dt: float | None = None) -> None:
+        """A time step from ``t`` by ``dt`` begins (a Green's function that holds a part for
+        the step drops it)."""
+
+    def begin_stage(self, offset: float) -> None:
+        """The next evaluation is the stage at time ``offset`` into the step."""
+
+    def history(self) -> dict:
+        """What it carries from one step to the next, as arrays by name (none)."""
+        return {}
+
+    def restore_history(self, arrays: dict) -> None:
+        """Take back what :meth:`history` gave."""
 
     def induced(self, single_layer, surfaces, far_gap: float):
         """Velocity induced on every surface by all of them (pairwise sum).

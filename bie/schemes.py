@@ -137,8 +137,26 @@ STABILITY = {"euler": 2.0, "rk2": 2.0, "rk3": 2.5127453266183286,
 STEP_SCALE = {k: v / STABILITY["rk2"] for k, v in STABILITY.items()}
 
 
+def stage_times(name: str) -> tuple:
+    """The times, in fractions of the step, at which scheme ``name`` evaluates the right-hand
+    side, in the order it does (the abscissae c_j): read off the stages' states on dx/dt = 1
+    from x = 0 over a unit step, where each stage's state is its time."""
+    times = []
+
+    def clock(x):
+        times.append(float(x[0]))
+        return np.ones(1)
+
+    get(name)(clock, np.zeros(1), 1.0)
+    return tuple(times)
+
+
 def get(name: str):
     try:
         return SCHEMES[name]
     except KeyError:
         raise ValueError(f"unknown scheme {name!r}; choose from {sorted(SCHEMES)}") from None
+
+
+#: the stage times c_j of each scheme (:func:`stage_times`)
+STAGE_TIMES = {name: stage_times(name) for name in SCHEMES}

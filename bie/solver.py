@@ -169,6 +169,10 @@ class Task:
     next: float = 0.0
 
 
+#: the prefix of a checkpoint's arrays that the scene carries from step to step
+HISTORY = "history_"
+
+
 class Solver:
     """State of a scene advanced in time (Dedalus-like: tasks at a cadence, stop conditions).
 
@@ -250,8 +254,9 @@ class Solver:
     def save(self, path, meta: dict) -> None:
         """Write the solver state to ``path`` (``.npz``, atomically) with a JSON ``meta`` record.
 
-        The arrays: positions, the removed volume rates, the rest areas and the largest
-        volume errors; the record: strain ``t``, ``steps``, ``last_dt`` and ``wall_s``, then
+        The arrays: positions, the removed volume rates, the rest areas, the largest
+        volume errors and what the scene carries from step to step (:meth:`Scene.history`,
+        prefixed :data:`HISTORY`); the record: strain ``t``, ``steps``, ``last_dt`` and ``wall_s``, then
         the caller's keys (configuration, history, the scene's own counters).
         """
         import json
@@ -264,6 +269,7 @@ class Solver:
             with open(tmp, "wb") as f:
                 np.savez(f, state=self.state, volume_removed=self.volume_removed, area=self._area,
                          volume_error_max=self.volume_error_max,
+                         **{HISTORY + k: v for k, v in self.scene.history().items()},
                          meta=np.array(json.dumps(record)))
 
     def restore(self, path) -> dict:
@@ -299,6 +305,7 @@ class Solver:
                                             zip(self.capsules, self.positions())])
         self.t, self.steps = float(meta["t"]), int(meta["steps"])
         self.last_dt, self.wall_s = meta["last_dt"], float(meta["wall_s"])
+        self.scene.restore_history({k[len(HISTORY):]: z[k] for k in z if k.startswith(HISTORY)})
         return meta
 
     # ---------------------------------------------------------------- physics
@@ -324,12 +331,14 @@ class Solver:
         """Advance by one step (``dt``, or the policy's)."""
         t0 = time.perf_counter()
         dt = dt if dt is not None else self.dt_policy(self)
-        self.scene.begin_step()
+        self.scene.begin_step(self.t, dt)
         stages = []
+        times = schemes.STAGE_TIMES[self.scheme_name]
 
         def rhs(state):
             # the first stage records the removed volume rate; the step owns this counter
             stages.append(None)
+            self.scene.begin_stage(times[len(stages) - 1] * dt)
             return self.velocity(state, dt, self.volume_removed if len(stages) == 1 else None)
 
         new = self.scheme(rhs, self.state, dt)

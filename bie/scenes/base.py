@@ -74,9 +74,23 @@ class Scene:
         self.repulsion_events += events
         return extra
 
-    def begin_step(self) -> None:
-        """A time step begins: the Green's function may drop what it held for the last."""
-        self.green.begin_step()
+    def begin_step(self, t: float | None = None, dt: float | None = None) -> None:
+        """A time step from ``t`` by ``dt`` begins: the Green's function may drop what it
+        held for the last."""
+        self.green.begin_step(t, dt)
+
+    def begin_stage(self, offset: float) -> None:
+        """The next evaluation is the stage at time ``offset`` into the step."""
+        self.green.begin_stage(offset)
+
+    def history(self) -> dict:
+        """What the scene carries from one step to the next (arrays by name) for a checkpoint:
+        its Green's function's."""
+        return self.green.history()
+
+    def restore_history(self, arrays: dict) -> None:
+        """Take back what :meth:`history` gave (a checkpoint's; empty: nothing carried)."""
+        self.green.restore_history(arrays)
 
     def velocities(self, xs: list[np.ndarray]) -> list[np.ndarray]:
         """Membrane velocity of every capsule at the positions ``xs``."""

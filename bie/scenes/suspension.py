@@ -127,7 +127,7 @@ class SuspensionBox:
 
 
 #: the suspension's multirate settings (:class:`SuspensionConfig`)
-MULTIRATE = ("off", "far")
+MULTIRATE = ("off", "far", "others")
 
 
 def suspension_box(n: int, phi: float, confinement: float, aspect: float = 1.0,
@@ -604,8 +604,8 @@ class SuspensionRun(SceneRun):
             c.ca, c.xf, c.phi, c.n, c.confinement, c.nsub, c.seed, bending=c.bending,
             slit_tol=c.slit_tol, quadrature=c.quadrature, repulsion=c.repulsion, start=c.start,
             aspect=c.aspect, radii=c.radii)
-        if c.multirate == "far":
-            self.scene.green.hold("far")
+        if c.multirate != "off":
+            self.scene.green.hold(c.multirate)
         self.state = {"closest": math.inf, "closest_pair": [-1, -1], "closest_strain": 0.0,
                       "wall": math.inf, "wall_capsule": -1, "t_ckpt": 0.0}
         self.out.folder.mkdir(parents=True, exist_ok=True)

@@ -202,7 +202,7 @@ class SlitSettings:
 #: what ``PeriodicSlit(global_per_step=True)`` holds over a step: the whole global part, or only
 #: its far part (the free-space smooth flow of each surface's own and near partners' forces
 #: is summed directly at every stage)
-HELD_PARTS = ("all", "far")
+HELD_PARTS = ("all", "far", "others")
 
 #: the direct smooth sum's table of S_g's factors: r² up to (8a)², beyond every node pair of a
 #: capsule and its near partners; 2¹⁶ intervals: the linear interpolation's error
@@ -483,12 +483,47 @@ class PeriodicSlit(Green):
             raise ValueError(f"slit held_part must be one of {', '.join(HELD_PARTS)}, got {part!r}")
         self.global_per_step = part is not None
         self.held_part = part or "all"
-        self._held = None
-        self._held_pairs = None
+        self._step = None
+        self._offset = 0.0
+        self.begin_step()
 
-    def begin_step(self) -> None:
+    #: an "others" hold extrapolates its velocities in time (False: held constant over the step)
+    extrapolate = True
+
+    def begin_step(self, t: float | None = None, dt: float | None = None) -> None:
+        # a step that continues the last one (its start the last's end) keeps the last held
+        # velocities for the extrapolation of an "others" hold
+        last = self._step
+        follows = (t is not None and last is not None and None not in last
+                   and last[0] + last[1] == t)
+        self._previous = (self._held, last[1]) if follows and self._held is not None else None
+        self._step = (t, dt)
         self._held = None
         self._held_pairs = None
+        self._slope = None
+        self._offset = 0.0
+
+    def begin_stage(self, offset: float) -> None:
+        self._offset = float(offset)
+
+    def history(self) -> dict:
+        """An "others" hold's velocities of the last step's first evaluation and that step's
+        (t, dt): the next step's extrapolation, so that a resumed run steps as one never
+        stopped."""
+        if not (self.global_per_step and self.held_part == "others" and self._held is not None
+                and self._step is not None and self._step[1] is not None):
+            return {}
+        return {"held": np.concatenate(self._held),
+                "held_sizes": np.array([u.shape[0] for u in self._held]),
+                "held_step": np.array(self._step, dtype=float)}
+
+    def restore_history(self, arrays: dict) -> None:
+        self.begin_step()
+        self._step = None
+        if "held" in arrays and self.global_per_step and self.held_part == "others":
+            cut = np.cumsum(arrays["held_sizes"])[:-1]
+            self._held = np.split(np.asarray(arrays["held"], dtype=float), cut)
+            self._step = tuple(float(v) for v in arrays["held_step"])
 
     def _one_image_near(self, surfaces, pairs) -> bool:
         """Whether each near pair (and each surface with itself) has no other periodic image
@@ -574,13 +609,17 @@ class PeriodicSlit(Green):
         """
         from ..greens import BlakeWall
 
-        xs = np.ascontiguousarray(np.concatenate([s[0] for s in surfaces]), dtype=float)
-        fn = np.ascontiguousarray(np.concatenate([s[2] for s in surfaces]), dtype=float)
         for i, s in enumerate(surfaces):
             self.check_inside(s[0], f"capsule {i}: a node")
+        others = self.global_per_step and self.held_part == "others"
+        if others and self._held is not None:
+            return self._own_stage(single_layer, surfaces)
+        xs = np.ascontiguousarray(np.concatenate([s[0] for s in surfaces]), dtype=float)
+        fn = np.ascontiguousarray(np.concatenate([s[2] for s in surfaces]), dtype=float)
         sizes = [s[0].shape[0] for s in surfaces]
         offs = np.concatenate([[0], np.cumsum(sizes)])
         far_only = self.global_per_step and self.held_part == "far"
+        hold_global = self.global_per_step and not others
         # a later stage of a far hold whose near pairs are one image each: the own and near pairs'
         # nodal sums cancel (below), so they are left out of the local sum and the corrections
         cancel = (far_only and self._held is not None
@@ -598,7 +637,7 @@ class PeriodicSlit(Green):
             skip = (owner, marked)
         u = self.local(xs, xs, fn, np.arange(xs.shape[0]), cells, skip)
         clock = self._tick("local", clock)
-        if self.global_per_step and self._held is not None:
+        if hold_global and self._held is not None:
             # the nodes' smooth far-field velocity of the step's first evaluation: it moves with
             # them (the field gathered afresh at the advected nodes is off by their displacement,
             # up to γ̇H dt)
@@ -612,7 +651,7 @@ class PeriodicSlit(Green):
             field = self.global_field(xs, fn, cells)
             clock = time.perf_counter()
             far = self.gather(field, xs)
-            if self.global_per_step:
+            if hold_global:
                 self._held = far
                 if far_only:
                     self._held_pairs = pairs
@@ -622,12 +661,14 @@ class PeriodicSlit(Green):
         clock = self._tick("gather", clock)
         stokes = self._stokeslet_layer(single_layer.options)
         out = [u[offs[i]:offs[i + 1]].copy() for i in range(len(surfaces))]
-        rules = []
+        rules, own_quad = [], []
         for i, (x, faces, f_n, tr) in enumerate(surfaces):
             # one element rule per surface: its own Stokeslet, its wall images, its near partners
             rule = stokes.rule(x, faces, tr)
             rules.append(rule)
             corr = stokes.layer(rule)
+            if others:
+                own_quad.append(corr.copy())
             if not cancel:
                 own = np.empty_like(x)
                 K.stokeslet_point_forces(x, np.arange(x.shape[0]), x, f_n, own)
@@ -641,6 +682,8 @@ class PeriodicSlit(Green):
                 pts = np.empty_like(x)
                 K.blake_image_point_forces(wall, x, x, f_n, pts)
                 corr += (img - pts) / (8.0 * np.pi)
+                if others:
+                    own_quad[i] += img / (8.0 * np.pi)
             out[i] += corr
             clock = self._tick("wall_images", clock)
         partners = {}
@@ -667,4 +710,44 @@ class PeriodicSlit(Green):
                 k += m
         self._tick("near", clock)
         n = len(surfaces)
+        if others:
+            self._hold_others(out, own_quad, pairs)
         return out, len(pairs), n * (n - 1) - len(pairs)
+
+    def _hold_others(self, out, own, pairs) -> None:
+        """Hold, for the later stages of the step, every surface's velocity less its own
+        surface's quadratures (its Stokeslet and its walls' images), and the rate at which it
+        changed since the last step's first evaluation (:meth:`_own_stage`)."""
+        held = [u - q for u, q in zip(out, own)]
+        self._held, self._held_pairs = held, pairs
+        prev = self._previous
+        if self.extrapolate and prev is not None and prev[1] and all(a.shape == b.shape for a, b in zip(prev[0], held)) \
+                and len(prev[0]) == len(held):
+            self._slope = [(a - b) / prev[1] for a, b in zip(held, prev[0])]
+
+    def _own_stage(self, single_layer, surfaces):
+        """A later stage of an "others" hold: each surface's own Stokeslet and wall-image
+        quadratures with the stage's forces, on the velocities held from the step's first
+        evaluation (the other surfaces, the global part and the nodal sums), extrapolated to
+        the stage's time by their change over the last step where there was one."""
+        from ..greens import BlakeWall
+
+        clock = time.perf_counter()
+        stokes = self._stokeslet_layer(single_layer.options)
+        out = []
+        for i, (x, faces, f_n, tr) in enumerate(surfaces):
+            rule = stokes.rule(x, faces, tr)
+            u = stokes.layer(rule)
+            clock = self._tick("self", clock)
+            img = np.zeros_like(x)
+            for wall in (0.0, self.h):
+                if np.abs(x[:, 1] - wall).min() < self.wall_gap:
+                    BlakeWall(wall).add_regular(rule, x, img)
+            u += img / (8.0 * np.pi)
+            u += self._held[i]
+            if self._slope is not None:
+                u += self._offset * self._slope[i]
+            out.append(u)
+            clock = self._tick("wall_images", clock)
+        n = len(surfaces)
+        return out, len(self._held_pairs), n * (n - 1) - len(self._held_pairs)

@@ -82,3 +82,20 @@ def test_unknown_scheme_and_too_few_stages_are_refused():
         S.get("rk9")
     with pytest.raises(ValueError, match="s >= 2"):
         S.rkc_coefficients(1)
+
+
+@pytest.mark.parametrize("s", [3, 4, 5])
+def test_the_stage_times_are_the_schemes_abscissae(s):
+    """Heun's stages at 0 and 1, Shu–Osher's at 0, 1 and 1/2; an RKC method's c_j =
+    T_s'(w0) T_j''(w0) / (T_s''(w0) T_j'(w0)) for j ≥ 2 and c_1 = c_2 / T_2'(w0)
+    (Sommeijer, Shampine & Verwer 1997), evaluated in order Y_0, ..., Y_{s−1}."""
+    from numpy.polynomial import chebyshev as C
+
+    assert S.STAGE_TIMES["rk2"] == (0.0, 1.0) and S.STAGE_TIMES["rk3"] == (0.0, 1.0, 0.5)
+    assert S.STAGE_TIMES["euler"] == (0.0,)
+    w0 = S.rkc_coefficients(s)["w0"]
+    d1 = lambda j: C.chebval(w0, C.chebder([0.0] * j + [1.0]))        # noqa: E731
+    d2 = lambda j: C.chebval(w0, C.chebder([0.0] * j + [1.0], 2))     # noqa: E731
+    c = [d1(s) * d2(j) / (d2(s) * d1(j)) for j in range(2, s)]
+    want = [0.0, c[0] / d1(2), *c]
+    assert np.allclose(S.STAGE_TIMES[f"rkc{s}"], want, rtol=1e-12, atol=0)

@@ -545,3 +545,26 @@ def test_the_multirate_run_holds_the_far_part_and_records_it(tmp_path):
     assert a.shape == b.shape and 0 < np.abs(a - b).max() <= 1e-2
     with pytest.raises(ValueError, match="multirate"):
         S.SuspensionConfig(strain=1.0, multirate="all", **kw)
+
+
+def test_a_resumed_others_hold_steps_as_the_uninterrupted_run(tmp_path):
+    """multirate "others" extrapolates what it holds by its change over the last step: the
+    checkpoint carries it, so 0 → 0.3, resume → 0.6 equals 0 → 0.6 in one go (1e-10), and the
+    run is close to the full one, not equal to it."""
+    kw = dict(ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, nsub=1, seed=3, record=0.1,
+              checkpoint_every=0.3, scheme="rkc4")
+    full = suspension(tmp_path / "full", strain=0.6, **kw)
+    a = suspension(tmp_path / "a", strain=0.6, multirate="others", **kw)
+    suspension(tmp_path / "b", strain=0.3, multirate="others", **kw)
+    assert "history_held" in np.load(tmp_path / "b" / "checkpoint.npz").files
+    b = suspension(tmp_path / "b", strain=0.6, resume=True, multirate="others", **kw)
+    sa, sb, sf = (np.array(_series(tmp_path / f / "series.csv")) for f in ("a", "b", "full"))
+    assert sa.shape == sb.shape == sf.shape and a["steps"] == b["steps"]
+    assert np.abs(sa - sb).max() <= 1e-10
+    assert 0 < np.abs(sa - sf).max() <= 1e-2
+    # without what the checkpoint carries the resumed run steps otherwise: the check can fail
+    suspension(tmp_path / "c", strain=0.3, multirate="others", **kw)
+    z = dict(np.load(tmp_path / "c" / "checkpoint.npz"))
+    np.savez(tmp_path / "c" / "checkpoint.npz", **{k: v for k, v in z.items() if not k.startswith("history_")})
+    suspension(tmp_path / "c", strain=0.6, resume=True, multirate="others", **kw)
+    assert np.abs(np.array(_series(tmp_path / "c" / "series.csv")) - sa).max() > 1e-10

@@ -293,7 +293,7 @@ properties:
               start: {enum: [random, stratified, inverted]}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
       target_error: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "stopping rule (python -m bie suspension --target-error): a run stops once every species' slow-mode d-hat error is at most this over >= 8 blocks; its remaining segments then end at once (null: run to strain)"}
-      multirate: {enum: ["off", far], default: "off", description: "python -m bie suspension --multirate: far holds the slit's far part over a step (more capsule-strain per hour; its speed and error: data/benchmarks/README.md, the suspension engine); off: every stage in full"}
+      multirate: {enum: ["off", far, others], default: "off", description: "python -m bie suspension --multirate: far holds the slit's far part over a step; others holds all but each capsule's own surface, extrapolated (more capsule-strain per hour; speed and error: data/benchmarks/README.md, the suspension engine); off: every stage in full"}
       decorrelations: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "stopping rule (--decorrelations): a run stops once every species' stationary window spans this many capsule correlation times (null: run to strain)"}
       burn_in: {type: [number, "null"], minimum: 0, description: "strain discarded by the statistics (null: MSER-5)"}
       bins: {type: integer, minimum: 2, maximum: 1000, description: "n-hat bins of the statistics"}

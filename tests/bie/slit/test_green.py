@@ -821,3 +821,60 @@ def test_a_later_stage_of_a_far_hold_leaves_out_the_near_nodal_sums_that_cancel(
     table_error = (_smooth_pairs_np(xs, fn, offs, pairs, alpha)
                    - explicit._near_smooth(xs, fn, offs, pairs)) / (8 * np.pi)
     assert np.abs(got - (want + table_error - beyond / (8 * np.pi))).max() <= 1e-12 * np.abs(want).max()
+
+
+def test_holding_all_but_the_own_surface_refreshes_its_quadratures_and_extrapolates_the_rest():
+    """held_part "others": the first evaluation of a step is the full one; a later one is the
+    held velocity (the first's, less each surface's own Stokeslet and wall-image quadratures)
+    plus those quadratures with the stage's forces: doubling one surface's forces moves the
+    other surface not at all, and itself by its quadratures' change only.  A step that follows
+    the last (its start the last's end) extrapolates the held part to the stage's time by its
+    change since the last step's first evaluation; a step that does not, holds it."""
+    from bie import mesh
+    from bie.greens import BlakeWall
+    from bie.quadrature import SingleLayer
+
+    caps = [mesh.icosphere(1, center=c) for c in ((3.0, 1.5, 3.0), (5.3, 2.8, 3.2))]
+    w = [mesh.node_areas(m.x, m.faces) for m in caps]
+    rng = np.random.default_rng(7)
+    f = [rng.normal(size=m.x.shape) for m in caps]
+
+    def surfaces(scale0):
+        return [(m.x, m.faces, s * fi * wi[:, None], s * fi)
+                for m, fi, wi, s in zip(caps, f, w, (scale0, 1.0))]
+
+    def u(g, scale0):
+        return g.induced(SingleLayer(g), surfaces(scale0), 1.0)[0]
+
+    def own(g, scale0):
+        """Surface 0's own Stokeslet and wall-image quadratures (with the 1/8π)."""
+        x, faces, _, tr = surfaces(scale0)[0]
+        stokes = g._stokeslet_layer(SingleLayer(g).options)
+        rule = stokes.rule(x, faces, tr)
+        img = np.zeros_like(x)
+        for wall in (0.0, g.h):
+            BlakeWall(wall).add_regular(rule, x, img)
+        return stokes.layer(rule) + img / (8 * np.pi)
+
+    full = PeriodicSlit(LX, H, LZ, tol=1e-4)
+    held = PeriodicSlit(LX, H, LZ, tol=1e-4, global_per_step=True, held_part="others")
+    held.begin_step(0.0, 0.1)
+    first = u(held, 1.0)
+    assert all(np.array_equal(a, b) for a, b in zip(first, u(full, 1.0)))
+    held.begin_stage(0.05)
+    later = u(held, 2.0)
+    assert np.allclose(later[1], first[1], rtol=0, atol=1e-13)      # held, the step's first
+    assert np.allclose(later[0] - first[0], own(full, 2.0) - own(full, 1.0), rtol=0, atol=1e-13)
+    assert not np.allclose(later[0], u(full, 2.0)[0], rtol=1e-3)    # the rest lags
+    # the next step follows: its held part moves at the rate of its change over the last step
+    held.begin_step(0.1, 0.1)
+    second = u(held, 2.0)
+    assert all(np.array_equal(a, b) for a, b in zip(second, u(full, 2.0)))
+    held.begin_stage(0.04)
+    rate = (second[1] - first[1]) / 0.1
+    assert np.allclose(u(held, 2.0)[1], second[1] + 0.04 * rate, rtol=0, atol=1e-13)
+    # a step that does not follow (a restart elsewhere) holds it
+    held.begin_step(0.5, 0.1)
+    u(held, 1.0)
+    held.begin_stage(0.04)
+    assert np.allclose(u(held, 1.0)[1], u(full, 1.0)[1], rtol=0, atol=1e-13)
