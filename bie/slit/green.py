@@ -199,9 +199,10 @@ class SlitSettings:
                                  f"{tol:g} at alpha {self.alpha:.3g}: need ≥ {getattr(need, name):.3g}")
 
 
-#: what ``PeriodicSlit(global_per_step=True)`` holds over a step: the whole global part, or only
+#: what ``PeriodicSlit(global_per_step=True)`` holds over a step: the whole global part, only
 #: its far part (the free-space smooth flow of each surface's own and near partners' forces
-#: is summed directly at every stage)
+#: is summed directly at every stage), or all but each surface's own quadratures
+#: (:meth:`PeriodicSlit.hold`)
 HELD_PARTS = ("all", "far", "others")
 
 #: the direct smooth sum's table of S_g's factors: r² up to (8a)², beyond every node pair of a
@@ -475,10 +476,11 @@ class PeriodicSlit(Green):
         return [(i, j, shift[i, j]) for i, j in zip(*np.nonzero(gap <= far_gap))]
 
     def hold(self, part: str | None) -> None:
-        """What of the global part to hold over a time step: None (nothing: every stage in
-        full), "all", or "far" (the free-space smooth flow of each surface's own and near
-        partners' forces summed afresh at every stage); sets ``global_per_step`` and
-        ``held_part``."""
+        """What to hold over a time step: None (nothing: every stage in full), "all" (the
+        global part), "far" (the global part less the free-space smooth flow of each surface's
+        own and near partners' forces, summed afresh at every stage) or "others" (everything
+        but each surface's own Stokeslet and wall-image quadratures, extrapolated in time:
+        :meth:`_own_stage`); sets ``global_per_step`` and ``held_part``."""
         if part is not None and part not in HELD_PARTS:
             raise ValueError(f"slit held_part must be one of {', '.join(HELD_PARTS)}, got {part!r}")
         self.global_per_step = part is not None
@@ -489,6 +491,10 @@ class PeriodicSlit(Green):
 
     #: an "others" hold extrapolates its velocities in time (False: held constant over the step)
     extrapolate = True
+    #: an "others" hold refreshes at every stage the image quadrature of a wall that a surface
+    #: is nearer than this (in a) at the step's first evaluation, where its stiff modes couple
+    #: to their image; a farther wall's is held with the rest
+    refresh_wall_gap = 1.0
 
     def begin_step(self, t: float | None = None, dt: float | None = None) -> None:
         # a step that continues the last one (its start the last's end) keeps the last held
@@ -661,7 +667,7 @@ class PeriodicSlit(Green):
         clock = self._tick("gather", clock)
         stokes = self._stokeslet_layer(single_layer.options)
         out = [u[offs[i]:offs[i + 1]].copy() for i in range(len(surfaces))]
-        rules, own_quad = [], []
+        rules, own_quad, walls = [], [], [[] for _ in surfaces]
         for i, (x, faces, f_n, tr) in enumerate(surfaces):
             # one element rule per surface: its own Stokeslet, its wall images, its near partners
             rule = stokes.rule(x, faces, tr)
@@ -682,8 +688,9 @@ class PeriodicSlit(Green):
                 pts = np.empty_like(x)
                 K.blake_image_point_forces(wall, x, x, f_n, pts)
                 corr += (img - pts) / (8.0 * np.pi)
-                if others:
+                if others and np.abs(x[:, 1] - wall).min() < self.refresh_wall_gap:
                     own_quad[i] += img / (8.0 * np.pi)
+                    walls[i].append(wall)
             out[i] += corr
             clock = self._tick("wall_images", clock)
         partners = {}
@@ -712,6 +719,7 @@ class PeriodicSlit(Green):
         n = len(surfaces)
         if others:
             self._hold_others(out, own_quad, pairs)
+            self._refreshed_walls = walls
         return out, len(pairs), n * (n - 1) - len(pairs)
 
     def _hold_others(self, out, own, pairs) -> None:
@@ -740,9 +748,8 @@ class PeriodicSlit(Green):
             u = stokes.layer(rule)
             clock = self._tick("self", clock)
             img = np.zeros_like(x)
-            for wall in (0.0, self.h):
-                if np.abs(x[:, 1] - wall).min() < self.wall_gap:
-                    BlakeWall(wall).add_regular(rule, x, img)
+            for wall in self._refreshed_walls[i]:
+                BlakeWall(wall).add_regular(rule, x, img)
             u += img / (8.0 * np.pi)
             u += self._held[i]
             if self._slope is not None:

@@ -825,9 +825,10 @@ def test_a_later_stage_of_a_far_hold_leaves_out_the_near_nodal_sums_that_cancel(
 
 def test_holding_all_but_the_own_surface_refreshes_its_quadratures_and_extrapolates_the_rest():
     """held_part "others": the first evaluation of a step is the full one; a later one is the
-    held velocity (the first's, less each surface's own Stokeslet and wall-image quadratures)
-    plus those quadratures with the stage's forces: doubling one surface's forces moves the
-    other surface not at all, and itself by its quadratures' change only.  A step that follows
+    held velocity (the first's, less each surface's own Stokeslet quadrature and the image
+    quadrature of a wall within ``refresh_wall_gap``) plus those quadratures with the stage's
+    forces: doubling one surface's forces moves the other surface not at all, and itself by
+    those quadratures' change only (the farther wall's image is held).  A step that follows
     the last (its start the last's end) extrapolates the held part to the stage's time by its
     change since the last step's first evaluation; a step that does not, holds it."""
     from bie import mesh
@@ -847,17 +848,17 @@ def test_holding_all_but_the_own_surface_refreshes_its_quadratures_and_extrapola
         return g.induced(SingleLayer(g), surfaces(scale0), 1.0)[0]
 
     def own(g, scale0):
-        """Surface 0's own Stokeslet and wall-image quadratures (with the 1/8π)."""
+        """Surface 0's own Stokeslet and near wall's image quadratures (with the 1/8π)."""
         x, faces, _, tr = surfaces(scale0)[0]
         stokes = g._stokeslet_layer(SingleLayer(g).options)
         rule = stokes.rule(x, faces, tr)
         img = np.zeros_like(x)
-        for wall in (0.0, g.h):
-            BlakeWall(wall).add_regular(rule, x, img)
+        BlakeWall(0.0).add_regular(rule, x, img)
         return stokes.layer(rule) + img / (8 * np.pi)
 
     full = PeriodicSlit(LX, H, LZ, tol=1e-4)
     held = PeriodicSlit(LX, H, LZ, tol=1e-4, global_per_step=True, held_part="others")
+    assert caps[0].x[:, 1].min() < held.refresh_wall_gap < H - caps[0].x[:, 1].max()
     held.begin_step(0.0, 0.1)
     first = u(held, 1.0)
     assert all(np.array_equal(a, b) for a, b in zip(first, u(full, 1.0)))
