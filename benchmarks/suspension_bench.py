@@ -923,6 +923,11 @@ def engine_args(p):
     p.add_argument("--collision-nsub", type=int, default=2,
                    help="mesh of the pair collision in the run's slit (0: none)")
     p.add_argument("--collision-x0", type=float, default=2.5)
+    p.add_argument("--order", choices=("forward", "reverse"), default="forward",
+                   help="the order in which each case runs its variants (reverse: the held "
+                        "variants first, the baseline last): a machine whose speed drifts "
+                        "within the batch favours the later ones, so two batches in opposite "
+                        "orders bracket the ratios")
     p.add_argument("--work", type=Path, default=None,
                    help="folder of the runs' copies (default: a temporary one, removed)")
     p.add_argument("--out", type=Path, default=OUT / "engine.csv")
@@ -1031,8 +1036,9 @@ def engine(a):
                                    str(a.large_from), "--out", str(big), "--scheme", a.scheme,
                                    "--dt-factor", str(a.dt_factor)], a.threads)
             cases.append((f"N {a.large_n}", big, a.large_strain))
+        order = ENGINE_VARIANTS if a.order == "forward" else ENGINE_VARIANTS[::-1]
         for case, source, strain in cases:
-            for name, tree, multirate in ENGINE_VARIANTS:
+            for name, tree, multirate in order:
                 dest = work / f"{case.replace(' ', '')}_{name.replace(' ', '_').replace(',', '')}"
                 row = _engine_row(case, name, trees[tree], source, dest, strain, a, multirate)
                 rows.append(row)

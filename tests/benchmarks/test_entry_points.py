@@ -220,12 +220,15 @@ def test_the_suspension_commands_on_a_run(tmp_path, runs):
     for out in ("mr.csv", "mrc.csv"):
         check_sidecar(tmp_path / out, "suspension multirate")
     # the engine against a baseline tree (this one: the same code through its CLI), the run's N only
+    # (in reverse order: the held variants first)
     run_benchmark("suspension", "engine", "--baseline", ROOT, "--run", runs / "a", "--strain", "0.1",
-                  "--large-n", "0", "--collision-nsub", "0", "--out", "eng.csv", cwd=tmp_path)
+                  "--large-n", "0", "--collision-nsub", "0", "--order", "reverse", "--out", "eng.csv",
+                  cwd=tmp_path)
     rows = list(csv.DictReader((tmp_path / "eng.csv").open()))
-    assert [r["variant"] for r in rows] == ["baseline", "this code, every stage", "this code, far part held"]
-    assert [r["multirate"] for r in rows] == ["off", "off", "far"] and len({r["case"] for r in rows}) == 1
-    assert float(rows[0]["speedup"]) == 1.0 and all(float(r["strain"]) == pytest.approx(0.1) for r in rows)
+    assert [r["variant"] for r in rows] == ["this code, all but the own surface held", "this code, far part held",
+                                            "this code, every stage", "baseline"]
+    assert [r["multirate"] for r in rows] == ["others", "far", "off", "off"] and len({r["case"] for r in rows}) == 1
+    assert float(rows[-1]["speedup"]) == 1.0 and all(float(r["strain"]) == pytest.approx(0.1) for r in rows)
     assert all(int(r["steps"]) > 0 and float(r["capsule_strain_per_hour"]) > 0 for r in rows)
     check_sidecar(tmp_path / "eng.csv", "suspension engine")
 

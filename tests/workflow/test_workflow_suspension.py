@@ -141,16 +141,17 @@ def test_the_stopping_rule_reaches_the_jobs_only_where_set(project):
 
 
 def test_the_multirate_setting_reaches_the_jobs_only_where_set(project):
-    """suspension.multirate: far becomes --multirate far of every segment; off (the default)
-    leaves the command as it was; a setting the CLI does not have is named."""
+    """suspension.multirate: others (or far) becomes --multirate others of every segment; off
+    (the default) leaves the command as it was; a setting the CLI does not have is named."""
     cfg = copy.deepcopy(load_preset("fast"))
     cfg["suspension"].update(source="run", runs={"phi12": [0.5]}, overrides={})
     target = "results/suspension/phi12/xf0.5.json"
     jobs = _suspension_jobs(project, cfg, target)
     assert jobs and not any("--multirate" in j for j in jobs)
-    cfg["suspension"]["multirate"] = "far"
-    jobs = _suspension_jobs(project, cfg, target)
-    assert jobs and all("--multirate far" in j for j in jobs)
+    for hold in ("others", "far"):
+        cfg["suspension"]["multirate"] = hold
+        jobs = _suspension_jobs(project, cfg, target)
+        assert jobs and all(f"--multirate {hold}" in j for j in jobs)
     cfg["suspension"]["multirate"] = "all"
     r = project.snakemake("-n", "all", "--configfile", project.write_config("bad.yaml", cfg),
                           check=False)

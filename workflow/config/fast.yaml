@@ -57,7 +57,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   nsub: 2
   dt_factor: 1.0              # trajectories as at 0.5 to 1e-4 over 5 strain; stability margin 2.2-2.5 (nsub 2)
   scheme: rk2                 # the committed runs' integrator (the suspension preset: rkc4, docs/design.md 3.6)
-  multirate: "off"            # every stage in full (the suspension preset: far, docs/workflow.md)
+  multirate: "off"            # every stage in full (the suspension preset: others, docs/workflow.md)
   strain: 300
   segment: 50                 # strain per job, each continuing the last checkpoint
   record: 0.5

@@ -57,7 +57,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   nsub: 3                     # = bie.nsub: B beside H on one mesh
   dt_factor: 0.5              # the stability margin of 1.0 is measured at nsub 1 and 2 only
   scheme: rk2                 # rkc4 at 0.75 is measured at nsub 2 only
-  multirate: "off"            # every stage in full (the suspension preset: far, docs/workflow.md)
+  multirate: "off"            # every stage in full (the suspension preset: others, docs/workflow.md)
   strain: 1000
   segment: 25                 # strain per job, each continuing the last checkpoint
   record: 0.5

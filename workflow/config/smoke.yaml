@@ -57,7 +57,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   nsub: 1
   dt_factor: 1.0
   scheme: rk2
-  multirate: "off"            # every stage in full (the suspension preset: far, docs/workflow.md)
+  multirate: "off"            # every stage in full (the suspension preset: others, docs/workflow.md)
   strain: 6
   segment: 3                  # two jobs: the second continues the first's checkpoint
   record: 0.25

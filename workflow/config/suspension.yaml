@@ -61,7 +61,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   nsub: 2                     # = bie.nsub
   dt_factor: 0.75             # with rkc4 (its step is stretched 4.9x from the first strain on): still stable at 1.25 over 5 strain of a developed phi_v 0.12 mixture
   scheme: rkc4                # 520 strain/h against rk2's 292-316 at dt_factor 1 (2 threads), collision Delta within 1.2e-3, volume drift 20x smaller (docs/design.md 3.6); the committed runs were rk2 at 1 (fast.yaml)
-  multirate: far              # the slit's far part held over a step: faster at the collision accuracy asked of the engine (data/benchmarks/README.md, the suspension engine)
+  multirate: others           # all but each capsule's own surface held over a step, extrapolated: the fastest engine, within the collision accuracy asked of it (data/benchmarks/README.md, the suspension engine)
   strain: 1000
   segment: 100                # strain per job, each continuing the last checkpoint
   record: 0.5
