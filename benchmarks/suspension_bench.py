@@ -1076,6 +1076,86 @@ def engine(a):
         write_csv(a.collision_out, pairs)
 
 
+# --- alternate ---------------------------------------------------------------------------------
+
+def alternate_args(p):
+    p.add_argument("--run", type=Path, default=Path("data/suspension/phi12_xf0.5_n24_nsub2_r0.25_strat_s2"),
+                   help="a developed suspension whose checkpoint is the first case")
+    p.add_argument("--large-n", type=int, default=96,
+                   help="N of the second case: the run's suspension with N capsules, run from its "
+                        "start to --large-from at every stage first (0: none)")
+    p.add_argument("--large-from", type=float, default=2.0)
+    p.add_argument("--held", nargs="+", default=["others", "far"], choices=[k for k in HELD_VARIANTS if k])
+    p.add_argument("--rounds", type=int, default=6, help="rounds of every (case, variant) in turn")
+    p.add_argument("--steps", type=int, default=4, help="time steps of each in a round")
+    p.add_argument("--scheme", default="rkc4")
+    p.add_argument("--dt-factor", type=float, default=0.75)
+    p.add_argument("--out", type=Path, default=OUT / "alternate.csv")
+
+
+def alternate(a):
+    """The held variants against every stage, in one process and in turns: every (case,
+    variant) advances its own solver by ``--steps`` steps in each of ``--rounds`` rounds, so a
+    machine whose speed drifts over the batch slows them all alike.  Per (case, variant): the
+    median ms a capsule-step over the rounds and its range; the ratio to every stage in the
+    same case; the cost a capsule-step against the first case's (linear in N: 1)."""
+    ckpt = a.run / runfolder.CHECKPOINT
+    cfg = checkpoint_meta(ckpt)["config"]
+    variants = [None, *a.held]
+    solvers = {}
+    for held in variants:
+        scene, _, _ = checkpoint_scene(ckpt)
+        _hold(scene.green, held)
+        s = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
+        s.restore(ckpt)
+        solvers[(f"N {cfg['n']}", held)] = s
+    if a.large_n:
+        kw = dict(slit_tol=cfg["slit_tol"], start=cfg.get("start", "random"), bending=cfg["bending"],
+                  repulsion=None if cfg["repulsion"] is None else tuple(cfg["repulsion"]),
+                  aspect=cfg.get("aspect", 1.0), radii=tuple(cfg.get("radii", (1.0, 1.0))))
+        scene, _, _ = suspension_scene(tuple(cfg["ca"]), cfg["xf"], cfg["phi"], a.large_n, cfg["confinement"],
+                                       cfg["nsub"], cfg["seed"], **kw)
+        start = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
+        print(f"the N {a.large_n} state: every stage from its start to strain {a.large_from:g}", flush=True)
+        start.evolve(a.large_from)
+        for held in variants:
+            scene, _, _ = suspension_scene(tuple(cfg["ca"]), cfg["xf"], cfg["phi"], a.large_n,
+                                           cfg["confinement"], cfg["nsub"], cfg["seed"], **kw)
+            _hold(scene.green, held)
+            s = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
+            s.state, s.t, s.steps = start.state.copy(), start.t, start.steps
+            s.volume_removed = start.volume_removed.copy()
+            solvers[(f"N {a.large_n}", held)] = s
+    for s in solvers.values():
+        for _ in range(2):          # compiled, the held variants' history begun
+            s.step()
+    times = {k: [] for k in solvers}
+    for r in range(a.rounds):
+        for key, s in solvers.items():
+            wall = time.perf_counter()
+            for _ in range(a.steps):
+                s.step()
+            times[key].append((time.perf_counter() - wall) / (a.steps * len(s.capsules)) * 1e3)
+        print(f"round {r + 1}/{a.rounds}: " + ", ".join(f"{k[0]} {HELD_VARIANTS[k[1]]} {v[-1]:.2f}"
+                                                        for k, v in times.items()), flush=True)
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    first = f"N {cfg['n']}"
+    rows = []
+    for (case, held), v in times.items():
+        rows.append({"case": case, "variant": HELD_VARIANTS[held], "n": len(solvers[(case, held)].capsules),
+                     "rounds": a.rounds, "steps_a_round": a.steps, "ms_per_capsule_step": med[(case, held)],
+                     "ms_min": min(v), "ms_max": max(v),
+                     "speedup_vs_every_stage": med[(case, None)] / med[(case, held)],
+                     "cost_per_capsule_vs_first_case": med[(case, held)] / med[(first, held)],
+                     "volume_error_max": float(np.max(solvers[(case, held)].volume_error_max)),
+                     "threads": numba.get_num_threads()})
+        r = rows[-1]
+        print(f"{case}, {r['variant']:40s}: {r['ms_per_capsule_step']:.2f} ms a capsule-step "
+              f"({r['ms_min']:.2f}-{r['ms_max']:.2f}), {r['speedup_vs_every_stage']:.2f}x every stage, "
+              f"{r['cost_per_capsule_vs_first_case']:.2f}x its {first}")
+    write_csv(a.out, rows)
+
+
 #: name → (arguments, command, one line of help)
 COMMANDS = {
     "speed": (speed_args, speed, "strain per hour, ms per evaluation, shares, memory"),
@@ -1088,6 +1168,8 @@ COMMANDS = {
     "starts": (starts_args, starts, "d̂(t) of one suspension from several starts, in windows (+ figure)"),
     "seed-errors": (seed_errors_args, seed_errors,
                     "each single-run d̂ error against the scatter of independent seeds (chi²/dof)"),
+    "alternate": (alternate_args, alternate,
+                  "the held variants against every stage in turns in one process (drift-fair)"),
     "multirate": (multirate_args, multirate,
                   "the slit's global field once per step against every stage: speed and error"),
     "engine": (engine_args, engine,

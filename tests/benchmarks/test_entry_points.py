@@ -80,7 +80,7 @@ def test_help(tmp_path, domain):
 def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
     index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
     commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
-    assert len(commands) == 41 and len(set(commands)) == 41
+    assert len(commands) == 42 and len(set(commands)) == 42
     full = run_benchmark("--help-all", cwd=tmp_path).stdout
     for domain, name in commands:
         assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
@@ -231,6 +231,15 @@ def test_the_suspension_commands_on_a_run(tmp_path, runs):
     assert float(rows[-1]["speedup"]) == 1.0 and all(float(r["strain"]) == pytest.approx(0.1) for r in rows)
     assert all(int(r["steps"]) > 0 and float(r["capsule_strain_per_hour"]) > 0 for r in rows)
     check_sidecar(tmp_path / "eng.csv", "suspension engine")
+    # the held variants and every stage in turns, one process
+    run_benchmark("suspension", "alternate", "--run", runs / "a", "--large-n", "0", "--rounds", "2",
+                  "--steps", "1", "--out", "alt.csv", cwd=tmp_path)
+    rows = list(csv.DictReader((tmp_path / "alt.csv").open()))
+    assert [r["variant"] for r in rows] == ["global every stage", "all but the own surface once per step",
+                                            "far part once per step"]
+    assert float(rows[0]["speedup_vs_every_stage"]) == 1.0
+    assert all(float(r["ms_min"]) <= float(r["ms_per_capsule_step"]) <= float(r["ms_max"]) for r in rows)
+    check_sidecar(tmp_path / "alt.csv", "suspension alternate")
 
 
 def test_the_data_tools(tmp_path, runs):
@@ -300,6 +309,7 @@ def test_every_command_is_run_here_or_named_as_hours_long():
     here = {c.removesuffix(" --effect") for c in (*SMALL, *SLOW)} | {
         "bie speed", "hmc agreement", "tools machine-speed", "bie bending", "slit migration",
         "suspension dt", "suspension fold-remedies", "suspension multirate", "suspension engine",
+        "suspension alternate",
         "tools compare-series", "tools copy-runs",
         "tools soak", "tools check-sidecars"} | {" ".join(c) for c in HOURS}
     assert commands == here, commands ^ here
