@@ -1102,30 +1102,27 @@ def alternate(a):
     ckpt = a.run / runfolder.CHECKPOINT
     cfg = checkpoint_meta(ckpt)["config"]
     variants = [None, *a.held]
-    solvers = {}
-    for held in variants:
-        scene, _, _ = checkpoint_scene(ckpt)
-        _hold(scene.green, held)
-        s = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
-        s.restore(ckpt)
-        solvers[(f"N {cfg['n']}", held)] = s
+    cases = [(f"N {cfg['n']}", ckpt)]
+    work = Path(tempfile.mkdtemp(prefix="alternate-"))
     if a.large_n:
-        kw = dict(slit_tol=cfg["slit_tol"], start=cfg.get("start", "random"), bending=cfg["bending"],
-                  repulsion=None if cfg["repulsion"] is None else tuple(cfg["repulsion"]),
-                  aspect=cfg.get("aspect", 1.0), radii=tuple(cfg.get("radii", (1.0, 1.0))))
-        scene, _, _ = suspension_scene(tuple(cfg["ca"]), cfg["xf"], cfg["phi"], a.large_n, cfg["confinement"],
-                                       cfg["nsub"], cfg["seed"], **kw)
-        start = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
-        print(f"the N {a.large_n} state: every stage from its start to strain {a.large_from:g}", flush=True)
-        start.evolve(a.large_from)
+        # the engine's large case: the run's suspension with N capsules from its start, this code
+        big = work / f"start_n{a.large_n}"
+        print(f"the N {a.large_n} state: this code from its start to strain {a.large_from:g}", flush=True)
+        _cli_suspension(Path(__file__).resolve().parents[1],
+                        [*suspension_cli_args({**cfg, "n": a.large_n}), "--strain", str(a.large_from),
+                         "--out", str(big), "--scheme", a.scheme, "--dt-factor", str(a.dt_factor)],
+                        numba.get_num_threads())
+        cases.append((f"N {a.large_n}", big / runfolder.CHECKPOINT))
+    solvers = {}
+    for case, path in cases:
         for held in variants:
-            scene, _, _ = suspension_scene(tuple(cfg["ca"]), cfg["xf"], cfg["phi"], a.large_n,
-                                           cfg["confinement"], cfg["nsub"], cfg["seed"], **kw)
+            scene, _, _ = checkpoint_scene(path)
             _hold(scene.green, held)
             s = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
-            s.state, s.t, s.steps = start.state.copy(), start.t, start.steps
-            s.volume_removed = start.volume_removed.copy()
-            solvers[(f"N {a.large_n}", held)] = s
+            s.restore(path)
+            solvers[(case, held)] = s
+    import shutil
+    shutil.rmtree(work, ignore_errors=True)
     for s in solvers.values():
         for _ in range(2):          # compiled, the held variants' history begun
             s.step()
