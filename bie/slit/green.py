@@ -487,6 +487,7 @@ class PeriodicSlit(Green):
         self.held_part = part or "all"
         self._step = None
         self._offset = 0.0
+        self._refreshed_walls = None
         self.begin_step()
 
     #: an "others" hold extrapolates its velocities in time (False: held constant over the step)
@@ -502,7 +503,8 @@ class PeriodicSlit(Green):
         last = self._step
         follows = (t is not None and last is not None and None not in last
                    and last[0] + last[1] == t)
-        self._previous = (self._held, last[1]) if follows and self._held is not None else None
+        self._previous = ((self._held, last[1], self._refreshed_walls)
+                          if follows and self._held is not None else None)
         self._step = (t, dt)
         self._held = None
         self._held_pairs = None
@@ -521,15 +523,21 @@ class PeriodicSlit(Green):
             return {}
         return {"held": np.concatenate(self._held),
                 "held_sizes": np.array([u.shape[0] for u in self._held]),
-                "held_step": np.array(self._step, dtype=float)}
+                "held_step": np.array(self._step, dtype=float),
+                # the refreshed walls of each surface: bit 0 the wall y = 0, bit 1 y = h
+                "held_walls": np.array([sum(1 << k for k, w in enumerate((0.0, self.h)) if w in ws)
+                                        for ws in self._refreshed_walls])}
 
     def restore_history(self, arrays: dict) -> None:
         self.begin_step()
         self._step = None
-        if "held" in arrays and self.global_per_step and self.held_part == "others":
+        # (a checkpoint without the refreshed walls: its held velocities are not used)
+        if "held_walls" in arrays and self.global_per_step and self.held_part == "others":
             cut = np.cumsum(arrays["held_sizes"])[:-1]
             self._held = np.split(np.asarray(arrays["held"], dtype=float), cut)
             self._step = tuple(float(v) for v in arrays["held_step"])
+            self._refreshed_walls = [[w for k, w in enumerate((0.0, self.h)) if int(m) >> k & 1]
+                                     for m in arrays["held_walls"]]
 
     def _one_image_near(self, surfaces, pairs) -> bool:
         """Whether each near pair (and each surface with itself) has no other periodic image
@@ -718,20 +726,22 @@ class PeriodicSlit(Green):
         self._tick("near", clock)
         n = len(surfaces)
         if others:
-            self._hold_others(out, own_quad, pairs)
-            self._refreshed_walls = walls
+            self._hold_others(out, own_quad, pairs, walls)
         return out, len(pairs), n * (n - 1) - len(pairs)
 
-    def _hold_others(self, out, own, pairs) -> None:
+    def _hold_others(self, out, own, pairs, walls) -> None:
         """Hold, for the later stages of the step, every surface's velocity less its own
-        surface's quadratures (its Stokeslet and its walls' images), and the rate at which it
-        changed since the last step's first evaluation (:meth:`_own_stage`)."""
+        surface's quadratures (its Stokeslet and the images of the walls it refreshes,
+        ``walls``), and the rate at which it changed since the last step's first evaluation
+        (:meth:`_own_stage`).  A surface whose refreshed walls changed since then has no rate
+        (its held velocity lost or gained a wall's image): it is held for this step."""
         held = [u - q for u, q in zip(out, own)]
-        self._held, self._held_pairs = held, pairs
+        self._held, self._held_pairs, self._refreshed_walls = held, pairs, walls
         prev = self._previous
-        if self.extrapolate and prev is not None and prev[1] and all(a.shape == b.shape for a, b in zip(prev[0], held)) \
-                and len(prev[0]) == len(held):
-            self._slope = [(a - b) / prev[1] for a, b in zip(held, prev[0])]
+        if (self.extrapolate and prev is not None and prev[1] and len(prev[0]) == len(held)
+                and all(a.shape == b.shape for a, b in zip(prev[0], held))):
+            self._slope = [(a - b) / prev[1] if w == pw else np.zeros_like(a)
+                           for a, b, w, pw in zip(held, prev[0], walls, prev[2])]
 
     def _own_stage(self, single_layer, surfaces):
         """A later stage of an "others" hold: each surface's own Stokeslet and wall-image

@@ -874,7 +874,14 @@ def test_holding_all_but_the_own_surface_refreshes_its_quadratures_and_extrapola
     held.begin_stage(0.04)
     rate = (second[1] - first[1]) / 0.1
     assert np.allclose(u(held, 2.0)[1], second[1] + 0.04 * rate, rtol=0, atol=1e-13)
+    # a surface whose refreshed walls change (surface 0 leaves wall 0's gap) has no rate for
+    # that step; the other keeps its own
+    held.refresh_wall_gap = 0.1
+    held.begin_step(0.2, 0.1)
+    u(held, 1.0)
+    assert not np.any(held._slope[0]) and np.any(held._slope[1])
     # a step that does not follow (a restart elsewhere) holds it
+    held.refresh_wall_gap = PeriodicSlit.refresh_wall_gap
     held.begin_step(0.5, 0.1)
     u(held, 1.0)
     held.begin_stage(0.04)
