@@ -970,6 +970,16 @@ def _cli_suspension(tree: Path, args: list[str], threads: int) -> None:
         raise RuntimeError(f"bie suspension in {tree} failed (rc {r.returncode}): {r.stderr[-2000:]}")
 
 
+def _large_state(cfg: dict, a, folder: Path, threads: int) -> Path:
+    """The engine's large case: the run's suspension (``cfg``) with ``a.large_n`` capsules, run
+    by this tree's CLI from its start to ``a.large_from`` into ``folder``; its checkpoint."""
+    print(f"the N {a.large_n} state: this code from its start to strain {a.large_from:g}", flush=True)
+    _cli_suspension(Path(__file__).resolve().parents[1],
+                    [*suspension_cli_args({**cfg, "n": a.large_n}), "--strain", str(a.large_from),
+                     "--out", str(folder), "--scheme", a.scheme, "--dt-factor", str(a.dt_factor)], threads)
+    return folder / runfolder.CHECKPOINT
+
+
 def _engine_row(case: str, name: str, tree: Path, source: Path, dest: Path, strain: float,
                 a, multirate: str) -> dict:
     """One variant: the run ``source`` copied to ``dest`` and continued by ``strain`` with the
@@ -1030,11 +1040,7 @@ def engine(a):
         cases = [(f"N {checkpoint_meta(a.run / runfolder.CHECKPOINT)['config']['n']}", a.run, a.strain)]
         if a.large_n:
             cfg = checkpoint_meta(a.run / runfolder.CHECKPOINT)["config"]
-            big = work / f"start_n{a.large_n}"
-            print(f"the N {a.large_n} state: this code from its start to strain {a.large_from:g}")
-            _cli_suspension(this, [*suspension_cli_args({**cfg, "n": a.large_n}), "--strain",
-                                   str(a.large_from), "--out", str(big), "--scheme", a.scheme,
-                                   "--dt-factor", str(a.dt_factor)], a.threads)
+            big = _large_state(cfg, a, work / f"start_n{a.large_n}", a.threads).parent
             cases.append((f"N {a.large_n}", big, a.large_strain))
         order = ENGINE_VARIANTS if a.order == "forward" else ENGINE_VARIANTS[::-1]
         for case, source, strain in cases:
@@ -1102,27 +1108,19 @@ def alternate(a):
     ckpt = a.run / runfolder.CHECKPOINT
     cfg = checkpoint_meta(ckpt)["config"]
     variants = [None, *a.held]
-    cases = [(f"N {cfg['n']}", ckpt)]
-    work = Path(tempfile.mkdtemp(prefix="alternate-"))
-    if a.large_n:
-        # the engine's large case: the run's suspension with N capsules from its start, this code
-        big = work / f"start_n{a.large_n}"
-        print(f"the N {a.large_n} state: this code from its start to strain {a.large_from:g}", flush=True)
-        _cli_suspension(Path(__file__).resolve().parents[1],
-                        [*suspension_cli_args({**cfg, "n": a.large_n}), "--strain", str(a.large_from),
-                         "--out", str(big), "--scheme", a.scheme, "--dt-factor", str(a.dt_factor)],
-                        numba.get_num_threads())
-        cases.append((f"N {a.large_n}", big / runfolder.CHECKPOINT))
     solvers = {}
-    for case, path in cases:
-        for held in variants:
-            scene, _, _ = checkpoint_scene(path)
-            _hold(scene.green, held)
-            s = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
-            s.restore(path)
-            solvers[(case, held)] = s
-    import shutil
-    shutil.rmtree(work, ignore_errors=True)
+    with tempfile.TemporaryDirectory(prefix="alternate-") as work:
+        cases = [(f"N {cfg['n']}", ckpt)]
+        if a.large_n:
+            cases.append((f"N {a.large_n}", _large_state(cfg, a, Path(work) / "large",
+                                                         numba.get_num_threads())))
+        for case, path in cases:
+            for held in variants:
+                scene, _, _ = checkpoint_scene(path)
+                _hold(scene.green, held)
+                s = Solver(scene, scheme=a.scheme, dt_policy=dt_policy(None, a.dt_factor))
+                s.restore(path)
+                solvers[(case, held)] = s
     for s in solvers.values():
         for _ in range(2):          # compiled, the held variants' history begun
             s.step()

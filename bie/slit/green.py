@@ -524,9 +524,9 @@ class PeriodicSlit(Green):
         return {"held": np.concatenate(self._held),
                 "held_sizes": np.array([u.shape[0] for u in self._held]),
                 "held_step": np.array(self._step, dtype=float),
-                # the refreshed walls of each surface: bit 0 the wall y = 0, bit 1 y = h
-                "held_walls": np.array([sum(1 << k for k, w in enumerate((0.0, self.h)) if w in ws)
-                                        for ws in self._refreshed_walls])}
+                # whether each surface refreshes the wall y = 0, and y = h
+                "held_walls": np.array([[w in ws for w in (0.0, self.h)]
+                                        for ws in self._refreshed_walls], dtype=bool)}
 
     def restore_history(self, arrays: dict) -> None:
         self.begin_step()
@@ -536,8 +536,8 @@ class PeriodicSlit(Green):
             cut = np.cumsum(arrays["held_sizes"])[:-1]
             self._held = np.split(np.asarray(arrays["held"], dtype=float), cut)
             self._step = tuple(float(v) for v in arrays["held_step"])
-            self._refreshed_walls = [[w for k, w in enumerate((0.0, self.h)) if int(m) >> k & 1]
-                                     for m in arrays["held_walls"]]
+            self._refreshed_walls = [[w for w, on in zip((0.0, self.h), row) if on]
+                                     for row in arrays["held_walls"]]
 
     def _one_image_near(self, surfaces, pairs) -> bool:
         """Whether each near pair (and each surface with itself) has no other periodic image
