@@ -279,13 +279,16 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
     runs : folders of ``python -m bie suspension`` runs (same system and X_f)
     H : slit width (units of a)
     n_bins : bins of the accessible region for n-hat
-    burn_in : strain discarded from the start of every run (None: MSER-5 per run)
+    burn_in : strain discarded from the start of every run (None: MSER-5 per run).  Runs from
+        different starts (``--start``) are combined only with a burn-in given: the strain by
+        which they have forgotten their start (``python -m benchmarks suspension starts``)
     until : strain after which every run's records are left out (None: all of them), e.g. to
         take the seeds of a point over a common length when one of them ran on
 
     Returns
     -------
-    dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``dhat``,
+    dict (JSON-ready) with species keys "s"/"f" as the HMC JSONs: ``start`` (the runs' start, or
+    the sorted list of their starts where they differ), ``dhat``,
     ``dhat_err`` (the seeds' slow-mode errors combined, bounded below by their scatter) and
     beside it ``dhat_err_batch`` (the seeds' batch-means errors combined, no scatter: what a
     run's correlation time alone would claim), ``dhat_err_capsules`` (the seeds' capsule errors,
@@ -325,15 +328,23 @@ def suspension_statistics(runs, H, n_bins: int = 12, burn_in=None, until=None):
         prov.append(dict(run=run, source=src, status=run_status(run), **{k: rec[k] for k in
                     ("sessions", "records_to_strain", "copied_at_commit", "wall_s") if k in rec},
                     **opts))
-    for k in RUN_KEYS[:-1]:  # all but the seed must agree
+    for k in RUN_KEYS[:-1]:  # all but the seed must agree (the start: see below)
         vals = {repr(p.get(k)) for p in prov}
-        if len(vals) > 1:
-            raise ValueError(f"suspension_statistics: the runs differ in {k}: {sorted(vals)}")
+        if len(vals) > 1 and not (k == "start" and burn_in is not None):
+            raise ValueError(f"suspension_statistics: the runs differ in {k}: {sorted(vals)}"
+                             + (" (runs from different starts are combined only past a common burn-in, "
+                                "the strain by which they have forgotten their start: give burn_in)"
+                                if k == "start" else ""))
+    pairs = [(p["start"], p.get("seed")) for p in prov]
+    if len(set(pairs)) < len(pairs):
+        raise ValueError(f"suspension_statistics: a run is given twice (start, seed): {sorted(pairs)}")
+    starts = sorted({p["start"] for p in prov})
     if any(r != radii[0] for r in radii):
         raise ValueError(f"suspension_statistics: the runs differ in radii: {radii}")
     kinds = per[0]["species"]
     unit = radii[0] == [1.0, 1.0]
-    out = {"method": "BI", "H": float(H), **{k: prov[0].get(k) for k in RUN_KEYS[:-1]}, "species": [SPECIES_KEYS[k] for k in kinds],
+    out = {"method": "BI", "H": float(H), **{k: prov[0].get(k) for k in RUN_KEYS[:-1]},
+           "start": starts[0] if len(starts) == 1 else starts, "species": [SPECIES_KEYS[k] for k in kinds],
            "seeds": len(per), "strain": last, "until": until,
            "burn_strain": [st["burn_strain"] for st in per],
            "tau_strain": [st["tau"] for st in per],

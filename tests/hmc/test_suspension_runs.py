@@ -216,6 +216,29 @@ def test_suspension_statistics_combines_seeds_like_replicas(tmp_path):
         sruns.suspension_statistics([], H)
 
 
+def test_runs_of_different_starts_are_combined_only_past_a_given_burn_in(tmp_path):
+    """Seeds from two starts: refused without a burn-in (MSER would keep part of each start);
+    with one, combined as seeds (the same d-hat as one start's seeds with that burn-in), the
+    statistics naming both starts; a run given twice is refused."""
+    T, N = 1200, 8
+    sp = np.array([0, 1] * 4)
+    t = np.arange(T) * 0.5
+    runs = []
+    for start, seed in (("random", 1), ("stratified", 1), ("stratified", 2)):
+        _write_run(tmp_path / f"{start}{seed}", t, _uniform(T, N, seed=20 + len(runs)), sp, seed=seed, start=start)
+        runs.append(str(tmp_path / f"{start}{seed}"))
+    with pytest.raises(ValueError, match="differ in start.*give burn_in"):
+        sruns.suspension_statistics(runs, H, n_bins=4)
+    out = sruns.suspension_statistics(runs, H, n_bins=4, burn_in=100.0)
+    assert out["start"] == ["random", "stratified"] and out["seeds"] == 3
+    assert [(p["start"], p["seed"]) for p in out["provenance"]] == [("random", 1), ("stratified", 1), ("stratified", 2)]
+    same = sruns.suspension_statistics(runs[1:], H, n_bins=4, burn_in=100.0)
+    assert same["start"] == "stratified"
+    assert out["dhat_seeds"]["s"][1:] == same["dhat_seeds"]["s"]
+    with pytest.raises(ValueError, match="given twice"):
+        sruns.suspension_statistics(runs + runs[:1], H, n_bins=4, burn_in=100.0)
+
+
 def test_two_seeds_that_disagree_carry_their_scatter_as_the_error(tmp_path):
     """Two seeds whose capsules sit in different fixed layers (each seed's batch-means error tiny,
     as a BI seed whose capsules keep their layers): the combined error is the seeds' scatter,

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 
 import pytest
 
@@ -181,7 +182,33 @@ def test_committed_statistics_of_other_seeds_are_named(project):
     name = project.write_config("bad.yaml", cfg)
     r = project.snakemake("-n", "all", "--configfile", name, check=False)
     out = r.stdout + r.stderr
-    assert r.returncode != 0 and "suspension.runs.phi12" in out and "seeds [1, 2]" in out, out[-2000:]
+    assert r.returncode != 0 and "suspension.runs.phi12" in out and "[('random', 1), ('random', 2)]" in out, out[-2000:]
+
+
+def test_a_start_a_seed_runs_each_pair_in_its_own_folder(project):
+    """overrides.<system>.<X_f>.start as a list: one start a seed, each (start, seed) a run in
+    <start>_s<seed> with that start and seed, and the statistics' burn-in the point's; a list of
+    another length, two starts without a burn-in and a pair given twice are named."""
+    cfg = copy.deepcopy(load_preset("fast"))
+    cfg["suspension"].update(source="run", runs={"phi04": [0.5]}, strain=10, segment=10,
+                             overrides={"phi04": {"0.5": {"seeds": [1, 2, 1], "start": ["random", "random", "inverted"],
+                                                          "burn_in": 5}}})
+    r = project.snakemake("-n", "-p", "results/suspension/phi04/xf0.5.json", "--configfile",
+                          project.write_config("ov.yaml", cfg))
+    out = r.stdout + r.stderr
+    jobs = [ln for ln in out.splitlines() if "python -m bie suspension " in ln]
+    runs = sorted((re.search(r"--start (\w+)", j)[1], re.search(r"--seed (\d+)", j)[1],
+                   re.search(r"--out (\S+)", j)[1]) for j in jobs)
+    assert runs == [("inverted", "1", "results/suspension/phi04/xf0.5/inverted_s1/run"),
+                    ("random", "1", "results/suspension/phi04/xf0.5/random_s1/run"),
+                    ("random", "2", "results/suspension/phi04/xf0.5/random_s2/run")], out[-2000:]
+    bad = {"length": ({"seeds": [1, 2], "start": ["random"], "burn_in": 5}, "one a seed"),
+           "burn-in": ({"seeds": [1, 2], "start": ["random", "inverted"]}, "set burn_in"),
+           "twice": ({"seeds": [1, 1], "start": ["random", "random"]}, "listed twice")}
+    for key, (override, named) in bad.items():
+        cfg["suspension"]["overrides"] = {"phi04": {"0.5": override}}
+        r = project.snakemake("-n", "all", "--configfile", project.write_config("bad.yaml", cfg), check=False)
+        assert r.returncode != 0 and named in r.stdout + r.stderr, (key, (r.stdout + r.stderr)[-2000:])
 
 
 @pytest.mark.parametrize("edit, named", [

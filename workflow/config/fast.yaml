@@ -52,7 +52,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   data: data/suspension/stats
   runs: {phi04: [0, 0.5], phi12: [0, 0.25, 0.5, 0.75, 1]}   # system -> X_f simulated; phi_v from systems.<name>.phi_v
   seeds: [1]
-  start: random              # the committed data's start (data/suspension/README.md), but phi_v 0.12 X_f 0.25, 0.5, 0.75: stratified (overrides)
+  start: random              # the committed data's start (data/suspension/README.md), but phi_v 0.12 X_f 0.25, 0.5, 0.75: stratified, and phi_v 0.04: a start a seed (overrides)
   n: 24
   nsub: 2
   dt_factor: 1.0              # trajectories as at 0.5 to 1e-4 over 5 strain; stability margin 2.2-2.5 (nsub 2)
@@ -63,7 +63,8 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   record: 0.5
   checkpoint_every: 5
   repulsion: [0.1, 1.0]
-  overrides:                  # the committed runs: phi_v 0.12 with floppy capsules at range 0.25 (0.1 folds one in contact at nsub 2: X_f 1 at strain 61, X_f 0.5 seeds 2 and 3 at 18 and 59); two seeds of pure stiff phi_v 0.12; X_f 0.25, 0.5 and 0.75 from the stratified start (X_f 0.5 seed 1's random start: stats/phi12_xf0.5_random_r0.1.json)
+  overrides:                  # the committed runs: phi_v 0.12 with floppy capsules at range 0.25 (0.1 folds one in contact at nsub 2: X_f 1 at strain 61, X_f 0.5 seeds 2 and 3 at 18 and 59); two seeds of pure stiff phi_v 0.12; X_f 0.25, 0.5 and 0.75 from the stratified start (X_f 0.5 seed 1's random start: stats/phi12_xf0.5_random_r0.1.json); phi_v 0.04: two seeds of each start past 350 strain, where the starts agree in d-hat_s (data/benchmarks/starts_phi04_xf0.5.csv)
+    phi04: {"0": {seeds: [1, 2], start: [random, stratified], burn_in: 350}, "0.5": {seeds: [1, 2, 1, 2, 1, 2], start: [random, random, stratified, stratified, inverted, inverted], burn_in: 350}}
     phi12: {"1": {repulsion: [0.25, 1.0], seeds: [1, 2]}, "0": {seeds: [1, 2]}, "0.5": {repulsion: [0.25, 1.0], start: stratified, seeds: [2, 3, 4, 5]}, "0.25": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}, "0.75": {repulsion: [0.25, 1.0], start: stratified, seeds: [1, 2]}}
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)

@@ -177,6 +177,30 @@ def suspension_setting(system, xf, key, c=None):
     return u.get("overrides", {}).get(system, {}).get(fmt(float(xf)), {}).get(key, default)
 
 
+def point_runs(system, xf, c=None):
+    """The runs of one (system, X_f) as (start, seed) pairs: suspension.seeds with start, one
+    start for all of them or (an override's list) one a seed."""
+    seeds, start = (suspension_setting(system, xf, k, c) for k in ("seeds", "start"))
+    starts = start if isinstance(start, list) else [start] * len(seeds)
+    return list(zip(starts, (int(s) for s in seeds)))
+
+
+def run_name(system, xf, start, seed):
+    """A run's folder under results/suspension/<system>/xf<X_f>/: s<seed>, or <start>_s<seed> where
+    the point's runs have a start each."""
+    return f"{start}_s{seed}" if isinstance(suspension_setting(system, xf, "start"), list) else f"s{seed}"
+
+
+def run_start_seed(w):
+    """(start, seed) of the run named by the wildcards; a name that is not one of the point's
+    runs (:func:`run_name` of :func:`point_runs`) is refused."""
+    for start, seed in point_runs(w.system, w.xf):
+        if run_name(w.system, w.xf, start, seed) == w.run:
+            return start, seed
+    raise ValueError(f"results/suspension/{w.system}/xf{w.xf}/{w.run}: not a run of this point "
+                     f"(suspension.seeds and start: {point_runs(w.system, w.xf)})")
+
+
 def bi_stats(system, xf, c=None):
     """The B statistics of one (system, X_f): the committed ones (suspension.source: data,
     <suspension.data>/<system>_xf<X_f>.json) or this workflow's (source: run)."""
@@ -212,6 +236,20 @@ def _check_suspension(c):
             if fmt(float(x)) not in {fmt(v) for v in u["runs"].get(sysname, [])}:
                 config_error(f"suspension.overrides.{sysname}", f"X_f {x} is not among "
                              f"suspension.runs.{sysname}")
+    for sysname, xfs in u["runs"].items():
+        for x in xfs:
+            seeds, start = (suspension_setting(sysname, x, k, c) for k in ("seeds", "start"))
+            where = f"suspension.overrides.{sysname}.{fmt(x)}"
+            if isinstance(start, list):
+                if len(start) != len(seeds):
+                    config_error(where, f"start lists {len(start)} starts for {len(seeds)} seeds: one a seed")
+                if len(set(start)) > 1 and suspension_setting(sysname, x, "burn_in", c) is None:
+                    config_error(where, "runs from different starts are combined only past a burn-in "
+                                 "(the strain by which they have forgotten their start): set burn_in")
+            runs = point_runs(sysname, x, c)
+            if len(set(runs)) < len(runs):
+                config_error(where if sysname in u.get("overrides", {}) else "suspension.seeds",
+                             f"a run (start, seed) is listed twice: {sorted(runs)}")
     if u["segment"] > u["strain"]:
         config_error("suspension.segment", f"{u['segment']} exceeds suspension.strain {u['strain']}")
     if u["checkpoint_every"] > u["segment"]:
@@ -235,21 +273,26 @@ def _check_suspension(c):
                                  "statistics); use source: run to simulate them")
                 with open(f) as fh:
                     d = json.load(fh)
+                runs = point_runs(sysname, x, c)
+                starts = sorted({st for st, _ in runs})
                 want = dict(nsub=c["bie"]["nsub"], phi=c["systems"][sysname]["phi_v"], xf=float(x),
                             ca=[c["species"][sp]["ca"] for sp in contract.SPECIES],
                             confinement=c["confinement"], bending=c["bie"]["bending"],
                             repulsion=list(suspension_setting(sysname, x, "repulsion", c)),
-                            start=suspension_setting(sysname, x, "start", c))
+                            start=starts[0] if len(starts) == 1 else starts)
                 for k, v in want.items():
                     # statistics from before the stratified start have no "start": random
                     if d.get(k, "random" if k == "start" else None) != v:
                         config_error(f"suspension.runs.{sysname}", f"{f} was made at {k} {d.get(k)}, this "
                                      f"preset has {v}: not like with like (use source: run)")
-                seeds = sorted(int(r["seed"]) for r in d.get("provenance", []))
-                if seeds != sorted(suspension_setting(sysname, x, "seeds", c)):
-                    config_error(f"suspension.runs.{sysname}", f"{f} combines seeds {seeds}, this preset "
-                                 f"has {sorted(suspension_setting(sysname, x, 'seeds', c))} for X_f {fmt(x)} "
-                                 "(suspension.seeds or its override)")
+                made = sorted((r.get("start", "random"), int(r["seed"])) for r in d.get("provenance", []))
+                if made != sorted(runs):
+                    config_error(f"suspension.runs.{sysname}", f"{f} combines the runs (start, seed) {made}, "
+                                 f"this preset has {sorted(runs)} for X_f {fmt(x)} (suspension.seeds and "
+                                 "start, or their override)")
+                if len(starts) > 1 and d.get("burn_in") != suspension_setting(sysname, x, "burn_in", c):
+                    config_error(f"suspension.runs.{sysname}", f"{f} was made with burn-in {d.get('burn_in')}, "
+                                 f"this preset has {suspension_setting(sysname, x, 'burn_in', c)} for X_f {fmt(x)}")
 
 
 _check_config(config)
@@ -283,6 +326,7 @@ wildcard_constraints:
     xf=_alt(XF + [fmt(x) for xs in config["suspension"]["runs"].values() for x in xs]),
     r=r"[0-9]+",
     seed=r"[0-9]+",
+    run=r"((random|stratified|inverted)_)?s[0-9]+",
     upto=r"[0-9.]+",
 
 
@@ -416,7 +460,7 @@ def suspension_segments():
 
 
 def suspension_dir(w):
-    return f"results/suspension/{w.system}/xf{w.xf}/s{w.seed}"
+    return f"results/suspension/{w.system}/xf{w.xf}/{w.run}"
 
 
 def suspension_previous(w):
@@ -430,10 +474,11 @@ def suspension_options(w):
     """Everything of one `python -m bie suspension` job but --strain/--out/--resume/--threads."""
     u = SUSPENSION
     rep = suspension_setting(w.system, w.xf, "repulsion")
+    start, seed = run_start_seed(w)
     return (
         f"--ca {CA[contract.STIFF]} {CA[contract.FLOPPY]} --xf {float(w.xf)} --phi {config['systems'][w.system]['phi_v']} "
-        f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {w.seed} "
-        f"--start {suspension_setting(w.system, w.xf, 'start')} "
+        f"--n {u['n']} --confinement {config['confinement']} --nsub {u['nsub']} --seed {seed} "
+        f"--start {start} "
         f"--dt-factor {suspension_setting(w.system, w.xf, 'dt_factor')} "
         f"--scheme {suspension_setting(w.system, w.xf, 'scheme')} "
         f"--order {config['bie']['order']} --bending {config['bie']['bending']} --record {u['record']} "
@@ -455,10 +500,10 @@ def suspension_runtime(w):
 
 
 def suspension_runs(system, xf):
-    """The final markers of every seed of one (system, X_f) (suspension.seeds or its override)."""
+    """The final markers of every run of one (system, X_f) (:func:`point_runs`)."""
     last = suspension_segments()[-1]
-    return [f"results/suspension/{system}/xf{xf}/s{s}/upto{last}.json"
-            for s in suspension_setting(system, xf, "seeds")]
+    return [f"results/suspension/{system}/xf{xf}/{run_name(system, xf, st, s)}/upto{last}.json"
+            for st, s in point_runs(system, xf)]
 
 
 # ---- figures: the points each figure draws ----

@@ -1,6 +1,6 @@
 # Stage 5: the B method, direct boundary-integral simulation of the suspension
 # (python -m bie suspension), its statistics and the calibration of n0 and xi.
-# One run (system x X_f x seed) is a chain of segment jobs: the job for upto<S> runs the
+# One run (system x X_f x start and seed) is a chain of segment jobs: the job for upto<S> runs the
 # run folder <run>/ to strain S, continuing its last checkpoint (--resume) whenever there
 # is one, so a job killed by a time limit (SIGTERM: summary written, exit 143) or a node
 # failure is simply rerun (profiles: retries) and loses at most checkpoint_every strain.
@@ -12,15 +12,15 @@ rule suspension:
     input:
         suspension_previous,
     output:
-        "results/suspension/{system}/xf{xf}/s{seed}/upto{upto}.json",
+        "results/suspension/{system}/xf{xf}/{run}/upto{upto}.json",
     params:
         run=lambda w: f"{suspension_dir(w)}/run",
         opts=suspension_options,
         on_fold=SUSPENSION.get("on_fold", "stop"),
     log:
-        "logs/suspension/{system}/xf{xf}/s{seed}/upto{upto}.log",
+        "logs/suspension/{system}/xf{xf}/{run}/upto{upto}.log",
     benchmark:
-        "logs/benchmarks/suspension/{system}/xf{xf}/s{seed}/upto{upto}.tsv"
+        "logs/benchmarks/suspension/{system}/xf{xf}/{run}/upto{upto}.tsv"
     threads: 2
     resources:
         mem_mb=1000,
@@ -47,7 +47,7 @@ rule suspension_stats:
     params:
         runs=lambda w, input: [os.path.join(os.path.dirname(f), "run") for f in input],
         bins=SUSPENSION["bins"],
-        burn_in=SUSPENSION["burn_in"],
+        burn_in=lambda w: suspension_setting(w.system, w.xf, "burn_in"),
         confinement=config["confinement"],
     log:
         "logs/suspension_stats/{system}/xf{xf}.log",

@@ -279,7 +279,7 @@ properties:
       overrides:
         type: object
         default: {}
-        description: "per system and X_f, the repulsion, dt_factor, scheme, seeds or start of its runs, e.g. {phi12: {\"1\": {repulsion: [0.25, 1.0]}, \"0\": {seeds: [1, 2]}}} (a pure floppy suspension at phi_v 0.12, nsub 2 folds a capsule in contact at range 0.1)"
+        description: "per system and X_f, the repulsion, dt_factor, scheme, seeds, start (one, or one a seed) or burn-in of its runs, e.g. {phi12: {\"1\": {repulsion: [0.25, 1.0]}, \"0\": {seeds: [1, 2]}}} (a pure floppy suspension at phi_v 0.12, nsub 2 folds a capsule in contact at range 0.1)"
         additionalProperties:
           type: object
           additionalProperties:
@@ -289,8 +289,13 @@ properties:
               repulsion: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 0, maximum: 100}}
               dt_factor: {$ref: "#/$defs/dt_factor"}
               scheme: {$ref: "#/$defs/scheme"}
-              seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
-              start: {enum: [random, stratified, inverted]}
+              seeds: {type: array, minItems: 1, items: {type: integer, minimum: 0}, description: "the point's seeds; with a start list one a run, and a seed may repeat under other starts"}
+              start:
+                oneOf:
+                  - {enum: [random, stratified, inverted]}
+                  - {type: array, minItems: 1, items: {enum: [random, stratified, inverted]}}
+                description: "the point's start, or one a seed (as long as seeds: each (start, seed) a run, in results/suspension/<system>/xf<X_f>/<start>_s<seed>); runs from different starts need burn_in"
+              burn_in: {type: [number, "null"], minimum: 0, description: "the point's burn-in (strain); where its runs have different starts, the strain by which they have forgotten it (python -m benchmarks suspension starts)"}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
       target_error: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "stopping rule (python -m bie suspension --target-error): a run stops once every species' slow-mode d-hat error is at most this over >= 8 blocks; its remaining segments then end at once (null: run to strain)"}
       multirate: {enum: ["off", far, others], default: "off", description: "python -m bie suspension --multirate: far holds the slit's far part over a step; others holds all but each capsule's own surface, extrapolated (more capsule-strain per hour; speed and error: data/benchmarks/README.md, the suspension engine); off: every stage in full"}
