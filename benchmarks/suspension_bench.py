@@ -10,6 +10,8 @@
   still fold?
 * ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure);
 * ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure);
+* ``finite-size``: one suspension at several N (the box growing in x and z): d̂, the wall layer
+  and the relaxation time against N (+ figure);
 * ``seed-errors``: each single-run d̂ error (slow-mode, batch means, capsules') against the
   scatter of independent seeds: chi²/dof per point and pooled;
 * ``multirate``: the slit's global part once per time step against at every stage (capsule-strain
@@ -423,6 +425,21 @@ def fold_remedies(a):
 SPECIES = ("stiff", "floppy")
 
 
+#: the quantile of the capsules' wall gaps that measures the wall layer at any N
+WALL_QUANTILE = 0.1
+
+
+def wall_gaps(y, sp, H, radii) -> dict:
+    """Two wall-layer series of recorded heights ``y`` (T, N), each capsule's gap to a wall
+    less its own radius: ``min``, the physics proxy δ(t) (the smallest gap, the mean of both
+    walls: an extreme of N capsules, so it falls as N grows), and ``q``, the
+    :data:`WALL_QUANTILE` quantile over the capsules of each one's gap to its nearer wall (an
+    intensive measure of how close the outer layer comes)."""
+    r = np.asarray(radii, float)[sp]
+    return {"min": 0.5 * (np.min(y - r, axis=1) + np.min(H - y - r, axis=1)),
+            "q": np.quantile(np.minimum(y - r, H - y - r), WALL_QUANTILE, axis=1)}
+
+
 def analyse(run: Path, windows, bins: int, master=None) -> dict:
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").exists() else {}
     if not summary and (run / "checkpoint.npz").exists():
@@ -447,9 +464,7 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
                       "error_reliable": st["error_reliable"]}
     except ValueError as e:
         stationary = {"reason": str(e)}
-    # the narrowest gap between a capsule and either wall (each capsule's own radius)
-    r = np.array(radii)[sp]
-    layer = 0.5 * (np.min(y - r, axis=1) + np.min(H - y - r, axis=1))
+    layer = wall_gaps(y, sp, H, radii)["min"]
     # does a capsule forget where it started?  correlation over the capsules of each one's mean
     # |y − H/2| in the first 10 strain and the last 50 (near 0: mixed; near 1: layers kept)
     dist = np.abs(y - H / 2)
@@ -579,19 +594,31 @@ def physics(a):
                                                     "xi": a.xi, "cells": a.cells}
     a.out.mkdir(parents=True, exist_ok=True)
     results = []
-    for run in a.runs:
-        r = analyse(run, a.windows, a.bins, master)
-        write_json(a.out / f"{run.name}.json", r)
-        describe(a.out / f"{run.name}.json")
+    for folder in a.runs:
+        r = analyse(folder, a.windows, a.bins, master)
+        write_json(a.out / f"{folder.name}.json", r)
+        describe(a.out / f"{folder.name}.json")
         results.append(r)
         fits = {s: (None if f is None else (f.get("tau"), f.get("tau_err"), f.get("resolved")))
                 for s, f in r["relaxation"].items()}
-        print(f"{run.name}: {r['status']}, strain {r['strain_reached']:g}, d̂ first/last 10 "
+        print(f"{folder.name}: {r['status']}, strain {r['strain_reached']:g}, d̂ first/last 10 "
               f"{np.round(r['dhat_first_last_10'], 4).tolist()} ({r['species']}), "
               f"relaxation (τ, err, resolved) {fits}, memory of the start {r['start_memory']:.2f}, "
               f"capsule memory {r['stationary'].get('capsule_memory', float('nan')):.2f}")
     plot(results, a.out / "suspension_physics")
     print(f"wrote {a.out}/suspension_physics.png")
+
+
+def _save_png(fig, out) -> None:
+    """Save ``fig`` as the PNG beside the CSV ``out`` (atomically) and close it."""
+    import matplotlib.pyplot as plt
+
+    png = Path(out).with_suffix(".png")
+    fig.tight_layout()
+    with atomic_path(png) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    print(f"wrote {png}")
 
 
 # --- start independence --------------------------------------------------------------------------
@@ -683,13 +710,142 @@ def starts(a):
         axis.grid(alpha=0.3)
     ax[0].set_ylabel(r"$\hat d_\alpha(t)$ (mean over seeds ± their standard error)")
     ax[1].legend(fontsize=8)
-    png = Path(a.out).with_suffix(".png")
-    fig.tight_layout()
-    with atomic_path(png) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    print(f"wrote {png}")
+    _save_png(fig, a.out)
 
+
+# --- finite size -----------------------------------------------------------------------------------
+
+def finite_size_args(p):
+    p.add_argument("--size", nargs="+", action="append", required=True, metavar=("N", "RUN"),
+                   help="a number of capsules N and its runs (seeds of one suspension at that N, the "
+                        "box growing in x and z); repeat per N")
+    p.add_argument("--until", type=float, default=None,
+                   help="leave out every record after this strain (default: all of them)")
+    p.add_argument("--bins", type=int, default=12, help="bins of n-hat over the accessible region")
+    p.add_argument("--out", required=True, help="CSV, a row per N and species (its PNG beside it)")
+
+
+def _wall_layer(t, y, sp, H, radii, burn: float) -> dict:
+    """:func:`wall_gaps` of a run, each series with its mean and batch-means error over the
+    records after ``burn`` strain."""
+    out = {}
+    for key, v in wall_gaps(y, sp, H, radii).items():
+        x = v[t >= t[0] + burn]
+        nb, _ = ts.n_batches_for(x.size, ts.tau_int(x))
+        mean, err = ts.batch_means(x, nb)
+        out[key] = (v, float(mean), float(err))
+    return out
+
+
+def finite_size(a):
+    """One suspension at several N, its box growing in x and z (φ_v and H fixed): d̂, the wall
+    layer and the relaxation time against N.
+
+    Per N (``--size N RUN...``, the seeds at that N): :func:`hmc.suspension_runs.suspension_statistics`
+    of its runs (d̂ with the slow-mode error bounded below by the seeds' scatter, the capsules'
+    correlation time ``tau_capsule`` (median over the capsules and seeds), the layer memory and
+    its limit 3/√N, the slow-mode blocks, whether the error is reliable) and n̂ at the walls (the
+    mean of its first and last bins); the wall layer over each run's stationary window (after
+    its MSER burn-in), averaged over the seeds with their batch-means errors, as the
+    :data:`WALL_QUANTILE` quantile of the capsules' gaps to their nearer wall (``wall_gap_q``)
+    and as the physics proxy, the smallest gap (``wall_gap_min``, which falls with N as an
+    extreme of more capsules); and the
+    exponential relaxation of d̂_α(t) from each run's start (:func:`hmc.suspension_runs.relaxation_fit`,
+    the seeds' mean τ).  The box's periods come from :func:`bie.scenes.suspension.mixture_box`.
+    The PNG draws d̂_α(t), n̂_α(y) and the quantile wall gap (t) of every N.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bie.scenes.suspension import mixture_box
+
+    rows, drawn = [], []
+    for size, *runs in a.size:
+        if not runs:
+            raise SystemExit(f"finite-size: --size {size} names no run")
+        n = int(size)
+        cfg = runfolder.run_record(runs[0])[1]
+        cfg = cfg.get("config", cfg)
+        conf = float(cfg.get("confinement", 0.197))
+        H = slit_width(conf)
+        radii = [float(r) for r in cfg.get("radii", [1.0, 1.0])]
+        st = sruns.suspension_statistics(runs, H, n_bins=a.bins, until=a.until)
+        lx, lz = mixture_box(n, float(cfg["xf"]), float(cfg["phi"]), conf, float(cfg.get("aspect", 1.0)),
+                             radii).periods
+        layers, relax = [], {}
+        for folder, burn in zip(runs, st["burn_strain"]):
+            t, y, sp = runfolder.read_series(Path(folder) / "series.csv")
+            if int(sp.size) != n:
+                raise SystemExit(f"finite-size: {folder} has {sp.size} capsules, not {n}")
+            if a.until is not None:
+                keep = t <= a.until + 1e-9
+                t, y = t[keep], y[keep]
+            wall = _wall_layer(t, y, sp, H, radii, burn)
+            layers.append([wall["min"][1], wall["min"][2], wall["q"][1], wall["q"][2]])
+            layer = wall["q"][0]
+            kinds, dhat_t = obs.dhat_series(y, sp, H)
+            for i, k in enumerate(kinds):
+                relax.setdefault(SPECIES_KEY[k], []).append(sruns.relaxation_fit(t, dhat_t[:, i]))
+            drawn.append((n, Path(folder).name, t, kinds, dhat_t, layer))
+        wl = np.array(layers)
+        for i, key in enumerate(st["species"]):
+            fits = relax[key]
+            taus = [f["tau"] for f in fits if f["tau"] is not None]
+            nh = st["nhat"][key]
+            rows.append({
+                "n": n, "species": key, "seeds": st["seeds"], "lx": lx, "lz": lz, "H": H,
+                "strain": " ".join(f"{x:g}" for x in st["strain"]),
+                "dhat": st["dhat"][key], "dhat_err": st["dhat_err"][key],
+                "dhat_err_scatter": st["dhat_err_scatter"][key] if st["seeds"] > 1 else "",
+                "dhat_seeds": " ".join(f"{x:.4f}" for x in st["dhat_seeds"][key]),
+                "error_reliable": st["error_reliable"],
+                "burn_strain": " ".join(f"{x:g}" for x in st["burn_strain"]),
+                "tau_capsule": float(np.median([c[i] for c in st["tau_capsule_strain"]])),
+                "layer_blocks": " ".join(str(b[i]) for b in st["layer_blocks"]),
+                "capsule_memory": float(np.mean(st["capsule_memory"])),
+                "memory_limit": st["memory_limit"][0],
+                "nhat_wall": 0.5 * (nh[0] + nh[-1]),
+                "wall_gap_q": float(wl[:, 2].mean()),
+                "wall_gap_q_err": float(np.sqrt((wl[:, 3] ** 2).sum()) / len(wl)),
+                "wall_gap_min": float(wl[:, 0].mean()),
+                "wall_gap_min_err": float(np.sqrt((wl[:, 1] ** 2).sum()) / len(wl)),
+                "tau_relax": float(np.mean(taus)) if taus else "",
+                "tau_relax_runs": " ".join(f"{x:.1f}" for x in taus),
+                "relax_resolved": all(f["resolved"] for f in fits),
+            })
+            print(f"N {n:3d} ({st['seeds']} seed{'s' if st['seeds'] > 1 else ''}, box {lx:.1f} x {lz:.1f} a) "
+                  f"{key}: d-hat {st['dhat'][key]:.4f} +- {st['dhat_err'][key]:.4f}, wall gap "
+                  f"(quantile {WALL_QUANTILE:g}) {rows[-1]['wall_gap_q']:.3f} +- {rows[-1]['wall_gap_q_err']:.3f}, "
+                  f"smallest {rows[-1]['wall_gap_min']:.3f}, n-hat at the walls "
+                  f"{rows[-1]['nhat_wall']:.3f}, relaxation tau {rows[-1]['tau_relax_runs']}, capsule tau "
+                  f"{rows[-1]['tau_capsule']:.1f}, memory {rows[-1]['capsule_memory']:.2f} "
+                  f"(limit {rows[-1]['memory_limit']:.2f})")
+        nh_y = np.array(st["nhat"]["y"]) / H
+        drawn.append((n, None, nh_y, st["species"], st["nhat"], None))
+    write_csv(a.out, rows, details={"sizes": {s[0]: s[1:] for s in a.size}, "until": a.until})
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
+    sizes = sorted({d[0] for d in drawn})
+    colour = {n: plt.get_cmap("viridis")(i / max(1, len(sizes) - 1)) for i, n in enumerate(sizes)}
+    styles = {"s": "-", "f": "--"}
+    for n, name, x, kinds, d, layer in drawn:
+        if name is None:   # n-hat of the N's seeds combined
+            for key in kinds:
+                ax[1].errorbar(x, d[key], yerr=d[key + "_err"], color=colour[n], ls=styles[key],
+                               lw=1, capsize=2, label=f"N {n} {key}")
+            continue
+        for i, k in enumerate(kinds):
+            key = SPECIES_KEY[k]
+            ax[0].plot(x, d[:, i], color=colour[n], ls=styles[key], lw=0.8, label=f"N {n} {key} ({name})")
+        ax[2].plot(x, layer, color=colour[n], lw=0.6, label=f"N {n} ({name})")
+    ax[0].set(xlabel="strain", ylabel=r"$\hat d_\alpha(t)$", title="d-hat by N")
+    ax[1].set(xlabel="y/H", ylabel=r"$\hat n_\alpha$", title="n-hat over the stationary windows")
+    ax[2].set(xlabel="strain", ylabel=f"capsules' wall gap, quantile {WALL_QUANTILE:g} / a", title="wall layer")
+    for axis in ax:
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=6)
+    _save_png(fig, a.out)
 
 
 # --- single-run errors against the seeds' scatter ---------------------------------------------
@@ -1161,6 +1317,8 @@ COMMANDS = {
                       "a checkpoint continued with one remedy at a time: does a capsule fold?"),
     "physics": (physics_args, physics, "d̂(t), n̂(y), relaxation, wall layer of runs (+ model, figure)"),
     "starts": (starts_args, starts, "d̂(t) of one suspension from several starts, in windows (+ figure)"),
+    "finite-size": (finite_size_args, finite_size,
+                    "one suspension at several N: d̂, wall layer, relaxation against N (+ figure)"),
     "seed-errors": (seed_errors_args, seed_errors,
                     "each single-run d̂ error against the scatter of independent seeds (chi²/dof)"),
     "alternate": (alternate_args, alternate,

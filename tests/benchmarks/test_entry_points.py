@@ -8,6 +8,7 @@ import csv
 import datetime
 import hashlib
 import json
+import math
 import re
 import shutil
 
@@ -80,7 +81,7 @@ def test_help(tmp_path, domain):
 def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
     index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
     commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
-    assert len(commands) == 42 and len(set(commands)) == 42
+    assert len(commands) == 43 and len(set(commands)) == 43
     full = run_benchmark("--help-all", cwd=tmp_path).stdout
     for domain, name in commands:
         assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
@@ -120,6 +121,8 @@ SMALL = {
     "suspension starts": (["--start", "a", B_RUNS[0], "--start", "b", B_RUNS[1], "--out", "st.csv"],
                           ["st.csv"], False),
     "suspension seed-errors": (["--point", "x:200", *B_RUNS, "--out", "se.csv"], ["se.csv"], False),
+    "suspension finite-size": (["--size", "24", *B_RUNS, "--until", "200", "--out", "fs.csv"], ["fs.csv"],
+                               False),
 }
 
 
@@ -142,6 +145,29 @@ def test_the_sensitivity_moves_one_input_at_a_time(tmp_path):
     assert len({(r["n0_base"], r["xi_base"]) for r in rows}) == 1
     cut = [r for r in rows if r["input"] == "delta_cut"]
     assert cut[0]["dxi_deps"] == cut[1]["dxi_deps"] and float(cut[0]["xi"]) != float(cut[1]["xi"])
+
+
+def test_the_finite_size_table_gives_each_n_its_seeds_statistics(tmp_path):
+    """A row per N and species with the seeds' combined d-hat (as ``bi-stats`` gives it) and the
+    box of that N; a run whose capsules are not the N it is listed under is refused."""
+    from hmc import suspension_runs as sruns
+    from margio.tables import slit_width
+
+    args, _, _ = SMALL["suspension finite-size"]
+    run_benchmark("suspension", "finite-size", *args, cwd=tmp_path)
+    rows = list(csv.DictReader(open(tmp_path / "fs.csv")))
+    st = sruns.suspension_statistics(B_RUNS, slit_width(0.197), until=200)
+    assert [(r["n"], r["species"]) for r in rows] == [("24", "s"), ("24", "f")]
+    for r in rows:
+        assert float(r["dhat"]) == pytest.approx(st["dhat"][r["species"]], rel=1e-12)
+        assert float(r["dhat_err"]) == pytest.approx(st["dhat_err"][r["species"]], rel=1e-12)
+        # 24 unit spheres at phi_v 0.12 in H = 2/0.197: Lx Lz H phi = 24 (4 pi / 3)
+        assert float(r["lx"]) * float(r["lz"]) * float(r["H"]) * 0.12 == pytest.approx(24 * 4 * math.pi / 3)
+        assert 0 < float(r["wall_gap_min"]) < float(r["wall_gap_q"]) < float(r["H"]) / 2
+    assert (tmp_path / "fs.png").stat().st_size > 10_000
+    bad = run_benchmark("suspension", "finite-size", "--size", "48", B_RUN, "--out", "bad.csv", cwd=tmp_path,
+                        expect=None)
+    assert bad.returncode != 0 and "has 24 capsules, not 48" in bad.stderr
 
 
 def test_the_starts_are_compared_window_by_window(tmp_path):

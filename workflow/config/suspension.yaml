@@ -1,6 +1,7 @@
 # Suspension preset: the fast preset's model (nsub 2 tables) with the paper's B series simulated
 # at the same mesh (like with like): both systems x X_f {0, 0.25, 0.5, 0.75, 1} x 8 seeds, 1000
-# strain each, in jobs of 100 strain (a cluster's work: about 80 runs x 7 h on 2 threads).
+# strain each, N 48, in jobs of 100 strain (a cluster's work: 80 runs of about 5 h each, at the 184
+# strain/h of the N 48 run on one shared thread with rkc4 and the held engine).
 # `snakemake --workflow-profile workflow/profiles/slurm --configfile workflow/config/suspension.yaml all`
 # Everything but `preset`, the suspension section and figures.fig2.bi/fig5 is the fast preset's
 # (tests/workflow/test_workflow.py keeps them equal).
@@ -57,7 +58,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   runs: {phi04: [0, 0.25, 0.5, 0.75, 1], phi12: [0, 0.25, 0.5, 0.75, 1]}   # the B series of fig 2
   seeds: [1, 2, 3, 4, 5, 6, 7, 8]   # capsules keep their layers (capsule memory ~0.97 at N 24): seed scatter is the error (one run's own errors miss it by ~2x either way: data/benchmarks/README.md, seed_errors.csv)
   start: stratified          # both species start with one profile: the random start's luck (d-hat_s - d-hat_f sd 0.09 at X_f 0.5) would stay for hundreds of strain
-  n: 24
+  n: 48                       # N 24 puts the pure stiff phi_v 0.12 suspension 0.01 farther out than N 48 and 96, which agree (data/suspension/README.md, finite size)
   nsub: 2                     # = bie.nsub
   dt_factor: 0.75             # with rkc4 (its step is stretched 4.9x from the first strain on): still stable at 1.25 over 5 strain of a developed phi_v 0.12 mixture
   scheme: rkc4                # 520 strain/h against rk2's 292-316 at dt_factor 1 (2 threads), collision Delta within 1.2e-3, volume drift 20x smaller (docs/design.md 3.6); the committed runs were rk2 at 1 (fast.yaml)
@@ -73,7 +74,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   slit_tol: 1.0e-4
   burn_in: null               # strain discarded by the statistics (null: MSER-5)
   bins: 12
-  minutes_per_strain: 1.5     # measured for rk2 at dt_factor 1: 0.22 (2 threads, alone, 2026-12-15; 0.4 before) to 0.97 (1 thread, beside another run, before); rkc4 at 0.75 makes 1.7x the strain per hour
+  minutes_per_strain: 1.5     # the job's time limit; measured 0.33 at N 48 (rkc4 at 0.75, multirate others, 1 thread beside three runs)
   on_fold: end_run            # a floppy capsule's fold ends its run there (nsub 2: ~1 per 1000 strain at phi_v 0.12, data/suspension/README.md); the statistics take the run up to it, the captions name it
 figures:
   fig1: {render_offset: 0.5}
