@@ -682,7 +682,6 @@ def simulate_ref(y, sp, ns, vcurves, dcurves, rad, cut, sig, H, L, n_obs, obs_ev
     t_now, t, iobs = 0.0, 0.0, 0
 
     def advance(to):
-        nonlocal y
         if migrate:
             for a in range(ns):
                 m = sp == a

@@ -167,6 +167,15 @@ def species_counts(n: int, xf: float) -> tuple[int, int]:
     return n - int(round(nf)), int(round(nf))
 
 
+def mixture_box(n: int, xf: float, phi: float, confinement: float, aspect: float = 1.0,
+                radii=(1.0, 1.0)) -> SuspensionBox:
+    """:func:`suspension_box` of a binary of ``n`` capsules, a fraction ``xf`` of them floppy, of
+    rest radii ``radii`` (stiff, floppy; units of a): its capsules' volume sets the box."""
+    ns, nf = species_counts(n, xf)
+    r = tuple(float(v) for v in radii)
+    return suspension_box(n, phi, confinement, aspect, volume=VOLUME * (ns * r[0] ** 3 + nf * r[1] ** 3))
+
+
 #: the starts of a suspension run (see the module)
 STARTS = ("random", "stratified", "inverted")
 
@@ -271,7 +280,7 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
     """
     ns, nf = species_counts(n, xf)
     radii = tuple(float(r) for r in radii)
-    box = suspension_box(n, phi, confinement, aspect, volume=VOLUME * (ns * radii[0] ** 3 + nf * radii[1] ** 3))
+    box = mixture_box(n, xf, phi, confinement, aspect, radii)
     check_start(start)
     if radii[0] != radii[1] and start != "random":
         raise ValueError(f"start {start!r} is for species of one radius; radii {radii} need the random start")
@@ -533,9 +542,7 @@ class SuspensionConfig(RunConfig):
             raise ValueError(f"a suspension has two species: radii {self.radii!r}")
         for name, r in zip(("r_s", "r_f"), self.radii):
             check_positive(name, r)
-        ns, nf = species_counts(self.n, self.xf)
-        suspension_box(self.n, self.phi, self.confinement, self.aspect,
-                       volume=VOLUME * (ns * self.radii[0] ** 3 + nf * self.radii[1] ** 3))
+        mixture_box(self.n, self.xf, self.phi, self.confinement, self.aspect, self.radii)
         check_start(self.start)
         if self.multirate not in MULTIRATE:
             raise ValueError(f"multirate must be one of {', '.join(MULTIRATE)}, got {self.multirate!r}")

@@ -29,6 +29,15 @@ def test_box_gives_the_volume_fraction():
         assert S.suspension_box(n, phi, 0.197).volume_fraction == pytest.approx(phi, rel=1e-14)
 
 
+def test_a_mixture_s_box_holds_its_capsules_volume_at_phi():
+    """mixture_box: 16 capsules of radius a and 4 of 0.5a (X_f 0.8) at φ_v 0.04 fill the box's
+    volume fraction with their own volumes; unit radii give suspension_box's box."""
+    box = S.mixture_box(20, 0.8, 0.04, 0.197, radii=(0.5, 1.0))
+    assert box.lx * box.lz * box.height * 0.04 == pytest.approx(S.VOLUME * (4 * 0.5 ** 3 + 16), rel=1e-14)
+    assert box.length == pytest.approx(13.0, abs=0.05)
+    assert S.mixture_box(24, 0.5, 0.12, 0.197) == S.suspension_box(24, 0.12, 0.197)
+
+
 @pytest.mark.parametrize("aspect", [0.5, 2.0, 3.0])
 def test_the_box_aspect_keeps_the_area_and_shapes_the_periods(aspect):
     """Lx/Lz = aspect at the square box's area Lx·Lz = L², so φ_v is unchanged; aspect 1 is the

@@ -199,6 +199,10 @@ def test_fig2_draws_the_b_points_with_their_flags_and_how_they_were_made(scripts
     assert "Not like with like: B at nsub 2, the model's tables at nsub 3" in note
     g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
     assert "like with like" not in _notes(out, g)
+    bi[1][2]["start"] = ["inverted", "stratified"]  # a point of runs from several starts
+    g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
+    caption = " ".join(t.get_text() for t in g["fig"].texts if t is not g["fig"]._suptitle).replace("\n", " ")
+    assert "start inverted/random/stratified, 1 seed a point" in caption, caption
 
 
 def test_fig2_draws_the_calibrated_model_and_tests_it_where_it_was_not_fitted(scripts, tmp_path,

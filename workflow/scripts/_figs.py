@@ -159,15 +159,19 @@ def bi_caption(stats):
         v = sorted(set(values))
         return f"{v[0]}" if len(v) == 1 else f"{v[0]}–{v[-1]}"
 
-    from bie.scenes.suspension import suspension_box
+    from bie.scenes.suspension import mixture_box
 
     seeds = [b["seeds"] for b in stats]
     boxes = {}
     for b in stats:
-        box = suspension_box(int(b["n"]), float(b["phi"]), float(b["confinement"]), float(b.get("aspect", 1.0)))
+        radii = b.get("radii", {"s": 1.0, "f": 1.0})  # statistics of unit radii name none
+        box = mixture_box(int(b["n"]), float(b["xf"]), float(b["phi"]), float(b["confinement"]),
+                          float(b.get("aspect", 1.0)), (radii["s"], radii["f"]))
         boxes.setdefault(f"{box.lx:.1f}$a$ $\\times$ {box.lz:.1f}$a$", set()).add(f"{b['phi']:g}")
     box_text = ", ".join(f"{k} ($\\phi_v$ {'/'.join(sorted(v))})" for k, v in boxes.items())
-    starts = "/".join(sorted({str(b.get("start") or "random") for b in stats}))
+    # a point's runs may come from several starts (a list)
+    starts = "/".join(sorted({str(st) for b in stats
+                              for st in (b.get("start") if isinstance(b.get("start"), list) else [b.get("start") or "random"])}))
     strain = span(int(round(s)) for b in stats for s in b["strain"])
     return (f"Squares: direct simulation of the suspension (B), N = {span(b['n'] for b in stats)} in a box "
             f"{box_text} by H, nsub {span(b['nsub'] for b in stats)}, start {starts}, {span(seeds)} "
