@@ -193,16 +193,16 @@ def test_fig2_draws_the_b_points_with_their_flags_and_how_they_were_made(scripts
     note = _notes(out, g)
     assert "N = 24, nsub 2" in note and "to strain 300" in note
     caption = " ".join(t.get_text() for t in g["fig"].texts if t is not g["fig"]._suptitle).replace("\n", " ")
-    # N, the box (24 capsules at φ_v 0.12 in H = 10.15a: 9.1a square), the starts, seeds and strain
+    # N, the box (24 capsules at φ_v 0.12 in H = 10.15a: 9.1a square), the starts, runs and strain
     assert "N = 24 in a box 9.1$a$ $\\times$ 9.1$a$ ($\\phi_v$ 0.12)" in caption, caption
-    assert "start random/stratified, 1 seed a point to strain 300" in caption, caption
+    assert "start random/stratified, 1 run a point to strain 300" in caption, caption
     assert "Not like with like: B at nsub 2, the model's tables at nsub 3" in note
     g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
     assert "like with like" not in _notes(out, g)
     bi[1][2]["start"] = ["inverted", "stratified"]  # a point of runs from several starts
     g = _fig2(meta, records, out, tmp_path, bi=bi, tables_nsub=2)
     caption = " ".join(t.get_text() for t in g["fig"].texts if t is not g["fig"]._suptitle).replace("\n", " ")
-    assert "start inverted/random/stratified, 1 seed a point" in caption, caption
+    assert "start inverted/random/stratified, 1 run a point" in caption, caption
 
 
 def test_fig2_draws_the_calibrated_model_and_tests_it_where_it_was_not_fitted(scripts, tmp_path,

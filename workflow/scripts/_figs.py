@@ -150,8 +150,8 @@ def bi_note(stats, tables_nsub):
 
 
 def bi_caption(stats):
-    """The caption's sentence on the B points: N, the box, the mesh, the starts, seeds per point,
-    the strain reached and what the error bars are."""
+    """The caption's sentence on the B points: N, the box, the mesh, the starts, runs per point
+    (each a seed of a start), the strain reached and what the error bars are."""
     if not stats:
         return ""
 
@@ -161,7 +161,7 @@ def bi_caption(stats):
 
     from bie.scenes.suspension import mixture_box
 
-    seeds = [b["seeds"] for b in stats]
+    runs = [b["seeds"] for b in stats]  # the statistics' "seeds": its runs, a (start, seed) each
     boxes = {}
     for b in stats:
         radii = b.get("radii", {"s": 1.0, "f": 1.0})  # statistics of unit radii name none
@@ -174,9 +174,9 @@ def bi_caption(stats):
                               for st in (b.get("start") if isinstance(b.get("start"), list) else [b.get("start") or "random"])}))
     strain = span(int(round(s)) for b in stats for s in b["strain"])
     return (f"Squares: direct simulation of the suspension (B), N = {span(b['n'] for b in stats)} in a box "
-            f"{box_text} by H, nsub {span(b['nsub'] for b in stats)}, start {starts}, {span(seeds)} "
-            f"seed{'s' if max(seeds) > 1 else ''} a point to strain {strain}; error bars: the slow-mode "
-            f"error, or the seeds' scatter where larger.")
+            f"{box_text} by H, nsub {span(b['nsub'] for b in stats)}, start {starts}, {span(runs)} "
+            f"run{'s' if max(runs) > 1 else ''} a point to strain {strain}; error bars: "
+            f"the slow-mode error, or the runs' scatter where larger.")
 
 
 def calibration_note(system, c, pulls):
