@@ -71,5 +71,9 @@ def test_statistics_and_caption_name_a_run_a_fold_ended(tmp_path):
     assert [p["status"] for p in st["provenance"]] == ["finished", "failed: fold"]
     st.update(system="phi12")
     note = _figs.bi_note([st], 2)
-    assert "2 seeds to strain 300/295, seed 2 ended by a fold at 295," in note
+    assert "2 runs to strain 300/295, seed 2 ended by a fold at 295," in note
     assert "seed 1 ended" not in note
+    # a point of runs from several starts names the run that ended by its start and seed
+    several = dict(st, start=["random", "stratified"],
+                   provenance=[dict(p, start=start) for p, start in zip(st["provenance"], ["random", "stratified"])])
+    assert "stratified seed 2 ended by a fold at 295," in _figs.bi_note([several], 2)

@@ -118,7 +118,7 @@ def bi_flags(b):
 
 
 def bi_note(stats, tables_nsub):
-    """Caption note on the B points: how they were made (N, nsub, seeds, strain, burn-in,
+    """Caption note on the B points: how they were made (N, nsub, runs, strain, burn-in,
     window in tau_int), and a warning where their mesh is not the tables' (not like with like)."""
     if not stats:
         return ""
@@ -128,17 +128,19 @@ def bi_note(stats, tables_nsub):
         mem = "".join(f", capsule memory {m:.2f} (limit {lim:.2f})" for m, lim in
                       zip(b.get("capsule_memory", []), b.get("memory_limit", [])))
         # runs that ended on a failure (a folded element: suspension.on_fold) before their strain
-        ended = "".join(f", seed {p.get('seed', k + 1)} ended by a {'fold' if 'fold' in p['status'] else 'failure'}"
+        several = isinstance(b.get("start"), list)  # runs of several starts: name a run by both
+        ended = "".join(f", {p.get('start', '') + ' ' if several else ''}seed {p.get('seed', k + 1)} ended by a "
+                        f"{'fold' if 'fold' in p['status'] else 'failure'}"
                         f" at {s:g}" for k, (p, s) in enumerate(zip(b.get("provenance", []), b["strain"]))
                         if str(p.get("status") or "").startswith("failed"))
         blocks = "".join(f", slow-mode blocks {'/'.join(str(n) for n in run)}" for run in b.get("layer_blocks", []))
         parts.append(f"{b.get('system') or '?'} $X_f$ = {b['xf']:g}: N = {b['n']}, nsub {b['nsub']}, "
-                     f"{b['seeds']} seed{'s' if b['seeds'] > 1 else ''} to strain "
+                     f"{b['seeds']} run{'s' if b['seeds'] > 1 else ''} to strain "
                      f"{'/'.join(f'{s:g}' for s in b['strain'])}{ended}, burn-in {'/'.join(f'{s:g}' for s in b['burn_strain'])}, "
                      f"window {win} $\\tau_{{int}}${mem}{blocks}")
     text = ("Squares (B): direct boundary-integral simulation of the suspension (python -m bie suspension; "
             "statistics: python -m hmc bi-stats), error bars the slow-mode error (blocks of 10 capsule "
-            "correlation times) or, where larger, the seeds' scatter (2 or more seeds), open where the "
+            "correlation times) or, where larger, the runs' scatter (2 or more runs), open where the "
             "window is shorter than 40 $\\tau_{int}$ or holds fewer than 8 slow-mode blocks, or the "
             "capsules keep their layers (capsule memory, the correlation of each capsule's distance from "
             "the centreline over the window's two halves, above 3/$\\sqrt{N}$): " + "; ".join(parts) + ".")
