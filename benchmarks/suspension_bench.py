@@ -425,21 +425,6 @@ def fold_remedies(a):
 SPECIES = ("stiff", "floppy")
 
 
-#: the quantile of the capsules' wall gaps that measures the wall layer at any N
-WALL_QUANTILE = 0.1
-
-
-def wall_gaps(y, sp, H, radii) -> dict:
-    """Two wall-layer series of recorded heights ``y`` (T, N), each capsule's gap to a wall
-    less its own radius: ``min``, the physics proxy δ(t) (the smallest gap, the mean of both
-    walls: an extreme of N capsules, so it falls as N grows), and ``q``, the
-    :data:`WALL_QUANTILE` quantile over the capsules of each one's gap to its nearer wall (an
-    intensive measure of how close the outer layer comes)."""
-    r = np.asarray(radii, float)[sp]
-    return {"min": 0.5 * (np.min(y - r, axis=1) + np.min(H - y - r, axis=1)),
-            "q": np.quantile(np.minimum(y - r, H - y - r), WALL_QUANTILE, axis=1)}
-
-
 def analyse(run: Path, windows, bins: int, master=None) -> dict:
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").exists() else {}
     if not summary and (run / "checkpoint.npz").exists():
@@ -464,7 +449,7 @@ def analyse(run: Path, windows, bins: int, master=None) -> dict:
                       "error_reliable": st["error_reliable"]}
     except ValueError as e:
         stationary = {"reason": str(e)}
-    layer = wall_gaps(y, sp, H, radii)["min"]
+    layer = obs.wall_gaps(y, sp, H, radii)["min"]
     # does a capsule forget where it started?  correlation over the capsules of each one's mean
     # |y − H/2| in the first 10 strain and the last 50 (near 0: mixed; near 1: layers kept)
     dist = np.abs(y - H / 2)
@@ -726,10 +711,10 @@ def finite_size_args(p):
 
 
 def _wall_layer(t, y, sp, H, radii, burn: float) -> dict:
-    """:func:`wall_gaps` of a run, each series with its mean and batch-means error over the
+    """:func:`hmc.observables.wall_gaps` of a run, each series with its mean and batch-means error over the
     records after ``burn`` strain."""
     out = {}
-    for key, v in wall_gaps(y, sp, H, radii).items():
+    for key, v in obs.wall_gaps(y, sp, H, radii).items():
         x = v[t >= t[0] + burn]
         nb, _ = ts.n_batches_for(x.size, ts.tau_int(x))
         mean, err = ts.batch_means(x, nb)
@@ -747,11 +732,11 @@ def finite_size(a):
     its limit 3/√N, the slow-mode blocks, whether the error is reliable) and n̂ at the walls (the
     mean of its first and last bins); the wall layer over each run's stationary window (after
     its MSER burn-in), averaged over the seeds with their batch-means errors, as the
-    :data:`WALL_QUANTILE` quantile of the capsules' gaps to their nearer wall (``wall_gap_q``)
+    :data:`hmc.observables.WALL_QUANTILE` quantile of the capsules' gaps to their nearer wall (``wall_gap_q``)
     and as the physics proxy, the smallest gap (``wall_gap_min``, which falls with N as an
     extreme of more capsules); and the
-    exponential relaxation of d̂_α(t) from each run's start (:func:`hmc.suspension_runs.relaxation_fit`,
-    the seeds' mean τ).  The box's periods come from :func:`bie.scenes.suspension.mixture_box`.
+    exponential relaxation of d̂_α(t) from each run's start (:func:`hmc.suspension_runs.relaxation_fit`:
+    every run's τ, whether its fit is resolved, and the mean τ of the resolved fits).  The box's periods come from :func:`bie.scenes.suspension.mixture_box`.
     The PNG draws d̂_α(t), n̂_α(y) and the quantile wall gap (t) of every N.
     """
     import matplotlib
@@ -793,6 +778,8 @@ def finite_size(a):
         for i, key in enumerate(st["species"]):
             fits = relax[key]
             taus = [f["tau"] for f in fits if f["tau"] is not None]
+            # an unresolved fit (no relaxation within the record) has no time to average
+            resolved = [f["tau"] for f in fits if f["tau"] is not None and f["resolved"]]
             nh = st["nhat"][key]
             rows.append({
                 "n": n, "species": key, "seeds": st["seeds"], "lx": lx, "lz": lz, "H": H,
@@ -811,13 +798,14 @@ def finite_size(a):
                 "wall_gap_q_err": float(np.sqrt((wl[:, 3] ** 2).sum()) / len(wl)),
                 "wall_gap_min": float(wl[:, 0].mean()),
                 "wall_gap_min_err": float(np.sqrt((wl[:, 1] ** 2).sum()) / len(wl)),
-                "tau_relax": float(np.mean(taus)) if taus else "",
+                "tau_relax": float(np.mean(resolved)) if resolved else "",
                 "tau_relax_runs": " ".join(f"{x:.1f}" for x in taus),
                 "relax_resolved": all(f["resolved"] for f in fits),
+                "relax_resolved_runs": " ".join(str(bool(f["resolved"])) for f in fits if f["tau"] is not None),
             })
             print(f"N {n:3d} ({st['seeds']} seed{'s' if st['seeds'] > 1 else ''}, box {lx:.1f} x {lz:.1f} a) "
                   f"{key}: d-hat {st['dhat'][key]:.4f} +- {st['dhat_err'][key]:.4f}, wall gap "
-                  f"(quantile {WALL_QUANTILE:g}) {rows[-1]['wall_gap_q']:.3f} +- {rows[-1]['wall_gap_q_err']:.3f}, "
+                  f"(quantile {obs.WALL_QUANTILE:g}) {rows[-1]['wall_gap_q']:.3f} +- {rows[-1]['wall_gap_q_err']:.3f}, "
                   f"smallest {rows[-1]['wall_gap_min']:.3f}, n-hat at the walls "
                   f"{rows[-1]['nhat_wall']:.3f}, relaxation tau {rows[-1]['tau_relax_runs']}, capsule tau "
                   f"{rows[-1]['tau_capsule']:.1f}, memory {rows[-1]['capsule_memory']:.2f} "
@@ -841,7 +829,7 @@ def finite_size(a):
         ax[2].plot(x, layer, color=colour[n], lw=0.6, label=f"N {n} ({name})")
     ax[0].set(xlabel="strain", ylabel=r"$\hat d_\alpha(t)$", title="d-hat by N")
     ax[1].set(xlabel="y/H", ylabel=r"$\hat n_\alpha$", title="n-hat over the stationary windows")
-    ax[2].set(xlabel="strain", ylabel=f"capsules' wall gap, quantile {WALL_QUANTILE:g} / a", title="wall layer")
+    ax[2].set(xlabel="strain", ylabel=f"capsules' wall gap, quantile {obs.WALL_QUANTILE:g} / a", title="wall layer")
     for axis in ax:
         axis.grid(alpha=0.3)
         axis.legend(fontsize=6)

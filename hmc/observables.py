@@ -11,7 +11,9 @@ Definitions (Kumar & Graham 2012, Fig. 2; docs/design.md "hmc: the models"):
   a <= y <= H - a, to H/(H - 2a) over that region (1.245 at 2a/H = 0.197);
 * Delta d-hat = d-hat(mixture) - d-hat(pure suspension), errors in quadrature;
 * a smooth n-hat from a set of centres: Gaussian kernels reflected at the
-  accessible region's ends (:func:`kernel_profile`).
+  accessible region's ends (:func:`kernel_profile`);
+* the wall layer of recorded heights: each capsule's gap to a wall, its centre height less
+  its own radius, as the smallest gap and as a quantile over the capsules (:func:`wall_gaps`).
 
 Their statistical errors are :mod:`margio.timeseries`'s.
 """
@@ -37,6 +39,23 @@ def dhat_series(y, species, H):
     kinds = np.unique(sp)
     dsum = np.stack([np.abs(y[:, sp == k] - H / 2).sum(axis=1) for k in kinds], axis=1)
     return kinds, dhat_from_dsum(dsum, [(sp == k).sum() for k in kinds], H)
+
+
+#: the quantile of the capsules' wall gaps that measures the wall layer at any N
+WALL_QUANTILE = 0.1
+
+
+def wall_gaps(y, species, H, radii) -> dict:
+    """Two wall-layer series (T,) of recorded centre heights ``y`` (T, N) of capsules of
+    ``species`` (N,) with rest radii ``radii`` (one a species kind), each capsule's gap to a wall
+    less its own radius: ``min``, the smallest gap (the mean of both walls: an extreme of N
+    capsules, so it falls as N grows), and ``q``, the :data:`WALL_QUANTILE` quantile over the
+    capsules of each one's gap to its nearer wall (an intensive measure of how close the outer
+    layer comes)."""
+    y = np.asarray(y, dtype=float)
+    r = np.asarray(radii, dtype=float)[np.asarray(species, dtype=int)]
+    return {"min": 0.5 * (np.min(y - r, axis=1) + np.min(H - y - r, axis=1)),
+            "q": np.quantile(np.minimum(y - r, H - y - r), WALL_QUANTILE, axis=1)}
 
 
 def nhat_mean_accessible(H, radius=A_RADIUS):

@@ -164,6 +164,12 @@ def test_the_finite_size_table_gives_each_n_its_seeds_statistics(tmp_path):
         # 24 unit spheres at phi_v 0.12 in H = 2/0.197: Lx Lz H phi = 24 (4 pi / 3)
         assert float(r["lx"]) * float(r["lz"]) * float(r["H"]) * 0.12 == pytest.approx(24 * 4 * math.pi / 3)
         assert 0 < float(r["wall_gap_min"]) < float(r["wall_gap_q"]) < float(r["H"]) / 2
+        # the relaxation time averages the resolved fits only
+        taus = [float(x) for x in r["tau_relax_runs"].split()]
+        ok = [x == "True" for x in r["relax_resolved_runs"].split()]
+        assert len(ok) == len(taus) and r["relax_resolved"] == str(all(ok))
+        good = [x for x, k in zip(taus, ok) if k]
+        assert (float(r["tau_relax"]) == pytest.approx(sum(good) / len(good), abs=0.06)) if good else r["tau_relax"] == ""
     assert (tmp_path / "fs.png").stat().st_size > 10_000
     bad = run_benchmark("suspension", "finite-size", "--size", "48", B_RUN, "--out", "bad.csv", cwd=tmp_path,
                         expect=None)

@@ -140,3 +140,19 @@ def test_start_profile_is_the_kernel_density_of_every_seeds_first_record():
     # later records do not enter
     moved = [(t, np.vstack([y[:1], y[1:] + 0.3]), sp) for t, y, sp in runs]
     assert np.array_equal(sruns.start_profile(moved, H)["s"][1], prof["s"][1])
+
+
+def test_wall_gaps_are_each_capsules_gap_less_its_own_radius():
+    """Two records of 10 capsules in H = 10: nine unit capsules at heights 2..6 and 4..8 and one of
+    radius 0.5 at the wall-nearest height; the smallest gap is each wall's nearest capsule less
+    its own radius, the quantile is over each capsule's nearer wall."""
+    H = 10.0
+    sp = np.array([0] * 9 + [1])
+    y = np.array([np.r_[np.linspace(2, 6, 9), 0.7], np.r_[np.linspace(4, 8, 9), 9.2]])
+    g = obs.wall_gaps(y, sp, H, [1.0, 0.5])
+    # record 0: lower wall 0.7 - 0.5 = 0.2, upper H - 6 - 1 = 3; record 1: 4 - 1 = 3, 10 - 9.2 - 0.5 = 0.3
+    assert g["min"] == pytest.approx([0.5 * (0.2 + 3.0), 0.5 * (3.0 + 0.3)])
+    near = np.minimum(y - np.r_[np.ones(9), 0.5], H - y - np.r_[np.ones(9), 0.5])
+    assert g["q"] == pytest.approx(np.quantile(near, obs.WALL_QUANTILE, axis=1))
+    # with one radius for all, the small capsule's gap would be 0.5 less
+    assert obs.wall_gaps(y, sp, H, [1.0, 1.0])["min"][0] == pytest.approx(0.5 * (-0.3 + 3.0))
