@@ -8,6 +8,7 @@
 * ``start-volume``: the volume error of rest spheres leaving their start, with the start ramp;
 * ``fold-remedies``: a run's checkpoint continued with one remedy at a time: does a capsule
   still fold?
+* ``folds``: where and when the capsules of runs fold (species, contact, height, deformation);
 * ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure);
 * ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure);
 * ``finite-size``: one suspension at several N (the box growing in x and z): d̂, the wall layer
@@ -698,6 +699,105 @@ def starts(a):
     _save_png(fig, a.out)
 
 
+# --- where capsules fold --------------------------------------------------------------------------
+
+def folds_args(p):
+    p.add_argument("runs", nargs="+", help="run folders (those that did not fold count their strain)")
+    p.add_argument("--out", required=True, help="CSV, a row per fold (its PNG beside it)")
+
+
+def _fold_row(run, summary, event, rec) -> dict:
+    """One fold: the capsule, its neighbour and the suspension at the last record up to the fold,
+    with where the folding capsule stands among its species' records over the whole run."""
+    sp = np.asarray(summary["species"], int)
+    radii = np.asarray(summary.get("radii") or [1.0, 1.0], float)
+    H = float(summary["box"][1])
+    t = rec[:, 0, 0]
+    k = int(np.searchsorted(t, event["strain"] + 1e-9) - 1)
+    if k < 0:
+        raise SystemExit(f"folds: {run}: no record before the fold at strain {event['strain']:g}")
+    i, j = event["capsule"], event["neighbour"]
+    y, D = rec[:, :, 4], rec[:, :, 6]
+    same = sp == sp[i]
+    # |y - H/2| / (H/2): 0 at the centre plane, 1 at a wall
+    r = np.abs(y - H / 2) / (H / 2)
+    return {"run": Path(run).name, "start": summary.get("start"), "n": summary["n"],
+            "xf": summary["xf"], "phi": summary["phi"], "fold_strain": event["strain"],
+            "record_strain": float(t[k]), "capsule": i, "ca": summary["ca"][sp[i]],
+            "neighbour": "" if j is None else j, "neighbour_ca": "" if j is None else summary["ca"][sp[j]],
+            "gap": "" if event["gap"] is None else event["gap"],
+            "r": float(r[k, i]), "wall_gap": float(min(y[k, i], H - y[k, i]) - radii[sp[i]]),
+            "D": float(D[k, i]), "neighbour_r": "" if j is None else float(r[k, j]),
+            "r_percentile": float(np.mean(r[:, same] < r[k, i])),
+            "D_percentile": float(np.mean(D[:, same] < D[k, i])),
+            "species_outer_share": float(np.mean(r[k, same] > np.median(r[k]))),
+            "run_strain": float(t[-1] - t[0])}
+
+
+def folds(a):
+    """Where and when the capsules of suspension runs fold.
+
+    Per run that ended on a fold (:func:`margio.runfolder.fold_event`), the folding capsule at the
+    last record up to the fold: its Ca, the neighbour it touched (its Ca and gap, from the failure
+    line), its r = |y − H/2|/(H/2) and gap to the nearer wall, its Taylor D, and where r and D
+    stand among the records of its species over the whole run (``r_percentile``,
+    ``D_percentile``: 0.5 for a capsule that folds where its species usually is), and the share
+    of its species outside the median r of all capsules then (``species_outer_share``: 0.5
+    for a mixed suspension, near 1 for that species at the walls).  Printed: the folds per
+    strain of every start.  The PNG draws the species' r and D over the runs with the folds
+    on them.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows, strain, pool = [], {}, {}
+    for run in a.runs:
+        summary = runfolder.read_summary(run)
+        if summary is None:
+            raise SystemExit(f"folds: {run} has no summary.json (still running?)")
+        rec = runfolder.read_records(Path(run) / runfolder.SERIES)
+        start = summary.get("start")
+        strain[start] = strain.get(start, 0.0) + float(rec[-1, 0, 0] - rec[0, 0, 0])
+        event = runfolder.fold_event(summary)
+        if event is None:
+            continue
+        rows.append(_fold_row(run, summary, event, rec))
+        sp = rec[0, :, 2].astype(int)
+        s, H = sp[event["capsule"]], float(summary["box"][1])
+        pool.setdefault(summary["ca"][s], ([], []))
+        pool[summary["ca"][s]][0].append((np.abs(rec[:, sp == s, 4] - H / 2) / (H / 2)).ravel())
+        pool[summary["ca"][s]][1].append(rec[:, sp == s, 6].ravel())
+    if not rows:
+        raise SystemExit("folds: none of the runs ended on a fold")
+    per_start = {}
+    for start, total in strain.items():
+        n = sum(1 for row in rows if row["start"] == start)
+        per_start[start] = {"folds": n, "strain": total}
+        print(f"{start}: {n} fold{'s' if n != 1 else ''} in {total:.0f} strain"
+              + (f" (one per {total / n:.0f})" if n else ""))
+    write_csv(a.out, rows, details={"runs": [str(r) for r in a.runs], "per_start": per_start})
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ca, (rs, Ds) in sorted(pool.items()):
+        ax[0].hist(np.concatenate(rs), bins=40, range=(0, 1), density=True, histtype="step",
+                   label=f"Ca {ca:g}: every record of the runs that folded")
+        ax[1].hist(np.concatenate(Ds), bins=40, density=True, histtype="step")
+    for row in rows:
+        c = {"random": "C1", "stratified": "C2", "inverted": "C3"}.get(row["start"], "k")
+        ax[0].axvline(row["r"], color=c, lw=1, alpha=0.8)
+        ax[1].axvline(row["D"], color=c, lw=1, alpha=0.8)
+    for name, c in (("random", "C1"), ("stratified", "C2"), ("inverted", "C3")):
+        ax[0].plot([], [], color=c, label=f"a fold ({name} start)")
+    ax[0].set_xlabel(r"$r = |y - H/2| / (H/2)$")
+    ax[1].set_xlabel("Taylor D")
+    ax[0].set_ylabel("density")
+    ax[0].legend(fontsize=7)
+    for axis in ax:
+        axis.grid(alpha=0.3)
+    _save_png(fig, a.out)
+
+
 # --- finite size -----------------------------------------------------------------------------------
 
 def finite_size_args(p):
@@ -1305,6 +1405,7 @@ COMMANDS = {
                       "a checkpoint continued with one remedy at a time: does a capsule fold?"),
     "physics": (physics_args, physics, "d̂(t), n̂(y), relaxation, wall layer of runs (+ model, figure)"),
     "starts": (starts_args, starts, "d̂(t) of one suspension from several starts, in windows (+ figure)"),
+    "folds": (folds_args, folds, "where and when the capsules of runs fold: their species, contact, r and D"),
     "finite-size": (finite_size_args, finite_size,
                     "one suspension at several N: d̂, wall layer, relaxation against N (+ figure)"),
     "seed-errors": (seed_errors_args, seed_errors,

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,13 @@ SERIES_COLUMNS = ("strain", "capsule", "species", "x", "y", "z", "D")
 #: the words of bie's failure line for an inverted (folded) element (bie.solver), by which a
 #: run's summary tells a fold from other failures (run_status, the workflow's on_fold)
 FOLD_FAILURE = "inverted (folded) elements"
+
+# bie's failure line for a fold: "step S (t = T, dt = ...): capsule I has inverted (folded)
+# elements ...", with "; capsule I was G from capsule J: a fold in contact" where it was in
+# contact (bie.solver.Solver._fail, bie.scenes.suspension.contact_advice)
+_FOLD_LINE = re.compile(r"\(t = (?P<t>[-+0-9.eE]+), dt = [^)]*\): capsule (?P<i>\d+) has "
+                        + re.escape(FOLD_FAILURE))
+_CONTACT = re.compile(r"capsule (?P<i>\d+) was (?P<gap>[-+0-9.eE]+) from capsule (?P<j>\d+): a fold in contact")
 
 
 def read_summary(run) -> dict | None:
@@ -49,6 +57,20 @@ def run_status(run) -> str | None:
     return s.get("status")
 
 
+def fold_event(summary: dict) -> dict | None:
+    """Where a run folded, from its summary's failure line: ``strain``, ``capsule`` and, where it
+    was in contact, the ``neighbour`` and their ``gap`` (else None); None where the run did not
+    fail on a fold."""
+    summary = summary or {}
+    m = _FOLD_LINE.search(summary.get("failure") or "")
+    if summary.get("status") != "failed" or m is None:
+        return None
+    c = _CONTACT.search(summary["failure"])
+    contact = c is not None and int(c["i"]) == int(m["i"])
+    return {"strain": float(m["t"]), "capsule": int(m["i"]),
+            "neighbour": int(c["j"]) if contact else None, "gap": float(c["gap"]) if contact else None}
+
+
 def run_record(run) -> tuple[str | None, dict]:
     """What a run folder says about how it was made: ``provenance.json`` (a copied run), else
     ``summary.json`` (a run in place, ended), else the configuration and sessions in
@@ -67,9 +89,15 @@ def run_record(run) -> tuple[str | None, dict]:
 
 
 def read_series(path):
-    """(strain (T,), y (T, N), species (N,)) from a ``series.csv``; refused (ValueError naming the
-    file) where its columns are not :data:`SERIES_COLUMNS`, it has no record, or a record does not
-    list capsules 0..N-1 once each."""
+    """(strain (T,), y (T, N), species (N,)) from a ``series.csv`` (:func:`read_records`)."""
+    rec = read_records(path)
+    return rec[:, 0, 0], rec[:, :, 4], rec[0, :, 2].astype(int)
+
+
+def read_records(path) -> np.ndarray:
+    """The records of a ``series.csv`` as one array (T, N, columns), its last axis
+    :data:`SERIES_COLUMNS`; refused (ValueError naming the file) where its columns are not
+    those, it has no record, or a record does not list capsules 0..N-1 once each."""
     with open(path) as fh:
         r = csv.reader(fh)
         header = tuple(next(r))
@@ -81,8 +109,7 @@ def read_series(path):
     n = int(a[:, 1].max()) + 1
     if a.shape[0] % n or np.any(a[:, 1].reshape(-1, n) != np.arange(n)):
         raise ValueError(f"{path}: records do not list capsules 0..{n - 1} once each")
-    rec = a.reshape(-1, n, a.shape[1])
-    return rec[:, 0, 0], rec[:, :, 4], rec[0, :, 2].astype(int)
+    return a.reshape(-1, n, a.shape[1])
 
 
 def series_up_to(series, t: float) -> str:

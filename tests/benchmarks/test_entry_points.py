@@ -24,6 +24,8 @@ PROVENANCE = {"command", "argv", "cwd", "commit", "dirty", "started", "wall_s", 
               "machine", "versions"}
 B_RUN = ROOT / "data" / "suspension" / "phi12_xf0.5_n24_nsub2_r0.25_strat_s2"
 B_RUNS = [B_RUN, ROOT / "data" / "suspension" / "phi12_xf0.5_n24_nsub2_r0.25_strat_s3"]
+#: a committed run that ended on a fold in contact
+FOLD_RUN = ROOT / "data" / "suspension" / "phi12_xf0.5_n24_nsub2_r0.25_rand_s3"
 HOURS = {("bie", "accuracy-vs-cost"), ("bie", "migration"), ("bie", "collision"), ("bie", "resolution")}
 
 
@@ -121,6 +123,7 @@ SMALL = {
     "suspension starts": (["--start", "a", B_RUNS[0], "--start", "b", B_RUNS[1], "--out", "st.csv"],
                           ["st.csv"], False),
     "suspension seed-errors": (["--point", "x:200", *B_RUNS, "--out", "se.csv"], ["se.csv"], False),
+    "suspension folds": ([FOLD_RUN, B_RUN, "--out", "folds.csv"], ["folds.csv"], False),
     "suspension finite-size": (["--size", "24", *B_RUNS, "--until", "200", "--out", "fs.csv"], ["fs.csv"],
                                False),
 }
@@ -174,6 +177,29 @@ def test_the_finite_size_table_gives_each_n_its_seeds_statistics(tmp_path):
     bad = run_benchmark("suspension", "finite-size", "--size", "48", B_RUN, "--out", "bad.csv", cwd=tmp_path,
                         expect=None)
     assert bad.returncode != 0 and "has 24 capsules, not 48" in bad.stderr
+
+
+def test_a_fold_is_placed_at_its_last_record(tmp_path):
+    """The folds table's row of a committed fold: the capsule and neighbour its failure line
+    names, r and D read from the series at the last record before the fold; a run that did not
+    fold adds its strain only, and runs none of which folded are refused."""
+    from margio import runfolder
+
+    args, _, _ = SMALL["suspension folds"]
+    run_benchmark("suspension", "folds", *args, cwd=tmp_path)
+    (row,) = list(csv.DictReader((tmp_path / "folds.csv").open()))
+    summary = runfolder.read_summary(FOLD_RUN)
+    event = runfolder.fold_event(summary)
+    rec = runfolder.read_records(FOLD_RUN / "series.csv")
+    k = max(i for i, t in enumerate(rec[:, 0, 0]) if t <= event["strain"])
+    H, i = summary["box"][1], event["capsule"]
+    assert row["run"] == FOLD_RUN.name and int(row["capsule"]) == i and int(row["neighbour"]) == event["neighbour"]
+    assert float(row["record_strain"]) == rec[k, 0, 0] < event["strain"] < rec[k, 0, 0] + 1.0
+    assert float(row["r"]) == pytest.approx(abs(rec[k, i, 4] - H / 2) / (H / 2))
+    assert float(row["D"]) == pytest.approx(rec[k, i, 6]) and float(row["ca"]) == summary["ca"][int(rec[0, i, 2])]
+    assert 0.0 <= float(row["r_percentile"]) <= 1.0
+    bad = run_benchmark("suspension", "folds", B_RUN, "--out", "none.csv", cwd=tmp_path, expect=None)
+    assert bad.returncode != 0 and "none of the runs ended on a fold" in bad.stderr
 
 
 def test_the_starts_are_compared_window_by_window(tmp_path):

@@ -12,6 +12,7 @@ from bie.scenes import suspension as S
 from bie.scenes.base import Scene
 from bie.scenes.driver import Output, run
 from bie.slit import PeriodicSlit
+from margio import runfolder
 
 
 def suspension(folder, resume=False, **settings):
@@ -459,6 +460,10 @@ def test_a_failure_in_contact_carries_the_advice(tmp_path, monkeypatch):
         suspension(tmp_path / "r", ca=(0.2, 0.5), xf=0.5, phi=0.05, n=2, strain=0.2, nsub=1, seed=3)
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["status"] == "failed" and "a fold in contact" in summary["failure"]
+    # the run folder's readers find the fold in that line: where, which capsule, which neighbour
+    event = runfolder.fold_event(summary)
+    assert event["capsule"] == 0 and event["neighbour"] == 1 and 0.0 < event["strain"] <= 0.2
+    assert event["gap"] == pytest.approx(float(summary["failure"].split(" was ")[1].split()[0]))
 
 
 def test_closest_approach_is_the_brute_force_minimum():
