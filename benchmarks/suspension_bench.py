@@ -8,6 +8,8 @@
 * ``start-volume``: the volume error of rest spheres leaving their start, with the start ramp;
 * ``fold-remedies``: a run's checkpoint continued with one remedy at a time: does a capsule
   still fold?
+* ``walls``: d̂ of each species at each wall (the halves of the slit), their contrast's
+  correlation time and the correlation between the walls;
 * ``folds``: where and when the capsules of runs fold (species, contact, height, deformation);
 * ``physics``: d̂_α(t), n̂_α(y), relaxation and wall layer of suspension runs (+ figure);
 * ``starts``: d̂_α(t) of one suspension from several starts, windowed (+ figure);
@@ -798,6 +800,88 @@ def folds(a):
     _save_png(fig, a.out)
 
 
+# --- the layer of each wall -----------------------------------------------------------------------
+
+def walls_args(p):
+    p.add_argument("runs", nargs="+", help="run folders of two-species suspensions")
+    p.add_argument("--window", type=float, default=50.0, help="strain of the windows tabulated")
+    p.add_argument("--out", required=True, help="CSV, a row per run and window (its PNG beside it)")
+
+
+def walls(a):
+    """Which species holds the layer of each wall, and for how long.
+
+    Per run, :func:`hmc.observables.dhat_by_wall`: d̂_s and d̂_f over the capsules in the lower
+    and in the upper half of the slit, and their contrast c = d̂_s − d̂_f at each wall
+    (positive: the stiff capsules nearer that wall, the paper's segregation), averaged in
+    windows of ``--window`` strain with the mean number of each species in each half.  Per run
+    (printed and in the sidecar): the integrated autocorrelation time of each wall's c over the
+    whole record (:func:`margio.timeseries.tau_int`; a lower bound where the run is not much
+    longer), the correlation of the two walls' c (near 0 where the walls' layers change apart,
+    near 1 where the box changes as a whole), and the same time of the whole slit's
+    d̂_s − d̂_f.  The PNG draws both walls' c(t) of every run, smoothed over a window.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows, per_run, curves = [], {}, []
+    for run in a.runs:
+        summary = runfolder.read_summary(run)
+        if summary is None:
+            raise SystemExit(f"walls: {run} has no summary.json (still running?)")
+        t, y, sp = runfolder.read_series(Path(run) / runfolder.SERIES)
+        H = float(summary["box"][1])
+        kinds, d = obs.dhat_by_wall(y, sp, H)
+        if list(kinds) != [0, 1]:
+            raise SystemExit(f"walls: {run} is not a suspension of two species")
+        c = d[:, :, 0] - d[:, :, 1]
+        whole = obs.dhat_series(y, sp, H)[1]
+        dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+        ok = np.isfinite(c).all(axis=1)
+        name = Path(run).name
+        stats = {"start": summary.get("start"), "n": summary["n"], "strain": float(t[-1] - t[0]),
+                 "tau_lower": ts.tau_int(c[ok, 0]) * dt, "tau_upper": ts.tau_int(c[ok, 1]) * dt,
+                 "tau_whole": ts.tau_int(whole[:, 0] - whole[:, 1]) * dt,
+                 "walls_correlation": float(np.corrcoef(c[ok, 0], c[ok, 1])[0, 1])}
+        per_run[name] = stats
+        print(f"{name}: tau of c at the lower wall {stats['tau_lower']:.0f}, upper {stats['tau_upper']:.0f}, "
+              f"whole slit {stats['tau_whole']:.0f} strain over {stats['strain']:.0f}; "
+              f"correlation of the walls' c {stats['walls_correlation']:+.2f}")
+        for lo in np.arange(t[0], t[-1], a.window):
+            m = (t >= lo) & (t < lo + a.window)
+            row = {"run": name, "start": stats["start"], "n": stats["n"], "strain_lo": float(lo),
+                   "strain_hi": float(min(lo + a.window, t[-1]))}
+            for h, half in enumerate(("lower", "upper")):
+                inside = (y[m] < H / 2) if h == 0 else (y[m] >= H / 2)
+                for j, key in enumerate(("s", "f")):
+                    row[f"{half}_{key}"] = float(np.nanmean(d[m, h, j]))
+                    row[f"{half}_n_{key}"] = float((inside & (sp == j)).sum(axis=1).mean())
+                row[f"{half}_c"] = row[f"{half}_s"] - row[f"{half}_f"]
+            row["whole_c"] = float((whole[m, 0] - whole[m, 1]).mean())
+            rows.append(row)
+        curves.append((name, t, c, whole[:, 0] - whole[:, 1], dt))
+    write_csv(a.out, rows, details={"runs": [str(r) for r in a.runs], "window": a.window,
+                                    "per_run": per_run})
+    fig, ax = plt.subplots(len(curves), 1, figsize=(9, 1.9 * len(curves) + 0.6), sharex=True,
+                           squeeze=False)
+    for axis, (name, t, c, wc, dt) in zip(ax[:, 0], curves):
+        k = max(1, int(round(a.window / max(dt, 1e-12))))
+        smooth = lambda x: np.convolve(np.nan_to_num(x), np.ones(k) / k, mode="valid")  # noqa: E731
+        ts_ = t[k - 1:]
+        axis.plot(ts_, smooth(c[:, 0]), lw=1.0, label="lower wall")
+        axis.plot(ts_, smooth(c[:, 1]), lw=1.0, label="upper wall")
+        axis.plot(ts_, smooth(wc), "k:", lw=1.0, label="whole slit")
+        axis.axhline(0.0, color="0.6", lw=0.6)
+        axis.set_title(name, fontsize=8)
+        axis.set_ylabel(r"$\hat d_s - \hat d_f$", fontsize=8)
+        axis.grid(alpha=0.3)
+    ax[0, 0].legend(fontsize=7, ncol=3)
+    ax[-1, 0].set_xlabel(f"strain (a {a.window:g}-strain running mean)")
+    _save_png(fig, a.out)
+
+
 # --- finite size -----------------------------------------------------------------------------------
 
 def finite_size_args(p):
@@ -1405,6 +1489,7 @@ COMMANDS = {
                       "a checkpoint continued with one remedy at a time: does a capsule fold?"),
     "physics": (physics_args, physics, "d̂(t), n̂(y), relaxation, wall layer of runs (+ model, figure)"),
     "starts": (starts_args, starts, "d̂(t) of one suspension from several starts, in windows (+ figure)"),
+    "walls": (walls_args, walls, "which species holds each wall's layer, and for how long"),
     "folds": (folds_args, folds, "where and when the capsules of runs fold: their species, contact, r and D"),
     "finite-size": (finite_size_args, finite_size,
                     "one suspension at several N: d̂, wall layer, relaxation against N (+ figure)"),

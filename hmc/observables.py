@@ -9,6 +9,9 @@ Definitions (Kumar & Graham 2012, Fig. 2; docs/design.md "hmc: the models"):
   n-hat = p_alpha(y) H, p_alpha the probability density of a centre.  It averages
   to 1 over [0, H] and, since every centre lies in the accessible region
   a <= y <= H - a, to H/(H - 2a) over that region (1.245 at 2a/H = 0.197);
+* d-hat at each wall: the same mean over the capsules of a species in the lower and in the upper
+  half of the slit (:func:`dhat_by_wall`), whose difference between species says which species
+  holds that wall's layer;
 * Delta d-hat = d-hat(mixture) - d-hat(pure suspension), errors in quadrature;
 * a smooth n-hat from a set of centres: Gaussian kernels reflected at the
   accessible region's ends (:func:`kernel_profile`);
@@ -39,6 +42,24 @@ def dhat_series(y, species, H):
     kinds = np.unique(sp)
     dsum = np.stack([np.abs(y[:, sp == k] - H / 2).sum(axis=1) for k in kinds], axis=1)
     return kinds, dhat_from_dsum(dsum, [(sp == k).sum() for k in kinds], H)
+
+
+def dhat_by_wall(y, species, H):
+    """(species kinds (S,), d-hat (T, 2, S)) of recorded centre heights ``y`` (T, N) at each wall:
+    per record, 2 mean|y - H/2| / H over the capsules of each species in the lower half
+    (y < H/2, index 0) and in the upper half (index 1); NaN where a half holds none of them."""
+    y = np.asarray(y, dtype=float)
+    sp = np.asarray(species, dtype=int)
+    kinds = np.unique(sp)
+    out = np.full((y.shape[0], 2, kinds.size), np.nan)
+    dist = np.abs(y - H / 2)
+    for h, half in enumerate((y < H / 2, y >= H / 2)):
+        for j, k in enumerate(kinds):
+            mask = half & (sp == k)
+            count = mask.sum(axis=1)
+            total = np.where(mask, dist, 0.0).sum(axis=1)
+            out[:, h, j] = np.where(count > 0, 2.0 * total / (np.maximum(count, 1) * H), np.nan)
+    return kinds, out
 
 
 #: the quantile of the capsules' wall gaps that measures the wall layer at any N

@@ -12,6 +12,7 @@ import math
 import re
 import shutil
 
+import numpy as np
 import pytest
 
 from bie.scenes.driver import Output, run
@@ -83,7 +84,7 @@ def test_help(tmp_path, domain):
 def test_one_help_lists_every_command_and_help_all_explains_each(tmp_path):
     index = run_benchmark("--help", cwd=tmp_path).stdout.split("commands:")[1]
     commands = re.findall(r"^    (bie|slit|suspension|hmc|tools) ([a-z-]+)", index, re.M)
-    assert len(commands) == 43 and len(set(commands)) == 43
+    assert len(commands) == 45 and len(set(commands)) == 45
     full = run_benchmark("--help-all", cwd=tmp_path).stdout
     for domain, name in commands:
         assert f"usage: python -m benchmarks {domain} {name} " in full, (domain, name)
@@ -123,6 +124,7 @@ SMALL = {
     "suspension starts": (["--start", "a", B_RUNS[0], "--start", "b", B_RUNS[1], "--out", "st.csv"],
                           ["st.csv"], False),
     "suspension seed-errors": (["--point", "x:200", *B_RUNS, "--out", "se.csv"], ["se.csv"], False),
+    "suspension walls": ([B_RUN, "--window", "100", "--out", "walls.csv"], ["walls.csv"], False),
     "suspension folds": ([FOLD_RUN, B_RUN, "--out", "folds.csv"], ["folds.csv"], False),
     "suspension finite-size": (["--size", "24", *B_RUNS, "--until", "200", "--out", "fs.csv"], ["fs.csv"],
                                False),
@@ -200,6 +202,28 @@ def test_a_fold_is_placed_at_its_last_record(tmp_path):
     assert 0.0 <= float(row["r_percentile"]) <= 1.0
     bad = run_benchmark("suspension", "folds", B_RUN, "--out", "none.csv", cwd=tmp_path, expect=None)
     assert bad.returncode != 0 and "none of the runs ended on a fold" in bad.stderr
+
+
+def test_each_walls_layer_is_its_halfs_capsules(tmp_path):
+    """The walls table of a committed run: each window's d-hat of a species at a wall is the
+    mean over the records of that half's capsules of the species (computed here from the
+    series), c their difference; the sidecar has each run's correlation times and the walls'
+    correlation."""
+    from margio import runfolder
+
+    args, _, _ = SMALL["suspension walls"]
+    run_benchmark("suspension", "walls", *args, cwd=tmp_path)
+    rows = list(csv.DictReader((tmp_path / "walls.csv").open()))
+    t, y, sp = runfolder.read_series(B_RUN / "series.csv")
+    H = runfolder.read_summary(B_RUN)["box"][1]
+    assert [float(r["strain_lo"]) for r in rows] == [0.0, 100.0, 200.0]
+    m = (t >= 100) & (t < 200)
+    upper_f = [np.abs(yk[(yk >= H / 2) & (sp == 1)] - H / 2).mean() * 2 / H for yk in y[m]]
+    assert float(rows[1]["upper_f"]) == pytest.approx(np.mean(upper_f))
+    assert float(rows[1]["upper_c"]) == pytest.approx(float(rows[1]["upper_s"]) - float(rows[1]["upper_f"]))
+    assert float(rows[1]["lower_n_s"]) + float(rows[1]["upper_n_s"]) == pytest.approx((sp == 0).sum())
+    stats = sidecar(tmp_path / "walls.csv")["runs"][-1]["details"]["per_run"][B_RUN.name]
+    assert -1.0 <= stats["walls_correlation"] <= 1.0 and stats["tau_lower"] > 0 and stats["strain"] == 300.0
 
 
 def test_the_starts_are_compared_window_by_window(tmp_path):

@@ -156,3 +156,21 @@ def test_wall_gaps_are_each_capsules_gap_less_its_own_radius():
     assert g["q"] == pytest.approx(np.quantile(near, obs.WALL_QUANTILE, axis=1))
     # with one radius for all, the small capsule's gap would be 0.5 less
     assert obs.wall_gaps(y, sp, H, [1.0, 1.0])["min"][0] == pytest.approx(0.5 * (-0.3 + 3.0))
+
+
+def test_dhat_by_wall_splits_each_species_by_half():
+    """Capsules at known heights in H = 10: each half's d-hat per species is its own capsules'
+    2 mean|y - 5| / 10; a half without a species is NaN; both halves weighted by their counts
+    give the whole slit's d-hat."""
+    H = 10.0
+    sp = np.array([0, 0, 1, 1, 0])
+    y = np.array([[1.0, 8.0, 4.0, 6.5, 3.0],      # lower: stiff 1, 3; floppy 4. upper: stiff 8; floppy 6.5
+                  [6.0, 7.0, 9.0, 8.0, 5.5]])     # every capsule in the upper half
+    kinds, d = obs.dhat_by_wall(y, sp, H)
+    assert list(kinds) == [0, 1] and d.shape == (2, 2, 2)
+    assert d[0, 0] == pytest.approx([2 * (4 + 2) / 2 / H, 2 * 1 / H])
+    assert d[0, 1] == pytest.approx([2 * 3 / H, 2 * 1.5 / H])
+    assert np.isnan(d[1, 0]).all() and d[1, 1] == pytest.approx([2 * (1 + 2 + 0.5) / 3 / H, 2 * (4 + 3) / 2 / H])
+    whole = obs.dhat_series(y, sp, H)[1]
+    lower_s = np.array([2, 0])
+    assert whole[0, 0] == pytest.approx((lower_s[0] * d[0, 0, 0] + 1 * d[0, 1, 0]) / 3)
