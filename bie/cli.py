@@ -192,10 +192,12 @@ def build_parser() -> argparse.ArgumentParser:
     su.add_argument("--confinement", type=_positive("confinement"), default=0.197, help="2a/H")
     su.add_argument("--strain", type=_positive("strain"), required=True)
     su.add_argument("--seed", type=int, default=1, help="seed of the random start")
-    su.add_argument("--start", choices=("random", "stratified", "inverted"), default="random",
+    su.add_argument("--start", choices=("random", "stratified", "balanced", "inverted"), default="random",
                     help="random: centres and species at random; stratified: one capsule per "
                          "height stratum and the species dealt evenly along |y - H/2| (the "
-                         "species start with the same profile); inverted: the stratified centres "
+                         "species start with the same profile in |y - H/2|); balanced: the same "
+                         "dealt along y (the same profile in y: each wall's half holds the same "
+                         "share of each species); inverted: the stratified centres "
                          "with the stiff capsules nearest the centreline, the floppy ones nearest "
                          "the walls (default random)")
     su.add_argument("--target-error", type=_positive("target-error"), default=None, metavar="ERR",

@@ -38,6 +38,18 @@ consecutive capsules holds p floppy ones at random places in it.  Both species
 then start with the same profile to within a block of q strata, and each is
 still a random (unbiased) start.
 
+The species are dealt along |y − H/2|, not along y, so the two walls' layers need not start
+alike: a run can begin with the stiff capsules of the outer strata mostly at one wall and the
+floppy ones at the other (d̂_s − d̂_f of the capsules in one half of the slit ±0.2–0.3 in the
+committed φ_v 0.12 runs, :func:`hmc.observables.dhat_by_wall`), and that contrast between the
+walls relaxes over hundreds of strain units.
+
+Balanced start (``start="balanced"``).  The stratified centres with the species dealt the same
+way along y instead: each run of q consecutive capsules in height holds p floppy ones, so both
+species start with the same profile in y to within a block of q strata, each wall's half of
+the slit holds the same share of each species, and the profile in |y − H/2| is the same to
+within a block at each wall.
+
 Inverted start (``start="inverted"``).  The stratified centres, with the N_s stiff
 capsules the ones nearest the centreline and the floppy ones nearest the walls: the
 opposite of the segregation the paper reports (stiff capsules marginate).  Runs from
@@ -177,7 +189,7 @@ def mixture_box(n: int, xf: float, phi: float, confinement: float, aspect: float
 
 
 #: the starts of a suspension run (see the module)
-STARTS = ("random", "stratified", "inverted")
+STARTS = ("random", "stratified", "balanced", "inverted")
 
 
 def check_start(start: str) -> None:
@@ -238,16 +250,20 @@ def place_centres(box: SuspensionBox, seed: int, gap: float = 0.1,
                      f"the gap")
 
 
-def deal_species(centres: np.ndarray, height: float, nf: int, rng) -> np.ndarray:
-    """Species (0 stiff, 1 floppy) dealt evenly along |y − H/2| (the stratified start).
+def deal_species(centres: np.ndarray, height: float, nf: int, rng, along: str = "distance") -> np.ndarray:
+    """Species (0 stiff, 1 floppy) dealt evenly along |y − H/2| (``along="distance"``, the
+    stratified start) or along y (``along="height"``, the balanced start).
 
-    With nf/N = p/q in lowest terms, each run of q consecutive capsules in the order of
-    |y − H/2| gets p floppy ones at places drawn from ``rng``.
+    With nf/N = p/q in lowest terms, each run of q consecutive capsules in that order gets p
+    floppy ones at places drawn from ``rng``.
     """
     n = centres.shape[0]
     g = math.gcd(n, nf)
     p, q = nf // g, n // g
-    rank = np.argsort(np.abs(centres[:, 1] - 0.5 * height), kind="stable")
+    if along not in ("distance", "height"):
+        raise ValueError(f"deal the species along 'distance' or 'height', got {along!r}")
+    key = np.abs(centres[:, 1] - 0.5 * height) if along == "distance" else centres[:, 1]
+    rank = np.argsort(key, kind="stable")
     species = np.zeros(n, dtype=int)
     for b in range(g):
         pick = rng.choice(q, size=p, replace=False)
@@ -272,8 +288,8 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
     """The suspension at its start: (scene, box, species) with species 0 stiff, 1 floppy.
 
     ``cas`` = (Ca_s, Ca_f) and ``radii`` = (r_s, r_f), the species' rest radii (units of a;
-    unequal radii: the random start only).  ``start``: "random", "stratified" or "inverted" (see the
-    module); ``aspect``: the box's Lx/Lz.  Walls y = 0 at rest and y = H moving at γ̇H, so the
+    unequal radii: the random start only).  ``start``: "random", "stratified", "balanced" or
+    "inverted" (see the module); ``aspect``: the box's Lx/Lz.  Walls y = 0 at rest and y = H moving at γ̇H, so the
     undisturbed flow is u∞ = y x̂ (:class:`bie.flows.SimpleShear`).  ``repulsion``:
     (range d0, strength ε) of :class:`bie.repulsion.Repulsion` between capsules and
     with both walls, or None.
@@ -296,9 +312,10 @@ def suspension_scene(cas: tuple[float, float], xf: float, phi: float, n: int,
         centres = place_centres(box, seed, gap, radii=np.array(radii)[species])
     else:
         one = None if radii[0] == 1.0 else np.full(n, radii[0])
-        centres = place_centres(box, seed, gap, stratified=start in ("stratified", "inverted"), radii=one)
-        if start == "stratified":
-            species = deal_species(centres, box.height, nf, np.random.default_rng(seed + 1))
+        centres = place_centres(box, seed, gap, stratified=start != "random", radii=one)
+        if start in ("stratified", "balanced"):
+            species = deal_species(centres, box.height, nf, np.random.default_rng(seed + 1),
+                                   along="distance" if start == "stratified" else "height")
         elif start == "inverted":
             species = inverted_species(centres, box.height, nf)
         else:

@@ -540,3 +540,13 @@ def test_the_table_commands_name_a_write_fault_with_its_file(tmp_path, monkeypat
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert last.startswith(f"python -m bie {cmd}: failed: {words} writing {out.parent}"), last
     assert not out.exists()
+
+
+def test_the_suspension_cli_offers_every_start_of_the_scene():
+    """--start takes exactly the scene's STARTS (the CLI names them without importing the scene)."""
+    from bie.cli import build_parser
+    from bie.scenes.suspension import STARTS
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    start = next(a for a in sub.choices["suspension"]._actions if a.dest == "start")
+    assert tuple(start.choices) == STARTS

@@ -207,6 +207,40 @@ def test_stratified_start_deals_the_species_evenly_and_without_bias(xf):
     assert abs(st.mean()) < 3 * st.std() / np.sqrt(st.size)
 
 
+@pytest.mark.parametrize("xf", [0.25, 0.5])
+def test_balanced_start_deals_the_species_along_y_so_both_walls_start_alike(xf):
+    """start="balanced": the stratified centres, each block of q capsules along y holding p
+    floppy ones, so each half of the slit holds its share of each species to within one
+    capsule; each wall's d̂_s − d̂_f (hmc.observables.dhat_by_wall) then spreads over seeds far
+    less than with the stratified start, which deals along |y − H/2| (its walls differ by
+    ~0.1–0.3), and on average by nothing."""
+    from fractions import Fraction
+
+    from hmc.observables import dhat_by_wall
+
+    box = S.suspension_box(24, 0.12, 0.197)
+    fr = Fraction(xf).limit_denominator(24)
+    wall = {"stratified": [], "balanced": []}
+    for seed in range(40):
+        for start in wall:
+            scene, _, sp = S.suspension_scene((0.2, 0.5), xf, 0.12, 24, nsub=1, seed=seed, start=start)
+            c = S.place_centres(box, seed, stratified=True)
+            assert np.allclose(c, [cap.centroid() for cap in scene.capsules])
+            if start == "balanced":
+                blocks = sp[np.argsort(c[:, 1], kind="stable")].reshape(-1, fr.denominator).sum(axis=1)
+                assert blocks.tolist() == [fr.numerator] * (24 // fr.denominator)
+                lower = c[:, 1] < box.height / 2
+                assert abs((sp[lower] == 1).sum() - xf * lower.sum()) <= 1
+            d = dhat_by_wall(c[None, :, 1], sp, box.height)[1][0]
+            wall[start].append(d[0, 0] - d[0, 1])
+    st, bal = np.array(wall["stratified"]), np.array(wall["balanced"])
+    # a stratified start may leave a half without one species (NaN): the balanced one never
+    assert np.isfinite(bal).all() and bal.std() < 0.5 * np.nanstd(st)
+    assert abs(bal.mean()) < 3 * bal.std() / np.sqrt(bal.size)
+    with pytest.raises(ValueError, match="along 'distance' or 'height'"):
+        S.deal_species(c, box.height, 12, np.random.default_rng(0), along="y")
+
+
 def test_the_start_is_checked_and_kept_in_the_checkpoint(tmp_path):
     """A bad start is refused; --resume refuses another start; a checkpoint without "start" and
     "aspect" (written before those options existed) resumes as the random start in the square

@@ -52,7 +52,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   data: data/suspension/stats
   runs: {phi04: [0, 0.25, 0.5, 0.75, 1], phi12: [0, 0.25, 0.5, 0.75, 1]}   # the B series of fig 2
   seeds: [1, 2, 3, 4]
-  start: stratified          # both species start with one profile (capsules keep their layers)
+  start: balanced            # both species start with one profile in y, each wall alike (capsules keep their layers)
   n: 24
   nsub: 3                     # = bie.nsub: B beside H on one mesh
   dt_factor: 0.5              # the stability margin of 1.0 is measured at nsub 1 and 2 only

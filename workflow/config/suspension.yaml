@@ -57,7 +57,7 @@ suspension:                   # the B method: N capsules in the periodic slit (p
   data: data/suspension/stats
   runs: {phi04: [0, 0.25, 0.5, 0.75, 1], phi12: [0, 0.25, 0.5, 0.75, 1]}   # the B series of fig 2
   seeds: [1, 2, 3, 4, 5, 6, 7, 8]   # capsules keep their layers (capsule memory ~0.97 at N 24): seed scatter is the error (one run's own errors miss it by ~2x either way: data/benchmarks/README.md, seed_errors.csv)
-  start: stratified          # both species start with one profile: the random start's luck (d-hat_s - d-hat_f sd 0.09 at X_f 0.5) would stay for hundreds of strain
+  start: balanced            # both species start with one profile in y, each wall alike: the random start's luck (d-hat_s - d-hat_f sd 0.09 at X_f 0.5) and the stratified start's contrast between the walls would stay for hundreds of strain
   n: 48                       # N 24 puts the pure stiff phi_v 0.12 suspension 0.01 farther out than N 48 and 96, which agree (data/suspension/README.md, finite size)
   nsub: 2                     # = bie.nsub
   dt_factor: 0.75             # with rkc4 (its step is stretched 4.9x from the first strain on): still stable at 1.25 over 5 strain of a developed phi_v 0.12 mixture

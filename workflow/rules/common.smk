@@ -326,7 +326,7 @@ wildcard_constraints:
     xf=_alt(XF + [fmt(x) for xs in config["suspension"]["runs"].values() for x in xs]),
     r=r"[0-9]+",
     seed=r"[0-9]+",
-    run=r"((random|stratified|inverted)_)?s[0-9]+",
+    run=r"((random|stratified|balanced|inverted)_)?s[0-9]+",
     upto=r"[0-9.]+",
 
 

@@ -260,8 +260,8 @@ properties:
         additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fraction"}}
       seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}, description: "independent starts per (system, X_f); combined by suspension_stats"}
       start:
-        enum: [random, stratified, inverted]
-        description: "the runs' start (python -m bie suspension --start): random centres and species, or stratified (one capsule per height stratum, the species dealt evenly along |y - H/2|: both species start with the same profile, which the capsules keep for hundreds of strain), or inverted (the stratified centres, stiff capsules nearest the centreline: the start farthest from the segregated state)"
+        enum: [random, stratified, balanced, inverted]
+        description: "the runs' start (python -m bie suspension --start): random centres and species, or stratified (one capsule per height stratum, the species dealt evenly along |y - H/2|: both species start with the same profile in |y - H/2|, which the capsules keep for hundreds of strain), or balanced (the same dealt along y: the same profile in y, each wall's half with the same share of each species), or inverted (the stratified centres, stiff capsules nearest the centreline: the start farthest from the segregated state)"
       n: {type: integer, minimum: 1, maximum: 10000, description: "capsules N per run; X_f N must be whole"}
       nsub: {$ref: "#/$defs/nsub"}
       dt_factor: {$ref: "#/$defs/dt_factor"}
@@ -292,8 +292,8 @@ properties:
               seeds: {type: array, minItems: 1, items: {type: integer, minimum: 0}, description: "the point's seeds; with a start list one a run, and a seed may repeat under other starts"}
               start:
                 oneOf:
-                  - {enum: [random, stratified, inverted]}
-                  - {type: array, minItems: 1, items: {enum: [random, stratified, inverted]}}
+                  - {enum: [random, stratified, balanced, inverted]}
+                  - {type: array, minItems: 1, items: {enum: [random, stratified, balanced, inverted]}}
                 description: "the point's start, or one a seed (as long as seeds: each (start, seed) a run, in results/suspension/<system>/xf<X_f>/<start>_s<seed>); runs from different starts need burn_in"
               burn_in: {type: [number, "null"], minimum: 0, description: "the point's burn-in (strain); where its runs have different starts, the strain by which they have forgotten it (python -m benchmarks suspension starts)"}
       slit_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "GGEM tolerance of the slit Green's function"}
