@@ -258,7 +258,7 @@ def start_volume(a):
 # --- fold-remedies -------------------------------------------------------------------------------
 
 FINE_NEAR = QuadratureOptions(order=4, near=3.0, max_level=6)
-PATTERN = re.compile(r"^(base|near|nofold|dt|range|strength|bending)([0-9.eE+-]*)$")
+PATTERN = re.compile(r"^(base|near|nofold|every|dt|range|strength|bending)([0-9.eE+-]*)$")
 
 
 def run_dt_factor(meta: dict) -> float:
@@ -269,18 +269,33 @@ def run_dt_factor(meta: dict) -> float:
     return float(history[-1].get("dt_factor") or DT_FACTOR)
 
 
-def parse_variant(name: str, cfg: dict, dt_factor: float = 1.0) -> dict:
-    """The settings of one variant: the run's (``cfg``, a checkpoint config, and its
-    ``dt_factor``) with one change (``dtF``: factor F in place of the run's)."""
-    m = PATTERN.match(name)
-    if not m or (m.group(1) in ("base", "near", "nofold")) != (m.group(2) == ""):
-        raise SystemExit(f"fold_remedies: unknown variant {name!r} (base, near, nofold, dtF, "
-                         f"rangeD, strengthE, bendingB)")
-    kind, val = m.group(1), (float(m.group(2)) if m.group(2) else None)
+def run_integration(meta: dict) -> tuple[str, str]:
+    """The scheme and multirate setting of the run's last session (rk2 at every stage where its
+    history predates them)."""
+    last = (meta.get("history") or [{}])[-1]
+    return last.get("scheme") or "rk2", last.get("multirate") or "off"
+
+
+def parse_variant(name: str, cfg: dict, dt_factor: float = 1.0, scheme: str = "rk2",
+                  multirate: str = "off") -> dict:
+    """The settings of one variant: the run's (``cfg``, a checkpoint config, its ``dt_factor``,
+    ``scheme`` and ``multirate``) with one change (``dtF``: factor F in place of the run's; a
+    scheme's name, :data:`bie.schemes.SCHEMES`: that scheme; ``every``: the slit's field at every
+    stage, multirate off)."""
     rep = list(cfg["repulsion"]) if cfg["repulsion"] else [0.1, 0.0]
     out = {"dt_factor": dt_factor, "quadrature": None, "repulsion": rep, "bending": cfg["bending"],
-           "fold_check": kind != "nofold"}
-    if kind == "dt":
+           "fold_check": name != "nofold", "scheme": scheme, "multirate": multirate}
+    if name in schemes.SCHEMES:
+        out["scheme"] = name
+        return out
+    m = PATTERN.match(name)
+    if not m or (m.group(1) in ("base", "near", "nofold", "every")) != (m.group(2) == ""):
+        raise SystemExit(f"fold_remedies: unknown variant {name!r} (base, near, nofold, every, dtF, "
+                         f"rangeD, strengthE, bendingB, or a scheme: {', '.join(schemes.SCHEMES)})")
+    kind, val = m.group(1), (float(m.group(2)) if m.group(2) else None)
+    if kind == "every":
+        out["multirate"] = "off"
+    elif kind == "dt":
         out["dt_factor"] = val
     elif kind == "near":
         out["quadrature"] = FINE_NEAR
@@ -319,7 +334,9 @@ def continue_run(ckpt: Path, to: float, variant: dict, trace: int | None = None,
     angle, element quality and nearest node of another capsule."""
     scene, box, species = checkpoint_scene(ckpt, bending=variant["bending"], quadrature=variant["quadrature"],
                                            repulsion=tuple(variant["repulsion"]))
-    solver = Solver(scene, scheme="rk2", dt_policy=dt_policy(None, variant["dt_factor"]),
+    if variant.get("multirate", "off") != "off":
+        scene.green.hold(variant["multirate"])
+    solver = Solver(scene, scheme=variant.get("scheme", "rk2"), dt_policy=dt_policy(None, variant["dt_factor"]),
                     checks=Checks(fold=variant["fold_check"]))
     solver.restore(ckpt)
     t0, steps0 = solver.t, solver.steps
@@ -375,7 +392,10 @@ def fold_remedies(a):
     300, whose continuation folded floppy capsule 3 at strain 314.9) is continued to STRAIN
     with the run's own settings changed by one remedy at a time:
 
-    * ``base``: unchanged (it must meet the fold again: the run is deterministic on one thread);
+    * ``base``: unchanged, the scheme and multirate setting of the run's last session too (it
+      must meet the fold again: the run is deterministic on one thread);
+    * a scheme's name (``rk2``, ``rkc4``, ...): that time integrator in place of the run's;
+    * ``every``: the slit's field at every stage in place of the run's multirate setting;
     * ``dtF``: time-step factor F in place of the run's (its last session's, 1 for the committed runs);
     * ``near``: finer near-field quadrature (Dunavant degree 4, nearly singular below 3
       circumradii, 6 subdivision levels, against 2, 2 and 4);
@@ -394,9 +414,10 @@ def fold_remedies(a):
     ckpt = a.run / "checkpoint.npz"
     meta = checkpoint_meta(ckpt)
     cfg, factor = meta["config"], run_dt_factor(meta)
+    scheme, multirate = run_integration(meta)
     if a.dry_run:
         for name in a.variants:
-            v = parse_variant(name, cfg, factor)
+            v = parse_variant(name, cfg, factor, scheme, multirate)
             q = v["quadrature"]
             print(json.dumps({"variant": name, **v, "quadrature": None if q is None else
                               {"order": q.order, "near": q.near, "max_level": q.max_level}}))
@@ -405,9 +426,10 @@ def fold_remedies(a):
     rows = list(csv.DictReader(a.out.open())) if a.out.exists() else []
     for name in a.variants:
         rows = [r for r in rows if (r["run"], r["variant"], float(r["to"])) != (str(a.run), name, a.to)]
-        v = parse_variant(name, cfg, factor)
+        v = parse_variant(name, cfg, factor, scheme, multirate)
         trace_rows = []
         row = {"run": str(a.run), "variant": name, "dt_factor": v["dt_factor"],
+               "scheme": v["scheme"], "multirate": v["multirate"],
                "repulsion": "/".join(f"{x:g}" for x in v["repulsion"]), "bending": v["bending"],
                "quadrature": "fine" if v["quadrature"] else "default",
                **continue_run(ckpt, a.to, v, a.trace, trace_rows), "threads": a.threads,

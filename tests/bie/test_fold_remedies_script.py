@@ -28,7 +28,7 @@ def runs(tmp_path_factory):
 
 def test_each_variant_changes_one_setting(runs):
     tmp, _ = runs
-    names = ["base", "dt0.5", "range0.35", "strength4", "bending1e-3", "near", "nofold"]
+    names = ["base", "dt0.5", "range0.35", "strength4", "bending1e-3", "near", "nofold", "rkc4", "every"]
     r = run_benchmark("suspension", "fold-remedies", tmp / "b", "--to", "1.0", "--dry-run",
                       "--variants", *names, cwd=tmp)
     v = {x["variant"]: {k: y for k, y in x.items() if k != "variant"}
@@ -39,9 +39,27 @@ def test_each_variant_changes_one_setting(runs):
     for name, key, value in (("dt0.5", "dt_factor", 0.5), ("range0.35", "repulsion", [0.35, rep[1]]),
                              ("strength4", "repulsion", [rep[0], 4.0]), ("bending1e-3", "bending", 1e-3),
                              ("near", "quadrature", {"order": 4, "near": 3.0, "max_level": 6}),
-                             ("nofold", "fold_check", False)):
+                             ("nofold", "fold_check", False), ("rkc4", "scheme", "rkc4")):
         assert v[name][key] == value and {k: x for k, x in v[name].items() if k != key} == \
             {k: x for k, x in base.items() if k != key}, name
+    assert base["scheme"] == "rk2" and base["multirate"] == "off" and v["every"] == base
+
+
+def test_the_base_variant_keeps_the_runs_scheme_and_multirate(tmp_path):
+    """A run of rkc4 with the slit's field held for the other capsules: the base variant retakes
+    its steps; rk2 in its place takes others."""
+    cfg = dataclasses.replace(CONFIG, scheme="rkc4", multirate="others")
+    run(cfg, Output(folder=tmp_path / "a"))
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    half = json.loads((tmp_path / "a" / "summary.json").read_text())["steps"]
+    steps = run(dataclasses.replace(cfg, strain=1.0), Output(folder=tmp_path / "a", resume=True))["steps"] - half
+    out = tmp_path / "fr.csv"
+    run_benchmark("suspension", "fold-remedies", tmp_path / "b", "--to", "1.0", "--variants", "base", "rk2",
+                  "every", "--out", out, cwd=tmp_path)
+    rows = {x["variant"]: x for x in csv.DictReader(open(out))}
+    assert (rows["base"]["scheme"], rows["base"]["multirate"]) == ("rkc4", "others")
+    assert int(rows["base"]["steps"]) == steps != int(rows["rk2"]["steps"])
+    assert (rows["every"]["scheme"], rows["every"]["multirate"]) == ("rkc4", "off")
 
 
 @pytest.mark.parametrize("bad", ["dt", "near2", "stiff", "base1"])
