@@ -745,7 +745,7 @@ def _fold_row(run, summary, event, rec) -> dict:
     same = sp == sp[i]
     # |y - H/2| / (H/2): 0 at the centre plane, 1 at a wall
     r = np.abs(y - H / 2) / (H / 2)
-    return {"run": Path(run).name, "start": summary.get("start"), "n": summary["n"],
+    return {"run": Path(run).name, "start": summary.get("start") or "random", "n": summary["n"],
             "xf": summary["xf"], "phi": summary["phi"], "fold_strain": event["strain"],
             "record_strain": float(t[k]), "capsule": i, "ca": summary["ca"][sp[i]],
             "neighbour": "" if j is None else j, "neighbour_ca": "" if j is None else summary["ca"][sp[j]],
@@ -767,8 +767,9 @@ def folds(a):
     stand among the records of its species over the whole run (``r_percentile``,
     ``D_percentile``: 0.5 for a capsule that folds where its species usually is), and the share
     of its species outside the median r of all capsules then (``species_outer_share``: 0.5
-    for a mixed suspension, near 1 for that species at the walls).  Printed: the folds per
-    strain of every start.  The PNG draws the species' r and D over the runs with the folds
+    for a mixed suspension, near 1 for that species at the walls).  Printed and in the sidecar:
+    the folds, strain and floppy capsule-strain of every start and N (a run from before the
+    start option counted as random).  The PNG draws the species' r and D over the runs with the folds
     on them.
     """
     import matplotlib
@@ -781,12 +782,20 @@ def folds(a):
         summary = runfolder.read_summary(run)
         if summary is None:
             raise SystemExit(f"folds: {run} has no summary.json (still running?)")
+        if "species" not in summary:
+            raise SystemExit(f"folds: {run}: its summary has no species (not a suspension run)")
         rec = runfolder.read_records(Path(run) / runfolder.SERIES)
-        start = summary.get("start")
-        strain[start] = strain.get(start, 0.0) + float(rec[-1, 0, 0] - rec[0, 0, 0])
+        # a run from before the start option was a random start
+        group = (summary.get("start") or "random", int(summary["n"]))
+        span = float(rec[-1, 0, 0] - rec[0, 0, 0])
+        floppy = int((rec[0, :, 2] == 1).sum())
+        g = strain.setdefault(group, {"folds": 0, "strain": 0.0, "floppy_capsule_strain": 0.0})
+        g["strain"] += span
+        g["floppy_capsule_strain"] += span * floppy
         event = runfolder.fold_event(summary)
         if event is None:
             continue
+        g["folds"] += 1
         rows.append(_fold_row(run, summary, event, rec))
         sp = rec[0, :, 2].astype(int)
         s, H = sp[event["capsule"]], float(summary["box"][1])
@@ -795,12 +804,13 @@ def folds(a):
         pool[summary["ca"][s]][1].append(rec[:, sp == s, 6].ravel())
     if not rows:
         raise SystemExit("folds: none of the runs ended on a fold")
-    per_start = {}
-    for start, total in strain.items():
-        n = sum(1 for row in rows if row["start"] == start)
-        per_start[start] = {"folds": n, "strain": total}
-        print(f"{start}: {n} fold{'s' if n != 1 else ''} in {total:.0f} strain"
-              + (f" (one per {total / n:.0f})" if n else ""))
+    per_start = []
+    for (start, n), g in sorted(strain.items()):
+        per_start.append({"start": start, "n": n, **g})
+        k = g["folds"]
+        print(f"{start}, N {n}: {k} fold{'s' if k != 1 else ''} in {g['strain']:.0f} strain, "
+              f"{g['floppy_capsule_strain']:.0f} floppy capsule-strain"
+              + (f" (one per {g['floppy_capsule_strain'] / k:.0f})" if k else ""))
     write_csv(a.out, rows, details={"runs": [str(r) for r in a.runs], "per_start": per_start})
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
     for ca, (rs, Ds) in sorted(pool.items()):
@@ -863,7 +873,7 @@ def walls(a):
         dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
         ok = np.isfinite(c).all(axis=1)
         name = Path(run).name
-        stats = {"start": summary.get("start"), "n": summary["n"], "strain": float(t[-1] - t[0]),
+        stats = {"start": summary.get("start") or "random", "n": summary["n"], "strain": float(t[-1] - t[0]),
                  "tau_lower": ts.tau_int(c[ok, 0]) * dt, "tau_upper": ts.tau_int(c[ok, 1]) * dt,
                  "tau_whole": ts.tau_int(whole[:, 0] - whole[:, 1]) * dt,
                  "walls_correlation": float(np.corrcoef(c[ok, 0], c[ok, 1])[0, 1])}
