@@ -826,7 +826,7 @@ def folds(a):
     ax[0].set_xlabel(r"$r = |y - H/2| / (H/2)$")
     ax[1].set_xlabel("Taylor D")
     ax[0].set_ylabel("density")
-    ax[0].legend(fontsize=7)
+    ax[0].legend(fontsize=7, loc="upper left")
     for axis in ax:
         axis.grid(alpha=0.3)
     _save_png(fig, a.out)
