@@ -437,8 +437,9 @@ def contact_advice(xs, i: int, length) -> str:
     cure at a coarse mesh (measured: a pure floppy suspension at phi_v 0.12, nsub 2, range
     0.1, failed at the same strain with dt halved; an X_f 0.5 one at range 0.25 folded within
     one strain of the same place with dt halved, the near-field quadrature refined, the
-    repulsion's range 0.35 or strength 4, or bending 3e-4 and 1e-3: ``python -m benchmarks suspension fold-remedies``);
-    else ""."""
+    repulsion's range 0.35 or strength 4, or bending 3e-4 and 1e-3; N 48 X_f 0.5 ones folded
+    the same capsule within 0.25 strain with rk2 in place of rkc4 and with the slit's field at
+    every stage: ``python -m benchmarks suspension fold-remedies``); else ""."""
     if len(xs) < 2 or not 0 <= i < len(xs):
         return ""
     best = (math.inf, -1)
@@ -453,7 +454,8 @@ def contact_advice(xs, i: int, length) -> str:
             f"step does not cure at this mesh; a longer-range --repulsion makes it rarer (range "
             f"0.25 against 0.1: data/suspension/README.md) but does not prevent it, nor do a finer "
             f"near-field quadrature or a bending modulus up to 1e-3 "
-            f"(data/benchmarks/fold_remedies_s5.csv); a finer --nsub is the usual remedy (not yet "
+            f"(data/benchmarks/fold_remedies_s5.csv), nor rk2 in place of rkc4 or the slit's field "
+            f"at every stage (fold_remedies_n48.csv); a finer --nsub is the usual remedy (not yet "
             f"measured here: nsub 3 costs ~30×)")
 
 
