@@ -900,11 +900,13 @@ def walls(a):
                            squeeze=False)
     for axis, (name, t, c, wc, dt) in zip(ax[:, 0], curves):
         k = max(1, int(round(a.window / max(dt, 1e-12))))
-        smooth = lambda x: np.convolve(np.nan_to_num(x), np.ones(k) / k, mode="valid")  # noqa: E731
-        ts_ = t[k - 1:]
-        axis.plot(ts_, smooth(c[:, 0]), lw=1.0, label="lower wall")
-        axis.plot(ts_, smooth(c[:, 1]), lw=1.0, label="upper wall")
-        axis.plot(ts_, smooth(wc), "k:", lw=1.0, label="whole slit")
+        for x, style, label in ((c[:, 0], "-", "lower wall"), (c[:, 1], "-", "upper wall"),
+                                (wc, "k:", "whole slit")):
+            # a half without one species (NaN) is left out of its window's mean
+            ok = np.isfinite(x)
+            num = np.convolve(np.where(ok, x, 0.0), np.ones(k), mode="valid")
+            den = np.convolve(ok.astype(float), np.ones(k), mode="valid")
+            axis.plot(t[k - 1:], num / np.maximum(den, 1), style, lw=1.0, label=label)
         axis.axhline(0.0, color="0.6", lw=0.6)
         axis.set_title(name, fontsize=8)
         axis.set_ylabel(r"$\hat d_s - \hat d_f$", fontsize=8)
