@@ -200,6 +200,12 @@ def test_a_fold_is_placed_at_its_last_record(tmp_path):
     assert float(row["r"]) == pytest.approx(abs(rec[k, i, 4] - H / 2) / (H / 2))
     assert float(row["D"]) == pytest.approx(rec[k, i, 6]) and float(row["ca"]) == summary["ca"][int(rec[0, i, 2])]
     assert 0.0 <= float(row["r_percentile"]) <= 1.0
+    # the folds, strain and floppy capsule-strain of each start: the fold's run and the one without
+    per = {(g["start"], g["n"]): g for g in sidecar(tmp_path / "folds.csv")["runs"][-1]["details"]["per_start"]}
+    span = rec[-1, 0, 0] - rec[0, 0, 0]
+    assert per[("random", 24)] == {"start": "random", "n": 24, "folds": 1, "strain": span,
+                                   "floppy_capsule_strain": span * (rec[0, :, 2] == 1).sum()}
+    assert per[("stratified", 24)]["folds"] == 0 and per[("stratified", 24)]["strain"] == 300.0
     bad = run_benchmark("suspension", "folds", B_RUN, "--out", "none.csv", cwd=tmp_path, expect=None)
     assert bad.returncode != 0 and "none of the runs ended on a fold" in bad.stderr
 
