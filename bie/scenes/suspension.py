@@ -40,9 +40,9 @@ still a random (unbiased) start.
 
 The species are dealt along |y − H/2|, not along y, so the two walls' layers need not start
 alike: a run can begin with the stiff capsules of the outer strata mostly at one wall and the
-floppy ones at the other (d̂_s − d̂_f of the capsules in one half of the slit ±0.2–0.3 in the
-committed φ_v 0.12 runs, :func:`hmc.observables.dhat_by_wall`), and that contrast between the
-walls relaxes over hundreds of strain units.
+floppy ones at the other (d̂_s − d̂_f of the capsules in each half of the slit,
+:func:`hmc.observables.dhat_by_wall`: data/suspension/README.md, "Each wall's layer"), and
+that contrast between the walls relaxes over hundreds of strain units.
 
 Balanced start (``start="balanced"``).  The stratified centres with the species dealt the same
 way along y instead: each run of q consecutive capsules in height holds p floppy ones, so both
